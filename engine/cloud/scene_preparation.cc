@@ -6,6 +6,8 @@
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -39,15 +41,15 @@ bool OrientTowardSensor(const Eigen::Vector3f& p_S, Eigen::Vector3f* n_S) {
 // normals, when present). Hand-written rather than pcl::VoxelGrid: 64-bit voxel keys never overflow (VoxelGrid
 // silently returns its input when leaf size vs. extent overflows 32-bit indices), and sorting (key, index) pairs
 // keeps the output deterministic and ordered by voxel.
-PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
-  const size_t n = cloud.points.size();
-  const bool with_normals = cloud.has_normals();
+// (voxel key, point index) pairs sorted by key: the points of one voxel are consecutive.
+std::vector<std::pair<uint64_t, uint32_t>> SortedVoxelKeys(const std::vector<Eigen::Vector3f>& points, double voxel_m) {
+  const size_t n = points.size();
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
-  for (const auto& p : cloud.points) lo = lo.cwiseMin(p);
+  for (const auto& p : points) lo = lo.cwiseMin(p);
   const double inv = 1.0 / voxel_m;
   std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d q = ((cloud.points[i] - lo).cast<double>() * inv).array().floor();
+    const Eigen::Vector3d q = ((points[i] - lo).cast<double>() * inv).array().floor();
     // 21 bits per axis: 2 million voxels per axis (2 km at 1 mm).
     const uint64_t ix = static_cast<uint64_t>(std::min(q.x(), 2097151.0));
     const uint64_t iy = static_cast<uint64_t>(std::min(q.y(), 2097151.0));
@@ -55,6 +57,13 @@ PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
     keyed[i] = {(ix << 42) | (iy << 21) | iz, static_cast<uint32_t>(i)};
   }
   std::sort(keyed.begin(), keyed.end());
+  return keyed;
+}
+
+PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
+  const size_t n = cloud.points.size();
+  const bool with_normals = cloud.has_normals();
+  const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(cloud.points, voxel_m);
   PointCloud out;
   for (size_t begin = 0; begin < n;) {
     size_t end = begin;
@@ -75,6 +84,133 @@ PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
     begin = end;
   }
   return out;
+}
+
+// Focal length in pixels of an organized cloud from a pinhole sensor: the median step of x/z (and y/z) between
+// neighbouring valid pixels is 1/f.
+double OrganizedFocalPx(const PointCloud& cloud_S) {
+  std::vector<float> steps;
+  const int w = cloud_S.width, h = cloud_S.height;
+  const int stride = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(w) * h / 4000.0)));
+  for (int v = 0; v + 1 < h; v += stride) {
+    for (int u = 0; u + 1 < w; u += stride) {
+      const Eigen::Vector3f& p = cloud_S.points[static_cast<size_t>(v) * w + u];
+      const Eigen::Vector3f& px = cloud_S.points[static_cast<size_t>(v) * w + u + 1];
+      const Eigen::Vector3f& py = cloud_S.points[static_cast<size_t>(v + 1) * w + u];
+      if (!p.allFinite() || p.z() <= 0.0f) continue;
+      if (px.allFinite() && px.z() > 0.0f) steps.push_back(std::abs(px.x() / px.z() - p.x() / p.z()));
+      if (py.allFinite() && py.z() > 0.0f) steps.push_back(std::abs(py.y() / py.z() - p.y() / p.z()));
+    }
+  }
+  if (steps.empty()) return 0.0;
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  const float step = steps[steps.size() / 2];
+  return step > 1e-9f ? 1.0 / step : 0.0;
+}
+
+// PCA normal at pixel `centre` of an organized cloud from the valid pixels of the window that lie within radius_m
+// of it in 3D (NaN when fewer than min_neighbours). Not oriented.
+Eigen::Vector3f PixelWindowNormal(const PointCloud& cloud_S, int32_t centre, double radius_m, double focal_px,
+                                  int min_neighbours) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Eigen::Vector3f& c = cloud_S.points[centre];
+  const int w = cloud_S.width, h = cloud_S.height;
+  const int u0 = centre % w, v0 = centre / w;
+  const int half = std::clamp(static_cast<int>(std::ceil(radius_m * focal_px / std::max(1e-6f, c.z()))), 1, 15);
+  const float r2 = static_cast<float>(radius_m * radius_m);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+  int count = 0;
+  for (int v = std::max(0, v0 - half); v <= std::min(h - 1, v0 + half); ++v) {
+    const Eigen::Vector3f* row = cloud_S.points.data() + static_cast<size_t>(v) * w;
+    for (int u = std::max(0, u0 - half); u <= std::min(w - 1, u0 + half); ++u) {
+      const Eigen::Vector3f d = row[u] - c;  // NaN points fail the radius test
+      if (!(d.squaredNorm() <= r2)) continue;
+      const Eigen::Vector3d dd = d.cast<double>();
+      sum += dd;
+      sum_sq.noalias() += dd * dd.transpose();
+      ++count;
+    }
+  }
+  if (count < min_neighbours) return Eigen::Vector3f(nan, nan, nan);
+  const Eigen::Vector3d mean = sum / count;
+  const Eigen::Matrix3d cov = sum_sq / count - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
+  const Eigen::Vector3d n = eig.eigenvectors().col(0);  // smallest eigenvalue first
+  if (!n.allFinite() || n.squaredNorm() < 1e-12) return Eigen::Vector3f(nan, nan, nan);
+  return n.normalized().cast<float>();
+}
+
+// Organized cloud, pixel-window normals: crop -> voxel groups -> per voxel the centroid, with the normal at the
+// member nearest to it.
+void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams& params, PreparedScene* out) {
+  Clock::time_point t = Clock::now();
+  std::vector<Eigen::Vector3f> kept;
+  std::vector<int32_t> pixel;
+  kept.reserve(cloud_S.size());
+  pixel.reserve(cloud_S.size());
+  const Eigen::Isometry3f X_WS = params.X_WS.cast<float>();
+  const std::optional<Eigen::AlignedBox3f> roi_W =
+      params.roi_W.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_W->cast<float>()) : std::nullopt;
+  for (size_t i = 0; i < cloud_S.points.size(); ++i) {
+    const Eigen::Vector3f& p_S = cloud_S.points[i];
+    if (!p_S.allFinite()) continue;
+    ++out->finite_points;
+    if (roi_W.has_value() && !roi_W->contains(X_WS * p_S)) continue;
+    kept.push_back(p_S);
+    pixel.push_back(static_cast<int32_t>(i));
+  }
+  out->after_crop = static_cast<int64_t>(kept.size());
+  out->crop_s = SecondsSince(t);
+  if (kept.empty()) return;
+
+  t = Clock::now();
+  std::vector<Eigen::Vector3f> centroids;
+  std::vector<int32_t> centre_pixel;
+  if (params.voxel_size_m > 0.0) {
+    const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(kept, params.voxel_size_m);
+    for (size_t begin = 0; begin < keyed.size();) {
+      size_t end = begin;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      while (end < keyed.size() && keyed[end].first == keyed[begin].first) sum += kept[keyed[end++].second].cast<double>();
+      const Eigen::Vector3f mean = (sum / static_cast<double>(end - begin)).cast<float>();
+      uint32_t best = keyed[begin].second;
+      float best_d2 = std::numeric_limits<float>::infinity();
+      for (size_t k = begin; k < end; ++k) {
+        const float d2 = (kept[keyed[k].second] - mean).squaredNorm();
+        if (d2 < best_d2) best_d2 = d2, best = keyed[k].second;
+      }
+      centroids.push_back(mean);
+      centre_pixel.push_back(pixel[best]);
+      begin = end;
+    }
+  } else {
+    centroids = kept;
+    centre_pixel = pixel;
+  }
+  out->after_subsampling = static_cast<int64_t>(centroids.size());
+  out->subsample_s = SecondsSince(t);
+
+  t = Clock::now();
+  const double focal_px = OrganizedFocalPx(cloud_S);
+  const double radius_m = params.voxel_size_m > 0.0 ? params.normal_radius_rel * params.voxel_size_m
+                                                    : params.normal_radius_m;
+  out->cloud_S.points.reserve(centroids.size());
+  out->cloud_S.normals.reserve(centroids.size());
+  for (size_t i = 0; i < centroids.size(); ++i) {
+    Eigen::Vector3f n = focal_px > 0.0 ? PixelWindowNormal(cloud_S, centre_pixel[i], radius_m, focal_px,
+                                                           params.normal_min_neighbours)
+                                       : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+    if (!FiniteNormal(n)) {
+      ++out->dropped_without_normal;
+      continue;
+    }
+    if (OrientTowardSensor(centroids[i], &n)) ++out->normals_flipped;
+    out->cloud_S.points.push_back(centroids[i]);
+    out->cloud_S.normals.push_back(n);
+  }
+  out->normals_s = SecondsSince(t);
 }
 
 // Integral-image normals of an organized cloud (NaN where undefined).
@@ -150,9 +286,14 @@ absl::Status Validate(const PointCloud& cloud_S, const ScenePreparationParams& p
       return absl::InvalidArgumentError("roi_W is empty or not finite; give min < max in world metres");
     }
   }
-  if (params.normal_method == NormalMethod::kIntegralImage && !cloud_S.organized()) {
+  if ((params.normal_method == NormalMethod::kIntegralImage || params.normal_method == NormalMethod::kPixelWindow) &&
+      !cloud_S.organized()) {
     return absl::InvalidArgumentError(
-        "integral-image normals need an organized cloud (from a depth image); use k-neighbour normals");
+        "integral-image and pixel-window normals need an organized cloud (from a depth image); use k-neighbour "
+        "normals");
+  }
+  if (!(params.normal_radius_rel > 0.0) || !(params.normal_radius_m > 0.0) || params.normal_min_neighbours < 3) {
+    return absl::InvalidArgumentError("normal_radius_rel and normal_radius_m must be positive, normal_min_neighbours >= 3");
   }
   return absl::OkStatus();
 }
@@ -165,7 +306,14 @@ absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const Scen
   PreparedScene out;
   out.input_points = static_cast<int64_t>(cloud_S.size());
 
-  const bool integral = cloud_S.organized() && params.normal_method != NormalMethod::kKNeighbours;
+  if (cloud_S.organized() &&
+      (params.normal_method == NormalMethod::kAuto || params.normal_method == NormalMethod::kPixelWindow)) {
+    PreparePixelWindow(cloud_S, params, &out);
+    if (out.finite_points == 0) return absl::InvalidArgumentError("scene cloud has no finite point");
+    out.total_s = SecondsSince(start);
+    return out;
+  }
+  const bool integral = cloud_S.organized() && params.normal_method == NormalMethod::kIntegralImage;
   const bool keep_file_normals =
       !integral && params.normal_method == NormalMethod::kAuto && cloud_S.has_normals();
   out.used_integral_image = integral;

@@ -1,8 +1,9 @@
 #pragma once
 // Scene preparation for 3D recognition: crop a sensor cloud to a world box (the bin / ROI), voxel-subsample it
-// and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth image) get
-// integral-image normals (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds
-// get k-nearest-neighbour PCA normals (PCL NormalEstimationOMP) unless they already carry normals (then these are
+// and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth image) get a PCA
+// normal per kept point from its pixel neighbourhood (radius-gated in 3D), or on request integral-image normals
+// (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds get
+// k-nearest-neighbour PCA normals (PCL NormalEstimationOMP) unless they already carry normals (then these are
 // only re-oriented). Each stage reports counts and wall-clock timings. Stateless free function; thread-safe;
 // deterministic (same input and params -> same output, bit for bit, for any num_threads).
 
@@ -17,9 +18,14 @@
 namespace binpick {
 
 enum class NormalMethod {
-  kAuto = 0,           // organized input: integral image; unorganized: keep file normals, else k neighbours
-  kIntegralImage = 1,  // organized input only (InvalidArgument otherwise)
+  kAuto = 0,           // organized input: pixel-window PCA; unorganized: keep file normals, else k neighbours
+  kIntegralImage = 1,  // organized input only (InvalidArgument otherwise): PCL integral image on every pixel
   kKNeighbours = 2,    // always recompute by PCA over k neighbours
+  // Organized input only: after voxel subsampling, one PCA normal per kept voxel from the pixels around the voxel's
+  // most central point, within normal_radius_rel voxels in 3D (so neighbours across a depth jump, e.g. a part
+  // lying on another, never mix in). Cost follows the kept points, not the image: about 20x faster than the
+  // integral image on a 640x480 bin (tests/bench/scene_preparation_bench.cc) and as accurate.
+  kPixelWindow = 3,
 };
 
 struct ScenePreparationParams {
@@ -32,6 +38,11 @@ struct ScenePreparationParams {
   // which neighbours are not averaged across (object borders).
   float integral_smoothing_px = 10.0f;
   float integral_max_depth_change_factor = 0.02f;
+  // Pixel-window normals (organized clouds): neighbourhood radius in voxel sizes (or in metres when voxel_size_m is
+  // 0: normal_radius_m), and at least this many neighbours for a normal.
+  double normal_radius_rel = 1.5;
+  double normal_radius_m = 0.004;
+  int normal_min_neighbours = 6;
   int num_threads = 1;                                     // for k-neighbour normals; 0 = all cores
 };
 
@@ -49,8 +60,9 @@ struct PreparedScene {
   double crop_s = 0.0, subsample_s = 0.0, normals_s = 0.0, total_s = 0.0;  // wall-clock seconds
 };
 
-// Runs crop -> subsample -> normals on cloud_S (for organized clouds: normals -> crop -> subsample, with normals
-// averaged per voxel and renormalised). InvalidArgument for an empty cloud, a cloud without a finite point,
+// Runs crop -> subsample -> normals on cloud_S (organized clouds, kAuto / kPixelWindow: crop -> subsample -> a
+// pixel-window normal per kept point; kIntegralImage: normals -> crop -> subsample, with normals averaged per voxel
+// and renormalised). InvalidArgument for an empty cloud, a cloud without a finite point,
 // non-finite params, negative voxel size, k < 3, an empty ROI box, or mismatched normals size.
 absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const ScenePreparationParams& params);
 

@@ -38,6 +38,15 @@ absl::Status ValidateParams(const DetectionParams& p) {
   return absl::OkStatus();
 }
 
+// Whether every stride-th refine point of the part posed at X_SO lies in `box`.
+bool InsideBox(const PartModel& model, const Eigen::Isometry3d& X_SO, const Eigen::AlignedBox3d& box, int stride) {
+  const auto& points = model.refine_points_O();
+  for (size_t k = 0; k < points.size(); k += stride) {
+    if (!box.contains(X_SO * points[k].cast<double>())) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointCloud& cloud_S,
@@ -120,6 +129,15 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     Eigen::Isometry3d X_SO;
     double votes;
   };
+  // With a ROI: the box a pose must stay in after refinement, and a looser one for raw hypotheses (their rotation
+  // is good to a bin of 12 degrees, about a tenth of the diameter at the part's far end).
+  const auto grown = [&](double rel) {
+    const Eigen::Vector3d slack = Eigen::Vector3d::Constant(rel * D);
+    return params.roi_S ? Eigen::AlignedBox3d(params.roi_S->min() - slack, params.roi_S->max() + slack)
+                        : Eigen::AlignedBox3d();
+  };
+  const Eigen::AlignedBox3d roi_exact = grown(params.roi_containment_rel);
+  const Eigen::AlignedBox3d roi_coarse = grown(params.roi_containment_rel + 0.15);
   std::vector<Tried> tried;
   std::vector<PoseHypothesis> pool;
   VotingScratch scratch;
@@ -141,6 +159,15 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       const size_t before = pool.size();
       result.votes_cast += voting.Vote(r, &scratch, &pool);
       result.hypotheses += static_cast<int>(pool.size() - before);
+      if (params.roi_S) {
+        // Hypotheses far outside the bin (a flat face matched to the floor puts the part under it) never enter
+        // clustering, so they take no refinement slot; the exact containment test follows refinement.
+        const size_t kept = std::remove_if(pool.begin() + before, pool.end(), [&](const PoseHypothesis& h) {
+                              return !InsideBox(model, h.X_SO, roi_coarse, 8);
+                            }) - pool.begin();
+        result.rejected_by_roi += static_cast<int>(pool.size() - kept);
+        pool.resize(kept);
+      }
       ++voted;
       ++result.references_voted;
     }
@@ -180,21 +207,9 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
         ++result.rejected_by_test;
         continue;
       }
-      if (params.roi_S) {
-        const double slack = params.roi_containment_rel * D;
-        const Eigen::AlignedBox3d allowed(params.roi_S->min() - Eigen::Vector3d::Constant(slack),
-                                          params.roi_S->max() + Eigen::Vector3d::Constant(slack));
-        bool outside = false;
-        for (const auto& p : model.refine_points_O()) {
-          if (!allowed.contains(icp.X_SO * p.cast<double>())) {
-            outside = true;
-            break;
-          }
-        }
-        if (outside) {
-          ++result.rejected_by_roi;
-          continue;
-        }
+      if (params.roi_S && !InsideBox(model, icp.X_SO, roi_exact, 1)) {
+        ++result.rejected_by_roi;
+        continue;
       }
       t = Clock::now();
       const VerificationResult v = VerifyPose(model, icp.X_SO, *range, vparams);

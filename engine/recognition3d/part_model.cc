@@ -1,6 +1,7 @@
 #include "engine/recognition3d/part_model.h"
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -110,12 +111,18 @@ PoseDistance SymmetricPoseDistance(const Eigen::Isometry3d& X_SO1, const Eigen::
     d.rotation_rad = std::acos(std::clamp(a1.dot(a2), -1.0, 1.0));
     return d;
   }
-  d.rotation_rad = 10.0;
-  for (const auto& X_OO : symmetry.Elements()) {
-    const Eigen::Matrix3d R = X_SO1.linear().transpose() * (X_SO2 * X_OO).linear();
-    const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
-    d.rotation_rad = std::min(d.rotation_rad, std::acos(c));
+  // Hot path (clustering, duplicate tests): no allocation. R_12 = R_1^T R_2; a discrete element adds a rotation
+  // about the axis on the right: trace(R_12 * R_k), R_k = AngleAxis(2 pi k / N, axis).
+  const Eigen::Matrix3d R12 = X_SO1.linear().transpose() * X_SO2.linear();
+  const int n = symmetry.kind == PartSymmetry::Kind::kDiscrete ? std::max(1, symmetry.order) : 1;
+  double best_cos = -1.0;
+  for (int k = 0; k < n; ++k) {
+    const double trace =
+        k == 0 ? R12.trace()
+               : (R12 * Eigen::AngleAxisd(2.0 * M_PI * k / n, symmetry.axis_O.normalized()).toRotationMatrix()).trace();
+    best_cos = std::max(best_cos, std::clamp((trace - 1.0) * 0.5, -1.0, 1.0));
   }
+  d.rotation_rad = std::acos(best_cos);
   return d;
 }
 
@@ -185,10 +192,12 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   if (!(params.sampling_step_rel >= 0.005 && params.sampling_step_rel <= 0.25) ||
       !(params.refine_step_rel > 0.002 && params.refine_step_rel <= params.sampling_step_rel) ||
       params.angle_bins < 4 || params.angle_bins > 90 || params.rotation_bins < 4 || params.rotation_bins > 360 ||
-      params.visibility_views < 1 || params.visibility_views > 5000) {
+      params.visibility_views < 1 || params.visibility_views > 5000 ||
+      !(params.common_feature_share >= 0.0 && params.common_feature_share < 0.5)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "part model: params out of range (sampling_step_rel in [0.005, 0.25], refine_step_rel in (0.002, "
-        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360]); got sampling_step_rel=",
+        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360], common_feature_share in [0, 0.5)); "
+        "got sampling_step_rel=",
         params.sampling_step_rel, " refine_step_rel=", params.refine_step_rel));
   }
   if (params.symmetry.kind == PartSymmetry::Kind::kDiscrete && params.symmetry.order < 2) {
@@ -262,6 +271,18 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
       if (key < 0) continue;
       pair_keys[static_cast<size_t>(i) * n + j] = static_cast<int32_t>(key);
       ++counts[key + 1];
+    }
+  }
+  {
+    // Common feature cells: the most populated share of the used cells (flat faces put many pairs in few cells).
+    std::vector<uint32_t> used;
+    for (int64_t k = 1; k <= num_keys; ++k) {
+      if (counts[k] > 0) used.push_back(counts[k]);
+    }
+    const size_t rank = static_cast<size_t>(params.common_feature_share * static_cast<double>(used.size()));
+    if (!used.empty() && rank > 0 && rank < used.size()) {
+      std::nth_element(used.begin(), used.begin() + (rank - 1), used.end(), std::greater<uint32_t>());
+      model->common_cell_min_entries_ = used[rank - 1];
     }
   }
   for (int64_t k = 0; k < num_keys; ++k) counts[k + 1] += counts[k];

@@ -47,10 +47,15 @@ PoseDistance SymmetricPoseDistance(const Eigen::Isometry3d& X_SO1, const Eigen::
 struct PartModelParams {
   double sampling_step_rel = 0.04;   // voting point spacing, relative to the part diameter
   double refine_step_rel = 0.02;     // ICP / verification point spacing, relative to the diameter
-  int angle_bins = 30;               // quantisation of the three feature angles over [0, pi] (12 degrees)
+  // Quantisation of the three feature angles over [0, pi]: 31 bins of 5.8 degrees. Odd, so that 90 degrees (every
+  // edge of a box-like part) falls in the middle of a bin, not on a border where noise splits it in two.
+  int angle_bins = 31;
   int rotation_bins = 30;            // quantisation of the rotation angle alpha over [-pi, pi) (12 degrees)
   double normal_merge_angle_rad = 0.5236;  // subsampling keeps two points closer than a step if normals differ more
   int visibility_views = 162;        // view directions for precomputed self-occlusion (icosphere-like spiral)
+  // The most populated share of the used feature cells is "common" (pairs on one flat face, seen everywhere in a
+  // scene of planes); voting may skip them (VotingParams::skip_common_features).
+  double common_feature_share = 0.01;
   uint32_t seed = 1;                 // surface sampling
   PartSymmetry symmetry;
 };
@@ -101,6 +106,8 @@ class PartModel {
   const ModelPairEntry* EntriesBegin(int64_t key) const { return entries_.data() + offsets_[key]; }
   const ModelPairEntry* EntriesEnd(int64_t key) const { return entries_.data() + offsets_[key + 1]; }
   int64_t num_keys() const { return static_cast<int64_t>(offsets_.size()) - 1; }
+  // Cells with at least this many entries are common (see PartModelParams::common_feature_share); 0 = none.
+  uint32_t common_cell_min_entries() const { return common_cell_min_entries_; }
 
   // Visibility: index of the precomputed view whose direction (unit, O frame, from the part toward the sensor)
   // is nearest to `toward_sensor_O`, and whether refine point k is visible (front-facing, not self-occluded)
@@ -127,6 +134,7 @@ class PartModel {
   std::vector<Eigen::Vector3f> refine_points_O_, refine_normals_O_;
   std::vector<Eigen::Isometry3f> X_LO_;
   int num_distance_bins_ = 0;
+  uint32_t common_cell_min_entries_ = 0;
   std::vector<uint32_t> offsets_;        // CSR over feature keys, size num_keys + 1
   std::vector<ModelPairEntry> entries_;  // sorted by key
   std::vector<Eigen::Vector3f> view_dirs_O_;

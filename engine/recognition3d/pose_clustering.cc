@@ -1,7 +1,9 @@
 #include "engine/recognition3d/pose_clustering.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
+#include <unordered_map>
 
 namespace binpick {
 namespace {
@@ -28,22 +30,44 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
       symmetry.kind == PartSymmetry::Kind::kDiscrete ? symmetry.Elements() : std::vector<Eigen::Isometry3d>{};
   const double max_t = params.max_translation_rel * model.diameter_m();
   std::vector<Accumulating> clusters;
+  // Leads are hashed by their symmetry-invariant reference point in cells of max_t: a hypothesis can only join a
+  // lead in its own or a neighbouring cell, so clustering is linear in the hypotheses, not quadratic. Among the
+  // leads within reach the earliest created wins (the same answer as a scan over all leads in creation order).
+  const double cell = std::max(max_t, 1e-9);
+  const auto key_of = [&](const Eigen::Vector3i& c) {
+    return (static_cast<int64_t>(c.x()) & 0x1FFFFF) | ((static_cast<int64_t>(c.y()) & 0x1FFFFF) << 21) |
+           ((static_cast<int64_t>(c.z()) & 0x1FFFFF) << 42);
+  };
+  std::unordered_map<int64_t, std::vector<int32_t>> leads_by_cell;
   for (const int32_t h : order) {
     const PoseHypothesis& hyp = hypotheses[h];
-    Accumulating* target = nullptr;
-    for (auto& c : clusters) {
-      const PoseDistance d = SymmetricPoseDistance(c.X_SO_lead, hyp.X_SO, symmetry);
-      if (d.translation_m <= max_t && d.rotation_rad <= params.max_rotation_rad) {
-        target = &c;
-        break;
+    const Eigen::Vector3d ref = hyp.X_SO * symmetry.point_O;
+    const Eigen::Vector3i c0 = (ref / cell).array().floor().cast<int>();
+    int32_t found = -1;
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = leads_by_cell.find(key_of(c0 + Eigen::Vector3i(dx, dy, dz)));
+          if (it == leads_by_cell.end()) continue;
+          for (const int32_t ci : it->second) {
+            if (found >= 0 && ci >= found) break;  // cell lists are in creation order
+            const PoseDistance d = SymmetricPoseDistance(clusters[ci].X_SO_lead, hyp.X_SO, symmetry);
+            if (d.translation_m <= max_t && d.rotation_rad <= params.max_rotation_rad) {
+              found = ci;
+              break;
+            }
+          }
+        }
       }
     }
-    if (target == nullptr) {
+    if (found < 0) {
+      found = static_cast<int32_t>(clusters.size());
       Accumulating fresh;
       fresh.X_SO_lead = hyp.X_SO;
       clusters.push_back(std::move(fresh));
-      target = &clusters.back();
+      leads_by_cell[key_of(c0)].push_back(found);
     }
+    Accumulating* target = &clusters[found];
     // Align the member to the lead through the symmetry element that brings it closest, then accumulate.
     Eigen::Isometry3d X_SO = hyp.X_SO;
     if (!elements.empty()) {

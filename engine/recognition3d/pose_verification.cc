@@ -109,6 +109,66 @@ double BinomialUpperTail(int k, int n, double p) {
   return std::min(1.0, std::exp(max_term + std::log(sum)));
 }
 
+namespace {
+
+// Boundary evidence (see the header). The footprint is the predicted-visible points splatted 3x3 (the refine step
+// is about a pixel); ring pixels lie within ring_px outside it. Each ring pixel with scene data is compared with
+// the tangent plane of the first footprint point that reaches it; grazing planes (seen at more than 70 degrees)
+// give no evidence and are skipped.
+template <typename Footprint>
+void MeasureBoundary(const std::vector<Footprint>& footprint, const SceneRangeImage& scene, float tol,
+                     double point_spacing_m, int ring_px, VerificationResult* r) {
+  if (footprint.empty() || ring_px < 1) return;
+  const int w = scene.width();
+  // Splat radius per point: the model points are point_spacing_m apart, which may span several pixels.
+  const auto splat_of = [&](const Footprint& f) {
+    return std::clamp(static_cast<int>(std::ceil(0.75 * point_spacing_m / (scene.pixel_angle_rad() * f.p_S.norm()))),
+                      1, 8);
+  };
+  int u0 = w, v0 = scene.height(), u1 = -1, v1 = -1, max_splat = 1;
+  for (const auto& f : footprint) {
+    u0 = std::min(u0, f.px % w), u1 = std::max(u1, f.px % w);
+    v0 = std::min(v0, f.px / w), v1 = std::max(v1, f.px / w);
+    max_splat = std::max(max_splat, splat_of(f));
+  }
+  const int reach = max_splat + ring_px;
+  u0 -= reach, v0 -= reach, u1 += reach, v1 += reach;
+  const int bw = u1 - u0 + 1, bh = v1 - v0 + 1;
+  std::vector<uint8_t> state(static_cast<size_t>(bw) * bh, 0);  // 1 footprint, 2 ring pixel already counted
+  for (const auto& f : footprint) {
+    const int u = f.px % w - u0, v = f.px / w - v0, sp = splat_of(f);
+    for (int dv = -sp; dv <= sp; ++dv) {
+      for (int du = -sp; du <= sp; ++du) state[static_cast<size_t>(v + dv) * bw + (u + du)] = 1;
+    }
+  }
+  for (const auto& f : footprint) {
+    const int fu = f.px % w, fv = f.px / w;
+    const int margin = splat_of(f) + ring_px;
+    const float facing = f.n_S.dot(-f.p_S.normalized());
+    const bool grazing = facing < 0.34f;  // cos 70 deg
+    for (int dv = -margin; dv <= margin; ++dv) {
+      for (int du = -margin; du <= margin; ++du) {
+        uint8_t& s = state[static_cast<size_t>(fv + dv - v0) * bw + (fu + du - u0)];
+        if (s != 0) continue;
+        s = 2;
+        if (grazing) continue;
+        const int32_t q = scene.Index(fu + du, fv + dv);
+        if (q < 0 || !std::isfinite(scene.depth(q))) continue;
+        const Eigen::Vector3f ray = scene.RayOf(fu + du, fv + dv);
+        const float denom = f.n_S.dot(ray);
+        if (std::abs(denom) < 1e-6f) continue;
+        const float plane_depth = f.n_S.dot(f.p_S) / denom;  // depth (in V) where the ray meets the tangent plane
+        ++r->boundary_pixels;
+        if (std::abs(scene.depth(q) - plane_depth) <= tol) ++r->boundary_continued;
+      }
+    }
+  }
+  r->boundary_continuation =
+      r->boundary_pixels > 0 ? static_cast<double>(r->boundary_continued) / r->boundary_pixels : 0.0;
+}
+
+}  // namespace
+
 VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
                               const VerificationParams& params) {
   VerificationResult r;
@@ -119,11 +179,17 @@ VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X
       std::max(params.inlier_tolerance_rel * model.diameter_m(), params.min_inlier_tolerance_m));
   const auto& points_O = model.refine_points_O();
   const auto& normals_O = model.refine_normals_O();
+  struct FootprintPoint {
+    int32_t px;
+    Eigen::Vector3f p_S, n_S;
+  };
+  std::vector<FootprintPoint> footprint;
   for (size_t k = 0; k < points_O.size(); ++k) {
     if (!model.RefinePointVisible(view, static_cast<int>(k))) continue;
     const Eigen::Vector3f p_S = X * points_O[k];
+    const Eigen::Vector3f n_S = X.linear() * normals_O[k];
     // Exact perspective facing test (the view table is orthographic).
-    if ((X.linear() * normals_O[k]).dot(-p_S) <= 0.0f) continue;
+    if (n_S.dot(-p_S) <= 0.0f) continue;
     ++r.predicted_visible;
     float z_model;
     const int32_t px = scene.PixelOf(p_S, &z_model);
@@ -131,6 +197,7 @@ VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X
       ++r.missing;
       continue;
     }
+    footprint.push_back({px, p_S, n_S});
     const int u = px % scene.width(), v = px / scene.width();
     float best_diff = std::numeric_limits<float>::infinity();
     int32_t best_px = -1;
@@ -162,8 +229,11 @@ VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X
   r.inlier_fraction = n > 0 ? static_cast<double>(r.explained) / n : 0.0;
   r.visible_fraction = r.predicted_visible > 0 ? static_cast<double>(n) / r.predicted_visible : 0.0;
   r.p_value = BinomialUpperTail(r.explained, n, params.chance_inlier_rate);
+  MeasureBoundary(footprint, scene, tol, model.params().refine_step_rel * model.diameter_m(), params.boundary_ring_px,
+                  &r);
   r.accepted = n >= params.min_support && r.p_value < params.significance &&
-               r.visible_fraction >= params.min_visible_fraction;
+               r.visible_fraction >= params.min_visible_fraction &&
+               r.boundary_continuation <= params.max_boundary_continuation;
   return r;
 }
 

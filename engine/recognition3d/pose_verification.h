@@ -8,6 +8,11 @@
 // Under the null hypothesis "this is not the part", each of the n = explained + contradicted points is explained
 // with the chance rate p0; the pose is accepted when P(X >= explained | Binomial(n, p0)) < significance
 // and enough of its predicted-visible surface is in view (min_visible_fraction).
+// Boundary evidence: a real part ends where its silhouette ends: just outside its footprint in the image the scene
+// jumps (to what lies behind, or to what is in front). A pose "flush" with a larger surface (a flat face laid on the
+// bin floor or a wall) has no such edge: the scene continues the part's tangent planes beyond its outline. Ring
+// pixels just outside the footprint are compared with the tangent plane of the nearest model point; the pose is
+// rejected when more than max_boundary_continuation of them continue it.
 // Thread-safety: SceneRangeImage is immutable after Build; VerifyPose is a pure function.
 
 #include <cstdint>
@@ -36,6 +41,10 @@ class SceneRangeImage {
   int32_t PixelOf(const Eigen::Vector3f& p_S, float* depth_m) const;
   // Pixel index of (u, v), or -1 outside.
   int32_t Index(int u, int v) const { return (u < 0 || v < 0 || u >= width_ || v >= height_) ? -1 : v * width_ + u; }
+  // Direction in S of the ray through the centre of pixel (u, v), scaled to depth 1 in V.
+  Eigen::Vector3f RayOf(int u, int v) const {
+    return R_VS_.transpose() * Eigen::Vector3f((u + 0.5f - cx_) / f_, (v + 0.5f - cy_) / f_, 1.0f);
+  }
   // Nearest scene depth at a pixel (metres in V), +inf when the pixel has no point.
   float depth(int32_t pixel) const { return depth_[pixel]; }
   double pixel_angle_rad() const { return pixel_angle_; }
@@ -57,6 +66,8 @@ struct VerificationParams {
   double inlier_tolerance_rel = 0.02;  // depth tolerance (of the diameter) for "explained"
   double min_inlier_tolerance_m = 0.0015;  // floor for the tolerance (sensor noise, metres)
   int min_support = 15;                // fewer explained + contradicted points: rejected (too little evidence)
+  int boundary_ring_px = 2;            // width of the ring outside the footprint that is checked for continuation
+  double max_boundary_continuation = 0.5;  // above this share of continuing ring pixels: rejected (flush pose)
 };
 
 struct VerificationResult {
@@ -68,6 +79,9 @@ struct VerificationResult {
   double inlier_fraction = 0.0;   // explained / (explained + contradicted)
   double visible_fraction = 0.0;  // (explained + contradicted) / predicted_visible: share not occluded, with data
   double p_value = 1.0;
+  int boundary_pixels = 0;        // ring pixels with scene data
+  int boundary_continued = 0;     // of those, on the tangent plane of the part's nearest footprint point
+  double boundary_continuation = 0.0;
   bool accepted = false;
   std::vector<int32_t> explained_pixels;  // range image pixels of the explained points (for overlap tests)
 };

@@ -88,6 +88,7 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
   const Eigen::Isometry3f X_LS = LocalFrameOf(s_r, n_r);
   float* acc = scratch->accumulator.data();
   int64_t votes = 0;
+  const int64_t common_limit = params_.skip_common_features ? model_.common_cell_min_entries() : 0;
 
   for (const int32_t j : scratch->neighbours) {
     if (j == reference) continue;
@@ -105,8 +106,10 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
           for (int i3 = 0; i3 < n3; ++i3) {
             const int64_t key = model_.FeatureKey(bd[id], b1[i1], b2[i2], b3[i3]);
             if (key < 0) continue;
+            const ModelPairEntry* e_begin = model_.EntriesBegin(key);
             const ModelPairEntry* e_end = model_.EntriesEnd(key);
-            for (const ModelPairEntry* e = model_.EntriesBegin(key); e != e_end; ++e) {
+            if (common_limit > 0 && e_end - e_begin >= common_limit) continue;
+            for (const ModelPairEntry* e = e_begin; e != e_end; ++e) {
               float alpha = alpha_s - e->alpha_m;
               if (alpha < -kPi) alpha += kTwoPi;
               if (alpha >= kPi) alpha -= kTwoPi;

@@ -27,6 +27,9 @@ struct VotingParams {
   int peaks_per_reference = 3;          // hypotheses taken from one accumulator
   double secondary_peak_ratio = 0.8;    // further peaks must reach this fraction of the best
   bool spread_neighbour_bins = true;    // also look up the adjacent feature cells a feature is within 1/4 bin of
+  // Skip the model's common feature cells (PartModel::common_cell_min_entries): their pairs vote for every flat
+  // patch of the part at once, cost most of the time in piles of flat-faced parts and separate nothing.
+  bool skip_common_features = true;
 };
 
 // One pose hypothesis from one reference point's accumulator.

@@ -11,6 +11,7 @@
 #include <ctime>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -59,6 +60,20 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
   std::printf("\n== %s: diameter %.1f mm, %zu voting points, %lld pairs, model %.1f MB, built in %.3f s\n",
               part.name.c_str(), model.diameter_m() * 1e3, model.points_O().size(),
               static_cast<long long>(model.num_pairs()), model.memory_bytes() / 1e6, model.build_seconds());
+  {
+    // Feature table occupancy: how concentrated the pairs are (flat faces put many pairs in few cells).
+    std::vector<int64_t> counts;
+    for (int64_t k = 0; k < model.num_keys(); ++k) {
+      const int64_t c = model.EntriesEnd(k) - model.EntriesBegin(k);
+      if (c > 0) counts.push_back(c);
+    }
+    std::sort(counts.rbegin(), counts.rend());
+    int64_t top = 0;
+    for (size_t i = 0; i < counts.size() / 100; ++i) top += counts[i];
+    std::printf("  feature cells used %zu of %lld, largest %lld pairs, the largest 1%% hold %.1f%% of the pairs\n",
+                counts.size(), static_cast<long long>(model.num_keys()),
+                static_cast<long long>(counts.empty() ? 0 : counts[0]), 100.0 * top / std::max<int64_t>(1, model.num_pairs()));
+  }
   const double thr = 0.1 * model.diameter_m();
   int gt_visible = 0, found_visible = 0, top_returned = 0, top_correct = 0, all_returned = 0, all_correct = 0;
   std::vector<double> cpu_top4, t_top4, t_first, t_all, rot_err_deg, trans_err_mm, adds_rel;
@@ -100,14 +115,16 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
                     d.votes, d.score, d.found_after_s * 1e3);
       }
     }
-    if (std::getenv("EVAL_VERBOSE")) {
-      std::printf("  scene %d: prepared %lld refs %d/%d hyps %d tested %d rejected %d/%d; prep %.0f range %.0f rank %.0f "
-                  "vote %.0f clus %.0f icp %.0f ver %.0f ms\n", s, static_cast<long long>(top->prepared_points),
-                  top->references_voted, top->references_available, top->hypotheses, top->clusters_tested,
-                  top->rejected_by_test, top->rejected_by_overlap, top->prepare_s * 1e3, top->range_image_s * 1e3,
-                  top->ranking_s * 1e3, top->voting_s * 1e3, top->clustering_s * 1e3, top->refine_s * 1e3,
-                  top->verify_s * 1e3);
-    }
+    const auto print_stages = [&](const char* what, const DetectionResult& r) {
+      if (!std::getenv("EVAL_VERBOSE")) return;
+      std::printf("  scene %d %s: %zu found, prepared %lld refs %d/%d hyps %d tested %d rejected test %d overlap %d "
+                  "roi %d; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
+                  s, what, r.detections.size(), static_cast<long long>(r.prepared_points), r.references_voted,
+                  r.references_available, r.hypotheses, r.clusters_tested, r.rejected_by_test, r.rejected_by_overlap,
+                  r.rejected_by_roi, r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
+                  r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
+    };
+    print_stages("top-4", *top);
     // All instances (recall).
     DetectionParams da;
     da.roi_S = roi_S;
@@ -115,6 +132,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     da.time_budget_s = 10.0;
     auto all = DetectParts(model, *cloud, da);
     if (!all.ok()) continue;
+    print_stages("all", *all);
     t_all.push_back(all->total_s);
     std::vector<uint8_t> matched(scene->instances.size(), 0);
     for (const Detection& d : all->detections) {
@@ -138,10 +156,22 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
         }
       }
     }
+    std::optional<SceneRangeImage> range;
     for (size_t i = 0; i < scene->instances.size(); ++i) {
       if (scene->instances[i].visible_fraction >= 0.6) {
         ++gt_visible;
         found_visible += matched[i];
+        if (!matched[i] && std::getenv("EVAL_VERBOSE")) {
+          // Would the acceptance test take the true pose? Tells a search miss from a test miss.
+          if (!range) range = *SceneRangeImage::Build(*cloud);
+          VerificationParams vp;
+          const VerificationResult v = VerifyPose(model, scene->instances[i].X_SO, *range, vp);
+          const Eigen::Vector3d c = scene->instances[i].X_SO * model.centre_O().cast<double>();
+          std::printf("  scene %d missed instance %zu at (%.0f %.0f %.0f) mm: visible %.2f; true pose under the test: "
+                      "inliers %.3f visible %.3f n %d p %.1e %s\n", s, i, c.x() * 1e3, c.y() * 1e3, c.z() * 1e3,
+                      scene->instances[i].visible_fraction, v.inlier_fraction, v.visible_fraction,
+                      v.explained + v.contradicted, v.p_value, v.accepted ? "accepted" : "REJECTED");
+        }
       }
     }
   }
@@ -232,8 +262,9 @@ void EvalRealScan() {
     }
     // OpenCV's pose maps the model file's coordinates; ours maps the same coordinates (the mesh is the same file).
     const VerificationResult v_cv = VerifyPose(**model, X_SO_cv, *range);
-    std::printf("OpenCV pose %zu (after its ICP) under our test: inliers %.3f visible %.3f p=%.2e, its residual %.3f\n",
-                k, v_cv.inlier_fraction, v_cv.visible_fraction, v_cv.p_value, sub[k]->residual);
+    std::printf("OpenCV pose %zu (after its ICP) under our test: inliers %.3f visible %.3f p=%.2e boundary continued "
+                "%.2f (%d px), its residual %.3f\n", k, v_cv.inlier_fraction, v_cv.visible_fraction, v_cv.p_value,
+                v_cv.boundary_continuation, v_cv.boundary_pixels, sub[k]->residual);
     if (!ours->detections.empty()) {
       const PoseDistance pd = SymmetricPoseDistance(ours->detections[0].X_SO, X_SO_cv, PartSymmetry{});
       const Eigen::Vector3d c = (*model)->centre_O().cast<double>();

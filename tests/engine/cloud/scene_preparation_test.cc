@@ -102,11 +102,50 @@ TEST(ScenePreparation, KeepsFileNormalsButTurnsThemTowardTheSensor) {
   for (const auto& n : prepared->cloud_S.normals) EXPECT_NEAR(n.z(), -1.0f, 1e-6f);
 }
 
+TEST(ScenePreparation, PixelWindowNormalsOfATiltedPlaneMatchItsNormal) {
+  Eigen::Vector3f plane_normal_S;
+  const PointCloud cloud_S = TiltedPlaneOrganized_S(&plane_normal_S);
+  ScenePreparationParams params;
+  params.voxel_size_m = 0.003;
+  auto prepared = PrepareScene(cloud_S, params);  // kAuto on an organized cloud = pixel window
+  ASSERT_TRUE(prepared.ok()) << prepared.status();
+  EXPECT_FALSE(prepared->used_integral_image);
+  EXPECT_GT(prepared->cloud_S.size(), 10000u);
+  EXPECT_LT(prepared->dropped_without_normal, prepared->after_subsampling / 10);
+  for (size_t i = 0; i < prepared->cloud_S.size(); i += 7) {
+    ASSERT_GT(prepared->cloud_S.normals[i].dot(plane_normal_S), 0.999f) << i;
+  }
+}
+
+TEST(ScenePreparation, PixelWindowNormalsDoNotMixAcrossADepthStep) {
+  // A 640x480 floor at 1 m with a raised square block top at 0.95 m in the middle: every normal near the step's
+  // edge, on either side, still points straight at the sensor (neighbours across the step are > radius away).
+  PointCloud cloud_S;
+  cloud_S.width = 640;
+  cloud_S.height = 480;
+  const float f = 600.0f;
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const bool top = std::abs(u - 320) < 100 && std::abs(v - 240) < 100;
+      const float z = top ? 0.95f : 1.0f;
+      cloud_S.points.emplace_back((u - 320) * z / f, (v - 240) * z / f, z);
+    }
+  }
+  ScenePreparationParams params;
+  params.voxel_size_m = 0.004;
+  auto prepared = PrepareScene(cloud_S, params);
+  ASSERT_TRUE(prepared.ok()) << prepared.status();
+  for (size_t i = 0; i < prepared->cloud_S.size(); ++i) {
+    ASSERT_LT(prepared->cloud_S.normals[i].z(), -0.999f) << prepared->cloud_S.points[i].transpose();
+  }
+}
+
 TEST(ScenePreparation, IntegralImageNormalsOfATiltedPlaneMatchItsNormal) {
   Eigen::Vector3f plane_normal_S;
   const PointCloud cloud_S = TiltedPlaneOrganized_S(&plane_normal_S);
   ScenePreparationParams params;
   params.voxel_size_m = 0.003;
+  params.normal_method = NormalMethod::kIntegralImage;
   const auto start = std::chrono::steady_clock::now();
   auto prepared = PrepareScene(cloud_S, params);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
