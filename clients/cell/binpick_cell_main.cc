@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "JSON configuration file")->required();
   app.footer(
       "Config keys: server, token | token_file, cell, part, gripper, gripper_kind (parallel|vacuum),\n"
-      "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles,\n"
+      "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles (scans),\n"
+      "  picks_per_scan (default 1: grasps taken from one reply, each independent of the earlier ones),\n"
+      "  report_outcomes (default true: ReportPickOutcome per executed grasp),\n"
       "  max_empty_scans, max_failed_grasps_in_a_row, rpc_timeout_s, approach_speed / contact_speed\n"
       "  {linear_m_per_s, linear_m_per_s2, joint_rad_per_s, joint_rad_per_s2},\n"
       "  sensor {kind: folder, path} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed},\n"

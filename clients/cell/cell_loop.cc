@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 
 namespace binpick::cell {
 namespace {
@@ -67,6 +68,8 @@ bool IsErrorStop(StopReason reason) {
 CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& vision, SensorSource& sensor,
                            RobotDriver& robot, std::ostream& out) {
   CellRunSummary summary;
+  const auto t_run = Clock::now();
+  double vision_ms_sum = 0;
   const auto stop = [&](StopReason reason, std::string message) {
     summary.stop = reason;
     summary.message = std::move(message);
@@ -119,6 +122,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
     context->set_deadline(std::chrono::system_clock::now() + options.rpc_timeout);
     const grpc::Status rpc = vision.picks().PlanPicks(context.get(), request, &reply);
     record.vision_ms = MsSince(t_vision);
+    vision_ms_sum += record.vision_ms;
     if (!rpc.ok()) {
       record.outcome = "vision_error";
       record.total_ms = MsSince(t0);
@@ -130,6 +134,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
                                                   "): ", rpc.error_message(), " -- robot left where it was"));
       break;
     }
+    if (options.on_reply) options.on_reply(record.cycle, reply);
     if (reply.grasps_size() == 0) {
       ++summary.empty_scans;
       ++empty_in_a_row;
@@ -155,65 +160,128 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
       continue;
     }
     empty_in_a_row = no_parts_in_a_row = 0;
-    const v1::Grasp& best = reply.grasps(0);
-    const Eigen::Isometry3d X_WT = ToIsometry(best.x_wt());
-    record.X_WT = X_WT;
-    // Pre-grasp: backed off along the approach axis (TCP +Z) so the last move is straight in.
-    const Eigen::Isometry3d X_WT_pre = X_WT * Eigen::Translation3d(0, 0, -options.pre_grasp_offset_m);
-    const Eigen::Isometry3d X_WT_retreat = Eigen::Translation3d(0, 0, options.retreat_height_m) * X_WT;
-    const Eigen::Isometry3d X_WT_above_place = Eigen::Translation3d(0, 0, options.retreat_height_m) * options.X_W_place;
-    const auto t_robot = Clock::now();
-    std::string step;
-    absl::Status s;
-    const auto run = [&](const std::string& name, const std::function<absl::Status()>& command) {
-      if (!s.ok()) return;
-      step = name;
-      s = command();
-    };
-    run("move to pre-grasp", [&] { return robot.MoveJ(X_WT_pre, options.approach_speed); });
-    run("move to grasp", [&] { return robot.MoveL(X_WT, options.contact_speed); });
-    run("gripper close", [&] {
-      return robot.Gripper(options.suction ? GripperCommand::kSuctionOn : GripperCommand::kClose);
-    });
-    run("retreat", [&] { return robot.MoveL(X_WT_retreat, options.approach_speed); });
-    const bool empty = s.ok() && robot.Status().hold == HoldState::kEmpty;
-    if (!empty) {
-      run("move above place", [&] { return robot.MoveJ(X_WT_above_place, options.approach_speed); });
-      run("move to place", [&] { return robot.MoveL(options.X_W_place, options.contact_speed); });
-    }
-    run("gripper open", [&] {
-      return robot.Gripper(options.suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
-    });
-    if (!empty) run("leave place", [&] { return robot.MoveL(X_WT_above_place, options.approach_speed); });
-    const double robot_ms = MsSince(t_robot);
-    record.total_ms = MsSince(t0);
-    if (!s.ok()) {
-      record.outcome = "robot_error";
+    // The grasps of this reply, one after the other: the first in rank order, then (picks_per_scan > 1) the best
+    // one on another detection that the reply says stays valid after every pick made from this scan so far.
+    std::vector<int> picked_detections;
+    const int picks_wanted = std::max(1, options.picks_per_scan);
+    for (int pick = 1; pick <= picks_wanted && !stopped; ++pick) {
+      const v1::Grasp* chosen = nullptr;
+      for (const v1::Grasp& g : reply.grasps()) {
+        if (std::find(picked_detections.begin(), picked_detections.end(), g.detection_id()) !=
+            picked_detections.end()) {
+          continue;
+        }
+        bool independent = true;
+        for (int d : picked_detections) {
+          independent &= std::find(g.independent_of_detections().begin(), g.independent_of_detections().end(), d) !=
+                         g.independent_of_detections().end();
+        }
+        if (independent) {
+          chosen = &g;
+          break;
+        }
+      }
+      if (chosen == nullptr) {
+        out << absl::StrFormat("cycle %d: no further grasp independent of detection(s) %s: scanning again\n",
+                               record.cycle, absl::StrJoin(picked_detections, ", "));
+        break;
+      }
+      const v1::Grasp& best = *chosen;
+      const auto t_pick = Clock::now();
+      if (pick > 1) {
+        record = CycleRecord();
+        record.cycle = summary.cycles;
+      }
+      record.pick_in_scan = pick;
+      record.detection_id = best.detection_id();
+      record.grasp_point = best.grasp_point();
+      record.independent_of_detections.assign(best.independent_of_detections().begin(),
+                                              best.independent_of_detections().end());
+      picked_detections.push_back(best.detection_id());
+      const Eigen::Isometry3d X_WT = ToIsometry(best.x_wt());
+      record.X_WT = X_WT;
+      // Pre-grasp: backed off along the approach axis (TCP +Z) so the last move is straight in.
+      const Eigen::Isometry3d X_WT_pre = X_WT * Eigen::Translation3d(0, 0, -options.pre_grasp_offset_m);
+      const Eigen::Isometry3d X_WT_retreat = Eigen::Translation3d(0, 0, options.retreat_height_m) * X_WT;
+      const Eigen::Isometry3d X_WT_above_place =
+          Eigen::Translation3d(0, 0, options.retreat_height_m) * options.X_W_place;
+      const auto t_robot = Clock::now();
+      std::string step;
+      absl::Status s;
+      const auto run = [&](const std::string& name, const std::function<absl::Status()>& command) {
+        if (!s.ok()) return;
+        step = name;
+        s = command();
+      };
+      run("move to pre-grasp", [&] { return robot.MoveJ(X_WT_pre, options.approach_speed); });
+      run("move to grasp", [&] { return robot.MoveL(X_WT, options.contact_speed); });
+      run("gripper close", [&] {
+        return robot.Gripper(options.suction ? GripperCommand::kSuctionOn : GripperCommand::kClose);
+      });
+      run("retreat", [&] { return robot.MoveL(X_WT_retreat, options.approach_speed); });
+      const bool empty = s.ok() && robot.Status().hold == HoldState::kEmpty;
+      if (!empty) {
+        run("move above place", [&] { return robot.MoveJ(X_WT_above_place, options.approach_speed); });
+        run("move to place", [&] { return robot.MoveL(options.X_W_place, options.contact_speed); });
+      }
+      run("gripper open", [&] {
+        return robot.Gripper(options.suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
+      });
+      if (!empty) run("leave place", [&] { return robot.MoveL(X_WT_above_place, options.approach_speed); });
+      const double robot_ms = MsSince(t_robot);
+      record.total_ms = MsSince(pick == 1 ? t0 : t_pick);
+      const std::string pick_text = picks_wanted > 1 ? absl::StrFormat(" pick %d/%d", pick, picks_wanted) : "";
+      if (!s.ok()) {
+        record.outcome = "robot_error";
+        summary.records.push_back(record);
+        out << absl::StrFormat("cycle %d%s: %s: grasp %s at %s; ROBOT ERROR during %s: %s\n", record.cycle,
+                               pick_text, (*frame)->label, best.grasp_point(), PoseText(X_WT), step, s.ToString());
+        robot_failed(step, s);
+        break;
+      }
+      if (empty) {
+        record.outcome = "grasp_failed";
+        ++summary.failed_grasps;
+        ++failed_in_a_row;
+      } else {
+        record.outcome = "picked";
+        ++summary.picks;
+        failed_in_a_row = 0;
+      }
       summary.records.push_back(record);
-      out << absl::StrFormat("cycle %d: %s: grasp %s at %s; ROBOT ERROR during %s: %s\n", record.cycle,
-                             (*frame)->label, best.grasp_point(), PoseText(X_WT), step, s.ToString());
-      robot_failed(step, s);
-      break;
+      out << absl::StrFormat("cycle %d%s: %s: %s %s (detection %d, score %.3f) at %s; vision %.1f ms, robot %.1f ms, "
+                             "total %.1f ms\n",
+                             record.cycle, pick_text, (*frame)->label, record.outcome, best.grasp_point(),
+                             best.detection_id(), best.score(), PoseText(X_WT), record.vision_ms, robot_ms,
+                             record.total_ms);
+      if (options.report_outcomes) {
+        v1::ReportPickOutcomeRequest report;
+        report.set_cell(options.cell);
+        report.set_part(reply.part().empty() ? options.part : reply.part());
+        report.set_grasp_point(best.grasp_point());
+        *report.mutable_x_wt() = best.x_wt();
+        report.set_success(!empty);
+        if (empty) report.set_reason("empty gripper after closing");
+        v1::ReportPickOutcomeResponse ack;
+        std::unique_ptr<grpc::ClientContext> report_context = vision.NewContext();
+        report_context->set_deadline(std::chrono::system_clock::now() + options.rpc_timeout);
+        const grpc::Status reported = vision.picks().ReportPickOutcome(report_context.get(), report, &ack);
+        if (!reported.ok()) {
+          ++summary.report_errors;
+          out << absl::StrFormat("cycle %d%s: ReportPickOutcome failed: code %d %s (the loop goes on)\n",
+                                 record.cycle, pick_text, static_cast<int>(reported.error_code()),
+                                 reported.error_message());
+        }
+      }
+      if (failed_in_a_row >= options.max_failed_grasps_in_a_row) {
+        stop(StopReason::kTooManyFailedGrasps,
+             absl::StrCat(failed_in_a_row, " grasps in a row held nothing: check the gripper and the calibration"));
+        stopped = true;
+        break;
+      }
+      if (empty) break;  // the scene may have moved: look again before the next grasp
     }
-    if (empty) {
-      record.outcome = "grasp_failed";
-      ++summary.failed_grasps;
-      ++failed_in_a_row;
-    } else {
-      record.outcome = "picked";
-      ++summary.picks;
-      failed_in_a_row = 0;
-    }
-    summary.records.push_back(record);
-    out << absl::StrFormat("cycle %d: %s: %s %s (detection %d, score %.3f) at %s; vision %.1f ms, robot %.1f ms, "
-                           "total %.1f ms\n",
-                           record.cycle, (*frame)->label, record.outcome, best.grasp_point(), best.detection_id(),
-                           best.score(), PoseText(X_WT), record.vision_ms, robot_ms, record.total_ms);
-    if (failed_in_a_row >= options.max_failed_grasps_in_a_row) {
-      stop(StopReason::kTooManyFailedGrasps,
-           absl::StrCat(failed_in_a_row, " grasps in a row held nothing: check the gripper and the calibration"));
-      break;
-    }
+    if (stopped) break;
   }
   std::vector<double> vision_ms, total_ms;
   for (const CycleRecord& r : summary.records) {
@@ -227,12 +295,20 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
     summary.vision_ms_mean = std::accumulate(vision_ms.begin(), vision_ms.end(), 0.0) / vision_ms.size();
     summary.total_ms_mean = std::accumulate(total_ms.begin(), total_ms.end(), 0.0) / total_ms.size();
   }
+  summary.run_ms = MsSince(t_run);
+  if (summary.picks > 0) {
+    summary.vision_ms_per_pick = vision_ms_sum / summary.picks;
+    summary.total_ms_per_pick = summary.run_ms / summary.picks;
+  }
   out << absl::StrFormat(
-      "summary: stopped: %s (%s); %d cycles, %d picks, %d failed grasps, %d scans without a grasp; per pick: vision "
-      "median %.1f ms (mean %.1f), total median %.1f ms (mean %.1f)\n",
+      "summary: stopped: %s (%s); %d scans, %d picks, %d failed grasps, %d scans without a grasp (picks_per_scan "
+      "%d); per executed grasp: vision median %.1f ms (mean %.1f), total median %.1f ms (mean %.1f); per pick over "
+      "the run: vision %.1f ms, total %.1f ms (run %.0f ms)%s\n",
       StopReasonName(summary.stop), summary.message, summary.cycles, summary.picks, summary.failed_grasps,
-      summary.empty_scans, summary.vision_ms_median, summary.vision_ms_mean, summary.total_ms_median,
-      summary.total_ms_mean);
+      summary.empty_scans, std::max(1, options.picks_per_scan), summary.vision_ms_median, summary.vision_ms_mean,
+      summary.total_ms_median, summary.total_ms_mean, summary.vision_ms_per_pick, summary.total_ms_per_pick,
+      summary.run_ms,
+      summary.report_errors > 0 ? absl::StrCat("; ", summary.report_errors, " outcome reports failed") : "");
   return summary;
 }
 
@@ -314,6 +390,8 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
                          Read(j, "pre_grasp_offset_m", &c.loop.pre_grasp_offset_m, ""),
                          Read(j, "retreat_height_m", &c.loop.retreat_height_m, ""),
                          Read(j, "max_cycles", &c.loop.max_cycles, ""),
+                         Read(j, "picks_per_scan", &c.loop.picks_per_scan, ""),
+                         Read(j, "report_outcomes", &c.loop.report_outcomes, ""),
                          Read(j, "max_empty_scans", &c.loop.max_empty_scans, ""),
                          Read(j, "max_failed_grasps_in_a_row", &c.loop.max_failed_grasps_in_a_row, ""),
                          Read(j, "rpc_timeout_s", &rpc_timeout_s, "")}) {
@@ -336,6 +414,7 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
   if (c.loop.max_cycles < 0 || c.loop.max_empty_scans < 1 || c.loop.max_failed_grasps_in_a_row < 1) {
     return Bad("max_cycles/max_empty_scans/max_failed_grasps_in_a_row", "must be >= 0 / >= 1 / >= 1");
   }
+  if (c.loop.picks_per_scan < 1) return Bad("picks_per_scan", "must be >= 1 (grasps taken from one scan)");
   if (!(rpc_timeout_s > 0)) return Bad("rpc_timeout_s", "must be > 0");
   c.loop.rpc_timeout = std::chrono::milliseconds(static_cast<int64_t>(1e3 * rpc_timeout_s));
   c.server.timeout = c.loop.rpc_timeout;

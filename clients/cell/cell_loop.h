@@ -5,8 +5,16 @@
 // fails (timeout, dropped connection, refused) or a sensor error no further command is sent; after
 // max_empty_scans scans in a row without a grasp (belt/bin empty or nothing pickable), at the end of a replay, or
 // after max_cycles. One line per cycle and a summary go to the given stream. Not thread-safe; one loop per cell.
+//
+// Several picks per scan (picks_per_scan > 1): after the grasp on detection d the loop may take another grasp of
+// the same reply without scanning again, but only one on a detection not yet picked in this scan whose
+// independent_of_detections lists every detection already picked in this scan (the server's word that removing
+// those parts leaves it valid). The first such grasp in rank order is taken; the loop scans again when none
+// qualifies, when a grasp held nothing, or after picks_per_scan grasps. Every executed grasp is reported to the
+// server (ReportPickOutcome) unless report_outcomes is off.
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -36,9 +44,13 @@ struct CellLoopOptions {
   MotionSpeed approach_speed;              // MoveJ to pre-grasp / above place, and retreats
   MotionSpeed contact_speed{0.05, 0.5, 0.5, 1.0};  // the last MoveL into the grasp and onto the place pose
   int max_cycles = 1000;                   // scans (0 = no limit)
+  int picks_per_scan = 1;                  // grasps executed from one PlanPicks reply at most (see above)
+  bool report_outcomes = true;             // ReportPickOutcome after every executed grasp
   int max_empty_scans = 2;                 // scans in a row without a grasp before stopping
   int max_failed_grasps_in_a_row = 3;      // grasps in a row that held nothing before stopping
   std::chrono::milliseconds rpc_timeout{10000};
+  // Optional observer: called with every PlanPicks reply (scan number from 1) before any grasp of it is executed.
+  std::function<void(int scan, const binpick::v1::PlanPicksResponse& reply)> on_reply;
 };
 
 // Why the loop ended.
@@ -56,21 +68,29 @@ const char* StopReasonName(StopReason reason);
 // Normal ends (belt empty, replay finished, max cycles) are not errors.
 bool IsErrorStop(StopReason reason);
 
+// One record per executed grasp, and one per scan that executed none.
 struct CycleRecord {
-  int cycle = 0;
+  int cycle = 0;                 // the scan (1-based)
+  int pick_in_scan = 0;          // 1 for the first grasp of a scan, 2.. for further ones; 0 when none was taken
   std::string outcome;           // picked, grasp_failed, no_parts, not_pickable, poor_image, robot_error, ...
-  double vision_ms = 0;          // PlanPicks round trip seen by the cell
-  double total_ms = 0;           // acquire + vision + robot
+  double vision_ms = 0;          // PlanPicks round trip seen by the cell (0 for the 2nd.. grasp of a scan)
+  double total_ms = 0;           // acquire + vision + robot (robot only for the 2nd.. grasp of a scan)
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  // the grasp taken (when one was)
+  int detection_id = -1;         // of the grasp taken
+  std::string grasp_point;
+  std::vector<int> independent_of_detections;  // as the reply gave it for the grasp taken
 };
 
 struct CellRunSummary {
   StopReason stop = StopReason::kMaxCycles;
   std::string message;           // why, in words (the error text for error stops)
-  int cycles = 0, picks = 0, failed_grasps = 0, empty_scans = 0;
+  int cycles = 0, picks = 0, failed_grasps = 0, empty_scans = 0;  // cycles = scans (PlanPicks calls)
+  int report_errors = 0;         // ReportPickOutcome calls that failed (logged; the loop goes on)
   std::vector<CycleRecord> records;
-  // Over cycles that executed a grasp (picked or grasp_failed).
+  // Over records that executed a grasp (picked or grasp_failed).
   double vision_ms_median = 0, vision_ms_mean = 0, total_ms_median = 0, total_ms_mean = 0;
+  // Cycle time per successful pick over the whole run: all PlanPicks time / picks, wall time of the run / picks.
+  double run_ms = 0, vision_ms_per_pick = 0, total_ms_per_pick = 0;
 };
 
 // Runs the loop until it stops. `robot` must not be connected to anything else. `out` gets the cycle lines.

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -117,6 +118,117 @@ TEST_F(CellLoopE2E, EmptiesASyntheticBeltOf20PartsWithTheSimulatedRobot) {
   EXPECT_GE(summary.total_ms_median, summary.vision_ms_median);
 }
 
+// Several picks per scan: the bin (belt of 20, 4 in view) is emptied in fewer scans than picks, and every grasp
+// after the first of a scan is checked against the reply it came from: on another detection, and listed by the
+// server as independent of every detection already picked from that scan. Each executed grasp is reported.
+TEST_F(CellLoopE2E, ThreePicksPerScanEmptyTheBeltInFewerScansWithOnlyIndependentGrasps) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 20;
+  belt_options.seed = 11;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok()) << belt.status();
+  SyntheticBeltSource* b = belt->get();
+  SimulatedRobot robot;
+  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  client::Client vision = Vision();
+  CellLoopOptions options = Loop();
+  options.picks_per_scan = 3;
+  std::map<int, v1::PlanPicksResponse> replies;
+  options.on_reply = [&](int scan, const v1::PlanPicksResponse& reply) { replies[scan] = reply; };
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  std::fprintf(stderr, "%s", log.str().c_str());
+  EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << summary.message;
+  EXPECT_EQ(summary.picks, 20);
+  EXPECT_EQ(summary.failed_grasps, 0);
+  EXPECT_EQ(b->delivered(), 20);
+  EXPECT_EQ(b->on_belt(), 0);
+  const int scans_with_grasps = summary.cycles - summary.empty_scans;
+  EXPECT_LT(scans_with_grasps, summary.picks);
+  EXPECT_LE(scans_with_grasps, 10);  // 4 in view: 3 a scan while the feed keeps up
+  EXPECT_EQ(static_cast<int>(replies.size()), summary.cycles);
+  int third_picks = 0;
+  std::map<int, std::vector<int>> picked_in_scan;
+  for (const CycleRecord& r : summary.records) {
+    if (r.pick_in_scan == 0) continue;
+    ASSERT_EQ(r.outcome, "picked");
+    ASSERT_TRUE(replies.count(r.cycle));
+    const v1::PlanPicksResponse& reply = replies[r.cycle];
+    // The grasp as the reply gave it (same pose, same detection).
+    const v1::Grasp* from_reply = nullptr;
+    for (const v1::Grasp& g : reply.grasps()) {
+      const Eigen::Vector3d p(g.x_wt().position_m(0), g.x_wt().position_m(1), g.x_wt().position_m(2));
+      if (g.detection_id() == r.detection_id && (p - r.X_WT.translation()).norm() < 1e-9) from_reply = &g;
+    }
+    ASSERT_NE(from_reply, nullptr) << "cycle " << r.cycle << ": executed grasp not in the reply";
+    std::vector<int>& earlier = picked_in_scan[r.cycle];
+    EXPECT_EQ(static_cast<int>(earlier.size()) + 1, r.pick_in_scan);
+    if (earlier.empty()) EXPECT_EQ(from_reply->rank(), 1) << "the first grasp of a scan is the best one";
+    for (int d : earlier) {
+      EXPECT_NE(from_reply->detection_id(), d) << "cycle " << r.cycle << ": detection picked twice";
+      EXPECT_NE(std::find(from_reply->independent_of_detections().begin(),
+                          from_reply->independent_of_detections().end(), d),
+                from_reply->independent_of_detections().end())
+          << "cycle " << r.cycle << " pick " << r.pick_in_scan << ": grasp not independent of detection " << d;
+    }
+    earlier.push_back(from_reply->detection_id());
+    EXPECT_LE(r.pick_in_scan, 3);
+    if (r.pick_in_scan == 3) ++third_picks;
+    if (r.pick_in_scan > 1) EXPECT_EQ(r.vision_ms, 0.0);  // no new scan for it
+  }
+  EXPECT_GE(third_picks, 4);
+  // 1 initial open + 8 commands per grasp, as with one pick per scan.
+  EXPECT_EQ(robot.commands().size(), 1u + 20u * 8u);
+  EXPECT_GT(summary.vision_ms_per_pick, 0.0);
+  EXPECT_GT(summary.total_ms_per_pick, summary.vision_ms_per_pick);
+  // Every executed grasp was reported.
+  client::Client admin = server_.NewClient();
+  v1::GetPickStatsRequest stats_request;
+  stats_request.set_cell("cells/belt");
+  v1::PickStats stats;
+  ASSERT_TRUE(admin.picks().GetPickStats(admin.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.attempts(), 20);
+  EXPECT_EQ(stats.successes(), 20);
+}
+
+// A grasp that holds nothing ends the scan's run of picks: the next grasp comes from a new scan.
+TEST_F(CellLoopE2E, AFailedGraspAmongSeveralPicksPerScanMakesTheLoopScanAgain) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 6;
+  belt_options.seed = 3;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok()) << belt.status();
+  SyntheticBeltSource* b = belt->get();
+  SimulatedRobotOptions robot_options;
+  robot_options.fail_grasps = {2};
+  SimulatedRobot robot(robot_options);
+  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  client::Client vision = Vision();
+  CellLoopOptions options = Loop();
+  options.picks_per_scan = 3;
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << log.str();
+  EXPECT_EQ(summary.picks, 6);
+  EXPECT_EQ(summary.failed_grasps, 1);
+  EXPECT_EQ(b->delivered(), 6);
+  ASSERT_GE(summary.records.size(), 3u);
+  EXPECT_EQ(summary.records[0].pick_in_scan, 1);
+  EXPECT_EQ(summary.records[1].outcome, "grasp_failed");
+  EXPECT_EQ(summary.records[1].pick_in_scan, 2);
+  EXPECT_EQ(summary.records[2].pick_in_scan, 1) << log.str();  // scanned again after the miss
+  EXPECT_EQ(summary.records[2].cycle, 2);
+  client::Client admin = server_.NewClient();
+  v1::GetPickStatsRequest stats_request;
+  stats_request.set_cell("cells/belt");
+  v1::PickStats stats;
+  ASSERT_TRUE(admin.picks().GetPickStats(admin.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.attempts(), 7);
+  EXPECT_EQ(stats.successes(), 6);
+}
+
 TEST_F(CellLoopE2E, AGraspThatHoldsNothingLeavesThePartForTheNextScan) {
   SyntheticBeltOptions belt_options;
   belt_options.total_parts = 5;
@@ -212,7 +324,8 @@ TEST_F(CellLoopE2E, TheBinpickCellBinaryRunsFromAJsonConfig) {
         << "\"part\":\"parts/l-joint\",\"gripper\":\"grippers/parallel\","
         << "\"place_X_WT\":{\"position_m\":[0.3,0.25,0.05],\"quaternion_wxyz\":[0,1,0,0]},"
         << "\"sensor\":{\"kind\":\"synthetic_belt\",\"shape\":\"l_pipe_joint\",\"parts\":6,\"lamps\":1,"
-        << "\"time\":\"night\",\"seed\":5},\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":40}";
+        << "\"time\":\"night\",\"seed\":5},\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":40,"
+        << "\"picks_per_scan\":3}";
   }
   const std::string out_file = dir_.file("cell.out");
   const int rc = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
