@@ -8,6 +8,7 @@
 #include "engine/cloud/packed_cloud.h"
 #include "engine/grasp/grasp_planner.h"
 #include "engine/recognition3d/part_detector.h"
+#include "engine/render/debug_overlay_3d.h"
 #include "engine/render/synthetic_bin.h"
 #include "server/pick_service.h"
 #include "server/pick_stages.h"
@@ -175,6 +176,14 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
 
   absl::StatusOr<std::vector<GraspPointModel>> grasp_points = GraspPointsFromPart(part);
   if (!grasp_points.ok()) return grasp_points.status();
+  // The debug picture (request.debug_png) is drawn in S: instances, grasps and rejections are collected here.
+  DebugOverlay3d overlay;
+  overlay.part_mesh_O = mesh_O->get();
+  const Eigen::Isometry3d X_SW = X_WS.inverse();
+  for (size_t i = 0; i < found->detections.size(); ++i) {
+    overlay.instances.push_back({static_cast<int>(i), found->detections[i].X_SO, found->detections[i].score});
+  }
+  std::shared_ptr<const GripperCollisionModel> gripper_for_picture;
   if (instances.empty()) {
     response->set_status(v1::PICK_STATUS_NO_PARTS);
   } else if (gripper == nullptr || grasp_points->empty()) {
@@ -207,6 +216,7 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
           return std::make_shared<const GripperCollisionModel>(std::move(*built));
         });
     if (!gripper_model.ok()) return gripper_model.status();
+    gripper_for_picture = *gripper_model;
     const PointCloud cloud_W = TransformCloud(*cloud_S, X_WS);
     std::optional<TriangleMesh> bin_mesh_W;
     if (cell != nullptr && cell->bin().inner_size_m_size() == 3) {
@@ -248,6 +258,8 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
       out->set_wrist_yaw_deg(g.wrist_yaw_rad * kRadToDeg);
       out->set_tilt_deg(g.tilt_rad * kRadToDeg);
       out->set_clearance_mm(std::isfinite(g.clearance_m) ? g.clearance_m * 1e3 : 0.0);
+      overlay.grasps.push_back({static_cast<int>(r) + 1, g.key.instance, X_SW * g.X_WT,
+                                (*grasp_points)[g.key.grasp_point].name});
       // Instances whose parts cannot touch this one (centres farther apart than a diameter + 10 mm).
       const Eigen::Vector3d c_O = (*mesh_O)->Bounds().center();
       const Eigen::Vector3d p_W = instances[g.key.instance].X_WO * c_O;
@@ -265,7 +277,9 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
       out->set_detection_id(rj.key.instance);
       out->set_grasp_point((*grasp_points)[rj.key.grasp_point].name);
       *out->mutable_x_wt() = PoseToProto(rj.X_WT);
+      overlay.rejected.push_back({rj.key.instance, X_SW * rj.X_WT, GraspRejectionName(rj.reason)});
     }
+    overlay.approach_distance_m = gparams.removal.approach_distance_m;
     stages.Add("grasps.prepare", Seconds(plan->stats.prepare_s));
     stages.Add("grasps.collision", Seconds(plan->stats.grasp_test_s));
     stages.Add("grasps.removal", Seconds(plan->stats.removal_s));
@@ -273,6 +287,29 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
                                                                      : v1::PICK_STATUS_NOT_PICKABLE);
   }
   if (absl::Status s = stages.Done("grasps"); !s.ok()) return s;
+
+  if (request.debug_png()) {
+    if (gripper_for_picture != nullptr) overlay.gripper_mesh_T = &gripper_for_picture->collision_mesh_B();
+    std::optional<PinholeCamera> camera;
+    if (request.has_depth_image()) {
+      camera.emplace();
+      camera->width_px = cloud_S->width;
+      camera->height_px = cloud_S->height;
+      camera->fx_px = request.depth_image().fx_px();
+      camera->fy_px = request.depth_image().fy_px();
+      camera->cx_px = request.depth_image().cx_px();
+      camera->cy_px = request.depth_image().cy_px();
+    }
+    absl::StatusOr<DebugView3d> view = ChooseDebugView3d(*cloud_S, camera ? &*camera : nullptr);
+    if (!view.ok()) return view.status();
+    overlay.caption = absl::StrCat(part.name(), "  ", overlay.instances.size(), " found, ", overlay.grasps.size(),
+                                   " grasps, ", overlay.rejected.size(), " rejected  ",
+                                   v1::PickStatus_Name(response->status()));
+    absl::StatusOr<std::string> png = RenderDebugOverlay3dPng(*cloud_S, *view, overlay);
+    if (!png.ok()) return png.status();
+    response->set_debug_png(std::move(*png));
+    if (absl::Status s = stages.Done("debug_png"); !s.ok()) return s;
+  }
   stages.Total();
   return absl::OkStatus();
 }

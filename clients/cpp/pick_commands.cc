@@ -37,9 +37,10 @@ int ReportLocal(const absl::Status& status) {
 }
 
 void PrintPickSummary(const v1::PlanPicksResponse& reply) {
-  std::printf("status %s: %d detections, %d grasps, %d rejected; image %s\n",
-              v1::PickStatus_Name(reply.status()).c_str(), reply.detections_size(), reply.grasps_size(),
-              reply.rejections_size(), reply.image_quality().verdict().c_str());
+  const std::string tail = !reply.image_quality().verdict().empty() ? "image " + reply.image_quality().verdict()
+                                                                    : "frame " + reply.frame();  // 3D: no image verdict
+  std::printf("status %s: %d detections, %d grasps, %d rejected; %s\n", v1::PickStatus_Name(reply.status()).c_str(),
+              reply.detections_size(), reply.grasps_size(), reply.rejections_size(), tail.c_str());
   for (const v1::Grasp& g : reply.grasps()) {
     const auto& p = g.x_wt().position_m();
     std::printf("  grasp %d: detection %d %-10s X_WT position [%.1f, %.1f, %.1f] mm, wrist %.1f deg, score %.3f\n",

@@ -3,6 +3,10 @@
 // against the other instances.
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <gtest/gtest.h>
 
@@ -177,6 +181,102 @@ TEST_F(Pick3dE2E, CloudInputAndBadCloudsAndMissingCalibration) {
   const grpc::Status missing = c.picks().PlanPicks(c.NewContext().get(), DepthRequest("cells/no-calibration"), &reply);
   EXPECT_EQ(missing.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(missing.error_message().find("SENSOR_TO_WORLD"), std::string::npos) << missing.error_message();
+}
+
+// Magenta (the instance outline colour) pixels of a decoded debug picture within radius_px of a pixel.
+int OutlinePixelsNear(const cv::Mat& bgr, const Eigen::Vector2d& at, double radius_px) {
+  int n = 0;
+  for (int v = std::max(0, static_cast<int>(at.y() - radius_px)); v < std::min(bgr.rows, static_cast<int>(at.y() + radius_px)); ++v) {
+    for (int u = std::max(0, static_cast<int>(at.x() - radius_px)); u < std::min(bgr.cols, static_cast<int>(at.x() + radius_px)); ++u) {
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(v, u);
+      if (c[0] > 200 && c[1] < 60 && c[2] > 200 && (Eigen::Vector2d(u, v) - at).norm() <= radius_px) ++n;
+    }
+  }
+  return n;
+}
+
+int OutlinePixels(const cv::Mat& bgr) {
+  return OutlinePixelsNear(bgr, Eigen::Vector2d(bgr.cols / 2.0, bgr.rows / 2.0), 1e6);
+}
+
+// For looking at the pictures: BINPICK_DEBUG_PNG_DIR=/some/dir e2e_tests --gtest_filter='*DebugPicture*'
+void KeepPicture(const std::string& png, const std::string& name) {
+  if (const char* dir = std::getenv("BINPICK_DEBUG_PNG_DIR"); dir != nullptr) {
+    std::ofstream(std::string(dir) + "/" + name, std::ios::binary) << png;
+  }
+}
+
+TEST_F(Pick3dE2E, DebugPictureOfADepthPickOutlinesEveryDetection) {
+  client::Client c = server_.NewClient();
+  v1::PlanPicksRequest req = DepthRequest("cells/bin");
+  v1::PlanPicksResponse plain;
+  ASSERT_TRUE(c.picks().PlanPicks(c.NewContext().get(), req, &plain).ok());
+  EXPECT_TRUE(plain.debug_png().empty()) << "only on request";
+  req.set_debug_png(true);
+  v1::PlanPicksResponse reply;
+  const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  ASSERT_FALSE(reply.debug_png().empty());
+  KeepPicture(reply.debug_png(), "pick3d_depth.png");
+  const std::vector<uchar> bytes(reply.debug_png().begin(), reply.debug_png().end());
+  const cv::Mat picture = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  ASSERT_FALSE(picture.empty()) << "a decodable PNG";
+  EXPECT_EQ(picture.cols, scene_.camera.width_px);
+  EXPECT_EQ(picture.rows, scene_.camera.height_px);
+  ASSERT_GE(reply.detections_size(), 1);
+  auto model = PartModel::Build(mesh_O_);
+  ASSERT_TRUE(model.ok());
+  const Eigen::Vector3d c_O = mesh_O_.Bounds().center();
+  for (const v1::Detection& d : reply.detections()) {
+    const Eigen::Isometry3d X_WO = *server::PoseFromProto(d.x_wo(), "X_WO");
+    const Eigen::Vector3d p_S = scene_.X_WS.inverse() * X_WO * c_O;
+    const Eigen::Vector2d at = scene_.camera.Project(p_S);
+    const double radius_px = 0.6 * (*model)->diameter_m() * scene_.camera.fx_px / p_S.z();
+    EXPECT_GE(OutlinePixelsNear(picture, at, radius_px), 20)
+        << "detection " << d.id() << " at (" << at.transpose() << ") px is not outlined";
+  }
+  // Outlines, not fills: a small share of the picture.
+  EXPECT_LT(OutlinePixels(picture), picture.total() / 10);
+  // The best grasp is drawn (white) at its projected TCP position.
+  if (reply.grasps_size() > 0) {
+    const Eigen::Isometry3d X_WT = *server::PoseFromProto(reply.grasps(0).x_wt(), "X_WT");
+    const Eigen::Vector2d at = scene_.camera.Project(scene_.X_WS.inverse() * X_WT.translation());
+    int white = 0;
+    for (int v = static_cast<int>(at.y()) - 4; v <= static_cast<int>(at.y()) + 4; ++v) {
+      for (int u = static_cast<int>(at.x()) - 4; u <= static_cast<int>(at.x()) + 4; ++u) {
+        if (u < 0 || v < 0 || u >= picture.cols || v >= picture.rows) continue;
+        const cv::Vec3b p = picture.at<cv::Vec3b>(v, u);
+        white += p[0] > 230 && p[1] > 230 && p[2] > 230;
+      }
+    }
+    EXPECT_GT(white, 0) << "grasp 1 marker at " << at.transpose();
+  }
+}
+
+TEST_F(Pick3dE2E, DebugPictureOfAnUnorganizedCloudIsATopViewWithOutlines) {
+  client::Client c = server_.NewClient();
+  auto cloud_S = SyntheticSceneCloud_S(scene_);
+  ASSERT_TRUE(cloud_S.ok());
+  v1::PlanPicksRequest req;
+  req.set_part("parts/l-joint");
+  req.set_gripper("grippers/pg");
+  req.set_debug_png(true);
+  std::vector<Eigen::Vector3f> mm;
+  for (const auto& p : cloud_S->points) {
+    if (p.allFinite()) mm.push_back(1000.0f * p);
+  }
+  req.mutable_cloud()->set_points_xyz_f32(PackXyz(mm));
+  req.mutable_cloud()->set_unit(v1::LENGTH_UNIT_MILLIMETRE);
+  v1::PlanPicksResponse reply;
+  const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  KeepPicture(reply.debug_png(), "pick3d_cloud_top.png");
+  const std::vector<uchar> bytes(reply.debug_png().begin(), reply.debug_png().end());
+  const cv::Mat picture = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  ASSERT_FALSE(picture.empty());
+  EXPECT_NEAR(std::max(picture.cols, picture.rows), 800, 1) << "top view: the longer side 760 px + margins";
+  ASSERT_GE(reply.detections_size(), 1);
+  EXPECT_GE(OutlinePixels(picture), 20 * reply.detections_size());
 }
 
 }  // namespace
