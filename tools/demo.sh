@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # README command 1: install dependencies, build, start binpickd on data/binpick.db (migrated), seed the demo part,
 # gripper and conveyor cell (with the seed's homography) through the real CLI, and pick the parts in a synthetic
-# conveyor image. binpickd keeps running for grpcurl and further calls.
+# conveyor image; then a 3D bin cell (sensor-to-world calibration from the renderer's sensor pose) and a pick on a
+# synthetic depth image of a bin of the same part, with the 3D debug picture. binpickd keeps running for grpcurl
+# and further calls.
 #   BINPICK_LISTEN (default 127.0.0.1:50051), BINPICK_ADMIN_TOKEN (default: generated into data/admin-token)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -59,4 +61,20 @@ echo "demo: a synthetic conveyor image at night with one lamp (3 L-joints), pick
   --out data/demo-belt.png > data/demo-belt.truth.json
 "$BIN/binpick" pick --cell demo-belt --image data/demo-belt.png --debug-png data/demo-pick.png
 echo "demo: ground truth of that image: data/demo-belt.truth.json; JSON reply: add --json"
+
+echo "demo: a synthetic bin of 8 L-joints as a 16-bit depth image, picked in 3D through binpickd"
+"$BIN/binpick-synth" bin --mesh data/demo/l_pipe_joint.obj --units mm --instances 8 --seed 7 \
+  --out data/demo-bin.png > data/demo-bin.truth.json
+"$BIN/binpick" cells get demo-bin >/dev/null 2>&1 || "$BIN/binpick" cells create --id demo-bin \
+  --display-name "Bin cell (seed 000)" --default-part demo-l-joint --default-gripper demo-parallel \
+  --spec data/demo/bin_cell.json >/dev/null
+# The sensor pose the renderer used (data/demo-bin.json, beside the depth PNG) becomes the cell's active
+# SENSOR_TO_WORLD calibration, as a taught pattern would give it.
+/usr/bin/python3 -c 'import json,sys; k=json.load(open(sys.argv[1])); json.dump({"kind":"sensor_to_world","active":True,"X_WS":k["X_WS"],"note":"demo: pose of the synthetic sensor"}, open(sys.argv[2],"w"))' \
+  data/demo-bin.json data/demo-bin.calibration.json
+"$BIN/binpick" calibrations get s2w --cell demo-bin >/dev/null 2>&1 || "$BIN/binpick" calibrations create \
+  --cell demo-bin --id s2w --spec data/demo-bin.calibration.json >/dev/null
+"$BIN/binpick" pick --cell demo-bin --depth data/demo-bin.png --intrinsics data/demo-bin.json \
+  --debug-png data/demo-pick-3d.png
+echo "demo: ground truth of that bin: data/demo-bin.truth.json"
 echo "demo: binpickd keeps running; stop it with: kill \$(cat data/binpickd.pid)"
