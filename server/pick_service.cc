@@ -13,6 +13,7 @@
 #include "server/pick_stages.h"
 #include "server/proto_convert.h"
 #include "server/resource_validation.h"
+#include "server/sensor_to_world_mapping.h"
 
 namespace binpick::server {
 namespace {
@@ -127,9 +128,10 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   // Images need the cell's homography; clouds in S need its sensor->world calibration when a cell is named.
   std::optional<v1::Calibration> calibration;
   if (cell) {
-    absl::StatusOr<v1::Calibration> got = ActiveCalibration(
-        *repo_, cell->name(),
-        image_input ? v1::CALIBRATION_KIND_HOMOGRAPHY : v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
+    // Clouds: the active SENSOR_TO_WORLD calibration, or the active PER_AREA one when it is newer.
+    absl::StatusOr<v1::Calibration> got = image_input
+                                              ? ActiveCalibration(*repo_, cell->name(), v1::CALIBRATION_KIND_HOMOGRAPHY)
+                                              : ActiveSensorToWorldCalibration(*repo_, cell->name());
     if (!got.ok()) return got.status();
     calibration = std::move(*got);
     response->set_calibration(calibration->name());

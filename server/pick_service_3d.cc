@@ -13,6 +13,7 @@
 #include "server/pick_stages.h"
 #include "server/proto_convert.h"
 #include "server/resource_validation.h"
+#include "server/sensor_to_world_mapping.h"
 
 namespace binpick::server {
 namespace {
@@ -107,19 +108,23 @@ std::optional<Eigen::AlignedBox3d> BinRoi_S(const v1::Cell* cell, const Eigen::I
   return roi_S;
 }
 
+// The calibration hook: identity without a calibration.
+absl::StatusOr<SensorToWorldMapping> CellSensorToWorld(const v1::Calibration* calibration) {
+  if (calibration == nullptr) return SensorToWorldMapping();
+  return SensorToWorldMapping::FromCalibration(*calibration);
+}
+
 }  // namespace
 
 absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const v1::Cell* cell, const v1::Part& part,
                                      const v1::Gripper* gripper, const Eigen::Isometry3d& X_GT,
                                      const v1::Calibration* calibration, PickStages& stages,
                                      v1::PlanPicksResponse* response) {
-  // X_WS from the cell's active calibration; without a cell the answer is in S.
-  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
-  if (calibration != nullptr) {
-    absl::StatusOr<Eigen::Isometry3d> X = PoseFromProto(calibration->x_ws(), "calibration.X_WS");
-    if (!X.ok()) return X.status();
-    X_WS = *X;
-  }
+  // S -> W from the cell's active calibration (rigid or per-area, see sensor_to_world_mapping.h); without a cell
+  // the answer is in S. X_WS is the rigid (or global) transform.
+  absl::StatusOr<SensorToWorldMapping> s2w = CellSensorToWorld(calibration);
+  if (!s2w.ok()) return s2w.status();
+  const Eigen::Isometry3d X_WS = s2w->X_WS();
   absl::StatusOr<PointCloud> cloud_S = SceneCloud_S(request, X_WS, cell != nullptr);
   if (!cloud_S.ok()) return cloud_S.status();
   if (absl::Status s = stages.Done("decode"); !s.ok()) return s;
@@ -161,7 +166,7 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
   std::vector<InstancePose> instances;
   for (size_t i = 0; i < found->detections.size(); ++i) {
     const Detection& d = found->detections[i];
-    const Eigen::Isometry3d X_WO = X_WS * d.X_SO;
+    const Eigen::Isometry3d X_WO = s2w->MapPose(d.X_SO);
     instances.push_back({X_WO, d.inlier_fraction});
     v1::Detection* out = response->add_detections();
     out->set_id(static_cast<int>(i));
@@ -207,7 +212,7 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
           return std::make_shared<const GripperCollisionModel>(std::move(*built));
         });
     if (!gripper_model.ok()) return gripper_model.status();
-    const PointCloud cloud_W = TransformCloud(*cloud_S, X_WS);
+    const PointCloud cloud_W = s2w->MapCloud(*cloud_S);
     std::optional<TriangleMesh> bin_mesh_W;
     if (cell != nullptr && cell->bin().inner_size_m_size() == 3) {
       const auto& size = cell->bin().inner_size_m();

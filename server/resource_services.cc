@@ -1,16 +1,19 @@
 #include "server/resource_services.h"
 
 #include <cmath>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
 #include "engine/calibration/calibration_drift.h"
 #include "engine/calibration/homography.h"
 #include "engine/calibration/pattern_calibration.h"
 #include "engine/calibration/rigid_point_fit.h"
+#include "engine/cloud/packed_cloud.h"
 #include "engine/recognition2d/gray_image_decode.h"
 #include "server/pick_service.h"
 #include "server/proto_convert.h"
 #include "server/resource_validation.h"
+#include "server/sensor_to_world_mapping.h"
 
 namespace binpick::server {
 namespace {
@@ -40,10 +43,50 @@ struct SensorToWorldSolution {
   int inliers = 0;
   double rms_m = 0.0;
   std::string method;
+  std::optional<Eigen::Isometry3d> X_SP;  // pattern forms: the pattern pose in S used
 };
+
+double MetresPerUnit(v1::LengthUnit unit) {
+  switch (unit) {
+    case v1::LENGTH_UNIT_METRE: return 1.0;
+    case v1::LENGTH_UNIT_MILLIMETRE: return 1e-3;
+    case v1::LENGTH_UNIT_CENTIMETRE: return 1e-2;
+    case v1::LENGTH_UNIT_INCH: return 0.0254;
+    default: return 0.0;
+  }
+}
+
+// X_SP of the default sphere pattern measured in the request's pattern cloud (sensor frame).
+absl::StatusOr<PatternMeasurement> MeasurePatternCloud(const v1::PointCloud& c) {
+  if (c.in_world()) {
+    return absl::InvalidArgumentError("pattern_cloud must be in the sensor frame S (in_world unset)");
+  }
+  const double metres_per_unit = MetresPerUnit(c.unit());
+  if (metres_per_unit == 0.0) {
+    return absl::InvalidArgumentError("pattern_cloud.unit must be set (LENGTH_UNIT_METRE, LENGTH_UNIT_MILLIMETRE, ...)");
+  }
+  absl::StatusOr<PointCloud> cloud = UnpackXyzCloud(c.points_xyz_f32(), "", metres_per_unit, c.width_px(), c.height_px());
+  if (!cloud.ok()) return absl::Status(cloud.status().code(), absl::StrCat("pattern_cloud: ", cloud.status().message()));
+  std::vector<Eigen::Vector3d> cloud_S;
+  cloud_S.reserve(cloud->points.size());
+  for (const Eigen::Vector3f& p : cloud->points) {
+    if (p.allFinite()) cloud_S.push_back(p.cast<double>());
+  }
+  absl::StatusOr<PatternMeasurement> measured = MeasureSpherePatternInCloud(cloud_S, DefaultSpherePattern());
+  if (!measured.ok()) {
+    return absl::Status(measured.status().code(),
+                        absl::StrCat("pattern_cloud: ", measured.status().message(),
+                                     ". The cloud must show the sphere pattern of the README (6 spheres of 40 mm on "
+                                     "a plate), at least 3 spheres fully in view, cropped to the bin, unit right"));
+  }
+  return measured;
+}
 
 absl::StatusOr<SensorToWorldSolution> SolveSensorToWorldRequestX(const v1::SolveSensorToWorldRequest& req) {
   SensorToWorldSolution out;
+  if ((req.pairs_size() > 0) + req.has_x_sp() + req.has_pattern_cloud() > 1) {
+    return absl::InvalidArgumentError("give one measurement: pairs, or X_WP with X_SP, or X_WP with pattern_cloud");
+  }
   if (req.pairs_size() > 0) {
     std::vector<Eigen::Vector3d> points_S, points_W;
     for (const v1::SensorWorldPair& p : req.pairs()) {
@@ -61,17 +104,33 @@ absl::StatusOr<SensorToWorldSolution> SolveSensorToWorldRequestX(const v1::Solve
     out.method = "point pairs (Kabsch/Umeyama without scale, RANSAC)";
     return out;
   }
-  if (!req.has_x_wp() || !req.has_x_sp()) {
-    return absl::InvalidArgumentError("give >= 3 pairs, or both X_WP (pattern taught in world) and X_SP (measured)");
+  if (!req.has_x_wp() || (!req.has_x_sp() && !req.has_pattern_cloud())) {
+    return absl::InvalidArgumentError(
+        "give >= 3 pairs, or X_WP (pattern taught in world) with X_SP (measured) or with pattern_cloud (a cloud of "
+        "the pattern to measure X_SP in)");
   }
   absl::StatusOr<Eigen::Isometry3d> X_WP = server::PoseFromProto(req.x_wp(), "X_WP");
   if (!X_WP.ok()) return X_WP.status();
-  absl::StatusOr<Eigen::Isometry3d> X_SP = server::PoseFromProto(req.x_sp(), "X_SP");
-  if (!X_SP.ok()) return X_SP.status();
-  absl::StatusOr<Eigen::Isometry3d> X_WS = SensorToWorldFromPattern(*X_WP, *X_SP);
+  Eigen::Isometry3d X_SP;
+  if (req.has_pattern_cloud()) {
+    absl::StatusOr<PatternMeasurement> measured = MeasurePatternCloud(req.pattern_cloud());
+    if (!measured.ok()) return measured.status();
+    X_SP = measured->X_SP;
+    out.residuals_m = measured->residuals_m;  // per pattern sphere; -1 when unseen
+    out.inliers = measured->num_matched;
+    out.rms_m = measured->rms_m;
+    out.method = absl::StrCat("sphere pattern measured in the cloud (", measured->num_matched,
+                              " of 6 spheres), X_WS = X_WP * X_SP^-1");
+  } else {
+    absl::StatusOr<Eigen::Isometry3d> given = server::PoseFromProto(req.x_sp(), "X_SP");
+    if (!given.ok()) return given.status();
+    X_SP = *given;
+    out.method = "pattern user frame (X_WS = X_WP * X_SP^-1)";
+  }
+  absl::StatusOr<Eigen::Isometry3d> X_WS = SensorToWorldFromPattern(*X_WP, X_SP);
   if (!X_WS.ok()) return X_WS.status();
   out.X_WS = *X_WS;
-  out.method = "pattern user frame (X_WS = X_WP * X_SP^-1)";
+  out.X_SP = X_SP;
   return out;
 }
 
@@ -312,7 +371,8 @@ Status CalibrationServiceImpl::SolveSensorToWorld(ServerContext* c, const v1::So
     calibration.set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
     calibration.set_active(!req->leave_inactive());
     *calibration.mutable_x_ws() = PoseToProto(solution->X_WS);
-    for (double r : solution->residuals_m) calibration.add_residuals_mm(r * 1e3);
+    for (double r : solution->residuals_m) calibration.add_residuals_mm(r >= 0 ? r * 1e3 : -1.0);
+    if (solution->X_SP) *calibration.mutable_x_sp() = PoseToProto(*solution->X_SP);
     calibration.set_rms_mm(solution->rms_m * 1e3);
     calibration.set_inlier_count(solution->inliers);
     calibration.set_note(req->note().empty() ? absl::StrCat("solved with ", solution->method)
@@ -330,11 +390,11 @@ Status CalibrationServiceImpl::VerifySensorToWorld(ServerContext* c, const v1::V
     if (absl::Status s = RequireCell(who, m.parent()); !s.ok()) return s;
     absl::StatusOr<v1::Cell> cell = repo_->Get<v1::Cell>(m.parent(), 0, false);
     if (!cell.ok()) return cell.status();
-    absl::StatusOr<v1::Calibration> active =
-        ActiveCalibration(*repo_, m.parent(), v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
+    absl::StatusOr<v1::Calibration> active = ActiveSensorToWorldCalibration(*repo_, m.parent());
     if (!active.ok()) return active.status();
-    absl::StatusOr<Eigen::Isometry3d> X_WS_active = PoseFromProto(active->x_ws(), "calibration.X_WS");
-    if (!X_WS_active.ok()) return X_WS_active.status();
+    absl::StatusOr<SensorToWorldMapping> mapping = SensorToWorldMapping::FromCalibration(*active);
+    if (!mapping.ok()) return mapping.status();
+    const Eigen::Isometry3d* X_WS_active = &mapping->X_WS();  // per-area: its global transform
     absl::StatusOr<SensorToWorldSolution> solution = SolveSensorToWorldRequestX(m);
     if (!solution.ok()) return solution.status();
     WorkingVolume volume;

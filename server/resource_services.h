@@ -71,6 +71,9 @@ class CalibrationServiceImpl final : public v1::CalibrationService::Service {
   Status SolveSensorToWorld(ServerContext* c, const v1::SolveSensorToWorldRequest* req, v1::Calibration* resp) override;
   Status VerifySensorToWorld(ServerContext* c, const v1::VerifySensorToWorldRequest* req,
                              v1::CalibrationDrift* resp) override;
+  // In calibration_solvers.cc.
+  Status SolvePerArea(ServerContext* c, const v1::SolvePerAreaRequest* req, v1::Calibration* resp) override;
+  Status SolveHandEye(ServerContext* c, const v1::SolveHandEyeRequest* req, v1::Calibration* resp) override;
 
  private:
   const RpcRunner* rpc_;

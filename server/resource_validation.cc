@@ -269,6 +269,16 @@ absl::Status ValidateCalibration(const binpick::v1::Calibration& c) {
     }
     case binpick::v1::CALIBRATION_KIND_PER_AREA:
       if (c.areas().empty()) return absl::InvalidArgumentError("calibration of kind PER_AREA needs areas");
+      if (c.areas_x() != 0 || c.areas_y() != 0) {  // a solved grid (binpick calibrate areas) must be consistent
+        if (c.areas_x() < 1 || c.areas_y() < 1 || c.areas_size() != c.areas_x() * c.areas_y()) {
+          return absl::InvalidArgumentError("calibration.areas must hold areas_x * areas_y areas (row-major)");
+        }
+        if (absl::Status s = CheckVector(c.grid_min_m(), 2, false, "calibration.grid_min_m"); !s.ok()) return s;
+        if (absl::Status s = CheckVector(c.grid_max_m(), 2, false, "calibration.grid_max_m"); !s.ok()) return s;
+        if (!(c.blend_fraction() >= 0.0 && c.blend_fraction() <= 1.0)) {
+          return absl::InvalidArgumentError("calibration.blend_fraction must be in (0, 1] (0 = 1)");
+        }
+      }
       break;
     default:
       return absl::InvalidArgumentError(
@@ -276,6 +286,9 @@ absl::Status ValidateCalibration(const binpick::v1::Calibration& c) {
   }
   if (absl::Status s = CheckPose(c.x_ws(), "calibration.X_WS"); !s.ok()) return s;
   if (absl::Status s = CheckPose(c.x_es(), "calibration.X_ES"); !s.ok()) return s;
+  if (absl::Status s = CheckPose(c.x_sp(), "calibration.X_SP"); !s.ok()) return s;
+  if (absl::Status s = CheckPose(c.hand_eye().x_wp(), "calibration.hand_eye.X_WP"); !s.ok()) return s;
+  if (absl::Status s = CheckPose(c.hand_eye().x_ep(), "calibration.hand_eye.X_EP"); !s.ok()) return s;
   for (int i = 0; i < c.areas_size(); ++i) {
     const std::string what = absl::StrCat("calibration.areas[", i, "]");
     if (absl::Status s = CheckVector(c.areas(i).min_m(), 2, false, what + ".min_m"); !s.ok()) return s;
