@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "clients/cpp/binpick_client.h"
+#include "clients/cpp/calibrate_commands.h"
 #include "clients/cpp/json_format.h"
 #include "clients/cpp/pick_commands.h"
 #include "clients/cpp/resource_files.h"
@@ -343,6 +344,7 @@ int main(int argc, char** argv) {
   app.add_flag("--json", out.json, "print results as JSON");
   app.fallthrough();
   binpick::client::AddPickCommands(app, &client, &out.json, &exit_code);
+  binpick::client::AddCalibrateCommands(app.get_subcommand("calibrate"), &client, &out.json, &exit_code);
 
   static const auto parts = BINPICK_RESOURCE_COMMANDS(Part, Parts, part, parts, "parts", parts);
   static const auto grippers = BINPICK_RESOURCE_COMMANDS(Gripper, Grippers, gripper, grippers, "grippers", grippers);

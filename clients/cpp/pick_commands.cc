@@ -67,7 +67,6 @@ const char* GrpcCodeName(grpc::StatusCode code) {
   return i >= 0 && i <= 16 ? kNames[i] : "?";
 }
 
-namespace {
 absl::StatusOr<std::vector<std::vector<double>>> ReadNumberCsv(const std::string& path, int columns,
                                                               const std::string& format) {
   absl::StatusOr<std::string> text = ReadFileBytes(path);
@@ -98,7 +97,46 @@ absl::StatusOr<std::vector<std::vector<double>>> ReadNumberCsv(const std::string
   return rows;
 }
 
-}  // namespace
+v1::Pose PoseFromMmWxyz(const double* v) {
+  v1::Pose pose;
+  for (int i = 0; i < 3; ++i) pose.add_position_m(v[i] * 1e-3);
+  for (int i = 3; i < 7; ++i) pose.add_quaternion_wxyz(v[i]);
+  return pose;
+}
+
+absl::StatusOr<std::vector<double>> ParseNumbers(const std::string& text, size_t count, const std::string& what,
+                                                 const std::string& format) {
+  std::vector<double> v;
+  for (const std::string& field : std::vector<std::string>(absl::StrSplit(text, ','))) {
+    char* end = nullptr;
+    const double x = std::strtod(field.c_str(), &end);
+    if (end == field.c_str() || (*end != '\0' && *end != ' ')) {
+      return absl::InvalidArgumentError(absl::StrCat(what, " must look like ", format, ", got '", text, "'"));
+    }
+    v.push_back(x);
+  }
+  if (v.size() != count) {
+    return absl::InvalidArgumentError(absl::StrCat(what, " must look like ", format, ", got '", text, "'"));
+  }
+  return v;
+}
+
+absl::StatusOr<v1::Pose> ParsePoseMmWxyz(const std::string& text, const std::string& what) {
+  absl::StatusOr<std::vector<double>> v = ParseNumbers(text, 7, what, "x_mm,y_mm,z_mm,qw,qx,qy,qz");
+  if (!v.ok()) return v.status();
+  return PoseFromMmWxyz(v->data());
+}
+
+absl::StatusOr<v1::PointCloud> LoadPackedCloud(const std::string& path, const std::string& units) {
+  absl::StatusOr<v1::LengthUnit> unit = ParseLengthUnit(units);
+  if (!unit.ok()) return unit.status();
+  absl::StatusOr<LoadedCloud> loaded = LoadCloudFile(path, 1.0);  // sent in its own unit
+  if (!loaded.ok()) return loaded.status();
+  v1::PointCloud cloud;
+  cloud.set_points_xyz_f32(PackXyz(loaded->cloud.points));
+  cloud.set_unit(*unit);
+  return cloud;
+}
 
 absl::StatusOr<std::vector<v1::PixelToPlanePair>> ReadPixelPairsCsv(const std::string& path) {
   absl::StatusOr<std::vector<std::vector<double>>> rows = ReadNumberCsv(path, 4, "u_px,v_px,x_mm,y_mm");
@@ -268,7 +306,7 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
   auto ca = std::make_shared<CalibrateArgs>();
   CLI::App* calibrate = app.add_subcommand("calibrate", "solve and store a calibration of a cell")->require_subcommand(1);
   struct PointsArgs {
-    std::string cell, id, pairs, note;
+    std::string cell, id, pairs, note, cloud, cloud_units = "m", x_wp;
     double threshold_mm = 0.0;
     bool inactive = false;
   };
@@ -277,10 +315,15 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
   CLI::App* verify = calibrate->add_subcommand("verify", "measure again: drift of the active sensor -> world");
   for (CLI::App* cmd : {points, verify}) {
     cmd->add_option("--cell", pt->cell, "cell id or cells/ID")->required();
-    cmd->add_option("--pairs", pt->pairs,
-                    "CSV: sensor_x_mm,sensor_y_mm,sensor_z_mm,world_x_mm,world_y_mm,world_z_mm a line")->required();
+    CLI::Option* pairs = cmd->add_option(
+        "--pairs", pt->pairs, "CSV: sensor_x_mm,sensor_y_mm,sensor_z_mm,world_x_mm,world_y_mm,world_z_mm a line");
+    if (cmd == points) pairs->required();
     cmd->add_option("--inlier-threshold-mm", pt->threshold_mm, "RANSAC inlier threshold, mm (default 2)");
   }
+  // verify can measure the sphere pattern in a cloud instead (with the taught X_WP), as `calibrate pattern`.
+  verify->add_option("--cloud", pt->cloud, "PLY or PCD cloud of the sphere pattern, sensor frame (instead of --pairs)");
+  verify->add_option("--cloud-units", pt->cloud_units, "units of --cloud: m|mm")->capture_default_str();
+  verify->add_option("--x-wp", pt->x_wp, "with --cloud: taught pattern user frame 'x_mm,y_mm,z_mm,qw,qx,qy,qz'");
   points->add_option("--id", pt->id, "calibration id (default: sensor-to-world-<UTC time>)");
   points->add_flag("--inactive", pt->inactive, "store without making it the active one");
   points->add_option("--note", pt->note, "free text stored with it");
@@ -298,6 +341,19 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
     req.set_inlier_threshold_mm(pt->threshold_mm);
     req.set_leave_inactive(pt->inactive);
     req.set_note(pt->note);
+    if (!pt->cloud.empty() || !pt->x_wp.empty()) {
+      if (pt->cloud.empty() || pt->x_wp.empty() || !pt->pairs.empty()) {
+        return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
+      }
+      absl::StatusOr<v1::Pose> X_WP = ParsePoseMmWxyz(pt->x_wp, "--x-wp");
+      if (!X_WP.ok()) return X_WP.status();
+      *req.mutable_x_wp() = *X_WP;
+      absl::StatusOr<v1::PointCloud> cloud = LoadPackedCloud(pt->cloud, pt->cloud_units);
+      if (!cloud.ok()) return cloud.status();
+      *req.mutable_pattern_cloud() = std::move(*cloud);
+      return req;
+    }
+    if (pt->pairs.empty()) return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
     absl::StatusOr<std::vector<v1::SensorWorldPair>> pairs = ReadSensorWorldPairsCsv(pt->pairs);
     if (!pairs.ok()) return pairs.status();
     for (const auto& p : *pairs) *req.add_pairs() = p;

@@ -20,6 +20,24 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
 // "NOT_FOUND" for grpc::StatusCode::NOT_FOUND, ...
 const char* GrpcCodeName(grpc::StatusCode code);
 
+// Reads lines of `columns` comma-separated numbers (blank lines, '#' comments and one header line are skipped);
+// InvalidArgument naming the line and `format` otherwise.
+absl::StatusOr<std::vector<std::vector<double>>> ReadNumberCsv(const std::string& path, int columns,
+                                                              const std::string& format);
+
+// Pose from 7 numbers: x, y, z in mm, then the unit quaternion qw, qx, qy, qz.
+binpick::v1::Pose PoseFromMmWxyz(const double* v);
+
+// `count` comma-separated numbers, or InvalidArgument "`what` must look like `format`".
+absl::StatusOr<std::vector<double>> ParseNumbers(const std::string& text, size_t count, const std::string& what,
+                                                 const std::string& format);
+
+// "x,y,z,qw,qx,qy,qz" (position mm, unit quaternion) -> Pose in metres.
+absl::StatusOr<binpick::v1::Pose> ParsePoseMmWxyz(const std::string& text, const std::string& what);
+
+// A PLY/PCD file as a packed cloud in the sensor frame, sent in its own unit ("m" or "mm", ...).
+absl::StatusOr<binpick::v1::PointCloud> LoadPackedCloud(const std::string& path, const std::string& units);
+
 // Reads "u_px,v_px,x_mm,y_mm" lines (blank lines, '#' comments and one header line are skipped).
 absl::StatusOr<std::vector<binpick::v1::PixelToPlanePair>> ReadPixelPairsCsv(const std::string& path);
 
