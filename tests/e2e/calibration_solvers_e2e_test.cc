@@ -535,6 +535,14 @@ TEST_F(CalibrationSolversE2E, HandEyeThroughTheCliFromACsvOfStations) {
   const Eigen::Vector3d p_WS(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
   EXPECT_LT((p_WS - SensorX_WS().translation()).norm(), 0.5 * kMm);
   EXPECT_NE(Cli("calibrate hand-eye --cell bin --samples " + csv + " --mode sideways").exit_code, 0);
+  {
+    std::ofstream bad(dir_.file("short.csv"));
+    bad << "1,2,3,1,0,0,0,4,5,6,1,0,0\n";  // 13 numbers: the pattern pose is cut short
+  }
+  const CliResult short_line =
+      Cli("calibrate hand-eye --cell bin --samples " + dir_.file("short.csv") + " --mode eye-in-hand");
+  EXPECT_EQ(short_line.exit_code, 2) << short_line.out;
+  EXPECT_NE(short_line.out.find("line 1"), std::string::npos) << short_line.out;
 }
 
 // ---- the sphere pattern in a cloud ----
