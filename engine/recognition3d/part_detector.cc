@@ -93,6 +93,14 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   const PointCloud& scene_S = prepared->cloud_S;
   result.prepared_points = static_cast<int64_t>(scene_S.size());
   result.prepare_s = Since(t);
+  // The budget is checked between stages too, so a short deadline ends the call after at most one stage.
+  const auto out_of_time = [&] {
+    if (Clock::now() < deadline) return false;
+    result.budget_exhausted = true;
+    result.total_s = Since(t0);
+    return true;
+  };
+  if (out_of_time()) return result;
 
   // Range image of the whole full-resolution cloud, not cropped: free space seen outside the ROI (the bin floor
   // and walls) still contradicts poses that float in it or hides poses sunk into it.
@@ -100,6 +108,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   absl::StatusOr<SceneRangeImage> range = SceneRangeImage::Build(cloud_S);
   if (!range.ok()) return range.status();
   result.range_image_s = Since(t);
+  if (out_of_time()) return result;
   if (scene_S.size() < 3) {
     result.total_s = Since(t0);
     return result;
@@ -114,6 +123,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   const std::vector<int32_t>& order = voting.reference_order();
   result.references_available = static_cast<int>(order.size());
   result.ranking_s = Since(t);
+  if (out_of_time()) return result;
 
   VerificationParams vparams = params.verification;
   vparams.significance = params.significance;

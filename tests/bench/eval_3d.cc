@@ -1,7 +1,8 @@
 // binpick-eval-3d: accuracy and speed of the 3D recognizer (engine/recognition3d) on seeded synthetic bins and on
 // the opencv-doc real scan, side by side with OpenCV's cv::ppf_match_3d::PPF3DDetector when it is linked
 // (BINPICK_HAVE_OPENCV_PPF defined and opencv_surface_matching linked).
-//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 12]
+//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a larger bin]
+//                   [part: elbow | pipe_elbow | bracket | shaft | real]
 // Synthetic: recall at ADD-S < 10% of the diameter among instances with visible fraction >= 60% (search for all),
 // precision of the top 4 and time to the top 4 (max_instances = 4), rotation/translation errors of matches.
 #include <algorithm>
@@ -75,12 +76,17 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
                 static_cast<long long>(counts.empty() ? 0 : counts[0]), 100.0 * top / std::max<int64_t>(1, model.num_pairs()));
   }
   const double thr = 0.1 * model.diameter_m();
+  int instances_dropped = 0, instances_placed = 0;
   int gt_visible = 0, found_visible = 0, top_returned = 0, top_correct = 0, all_returned = 0, all_correct = 0;
   std::vector<double> cpu_top4, t_top4, t_first, t_all, rot_err_deg, trans_err_mm, adds_rel;
   for (int s = 0; s < num_scenes; ++s) {
     SyntheticBinParams bp;
     bp.seed = 1000 + s;
-    bp.num_instances = instances;
+    // instances > 0: that many in every scene; 0: 10 to 30, varying with the scene (the range), in a
+    // 600 x 450 mm bin that holds them.
+    bp.num_instances = instances > 0 ? instances : 10 + (s * 7) % 21;
+    if (instances <= 0) bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+    instances_dropped += static_cast<int>(bp.num_instances);
     auto scene = MakeSyntheticBinScene(part.mesh, bp);
     if (!scene.ok()) {
       std::printf("scene %d: %s\n", s, std::string(scene.status().message()).c_str());
@@ -88,6 +94,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     }
     auto cloud = SyntheticSceneCloud_S(*scene);
     if (!cloud.ok()) continue;
+    instances_placed += static_cast<int>(scene->instances.size());
     // Top 4 (what a picking cell asks for).
     // The cell's bin ROI: the search runs inside the bin, 5 mm clear of the walls, floor included.
     const Eigen::AlignedBox3d roi_S =
@@ -175,7 +182,8 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
       }
     }
   }
-  std::printf("%s: %d scenes x %d instances\n", part.name.c_str(), num_scenes, instances);
+  std::printf("%s: %d scenes, %d instances asked, %d placed (%.1f per scene)\n", part.name.c_str(), num_scenes,
+              instances_dropped, instances_placed, static_cast<double>(instances_placed) / std::max(1, num_scenes));
   std::printf("  recall (ADD-S < 10%% D, visible >= 60%%): %d / %d = %.1f%%\n", found_visible, gt_visible,
               gt_visible ? 100.0 * found_visible / gt_visible : 0.0);
   std::printf("  precision top-4: %d / %d = %.1f%%   precision all: %d / %d = %.1f%%\n", top_correct, top_returned,
@@ -283,11 +291,12 @@ void EvalRealScan() {
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 50;
-  const int instances = argc > 2 ? std::atoi(argv[2]) : 12;
+  const int instances = argc > 2 ? std::atoi(argv[2]) : 0;
   using namespace binpick;
   const std::string only = argc > 3 ? argv[3] : "";
   std::vector<PartCase> parts = {{"elbow", testing_parts::Elbow(), {}},
-                                 {"bracket", testing_parts::Bracket(), {}},
+                                 {"pipe_elbow", testing_parts::PipeElbow(), {}},
+                                 {"bracket", testing_parts::BracketWithHoles(), {}},
                                  {"shaft", testing_parts::Shaft(), testing_parts::ShaftSymmetry()}};
   for (const auto& p : parts) {
     if (only.empty() || only == p.name) EvalSynthetic(p, n, instances);

@@ -1,6 +1,8 @@
 #include "engine/recognition3d/part_detector.h"
 
+#include <cstdio>
 #include <fstream>
+#include <random>
 #include <limits>
 #include <sstream>
 
@@ -86,6 +88,100 @@ TEST(PartDetector, FindsMostVisibleElbowsInSyntheticBinsWithAddSBelowTenPercent)
   ASSERT_GT(visible, 4);
   EXPECT_GE(found, 0.7 * visible) << found << " of " << visible;
   EXPECT_GE(correct, 0.8 * returned) << correct << " of " << returned;
+}
+
+TEST(TestParts, MeshesAreClosedWithOutwardNormals) {
+  // Signed volume by the divergence theorem: positive and equal to the solid's volume only for a closed surface
+  // with outward (counter-clockwise) triangles.
+  const auto volume = [](const TriangleMesh& m) {
+    double v = 0.0;
+    for (const auto& t : m.triangles) {
+      v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6.0;
+    }
+    return v;
+  };
+  const double hole = 8.0 * std::sin(2.0 * M_PI / 16.0) * 0.004 * 0.004 * 0.006;  // 16-gon holes
+  EXPECT_NEAR(volume(testing_parts::PlateWithHoles(9, 5, 0.010, 0.006, 0.004, {{2, 1}, {2, 3}, {7, 1}})),
+              0.09 * 0.05 * 0.006 - 3 * hole, 1e-3 * hole);
+  const double tube = M_PI * (0.014 * 0.014 - 0.010 * 0.010);
+  const double path = 0.035 + 0.020 + 0.5 * M_PI * 0.040;
+  EXPECT_NEAR(volume(testing_parts::PipeElbow()), tube * path, 0.03 * tube * path);
+  EXPECT_GT(volume(testing_parts::BracketWithHoles()), 0.0);
+}
+
+TEST(PartDetector, FindsBracketsWithHolesAndPipeElbowsInABin) {
+  // The three kinds of part: the bracket with holes and the pipe elbow here (the shaft below), each in a
+  // bin with the bin ROI a cell gives: most visible instances found, none wrong.
+  for (const TriangleMesh& mesh : {testing_parts::BracketWithHoles(), testing_parts::PipeElbow()}) {
+    const auto model = BuildModel(mesh);
+    const BinCase bin = MakeBin(mesh, 61, 8);
+    DetectionParams params;
+    params.max_instances = 8;
+    params.time_budget_s = 30.0;
+    params.roi_S = testing_parts::BinInteriorRoi_S(bin.scene.X_WS, bin.scene.X_WB, {0.40, 0.30, 0.20}, 0.005, -0.005);
+    auto result = DetectParts(*model, bin.cloud_S, params);
+    ASSERT_TRUE(result.ok()) << result.status();
+    int visible = 0, found = 0;
+    std::vector<uint8_t> matched(bin.scene.instances.size(), 0);
+    for (const Detection& d : result->detections) {
+      const auto [i, adds] = BestMatch(*model, d.X_SO, bin.scene.instances);
+      EXPECT_LT(adds, 0.1 * model->diameter_m()) << "wrong detection, inliers " << d.inlier_fraction;
+      if (adds < 0.1 * model->diameter_m()) matched[i] = 1;
+    }
+    for (size_t i = 0; i < matched.size(); ++i) {
+      if (bin.scene.instances[i].visible_fraction >= 0.6) ++visible, found += matched[i];
+    }
+    ASSERT_GT(visible, 3);
+    EXPECT_GE(found, 0.75 * visible) << found << " of " << visible << " (diameter " << model->diameter_m() << " m)";
+  }
+}
+
+TEST(PartDetector, ShortBudgetEndsTheCallAfterAtMostOneStage) {
+  const TriangleMesh mesh = testing_parts::Elbow();
+  const auto model = BuildModel(mesh);
+  const BinCase bin = MakeBin(mesh, 71, 12);
+  DetectionParams params;
+  params.max_instances = 30;  // more than there are: without a budget the search runs to its reference limit
+  params.time_budget_s = 0.010;
+  auto result = DetectParts(*model, bin.cloud_S, params);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_TRUE(result->budget_exhausted);
+  // A contract, not a speed measurement: the uncut search takes seconds; the cut one ends after the stage that
+  // was running at 10 ms (scene preparation of 640 x 480 points takes about 10 ms).
+  EXPECT_LT(result->total_s, 0.5);
+}
+
+TEST(PartDetector, TenMillionPointCloudIsProcessedInBoundedTimeAndMemory) {
+  // A bin rendered by a 3650 x 2740 sensor (10.0 million pixels, a high-resolution structured-light scanner),
+  // passed as an unorganized cloud.
+  const TriangleMesh mesh = testing_parts::Elbow();
+  const auto model = BuildModel(mesh);
+  SyntheticBinParams p;
+  p.seed = 81;
+  p.num_instances = 6;
+  p.camera.width_px = 3650;
+  p.camera.height_px = 2740;
+  p.camera.fx_px = p.camera.fy_px = 525.0 * 3650.0 / 640.0;
+  p.camera.cx_px = 0.5 * (3650 - 1);
+  p.camera.cy_px = 0.5 * (2740 - 1);
+  auto scene = MakeSyntheticBinScene(mesh, p);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  auto cloud = SyntheticSceneCloud_S(*scene);
+  ASSERT_TRUE(cloud.ok()) << cloud.status();
+  PointCloud big = std::move(*cloud);
+  big.width = big.height = 0;
+  DetectionParams params;
+  params.time_budget_s = 60.0;  // preparation and the range image of 10M points take seconds (figures below)
+  auto result = DetectParts(*model, big, params);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->input_points, 3650 * 2740);
+  EXPECT_LT(result->prepared_points, 100'000);  // voxel subsampling bounds the work after preparation
+  EXPECT_FALSE(result->detections.empty());
+  std::printf("[ figures ] 10M points: prepare %.2f s, range image %.2f s, total %.2f s, %zu found\n",
+              result->prepare_s, result->range_image_s, result->total_s, result->detections.size());
+  // Beyond the configured limit: refused before any work.
+  params.max_input_points = 1'000'000;
+  EXPECT_EQ(DetectParts(*model, big, params).status().code(), absl::StatusCode::kResourceExhausted);
 }
 
 TEST(PartDetector, SymmetricShaftGivesOneAnswerPerInstance) {

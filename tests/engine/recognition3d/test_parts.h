@@ -1,7 +1,7 @@
 #pragma once
 // Test parts for 3D recognition (metres, frame O), shared by the recognition tests and tests/bench/eval_3d.cc:
-// an L-shaped elbow (asymmetric), an angle bracket with a tab (asymmetric) and a stepped shaft (continuous
-// rotational symmetry about +Z through the origin). Header-only; pure functions.
+// an L-shaped elbow of square section and a hollow pipe elbow (asymmetric), an angle bracket with a tab, with or
+// without holes (asymmetric) and a stepped shaft (continuous rotational symmetry about +Z through the origin). Header-only; pure functions.
 
 #include <algorithm>
 #include <cmath>
@@ -45,6 +45,91 @@ inline TriangleMesh Cylinder(double r, double z0, double z1, int segments = 48) 
   return m;
 }
 
+// Appends triangle (a, b, c), counter-clockwise = outward, with its own three vertices.
+inline void AddTriangle(TriangleMesh* m, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const int32_t i = static_cast<int32_t>(m->vertices.size());
+  m->vertices.insert(m->vertices.end(), {a, b, c});
+  m->triangles.push_back({i, i + 1, i + 2});
+}
+
+// A plate in its own frame: x in [0, nx * cell], y in [0, ny * cell], z in [0, thickness], with a round through
+// hole of radius hole_r in the centre of every cell (i, j) listed in `holes`. Each cell's top and bottom are a
+// ring between its square and its hole (16 segments, so the square's corners are ring vertices); holes have an
+// inner wall. Not welded (vertices per triangle), which sampling and ray casting do not need.
+inline TriangleMesh PlateWithHoles(int nx, int ny, double cell, double thickness, double hole_r,
+                                   const std::vector<std::pair<int, int>>& holes) {
+  TriangleMesh m;
+  const Eigen::Vector3d up(0, 0, thickness);
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const Eigen::Vector3d c((i + 0.5) * cell, (j + 0.5) * cell, 0.0);
+      if (std::find(holes.begin(), holes.end(), std::make_pair(i, j)) == holes.end()) {
+        const Eigen::Vector3d a = c + Eigen::Vector3d(-0.5 * cell, -0.5 * cell, 0), b = c + Eigen::Vector3d(0.5 * cell, -0.5 * cell, 0),
+                              d = c + Eigen::Vector3d(0.5 * cell, 0.5 * cell, 0), e = c + Eigen::Vector3d(-0.5 * cell, 0.5 * cell, 0);
+        AddTriangle(&m, a + up, b + up, d + up), AddTriangle(&m, a + up, d + up, e + up);
+        AddTriangle(&m, a, d, b), AddTriangle(&m, a, e, d);
+        continue;
+      }
+      constexpr int kSegments = 16;
+      for (int k = 0; k < kSegments; ++k) {
+        const double t0 = 2.0 * M_PI * k / kSegments, t1 = 2.0 * M_PI * (k + 1) / kSegments;
+        const Eigen::Vector3d r0(std::cos(t0), std::sin(t0), 0), r1(std::cos(t1), std::sin(t1), 0);
+        const Eigen::Vector3d in0 = c + hole_r * r0, in1 = c + hole_r * r1;
+        const Eigen::Vector3d out0 = c + 0.5 * cell * r0 / std::max(std::abs(r0.x()), std::abs(r0.y()));
+        const Eigen::Vector3d out1 = c + 0.5 * cell * r1 / std::max(std::abs(r1.x()), std::abs(r1.y()));
+        AddTriangle(&m, in0 + up, out0 + up, out1 + up), AddTriangle(&m, in0 + up, out1 + up, in1 + up);  // top
+        AddTriangle(&m, in0, out1, out0), AddTriangle(&m, in0, in1, out1);                              // bottom
+        AddTriangle(&m, in0, in0 + up, in1 + up), AddTriangle(&m, in0, in1 + up, in1);                  // hole wall
+      }
+    }
+  }
+  // The four outer sides.
+  const double X = nx * cell, Y = ny * cell;
+  const Eigen::Vector3d p00(0, 0, 0), p10(X, 0, 0), p11(X, Y, 0), p01(0, Y, 0);
+  const auto side = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {  // outward when a -> b runs CCW seen from +z
+    AddTriangle(&m, a, b, b + up), AddTriangle(&m, a, b + up, a + up);
+  };
+  side(p00, p10), side(p10, p11), side(p11, p01), side(p01, p00);
+  return m;
+}
+
+// Pipe elbow: a tube of outer radius r_out and inner radius r_in swept along a straight leg of length `leg`, a
+// 90-degree bend of radius `bend` and another leg, in the XY plane (bend centre at the origin), open ends as
+// annuli. Hollow, so its ends show the inner wall. Not symmetric once the legs differ.
+inline TriangleMesh PipeElbow(double r_out = 0.014, double r_in = 0.010, double bend = 0.040, double leg_a = 0.035,
+                              double leg_b = 0.020, int segments = 32) {
+  std::vector<Eigen::Vector3d> path, tangent;
+  for (int i = 0; i <= 4; ++i) path.emplace_back(bend, -leg_a + leg_a * i / 4.0, 0), tangent.emplace_back(0, 1, 0);
+  for (int i = 1; i <= 12; ++i) {
+    const double phi = 0.5 * M_PI * i / 12.0;
+    path.emplace_back(bend * std::cos(phi), bend * std::sin(phi), 0), tangent.emplace_back(-std::sin(phi), std::cos(phi), 0);
+  }
+  for (int i = 1; i <= 4; ++i) path.emplace_back(-leg_b * i / 4.0, bend, 0), tangent.emplace_back(-1, 0, 0);
+  const Eigen::Vector3d n(0, 0, 1);
+  const auto ring = [&](size_t i, int k, double r) {
+    const double a = 2.0 * M_PI * k / segments;
+    const Eigen::Vector3d b = tangent[i].cross(n);
+    return Eigen::Vector3d(path[i] + r * (std::cos(a) * n + std::sin(a) * b));
+  };
+  TriangleMesh m;
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    for (int k = 0; k < segments; ++k) {
+      AddTriangle(&m, ring(i, k, r_out), ring(i, k + 1, r_out), ring(i + 1, k + 1, r_out));
+      AddTriangle(&m, ring(i, k, r_out), ring(i + 1, k + 1, r_out), ring(i + 1, k, r_out));
+      AddTriangle(&m, ring(i, k, r_in), ring(i + 1, k + 1, r_in), ring(i, k + 1, r_in));
+      AddTriangle(&m, ring(i, k, r_in), ring(i + 1, k, r_in), ring(i + 1, k + 1, r_in));
+    }
+  }
+  const size_t last = path.size() - 1;
+  for (int k = 0; k < segments; ++k) {
+    AddTriangle(&m, ring(last, k, r_in), ring(last, k, r_out), ring(last, k + 1, r_out));  // end cap, faces +t
+    AddTriangle(&m, ring(last, k, r_in), ring(last, k + 1, r_out), ring(last, k + 1, r_in));
+    AddTriangle(&m, ring(0, k, r_in), ring(0, k + 1, r_out), ring(0, k, r_out));  // start cap, faces -t
+    AddTriangle(&m, ring(0, k, r_in), ring(0, k + 1, r_in), ring(0, k + 1, r_out));
+  }
+  return m;
+}
+
 // L-shaped elbow, legs 80 and 50 mm (outer), 25 x 25 mm section: clearly not symmetric.
 inline TriangleMesh Elbow() {
   TriangleMesh m = BoxAt({0.08, 0.025, 0.025}, {0.0, 0.0, 0.0});
@@ -58,6 +143,22 @@ inline TriangleMesh Bracket() {
   m.Append(BoxAt({0.006, 0.05, 0.04}, {-0.042, 0.0, 0.026}));
   m.Append(BoxAt({0.02, 0.012, 0.01}, {0.02, 0.012, 0.011}));
   return m;
+}
+
+// Angle bracket with holes: the same outline as Bracket() (90 x 50 x 6 mm base, 6 x 50 mm upright 40 mm above the
+// base, the off-centre tab), with three 8 mm holes through the base and one through the upright.
+inline TriangleMesh BracketWithHoles() {
+  TriangleMesh base = PlateWithHoles(9, 5, 0.010, 0.006, 0.004, {{2, 1}, {2, 3}, {7, 1}});
+  base.Transform(Eigen::Isometry3d(Eigen::Translation3d(-0.045, -0.025, 0.0)));
+  // Upright: a 4 x 5 cell plate (40 high, 50 wide) stood up: its x runs up (+Z), its z (thickness) toward -X.
+  TriangleMesh upright = PlateWithHoles(4, 5, 0.010, 0.006, 0.004, {{2, 2}});
+  Eigen::Isometry3d X_BU = Eigen::Isometry3d::Identity();
+  X_BU.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;
+  X_BU.translation() = Eigen::Vector3d(-0.039, -0.025, 0.006);
+  upright.Transform(X_BU);
+  base.Append(upright);
+  base.Append(BoxAt({0.02, 0.012, 0.01}, {0.02, 0.012, 0.011}));
+  return base;
 }
 
 // Stepped shaft: r 20 mm x 50 mm, r 10 mm x 20 mm on top; symmetric about +Z through the origin.
