@@ -86,6 +86,51 @@ PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
   return out;
 }
 
+// Voxel subsampling of a dense unorganized cloud with one PCA normal per voxel from its own points (NaN below
+// min_points). Returns false (and leaves *out alone) when the cloud is too sparse for that: fewer than min_points
+// points in the median voxel.
+bool VoxelSubsampleWithPcaNormals(const PointCloud& cloud, double voxel_m, int min_points, PointCloud* out) {
+  const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(cloud.points, voxel_m);
+  std::vector<uint32_t> counts;
+  for (size_t begin = 0; begin < keyed.size();) {
+    size_t end = begin;
+    while (end < keyed.size() && keyed[end].first == keyed[begin].first) ++end;
+    counts.push_back(static_cast<uint32_t>(end - begin));
+    begin = end;
+  }
+  if (counts.empty()) return false;
+  std::vector<uint32_t> sorted = counts;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  if (sorted[sorted.size() / 2] < static_cast<uint32_t>(min_points)) return false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  out->points.clear();
+  out->normals.clear();
+  size_t begin = 0;
+  for (const uint32_t count : counts) {
+    const Eigen::Vector3f origin = cloud.points[keyed[begin].second];
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+    for (size_t k = begin; k < begin + count; ++k) {
+      const Eigen::Vector3d d = (cloud.points[keyed[k].second] - origin).cast<double>();
+      sum += d;
+      sum_sq.noalias() += d * d.transpose();
+    }
+    begin += count;
+    const Eigen::Vector3d mean = sum / count;
+    out->points.push_back(origin + mean.cast<float>());
+    if (count < static_cast<uint32_t>(min_points)) {
+      out->normals.emplace_back(nan, nan, nan);
+      continue;
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(sum_sq / count - mean * mean.transpose());
+    const Eigen::Vector3d n = eig.eigenvectors().col(0);
+    out->normals.push_back(n.allFinite() && n.squaredNorm() > 1e-12 ? Eigen::Vector3f(n.normalized().cast<float>())
+                                                                    : Eigen::Vector3f(nan, nan, nan));
+  }
+  return true;
+}
+
 // Focal length in pixels of an organized cloud from a pinhole sensor: the median step of x/z (and y/z) between
 // neighbouring valid pixels is 1/f.
 double OrganizedFocalPx(const PointCloud& cloud_S) {
@@ -358,16 +403,31 @@ absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const Scen
     return out;  // nothing in the ROI is a valid (empty) answer: the bin may be empty
   }
 
-  // 3. Voxel subsampling (normals averaged when carried).
+  // 3. Voxel subsampling (normals averaged when carried). A dense cloud without normals (many points per voxel,
+  // e.g. a high-resolution scanner) gets each voxel's PCA normal from its own points instead of k neighbours among
+  // the voxel centroids, which blur edges.
+  bool voxel_normals = false;
   if (params.voxel_size_m > 0.0) {
     const Clock::time_point t = Clock::now();
-    kept = VoxelSubsample(kept, params.voxel_size_m);
+    if (!carry_normals && params.normal_method == NormalMethod::kAuto) {
+      PointCloud dense;
+      voxel_normals = VoxelSubsampleWithPcaNormals(kept, params.voxel_size_m, params.voxel_normal_min_points, &dense);
+      if (voxel_normals) {
+        kept = std::move(dense);
+        for (size_t i = 0; i < kept.size(); ++i) {
+          if (FiniteNormal(kept.normals[i]) && OrientTowardSensor(kept.points[i], &kept.normals[i])) {
+            ++out.normals_flipped;
+          }
+        }
+      }
+    }
+    if (!voxel_normals) kept = VoxelSubsample(kept, params.voxel_size_m);
     out.subsample_s = SecondsSince(t);
   }
   out.after_subsampling = static_cast<int64_t>(kept.size());
 
   // 4. Unorganized without usable normals: k-neighbour PCA normals on the subsampled cloud.
-  if (!carry_normals) {
+  if (!carry_normals && !voxel_normals) {
     const Clock::time_point t = Clock::now();
     kept.normals = KNeighbourNormals(kept, params);
     for (size_t i = 0; i < kept.size(); ++i) {

@@ -34,6 +34,9 @@ struct ScenePreparationParams {
   double voxel_size_m = 0.0;                               // voxel edge for subsampling; 0 = no subsampling
   NormalMethod normal_method = NormalMethod::kAuto;
   int normal_k_neighbours = 12;                            // unorganized clouds
+  // Unorganized clouds without normals, kAuto: when the median voxel holds at least this many points, each voxel's
+  // normal is the PCA of its own points (dense scanners); sparser clouds use k neighbours among the voxels.
+  int voxel_normal_min_points = 12;
   // Integral-image normals (organized clouds): smoothing window (px) and the depth jump (relative to depth) above
   // which neighbours are not averaged across (object borders).
   float integral_smoothing_px = 10.0f;

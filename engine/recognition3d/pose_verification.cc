@@ -184,12 +184,13 @@ VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X
     Eigen::Vector3f p_S, n_S;
   };
   std::vector<FootprintPoint> footprint;
+  const float min_facing = static_cast<float>(std::cos(params.max_incidence_deg * M_PI / 180.0));
   for (size_t k = 0; k < points_O.size(); ++k) {
     if (!model.RefinePointVisible(view, static_cast<int>(k))) continue;
     const Eigen::Vector3f p_S = X * points_O[k];
     const Eigen::Vector3f n_S = X.linear() * normals_O[k];
-    // Exact perspective facing test (the view table is orthographic).
-    if (n_S.dot(-p_S) <= 0.0f) continue;
+    // Exact perspective facing test (the view table is orthographic), without grazing returns.
+    if (n_S.dot(-p_S) <= min_facing * p_S.norm()) continue;
     ++r.predicted_visible;
     float z_model;
     const int32_t px = scene.PixelOf(p_S, &z_model);

@@ -59,13 +59,19 @@ class SceneRangeImage {
 
 struct VerificationParams {
   double significance = 0.01;          // level of the binomial test
-  double chance_inlier_rate = 0.75;    // p0: rate at which a wrong pose's visible points are explained by chance
+  // p0: the rate at which a wrong pose's visible points are explained by chance. Measured, not assumed: wrong
+  // poses of flat parts half on a real one reach 0.88 (binpick-eval-3d prints the inlier fractions of correct and
+  // false detections); 0.85 rejects those at p < 0.01 while 99 % of correct detections (inliers >= 0.86) pass.
+  double chance_inlier_rate = 0.85;
   // Poses whose predicted-visible points are mostly "occluded" are untestable (a pose sunk into the floor or a wall
   // hides its contradictions): below this visible fraction the pose is rejected.
   double min_visible_fraction = 0.55;
   double inlier_tolerance_rel = 0.02;  // depth tolerance (of the diameter) for "explained"
   double min_inlier_tolerance_m = 0.0015;  // floor for the tolerance (sensor noise, metres)
   int min_support = 15;                // fewer explained + contradicted points: rejected (too little evidence)
+  // Model points seen at more than this angle between their normal and the line of sight are not predicted: real
+  // sensors lose such returns (and a tilted plate's thin sides are all of this kind).
+  double max_incidence_deg = 75.0;
   int boundary_ring_px = 2;            // width of the ring outside the footprint that is checked for continuation
   double max_boundary_continuation = 0.5;  // above this share of continuing ring pixels: rejected (flush pose)
 };

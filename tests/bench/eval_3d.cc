@@ -77,6 +77,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
   }
   const double thr = 0.1 * model.diameter_m();
   int instances_dropped = 0, instances_placed = 0;
+  std::vector<double> inliers_correct, inliers_false;
   int gt_visible = 0, found_visible = 0, top_returned = 0, top_correct = 0, all_returned = 0, all_correct = 0;
   std::vector<double> cpu_top4, t_top4, t_first, t_all, rot_err_deg, trans_err_mm, adds_rel;
   for (int s = 0; s < num_scenes; ++s) {
@@ -142,6 +143,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     print_stages("all", *all);
     t_all.push_back(all->total_s);
     std::vector<uint8_t> matched(scene->instances.size(), 0);
+    std::optional<SceneRangeImage> range;
     for (const Detection& d : all->detections) {
       ++all_returned;
       double best = 1e9;
@@ -150,6 +152,16 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
         const double a = AddS(model, d.X_SO, scene->instances[i].X_SO);
         if (a < best) best = a, best_i = static_cast<int>(i);
       }
+      if (best >= thr && std::getenv("EVAL_VERBOSE")) {
+        if (!range) range = *SceneRangeImage::Build(*cloud);
+        const VerificationResult v = VerifyPose(model, d.X_SO, *range);
+        const Eigen::Vector3d c = d.X_SO * model.centre_O().cast<double>();
+        std::printf("  scene %d FALSE detection at (%.0f %.0f %.0f) mm: nearest instance ADD-S %.2f D, inliers %.3f "
+                    "visible %.3f n %d p %.1e boundary %.2f of %d px\n", s, c.x() * 1e3, c.y() * 1e3,
+                    c.z() * 1e3, best / model.diameter_m(), v.inlier_fraction, v.visible_fraction,
+                    v.explained + v.contradicted, v.p_value, v.boundary_continuation, v.boundary_pixels);
+      }
+      (best < thr ? inliers_correct : inliers_false).push_back(d.inlier_fraction);
       if (best < thr && best_i >= 0) {
         all_correct++;
         if (!matched[best_i]) {
@@ -163,7 +175,6 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
         }
       }
     }
-    std::optional<SceneRangeImage> range;
     for (size_t i = 0; i < scene->instances.size(); ++i) {
       if (scene->instances[i].visible_fraction >= 0.6) {
         ++gt_visible;
@@ -194,6 +205,9 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
               1e3 * Percentile(t_all, 0.5));
   std::printf("  CPU time to top 4 (this process, robust to a loaded machine): median %.0f ms, p90 %.0f ms\n",
               1e3 * Percentile(cpu_top4, 0.5), 1e3 * Percentile(cpu_top4, 0.9));
+  std::printf("  inlier fraction of correct detections: p1 %.3f p5 %.3f p10 %.3f median %.3f; of false ones: max %.3f\n",
+              Percentile(inliers_correct, 0.01), Percentile(inliers_correct, 0.05), Percentile(inliers_correct, 0.10),
+              Percentile(inliers_correct, 0.5), inliers_false.empty() ? 0.0 : Percentile(inliers_false, 1.0));
   std::printf("  matched errors: rotation median %.2f deg (p90 %.2f), translation median %.2f mm (p90 %.2f), "
               "ADD-S median %.2f%% D\n",
               Percentile(rot_err_deg, 0.5), Percentile(rot_err_deg, 0.9), Percentile(trans_err_mm, 0.5),

@@ -171,14 +171,22 @@ TEST(PartDetector, TenMillionPointCloudIsProcessedInBoundedTimeAndMemory) {
   PointCloud big = std::move(*cloud);
   big.width = big.height = 0;
   DetectionParams params;
-  params.time_budget_s = 60.0;  // preparation and the range image of 10M points take seconds (figures below)
+  params.time_budget_s = 60.0;
+  // The bin ROI a cell gives: without it, a dense scan of the walls' tops (nearest to the sensor) takes the
+  // first references.
+  params.roi_S = testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, {0.40, 0.30, 0.20}, 0.005, -0.005);
   auto result = DetectParts(*model, big, params);
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->input_points, 3650 * 2740);
   EXPECT_LT(result->prepared_points, 100'000);  // voxel subsampling bounds the work after preparation
   EXPECT_FALSE(result->detections.empty());
-  std::printf("[ figures ] 10M points: prepare %.2f s, range image %.2f s, total %.2f s, %zu found\n",
-              result->prepare_s, result->range_image_s, result->total_s, result->detections.size());
+  for (const Detection& d : result->detections) {
+    EXPECT_LT(BestMatch(*model, d.X_SO, scene->instances).second, 0.1 * model->diameter_m());
+  }
+  std::printf("[ figures ] 10M points: prepare %.2f s, range image %.2f s, total %.2f s, %zu found (%lld prepared "
+              "points, %d references voted, %d clusters tested)\n",
+              result->prepare_s, result->range_image_s, result->total_s, result->detections.size(),
+              static_cast<long long>(result->prepared_points), result->references_voted, result->clusters_tested);
   // Beyond the configured limit: refused before any work.
   params.max_input_points = 1'000'000;
   EXPECT_EQ(DetectParts(*model, big, params).status().code(), absl::StatusCode::kResourceExhausted);
