@@ -2,6 +2,7 @@
 // Exit code 0 when the loop ended normally (belt empty, replay finished, max cycles), 1 when it stopped on an
 // error (robot, vision, sensor, too many failed grasps), 2 for a bad configuration.
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -22,7 +23,10 @@ int main(int argc, char** argv) {
       "  report_outcomes (default true: ReportPickOutcome per executed grasp),\n"
       "  max_empty_scans, max_failed_grasps_in_a_row, rpc_timeout_s, approach_speed / contact_speed\n"
       "  {linear_m_per_s, linear_m_per_s2, joint_rad_per_s, joint_rad_per_s2},\n"
-      "  sensor {kind: folder, path} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed},\n"
+      "  sensor {kind: folder, path | files} | {kind: depth_folder, path | files, intrinsics (default: the\n"
+      "  .json beside each PNG)} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed} |\n"
+      "  {kind: synthetic_bin, mesh, units (mm|m), parts, seed, grasp_tolerance_m, bin_inner_size_m,\n"
+      "  bin_wall_thickness_m, X_WB},\n"
       "  robot {kind: simulated, fail_grasps, fault_at_command} | {kind: ur, host, port, completion\n"
       "  (callback|timed), callback_host, callback_port, command_timeout_s, gripper_output, ...} |\n"
       "  {kind: tcp_line, host, port, convention, move_l_frame, move_j_frame, gripper_frame, ack_timeout_s, ...}");
@@ -56,6 +60,25 @@ int main(int argc, char** argv) {
   if (rig->belt != nullptr) {
     std::cout << "synthetic belt: " << rig->belt->fed() << " fed, " << rig->belt->delivered() << " delivered, "
               << rig->belt->on_belt() << " left on the belt, " << rig->belt->waiting() << " not fed\n";
+  }
+  if (rig->bin != nullptr) {
+    const binpick::cell::SyntheticBinSource& bin = *rig->bin;
+    int misses = 0;
+    for (const binpick::cell::BinGraspEvent& e : bin.grasps()) {
+      if (e.taken) continue;
+      ++misses;
+      const Eigen::Vector3d p = 1e3 * e.p_WT;
+      if (e.nearest_instance < 0) {
+        std::printf("synthetic bin: grasp at [%.1f, %.1f, %.1f] mm held nothing: the bin is empty\n", p.x(), p.y(),
+                    p.z());
+      } else {
+        std::printf("synthetic bin: grasp at [%.1f, %.1f, %.1f] mm held nothing: nearest part (instance %d) %.1f mm "
+                    "from the TCP\n", p.x(), p.y(), p.z(), e.nearest_instance, 1e3 * e.distance_m);
+      }
+    }
+    std::printf("synthetic bin: %d dropped, %d delivered, %d left in the bin (%d visible in the last scan); %d "
+                "gripper closes, %d held nothing\n", bin.dropped(), bin.delivered(), bin.in_bin(),
+                bin.visible_in_last_frame(), static_cast<int>(bin.grasps().size()), misses);
   }
   if (binpick::cell::IsErrorStop(summary.stop)) {
     std::cerr << "binpick-cell: stopped: " << summary.message << "\n";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 
 #include "absl/strings/str_cat.h"
@@ -43,6 +44,22 @@ std::string PoseText(const Eigen::Isometry3d& X_WT) {
   const Eigen::Vector3d x_T_W = X_WT.linear().col(0);
   return absl::StrFormat("[%.1f, %.1f, %.1f] mm, TCP +X at %.1f deg", p.x(), p.y(), p.z(),
                          std::atan2(x_T_W.y(), x_T_W.x()) * 180.0 / M_PI);
+}
+
+// "tilt 30, cloud_collision 12": the reply's rejections counted by reason, most frequent first.
+std::string RejectionCounts(const v1::PlanPicksResponse& reply) {
+  std::map<std::string, int> counts;
+  for (const v1::Rejection& r : reply.rejections()) {
+    std::string name = v1::RejectionReason_Name(r.reason());
+    if (name.rfind("REJECTION_REASON_", 0) == 0) name = name.substr(17);
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+    ++counts[name];
+  }
+  std::vector<std::pair<std::string, int>> sorted(counts.begin(), counts.end());
+  std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::vector<std::string> parts;
+  for (const auto& [name, n] : sorted) parts.push_back(absl::StrCat(name, " ", n));
+  return absl::StrJoin(parts, ", ");
 }
 
 }  // namespace
@@ -109,12 +126,23 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
     request.set_cell(options.cell);
     request.set_part(options.part);
     request.set_gripper(options.gripper);
-    v1::Image* image = request.mutable_image();
-    image->set_data(std::move((*frame)->data));
-    if ((*frame)->raw_gray8) {
-      image->set_encoding(v1::IMAGE_ENCODING_GRAY8);
-      image->set_width_px((*frame)->width_px);
-      image->set_height_px((*frame)->height_px);
+    if ((*frame)->depth) {
+      // The 3D path, as `binpick pick --depth --intrinsics` sends it: 16-bit PNG + pinhole intrinsics.
+      v1::DepthImage* depth = request.mutable_depth_image();
+      depth->set_data(std::move((*frame)->data));
+      depth->set_fx_px((*frame)->fx_px);
+      depth->set_fy_px((*frame)->fy_px);
+      depth->set_cx_px((*frame)->cx_px);
+      depth->set_cy_px((*frame)->cy_px);
+      depth->set_depth_scale_m((*frame)->depth_scale_m);
+    } else {
+      v1::Image* image = request.mutable_image();
+      image->set_data(std::move((*frame)->data));
+      if ((*frame)->raw_gray8) {
+        image->set_encoding(v1::IMAGE_ENCODING_GRAY8);
+        image->set_width_px((*frame)->width_px);
+        image->set_height_px((*frame)->height_px);
+      }
     }
     v1::PlanPicksResponse reply;
     const auto t_vision = Clock::now();
@@ -145,9 +173,11 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
                                                                       : "not_pickable";
       record.total_ms = MsSince(t0);
       summary.records.push_back(record);
-      out << absl::StrFormat("cycle %d: %s: %s (%d detections, %d rejected); vision %.1f ms, total %.1f ms\n",
+      const std::string why = RejectionCounts(reply);
+      out << absl::StrFormat("cycle %d: %s: %s (%d detections, %d rejected%s); vision %.1f ms, total %.1f ms\n",
                              record.cycle, (*frame)->label, record.outcome, reply.detections_size(),
-                             reply.rejections_size(), record.vision_ms, record.total_ms);
+                             reply.rejections_size(), why.empty() ? "" : ": " + why, record.vision_ms,
+                             record.total_ms);
       if (empty_in_a_row >= options.max_empty_scans) {
         if (no_parts_in_a_row == empty_in_a_row) {
           stop(StopReason::kBeltEmpty, absl::StrCat("no parts in ", empty_in_a_row, " scans in a row: belt/bin empty"));
@@ -432,8 +462,15 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
   if (!j.contains("robot") || !j["robot"].is_object()) return Bad("robot", "is required (an object with kind)");
   c.sensor = j["sensor"];
   c.robot = j["robot"];
-  if (c.sensor.contains("path") && c.sensor["path"].is_string()) {
-    c.sensor["path"] = Resolve(base_dir, c.sensor["path"].get<std::string>());
+  for (const char* key : {"path", "mesh", "intrinsics"}) {
+    if (c.sensor.contains(key) && c.sensor[key].is_string()) {
+      c.sensor[key] = Resolve(base_dir, c.sensor[key].get<std::string>());
+    }
+  }
+  if (c.sensor.contains("files") && c.sensor["files"].is_array()) {
+    for (nlohmann::json& f : c.sensor["files"]) {
+      if (f.is_string()) f = Resolve(base_dir, f.get<std::string>());
+    }
   }
   return c;
 }
@@ -442,12 +479,51 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
   CellRig rig;
   const nlohmann::json& sj = config.sensor;
   const std::string sensor_kind = sj.value("kind", "");
-  if (sensor_kind == "folder") {
-    std::string path;
-    if (auto s = Read(sj, "path", &path, "sensor."); !s.ok()) return s;
-    absl::StatusOr<std::unique_ptr<FolderReplaySource>> f = FolderReplaySource::Open(path);
+  if (sensor_kind == "folder" || sensor_kind == "depth_folder") {
+    // Replay: a folder (name order) or a list of files; depth_folder sends 16-bit PNGs as depth images.
+    const bool depth = sensor_kind == "depth_folder";
+    std::string path, intrinsics;
+    std::vector<std::string> files;
+    for (absl::Status s : {Read(sj, "path", &path, "sensor."), Read(sj, "files", &files, "sensor."),
+                           Read(sj, "intrinsics", &intrinsics, "sensor.")}) {
+      if (!s.ok()) return s;
+    }
+    if (path.empty() == files.empty()) return Bad("sensor", "give exactly one of path (a folder) or files (a list)");
+    absl::StatusOr<std::unique_ptr<FolderReplaySource>> f =
+        files.empty() ? FolderReplaySource::Open(path, depth, intrinsics)
+                      : FolderReplaySource::OpenFiles(files, depth, intrinsics);
     if (!f.ok()) return f.status();
     rig.sensor = std::move(*f);
+  } else if (sensor_kind == "synthetic_bin") {
+    SyntheticBinOptions o;
+    std::string units = "mm";
+    int seed = static_cast<int>(o.seed);
+    std::vector<double> inner = {o.bin_inner_size_m.x(), o.bin_inner_size_m.y(), o.bin_inner_size_m.z()};
+    for (absl::Status s : {Read(sj, "mesh", &o.mesh_path, "sensor."), Read(sj, "units", &units, "sensor."),
+                           Read(sj, "parts", &o.parts, "sensor."), Read(sj, "seed", &seed, "sensor."),
+                           Read(sj, "grasp_tolerance_m", &o.grasp_tolerance_m, "sensor."),
+                           Read(sj, "bin_inner_size_m", &inner, "sensor."),
+                           Read(sj, "bin_wall_thickness_m", &o.bin_wall_thickness_m, "sensor.")}) {
+      if (!s.ok()) return s;
+    }
+    if (o.mesh_path.empty()) return Bad("sensor.mesh", "is required (the part mesh the bin is filled with)");
+    if (units == "mm") o.metres_per_unit = 1e-3;
+    else if (units == "m") o.metres_per_unit = 1.0;
+    else return Bad("sensor.units", "mm or m");
+    if (inner.size() != 3 || !(inner[0] > 0 && inner[1] > 0 && inner[2] > 0)) {
+      return Bad("sensor.bin_inner_size_m", "needs 3 numbers > 0 (x, y, wall height in metres)");
+    }
+    o.bin_inner_size_m = Eigen::Vector3d(inner[0], inner[1], inner[2]);
+    if (sj.contains("X_WB")) {
+      absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromJson(sj["X_WB"], "sensor.X_WB");
+      if (!X_WB.ok()) return X_WB.status();
+      o.X_WB = *X_WB;
+    }
+    o.seed = static_cast<uint32_t>(seed);
+    absl::StatusOr<std::unique_ptr<SyntheticBinSource>> b = SyntheticBinSource::Create(o);
+    if (!b.ok()) return b.status();
+    rig.bin = b->get();
+    rig.sensor = std::move(*b);
   } else if (sensor_kind == "synthetic_belt") {
     SyntheticBeltOptions o;
     std::string time = "day";
@@ -467,7 +543,7 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
     rig.belt = b->get();
     rig.sensor = std::move(*b);
   } else {
-    return Bad("sensor.kind", "folder or synthetic_belt");
+    return Bad("sensor.kind", "folder, depth_folder, synthetic_belt or synthetic_bin");
   }
 
   const nlohmann::json& rj = config.robot;
@@ -486,6 +562,10 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
       SyntheticBeltSource* belt = rig.belt;
       robot->SetWorld([belt](const Eigen::Isometry3d& X_WT) { return belt->TryGrasp(X_WT); },
                       [belt](const Eigen::Isometry3d& X_WT) { belt->Release(X_WT); });
+    } else if (rig.bin != nullptr) {
+      SyntheticBinSource* bin = rig.bin;
+      robot->SetWorld([bin](const Eigen::Isometry3d& X_WT) { return bin->TryGrasp(X_WT); },
+                      [bin](const Eigen::Isometry3d& X_WT) { bin->Release(X_WT); });
     }
     rig.robot = std::move(robot);
   } else if (robot_kind == "ur") {

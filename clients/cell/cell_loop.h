@@ -27,6 +27,7 @@
 #include "clients/cell/robot_driver.h"
 #include "clients/cell/sensor_source.h"
 #include "clients/cell/simulated_robot.h"
+#include "clients/cell/synthetic_bin_source.h"
 #include "clients/cell/tcp_line_driver.h"
 #include "clients/cell/ur_script_driver.h"
 #include "clients/cpp/binpick_client.h"
@@ -101,20 +102,22 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
 struct CellConfig {
   client::ClientOptions server;
   CellLoopOptions loop;
-  nlohmann::json sensor;         // {"kind":"folder","path":..} | {"kind":"synthetic_belt",..}
+  nlohmann::json sensor;         // {"kind":"folder"|"depth_folder","path":..|"files":[..]} |
+                                 // {"kind":"synthetic_belt",..} | {"kind":"synthetic_bin","mesh":..,..}
   nlohmann::json robot;          // {"kind":"simulated"|"ur"|"tcp_line", ..}
 };
 
 // Parses and checks the configuration. InvalidArgument naming the field on any error. `base_dir` resolves
-// relative paths (token_file, sensor path).
+// relative paths (token_file, sensor path / files / mesh / intrinsics).
 absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& json, const std::string& base_dir);
 
-// The parts built from a configuration. When both the sensor is the synthetic belt and the robot is simulated,
-// the robot's gripper acts on the belt (a simulated cell).
+// The parts built from a configuration. When the sensor is the synthetic belt or bin and the robot is simulated,
+// the robot's gripper acts on the belt / bin (a simulated cell).
 struct CellRig {
   std::unique_ptr<SensorSource> sensor;
   std::unique_ptr<RobotDriver> robot;
   SyntheticBeltSource* belt = nullptr;       // when the sensor is the synthetic belt
+  SyntheticBinSource* bin = nullptr;         // when the sensor is the synthetic bin
   SimulatedRobot* simulated = nullptr;       // when the robot is simulated
 };
 absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -13,21 +14,86 @@
 namespace binpick::cell {
 namespace fs = std::filesystem;
 
-absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::Open(const std::string& folder) {
+absl::StatusOr<DepthIntrinsics> ReadDepthIntrinsicsFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError("cannot read depth intrinsics " + path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  DepthIntrinsics k;
+  const std::pair<const char*, double*> fields[] = {{"fx_px", &k.fx_px}, {"fy_px", &k.fy_px}, {"cx_px", &k.cx_px},
+                                                    {"cy_px", &k.cy_px}, {"depth_scale_m", &k.depth_scale_m}};
+  for (const auto& [key, value] : fields) {
+    if (j.is_discarded() || !j.is_object() || !j.contains(key) || !j[key].is_number()) {
+      return absl::InvalidArgumentError(path + ": expected {fx_px,fy_px,cx_px,cy_px,depth_scale_m} (numbers)");
+    }
+    *value = j[key].get<double>();
+  }
+  if (!(k.fx_px > 0) || !(k.fy_px > 0) || !(k.depth_scale_m > 0)) {
+    return absl::InvalidArgumentError(path + ": fx_px, fy_px and depth_scale_m must be > 0");
+  }
+  return k;
+}
+
+namespace {
+
+bool IsImageFile(const fs::path& path, bool depth) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".png" || (!depth && (ext == ".jpg" || ext == ".jpeg"));
+}
+
+// From the PNG header (signature, IHDR): width, height, bit depth 16 and colour type 0 (gray).
+absl::Status CheckDepthPng(const std::string& bytes, const std::string& path, int* width, int* height) {
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 33 || bytes.compare(0, 8, kSignature, 8) != 0 || bytes.compare(12, 4, "IHDR") != 0) {
+    return absl::InvalidArgumentError(path + " is not a PNG file");
+  }
+  const auto be32 = [&](size_t at) {
+    return (uint32_t(uint8_t(bytes[at])) << 24) | (uint32_t(uint8_t(bytes[at + 1])) << 16) |
+           (uint32_t(uint8_t(bytes[at + 2])) << 8) | uint32_t(uint8_t(bytes[at + 3]));
+  };
+  *width = static_cast<int>(be32(16));
+  *height = static_cast<int>(be32(20));
+  if (uint8_t(bytes[24]) != 16 || uint8_t(bytes[25]) != 0) {
+    return absl::InvalidArgumentError(path + " is not a 16-bit gray PNG (a depth image); bit depth " +
+                                      std::to_string(uint8_t(bytes[24])) + ", colour type " +
+                                      std::to_string(uint8_t(bytes[25])));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::Open(const std::string& folder, bool depth,
+                                                                            const std::string& intrinsics_path) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) return absl::NotFoundError("replay folder " + folder + " does not exist");
   auto source = std::unique_ptr<FolderReplaySource>(new FolderReplaySource());
   source->folder_ = folder;
+  source->depth_ = depth;
+  source->intrinsics_path_ = intrinsics_path;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
     if (!entry.is_regular_file()) continue;
-    std::string ext = entry.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") source->files_.push_back(entry.path().string());
+    if (IsImageFile(entry.path(), depth)) source->files_.push_back(entry.path().string());
   }
   std::sort(source->files_.begin(), source->files_.end());
   if (source->files_.empty()) {
-    return absl::InvalidArgumentError("replay folder " + folder + " holds no .png/.jpg image");
+    return absl::InvalidArgumentError("replay folder " + folder +
+                                      (depth ? " holds no .png depth image" : " holds no .png/.jpg image"));
   }
+  return source;
+}
+
+absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::OpenFiles(
+    const std::vector<std::string>& files, bool depth, const std::string& intrinsics_path) {
+  if (files.empty()) return absl::InvalidArgumentError("replay: the file list is empty");
+  std::error_code ec;
+  for (const std::string& f : files) {
+    if (!fs::is_regular_file(f, ec)) return absl::NotFoundError("replay file " + f + " does not exist");
+  }
+  auto source = std::unique_ptr<FolderReplaySource>(new FolderReplaySource());
+  source->files_ = files;
+  source->depth_ = depth;
+  source->intrinsics_path_ = intrinsics_path;
   return source;
 }
 
@@ -41,11 +107,31 @@ absl::StatusOr<std::optional<SensorFrame>> FolderReplaySource::Next() {
   SensorFrame frame;
   frame.data = bytes.str();
   frame.label = fs::path(path).filename().string();
+  if (depth_) {
+    if (absl::Status s = CheckDepthPng(frame.data, path, &frame.width_px, &frame.height_px); !s.ok()) return s;
+    const std::string beside = fs::path(path).replace_extension(".json").string();
+    std::error_code ec;
+    const std::string k_path = fs::is_regular_file(beside, ec) ? beside : intrinsics_path_;
+    if (k_path.empty()) {
+      return absl::NotFoundError("no intrinsics for " + path + ": put " + beside +
+                                 " beside it or give sensor.intrinsics");
+    }
+    absl::StatusOr<DepthIntrinsics> k = ReadDepthIntrinsicsFile(k_path);
+    if (!k.ok()) return k.status();
+    frame.depth = true;
+    frame.fx_px = k->fx_px;
+    frame.fy_px = k->fy_px;
+    frame.cx_px = k->cx_px;
+    frame.cy_px = k->cy_px;
+    frame.depth_scale_m = k->depth_scale_m;
+  }
   return std::optional<SensorFrame>(std::move(frame));
 }
 
 std::string FolderReplaySource::Describe() const {
-  return absl::StrCat("replay of ", files_.size(), " images in ", folder_);
+  const std::string what = depth_ ? " depth images" : " images";
+  if (folder_.empty()) return absl::StrCat("replay of ", files_.size(), what, " (file list)");
+  return absl::StrCat("replay of ", files_.size(), what, " in ", folder_);
 }
 
 absl::StatusOr<cv::Mat> RenderConveyorAtPoses(const PlanarShape& shape, const SyntheticConveyorParams& params,

@@ -1,7 +1,8 @@
 #pragma once
-// Where the cell loop gets its images: a folder of recorded images replayed in name order, or the synthetic
-// conveyor (a simulated cell whose parts are removed when the simulated robot picks them, so the belt empties).
-// Not thread-safe; one loop owns a source.
+// Where the cell loop gets its images: a folder (or a list) of recorded 2D images or 16-bit depth PNGs replayed in
+// order, the synthetic conveyor (a simulated cell whose parts are removed when the simulated robot picks them, so
+// the belt empties), or the synthetic bin (synthetic_bin_source.h, the 3D counterpart). Not thread-safe; one loop
+// owns a source.
 
 #include <cstdint>
 #include <memory>
@@ -20,13 +21,24 @@
 
 namespace binpick::cell {
 
-// One acquired image, ready for PlanPicksRequest.image.
+// One acquired image, ready for PlanPicksRequest.image, or a depth image for PlanPicksRequest.depth_image.
 struct SensorFrame {
-  std::string data;           // encoded (PNG/JPEG) or raw GRAY8 bytes
+  std::string data;           // encoded (PNG/JPEG) or raw GRAY8 bytes; depth: a 16-bit gray PNG
   bool raw_gray8 = false;     // data is width_px * height_px gray bytes
   int width_px = 0, height_px = 0;
+  bool depth = false;         // a depth image with the pinhole intrinsics below (the 3D path)
+  double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
+  double depth_scale_m = 0;   // metres per PNG unit
   std::string label;          // file name or "synthetic #n"
 };
+
+// Depth intrinsics as `binpick-synth bin` writes them beside its PNG (and `binpick pick --intrinsics` reads):
+// {"fx_px","fy_px","cx_px","cy_px","depth_scale_m"}; other keys are ignored.
+struct DepthIntrinsics {
+  double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0, depth_scale_m = 0;
+};
+// NotFound for a missing file, InvalidArgument for a file without those five positive numbers.
+absl::StatusOr<DepthIntrinsics> ReadDepthIntrinsicsFile(const std::string& path);
 
 class SensorSource {
  public:
@@ -36,11 +48,20 @@ class SensorSource {
   virtual std::string Describe() const = 0;
 };
 
-// Replays *.png / *.jpg / *.jpeg files of a folder in name order (bytes sent as they are).
+// Replays *.png / *.jpg / *.jpeg files of a folder in name order (bytes sent as they are), or a given list of
+// files in the given order. Depth mode (depth = true): only *.png, each a 16-bit gray PNG sent as a depth image;
+// its intrinsics come from the JSON beside it (same name, extension .json, as `binpick-synth bin` writes it) or,
+// when there is none, from `intrinsics_path`; a PNG that is not 16-bit gray or has no intrinsics is a sensor error
+// when it comes up.
 class FolderReplaySource : public SensorSource {
  public:
   // NotFound when the folder does not exist, InvalidArgument when it holds no image.
-  static absl::StatusOr<std::unique_ptr<FolderReplaySource>> Open(const std::string& folder);
+  static absl::StatusOr<std::unique_ptr<FolderReplaySource>> Open(const std::string& folder, bool depth = false,
+                                                                  const std::string& intrinsics_path = "");
+  // NotFound for a listed file that does not exist, InvalidArgument for an empty list.
+  static absl::StatusOr<std::unique_ptr<FolderReplaySource>> OpenFiles(const std::vector<std::string>& files,
+                                                                       bool depth = false,
+                                                                       const std::string& intrinsics_path = "");
   absl::StatusOr<std::optional<SensorFrame>> Next() override;
   std::string Describe() const override;
   const std::vector<std::string>& files() const { return files_; }
@@ -48,6 +69,8 @@ class FolderReplaySource : public SensorSource {
  private:
   std::string folder_;
   std::vector<std::string> files_;
+  bool depth_ = false;
+  std::string intrinsics_path_;
   size_t next_ = 0;
 };
 

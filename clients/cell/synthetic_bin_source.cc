@@ -1,0 +1,237 @@
+#include "clients/cell/synthetic_bin_source.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <random>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "engine/mesh/mesh_import.h"
+
+namespace binpick::cell {
+namespace {
+
+constexpr int32_t kBinGeometryId = 0;  // instance i has geometry id i + 1 (as in the engine renderer)
+
+double PointSegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+// Distance from p to the triangle (a, b, c): to its plane when p projects inside it, else to the nearest edge.
+double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c) {
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double n2 = n.squaredNorm();
+  if (n2 > 0) {
+    const Eigen::Vector3d q = p - n * ((p - a).dot(n) / n2);  // projection onto the plane
+    const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 &&
+                        (a - c).cross(q - c).dot(n) >= 0;
+    if (inside) return (p - q).norm();
+  }
+  return std::min({PointSegmentDistance(p, a, b), PointSegmentDistance(p, b, c), PointSegmentDistance(p, c, a)});
+}
+
+double PointMeshSurfaceDistance(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : mesh.triangles) {
+    best = std::min(best, PointTriangleDistance(p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]));
+  }
+  return best;
+}
+
+MeshFileFormat FormatOf(const std::string& path) {
+  std::string ext = path.substr(path.find_last_of('.') + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == "stl") return MeshFileFormat::kStl;
+  if (ext == "ply") return MeshFileFormat::kPly;
+  if (ext == "off") return MeshFileFormat::kOff;
+  return MeshFileFormat::kObj;
+}
+
+}  // namespace
+
+absl::Status RenderBinDepthAtPoses(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_W,
+                                   const std::vector<Eigen::Isometry3d>& X_WO_instances, const PinholeCamera& camera,
+                                   const Eigen::Isometry3d& X_WS, const SyntheticBinParams& noise,
+                                   uint32_t noise_seed, cv::Mat* depth_m, cv::Mat* labels) {
+  std::vector<EmbreeSceneMesh> meshes = {{&bin_mesh_W, Eigen::Isometry3d::Identity(), kBinGeometryId}};
+  for (size_t i = 0; i < X_WO_instances.size(); ++i) {
+    meshes.push_back({&part_mesh_O, X_WO_instances[i], static_cast<int32_t>(i + 1)});
+  }
+  absl::StatusOr<EmbreeScene> world = EmbreeScene::Build(meshes);
+  if (!world.ok()) return world.status();
+  const int width = camera.width_px, height = camera.height_px;
+  *depth_m = cv::Mat(height, width, CV_32FC1, cv::Scalar(0.0f));
+  *labels = cv::Mat(height, width, CV_32SC1, cv::Scalar(SyntheticBinScene::kNoHitLabel));
+  const Eigen::Matrix3f R_WS = X_WS.linear().cast<float>();
+  const Eigen::Vector3f p_WS = X_WS.translation().cast<float>();
+  std::mt19937 rng(noise_seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Ray> rays(width);
+  std::vector<RayHit> hits;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      rays[u].origin_F = p_WS;
+      // Direction (x/z, y/z, 1) in S: the hit distance is Z_S.
+      rays[u].direction_F = R_WS * Eigen::Vector3f(static_cast<float>((u - camera.cx_px) / camera.fx_px),
+                                                   static_cast<float>((v - camera.cy_px) / camera.fy_px), 1.0f);
+    }
+    world->CastRays(rays, &hits);
+    float* depth_row = depth_m->ptr<float>(v);
+    int32_t* label_row = labels->ptr<int32_t>(v);
+    for (int u = 0; u < width; ++u) {
+      const RayHit& hit = hits[u];
+      if (!hit.hit()) continue;
+      label_row[u] = hit.geometry_id == kBinGeometryId ? SyntheticBinScene::kBinLabel : hit.geometry_id - 1;
+      const double draw_grazing = unit(rng), draw_random = unit(rng), draw_noise = gauss(rng);
+      const Eigen::Vector3f direction_W = rays[u].direction_F.normalized();
+      const double incidence = std::acos(std::min(1.0f, std::abs(hit.normal_F.dot(direction_W))));
+      const double grazing_p = std::clamp((incidence - noise.grazing_dropout_start_rad) /
+                                              (noise.grazing_dropout_full_rad - noise.grazing_dropout_start_rad),
+                                          0.0, 1.0);
+      if (draw_grazing < grazing_p || draw_random < noise.random_dropout_fraction) continue;
+      const double z = hit.distance;
+      const double sigma = noise.depth_sigma_m + noise.depth_sigma_per_m2 * z * z;
+      depth_row[u] = static_cast<float>(std::max(1e-6, z + sigma * draw_noise));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<SyntheticBinSource>> SyntheticBinSource::Create(const SyntheticBinOptions& options) {
+  if (options.parts < 0) return absl::InvalidArgumentError("synthetic bin: parts must be >= 0");
+  if (!(options.metres_per_unit > 0)) return absl::InvalidArgumentError("synthetic bin: units must be mm or m");
+  if (!(options.grasp_tolerance_m >= 0)) return absl::InvalidArgumentError("synthetic bin: grasp_tolerance_m >= 0");
+  if (options.mesh_path.empty()) return absl::InvalidArgumentError("synthetic bin: mesh (part mesh file) is required");
+  std::ifstream in(options.mesh_path, std::ios::binary);
+  if (!in) return absl::NotFoundError("synthetic bin: cannot read mesh " + options.mesh_path);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(bytes, FormatOf(options.mesh_path), options.metres_per_unit);
+  if (!mesh_O.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("synthetic bin: mesh ", options.mesh_path, ": ",
+                                                   mesh_O.status().message()));
+  }
+  auto source = std::unique_ptr<SyntheticBinSource>(new SyntheticBinSource());
+  source->options_ = options;
+  source->mesh_O_ = std::move(*mesh_O);
+  source->params_.seed = options.seed;
+  source->params_.num_instances = options.parts;
+  source->params_.bin_inner_size_m = options.bin_inner_size_m;
+  source->params_.bin_wall_thickness_m = options.bin_wall_thickness_m;
+  source->params_.X_WB = options.X_WB;
+  absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(source->mesh_O_, source->params_);
+  if (!scene.ok()) return scene.status();
+  source->scene_ = std::move(*scene);
+  source->removed_.assign(source->scene_.instances.size(), false);
+  absl::StatusOr<EmbreeScene> part = EmbreeScene::Build({{&source->mesh_O_, Eigen::Isometry3d::Identity(), 0}});
+  if (!part.ok()) return part.status();
+  source->part_O_ = std::make_unique<EmbreeScene>(std::move(*part));
+  return source;
+}
+
+int SyntheticBinSource::in_bin() const {
+  return static_cast<int>(std::count(removed_.begin(), removed_.end(), false));
+}
+
+absl::StatusOr<std::optional<SensorFrame>> SyntheticBinSource::Next() {
+  cv::Mat depth, labels;
+  const bool untouched = std::find(removed_.begin(), removed_.end(), true) == removed_.end();
+  std::vector<int> index;  // rendered instance -> scene instance
+  if (frames_ == 0 && untouched) {
+    // The first scan is the drop's own render: the same image as `binpick-synth bin` with this seed.
+    depth = scene_.depth_m;
+    labels = scene_.instance_id;
+    for (size_t i = 0; i < removed_.size(); ++i) index.push_back(static_cast<int>(i));
+  } else {
+    std::vector<Eigen::Isometry3d> X_WO;
+    for (size_t i = 0; i < removed_.size(); ++i) {
+      if (removed_[i]) continue;
+      X_WO.push_back(scene_.instances[i].X_WO);
+      index.push_back(static_cast<int>(i));
+    }
+    if (absl::Status s = RenderBinDepthAtPoses(mesh_O_, scene_.bin_mesh_W, X_WO, scene_.camera, scene_.X_WS, params_,
+                                               options_.seed * 7919u + 0x9e3779b9u * (frames_ + 1), &depth, &labels);
+        !s.ok()) {
+      return s;
+    }
+  }
+  std::vector<bool> seen(index.size(), false);
+  for (int v = 0; v < labels.rows; ++v) {
+    const int32_t* row = labels.ptr<int32_t>(v);
+    for (int u = 0; u < labels.cols; ++u) {
+      if (row[u] >= 0) seen[row[u]] = true;
+    }
+  }
+  visible_in_last_frame_ = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  absl::StatusOr<std::string> png = EncodeDepthPng16(depth, options_.depth_scale_m);
+  if (!png.ok()) return png.status();
+  SensorFrame frame;
+  frame.data = std::move(*png);
+  frame.depth = true;
+  frame.width_px = depth.cols;
+  frame.height_px = depth.rows;
+  frame.fx_px = scene_.camera.fx_px;
+  frame.fy_px = scene_.camera.fy_px;
+  frame.cx_px = scene_.camera.cx_px;
+  frame.cy_px = scene_.camera.cy_px;
+  frame.depth_scale_m = options_.depth_scale_m;
+  frame.label = absl::StrCat("bin scan #", ++frames_, " (", in_bin(), " in bin, ", visible_in_last_frame_, " visible)");
+  return std::optional<SensorFrame>(std::move(frame));
+}
+
+std::string SyntheticBinSource::Describe() const {
+  const Eigen::Vector3d p = scene_.X_WS.translation();
+  const Eigen::Quaterniond q(scene_.X_WS.linear());
+  return absl::StrFormat(
+      "synthetic bin: %d of %d parts dropped (%s, seed %u) into a %.0f x %.0f x %.0f mm bin; depth %d x %d, "
+      "sensor X_WS position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (the cell's "
+      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm",
+      dropped(), options_.parts, options_.mesh_path, options_.seed, 1e3 * options_.bin_inner_size_m.x(),
+      1e3 * options_.bin_inner_size_m.y(), 1e3 * options_.bin_inner_size_m.z(), scene_.camera.width_px,
+      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), 1e3 * options_.grasp_tolerance_m);
+}
+
+bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
+  BinGraspEvent event;
+  event.p_WT = X_WT.translation();
+  event.distance_m = std::numeric_limits<double>::infinity();
+  const Eigen::AlignedBox3d box_O = mesh_O_.Bounds();
+  for (size_t i = 0; i < removed_.size(); ++i) {
+    if (removed_[i]) continue;
+    const Eigen::Vector3d p_O = scene_.instances[i].X_WO.inverse() * event.p_WT;
+    double d;
+    if (box_O.exteriorDistance(p_O) > event.distance_m) continue;  // cannot beat the best so far
+    if (box_O.contains(p_O) && part_O_->IsInside(p_O.cast<float>(), 0)) {
+      d = 0.0;
+    } else {
+      d = PointMeshSurfaceDistance(mesh_O_, p_O);
+    }
+    if (d < event.distance_m) {
+      event.distance_m = d;
+      event.nearest_instance = static_cast<int>(i);
+    }
+  }
+  event.taken = event.nearest_instance >= 0 && event.distance_m <= options_.grasp_tolerance_m;
+  if (event.taken) {
+    removed_[event.nearest_instance] = true;
+    ++held_;
+  }
+  if (event.nearest_instance < 0) event.distance_m = 0;
+  grasps_.push_back(event);
+  return event.taken;
+}
+
+void SyntheticBinSource::Release(const Eigen::Isometry3d& /*X_WT*/) {
+  if (held_ > 0) {
+    --held_;
+    ++delivered_;
+  }
+}
+
+}  // namespace binpick::cell

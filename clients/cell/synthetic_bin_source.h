@@ -1,0 +1,91 @@
+#pragma once
+// The simulated 3D bin cell: a seeded synthetic bin of dropped parts (engine/render/synthetic_bin.h, the same drop
+// as `binpick-synth bin`) seen by a pinhole depth sensor above it, sent as 16-bit depth PNG + intrinsics. When the
+// simulated robot closes its gripper, the ground-truth instance nearest to the TCP is taken out of the scene if the
+// TCP lies inside it or within grasp_tolerance_m of its surface; otherwise the grasp holds nothing (a real
+// failure). The next scan is rendered without the removed parts. Parts do not resettle: what lay on a removed part
+// stays where it was (floating), as the renderer does not simulate physics. Not thread-safe; one loop owns it.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "absl/status/statusor.h"
+#include "clients/cell/sensor_source.h"
+#include "engine/mesh/embree_scene.h"
+#include "engine/mesh/triangle_mesh.h"
+#include "engine/render/synthetic_bin.h"
+
+namespace binpick::cell {
+
+struct SyntheticBinOptions {
+  std::string mesh_path;                  // the part mesh (.obj .stl .ply .off); the part PlanPicks looks for
+  double metres_per_unit = 1e-3;          // mesh units (mm by default, like the demo mesh)
+  int parts = 20;                         // parts dropped into the bin
+  uint32_t seed = 7;                      // drop and noise seed (frame 1 = `binpick-synth bin --seed` output)
+  // The bin: inner size, wall thickness, pose in W. Defaults = data/demo/bin_cell.json (the demo-bin cell).
+  Eigen::Vector3d bin_inner_size_m{0.40, 0.30, 0.20};
+  double bin_wall_thickness_m = 0.01;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  double grasp_tolerance_m = 0.005;       // TCP this far outside the nearest part still takes it
+  double depth_scale_m = 1e-4;            // metres per PNG unit
+};
+
+// What happened at one gripper close.
+struct BinGraspEvent {
+  Eigen::Vector3d p_WT = Eigen::Vector3d::Zero();
+  int nearest_instance = -1;      // index into the scene's instances (-1: bin empty)
+  double distance_m = 0;          // TCP to that instance (0 = inside)
+  bool taken = false;
+};
+
+// Renders the bin and the given instances of one part as seen by `camera` at X_WS, with the noise model of
+// engine/render/synthetic_bin (Gaussian depth, grazing and random dropouts) and noise drawn from `noise_seed`.
+// A copy of the engine renderer's loop: that one drops and renders in one call and cannot take poses.
+// depth_m CV_32FC1 (0 = no return); labels CV_32SC1 (index into X_WO_instances, kBinLabel, kNoHitLabel).
+absl::Status RenderBinDepthAtPoses(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_W,
+                                   const std::vector<Eigen::Isometry3d>& X_WO_instances, const PinholeCamera& camera,
+                                   const Eigen::Isometry3d& X_WS, const SyntheticBinParams& noise,
+                                   uint32_t noise_seed, cv::Mat* depth_m, cv::Mat* labels);
+
+class SyntheticBinSource : public SensorSource {
+ public:
+  // InvalidArgument for a bad mesh, counts or sizes; NotFound for a missing mesh file.
+  static absl::StatusOr<std::unique_ptr<SyntheticBinSource>> Create(const SyntheticBinOptions& options);
+  // Never nullopt: an empty bin is a depth image too.
+  absl::StatusOr<std::optional<SensorFrame>> Next() override;
+  std::string Describe() const override;
+
+  // The world side of the simulated robot (see the file comment). True if a part was taken.
+  bool TryGrasp(const Eigen::Isometry3d& X_WT);
+  void Release(const Eigen::Isometry3d& X_WT);
+
+  const SyntheticBinScene& scene() const { return scene_; }
+  const Eigen::Isometry3d& X_WS() const { return scene_.X_WS; }
+  int dropped() const { return static_cast<int>(scene_.instances.size()); }
+  int in_bin() const;
+  // Instances still in the bin with at least one first-hit pixel in the last rendered frame.
+  int visible_in_last_frame() const { return visible_in_last_frame_; }
+  int delivered() const { return delivered_; }
+  const std::vector<BinGraspEvent>& grasps() const { return grasps_; }
+  const std::vector<bool>& removed() const { return removed_; }
+
+ private:
+  SyntheticBinSource() = default;
+
+  SyntheticBinOptions options_;
+  SyntheticBinParams params_;
+  TriangleMesh mesh_O_;
+  std::unique_ptr<EmbreeScene> part_O_;   // the part alone in O, for inside tests
+  SyntheticBinScene scene_;
+  std::vector<bool> removed_;
+  std::vector<BinGraspEvent> grasps_;
+  int frames_ = 0, held_ = 0, delivered_ = 0, visible_in_last_frame_ = 0;
+};
+
+}  // namespace binpick::cell

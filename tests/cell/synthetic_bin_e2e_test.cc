@@ -1,0 +1,315 @@
+// The simulated 3D bin cell: the synthetic bin sensor source (seeded drop, 16-bit depth + intrinsics, the picked
+// instance removed and the scene re-rendered), the simulated robot whose grasp only holds when the TCP is in or at a
+// ground-truth part, and the cell loop emptying a bin through the real binpickd (loopback, temporary SQLite
+// database; part, gripper, bin cell and sensor-to-world calibration set up as tools/demo.sh does for demo-bin).
+// Also the replay of a folder of depth PNGs.
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <gtest/gtest.h>
+
+#include "clients/cell/cell_loop.h"
+#include "clients/cell/synthetic_bin_source.h"
+#include "clients/cpp/resource_files.h"
+#include "engine/mesh/mesh_import.h"
+#include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/e2e_util.h"
+
+namespace binpick::cell {
+namespace {
+
+namespace v1 = binpick::v1;
+using binpick::testing::BinpickdProcess;
+using binpick::testing::DemoFile;
+using binpick::testing::TempDir;
+
+v1::Pose ToProto(const Eigen::Isometry3d& X) {
+  v1::Pose pose;
+  for (int i = 0; i < 3; ++i) pose.add_position_m(X.translation()(i));
+  const Eigen::Quaterniond q(X.linear());
+  for (double v : {q.w(), q.x(), q.y(), q.z()}) pose.add_quaternion_wxyz(v);
+  return pose;
+}
+
+Eigen::Isometry3d FromProto(const v1::Pose& pose) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(pose.position_m(0), pose.position_m(1), pose.position_m(2));
+  X.linear() = Eigen::Quaterniond(pose.quaternion_wxyz(0), pose.quaternion_wxyz(1), pose.quaternion_wxyz(2),
+                                  pose.quaternion_wxyz(3)).normalized().toRotationMatrix();
+  return X;
+}
+
+SyntheticBinOptions BinOptions(int parts, uint32_t seed) {
+  SyntheticBinOptions o;
+  o.mesh_path = DemoFile("l_pipe_joint.obj");
+  o.parts = parts;
+  o.seed = seed;
+  return o;
+}
+
+// The TCP pose of a grasp point of the demo part on a ground-truth instance: X_WT = X_WO * X_OG * X_GT, with the
+// demo gripper's X_GT (10 mm into the part along +Z_G).
+Eigen::Isometry3d TruthTcp(const Eigen::Isometry3d& X_WO, const v1::Part& part, int grasp_point) {
+  const Eigen::Isometry3d X_OG = FromProto(part.grasp_points(grasp_point).x_og());
+  return X_WO * X_OG * Eigen::Translation3d(0, 0, 0.01);
+}
+
+TEST(SyntheticBinSource, FirstScanIsTheDropRenderAndAGraspOnlyHoldsAtARealPart) {
+  auto source = SyntheticBinSource::Create(BinOptions(8, 7));
+  ASSERT_TRUE(source.ok()) << source.status();
+  SyntheticBinSource& bin = **source;
+  ASSERT_EQ(bin.dropped(), 8);
+  auto frame = bin.Next();
+  ASSERT_TRUE(frame.ok() && frame->has_value());
+  EXPECT_TRUE((*frame)->depth);
+  EXPECT_EQ((*frame)->data, *EncodeDepthPng16(bin.scene().depth_m, 1e-4));  // = binpick-synth bin --seed 7
+  EXPECT_EQ((*frame)->fx_px, bin.scene().camera.fx_px);
+  EXPECT_DOUBLE_EQ((*frame)->depth_scale_m, 1e-4);
+  const v1::Part part = binpick::testing::DemoPart();
+  ASSERT_GE(part.grasp_points_size(), 1);
+  // Nowhere near a part (above the bin): nothing held, nothing removed.
+  Eigen::Isometry3d X_far = Eigen::Isometry3d::Identity();
+  X_far.translation() = Eigen::Vector3d(0, 0, 0.5);
+  EXPECT_FALSE(bin.TryGrasp(X_far));
+  EXPECT_EQ(bin.in_bin(), 8);
+  ASSERT_EQ(bin.grasps().size(), 1u);
+  EXPECT_GT(bin.grasps()[0].distance_m, 0.2);
+  // The most visible instance k, at its first grasp point: the TCP lies inside the part, which is taken out.
+  int k = 0;
+  for (int i = 0; i < bin.dropped(); ++i) {
+    if (bin.scene().instances[i].visible_pixels > bin.scene().instances[k].visible_pixels) k = i;
+  }
+  const Eigen::Isometry3d X_WO_k = bin.scene().instances[k].X_WO;
+  EXPECT_TRUE(bin.TryGrasp(TruthTcp(X_WO_k, part, 0)));
+  EXPECT_EQ(bin.grasps().back().nearest_instance, k);
+  EXPECT_EQ(bin.grasps().back().distance_m, 0.0);
+  EXPECT_TRUE(bin.removed()[k]);
+  EXPECT_EQ(bin.in_bin(), 7);
+  bin.Release(Eigen::Isometry3d::Identity());
+  EXPECT_EQ(bin.delivered(), 1);
+  // The same place again: that part is gone, so the grasp holds nothing unless another part is within tolerance.
+  const bool again = bin.TryGrasp(TruthTcp(X_WO_k, part, 0));
+  EXPECT_NE(bin.grasps().back().nearest_instance, k);
+  EXPECT_EQ(again, bin.grasps().back().distance_m <= 0.005);
+  // The next scan is rendered without it: where instance k was seen, the depth is now farther away (what lay
+  // under it, or the floor).
+  auto next = bin.Next();
+  ASSERT_TRUE(next.ok() && next->has_value()) << next.status();
+  const cv::Mat after = cv::imdecode(cv::Mat(1, static_cast<int>((*next)->data.size()), CV_8UC1, (*next)->data.data()),
+                                     cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(after.type(), CV_16UC1);
+  const cv::Mat& labels = bin.scene().instance_id;
+  int was_visible = 0, farther = 0;
+  for (int v = 0; v < labels.rows; ++v) {
+    for (int u = 0; u < labels.cols; ++u) {
+      if (labels.at<int32_t>(v, u) != k) continue;
+      ++was_visible;
+      const float before_m = bin.scene().depth_m.at<float>(v, u);
+      if (before_m > 0 && after.at<uint16_t>(v, u) * 1e-4 > before_m + 0.001) ++farther;
+    }
+  }
+  ASSERT_GT(was_visible, 100);
+  EXPECT_GT(farther, 0.5 * was_visible);
+}
+
+class SyntheticBinE2E : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(server_.ok()) << server_.log();
+    client::Client c = server_.NewClient();
+    v1::CreatePartRequest cp;
+    cp.set_part_id("l-joint");
+    *cp.mutable_part() = binpick::testing::DemoPart();
+    v1::Part part;
+    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
+    v1::CreateGripperRequest cg;
+    cg.set_gripper_id("pg");
+    *cg.mutable_gripper() = binpick::testing::DemoGripper();
+    ASSERT_TRUE(client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), cg.mutable_gripper()).ok());
+    v1::Gripper gripper;
+    ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
+    // The demo bin cell (data/demo/bin_cell.json) ...
+    v1::CreateCellRequest cc;
+    cc.set_cell_id("bin");
+    *cc.mutable_cell() = v1::Cell();
+    ASSERT_TRUE(client::LoadSpecFile(DemoFile("bin_cell.json"), cc.mutable_cell()).ok());
+    cc.mutable_cell()->set_default_part("parts/l-joint");
+    cc.mutable_cell()->set_default_gripper("grippers/pg");
+    v1::Cell cell;
+    ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
+    token_ = cell.token();
+    // ... with the renderer's sensor pose as its active SENSOR_TO_WORLD calibration.
+    v1::CreateCalibrationRequest ck;
+    ck.set_parent("cells/bin");
+    ck.set_calibration_id("s2w");
+    ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
+    ck.mutable_calibration()->set_active(true);
+    *ck.mutable_calibration()->mutable_x_ws() = ToProto(DefaultBinSensorPose(Eigen::Isometry3d::Identity()));
+    v1::Calibration calibration;
+    ASSERT_TRUE(c.calibrations().CreateCalibration(c.NewContext().get(), ck, &calibration).ok());
+  }
+
+  CellLoopOptions Loop() const {
+    CellLoopOptions o;
+    o.cell = "cells/bin";
+    o.X_W_place.translation() = Eigen::Vector3d(0.5, 0.3, 0.1);
+    o.X_W_place.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    o.max_cycles = 40;
+    o.rpc_timeout = std::chrono::milliseconds(30000);
+    return o;
+  }
+
+  client::Client Vision() const { return server_.NewClient(token_); }
+
+  TempDir dir_;
+  BinpickdProcess server_{dir_.file("binpick.db")};
+  std::string token_;
+};
+
+TEST_F(SyntheticBinE2E, TheCellLoopEmptiesASyntheticBinOf8PartsOrSaysWhyItStopped) {
+  auto source = SyntheticBinSource::Create(BinOptions(8, 7));
+  ASSERT_TRUE(source.ok()) << source.status();
+  SyntheticBinSource* bin = source->get();
+  ASSERT_EQ(bin->dropped(), 8);
+  SimulatedRobot robot;
+  robot.SetWorld([bin](const Eigen::Isometry3d& X) { return bin->TryGrasp(X); },
+                 [bin](const Eigen::Isometry3d& X) { bin->Release(X); });
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(Loop(), vision, **source, robot, log);
+  int misses = 0;
+  for (const BinGraspEvent& e : bin->grasps()) misses += e.taken ? 0 : 1;
+  std::fprintf(stderr, "%ssynthetic bin: %d dropped, %d delivered, %d left (%d visible), %d misses\n",
+               log.str().c_str(), bin->dropped(), bin->delivered(), bin->in_bin(), bin->visible_in_last_frame(),
+               misses);
+  // The bin ends empty, or the loop stops because nothing left is pickable (and says so).
+  if (bin->in_bin() == 0) {
+    EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << summary.message;
+    EXPECT_NE(summary.message.find("empty"), std::string::npos);
+  } else {
+    EXPECT_TRUE(summary.stop == StopReason::kNothingPickable || summary.stop == StopReason::kTooManyFailedGrasps ||
+                summary.stop == StopReason::kBeltEmpty)
+        << StopReasonName(summary.stop) << ": " << summary.message;
+    EXPECT_FALSE(summary.message.empty());
+  }
+  EXPECT_FALSE(summary.stop == StopReason::kVisionError || summary.stop == StopReason::kRobotError ||
+               summary.stop == StopReason::kMaxCycles)
+      << summary.message;
+  // Picks and failures are the simulated world's: every successful pick removed one real part, every failure is a
+  // gripper close with no part at the TCP.
+  EXPECT_EQ(summary.picks, bin->delivered());
+  EXPECT_EQ(summary.picks, bin->dropped() - bin->in_bin());
+  EXPECT_EQ(summary.failed_grasps, misses);
+  EXPECT_EQ(summary.picks + summary.failed_grasps, static_cast<int>(bin->grasps().size()));
+  // Detection and grasp planning are not this test's subject (and are being tuned): at least the first grasp
+  // of the untouched bin must hold (it does in the demo), the rest is reported as it comes.
+  EXPECT_GE(summary.picks, 1);
+  // Every executed grasp was reported to the server.
+  client::Client admin = server_.NewClient();
+  v1::GetPickStatsRequest stats_request;
+  stats_request.set_cell("cells/bin");
+  v1::PickStats stats;
+  ASSERT_TRUE(admin.picks().GetPickStats(admin.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.attempts(), summary.picks + summary.failed_grasps);
+  EXPECT_EQ(stats.successes(), summary.picks);
+  EXPECT_GT(summary.vision_ms_median, 0.0);
+  EXPECT_GE(summary.total_ms_median, summary.vision_ms_median);
+}
+
+// Replay of recorded depth scans: a folder of 16-bit PNGs with the intrinsics JSON beside each (as binpick-synth
+// bin writes them) goes to PlanPicks as depth images; the loop ends when the folder is done.
+TEST_F(SyntheticBinE2E, ReplaysAFolderOfDepthPngsAsDepthImages) {
+  const std::string folder = dir_.file("scans");
+  std::filesystem::create_directories(folder);
+  for (uint32_t seed : {3u, 4u}) {
+    SyntheticBinParams params;
+    params.seed = seed;
+    params.num_instances = 5;
+    const v1::Part part = binpick::testing::DemoPart();
+    auto mesh = ImportMesh(part.mesh().data(), MeshFileFormat::kObj, 1e-3);
+    ASSERT_TRUE(mesh.ok());
+    auto scene = MakeSyntheticBinScene(*mesh, params);
+    ASSERT_TRUE(scene.ok());
+    ASSERT_TRUE(WriteDepthPngWithIntrinsics(*scene, folder + "/scan_" + std::to_string(seed) + ".png").ok());
+  }
+  {
+    std::ofstream(folder + "/notes.txt") << "not an image\n";
+  }
+  auto replay = FolderReplaySource::Open(folder, /*depth=*/true);
+  ASSERT_TRUE(replay.ok()) << replay.status();
+  ASSERT_EQ((*replay)->files().size(), 2u);
+  SimulatedRobot robot;  // no world: every close holds
+  client::Client vision = Vision();
+  CellLoopOptions options = Loop();
+  int replies = 0, with_detections = 0;
+  options.on_reply = [&](int, const v1::PlanPicksResponse& reply) {
+    ++replies;
+    with_detections += reply.detections_size() > 0 ? 1 : 0;
+    EXPECT_EQ(reply.frame(), "W");
+  };
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **replay, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kReplayFinished) << log.str();
+  EXPECT_EQ(summary.cycles, 2);
+  EXPECT_EQ(replies, 2);
+  EXPECT_EQ(with_detections, 2) << log.str();
+  EXPECT_NE(log.str().find("scan_3.png"), std::string::npos);
+  // A depth PNG without intrinsics is a sensor error that says what is missing.
+  std::filesystem::remove(folder + "/scan_4.json");
+  auto again = FolderReplaySource::Open(folder, /*depth=*/true);
+  ASSERT_TRUE(again.ok());
+  SimulatedRobot robot2;
+  std::ostringstream log2;
+  options.on_reply = nullptr;
+  const CellRunSummary s2 = RunCellLoop(options, vision, **again, robot2, log2);
+  EXPECT_EQ(s2.stop, StopReason::kSensorError);
+  EXPECT_NE(s2.message.find("no intrinsics for"), std::string::npos) << s2.message;
+}
+
+// The binary with a synthetic_bin configuration (the shape of data/demo/bin_cell_loop.json).
+TEST_F(SyntheticBinE2E, TheBinpickCellBinaryRunsASyntheticBinFromAJsonConfig) {
+  const std::string config = dir_.file("bin.json");
+  {
+    std::ofstream out(config);
+    out << "{\"server\":\"" << server_.address() << "\",\"token\":\"" << token_ << "\",\"cell\":\"cells/bin\","
+        << "\"part\":\"parts/l-joint\",\"gripper\":\"grippers/pg\",\"rpc_timeout_s\":30,"
+        << "\"place_X_WT\":{\"position_m\":[0.5,0.3,0.1],\"quaternion_wxyz\":[0,1,0,0]},"
+        << "\"sensor\":{\"kind\":\"synthetic_bin\",\"mesh\":\"" << DemoFile("l_pipe_joint.obj")
+        << "\",\"units\":\"mm\",\"parts\":3,\"seed\":5},\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":12,"
+        << "\"picks_per_scan\":3}";
+  }
+  const std::string out_file = dir_.file("bin.out");
+  const int rc =
+      std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
+  std::ifstream in(out_file);
+  const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::fprintf(stderr, "%s", output.c_str());
+  EXPECT_NE(output.find("sensor synthetic bin: 3 of 3 parts dropped"), std::string::npos) << output;
+  EXPECT_NE(output.find("summary: stopped:"), std::string::npos) << output;
+  EXPECT_NE(output.find("synthetic bin: 3 dropped"), std::string::npos) << output;
+  EXPECT_TRUE(WEXITSTATUS(rc) == 0 || output.find("stopped: nothing_pickable") != std::string::npos ||
+              output.find("stopped: too_many_failed_grasps") != std::string::npos)
+      << output;
+  // A synthetic bin without a mesh is refused with the field named.
+  {
+    std::ofstream out(config);
+    out << "{\"cell\":\"cells/bin\",\"place_X_WT\":{\"position_m\":[0,0,0]},\"sensor\":{\"kind\":\"synthetic_bin\"},"
+        << "\"robot\":{\"kind\":\"simulated\"}}";
+  }
+  const int bad =
+      std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(bad), 2);
+  std::ifstream in2(out_file);
+  const std::string bad_output((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bad_output.find("sensor.mesh"), std::string::npos) << bad_output;
+}
+
+}  // namespace
+}  // namespace binpick::cell
