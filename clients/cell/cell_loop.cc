@@ -279,11 +279,11 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
         failed_in_a_row = 0;
       }
       summary.records.push_back(record);
-      out << absl::StrFormat("cycle %d%s: %s: %s %s (detection %d, score %.3f) at %s; vision %.1f ms, robot %.1f ms, "
-                             "total %.1f ms\n",
+      out << absl::StrFormat("cycle %d%s: %s: %s %s (detection %d, score %.3f, rank %d of %d grasps) at %s; vision "
+                             "%.1f ms, robot %.1f ms, total %.1f ms\n",
                              record.cycle, pick_text, (*frame)->label, record.outcome, best.grasp_point(),
-                             best.detection_id(), best.score(), PoseText(X_WT), record.vision_ms, robot_ms,
-                             record.total_ms);
+                             best.detection_id(), best.score(), best.rank(), reply.grasps_size(), PoseText(X_WT),
+                             record.vision_ms, robot_ms, record.total_ms);
       if (options.report_outcomes) {
         v1::ReportPickOutcomeRequest report;
         report.set_cell(options.cell);
