@@ -44,15 +44,6 @@ struct BinGraspEvent {
   bool taken = false;
 };
 
-// Renders the bin and the given instances of one part as seen by `camera` at X_WS, with the noise model of
-// engine/render/synthetic_bin (Gaussian depth, grazing and random dropouts) and noise drawn from `noise_seed`.
-// A copy of the engine renderer's loop: that one drops and renders in one call and cannot take poses.
-// depth_m CV_32FC1 (0 = no return); labels CV_32SC1 (index into X_WO_instances, kBinLabel, kNoHitLabel).
-absl::Status RenderBinDepthAtPoses(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_W,
-                                   const std::vector<Eigen::Isometry3d>& X_WO_instances, const PinholeCamera& camera,
-                                   const Eigen::Isometry3d& X_WS, const SyntheticBinParams& noise,
-                                   uint32_t noise_seed, cv::Mat* depth_m, cv::Mat* labels);
-
 class SyntheticBinSource : public SensorSource {
  public:
   // InvalidArgument for a bad mesh, counts or sizes; NotFound for a missing mesh file.

@@ -269,6 +269,58 @@ Eigen::Isometry3d DefaultBinSensorPose(const Eigen::Isometry3d& X_WB, double hei
   return X_WB * X_BS;
 }
 
+absl::Status RenderBinDepth(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_W,
+                            const std::vector<Eigen::Isometry3d>& X_WO_instances, const PinholeCamera& camera,
+                            const Eigen::Isometry3d& X_WS, const SyntheticBinParams& noise, uint32_t noise_seed,
+                            cv::Mat* depth_m, cv::Mat* labels) {
+  std::vector<EmbreeSceneMesh> meshes = {{&bin_mesh_W, Eigen::Isometry3d::Identity(), kBinGeometryId}};
+  for (size_t i = 0; i < X_WO_instances.size(); ++i) {
+    meshes.push_back({&part_mesh_O, X_WO_instances[i], static_cast<int32_t>(i + 1)});
+  }
+  absl::StatusOr<EmbreeScene> world = EmbreeScene::Build(meshes);
+  if (!world.ok()) return world.status();
+  const int width = camera.width_px, height = camera.height_px;
+  *depth_m = cv::Mat(height, width, CV_32FC1, cv::Scalar(0.0f));
+  *labels = cv::Mat(height, width, CV_32SC1, cv::Scalar(SyntheticBinScene::kNoHitLabel));
+  const Eigen::Matrix3f R_WS = X_WS.linear().cast<float>();
+  const Eigen::Vector3f p_WS = X_WS.translation().cast<float>();
+  std::mt19937 noise_rng(noise_seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Ray> rays(width);
+  std::vector<RayHit> hits;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      rays[u].origin_F = p_WS;
+      // Direction (x/z, y/z, 1) in S: the hit distance is Z_S.
+      rays[u].direction_F = R_WS * Eigen::Vector3f(static_cast<float>((u - camera.cx_px) / camera.fx_px),
+                                                   static_cast<float>((v - camera.cy_px) / camera.fy_px), 1.0f);
+    }
+    world->CastRays(rays, &hits);
+    float* depth_row = depth_m->ptr<float>(v);
+    int32_t* label_row = labels->ptr<int32_t>(v);
+    for (int u = 0; u < width; ++u) {
+      const RayHit& hit = hits[u];
+      if (!hit.hit()) continue;
+      label_row[u] = hit.geometry_id == kBinGeometryId ? SyntheticBinScene::kBinLabel : hit.geometry_id - 1;
+      // Noise draws happen for every hit pixel in a fixed order, whatever the outcome: deterministic per seed.
+      const double draw_grazing = unit(noise_rng);
+      const double draw_random = unit(noise_rng);
+      const double draw_noise = gauss(noise_rng);
+      const Eigen::Vector3f direction_W = rays[u].direction_F.normalized();
+      const double incidence = std::acos(std::min(1.0f, std::abs(hit.normal_F.dot(direction_W))));
+      const double grazing_p = std::clamp((incidence - noise.grazing_dropout_start_rad) /
+                                              (noise.grazing_dropout_full_rad - noise.grazing_dropout_start_rad),
+                                          0.0, 1.0);
+      if (draw_grazing < grazing_p || draw_random < noise.random_dropout_fraction) continue;
+      const double z = hit.distance;
+      const double sigma = noise.depth_sigma_m + noise.depth_sigma_per_m2 * z * z;
+      depth_row[u] = static_cast<float>(std::max(1e-6, z + sigma * draw_noise));
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<SyntheticBinScene> MakeSyntheticBinScene(const TriangleMesh& part_mesh_O,
                                                         const SyntheticBinParams& params) {
   if (absl::Status status = ValidateParams(part_mesh_O, params); !status.ok()) return status;
@@ -300,55 +352,21 @@ absl::StatusOr<SyntheticBinScene> MakeSyntheticBinScene(const TriangleMesh& part
 
   // 2. Render: one ray per pixel centre, direction (x/z, y/z, 1) in S so the hit distance is Z_S directly.
   const Clock::time_point render_start = Clock::now();
-  std::vector<EmbreeSceneMesh> meshes = {{&scene.bin_mesh_W, Eigen::Isometry3d::Identity(), kBinGeometryId}};
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    meshes.push_back({&part_mesh_O, scene.instances[i].X_WO, static_cast<int32_t>(i + 1)});
+  std::vector<Eigen::Isometry3d> X_WO;
+  for (const SyntheticInstance& instance : scene.instances) X_WO.push_back(instance.X_WO);
+  if (absl::Status rendered = RenderBinDepth(part_mesh_O, scene.bin_mesh_W, X_WO, scene.camera, scene.X_WS, params,
+                                             params.seed ^ 0x5bd1e995u, &scene.depth_m, &scene.instance_id);
+      !rendered.ok()) {
+    return rendered;
   }
-  absl::StatusOr<EmbreeScene> world = EmbreeScene::Build(meshes);
-  if (!world.ok()) return world.status();
   const PinholeCamera& camera = scene.camera;
   const int width = camera.width_px, height = camera.height_px;
-  scene.depth_m = cv::Mat(height, width, CV_32FC1, cv::Scalar(0.0f));
-  scene.instance_id = cv::Mat(height, width, CV_32SC1, cv::Scalar(SyntheticBinScene::kNoHitLabel));
   const Eigen::Matrix3f R_WS = scene.X_WS.linear().cast<float>();
   const Eigen::Vector3f p_WS = scene.X_WS.translation().cast<float>();
   auto pixel_direction_S = [&camera](int u, int v) {
     return Eigen::Vector3f(static_cast<float>((u - camera.cx_px) / camera.fx_px),
                            static_cast<float>((v - camera.cy_px) / camera.fy_px), 1.0f);
   };
-  std::mt19937 noise_rng(params.seed ^ 0x5bd1e995u);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::vector<Ray> rays(width);
-  std::vector<RayHit> hits;
-  for (int v = 0; v < height; ++v) {
-    for (int u = 0; u < width; ++u) {
-      rays[u].origin_F = p_WS;
-      rays[u].direction_F = R_WS * pixel_direction_S(u, v);
-    }
-    world->CastRays(rays, &hits);
-    float* depth_row = scene.depth_m.ptr<float>(v);
-    int32_t* label_row = scene.instance_id.ptr<int32_t>(v);
-    for (int u = 0; u < width; ++u) {
-      const RayHit& hit = hits[u];
-      if (!hit.hit()) continue;
-      label_row[u] = hit.geometry_id == kBinGeometryId ? SyntheticBinScene::kBinLabel : hit.geometry_id - 1;
-      // Noise draws happen for every hit pixel in a fixed order, whatever the outcome: deterministic per seed.
-      const double draw_grazing = unit(noise_rng);
-      const double draw_random = unit(noise_rng);
-      const double draw_noise = gauss(noise_rng);
-      const Eigen::Vector3f direction_W = rays[u].direction_F.normalized();
-      const double cos_incidence = std::min(1.0f, std::abs(hit.normal_F.dot(direction_W)));
-      const double incidence = std::acos(cos_incidence);
-      const double grazing_p = std::clamp((incidence - params.grazing_dropout_start_rad) /
-                                              (params.grazing_dropout_full_rad - params.grazing_dropout_start_rad),
-                                          0.0, 1.0);
-      if (draw_grazing < grazing_p || draw_random < params.random_dropout_fraction) continue;
-      const double z = hit.distance;
-      const double sigma = params.depth_sigma_m + params.depth_sigma_per_m2 * z * z;
-      depth_row[u] = static_cast<float>(std::max(1e-6, z + sigma * draw_noise));
-    }
-  }
   // Visible fraction: first-hit pixels over the pixels the instance covers alone (rays inside the projection of
   // its bounding box only, against a scene holding just that instance).
   std::vector<int> visible(scene.instances.size(), 0);

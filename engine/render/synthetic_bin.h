@@ -88,6 +88,15 @@ Eigen::Isometry3d DefaultBinSensorPose(const Eigen::Isometry3d& X_WB, double hei
 absl::StatusOr<SyntheticBinScene> MakeSyntheticBinScene(const TriangleMesh& part_mesh_O,
                                                         const SyntheticBinParams& params);
 
+// Renders the bin (W) and instances of one part at X_WO_instances (W) as seen by `camera` at X_WS, with the noise
+// model of `noise` (Gaussian depth, grazing and random dropouts; the drop fields are ignored), drawing the noise
+// from `noise_seed`. depth_m CV_32FC1 (Z in S, 0 = no return); labels CV_32SC1 (index into X_WO_instances,
+// kBinLabel, kNoHitLabel). MakeSyntheticBinScene renders with this; a simulated cell re-renders after a pick.
+absl::Status RenderBinDepth(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_W,
+                            const std::vector<Eigen::Isometry3d>& X_WO_instances, const PinholeCamera& camera,
+                            const Eigen::Isometry3d& X_WS, const SyntheticBinParams& noise, uint32_t noise_seed,
+                            cv::Mat* depth_m, cv::Mat* labels);
+
 // The rendered depth as an organized cloud in S (NaN where there is no return).
 absl::StatusOr<PointCloud> SyntheticSceneCloud_S(const SyntheticBinScene& scene);
 
