@@ -142,8 +142,25 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   response->set_frame(cell ? "W" : "S");
   if (absl::Status s = stages.Done("resolve"); !s.ok()) return s;
   if (!image_input) {
-    return Plan3d(request, cell ? &*cell : nullptr, *part, gripper ? &*gripper : nullptr, X_GT,
-                  calibration ? &*calibration : nullptr, stages, response);
+    // 3D: the first kDefaultDetections parts are found fast. When the request leaves the number open and none of
+    // them is pickable (all tilted, all buried), 3x as many are looked at before the reply says "not pickable".
+    constexpr int kDefaultDetections = 4;
+    const int first = request.max_detections() > 0 ? request.max_detections() : kDefaultDetections;
+    const v1::PlanPicksResponse header = *response;
+    absl::Status s = Plan3d(request, cell ? &*cell : nullptr, *part, gripper ? &*gripper : nullptr, X_GT,
+                            calibration ? &*calibration : nullptr, first, stages, response);
+    if (!s.ok() || request.max_detections() > 0 || response->status() != v1::PICK_STATUS_NOT_PICKABLE ||
+        response->detections_size() < kDefaultDetections) {
+      return s;
+    }
+    v1::PlanPicksResponse wider = header;
+    if (!stages.Done("widen").ok()) return absl::OkStatus();  // out of time: the first answer stands
+    s = Plan3d(request, cell ? &*cell : nullptr, *part, gripper ? &*gripper : nullptr, X_GT,
+               calibration ? &*calibration : nullptr, 3 * kDefaultDetections, stages, &wider);
+    if (!s.ok()) return absl::OkStatus();  // e.g. the deadline passed during the second look: keep the first
+    *wider.mutable_timings() = response->timings();  // stages records both looks into *response
+    *response = std::move(wider);
+    return absl::OkStatus();
   }
 
   const v1::Image& image = request.image();

@@ -34,8 +34,8 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
   // The 3D path (cloud or depth image): recognition3d + grasp planner. cell, gripper, calibration may be null.
   absl::Status Plan3d(const binpick::v1::PlanPicksRequest& request, const binpick::v1::Cell* cell,
                       const binpick::v1::Part& part, const binpick::v1::Gripper* gripper,
-                      const Eigen::Isometry3d& X_GT, const binpick::v1::Calibration* calibration, PickStages& stages,
-                      binpick::v1::PlanPicksResponse* response);
+                      const Eigen::Isometry3d& X_GT, const binpick::v1::Calibration* calibration,
+                      int max_detections, PickStages& stages, binpick::v1::PlanPicksResponse* response);
 
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;

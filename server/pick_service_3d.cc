@@ -119,7 +119,7 @@ absl::StatusOr<SensorToWorldMapping> CellSensorToWorld(const v1::Calibration* ca
 
 absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const v1::Cell* cell, const v1::Part& part,
                                      const v1::Gripper* gripper, const Eigen::Isometry3d& X_GT,
-                                     const v1::Calibration* calibration, PickStages& stages,
+                                     const v1::Calibration* calibration, int max_detections, PickStages& stages,
                                      v1::PlanPicksResponse* response) {
   // S -> W from the cell's active calibration (rigid or per-area, see sensor_to_world_mapping.h); without a cell
   // the answer is in S. X_WS is the rigid (or global) transform.
@@ -150,7 +150,7 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
   if (absl::Status s = stages.Done("model"); !s.ok()) return s;
 
   DetectionParams params;
-  params.max_instances = request.max_detections() > 0 ? request.max_detections() : 4;
+  params.max_instances = max_detections;
   const double left_s =
       std::chrono::duration<double>(stages.deadline() - std::chrono::system_clock::now()).count();
   params.time_budget_s = std::max(0.05, std::min(2.0, 0.8 * left_s));
