@@ -95,10 +95,14 @@ absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const Grasp
   // Prepare once per call: rays, index, labels, the bin scene and the held part's collision model.
   absl::StatusOr<RayCloud> cloud = RayCloud::Build(*input.cloud_W, input.p_WS, params.ray_cloud);
   if (!cloud.ok()) return cloud.status();
+  plan.stats.prepare_rays_s = SecondsSince(start);
+  const Clock::time_point labels_start = Clock::now();
   std::vector<Eigen::Isometry3d> X_WO_all;
   for (const InstancePose& instance : input.instances) X_WO_all.push_back(instance.X_WO);
   if (absl::Status s = cloud->LabelInstances(*input.part_mesh_O, X_WO_all, params.labels); !s.ok()) return s;
   plan.stats.filled_points = cloud->num_filled_points();
+  plan.stats.prepare_labels_s = SecondsSince(labels_start);
+  const Clock::time_point scenes_start = Clock::now();
   std::unique_ptr<BinCollisionScene> bin;
   if (input.bin_mesh_W != nullptr) {
     absl::StatusOr<BinCollisionScene> b = BinCollisionScene::Build(*input.bin_mesh_W);
@@ -113,6 +117,7 @@ absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const Grasp
   if (!held.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("PlanGrasps: the part mesh: ", held.status().message()));
   }
+  plan.stats.prepare_scenes_s = SecondsSince(scenes_start);
   plan.stats.prepare_s = SecondsSince(start);
 
   // Instances best first; then all candidate poses (for the height normalisation).

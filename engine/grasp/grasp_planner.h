@@ -122,7 +122,10 @@ struct GraspPlanStats {
   std::vector<int> rejected_by_reason;  // indexed by GraspRejection
   int64_t cloud_points = 0, filled_points = 0;
   int64_t rays_cast = 0, points_culled = 0, points_tested = 0;
-  double prepare_s = 0.0;   // ray cloud, index, labels, bin and held-part scenes
+  double prepare_s = 0.0;   // ray cloud, index, labels, bin and held-part scenes; of which:
+  double prepare_rays_s = 0.0;    //   RayCloud::Build (rays, hole filling, angular index)
+  double prepare_labels_s = 0.0;  //   RayCloud::LabelInstances (points explained by each instance)
+  double prepare_scenes_s = 0.0;  //   the bin scene and the held part's collision model
   double grasp_test_s = 0.0;
   double removal_s = 0.0;
   double total_s = 0.0;

@@ -1,6 +1,15 @@
-// One grasp-planning call on a typical synthetic bin (6 L pipe joints, 640 x 480 depth at 0.7 m, ground-truth
-// poses, demo parallel gripper), with the ray culling off / bounds only / angular index + bounds; and the raw ray
-// test for 1000 candidate poses against the same cloud. Single thread.
+// Grasp planning speed, single thread (Google Benchmark; the planner is single-threaded).
+//  - BM_Plan1000Candidates250k: the issue's speed case, ">= 1000 grasp candidates against a 250k-point cloud
+//    <= 50 ms on one core": a 640 x 480 synthetic bin (the demo bin 400 x 300 x 200 mm, sensor 0.58 m above its
+//    floor so the bin fills the view: ~250k valid points), 10 L pipe joints at their ground-truth poses, the demo
+//    gripper, the demo part's 6 grasp points plus their bottom-face twins (the part is upside down as often as
+//    not) with the gripper turned about the approach every 30 deg: 12 x 12 = 144 candidate TCP poses per part,
+//    1440 in all. One PlanGrasps call per iteration, prepare included (the cloud's rays, index and labels, the bin
+//    and held-part scenes). tilt_deg = 180 sends every candidate through the planner's full collision test (cloud
+//    ray test with clearance shells, bin, approach and retreat simulation); tilt_deg = 60 is the demo cell's limit.
+//  - BM_PlanGrasps: one call on a typical eval bin (6 parts, 640 x 480 at 0.7 m, ~100k points), with the ray
+//    culling off / bounds only / angular index + bounds.
+//  - BM_RayTest1000Candidates: the raw ray test for 1000 poses on a grid over that bin.
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -11,6 +20,7 @@
 #include "engine/grasp/grasp_planner.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/render/synthetic_bin.h"
+#include "tests/bench/grasp_bench_scene.h"
 
 namespace binpick {
 namespace {
@@ -70,6 +80,84 @@ struct Fixture {
     return *fixture;
   }
 };
+
+// The issue's speed case (see the file comment).
+struct Fixture250k {
+  TriangleMesh part_O;
+  std::unique_ptr<GripperCollisionModel> gripper;
+  SyntheticBinScene scene;
+  PointCloud cloud_W;
+  GraspPlannerInput input;
+  int valid_points = 0;
+
+  static Fixture250k& Get() {
+    static Fixture250k* fixture = [] {
+      auto* f = new Fixture250k;
+      f->part_O = bench::DemoPartMesh_O();
+      f->gripper = bench::DemoGripper_T();
+      SyntheticBinParams scene_params;
+      scene_params.seed = 5;
+      scene_params.num_instances = 10;
+      scene_params.X_WS = DefaultBinSensorPose(scene_params.X_WB, 0.58);
+      f->scene = *MakeSyntheticBinScene(f->part_O, scene_params);
+      const PointCloud cloud_S = *SyntheticSceneCloud_S(f->scene);
+      f->valid_points = bench::ValidPoints(cloud_S);
+      f->cloud_W = TransformCloud(cloud_S, f->scene.X_WS);
+      for (const auto& inst : f->scene.instances) f->input.instances.push_back({inst.X_WO, 1.0});
+      f->input.part_mesh_O = &f->part_O;
+      // The stored grasp points, their bottom-face twins (the part maps onto itself under
+      // (x, y, z) -> (y, x, 20 mm - z)), each with the wrist turned every 30 deg about the approach.
+      const std::vector<GraspPointModel> top = bench::DemoGraspPoints();
+      const Eigen::Isometry3d X_OF = Eigen::Translation3d(0.0, 0.0, 0.010) *
+                                     Eigen::AngleAxisd(M_PI, Eigen::Vector3d(1, 1, 0).normalized()) *
+                                     Eigen::Translation3d(0.0, 0.0, -0.010);
+      for (int twin = 0; twin < 2; ++twin) {
+        for (GraspPointModel g : top) {
+          if (twin) g.X_OG = X_OF * g.X_OG;
+          g.symmetry.kind = GraspSymmetry::Kind::kContinuous;
+          g.symmetry.axis_G = Eigen::Vector3d::UnitZ();
+          g.symmetry.step_rad = M_PI / 6.0;
+          f->input.grasp_points.push_back(g);
+        }
+      }
+      f->input.X_GT = bench::DemoX_GT();
+      f->input.gripper_T = f->gripper.get();
+      f->input.cloud_W = &f->cloud_W;
+      f->input.p_WS = f->scene.X_WS.translation();
+      f->input.bin_mesh_W = &f->scene.bin_mesh_W;
+      return f;
+    }();
+    return *fixture;
+  }
+};
+
+void BM_Plan1000Candidates250k(benchmark::State& state) {
+  Fixture250k& f = Fixture250k::Get();
+  GraspPlannerParams params;
+  params.max_tilt_rad = state.range(0) * M_PI / 180.0;
+  GraspPlan last;
+  for (auto _ : state) {
+    auto plan = PlanGrasps(f.input, params);
+    if (!plan.ok()) state.SkipWithError(std::string(plan.status().message()).c_str());
+    last = *plan;
+  }
+  const auto& s = last.stats;
+  state.counters["valid_pts"] = f.valid_points;
+  state.counters["candidates"] = s.candidates;
+  state.counters["collision_tested"] =
+      s.candidates - s.rejected_by_reason[static_cast<int>(GraspRejection::kTilt)] -
+      s.rejected_by_reason[static_cast<int>(GraspRejection::kLowConfidence)] -
+      s.rejected_by_reason[static_cast<int>(GraspRejection::kNotPlanned)];
+  state.counters["accepted"] = s.accepted;
+  state.counters["rays_cast"] = static_cast<double>(s.rays_cast);
+  state.counters["prepare_ms"] = 1e3 * s.prepare_s;
+  state.counters["prep_rays_ms"] = 1e3 * s.prepare_rays_s;
+  state.counters["prep_labels_ms"] = 1e3 * s.prepare_labels_s;
+  state.counters["prep_scenes_ms"] = 1e3 * s.prepare_scenes_s;
+  state.counters["grasp_test_ms"] = 1e3 * s.grasp_test_s;
+  state.counters["removal_ms"] = 1e3 * s.removal_s;
+}
+BENCHMARK(BM_Plan1000Candidates250k)->Arg(180)->Arg(60)->ArgName("tilt_deg")->Unit(benchmark::kMillisecond);
 
 void BM_PlanGrasps(benchmark::State& state) {
   Fixture& f = Fixture::Get();
