@@ -70,36 +70,56 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
   std::vector<float> ranges;
   std::vector<uint8_t> filled;
   points.reserve(cloud_W.size());
-  for (const Eigen::Vector3f& p : cloud_W.points) {
+  directions.reserve(cloud_W.size());
+  ranges.reserve(cloud_W.size());
+  filled.reserve(cloud_W.size());
+  const bool fill_holes = cloud_W.organized() && params.hole_fill_radius_px > 0;
+  // Organized clouds: the index of each pixel's ray (-1 = no return), for the hole filling below.
+  std::vector<int32_t> ray_of_pixel(fill_holes ? cloud_W.size() : 0, -1);
+  for (size_t k = 0; k < cloud_W.points.size(); ++k) {
+    const Eigen::Vector3f& p = cloud_W.points[k];
     if (!p.allFinite()) continue;
     const Eigen::Vector3f d = p - c;
     const float r = d.norm();
     if (!(r > 1e-6f)) return absl::InvalidArgumentError("RayCloud: a cloud point lies at the sensor origin");
+    if (fill_holes) ray_of_pixel[k] = static_cast<int32_t>(points.size());
     points.push_back(p);
     directions.push_back(d / r);
     ranges.push_back(r);
     filled.push_back(0);
   }
-  // Conservative hole filling for organized clouds.
-  if (cloud_W.organized() && params.hole_fill_radius_px > 0) {
+  // Conservative hole filling for organized clouds. A summed-area table of the valid pixels skips, in O(1), the
+  // missing pixels with fewer than 3 valid neighbours (most of them: the sky around the bin, wide dropouts).
+  if (fill_holes) {
     const int w = cloud_W.width, h = cloud_W.height, rad = params.hole_fill_radius_px;
+    std::vector<int32_t> valid_sum(static_cast<size_t>(w + 1) * (h + 1), 0);
+    for (int v = 0; v < h; ++v) {
+      int32_t row = 0;
+      for (int u = 0; u < w; ++u) {
+        row += ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0 ? 1 : 0;
+        valid_sum[static_cast<size_t>(v + 1) * (w + 1) + u + 1] = valid_sum[static_cast<size_t>(v) * (w + 1) + u + 1] + row;
+      }
+    }
+    const size_t num_valid = points.size();
     for (int v = 0; v < h; ++v) {
       for (int u = 0; u < w; ++u) {
-        if (cloud_W.points[static_cast<size_t>(v) * w + u].allFinite()) continue;
+        if (ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0) continue;
+        const int u0 = std::max(0, u - rad), u1 = std::min(w - 1, u + rad);
+        const int v0 = std::max(0, v - rad), v1 = std::min(h - 1, v + rad);
+        const int32_t around = valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u1 + 1] -
+                               valid_sum[static_cast<size_t>(v0) * (w + 1) + u1 + 1] -
+                               valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u0] +
+                               valid_sum[static_cast<size_t>(v0) * (w + 1) + u0];
+        if (around < 3) continue;
         Eigen::Vector3f sum_dir = Eigen::Vector3f::Zero();
         float min_range = std::numeric_limits<float>::infinity();
         int count = 0;
-        for (int dv = -rad; dv <= rad; ++dv) {
-          for (int du = -rad; du <= rad; ++du) {
-            const int uu = u + du, vv = v + dv;
-            if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
-            const Eigen::Vector3f& q = cloud_W.points[static_cast<size_t>(vv) * w + uu];
-            if (!q.allFinite()) continue;
-            const Eigen::Vector3f d = q - c;
-            const float r = d.norm();
-            if (!(r > 1e-6f)) continue;
-            sum_dir += d / r;
-            min_range = std::min(min_range, r);
+        for (int vv = v0; vv <= v1; ++vv) {
+          for (int uu = u0; uu <= u1; ++uu) {
+            const int32_t i = ray_of_pixel[static_cast<size_t>(vv) * w + uu];
+            if (i < 0 || static_cast<size_t>(i) >= num_valid) continue;
+            sum_dir += directions[i];
+            min_range = std::min(min_range, ranges[i]);
             ++count;
           }
         }
@@ -179,6 +199,12 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
     out.ranges_[k] = ranges[order[k]];
   }
   for (int32_t k = num_gridded; k < static_cast<int32_t>(n); ++k) out.wide_points_.push_back(k);
+  out.cell_min_range_.assign(static_cast<size_t>(out.cols_) * out.rows_, std::numeric_limits<float>::infinity());
+  for (size_t c = 0; c < out.cell_min_range_.size(); ++c) {
+    for (int32_t k = out.cell_start_[c]; k < out.cell_start_[c + 1]; ++k) {
+      out.cell_min_range_[c] = std::min(out.cell_min_range_[c], out.ranges_[k]);
+    }
+  }
   out.labels_.assign(n, 0);
   return out;
 }
@@ -226,6 +252,47 @@ void RayCloud::PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_B, const E
   }
 }
 
+RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB) const {
+  CellWindow win;
+  if (box_B.isEmpty() || points_W_.empty()) return win;
+  const Eigen::AlignedBox3d box = box_B.cast<double>();
+  double u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY, r_max = 0.0;
+  bool behind = false;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d q = X_WB * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) - p_WS_;
+    const double r = q.norm();
+    r_max = std::max(r_max, r);
+    const double w = q.dot(axis_W_);
+    if (w <= 1e-6 * r || w <= 0.0) {
+      behind = true;
+      continue;
+    }
+    u_lo = std::min(u_lo, q.dot(e1_W_) / w);
+    u_hi = std::max(u_hi, q.dot(e1_W_) / w);
+    v_lo = std::min(v_lo, q.dot(e2_W_) / w);
+    v_hi = std::max(v_hi, q.dot(e2_W_) / w);
+  }
+  win.empty = false;
+  win.r_limit = static_cast<float>(r_max) * (1.0f + 1e-6f) + 1e-6f;
+  if (behind) {  // the box reaches the sensor's side plane: the projection is unbounded; keep it exact
+    win.all = true;
+    return win;
+  }
+  win.c0 = std::max(0, static_cast<int>(std::floor((u_lo - u_min_) / cell_)));
+  win.c1 = std::min(cols_ - 1, static_cast<int>(std::floor((u_hi - u_min_) / cell_)));
+  win.r0 = std::max(0, static_cast<int>(std::floor((v_lo - v_min_) / cell_)));
+  win.r1 = std::min(rows_ - 1, static_cast<int>(std::floor((v_hi - v_min_) / cell_)));
+  return win;
+}
+
+void RayCloud::AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+                                             std::vector<int32_t>* indices) const {
+  ForEachPointWhoseRayMayReach(box_B, X_WB, [indices](int32_t i) {
+    indices->push_back(i);
+    return true;
+  });
+}
+
 absl::Status RayCloud::LabelInstances(const TriangleMesh& mesh_O, const std::vector<Eigen::Isometry3d>& X_WO,
                                       const InstanceLabelParams& params) {
   if (mesh_O.triangles.empty()) return absl::InvalidArgumentError("RayCloud::LabelInstances: empty part mesh");
@@ -251,12 +318,19 @@ absl::Status RayCloud::LabelInstances(const TriangleMesh& mesh_O, const std::vec
     const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c).array() - tol, hi = a.cwiseMax(b).cwiseMax(c).array() + tol;
     const Eigen::Vector3i i0 = ((lo - bounds_O.min()) / voxel).array().floor().cast<int>().max(0);
     const Eigen::Vector3i i1 = ((hi - bounds_O.min()) / voxel).array().ceil().cast<int>().min(dims.array() - 1);
+    // A voxel centre farther than tol from the triangle's plane is farther than tol from the triangle: skipped
+    // without the exact distance (most of a large face's bounding box).
+    const Eigen::Vector3d normal = (b - a).cross(c - a);
+    const double normal_norm = normal.norm();
+    const Eigen::Vector3d unit = normal_norm > 0.0 ? Eigen::Vector3d(normal / normal_norm) : Eigen::Vector3d::Zero();
+    const double plane_tol = tol * (1.0 + 1e-9);
     for (int z = i0.z(); z <= i1.z(); ++z) {
       for (int y = i0.y(); y <= i1.y(); ++y) {
         for (int x = i0.x(); x <= i1.x(); ++x) {
           uint8_t& cell = band[voxel_index(x, y, z)];
           if (cell) continue;
           const Eigen::Vector3d centre = bounds_O.min() + (Eigen::Vector3d(x, y, z).array() + 0.5).matrix() * voxel;
+          if (std::abs(unit.dot(centre - a)) > plane_tol) continue;
           if (PointTriangleDistance(centre, a, b, c) <= tol) cell = 1;
         }
       }
@@ -295,8 +369,95 @@ int64_t RayCloud::num_explained_by(int instance) const {
   return n;
 }
 
+namespace {
+
+// Overlap of the ray o + t d, t >= 0, with any of the boxes: the hull [t0, t1] of the overlaps. Boxes before
+// `first` are tested too when `skip_if_earlier`: a ray that overlaps one of them was handled with that box.
+enum class BoxesOverlap { kNone, kEarlier, kYes };
+inline BoxesOverlap RayComponentBoxes(const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                                      const std::vector<Eigen::AlignedBox3f>& boxes, size_t first, float* t0,
+                                      float* t1) {
+  float b0, b1;
+  if (!RayBox(o, d, boxes[first], &b0, &b1)) return BoxesOverlap::kNone;
+  for (size_t c = 0; c < first; ++c) {
+    float e0, e1;
+    if (RayBox(o, d, boxes[c], &e0, &e1)) return BoxesOverlap::kEarlier;
+  }
+  *t0 = b0;
+  *t1 = b1;
+  for (size_t c = first + 1; c < boxes.size(); ++c) {
+    float e0, e1;
+    if (RayBox(o, d, boxes[c], &e0, &e1)) {
+      *t0 = std::min(*t0, e0);
+      *t1 = std::max(*t1, e1);
+    }
+  }
+  return BoxesOverlap::kYes;
+}
+
+// RayCulling::kComponentBounds (see the header). Each ray is handled once per level, with the first component
+// box it overlaps; it is cast over the hull of its overlaps with all the level's boxes, which holds every
+// crossing of the level's closed components.
+CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const RayCloud& cloud,
+                                        const Eigen::Isometry3d& X_WB, const CloudRayTestOptions& options) {
+  CloudRayTestResult result;
+  result.points_total = static_cast<int64_t>(cloud.size());
+  const Eigen::Isometry3f X_BW = X_WB.inverse().cast<float>();
+  const Eigen::Matrix3f R_BW = X_BW.linear();
+  // Level 0: the collision mesh; level k + 1: clearance shell k. Returns the rays that hit the level's mesh
+  // (stops at the first when `stop`); counts excluded and cast rays on level 0 only.
+  auto test_level = [&](int level, bool stop) -> int {
+    const std::vector<Eigen::AlignedBox3f>& boxes = body.component_bounds_B(level);
+    const EmbreeScene& scene = level == 0 ? body.collision_scene_B() : body.clearance_shell_B(level - 1);
+    int hits = 0;
+    for (size_t c = 0; c < boxes.size(); ++c) {
+      const bool go_on = cloud.ForEachPointWhoseRayMayReach(boxes[c], X_WB, [&](int32_t i) {
+        Ray ray;
+        ray.origin_F = X_BW * cloud.point_W(i);
+        ray.direction_F = R_BW * cloud.direction_W(i);
+        float t0, t1;
+        if (RayComponentBoxes(ray.origin_F, ray.direction_F, boxes, c, &t0, &t1) != BoxesOverlap::kYes) return true;
+        if (cloud.ExplainedBy(i, options.picked_instance) &&
+            (options.exclude_all_picked || body.InContactZone(ray.origin_F))) {
+          if (level == 0) ++result.points_excluded;
+          return true;
+        }
+        ray.t_near = t0;
+        ray.t_far = t1 * (1.0f + 1e-6f) + 1e-6f;
+        ++result.rays_cast;
+        if (scene.Occluded(ray)) {
+          ++hits;
+          if (stop) return false;
+        }
+        return true;
+      });
+      if (!go_on) break;
+    }
+    return hits;
+  };
+  result.hits = test_level(0, options.stop_at_first_hit);
+  result.points_culled = result.points_total - result.points_excluded - result.rays_cast;
+  if (result.hits > 0) {
+    result.clearance_m = 0.0;
+    return result;
+  }
+  result.clearance_m = std::numeric_limits<double>::infinity();
+  if (!options.measure_clearance) return result;
+  // Innermost shell first: the first one a ray touches bounds the clearance (the shells are nested).
+  for (int k = 0; k < body.num_clearance_shells(); ++k) {
+    if (test_level(k + 1, true) > 0) {
+      result.clearance_m = k == 0 ? 0.0 : body.clearance_level_m(k - 1);
+      break;
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
 CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const RayCloud& cloud,
                                         const Eigen::Isometry3d& X_WB, const CloudRayTestOptions& options) {
+  if (options.culling == RayCulling::kComponentBounds) return TestBodyByComponents(body, cloud, X_WB, options);
   CloudRayTestResult result;
   result.points_total = static_cast<int64_t>(cloud.size());
   const bool shells = options.measure_clearance && body.num_clearance_shells() > 0;

@@ -58,6 +58,14 @@ class RayCloud {
   // Indices of the points whose ray may reach box_B posed at X_WB (a superset; exact: none is missed).
   void PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB,
                                std::vector<int32_t>* indices) const;
+  // The same set, appended to `indices`, skipping the index cells whose nearest point is beyond the box's
+  // farthest corner (a ray starts at its point, so it cannot reach a box that lies entirely nearer the sensor).
+  void AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+                                     std::vector<int32_t>* indices) const;
+  // Calls visit(i) for the same set, in index order; stops early (returns false) when visit returns false.
+  template <typename Visit>
+  bool ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+                                    Visit&& visit) const;
 
   size_t size() const { return points_W_.size(); }
   int num_filled_points() const { return num_filled_; }
@@ -86,14 +94,54 @@ class RayCloud {
   double u_min_ = 0.0, v_min_ = 0.0, cell_ = 1.0;
   int cols_ = 0, rows_ = 0;
   std::vector<int32_t> cell_start_;   // rows * cols + 1 offsets into the sorted points
+  std::vector<float> cell_min_range_; // rows * cols: range of the nearest point of each cell (+inf when empty)
   std::vector<int32_t> wide_points_;  // points too far off the axis for the grid: always returned
+
+  // The index query of a box: the cells [c0, c1] x [r0, r1] (all points when `all`) and the range limit.
+  struct CellWindow {
+    bool empty = true, all = false;
+    int c0 = 0, c1 = -1, r0 = 0, r1 = -1;
+    float r_limit = 0.0f;
+  };
+  CellWindow WindowOf(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB) const;
 };
+
+template <typename Visit>
+bool RayCloud::ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+                                            Visit&& visit) const {
+  const CellWindow win = WindowOf(box_B, X_WB);
+  if (win.empty) return true;
+  if (win.all) {
+    for (int32_t i = 0; i < static_cast<int32_t>(ranges_.size()); ++i) {
+      if (ranges_[i] <= win.r_limit && !visit(i)) return false;
+    }
+    return true;
+  }
+  for (int row = win.r0; row <= win.r1; ++row) {
+    for (int cell = row * cols_ + win.c0; cell <= row * cols_ + win.c1; ++cell) {
+      if (cell_min_range_[cell] > win.r_limit) continue;
+      for (int32_t i = cell_start_[cell]; i < cell_start_[cell + 1]; ++i) {
+        if (ranges_[i] <= win.r_limit && !visit(i)) return false;
+      }
+    }
+  }
+  for (int32_t i : wide_points_) {
+    if (ranges_[i] <= win.r_limit && !visit(i)) return false;
+  }
+  return true;
+}
 
 // How rays are culled before they are cast (the benchmark compares them; results are identical).
 enum class RayCulling {
   kNone,                // every ray is cast against the body's scene
   kBounds,              // rays that miss the body's bounds (slab test in B) are not cast
   kAngularIndexBounds,  // the angular index first, then the bounds: cost follows the points near the body
+  // Per connected component of the body and per level: the angular index for each component's box (cells
+  // whose nearest point lies beyond the box skipped), then the slab test against the component boxes; the
+  // collision mesh is tested first (a collision ends the test: clearance 0), then the clearance shells from the
+  // innermost out, each with its own (larger) boxes, until one is touched. Rays in the empty space between the
+  // fingers, or near the body but clear of its tight bounds, are never cast.
+  kComponentBounds,
 };
 
 struct CloudRayTestOptions {
@@ -101,7 +149,7 @@ struct CloudRayTestOptions {
   bool exclude_all_picked = false;  // retreat: the held part leaves with the body; none of its points count
   bool stop_at_first_hit = true;
   bool measure_clearance = true;    // uses the body's clearance shells
-  RayCulling culling = RayCulling::kAngularIndexBounds;
+  RayCulling culling = RayCulling::kComponentBounds;
 };
 
 struct CloudRayTestResult {

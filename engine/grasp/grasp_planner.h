@@ -79,7 +79,7 @@ struct GraspPlannerParams {
   RayCloudParams ray_cloud;
   RemovalSimulationParams removal;
   double held_part_margin_m = 0.003;          // inflation of the held part's collision mesh (retreat)
-  RayCulling culling = RayCulling::kAngularIndexBounds;
+  RayCulling culling = RayCulling::kComponentBounds;
   bool measure_clearance = true;
   // Score weights (see the header comment).
   double confidence_weight = 1.0;

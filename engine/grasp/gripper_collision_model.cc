@@ -170,7 +170,20 @@ absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const Triangl
     return EmbreeScene::Build(inputs);
   };
 
+  auto component_bounds = [&](const TriangleMesh& mesh) {
+    std::vector<Eigen::AlignedBox3f> boxes(num_components);
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      for (int32_t v : mesh.triangles[t]) boxes[component_of_triangle[t]].extend(mesh.vertices[v].cast<float>());
+    }
+    for (auto& box : boxes) {  // a float rounding margin: culling must stay conservative
+      box.min().array() -= 1e-6f;
+      box.max().array() += 1e-6f;
+    }
+    return boxes;
+  };
+
   model.collision_mesh_B_ = InflateMesh(mesh_B, params.margin_m);
+  model.component_bounds_B_.push_back(component_bounds(model.collision_mesh_B_));
   absl::StatusOr<EmbreeScene> scene = build_scene(model.collision_mesh_B_);
   if (!scene.ok()) return scene.status();
   model.collision_scene_B_ = std::make_unique<EmbreeScene>(std::move(*scene));
@@ -178,6 +191,7 @@ absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const Triangl
   model.outer_bounds_B_ = model.collision_bounds_B_;
   for (double level : params.clearance_levels_m) {
     model.shell_meshes_B_.push_back(InflateMesh(mesh_B, params.margin_m + level));
+    model.component_bounds_B_.push_back(component_bounds(model.shell_meshes_B_.back()));
     absl::StatusOr<EmbreeScene> shell = build_scene(model.shell_meshes_B_.back());
     if (!shell.ok()) return shell.status();
     model.shell_scenes_B_.push_back(std::move(*shell));

@@ -8,7 +8,8 @@
 //    as an Embree scene with one geometry id per connected component (closed components answer IsInside);
 //  - optional clearance shells: the mesh inflated by margin + each clearance level, one Embree scene each, so a
 //    ray test can bound how far the nearest observed surface is from the gripper;
-//  - the bounds of the collision mesh and of the outermost shell (for culling rays before casting);
+//  - the bounds of the collision mesh and of the outermost shell, and per level (mesh, shells) the bounds of each
+//    connected component (for culling rays before casting);
 //  - the unique edges and one vertex per connected component (mesh-against-mesh tests with the bin);
 //  - the contact zones: boxes where the gripper is meant to touch the picked part (between the fingers).
 // Inflation moves every vertex so that each of its incident face planes moves out by the distance (exact for
@@ -63,6 +64,9 @@ class GripperCollisionModel {
   double clearance_level_m(int k) const { return params_.clearance_levels_m[k]; }
   // Bounds of the outermost shell (= collision bounds without shells).
   const Eigen::AlignedBox3d& outer_bounds_B() const { return outer_bounds_B_; }
+  // Bounds of each connected component (index = geometry id) of the collision mesh (level 0) or of clearance
+  // shell k (level k + 1): ray culling per component, so the empty space between fingers culls too.
+  const std::vector<Eigen::AlignedBox3f>& component_bounds_B(int level) const { return component_bounds_B_[level]; }
   // Unique edges of the inflated collision mesh (endpoints in B) and one vertex per connected component.
   const std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>& edges_B() const { return edges_B_; }
   const std::vector<Eigen::Vector3f>& component_vertices_B() const { return component_vertices_B_; }
@@ -85,6 +89,7 @@ class GripperCollisionModel {
   std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> edges_B_;
   std::vector<Eigen::Vector3f> component_vertices_B_;
   std::vector<Eigen::AlignedBox3f> contact_zones_B_;
+  std::vector<std::vector<Eigen::AlignedBox3f>> component_bounds_B_;  // [level][component]
   double volume_m3_ = 0.0;
 };
 

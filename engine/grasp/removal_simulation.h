@@ -58,7 +58,7 @@ struct RemovalScene {
   const RayCloud* cloud = nullptr;
   const BinCollisionScene* bin = nullptr;
   Eigen::Vector3d up_W = Eigen::Vector3d::UnitZ();  // unit; the retreat direction
-  RayCulling culling = RayCulling::kAngularIndexBounds;
+  RayCulling culling = RayCulling::kComponentBounds;
 };
 
 struct RemovalSimulationResult {

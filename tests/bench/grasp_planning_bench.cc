@@ -131,10 +131,44 @@ struct Fixture250k {
   }
 };
 
+// Empty when two plans agree on every grasp (pose, score, clearance) and every rejection (candidate, reason).
+std::string PlanDifference(const GraspPlan& a, const GraspPlan& b) {
+  if (a.grasps.size() != b.grasps.size() || a.rejections.size() != b.rejections.size()) return "sizes differ";
+  for (size_t i = 0; i < a.grasps.size(); ++i) {
+    const PlannedGrasp &x = a.grasps[i], &y = b.grasps[i];
+    if (x.key.instance != y.key.instance || x.key.grasp_point != y.key.grasp_point || x.key.variant != y.key.variant ||
+        x.score != y.score || x.clearance_m != y.clearance_m) {
+      return "grasp " + std::to_string(i) + " differs";
+    }
+  }
+  for (size_t i = 0; i < a.rejections.size(); ++i) {
+    const RejectedGrasp &x = a.rejections[i], &y = b.rejections[i];
+    if (x.key.instance != y.key.instance || x.key.grasp_point != y.key.grasp_point || x.key.variant != y.key.variant ||
+        x.reason != y.reason || x.detail != y.detail) {
+      return "rejection " + std::to_string(i) + " differs: " + x.detail + " vs " + y.detail;
+    }
+  }
+  return "";
+}
+
 void BM_Plan1000Candidates250k(benchmark::State& state) {
   Fixture250k& f = Fixture250k::Get();
+  {  // The culling must not change the plan: compared with the previous default (itself unit-tested against
+     // kNone and kBounds).
+    GraspPlannerParams reference;
+    reference.max_tilt_rad = state.range(0) * M_PI / 180.0;
+    GraspPlannerParams tested = reference;
+    reference.culling = RayCulling::kAngularIndexBounds;
+    tested.culling = static_cast<RayCulling>(state.range(1));
+    const std::string difference = PlanDifference(*PlanGrasps(f.input, reference), *PlanGrasps(f.input, tested));
+    if (!difference.empty()) {
+      state.SkipWithError(("the plan differs from RayCulling::kAngularIndexBounds: " + difference).c_str());
+      return;
+    }
+  }
   GraspPlannerParams params;
   params.max_tilt_rad = state.range(0) * M_PI / 180.0;
+  params.culling = static_cast<RayCulling>(state.range(1));
   GraspPlan last;
   for (auto _ : state) {
     auto plan = PlanGrasps(f.input, params);
@@ -157,7 +191,11 @@ void BM_Plan1000Candidates250k(benchmark::State& state) {
   state.counters["grasp_test_ms"] = 1e3 * s.grasp_test_s;
   state.counters["removal_ms"] = 1e3 * s.removal_s;
 }
-BENCHMARK(BM_Plan1000Candidates250k)->Arg(180)->Arg(60)->ArgName("tilt_deg")->Unit(benchmark::kMillisecond);
+// culling 2 = RayCulling::kAngularIndexBounds (the planner's ray test before per-component culling), 3 =
+// kComponentBounds (the default now). Same plans; the time is the difference.
+BENCHMARK(BM_Plan1000Candidates250k)
+    ->Args({180, 2})->Args({180, 3})->Args({60, 2})->Args({60, 3})
+    ->ArgNames({"tilt_deg", "culling"})->Unit(benchmark::kMillisecond);
 
 void BM_PlanGrasps(benchmark::State& state) {
   Fixture& f = Fixture::Get();
@@ -176,7 +214,7 @@ void BM_PlanGrasps(benchmark::State& state) {
   state.counters["prepare_ms"] = 1e3 * last.stats.prepare_s;
   state.counters["cloud_pts"] = static_cast<double>(last.stats.cloud_points);
 }
-BENCHMARK(BM_PlanGrasps)->Arg(0)->Arg(1)->Arg(2)->ArgName("culling")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanGrasps)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->ArgName("culling")->Unit(benchmark::kMillisecond);
 
 // 1000 candidate poses (the gripper over a 10 x 10 grid of the bin, 10 yaws) against the prepared cloud.
 void BM_RayTest1000Candidates(benchmark::State& state) {
@@ -212,7 +250,7 @@ void BM_RayTest1000Candidates(benchmark::State& state) {
   state.counters["cloud_pts"] = static_cast<double>(cloud->size());
 }
 BENCHMARK(BM_RayTest1000Candidates)
-    ->Args({0, 0})->Args({1, 0})->Args({2, 0})->Args({2, 1})
+    ->Args({0, 0})->Args({1, 0})->Args({2, 0})->Args({2, 1})->Args({3, 0})->Args({3, 1})
     ->ArgNames({"culling", "clearance"})->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -3,13 +3,18 @@
 // then PlanGrasps for the detections in W with the demo gripper (data/demo/parallel_gripper.obj + spec), the demo
 // part's stored grasp points (data/demo/l_pipe_joint.grasps.json), the bin as an obstacle and the demo cell's tilt
 // limit (60 deg, data/demo/bin_cell.json). Not timed: the part's PPF model and the gripper's collision model (the
-// server caches both per resource revision), scene synthesis, decoding. The counters split the time:
-// detect_ms (DetectParts' own total) and grasps_ms (PlanGrasps' own total) of the last iteration.
+// server caches both per resource revision), scene synthesis, decoding. The counters split the time, as means
+// over the iterations: detect_cpu_ms / grasps_cpu_ms (this thread's CPU time in DetectParts / in mapping the cloud
+// to W + PlanGrasps: what one core spends, robust to a loaded machine) and detect_ms / grasps_ms (wall clock as
+// the stages report it themselves).
 // Scenes (argument `scene`):
 //   0: the README demo bin: 8 L pipe joints in 400 x 300 x 200 mm, sensor 1 m above the floor (binpick-synth bin).
 //   1: the same bin with 10 parts and the sensor 0.58 m above the floor: the bin fills the view, ~250k points.
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +27,12 @@
 
 namespace binpick {
 namespace {
+
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
 
 struct PickFixture {
   TriangleMesh part_O;
@@ -70,11 +81,14 @@ void BM_WholePick(benchmark::State& state) {
   dp.roi_S = s.roi_S;
   GraspPlannerParams gp;
   gp.max_tilt_rad = 60.0 * M_PI / 180.0;  // the demo bin cell
+  gp.culling = static_cast<RayCulling>(state.range(1));
   const Eigen::Isometry3d& X_WS = s.scene.X_WS;
-  double detect_s = 0.0, grasps_s = 0.0, prepare_s = 0.0;
+  double detect_s = 0.0, grasps_s = 0.0, prepare_s = 0.0, detect_cpu_s = 0.0, grasps_cpu_s = 0.0;
   int detections = 0, candidates = 0, grasps = 0;
   for (auto _ : state) {
+    const double c0 = ThreadCpuSeconds();
     auto found = DetectParts(*f.model, s.cloud_S, dp);
+    const double c1 = ThreadCpuSeconds();
     if (!found.ok()) {
       state.SkipWithError(std::string(found.status().message()).c_str());
       break;
@@ -91,13 +105,16 @@ void BM_WholePick(benchmark::State& state) {
     input.p_WS = X_WS.translation();
     input.bin_mesh_W = &s.scene.bin_mesh_W;
     auto plan = PlanGrasps(input, gp);
+    const double c2 = ThreadCpuSeconds();
+    detect_cpu_s += c1 - c0;
+    grasps_cpu_s += c2 - c1;
     if (!plan.ok()) {
       state.SkipWithError(std::string(plan.status().message()).c_str());
       break;
     }
-    detect_s = found->total_s;
-    grasps_s = plan->stats.total_s;
-    prepare_s = plan->stats.prepare_s;
+    detect_s += found->total_s;
+    grasps_s += plan->stats.total_s;
+    prepare_s += plan->stats.prepare_s;
     detections = static_cast<int>(found->detections.size());
     candidates = plan->stats.candidates;
     grasps = static_cast<int>(plan->grasps.size());
@@ -106,11 +123,17 @@ void BM_WholePick(benchmark::State& state) {
   state.counters["detections"] = detections;
   state.counters["candidates"] = candidates;
   state.counters["grasps"] = grasps;
-  state.counters["detect_ms"] = 1e3 * detect_s;
-  state.counters["grasps_ms"] = 1e3 * grasps_s;
-  state.counters["grasp_prep_ms"] = 1e3 * prepare_s;
+  const double n = std::max<double>(1.0, static_cast<double>(state.iterations()));
+  state.counters["detect_cpu_ms"] = 1e3 * detect_cpu_s / n;
+  state.counters["grasps_cpu_ms"] = 1e3 * grasps_cpu_s / n;
+  state.counters["detect_ms"] = 1e3 * detect_s / n;
+  state.counters["grasps_ms"] = 1e3 * grasps_s / n;
+  state.counters["grasp_prep_ms"] = 1e3 * prepare_s / n;
 }
-BENCHMARK(BM_WholePick)->Arg(0)->Arg(1)->ArgName("scene")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+// culling 3 = RayCulling::kComponentBounds (the default), 2 = kAngularIndexBounds (the ray test before it).
+BENCHMARK(BM_WholePick)
+    ->Args({0, 3})->Args({1, 3})->Args({0, 2})->Args({1, 2})
+    ->ArgNames({"scene", "culling"})->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 }  // namespace binpick

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "tests/engine/grasp/grasp_test_scene.h"
 
 namespace binpick {
@@ -105,10 +107,11 @@ TEST(CloudRayCollision, CullingModesGiveTheSameAnswer) {
                         DemoGripperParams());
   for (double dx : {-0.02, -0.01, 0.0, 0.003, 0.01}) {
     const Eigen::Isometry3d X_WT = TopDownTcp(kTcp_W + Eigen::Vector3d(dx, 0.0, 0.0));
-    int hits[3];
-    double clearance[3];
+    int hits[4];
+    double clearance[4];
     int k = 0;
-    for (RayCulling culling : {RayCulling::kNone, RayCulling::kBounds, RayCulling::kAngularIndexBounds}) {
+    for (RayCulling culling : {RayCulling::kNone, RayCulling::kBounds, RayCulling::kAngularIndexBounds,
+                               RayCulling::kComponentBounds}) {
       CloudRayTestOptions options = PickingInstance0();
       options.stop_at_first_hit = false;
       options.culling = culling;
@@ -119,7 +122,50 @@ TEST(CloudRayCollision, CullingModesGiveTheSameAnswer) {
     EXPECT_EQ(hits[0], hits[1]) << dx;
     EXPECT_EQ(hits[0], hits[2]) << dx;
     EXPECT_EQ(clearance[0], clearance[2]) << dx;
+    EXPECT_EQ(hits[0], hits[3]) << dx;
+    EXPECT_EQ(clearance[0], clearance[3]) << dx;
   }
+}
+
+// Per-component culling against casting every ray, over many poses (tilted, turned, in and out of the clutter),
+// for the grasp (contact zones), the approach and the retreat (all of the picked part's points excluded), with
+// and without clearance shells.
+TEST(CloudRayCollision, ComponentCullingMatchesCastingEveryRay) {
+  Fixture f = MakeScene({Box({0.029, -0.03, 0.0}, {0.06, 0.03, 0.03}), Box({-0.07, -0.05, 0.0}, {-0.035, 0.02, 0.05}),
+                         Box({-0.02, 0.04, 0.0}, {0.03, 0.07, 0.07})},
+                        DemoGripperParams());
+  int tested = 0, colliding = 0, finite_clearance = 0;
+  for (double dx = -0.04; dx <= 0.04; dx += 0.01) {
+    for (double dz : {-0.005, 0.01, 0.03}) {
+      for (double yaw : {0.0, 0.4, 1.3}) {
+        for (double tilt : {0.0, 0.35, 0.8}) {
+          const Eigen::Isometry3d X_WT = TopDownTcp(kTcp_W + Eigen::Vector3d(dx, 0.3 * dx, dz)) *
+                                         Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                         Eigen::AngleAxisd(tilt, Eigen::Vector3d(1, 1, 0).normalized());
+          for (int mode = 0; mode < 3; ++mode) {
+            CloudRayTestOptions options = PickingInstance0();
+            options.stop_at_first_hit = false;
+            options.measure_clearance = mode == 0;
+            options.exclude_all_picked = mode == 2;
+            options.culling = RayCulling::kNone;
+            const CloudRayTestResult all = TestBodyAgainstCloud(f.gripper, f.cloud, X_WT, options);
+            options.culling = RayCulling::kComponentBounds;
+            const CloudRayTestResult fast = TestBodyAgainstCloud(f.gripper, f.cloud, X_WT, options);
+            EXPECT_EQ(all.hits, fast.hits) << dx << " " << dz << " " << yaw << " " << tilt << " mode " << mode;
+            EXPECT_EQ(all.clearance_m, fast.clearance_m) << dx << " " << dz << " " << yaw << " " << tilt;
+            EXPECT_LE(fast.rays_cast, all.rays_cast);
+            ++tested;
+            colliding += all.collides();
+            finite_clearance += std::isfinite(all.clearance_m) && !all.collides();
+          }
+        }
+      }
+    }
+  }
+  // The poses cover both answers and every clearance bound.
+  EXPECT_GT(colliding, tested / 10);
+  EXPECT_LT(colliding, tested * 9 / 10);
+  EXPECT_GT(finite_clearance, 5);
 }
 
 TEST(CloudRayCollision, AngularIndexNeverDropsAReachingRay) {
@@ -145,6 +191,18 @@ TEST(CloudRayCollision, AngularIndexNeverDropsAReachingRay) {
   }
   EXPECT_GT(reaching, 100);
   EXPECT_LT(indices.size(), f.cloud.size() / 4);
+}
+
+TEST(CloudRayCollision, CellSkippingQueryReturnsTheSamePoints) {
+  Fixture f = MakeScene({Box({0.03, -0.03, 0.0}, {0.06, 0.03, 0.05})}, DemoGripperParams());
+  for (double z : {0.0, 0.02, 0.06}) {
+    const Eigen::AlignedBox3f box_B(Eigen::Vector3f(-0.01f, -0.02f, -0.03f), Eigen::Vector3f(0.02f, 0.01f, 0.0f));
+    const Eigen::Isometry3d X_WB = TopDownTcp({0.02, 0.01, z}, 0.3);
+    std::vector<int32_t> all, skipping;
+    f.cloud.PointsWhoseRaysMayReach(box_B.cast<double>(), X_WB, &all);
+    f.cloud.AppendPointsWhoseRaysMayReach(box_B, X_WB, &skipping);
+    EXPECT_EQ(all, skipping) << z;
+  }
 }
 
 TEST(CloudRayCollision, FillsDropoutsConservatively) {
