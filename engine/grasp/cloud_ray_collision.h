@@ -7,7 +7,8 @@
 // (a virtual pinhole grid around the mean viewing direction) that culls the points whose rays cannot reach a box,
 // and per point the set of part instances that explain it (within a tolerance of the posed model surface).
 // Per candidate the rays are moved into the body frame (the body's Embree scene never moves), culled against the
-// body's bounds, and cast; cost follows the points near the body, not the whole cloud.
+// bounds of each of the body's connected components, and cast; cost follows the points near the body, not the
+// whole cloud.
 // Organized clouds: a missing pixel (no return) whose neighbours have returns is filled, conservatively, with a
 // ray along the mean of their directions starting at the nearest of their ranges (dropouts are unknown space);
 // such a ray is explained by an instance when it passes through the instance's surface band (a grazing wall).
@@ -138,9 +139,12 @@ enum class RayCulling {
   kAngularIndexBounds,  // the angular index first, then the bounds: cost follows the points near the body
   // Per connected component of the body and per level: the angular index for each component's box (cells
   // whose nearest point lies beyond the box skipped), then the slab test against the component boxes; the
-  // collision mesh is tested first (a collision ends the test: clearance 0), then the clearance shells from the
-  // innermost out, each with its own (larger) boxes, until one is touched. Rays in the empty space between the
-  // fingers, or near the body but clear of its tight bounds, are never cast.
+  // collision mesh is tested first (a collision skips the shells: clearance 0), then the clearance shells from
+  // the innermost out, each with its own (larger) boxes, until one is touched (the shells are nested, as the
+  // other modes assume too). Rays in the empty space between the fingers, or near the body but clear of its
+  // tight bounds, are never cast. Hand-written culling in front of Embree (which still answers every cast ray):
+  // measured, the queries against the loose union box and all shells were the cost (grasp_planning_bench,
+  // 1440 candidates: 2.7M Embree queries with kAngularIndexBounds, 1.5k with this).
   kComponentBounds,
 };
 

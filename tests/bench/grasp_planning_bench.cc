@@ -1,14 +1,15 @@
 // Grasp planning speed, single thread (Google Benchmark; the planner is single-threaded).
 //  - BM_Plan1000Candidates250k: the issue's speed case, ">= 1000 grasp candidates against a 250k-point cloud
 //    <= 50 ms on one core": a 640 x 480 synthetic bin (the demo bin 400 x 300 x 200 mm, sensor 0.58 m above its
-//    floor so the bin fills the view: ~250k valid points), 10 L pipe joints at their ground-truth poses, the demo
+//    floor so the bin fills the view: 243.8k valid points), 10 L pipe joints at their ground-truth poses, the demo
 //    gripper, the demo part's 6 grasp points plus their bottom-face twins (the part is upside down as often as
 //    not) with the gripper turned about the approach every 30 deg: 12 x 12 = 144 candidate TCP poses per part,
 //    1440 in all. One PlanGrasps call per iteration, prepare included (the cloud's rays, index and labels, the bin
 //    and held-part scenes). tilt_deg = 180 sends every candidate through the planner's full collision test (cloud
-//    ray test with clearance shells, bin, approach and retreat simulation); tilt_deg = 60 is the demo cell's limit.
-//  - BM_PlanGrasps: one call on a typical eval bin (6 parts, 640 x 480 at 0.7 m, ~100k points), with the ray
-//    culling off / bounds only / angular index + bounds.
+//    ray test with clearance shells, then for the clear ones the bin and the approach and retreat simulation);
+//    tilt_deg = 60 is the demo cell's limit. culling: 2 = the ray culling before kComponentBounds, 3 = now.
+//  - BM_PlanGrasps: one call on a typical eval bin (6 parts, 640 x 480 at 0.7 m), with the ray
+//    culling off / bounds only / angular index + bounds / per component (the default).
 //  - BM_RayTest1000Candidates: the raw ray test for 1000 poses on a grid over that bin.
 #include <benchmark/benchmark.h>
 
