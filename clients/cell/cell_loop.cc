@@ -499,7 +499,9 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
     std::string units = "mm";
     int seed = static_cast<int>(o.seed);
     std::vector<double> inner = {o.bin_inner_size_m.x(), o.bin_inner_size_m.y(), o.bin_inner_size_m.z()};
+    double settle_tilt_deg = o.settle_tilt_max_rad * 180.0 / M_PI;
     for (absl::Status s : {Read(sj, "mesh", &o.mesh_path, "sensor."), Read(sj, "units", &units, "sensor."),
+                           Read(sj, "settle_tilt_deg", &settle_tilt_deg, "sensor."),
                            Read(sj, "parts", &o.parts, "sensor."), Read(sj, "seed", &seed, "sensor."),
                            Read(sj, "grasp_tolerance_m", &o.grasp_tolerance_m, "sensor."),
                            Read(sj, "bin_inner_size_m", &inner, "sensor."),
@@ -507,6 +509,8 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
       if (!s.ok()) return s;
     }
     if (o.mesh_path.empty()) return Bad("sensor.mesh", "is required (the part mesh the bin is filled with)");
+    if (!(settle_tilt_deg <= 90.0)) return Bad("sensor.settle_tilt_deg", "<= 90 (negative: unsettled, random drops)");
+    o.settle_tilt_max_rad = settle_tilt_deg * M_PI / 180.0;
     if (units == "mm") o.metres_per_unit = 1e-3;
     else if (units == "m") o.metres_per_unit = 1.0;
     else return Bad("sensor.units", "mm or m");

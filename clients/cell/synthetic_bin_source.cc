@@ -75,6 +75,7 @@ absl::StatusOr<std::unique_ptr<SyntheticBinSource>> SyntheticBinSource::Create(c
   source->params_.bin_inner_size_m = options.bin_inner_size_m;
   source->params_.bin_wall_thickness_m = options.bin_wall_thickness_m;
   source->params_.X_WB = options.X_WB;
+  source->params_.settle_tilt_max_rad = options.settle_tilt_max_rad;
   absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(source->mesh_O_, source->params_);
   if (!scene.ok()) return scene.status();
   source->scene_ = std::move(*scene);

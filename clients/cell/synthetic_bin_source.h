@@ -33,6 +33,9 @@ struct SyntheticBinOptions {
   double bin_wall_thickness_m = 0.01;
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   double grasp_tolerance_m = 0.005;       // TCP this far outside the nearest part still takes it
+  // Parts rest on a face with up to this tilt (SyntheticBinParams::settle_tilt_max_rad; config key
+  // "settle_tilt_deg", default 20); negative = uniform random orientations, as `binpick-synth bin` drops them.
+  double settle_tilt_max_rad = 20.0 * M_PI / 180.0;
   double depth_scale_m = 1e-4;            // metres per PNG unit
 };
 

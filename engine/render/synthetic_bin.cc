@@ -76,6 +76,30 @@ Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
   return q.normalized().toRotationMatrix();
 }
 
+// A resting orientation R_BO (see SyntheticBinParams::settle_tilt_max_rad): the face of the part's bounding box
+// in O whose outward normal is turned to point down (-Z_B), picked with probability proportional to its area.
+Eigen::Matrix3d SettledRotation(const TriangleMesh& mesh_O, double tilt_max_rad, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Eigen::Vector3d size = mesh_O.Bounds().sizes();
+  const double areas[3] = {size.y() * size.z(), size.x() * size.z(), size.x() * size.y()};  // faces normal to x, y, z
+  double pick = unit(rng) * 2.0 * (areas[0] + areas[1] + areas[2]);
+  int axis = 0, sign = 1;
+  for (int face = 0; face < 6; ++face) {
+    pick -= areas[face / 2];
+    if (pick <= 0.0 || face == 5) {
+      axis = face / 2, sign = face % 2 == 0 ? 1 : -1;
+      break;
+    }
+  }
+  const Eigen::Vector3d down_O = sign * Eigen::Vector3d::Unit(axis);  // this face's normal ends up along -Z_B
+  const Eigen::Matrix3d R_rest = Eigen::Quaterniond::FromTwoVectors(down_O, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R_yaw = Eigen::AngleAxisd(2.0 * M_PI * unit(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const double tilt_axis_angle = 2.0 * M_PI * unit(rng);
+  const Eigen::Vector3d tilt_axis(std::cos(tilt_axis_angle), std::sin(tilt_axis_angle), 0.0);
+  const Eigen::Matrix3d R_tilt = Eigen::AngleAxisd(tilt_max_rad * unit(rng), tilt_axis).toRotationMatrix();
+  return R_tilt * R_yaw * R_rest;
+}
+
 Eigen::AlignedBox3d TransformedBounds(const TriangleMesh& mesh_O, const Eigen::Isometry3d& X_BO) {
   Eigen::AlignedBox3d box;
   for (const auto& v : mesh_O.vertices) box.extend(X_BO * v);
@@ -155,7 +179,8 @@ absl::StatusOr<std::vector<PlacedPart>> DropParts(const TriangleMesh& part_mesh_
          ++attempt) {
       // Random orientation, random x/y keeping the rotated bounds inside the walls, start above the pile.
       Eigen::Isometry3d X_BO = Eigen::Isometry3d::Identity();
-      X_BO.linear() = RandomRotation(rng);
+      X_BO.linear() = p.settle_tilt_max_rad >= 0.0 ? SettledRotation(part_mesh_O, p.settle_tilt_max_rad, rng)
+                                                   : RandomRotation(rng);
       const Eigen::AlignedBox3d rotated = TransformedBounds(part_mesh_O, X_BO);
       const double x_lo = -half_inner.x() - rotated.min().x() + gap, x_hi = half_inner.x() - rotated.max().x() - gap;
       const double y_lo = -half_inner.y() - rotated.min().y() + gap, y_hi = half_inner.y() - rotated.max().y() - gap;

@@ -34,6 +34,11 @@ struct SyntheticBinParams {
   // surface samples both ways, then checked by point-in-mesh tests of the samples). Parts that do not fit (would
   // stick out above the walls) are retried up to max_attempts_per_instance, then skipped. Of the first
   // candidates_per_instance valid drops the one resting lowest is kept (denser, more bin-like piles).
+  // Orientation of a dropped part: uniform on SO(3) (settle_tilt_max_rad < 0, the default: the hardest case for
+  // recognition, but many parts then rest in poses no real part keeps), or "settled": resting on one face of its
+  // bounding box, chosen with probability proportional to the face's area (a flat part mostly lies flat), turned
+  // about the vertical at random and tilted by up to settle_tilt_max_rad about a random horizontal axis.
+  double settle_tilt_max_rad = -1.0;
   int max_attempts_per_instance = 12;
   int candidates_per_instance = 3;
   double contact_gap_m = 0.0005;  // clearance kept at contact (> 0 so surfaces do not coincide)
