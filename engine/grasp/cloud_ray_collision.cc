@@ -212,50 +212,15 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
 void RayCloud::PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB,
                                        std::vector<int32_t>* indices) const {
   indices->clear();
-  if (box_B.isEmpty() || points_W_.empty()) return;
-  double u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY, r_max = 0.0;
-  bool behind = false;
-  for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d q = X_WB * box_B.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) - p_WS_;
-    const double r = q.norm();
-    r_max = std::max(r_max, r);
-    const double w = q.dot(axis_W_);
-    if (w <= 1e-6 * r || w <= 0.0) {
-      behind = true;
-      continue;
-    }
-    u_lo = std::min(u_lo, q.dot(e1_W_) / w);
-    u_hi = std::max(u_hi, q.dot(e1_W_) / w);
-    v_lo = std::min(v_lo, q.dot(e2_W_) / w);
-    v_hi = std::max(v_hi, q.dot(e2_W_) / w);
-  }
-  const float r_limit = static_cast<float>(r_max) * (1.0f + 1e-6f) + 1e-6f;
-  if (behind) {  // the box reaches the sensor's side plane: the projection is unbounded; keep it exact
-    for (int32_t i = 0; i < static_cast<int32_t>(ranges_.size()); ++i) {
-      if (ranges_[i] <= r_limit) indices->push_back(i);
-    }
-    return;
-  }
-  const int c0 = std::max(0, static_cast<int>(std::floor((u_lo - u_min_) / cell_)));
-  const int c1 = std::min(cols_ - 1, static_cast<int>(std::floor((u_hi - u_min_) / cell_)));
-  const int r0 = std::max(0, static_cast<int>(std::floor((v_lo - v_min_) / cell_)));
-  const int r1 = std::min(rows_ - 1, static_cast<int>(std::floor((v_hi - v_min_) / cell_)));
-  for (int row = r0; row <= r1; ++row) {
-    // Cells of one row are contiguous in the sorted points.
-    const int32_t begin = cell_start_[row * cols_ + c0], end = cell_start_[row * cols_ + c1 + 1];
-    for (int32_t i = begin; i < end; ++i) {
-      if (ranges_[i] <= r_limit) indices->push_back(i);
-    }
-  }
-  for (int32_t i : wide_points_) {
-    if (ranges_[i] <= r_limit) indices->push_back(i);
-  }
+  ForEachInWindow(WindowOf(box_B, X_WB), [indices](int32_t i) {
+    indices->push_back(i);
+    return true;
+  });
 }
 
-RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB) const {
+RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X_WB) const {
   CellWindow win;
-  if (box_B.isEmpty() || points_W_.empty()) return win;
-  const Eigen::AlignedBox3d box = box_B.cast<double>();
+  if (box.isEmpty() || points_W_.empty()) return win;
   double u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY, r_max = 0.0;
   bool behind = false;
   for (int k = 0; k < 8; ++k) {

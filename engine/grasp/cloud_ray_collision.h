@@ -104,13 +104,19 @@ class RayCloud {
     int c0 = 0, c1 = -1, r0 = 0, r1 = -1;
     float r_limit = 0.0f;
   };
-  CellWindow WindowOf(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB) const;
+  CellWindow WindowOf(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB) const;
+  template <typename Visit>
+  bool ForEachInWindow(const CellWindow& win, Visit&& visit) const;
 };
 
 template <typename Visit>
 bool RayCloud::ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
                                             Visit&& visit) const {
-  const CellWindow win = WindowOf(box_B, X_WB);
+  return ForEachInWindow(WindowOf(box_B.cast<double>(), X_WB), visit);
+}
+
+template <typename Visit>
+bool RayCloud::ForEachInWindow(const CellWindow& win, Visit&& visit) const {
   if (win.empty) return true;
   if (win.all) {
     for (int32_t i = 0; i < static_cast<int32_t>(ranges_.size()); ++i) {

@@ -19,11 +19,10 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "engine/grasp/grasp_planner.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/render/synthetic_bin.h"
+#include "tests/bench/grasp_bench_scene.h"
 
 namespace binpick {
 namespace {
@@ -105,25 +104,7 @@ int Run(int num_bins, int first_seed) {
     std::fprintf(stderr, "cannot load the demo meshes under %s/data/demo\n", root.c_str());
     return 2;
   }
-  std::vector<GraspPointModel> grasp_points;
-  const nlohmann::json grasps_json = nlohmann::json::parse(ReadFile(root + "/data/demo/l_pipe_joint.grasps.json"));
-  for (const auto& g : grasps_json.at("grasp_points")) {
-    GraspPointModel point;
-    point.name = g.at("name").get<std::string>();
-    const auto& p = g.at("X_OG").at("position_m");
-    const auto& q = g.at("X_OG").at("quaternion_wxyz");
-    point.X_OG = Eigen::Translation3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()) *
-                 Eigen::Quaterniond(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>())
-                     .normalized();
-    if (g.contains("symmetry") && g["symmetry"].at("kind") == "discrete") {
-      point.symmetry.kind = GraspSymmetry::Kind::kDiscrete;
-      const auto& axis = g["symmetry"].at("axis");
-      point.symmetry.axis_G = Eigen::Vector3d(axis[0].get<double>(), axis[1].get<double>(), axis[2].get<double>());
-      point.symmetry.order = g["symmetry"].at("order").get<int>();
-    }
-    point.priority = g.value("priority", 0);
-    grasp_points.push_back(point);
-  }
+  std::vector<GraspPointModel> grasp_points = bench::DemoGraspPoints();
   // The L pipe joint maps onto itself under (x, y, z) -> (y, x, 20 mm - z): the synthetic drop leaves parts upside
   // down as often as not, so the eval adds each grasp point's twin on the bottom face, X_OG' = X_OF * X_OG.
   const size_t num_top = grasp_points.size();

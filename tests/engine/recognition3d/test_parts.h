@@ -152,10 +152,10 @@ inline TriangleMesh BracketWithHoles() {
   base.Transform(Eigen::Isometry3d(Eigen::Translation3d(-0.045, -0.025, 0.0)));
   // Upright: a 4 x 5 cell plate (40 high, 50 wide) stood up: its x runs up (+Z), its z (thickness) toward -X.
   TriangleMesh upright = PlateWithHoles(4, 5, 0.010, 0.006, 0.004, {{2, 2}});
-  Eigen::Isometry3d X_BU = Eigen::Isometry3d::Identity();
-  X_BU.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;
-  X_BU.translation() = Eigen::Vector3d(-0.039, -0.025, 0.006);
-  upright.Transform(X_BU);
+  Eigen::Isometry3d X_OU = Eigen::Isometry3d::Identity();
+  X_OU.linear() << 0, 0, -1, 0, 1, 0, 1, 0, 0;
+  X_OU.translation() = Eigen::Vector3d(-0.039, -0.025, 0.006);
+  upright.Transform(X_OU);
   base.Append(upright);
   base.Append(BoxAt({0.02, 0.012, 0.01}, {0.02, 0.012, 0.011}));
   return base;
