@@ -86,6 +86,25 @@ PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
   return out;
 }
 
+// Indices of the finite points of cloud_S inside params.roi_W (all finite points without a ROI), in order; counts
+// the finite points into *finite_points.
+std::vector<int32_t> CropToRoi(const PointCloud& cloud_S, const ScenePreparationParams& params,
+                               int64_t* finite_points) {
+  std::vector<int32_t> kept;
+  kept.reserve(cloud_S.size());
+  const Eigen::Isometry3f X_WS = params.X_WS.cast<float>();
+  const std::optional<Eigen::AlignedBox3f> roi_W =
+      params.roi_W.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_W->cast<float>()) : std::nullopt;
+  for (size_t i = 0; i < cloud_S.points.size(); ++i) {
+    const Eigen::Vector3f& p_S = cloud_S.points[i];
+    if (!p_S.allFinite()) continue;
+    ++*finite_points;
+    if (roi_W.has_value() && !roi_W->contains(X_WS * p_S)) continue;
+    kept.push_back(static_cast<int32_t>(i));
+  }
+  return kept;
+}
+
 // Voxel subsampling of a dense unorganized cloud with one PCA normal per voxel from its own points (NaN below
 // min_points). Returns false (and leaves *out alone) when the cloud is too sparse for that: fewer than min_points
 // points in the median voxel.
@@ -191,21 +210,10 @@ Eigen::Vector3f PixelWindowNormal(const PointCloud& cloud_S, int32_t centre, dou
 // member nearest to it.
 void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams& params, PreparedScene* out) {
   Clock::time_point t = Clock::now();
+  const std::vector<int32_t> pixel = CropToRoi(cloud_S, params, &out->finite_points);
   std::vector<Eigen::Vector3f> kept;
-  std::vector<int32_t> pixel;
-  kept.reserve(cloud_S.size());
-  pixel.reserve(cloud_S.size());
-  const Eigen::Isometry3f X_WS = params.X_WS.cast<float>();
-  const std::optional<Eigen::AlignedBox3f> roi_W =
-      params.roi_W.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_W->cast<float>()) : std::nullopt;
-  for (size_t i = 0; i < cloud_S.points.size(); ++i) {
-    const Eigen::Vector3f& p_S = cloud_S.points[i];
-    if (!p_S.allFinite()) continue;
-    ++out->finite_points;
-    if (roi_W.has_value() && !roi_W->contains(X_WS * p_S)) continue;
-    kept.push_back(p_S);
-    pixel.push_back(static_cast<int32_t>(i));
-  }
+  kept.reserve(pixel.size());
+  for (const int32_t i : pixel) kept.push_back(cloud_S.points[i]);
   out->after_crop = static_cast<int64_t>(kept.size());
   out->crop_s = SecondsSince(t);
   if (kept.empty()) return;
@@ -377,14 +385,9 @@ absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const Scen
   const bool carry_normals = integral || keep_file_normals;
   kept.points.reserve(cloud_S.size());
   if (carry_normals) kept.normals.reserve(cloud_S.size());
-  const Eigen::Isometry3f X_WS = params.X_WS.cast<float>();
-  const std::optional<Eigen::AlignedBox3f> roi_W =
-      params.roi_W.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_W->cast<float>()) : std::nullopt;
-  for (size_t i = 0; i < cloud_S.points.size(); ++i) {
+  const std::vector<int32_t> kept_index = CropToRoi(cloud_S, params, &out.finite_points);
+  for (const int32_t i : kept_index) {
     const Eigen::Vector3f& p_S = cloud_S.points[i];
-    if (!p_S.allFinite()) continue;
-    ++out.finite_points;
-    if (roi_W.has_value() && !roi_W->contains(X_WS * p_S)) continue;
     kept.points.push_back(p_S);
     if (carry_normals) {
       Eigen::Vector3f n_S = integral ? organized_normals[i] : cloud_S.normals[i];
