@@ -17,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "engine/geometry/key_sort.h"
 
 namespace binpick {
 namespace {
@@ -45,18 +46,24 @@ bool OrientTowardSensor(const Eigen::Vector3f& p_S, Eigen::Vector3f* n_S) {
 std::vector<std::pair<uint64_t, uint32_t>> SortedVoxelKeys(const std::vector<Eigen::Vector3f>& points, double voxel_m) {
   const size_t n = points.size();
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
-  for (const auto& p : points) lo = lo.cwiseMin(p);
+  Eigen::Vector3f hi = -lo;
+  for (const auto& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   const double inv = 1.0 / voxel_m;
+  // Voxel indices packed densely over the cloud's extent (lexicographic in x, y, z), capped at 2 million voxels
+  // per axis (2 km at 1 mm): a compact key needs few radix passes.
+  const auto cells = [&](int axis) {
+    return static_cast<uint64_t>(std::min(std::floor((hi[axis] - lo[axis]) * inv), 2097151.0)) + 1;
+  };
+  const uint64_t ny = cells(1), nz = cells(2);
   std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d q = ((points[i] - lo).cast<double>() * inv).array().floor();
-    // 21 bits per axis: 2 million voxels per axis (2 km at 1 mm).
     const uint64_t ix = static_cast<uint64_t>(std::min(q.x(), 2097151.0));
-    const uint64_t iy = static_cast<uint64_t>(std::min(q.y(), 2097151.0));
-    const uint64_t iz = static_cast<uint64_t>(std::min(q.z(), 2097151.0));
-    keyed[i] = {(ix << 42) | (iy << 21) | iz, static_cast<uint32_t>(i)};
+    const uint64_t iy = std::min(static_cast<uint64_t>(std::min(q.y(), 2097151.0)), ny - 1);
+    const uint64_t iz = std::min(static_cast<uint64_t>(std::min(q.z(), 2097151.0)), nz - 1);
+    keyed[i] = {(ix * ny + iy) * nz + iz, static_cast<uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  SortByKey(&keyed);
   return keyed;
 }
 

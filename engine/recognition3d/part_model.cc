@@ -1,6 +1,7 @@
 #include "engine/recognition3d/part_model.h"
 
 #include <algorithm>
+#include <array>
 #include <functional>
 #include <chrono>
 #include <cmath>
@@ -19,20 +20,68 @@ struct SurfaceSamples {
   std::vector<Eigen::Vector3f> points, normals;
 };
 
-// Area-weighted uniform samples of the mesh surface with the face normals (CCW = outward).
-SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, uint32_t seed) {
+// Per triangle corner, the normal of the smooth surface the mesh approximates: the mean of the face normals around
+// that vertex that are within `crease_angle` of this face's normal, weighted by each face's angle at the vertex (so
+// how a quad is split into triangles does not bias it). A tessellated curve (a cylinder,
+// a scanned freeform part) gets its smooth normal back; a CAD edge sharper than the crease angle stays sharp (the
+// faces across it are not averaged). crease_angle <= 0: the flat face normal.
+std::vector<std::array<Eigen::Vector3f, 3>> CornerNormals(const TriangleMesh& mesh,
+                                                          const std::vector<Eigen::Vector3d>& area_normals,
+                                                          double crease_angle) {
+  const size_t nt = mesh.triangles.size();
+  std::vector<std::array<Eigen::Vector3f, 3>> out(nt);
+  std::vector<Eigen::Vector3d> unit(nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const double a = area_normals[t].norm();
+    unit[t] = a > 0 ? Eigen::Vector3d(area_normals[t] / a) : Eigen::Vector3d::UnitZ();
+    for (int k = 0; k < 3; ++k) out[t][k] = unit[t].cast<float>();
+  }
+  if (crease_angle <= 0.0) return out;
+  // Faces around each vertex (CSR).
+  std::vector<uint32_t> offsets(mesh.vertices.size() + 1, 0);
+  for (const auto& tri : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) ++offsets[tri[k] + 1];
+  }
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) offsets[v + 1] += offsets[v];
+  std::vector<uint32_t> faces(offsets.back());
+  std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
+  for (size_t t = 0; t < nt; ++t) {
+    for (int k = 0; k < 3; ++k) faces[fill[mesh.triangles[t][k]]++] = static_cast<uint32_t>(t);
+  }
+  const auto corner_angle = [&](uint32_t face, int32_t v) {
+    const auto& tri = mesh.triangles[face];
+    const int k = tri[0] == v ? 0 : tri[1] == v ? 1 : 2;
+    const Eigen::Vector3d a = mesh.vertices[tri[(k + 1) % 3]] - mesh.vertices[v];
+    const Eigen::Vector3d b = mesh.vertices[tri[(k + 2) % 3]] - mesh.vertices[v];
+    return std::atan2(a.cross(b).norm(), a.dot(b));
+  };
+  const double cos_crease = std::cos(crease_angle);
+  for (size_t t = 0; t < nt; ++t) {
+    if (!(area_normals[t].squaredNorm() > 0)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = mesh.triangles[t][k];
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (uint32_t f = offsets[v]; f < offsets[v + 1]; ++f) {
+        if (unit[faces[f]].dot(unit[t]) >= cos_crease) sum += corner_angle(faces[f], v) * unit[faces[f]];
+      }
+      if (sum.squaredNorm() > 0) out[t][k] = sum.normalized().cast<float>();
+    }
+  }
+  return out;
+}
+
+// Area-weighted uniform samples of the mesh surface, normals interpolated from the corner normals (CCW = outward).
+SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, uint32_t seed, double crease_angle) {
   std::vector<double> cumulative(mesh.triangles.size());
-  std::vector<Eigen::Vector3f> face_normals(mesh.triangles.size());
+  std::vector<Eigen::Vector3d> area_normals(mesh.triangles.size());
   double total = 0.0;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
-    const Eigen::Vector3d c = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
-                                  .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
-    const double area = 0.5 * c.norm();
-    total += area;
+    area_normals[t] = 0.5 * (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+    total += area_normals[t].norm();
     cumulative[t] = total;
-    face_normals[t] = area > 0 ? Eigen::Vector3f(c.normalized().cast<float>()) : Eigen::Vector3f::UnitZ();
   }
+  const std::vector<std::array<Eigen::Vector3f, 3>> corner = CornerNormals(mesh, area_normals, crease_angle);
   SurfaceSamples out;
   out.points.reserve(count);
   out.normals.reserve(count);
@@ -47,8 +96,10 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, uint32_t seed)
     const auto& tri = mesh.triangles[t];
     const Eigen::Vector3d p = mesh.vertices[tri[0]] + u * (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]) +
                               v * (mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+    const Eigen::Vector3f n = static_cast<float>(1.0 - u - v) * corner[t][0] + static_cast<float>(u) * corner[t][1] +
+                              static_cast<float>(v) * corner[t][2];
     out.points.push_back(p.cast<float>());
-    out.normals.push_back(face_normals[t]);
+    out.normals.push_back(n.squaredNorm() > 1e-12f ? Eigen::Vector3f(n.normalized()) : corner[t][0]);
   }
   return out;
 }
@@ -193,10 +244,12 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
       !(params.refine_step_rel > 0.002 && params.refine_step_rel <= params.sampling_step_rel) ||
       params.angle_bins < 4 || params.angle_bins > 90 || params.rotation_bins < 4 || params.rotation_bins > 360 ||
       params.visibility_views < 1 || params.visibility_views > 5000 ||
+      !(params.crease_angle_rad >= 0.0 && params.crease_angle_rad <= kPi) ||
       !(params.common_feature_share >= 0.0 && params.common_feature_share < 0.5)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "part model: params out of range (sampling_step_rel in [0.005, 0.25], refine_step_rel in (0.002, "
-        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360], common_feature_share in [0, 0.5)); "
+        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360], common_feature_share in [0, 0.5), crease_angle_rad in "
+        "[0, pi]); "
         "got sampling_step_rel=",
         params.sampling_step_rel, " refine_step_rel=", params.refine_step_rel));
   }
@@ -218,7 +271,7 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   const double diag = mesh_O.BoundsDiagonal();
   const double dense_spacing = 0.25 * params.refine_step_rel * diag;
   const int dense_count = static_cast<int>(std::clamp(area / (dense_spacing * dense_spacing), 20000.0, 400000.0));
-  const SurfaceSamples dense = SampleSurface(mesh_O, dense_count, params.seed);
+  const SurfaceSamples dense = SampleSurface(mesh_O, dense_count, params.seed, params.crease_angle_rad);
 
   // Diameter: the largest distance among the samples (exact over a strided subset of up to 3000 of them, which is
   // within a fraction of the sample spacing of the true diameter).
@@ -226,6 +279,13 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
     Eigen::AlignedBox3f box;
     for (const auto& p : dense.points) box.extend(p);
     model->centre_O_ = box.center();
+    // Pose distances and cluster means measure positions at symmetry.point_O. Any point on the axis describes the
+    // same symmetry, so it is moved to the axis point nearest the part's centre (no symmetry: the centre itself):
+    // measured at a point far from the part (a scan's model in sensor coordinates), a small rotation would move
+    // it by more than the clustering radius.
+    PartSymmetry& sym = model->params_.symmetry;
+    const Eigen::Vector3d c = box.center().cast<double>();
+    sym.point_O = sym.kind == PartSymmetry::Kind::kNone ? c : sym.point_O + (c - sym.point_O).dot(sym.axis_O) * sym.axis_O;
     const size_t stride = std::max<size_t>(1, dense.points.size() / 3000);
     double best2 = 0.0;
     for (size_t i = 0; i < dense.points.size(); i += stride) {

@@ -27,7 +27,9 @@ struct PartSymmetry {
   Kind kind = Kind::kNone;
   int order = 1;                                      // kDiscrete: N of the N-fold symmetry (>= 2)
   Eigen::Vector3d axis_O = Eigen::Vector3d::UnitZ();  // unit direction of the symmetry axis
-  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();  // a point on the axis (metres)
+  // A point on the axis (metres). PartModel::Build moves it along the axis to the point nearest the part's centre
+  // (kNone: the centre), where SymmetricPoseDistance measures translations.
+  Eigen::Vector3d point_O = Eigen::Vector3d::Zero();
 
   // The symmetry group's rotations as poses X_OO' (kNone: identity only; kDiscrete: N; kContinuous: `samples`
   // rotations about the axis, a discretisation used where a finite set is needed, e.g. ADD-S).
@@ -52,6 +54,9 @@ struct PartModelParams {
   int angle_bins = 31;
   int rotation_bins = 30;            // quantisation of the rotation angle alpha over [-pi, pi) (12 degrees)
   double normal_merge_angle_rad = 0.5236;  // subsampling keeps two points closer than a step if normals differ more
+  // Sample normals are interpolated across mesh edges flatter than this (a tessellated cylinder or a scanned
+  // freeform mesh gets its smooth surface normal); sharper edges stay sharp. 0 = flat face normals.
+  double crease_angle_rad = 0.5236;
   int visibility_views = 162;        // view directions for precomputed self-occlusion (icosphere-like spiral)
   // The most populated share of the used feature cells is "common" (pairs on one flat face, seen everywhere in a
   // scene of planes); voting may skip them (VotingParams::skip_common_features).

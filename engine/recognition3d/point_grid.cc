@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/geometry/key_sort.h"
+
 namespace binpick {
 namespace {
 
@@ -35,13 +37,13 @@ PointGrid::PointGrid(const std::vector<Eigen::Vector3f>* points, float cell_m) :
   nz_ = static_cast<int>((hi.z() - lo.z()) / cell_m_) + 1;
 
   const int32_t n = static_cast<int32_t>(points_->size());
-  std::vector<std::pair<int64_t, int32_t>> keyed(n);
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
   for (int32_t i = 0; i < n; ++i) {
     int x, y, z;
     CellOf((*points_)[i], &x, &y, &z);
-    keyed[i] = {CellKey(x, y, z), i};
+    keyed[i] = {static_cast<uint64_t>(CellKey(x, y, z)), static_cast<uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  SortByKey(&keyed);
   order_.resize(n);
   for (int32_t i = 0; i < n; ++i) order_[i] = keyed[i].second;
 
@@ -56,9 +58,9 @@ PointGrid::PointGrid(const std::vector<Eigen::Vector3f>* points, float cell_m) :
   for (int32_t i = 0; i < n;) {
     int32_t j = i;
     while (j < n && keyed[j].first == keyed[i].first) ++j;
-    uint64_t slot = Mix(static_cast<uint64_t>(keyed[i].first)) & table_mask_;
+    uint64_t slot = Mix(keyed[i].first) & table_mask_;
     while (table_keys_[slot] != -1) slot = (slot + 1) & table_mask_;
-    table_keys_[slot] = keyed[i].first;
+    table_keys_[slot] = static_cast<int64_t>(keyed[i].first);
     table_begin_[slot] = i;
     table_end_[slot] = j;
     i = j;

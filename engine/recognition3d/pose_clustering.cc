@@ -83,7 +83,7 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
     const Eigen::Quaterniond q_lead(target->X_SO_lead.linear());
     if (q.dot(q_lead) < 0.0) q.coeffs() *= -1.0;
     const double w = hyp.votes;
-    target->translation_sum += w * X_SO.translation();
+    target->translation_sum += w * (X_SO * symmetry.point_O);  // the anchor point, not the origin of O
     target->quaternion_sum += w * q.coeffs();
     target->votes += w;
     target->members += 1;
@@ -101,13 +101,13 @@ std::vector<PoseCluster> ClusterPoses(const std::vector<PoseHypothesis>& hypothe
         static_cast<int>(std::unique(c.references.begin(), c.references.end()) - c.references.begin());
     pc.X_SO = c.X_SO_lead;
     if (c.votes > 0.0) {
-      pc.X_SO.translation() = c.translation_sum / c.votes;
       // Continuous symmetry: rotations about the axis do not average meaningfully; keep the lead's.
       if (symmetry.kind != PartSymmetry::Kind::kContinuous) {
         Eigen::Quaterniond q;
         q.coeffs() = c.quaternion_sum;
         if (q.norm() > 1e-9) pc.X_SO.linear() = q.normalized().toRotationMatrix();
       }
+      pc.X_SO.translation() = c.translation_sum / c.votes - pc.X_SO.linear() * symmetry.point_O;
     }
     out.push_back(pc);
   }

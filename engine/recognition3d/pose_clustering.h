@@ -2,7 +2,8 @@
 // Greedy clustering of pose hypotheses X_SO in pose space (Drost et al. 2010, section 3.4): hypotheses are taken in
 // order of votes; each joins the first cluster whose leading pose is within a translation and a rotation
 // threshold, with distances taken modulo the part's symmetry, so symmetric equivalents of one instance form one
-// cluster. A cluster's pose averages its members' translations and (symmetry-aligned) rotations, vote-weighted.
+// cluster. A cluster's pose averages its members' positions of the anchor point (PartSymmetry::point_O) and their
+// (symmetry-aligned) rotations, vote-weighted.
 // Stateless free function; thread-safe; deterministic (ties broken by input order).
 
 #include <cstdint>

@@ -214,7 +214,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
               Percentile(trans_err_mm, 0.9), 100.0 * Percentile(adds_rel, 0.5));
 }
 
-void EvalRealScan() {
+void EvalRealScan(const std::string& scan_file) {
   const std::string dir = "/usr/share/doc/opencv-doc/examples/surface_matching/data/";
   std::ifstream f(dir + "parasaurolophus_6700.ply", std::ios::binary);
   if (!f) {
@@ -224,7 +224,7 @@ void EvalRealScan() {
   std::stringstream ss;
   ss << f.rdbuf();
   auto mesh = ImportMesh(ss.str(), MeshFileFormat::kPly, 1e-3);
-  auto scene = LoadCloudFile(dir + "rs1_normals.ply", 1e-3);
+  auto scene = LoadCloudFile(dir + scan_file, 1e-3);
   if (!mesh.ok() || !scene.ok()) {
     std::printf("real scan: load failed\n");
     return;
@@ -242,12 +242,14 @@ void EvalRealScan() {
     std::printf("real scan: %s\n", std::string(ours.status().message()).c_str());
     return;
   }
-  std::printf("\n== opencv-doc rs1_normals.ply (%zu points), parasaurolophus (diameter %.1f mm)\n", scene->cloud.size(),
+  std::printf("\n== opencv-doc %s (%zu points), parasaurolophus (diameter %.1f mm)\n", scan_file.c_str(), scene->cloud.size(),
               (*model)->diameter_m() * 1e3);
   std::printf("binpick: model build %.3f s (%.1f MB, %lld pairs); detect+refine+verify %.3f s "
-              "(prepare %.3f, voting %.3f, refine %.3f, verify %.3f), %zu found\n",
+              "(prepare %.3f, range image %.3f, voting %.3f, refine %.3f, verify %.3f), %zu found; %d references, "
+              "%d clusters tested, %d rejected by the test\n",
               build_s, (*model)->memory_bytes() / 1e6, static_cast<long long>((*model)->num_pairs()), match_s,
-              ours->prepare_s, ours->voting_s, ours->refine_s, ours->verify_s, ours->detections.size());
+              ours->prepare_s, ours->range_image_s, ours->voting_s, ours->refine_s, ours->verify_s,
+              ours->detections.size(), ours->references_voted, ours->clusters_tested, ours->rejected_by_test);
   for (const Detection& d : ours->detections) {
     const Eigen::Vector3d p = d.X_SO.translation();
     const Eigen::Quaterniond q(d.X_SO.linear());
@@ -257,11 +259,17 @@ void EvalRealScan() {
   }
 #if defined(BINPICK_HAVE_OPENCV_PPF)
   cv::Mat pc = cv::ppf_match_3d::loadPLYSimple((dir + "parasaurolophus_6700.ply").c_str(), 1);
-  cv::Mat pc_scene = cv::ppf_match_3d::loadPLYSimple((dir + "rs1_normals.ply").c_str(), 1);
-  t = Clock::now();
-  cv::ppf_match_3d::PPF3DDetector detector(0.025, 0.05);
-  detector.trainModel(pc);
-  const double cv_train_s = Since(t);
+  cv::Mat pc_scene = cv::ppf_match_3d::loadPLYSimple((dir + scan_file).c_str(), 1);
+  // Trained once for both scans (about 40 s).
+  static double cv_train_s = 0.0;
+  static cv::ppf_match_3d::PPF3DDetector* trained = nullptr;
+  if (trained == nullptr) {
+    t = Clock::now();
+    trained = new cv::ppf_match_3d::PPF3DDetector(0.025, 0.05);
+    trained->trainModel(pc);
+    cv_train_s = Since(t);
+  }
+  cv::ppf_match_3d::PPF3DDetector& detector = *trained;
   t = Clock::now();
   std::vector<cv::ppf_match_3d::Pose3DPtr> results;
   detector.match(pc_scene, results, 1.0 / 40.0, 0.05);
@@ -288,7 +296,7 @@ void EvalRealScan() {
                 "%.2f (%d px), its residual %.3f\n", k, v_cv.inlier_fraction, v_cv.visible_fraction, v_cv.p_value,
                 v_cv.boundary_continuation, v_cv.boundary_pixels, sub[k]->residual);
     if (!ours->detections.empty()) {
-      const PoseDistance pd = SymmetricPoseDistance(ours->detections[0].X_SO, X_SO_cv, PartSymmetry{});
+      const PoseDistance pd = SymmetricPoseDistance(ours->detections[0].X_SO, X_SO_cv, (*model)->symmetry());
       const Eigen::Vector3d c = (*model)->centre_O().cast<double>();
       std::printf("  binpick vs OpenCV pose %zu: rotation %.2f deg, part centre %.2f mm, ADD %.2f mm\n", k,
                   pd.rotation_rad * 180 / M_PI, (ours->detections[0].X_SO * c - X_SO_cv * c).norm() * 1e3,
@@ -315,6 +323,8 @@ int main(int argc, char** argv) {
   for (const auto& p : parts) {
     if (only.empty() || only == p.name) EvalSynthetic(p, n, instances);
   }
-  if (only.empty() || only == "real") EvalRealScan();
+  if (only.empty() || only == "real") {
+    for (const char* scan : {"rs1_normals.ply", "rs22_proc2.ply"}) EvalRealScan(scan);
+  }
   return 0;
 }

@@ -1,5 +1,6 @@
 #include "engine/recognition3d/part_model.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -26,6 +27,36 @@ TEST(PartModel, BuildsPairTableWithinMemoryBudgetAndReportsIt) {
   EXPECT_LT(m.memory_bytes(), 50ll << 20);
   EXPECT_GT(m.build_seconds(), 0.0);
   EXPECT_GT(m.refine_points_O().size(), m.points_O().size());
+}
+
+// Crease-angle normals: the facets of a 16-sided cylinder (22.5 degrees apart) are smoothed, so side samples get
+// the true radial normal instead of their facet's (up to 11 degrees off); the 90-degree rim stays sharp (caps keep
+// +-Z). With crease_angle_rad = 0 the facet normals come back.
+TEST(PartModel, SmoothsNormalsAcrossFlatEdgesAndKeepsSharpOnes) {
+  const TriangleMesh cylinder = testing_parts::Cylinder(0.02, 0.0, 0.05, 16);
+  const auto worst_errors = [&](double crease, double* side_deg, double* cap_deg) {
+    PartModelParams params;
+    params.crease_angle_rad = crease;
+    auto model = PartModel::Build(cylinder, params);
+    ASSERT_TRUE(model.ok()) << model.status();
+    *side_deg = *cap_deg = 0.0;
+    const auto& p = (*model)->refine_points_O();
+    const auto& n = (*model)->refine_normals_O();
+    for (size_t k = 0; k < p.size(); ++k) {
+      const bool cap = std::abs(n[k].z()) > 0.7f;
+      const Eigen::Vector3f truth = cap ? Eigen::Vector3f(0, 0, n[k].z() > 0 ? 1 : -1)
+                                        : Eigen::Vector3f(p[k].x(), p[k].y(), 0).normalized();
+      const double err = std::acos(std::clamp(static_cast<double>(n[k].dot(truth)), -1.0, 1.0)) * 180.0 / M_PI;
+      (cap ? *cap_deg : *side_deg) = std::max(cap ? *cap_deg : *side_deg, err);
+    }
+  };
+  double side, cap;
+  worst_errors(PartModelParams{}.crease_angle_rad, &side, &cap);
+  EXPECT_LT(side, 0.5);
+  EXPECT_LT(cap, 1e-3);
+  worst_errors(0.0, &side, &cap);
+  EXPECT_GT(side, 8.0);
+  EXPECT_LT(cap, 1e-3);
 }
 
 TEST(PartModel, EveryModelPairIsFoundInTheCellOfItsFeature) {
