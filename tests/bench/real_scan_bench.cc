@@ -5,8 +5,6 @@
 // ~40 s, too long for a benchmark loop). Skipped when opencv-doc is not installed.
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -36,7 +34,6 @@ const Scan* LoadScan(const std::string& file) {
   if (!mesh.ok() || !scene.ok()) return nullptr;
   auto model = PartModel::Build(*mesh);
   if (!model.ok()) return nullptr;
-  if (std::getenv("DROP_NORMALS")) scene->cloud.normals.clear();
   return new Scan{*model, std::move(scene->cloud)};
 }
 
@@ -53,7 +50,6 @@ void Detect(benchmark::State& state, const std::string& file) {
   DetectionResult last;
   for (auto _ : state) {
     auto result = DetectParts(*scan->model, scan->cloud_S, params);
-    if (std::getenv("VERBOSE") && result.ok()) std::printf("prepared %lld refs %d/%d tested %d rejected %d found %zu\n", (long long)result->prepared_points, result->references_voted, result->references_available, result->clusters_tested, result->rejected_by_test, result->detections.size());
     if (!result.ok() || result->detections.empty()) {
       state.SkipWithError("the part was not found");
       return;

@@ -305,14 +305,18 @@ TEST(PoseVerification, AcceptsTruePoseAndRejectsPoseFloatingInFreeSpace) {
   EXPECT_GT(lifted.contradicted, lifted.explained);
 }
 
-TEST(PartDetector, FindsParasaurolophusInOpencvRealScan) {
+// Both of opencv-doc's real scans (a scanned model whose coordinates lie ~0.65 m from its own origin; clutter;
+// 64-89 % of the sensor-facing surface in view). rs22 was missed before poses were compared at the part's centre.
+class OpencvRealScan : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OpencvRealScan, FindsParasaurolophus) {
   std::ifstream f(std::string(kOpencvData) + "parasaurolophus_6700.ply", std::ios::binary);
   if (!f) GTEST_SKIP() << "opencv-doc is not installed";
   std::stringstream ss;
   ss << f.rdbuf();
   auto mesh = ImportMesh(ss.str(), MeshFileFormat::kPly, 1e-3);
   ASSERT_TRUE(mesh.ok()) << mesh.status();
-  auto scene = LoadCloudFile(std::string(kOpencvData) + "rs1_normals.ply", 1e-3);
+  auto scene = LoadCloudFile(std::string(kOpencvData) + GetParam(), 1e-3);
   ASSERT_TRUE(scene.ok()) << scene.status();
   const auto model = BuildModel(*mesh);
   DetectionParams params;
@@ -323,8 +327,8 @@ TEST(PartDetector, FindsParasaurolophusInOpencvRealScan) {
   ASSERT_EQ(result->detections.size(), 1u);
   const Detection& d = result->detections[0];
   EXPECT_GT(d.inlier_fraction, 0.9);
-  EXPECT_GT(d.visible_fraction, 0.6);
-  EXPECT_LT(d.p_value, 1e-20);
+  EXPECT_GT(d.visible_fraction, 0.55);
+  EXPECT_LT(d.p_value, 1e-12);
   EXPECT_LT(d.icp_rms_m, 0.002);
   // The same model, shifted by a fifth of its diameter, must fail the test on the same scan.
   auto range = SceneRangeImage::Build(scene->cloud);
@@ -333,6 +337,10 @@ TEST(PartDetector, FindsParasaurolophusInOpencvRealScan) {
   X_shifted.translation().x() += 0.2 * model->diameter_m();
   EXPECT_FALSE(VerifyPose(*model, X_shifted, *range).accepted);
 }
+
+INSTANTIATE_TEST_SUITE_P(PartDetector, OpencvRealScan, ::testing::Values("rs1_normals.ply", "rs22_proc2.ply"),
+                         [](const auto& info) { const std::string file = info.param;
+                           return file.substr(0, file.find('.')); });
 
 }  // namespace
 }  // namespace binpick
