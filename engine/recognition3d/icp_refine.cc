@@ -44,6 +44,16 @@ IcpResult RefinePointToPlane(const PartModel& model, const Eigen::Isometry3d& X_
         J.tail<3>() = nd;
         A.noalias() += w * J * J.transpose();
         b.noalias() -= w * r * J;
+        if (params.point_to_point_weight > 0.0) {
+          // e(dX) = e + omega x p + t: constrains the motions a flat face leaves free (its outline does).
+          const Eigen::Vector3d e = pd - scene_S.points[j].cast<double>();
+          Eigen::Matrix<double, 3, 6> Jp;
+          Jp.leftCols<3>() << 0.0, pd.z(), -pd.y(), -pd.z(), 0.0, pd.x(), pd.y(), -pd.x(), 0.0;
+          Jp.rightCols<3>().setIdentity();
+          const double wp = w * params.point_to_point_weight;
+          A.noalias() += wp * Jp.transpose() * Jp;
+          b.noalias() -= wp * Jp.transpose() * e;
+        }
         sum_r2 += r * r;
         ++count;
       }

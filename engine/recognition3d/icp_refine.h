@@ -23,6 +23,9 @@ struct IcpParams {
   double min_normal_dot = 0.5;     // cosine between the transformed model normal and the scene normal
   double convergence_m = 1e-5;     // a level ends when the update moves points less than this
   int min_correspondences = 12;    // fewer: stop and report not converged
+  // Weight of a point-to-point term next to point-to-plane: on a flat face seen alone (a plate lying flat), the
+  // plane leaves the in-plane shift and turn free and only the outline's point-to-point pull fixes them.
+  double point_to_point_weight = 0.1;
 };
 
 struct IcpResult {

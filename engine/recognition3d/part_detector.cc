@@ -35,6 +35,12 @@ absl::Status ValidateParams(const DetectionParams& p) {
   }
   if (p.icp.max_distance_rel.empty()) return absl::InvalidArgumentError("detection: icp.max_distance_rel is empty");
   if (p.roi_S && p.roi_S->isEmpty()) return absl::InvalidArgumentError("detection: roi_S is an empty box");
+  if (p.support_plane_S && (!p.support_plane_S->coeffs().allFinite() || p.support_plane_S->normal().norm() < 0.5)) {
+    return absl::InvalidArgumentError("detection: support_plane_S needs a finite unit normal");
+  }
+  if (!(p.support_clearance_rel >= 0.0 && p.support_clearance_rel <= 0.5)) {
+    return absl::InvalidArgumentError("detection: support_clearance_rel must be in [0, 0.5]");
+  }
   return absl::OkStatus();
 }
 
@@ -90,6 +96,21 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   prep.voxel_size_m = params.sampling_step_rel > 0.0 ? params.sampling_step_rel * D : model.sampling_step_m();
   absl::StatusOr<PreparedScene> prepared = PrepareScene(cloud_S, prep);
   if (!prepared.ok()) return prepared.status();
+  if (params.support_plane_S) {
+    const Eigen::Hyperplane<float, 3> floor = params.support_plane_S->cast<float>();
+    const float clearance = static_cast<float>(params.support_clearance_rel * D);
+    PointCloud& c = prepared->cloud_S;
+    size_t kept = 0;
+    for (size_t i = 0; i < c.size(); ++i) {
+      if (floor.signedDistance(c.points[i]) <= clearance) continue;
+      c.points[kept] = c.points[i];
+      c.normals[kept] = c.normals[i];
+      ++kept;
+    }
+    result.support_points = static_cast<int64_t>(c.size() - kept);
+    c.points.resize(kept);
+    c.normals.resize(kept);
+  }
   const PointCloud& scene_S = prepared->cloud_S;
   result.prepared_points = static_cast<int64_t>(scene_S.size());
   result.prepare_s = Since(t);
@@ -147,7 +168,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
                         : Eigen::AlignedBox3d();
   };
   const Eigen::AlignedBox3d roi_exact = grown(params.roi_containment_rel);
-  const Eigen::AlignedBox3d roi_coarse = grown(params.roi_containment_rel + 0.15);
+  const Eigen::AlignedBox3d roi_coarse = grown(params.roi_containment_rel + 0.05);
   std::vector<Tried> tried;
   std::vector<PoseHypothesis> pool;
   VotingScratch scratch;

@@ -42,7 +42,14 @@ struct DetectionParams {
   // With roi_S set, an instance must lie inside it: poses with a model point farther than this (of the diameter)
   // outside the box are rejected. This is the bin knowledge that separates a part lying on the floor from one
   // "sunk" flush into it, which no test on one view can (a planar face matches the floor perfectly).
-  double roi_containment_rel = 0.1;  double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
+  double roi_containment_rel = 0.1;
+  // The plane the parts rest on (the bin floor) in S, its normal pointing into the bin; unset = none known. Scene
+  // points within support_clearance_rel (of the diameter) of it, or below it, are the floor: they are neither
+  // references nor pair partners of the search (a floor is the largest flat face in the view and matches every
+  // flat face of the part); verification still sees them as free-space evidence.
+  std::optional<Eigen::Hyperplane<double, 3>> support_plane_S;
+  double support_clearance_rel = 0.03;
+  double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
   int64_t max_input_points = 20'000'000;     // larger clouds: ResourceExhausted
   VotingParams voting;
   ClusteringParams clustering;
@@ -66,7 +73,7 @@ struct Detection {
 struct DetectionResult {
   std::vector<Detection> detections;  // sorted by score, best first
   // Counts.
-  int64_t input_points = 0, prepared_points = 0;
+  int64_t input_points = 0, prepared_points = 0, support_points = 0;  // support: on the floor, left out
   int references_available = 0, references_voted = 0;
   int64_t votes_cast = 0;
   int hypotheses = 0, clusters_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;

@@ -59,7 +59,7 @@ struct PartModelParams {
   double crease_angle_rad = 0.5236;
   int visibility_views = 162;        // view directions for precomputed self-occlusion (icosphere-like spiral)
   // The most populated share of the used feature cells is "common" (pairs on one flat face, seen everywhere in a
-  // scene of planes); voting may skip them (VotingParams::skip_common_features).
+  // scene of planes); voting may skip them (VotingParams::common_share_to_vote).
   double common_feature_share = 0.01;
   uint32_t seed = 1;                 // surface sampling
   PartSymmetry symmetry;

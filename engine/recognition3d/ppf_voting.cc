@@ -88,8 +88,27 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
   const Eigen::Isometry3f X_LS = LocalFrameOf(s_r, n_r);
   float* acc = scratch->accumulator.data();
   int64_t votes = 0;
-  const int64_t common_limit = params_.skip_common_features ? model_.common_cell_min_entries() : 0;
+  const int64_t common_limit = model_.common_cell_min_entries();
+  const int common_stride = params_.common_pair_stride;
+  const auto vote_cell = [&](int64_t key, float alpha_s, float weight) {
+    const ModelPairEntry* e_end = model_.EntriesEnd(key);
+    for (const ModelPairEntry* e = model_.EntriesBegin(key); e != e_end; ++e) {
+      float alpha = alpha_s - e->alpha_m;
+      if (alpha < -kPi) alpha += kTwoPi;
+      if (alpha >= kPi) alpha -= kTwoPi;
+      // Vote in the angle's bin and the nearer neighbouring bin (circular).
+      const float fb = (alpha + kPi) / alpha_step;
+      int bin = static_cast<int>(fb);
+      if (bin >= nb) bin = nb - 1;
+      const int other = (fb - bin < 0.5f) ? (bin + nb - 1) % nb : (bin + 1) % nb;
+      float* row = acc + static_cast<size_t>(e->i) * nb;
+      row[bin] += weight;
+      row[other] += 0.5f * weight;
+      ++votes;
+    }
+  };
 
+  int64_t common_seen = 0;
   for (const int32_t j : scratch->neighbours) {
     if (j == reference) continue;
     float f[4];
@@ -106,23 +125,14 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
           for (int i3 = 0; i3 < n3; ++i3) {
             const int64_t key = model_.FeatureKey(bd[id], b1[i1], b2[i2], b3[i3]);
             if (key < 0) continue;
-            const ModelPairEntry* e_begin = model_.EntriesBegin(key);
-            const ModelPairEntry* e_end = model_.EntriesEnd(key);
-            if (common_limit > 0 && e_end - e_begin >= common_limit) continue;
-            for (const ModelPairEntry* e = e_begin; e != e_end; ++e) {
-              float alpha = alpha_s - e->alpha_m;
-              if (alpha < -kPi) alpha += kTwoPi;
-              if (alpha >= kPi) alpha -= kTwoPi;
-              // Vote in the angle's bin and the nearer neighbouring bin (circular).
-              const float fb = (alpha + kPi) / alpha_step;
-              int bin = static_cast<int>(fb);
-              if (bin >= nb) bin = nb - 1;
-              const int other = (fb - bin < 0.5f) ? (bin + nb - 1) % nb : (bin + 1) % nb;
-              float* row = acc + static_cast<size_t>(e->i) * nb;
-              row[bin] += 1.0f;
-              row[other] += 0.5f;
-              ++votes;
+            if (common_limit > 0 && model_.EntriesEnd(key) - model_.EntriesBegin(key) >= common_limit) {
+              // A common (coplanar) cell: every common_stride-th such look-up votes, with that weight.
+              if (common_stride > 0 && common_seen++ % common_stride == 0) {
+                vote_cell(key, alpha_s, static_cast<float>(common_stride));
+              }
+              continue;
             }
+            vote_cell(key, alpha_s, 1.0f);
           }
         }
       }

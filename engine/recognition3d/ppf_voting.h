@@ -27,9 +27,12 @@ struct VotingParams {
   int peaks_per_reference = 3;          // hypotheses taken from one accumulator
   double secondary_peak_ratio = 0.8;    // further peaks must reach this fraction of the best
   bool spread_neighbour_bins = true;    // also look up the adjacent feature cells a feature is within 1/4 bin of
-  // Skip the model's common feature cells (PartModel::common_cell_min_entries): their pairs vote for every flat
-  // patch of the part at once, cost most of the time in piles of flat-faced parts and separate nothing.
-  bool skip_common_features = true;
+  // The model's common feature cells (PartModel::common_cell_min_entries: coplanar pairs of one flat face) are the
+  // largest in the table and cost most of the voting time in piles of flat-faced parts, yet on a plate lying flat
+  // (one flat face in view) they are all there is to match: its outline shows only in the distances between
+  // coplanar points. So they vote, but only every common_pair_stride-th look-up (with that weight; a flat face's
+  // coplanar partners are dense and redundant). 0 = skip them (fastest, misses flat-lying plates).
+  int common_pair_stride = 3;
 };
 
 // One pose hypothesis from one reference point's accumulator.

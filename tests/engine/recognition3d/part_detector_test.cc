@@ -90,6 +90,54 @@ TEST(PartDetector, FindsMostVisibleElbowsInSyntheticBinsWithAddSBelowTenPercent)
   EXPECT_GE(correct, 0.8 * returned) << correct << " of " << returned;
 }
 
+// Plates lying flat on the bin floor, seen from above, show one flat face: only the distances between coplanar
+// points (the model's common feature cells) carry its outline, and point-to-plane ICP leaves the in-plane shift
+// free. With the floor given as support plane, common cells voting (strided) and the point-to-point term, nearly
+// all are found; skipping the common cells (common_pair_stride 0) loses many of them.
+TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
+  const TriangleMesh mesh = testing_parts::Elbow();
+  const auto model = BuildModel(mesh);
+  SyntheticBinParams bp;
+  bp.seed = 21;
+  bp.num_instances = 10;
+  bp.settle_tilt_max_rad = 0.05;
+  bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+  auto scene = MakeSyntheticBinScene(mesh, bp);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  auto cloud = SyntheticSceneCloud_S(*scene);
+  ASSERT_TRUE(cloud.ok()) << cloud.status();
+  const auto found_with = [&](int common_pair_stride, int* visible) {
+    DetectionParams params;
+    params.max_instances = static_cast<int>(scene->instances.size());
+    params.time_budget_s = 20.0;
+    params.roi_S = testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
+    params.support_plane_S = testing_parts::BinFloor_S(scene->X_WS, scene->X_WB);
+    params.voting.common_pair_stride = common_pair_stride;
+    auto result = DetectParts(*model, *cloud, params);
+    EXPECT_TRUE(result.ok()) << result.status();
+    EXPECT_GT(result->support_points, result->prepared_points);  // most of the view is floor
+    std::vector<uint8_t> matched(scene->instances.size(), 0);
+    for (const Detection& d : result->detections) {
+      const auto [i, adds] = BestMatch(*model, d.X_SO, scene->instances);
+      // No false detection (skipping the common cells, a plate shifted in its plane passed the test once).
+      if (common_pair_stride > 0) EXPECT_LT(adds, 0.1 * model->diameter_m()) << "inliers " << d.inlier_fraction;
+      if (i >= 0 && adds < 0.1 * model->diameter_m()) matched[i] = 1;
+    }
+    int found = 0;
+    *visible = 0;
+    for (size_t i = 0; i < matched.size(); ++i) {
+      if (scene->instances[i].visible_fraction >= 0.6) ++*visible, found += matched[i];
+    }
+    return found;
+  };
+  int visible = 0;
+  const int found = found_with(VotingParams{}.common_pair_stride, &visible);
+  ASSERT_GE(visible, 8);
+  EXPECT_GE(found, visible - 1) << found << " of " << visible;
+  const int found_skipping = found_with(0, &visible);
+  EXPECT_LT(found_skipping, found) << found_skipping << " of " << visible << " when skipping the common cells";
+}
+
 TEST(TestParts, MeshesAreClosedWithOutwardNormals) {
   // Signed volume by the divergence theorem: positive and equal to the solid's volume only for a closed surface
   // with outward (counter-clockwise) triangles.
@@ -246,7 +294,7 @@ TEST(PartDetector, EmptyBinGivesNoDetectionForFlatFacedPartInsideBinRoi) {
                   << " visible " << d.visible_fraction << " explained " << d.explained_points << " p " << d.p_value;
   }
   EXPECT_GT(result->references_voted, 0);
-  EXPECT_GT(result->clusters_tested, 0);
+  EXPECT_GT(result->rejected_by_roi, 0);  // the sunk hypotheses were there, and the bin ROI rejected them
 }
 
 TEST(PartDetector, SameRequestTwiceGivesBitIdenticalPoses) {
