@@ -5,8 +5,9 @@ l_pipe_joint.obj   the seed 001 L-shaped pipe joint: two 70 x 26 x 20 mm arms at
                    their 70 x 70 mm bounding square, Z up from the face it lies on.
 parallel_gripper.obj  a parallel gripper: palm 80x30x20 mm above the TCP, two fingers 10x20x50 mm, 40 mm apart;
                    mesh frame M = TCP frame T (TCP between the finger tips, +Z pointing out of the gripper).
-l_pipe_joint.grasps.json  the two arm ends and the corner (the seed's three picking points), on the top and the
-                   bottom face.
+l_pipe_joint.grasps.json  12 grasps for the parallel gripper on every face the part can lie on: across an arm
+                   end on the top and the bottom face (lying flat), across the 20 mm plate from an end face or
+                   a side (standing on edge); see main().
 """
 import json
 import math
@@ -52,25 +53,67 @@ def main():
     grip.box((20, -10, -50), (30, 10, 0))         # finger 2
     grip.write(os.path.join(OUT, "parallel_gripper.obj"))
 
-    # Grasp frames G on the top face (z = 20 mm) and, for parts lying upside down in a bin, on the bottom face
-    # (z = 0); +Z into the part; the fingers close along G's X, across the arm. The seed's three picking points
-    # become the two arm ends and the corner.
-    s = math.sqrt(0.5)
-    top_across_x_arm = [0.0, s, s, 0.0]     # G_x = O_y, G_y = O_x, G_z = -O_z
-    top_across_y_arm = [0.0, 1.0, 0.0, 0.0]  # G_x = O_x, G_y = -O_y, G_z = -O_z
-    bottom_across_x_arm = [s, 0.0, 0.0, s]  # G_x = O_y, G_y = -O_x, G_z = O_z
-    bottom_across_y_arm = [1.0, 0.0, 0.0, 0.0]
+    # Grasp frames G: +Z_G into the part (the approach), X_G the closing direction of the fingers, G on the face
+    # the fingertips pass. X_GT puts the TCP 10 mm into the part, so the 50 mm fingers straddle the part 10 mm
+    # deep with 7 mm (across a 26 mm arm) or 10 mm (across the 20 mm plate) to spare on each side.
+    # A part lies on one of its faces; each face it can lie on gets grasps a parallel gripper reaching down
+    # from above can use:
+    #  - lying flat (on z = 0 or z = 20 mm): across an arm near its free end, on the top (z = 20) and the
+    #    bottom (z = 0) face. Fingers 20 mm wide across the arm, centred 22 mm from O, clear of the other arm.
+    #    (No grasp across the corner square: there a finger would land inside the other arm.)
+    #  - standing on edge (on one of the 70 x 20 mm sides): across the 20 mm plate thickness (fingers close
+    #    along O_z on the two 70 x 70 faces), entering through the face that is up: an arm's end face, an arm's
+    #    outer side (at both ends of it) or an arm's inner side near its end.
+    # The set is closed under the part's 2-fold symmetry (180 deg about the diagonal (1, 1, 0) at z = 10 mm,
+    # which swaps the arms and the faces): recognition may return either pose of a symmetric pair.
+    # Every grasp is also 2-fold symmetric about its approach axis (the fingers swap).
+    def quat(R):  # rotation matrix (columns = the frame's axes in O) -> [w, x, y, z]
+        t = R[0][0] + R[1][1] + R[2][2]
+        if t > 0:
+            s4 = math.sqrt(t + 1.0) * 2
+            q = [0.25 * s4, (R[2][1] - R[1][2]) / s4, (R[0][2] - R[2][0]) / s4, (R[1][0] - R[0][1]) / s4]
+        else:
+            i = max(range(3), key=lambda k: R[k][k])
+            j, k = (i + 1) % 3, (i + 2) % 3
+            s4 = math.sqrt(1.0 + R[i][i] - R[j][j] - R[k][k]) * 2
+            q = [0.0] * 4
+            q[0] = (R[k][j] - R[j][k]) / s4
+            q[1 + i] = 0.25 * s4
+            q[1 + j] = (R[j][i] + R[i][j]) / s4
+            q[1 + k] = (R[k][i] + R[i][k]) / s4
+        if q[0] < 0 or (q[0] == 0 and next(c for c in q if c != 0) < 0):
+            q = [-c for c in q]
+        return [round(c, 12) + 0.0 for c in q]
+
+    def frame(x_axis, z_axis):  # G from its closing direction X_G and approach Z_G, in O
+        y_axis = [z_axis[1] * x_axis[2] - z_axis[2] * x_axis[1], z_axis[2] * x_axis[0] - z_axis[0] * x_axis[2],
+                  z_axis[0] * x_axis[1] - z_axis[1] * x_axis[0]]
+        return quat([[x_axis[r], y_axis[r], z_axis[r]] for r in range(3)])
+
+    X, Y, Z = [1, 0, 0], [0, 1, 0], [0, 0, 1]
+    neg = lambda v: [-c for c in v]
     sym2 = {"kind": "discrete", "axis": [0, 0, 1], "order": 2}
-    points = [("arm_x_end", [0.022, -0.022], top_across_x_arm, bottom_across_x_arm, 1),
-              ("arm_y_end", [-0.022, 0.022], top_across_y_arm, bottom_across_y_arm, 1),
-              ("corner", [-0.022, -0.022], top_across_y_arm, bottom_across_y_arm, 0)]
+    points = [
+        # name, p_OG (mm), closing X_G, approach Z_G, priority
+        ("arm_x_end", [22, -22, 20], Y, neg(Z), 1),           # flat, top face, across the X arm
+        ("arm_y_end", [-22, 22, 20], X, neg(Z), 1),           # flat, top face, across the Y arm
+        ("arm_x_end_bottom", [22, -22, 0], Y, Z, 1),          # flat upside down: the bottom face is up
+        ("arm_y_end_bottom", [-22, 22, 0], X, Z, 1),
+        ("edge_x_end", [35, -22, 10], Z, neg(X), 0),          # on edge, X arm's end face up
+        ("edge_y_end", [-22, 35, 10], Z, neg(Y), 0),          # on edge, Y arm's end face up
+        ("edge_x_outer_end", [22, -35, 10], Z, Y, 0),         # on edge, X arm's outer side up
+        ("edge_x_outer_corner", [-22, -35, 10], Z, Y, 0),
+        ("edge_y_outer_end", [-35, 22, 10], Z, X, 0),         # on edge, Y arm's outer side up
+        ("edge_y_outer_corner", [-35, -22, 10], Z, X, 0),
+        ("edge_x_inner", [22, -9, 10], Z, neg(Y), 0),         # on edge, X arm's inner side up
+        ("edge_y_inner", [-9, 22, 10], Z, neg(X), 0),         # on edge, Y arm's inner side up
+    ]
     grasps = {"grasp_points": []}
-    for face, z in (("", 0.02), ("_bottom", 0.0)):
-        for name, xy, q_top, q_bottom, priority in points:
-            grasps["grasp_points"].append({
-                "name": name + face,
-                "X_OG": {"position_m": [xy[0], xy[1], z], "quaternion_wxyz": q_top if not face else q_bottom},
-                "symmetry": sym2, "priority": priority})
+    for name, p_mm, x_axis, z_axis, priority in points:
+        grasps["grasp_points"].append({
+            "name": name,
+            "X_OG": {"position_m": [c / 1000.0 for c in p_mm], "quaternion_wxyz": frame(x_axis, z_axis)},
+            "symmetry": sym2, "priority": priority})
     with open(os.path.join(OUT, "l_pipe_joint.grasps.json"), "w") as out:
         json.dump(grasps, out, indent=2)
         out.write("\n")

@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       "  sensor {kind: folder, path | files} | {kind: depth_folder, path | files, intrinsics (default: the\n"
       "  .json beside each PNG)} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed} |\n"
       "  {kind: synthetic_bin, mesh, units (mm|m), parts, seed, settle_tilt_deg (default 20; < 0 random),\n"
-      "  grasp_tolerance_m, bin_inner_size_m,\n"
+      "  grasp_tolerance_m, bin_inner_size_m, record_dir (each scan + ground truth written there),\n"
       "  bin_wall_thickness_m, X_WB},\n"
       "  robot {kind: simulated, fail_grasps, fault_at_command} | {kind: ur, host, port, completion\n"
       "  (callback|timed), callback_host, callback_port, command_timeout_s, gripper_output, ...} |\n"

@@ -462,7 +462,7 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
   if (!j.contains("robot") || !j["robot"].is_object()) return Bad("robot", "is required (an object with kind)");
   c.sensor = j["sensor"];
   c.robot = j["robot"];
-  for (const char* key : {"path", "mesh", "intrinsics"}) {
+  for (const char* key : {"path", "mesh", "intrinsics", "record_dir"}) {
     if (c.sensor.contains(key) && c.sensor[key].is_string()) {
       c.sensor[key] = Resolve(base_dir, c.sensor[key].get<std::string>());
     }
@@ -505,7 +505,8 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
                            Read(sj, "parts", &o.parts, "sensor."), Read(sj, "seed", &seed, "sensor."),
                            Read(sj, "grasp_tolerance_m", &o.grasp_tolerance_m, "sensor."),
                            Read(sj, "bin_inner_size_m", &inner, "sensor."),
-                           Read(sj, "bin_wall_thickness_m", &o.bin_wall_thickness_m, "sensor.")}) {
+                           Read(sj, "bin_wall_thickness_m", &o.bin_wall_thickness_m, "sensor."),
+                           Read(sj, "record_dir", &o.record_dir, "sensor.")}) {
       if (!s.ok()) return s;
     }
     if (o.mesh_path.empty()) return Bad("sensor.mesh", "is required (the part mesh the bin is filled with)");
@@ -524,6 +525,11 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
       o.X_WB = *X_WB;
     }
     o.seed = static_cast<uint32_t>(seed);
+    if (!o.record_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(o.record_dir, ec);
+      if (ec) return Bad("sensor.record_dir", "cannot be created: " + ec.message());
+    }
     absl::StatusOr<std::unique_ptr<SyntheticBinSource>> b = SyntheticBinSource::Create(o);
     if (!b.ok()) return b.status();
     rig.bin = b->get();

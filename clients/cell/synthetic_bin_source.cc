@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "engine/mesh/mesh_import.h"
+#include "nlohmann/json.hpp"
 
 namespace binpick::cell {
 namespace {
@@ -112,16 +113,19 @@ absl::StatusOr<std::optional<SensorFrame>> SyntheticBinSource::Next() {
       return s;
     }
   }
-  std::vector<bool> seen(index.size(), false);
+  std::vector<int> seen_px(index.size(), 0);
   for (int v = 0; v < labels.rows; ++v) {
     const int32_t* row = labels.ptr<int32_t>(v);
     for (int u = 0; u < labels.cols; ++u) {
-      if (row[u] >= 0) seen[row[u]] = true;
+      if (row[u] >= 0) ++seen_px[row[u]];
     }
   }
-  visible_in_last_frame_ = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  visible_in_last_frame_ = static_cast<int>(std::count_if(seen_px.begin(), seen_px.end(), [](int n) { return n > 0; }));
   absl::StatusOr<std::string> png = EncodeDepthPng16(depth, options_.depth_scale_m);
   if (!png.ok()) return png.status();
+  if (!options_.record_dir.empty()) {
+    if (absl::Status s = Record(frames_ + 1, *png, index, seen_px); !s.ok()) return s;
+  }
   SensorFrame frame;
   frame.data = std::move(*png);
   frame.depth = true;
@@ -134,6 +138,35 @@ absl::StatusOr<std::optional<SensorFrame>> SyntheticBinSource::Next() {
   frame.depth_scale_m = options_.depth_scale_m;
   frame.label = absl::StrCat("bin scan #", ++frames_, " (", in_bin(), " in bin, ", visible_in_last_frame_, " visible)");
   return std::optional<SensorFrame>(std::move(frame));
+}
+
+absl::Status SyntheticBinSource::Record(int scan, const std::string& png, const std::vector<int>& index,
+                                       const std::vector<int>& seen_px) const {
+  const auto pose = [](const Eigen::Isometry3d& X) {
+    const Eigen::Quaterniond q(X.linear());
+    return nlohmann::json{{"position_m", {X.translation().x(), X.translation().y(), X.translation().z()}},
+                          {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+  };
+  const std::string base = absl::StrFormat("%s/scan_%03d", options_.record_dir, scan);
+  const auto write = [](const std::string& path, const std::string& bytes) -> absl::Status {
+    std::ofstream out(path, std::ios::binary);
+    out << bytes;
+    out.close();
+    if (!out) return absl::UnavailableError("synthetic bin: cannot write " + path + " (record_dir)");
+    return absl::OkStatus();
+  };
+  if (absl::Status s = write(base + ".png", png); !s.ok()) return s;
+  const nlohmann::json intrinsics = {{"width_px", scene_.camera.width_px}, {"height_px", scene_.camera.height_px},
+                                     {"fx_px", scene_.camera.fx_px},       {"fy_px", scene_.camera.fy_px},
+                                     {"cx_px", scene_.camera.cx_px},       {"cy_px", scene_.camera.cy_px},
+                                     {"depth_scale_m", options_.depth_scale_m}, {"X_WS", pose(scene_.X_WS)}};
+  if (absl::Status s = write(base + ".json", intrinsics.dump(2) + "\n"); !s.ok()) return s;
+  nlohmann::json parts = nlohmann::json::array();
+  for (size_t k = 0; k < index.size(); ++k) {
+    parts.push_back({{"instance", index[k]}, {"X_WO", pose(scene_.instances[index[k]].X_WO)},
+                     {"visible_px", seen_px[k]}});
+  }
+  return write(base + ".truth.json", nlohmann::json{{"scan", scan}, {"in_bin", parts}}.dump(2) + "\n");
 }
 
 std::string SyntheticBinSource::Describe() const {

@@ -37,6 +37,10 @@ struct SyntheticBinOptions {
   // "settle_tilt_deg", default 20); negative = uniform random orientations, as `binpick-synth bin` drops them.
   double settle_tilt_max_rad = 20.0 * M_PI / 180.0;
   double depth_scale_m = 1e-4;            // metres per PNG unit
+  // When set (config key "record_dir"): every scan is also written there as scan_NNN.png (16-bit depth),
+  // scan_NNN.json (intrinsics + X_WS, what `binpick pick --intrinsics` reads) and scan_NNN.truth.json (the parts
+  // still in the bin: scene index, X_WO, first-hit pixels in this scan), to replay and diagnose a scan.
+  std::string record_dir;
 };
 
 // What happened at one gripper close.
@@ -71,6 +75,8 @@ class SyntheticBinSource : public SensorSource {
 
  private:
   SyntheticBinSource() = default;
+  absl::Status Record(int scan, const std::string& png, const std::vector<int>& index,
+                      const std::vector<int>& seen_px) const;
 
   SyntheticBinOptions options_;
   SyntheticBinParams params_;

@@ -206,6 +206,7 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
     }
   }
   out.labels_.assign(n, 0);
+  out.held_labels_.assign(n, 0);
   return out;
 }
 
@@ -264,11 +265,15 @@ absl::Status RayCloud::LabelInstances(const TriangleMesh& mesh_O, const std::vec
   if (!(params.tolerance_m > 0.0) || !std::isfinite(params.tolerance_m)) {
     return absl::InvalidArgumentError("RayCloud::LabelInstances: tolerance_m must be finite and > 0");
   }
+  if (!(params.held_tolerance_m >= params.tolerance_m) || !std::isfinite(params.held_tolerance_m)) {
+    return absl::InvalidArgumentError("RayCloud::LabelInstances: held_tolerance_m must be finite and >= tolerance_m");
+  }
   std::fill(labels_.begin(), labels_.end(), 0);
-  const double tol = params.tolerance_m;
+  std::fill(held_labels_.begin(), held_labels_.end(), 0);
+  const double tol = params.tolerance_m, held_tol = params.held_tolerance_m;
   Eigen::AlignedBox3d bounds_O = mesh_O.Bounds();
-  bounds_O.min().array() -= tol;
-  bounds_O.max().array() += tol;
+  bounds_O.min().array() -= held_tol;
+  bounds_O.max().array() += held_tol;
   double voxel = tol / 3.0;
   Eigen::Vector3i dims;
   for (;;) {
@@ -276,27 +281,31 @@ absl::Status RayCloud::LabelInstances(const TriangleMesh& mesh_O, const std::vec
     if (static_cast<int64_t>(dims.x()) * dims.y() * dims.z() <= params.max_voxels) break;
     voxel *= 1.26;
   }
+  // Per voxel: 2 = its centre lies within tol of the surface (explained), 1 = within held_tol (held), 0 = neither.
   std::vector<uint8_t> band(static_cast<size_t>(dims.x()) * dims.y() * dims.z(), 0);
   auto voxel_index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * dims.y() + y) * dims.x() + x; };
   for (const auto& t : mesh_O.triangles) {
     const Eigen::Vector3d &a = mesh_O.vertices[t[0]], &b = mesh_O.vertices[t[1]], &c = mesh_O.vertices[t[2]];
-    const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c).array() - tol, hi = a.cwiseMax(b).cwiseMax(c).array() + tol;
+    const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c).array() - held_tol;
+    const Eigen::Vector3d hi = a.cwiseMax(b).cwiseMax(c).array() + held_tol;
     const Eigen::Vector3i i0 = ((lo - bounds_O.min()) / voxel).array().floor().cast<int>().max(0);
     const Eigen::Vector3i i1 = ((hi - bounds_O.min()) / voxel).array().ceil().cast<int>().min(dims.array() - 1);
-    // A voxel centre farther than tol from the triangle's plane is farther than tol from the triangle: skipped
-    // without the exact distance (most of a large face's bounding box).
+    // A voxel centre farther than held_tol from the triangle's plane is farther than that from the triangle:
+    // skipped without the exact distance (most of a large face's bounding box).
     const Eigen::Vector3d normal = (b - a).cross(c - a);
     const double normal_norm = normal.norm();
     const Eigen::Vector3d unit = normal_norm > 0.0 ? Eigen::Vector3d(normal / normal_norm) : Eigen::Vector3d::Zero();
-    const double plane_tol = tol * (1.0 + 1e-9);
+    const double plane_tol = held_tol * (1.0 + 1e-9);
     for (int z = i0.z(); z <= i1.z(); ++z) {
       for (int y = i0.y(); y <= i1.y(); ++y) {
         for (int x = i0.x(); x <= i1.x(); ++x) {
           uint8_t& cell = band[voxel_index(x, y, z)];
-          if (cell) continue;
+          if (cell == 2) continue;
           const Eigen::Vector3d centre = bounds_O.min() + (Eigen::Vector3d(x, y, z).array() + 0.5).matrix() * voxel;
           if (std::abs(unit.dot(centre - a)) > plane_tol) continue;
-          if (PointTriangleDistance(centre, a, b, c) <= tol) cell = 1;
+          const double d = PointTriangleDistance(centre, a, b, c);
+          if (d <= tol) cell = 2;
+          else if (d <= held_tol) cell = 1;
         }
       }
     }
@@ -309,20 +318,21 @@ absl::Status RayCloud::LabelInstances(const TriangleMesh& mesh_O, const std::vec
     const Eigen::Isometry3f X_OW = X_WO[inst].inverse().cast<float>();
     const Eigen::Vector3f min_O = bounds_O.min().cast<float>();
     for (int32_t i : candidates) {
-      auto in_band = [&](const Eigen::Vector3f& p_W) {
+      auto band_at = [&](const Eigen::Vector3f& p_W) -> int {
         const Eigen::Vector3f g = (X_OW * p_W - min_O) / static_cast<float>(voxel);
-        if (!(g.minCoeff() >= 0.0f)) return false;
+        if (!(g.minCoeff() >= 0.0f)) return 0;
         const int x = static_cast<int>(g.x()), y = static_cast<int>(g.y()), z = static_cast<int>(g.z());
-        if (x >= dims.x() || y >= dims.y() || z >= dims.z()) return false;
-        return band[voxel_index(x, y, z)] != 0;
+        if (x >= dims.x() || y >= dims.y() || z >= dims.z()) return 0;
+        return band[voxel_index(x, y, z)];
       };
-      bool explained = in_band(points_W_[i]);
+      int level = band_at(points_W_[i]);
       // A filled (missing) pixel is unknown along its whole viewing ray: it is explained by the instance when
       // that ray passes through the instance's surface band within the part's size (e.g. a grazing side wall).
-      for (float t = 0.0f; filled_[i] && !explained && t <= static_cast<float>(march_m); t += static_cast<float>(voxel)) {
-        explained = in_band(points_W_[i] + t * directions_W_[i]);
+      for (float t = 0.0f; filled_[i] && level < 2 && t <= static_cast<float>(march_m); t += static_cast<float>(voxel)) {
+        level = std::max(level, band_at(points_W_[i] + t * directions_W_[i]));
       }
-      if (explained) labels_[i] |= (uint64_t{1} << inst);
+      if (level == 2) labels_[i] |= (uint64_t{1} << inst);
+      if (level >= 1) held_labels_[i] |= (uint64_t{1} << inst);
     }
   }
   return absl::OkStatus();
@@ -382,8 +392,9 @@ CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const
         ray.direction_F = R_BW * cloud.direction_W(i);
         float t0, t1;
         if (RayComponentBoxes(ray.origin_F, ray.direction_F, boxes, c, &t0, &t1) != BoxesOverlap::kYes) return true;
-        if (cloud.ExplainedBy(i, options.picked_instance) &&
-            (options.exclude_all_picked || body.InContactZone(ray.origin_F))) {
+        if (options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
+                                       : cloud.ExplainedBy(i, options.picked_instance) &&
+                                             body.InContactZone(ray.origin_F)) {
           if (level == 0) ++result.points_excluded;
           return true;
         }
@@ -443,11 +454,11 @@ CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const
   int innermost_touched = shells ? body.num_clearance_shells() : 0;
   const int num_shells = body.num_clearance_shells();
   for (int32_t i : indices) {
-    const bool picked = cloud.ExplainedBy(i, options.picked_instance);
     Ray ray;
     ray.origin_F = X_BW * cloud.point_W(i);
     ray.direction_F = R_BW * cloud.direction_W(i);
-    if (picked && (options.exclude_all_picked || body.InContactZone(ray.origin_F))) {
+    if (options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
+                                   : cloud.ExplainedBy(i, options.picked_instance) && body.InContactZone(ray.origin_F)) {
       ++result.points_excluded;
       continue;
     }

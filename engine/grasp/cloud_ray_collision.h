@@ -39,6 +39,15 @@ struct RayCloudParams {
 // 0.5 mm depth noise: a held part's own noisy points must not block its retreat.
 struct InstanceLabelParams {
   double tolerance_m = 0.003;
+  // The held part's own points (RayCloud::HeldBy; the retreat, where the picked part leaves with the gripper):
+  // within this wider tolerance of the instance (>= tolerance_m; same voxel band, so every point within
+  // held_tolerance_m - 0.29 x tolerance_m, 3.6 mm by default, is held). Why wider: the held part's collision
+  // model is inflated by GraspPlannerParams::held_part_margin_m (3 mm) and a recognised pose is off by 1-3 mm
+  // in the plane of a flat part (the demo bin: 2-3 mm), so the part's own points along the edge it is shifted
+  // away from fall outside tolerance_m yet inside the inflated held part, and the lift "collides" with the
+  // part itself at its first step. A neighbour's points this close to the picked part are not obstacles of the
+  // lift either, except a neighbour thinner than this lying on it (the same holds, at 3 mm, for tolerance_m).
+  double held_tolerance_m = 0.0045;
   int64_t max_voxels = 8'000'000;  // the voxel size grows beyond this (very large parts)
 };
 
@@ -52,7 +61,8 @@ class RayCloud {
                                         const RayCloudParams& params = {});
 
   // Marks the points explained by each instance of one part (mesh_O, metres) posed at X_WO[i]; instance i is
-  // the index in X_WO. Replaces earlier labels. InvalidArgument for an empty mesh or a bad tolerance.
+  // the index in X_WO; and the points each would take along when held (params.held_tolerance_m). Replaces
+  // earlier labels. InvalidArgument for an empty mesh or a bad tolerance (held_tolerance_m < tolerance_m).
   absl::Status LabelInstances(const TriangleMesh& mesh_O, const std::vector<Eigen::Isometry3d>& X_WO,
                               const InstanceLabelParams& params = {});
 
@@ -77,6 +87,11 @@ class RayCloud {
   bool ExplainedBy(int32_t i, int instance) const {
     return instance >= 0 && instance < kMaxLabelledInstances && ((labels_[i] >> instance) & 1u);
   }
+  // True when point i belongs to instance `instance` once it is lifted away (see InstanceLabelParams); every
+  // point explained by it is held by it too.
+  bool HeldBy(int32_t i, int instance) const {
+    return instance >= 0 && instance < kMaxLabelledInstances && ((held_labels_[i] >> instance) & 1u);
+  }
   int64_t num_explained_by(int instance) const;
   const Eigen::Vector3d& p_WS() const { return p_WS_; }
 
@@ -88,6 +103,7 @@ class RayCloud {
   std::vector<Eigen::Vector3f> directions_W_;  // unit, from the sensor through the point
   std::vector<float> ranges_;                   // |p - sensor| (metres)
   std::vector<uint64_t> labels_;
+  std::vector<uint64_t> held_labels_;  // a superset of labels_ (held_tolerance_m)
   std::vector<uint8_t> filled_;  // 1 for a ray made up for a missing pixel
   int num_filled_ = 0;
   // Angular index: axis, basis, grid of cells over (u, v) = (d.e1 / d.a, d.e2 / d.a).
@@ -156,7 +172,7 @@ enum class RayCulling {
 
 struct CloudRayTestOptions {
   int picked_instance = -1;         // its explained points are not collisions inside the body's contact zones
-  bool exclude_all_picked = false;  // retreat: the held part leaves with the body; none of its points count
+  bool exclude_all_picked = false;  // retreat: the held part leaves with the body; none of its points (HeldBy) count
   bool stop_at_first_hit = true;
   bool measure_clearance = true;    // uses the body's clearance shells
   RayCulling culling = RayCulling::kComponentBounds;

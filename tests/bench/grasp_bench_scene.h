@@ -42,7 +42,7 @@ inline TriangleMesh DemoPartMesh_O() {
   return *ImportMesh(ReadFile(SourceRoot() + "/data/demo/l_pipe_joint.obj"), MeshFileFormat::kObj, 1e-3);
 }
 
-// The demo part's grasp points exactly as stored (6 points, 2-fold symmetric about Z_G).
+// The demo part's grasp points exactly as stored (12 points, 2-fold symmetric about Z_G).
 inline std::vector<GraspPointModel> DemoGraspPoints() {
   std::vector<GraspPointModel> points;
   const nlohmann::json json = nlohmann::json::parse(ReadFile(SourceRoot() + "/data/demo/l_pipe_joint.grasps.json"));

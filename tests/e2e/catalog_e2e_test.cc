@@ -30,7 +30,7 @@ TEST_F(CatalogE2E, PartCreateGetListUpdateDelete) {
   EXPECT_EQ(created.revision(), 1);
   EXPECT_EQ(created.mesh().info().triangle_count(), 24);
   EXPECT_NEAR(created.mesh().info().diameter_m(), 0.101, 0.001);  // mm converted to metres
-  EXPECT_EQ(created.grasp_points_size(), 6);
+  EXPECT_EQ(created.grasp_points_size(), 12);
   EXPECT_TRUE(created.mesh().data().empty());
 
   v1::GetPartRequest get;
@@ -48,7 +48,7 @@ TEST_F(CatalogE2E, PartCreateGetListUpdateDelete) {
   ASSERT_TRUE(c.parts().UpdatePart(c.NewContext().get(), update, &updated).ok());
   EXPECT_EQ(updated.revision(), 2);
   EXPECT_EQ(updated.display_name(), "Elbow");
-  EXPECT_EQ(updated.grasp_points_size(), 6) << "fields outside the mask are kept";
+  EXPECT_EQ(updated.grasp_points_size(), 12) << "fields outside the mask are kept";
   EXPECT_EQ(updated.mesh().info().sha256(), created.mesh().info().sha256());
 
   v1::ListPartsRequest list;

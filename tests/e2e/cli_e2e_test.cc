@@ -43,7 +43,7 @@ TEST_F(CliE2E, CreatesAPartFromFilesAndPrintsItAsJson) {
   EXPECT_EQ(part["name"], "parts/bracket");
   EXPECT_EQ(part["revision"], 1);
   EXPECT_EQ(part["mesh"]["unit"], "millimetre");
-  ASSERT_EQ(part["grasp_points"].size(), 6u);
+  ASSERT_EQ(part["grasp_points"].size(), 12u);
   const auto& g = part["grasp_points"][0];
   EXPECT_EQ(g["name"], "arm_x_end");
   EXPECT_EQ(g["symmetry"]["kind"], "discrete");

@@ -98,7 +98,7 @@ TEST_F(Pick2dE2E, FindsEveryPartWithin1mmAnd1DegInRobotCoordinatesUnderEveryLigh
       EXPECT_EQ(reply.status(), v1::PICK_STATUS_GRASPS_FOUND);
       ASSERT_EQ(reply.detections_size(), 2) << lamps << " lamps, time " << static_cast<int>(time);
       EXPECT_EQ(reply.calibration(), "cells/belt/calibrations/seed");
-      EXPECT_EQ(reply.grasps_size(), 2 * 3);
+      EXPECT_EQ(reply.grasps_size(), 2 * 2);  // per part: the two arm ends on the face that is up
       EXPECT_FALSE(reply.debug_png().empty());
       for (const v1::Grasp& g : reply.grasps()) {  // two parts: each grasp survives picking the other one
         ASSERT_EQ(g.independent_of_detections_size(), 1);
@@ -199,7 +199,7 @@ TEST_F(Pick2dE2E, AFailedGraspIsAvoidedOnTheNextScanAndCountedInTheStats) {
   const std::string png = Png(image->gray);
   v1::PlanPicksResponse first;
   ASSERT_TRUE(Pick("cells/belt", png, &first).ok());
-  ASSERT_EQ(first.grasps_size(), 3);
+  ASSERT_EQ(first.grasps_size(), 2);
   const v1::Grasp failed = first.grasps(0);
 
   client::Client c = server_.NewClient(belt_token_);
@@ -219,7 +219,7 @@ TEST_F(Pick2dE2E, AFailedGraspIsAvoidedOnTheNextScanAndCountedInTheStats) {
 
   v1::PlanPicksResponse second;
   ASSERT_TRUE(Pick("cells/belt", png, &second).ok());
-  ASSERT_EQ(second.grasps_size(), 2) << "the failed grasp is not offered again";
+  ASSERT_EQ(second.grasps_size(), 1) << "the failed grasp is not offered again";
   EXPECT_NE(second.grasps(0).grasp_point(), failed.grasp_point());
   bool rejected = false;
   for (const v1::Rejection& r : second.rejections()) {

@@ -40,7 +40,7 @@ TEST(ServerLifecycleE2E, ResourcesSurviveARestart) {
   get.set_name("parts/kept");
   v1::Part part;
   ASSERT_TRUE(c.parts().GetPart(c.NewContext().get(), get, &part).ok());
-  EXPECT_EQ(part.grasp_points_size(), 6);
+  EXPECT_EQ(part.grasp_points_size(), 12);
   EXPECT_FALSE(part.mesh().data().empty());
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/bench/grasp_bench_scene.h"
 #include "tests/engine/grasp/grasp_test_scene.h"
 
 namespace binpick {
@@ -63,6 +64,65 @@ TEST(GraspPlanner, AcceptsFreeGraspAndReportsCountsAndTimings) {
   EXPECT_GT(plan->stats.rays_cast, 0);
   EXPECT_GT(plan->stats.total_s, 0.0);
   EXPECT_GE(plan->stats.total_s, plan->stats.prepare_s);
+}
+
+// Recognition leaves a flat part's pose 1-3 mm off in its plane (measured on the demo bin). The part's own points
+// along the edge it is shifted away from are then outside the label tolerance but inside the 3 mm held-part
+// margin; the lift must not collide with the part itself (InstanceLabelParams::held_tolerance_m). Something
+// lying on the part still blocks it.
+TEST(GraspPlanner, PoseErrorInThePlaneDoesNotMakeTheHeldPartCollideWithItself) {
+  auto s = MakeScene({});
+  s->input.instances[0].X_WO = Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0033, 0.0));  // 3.3 mm off along Y_O
+  auto plan = PlanGrasps(s->input);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_EQ(plan->verdict, PickVerdict::kGraspsFound);
+  EXPECT_EQ(Count(*plan, GraspRejection::kRetreatPath), 0);
+
+  // A plate lying across the part's far end (20 mm above it): the lift is blocked.
+  auto covered = MakeScene({Box({-0.03, 0.02, 0.021}, {0.03, 0.05, 0.028})});
+  covered->input.instances[0].X_WO = Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0033, 0.0));
+  plan = PlanGrasps(covered->input);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->grasps.empty());
+  EXPECT_EQ(Count(*plan, GraspRejection::kRetreatPath) + Count(*plan, GraspRejection::kCloudCollision), 1);
+}
+
+// The demo part (data/demo/l_pipe_joint.grasps.json) alone on the floor, resting on each of its six
+// bounding-box faces, tilted 10 deg: every resting pose offers a grasp within the demo cell's 60 deg tilt limit
+// (flat: across an arm end; on edge: across the 20 mm plate), with the demo gripper and its 3 mm margin.
+TEST(GraspPlanner, DemoPartHasAGraspOnEveryFaceItCanRestOn) {
+  const TriangleMesh part_O = bench::DemoPartMesh_O();
+  const std::unique_ptr<GripperCollisionModel> gripper = bench::DemoGripper_T();
+  const TriangleMesh floor_W = Box({-0.2, -0.2, -0.01}, {0.2, 0.2, 0.0});
+  const Eigen::Vector3d down_O[6] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                     -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  for (const Eigen::Vector3d& d : down_O) {
+    Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+    X_WO.linear() = (Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d(1, 1, 0).normalized()) *
+                     Eigen::Quaterniond::FromTwoVectors(d, -Eigen::Vector3d::UnitZ()))
+                        .toRotationMatrix();
+    TriangleMesh posed_W = part_O;
+    posed_W.Transform(X_WO);
+    const Eigen::AlignedBox3d bounds_W = posed_W.Bounds();
+    X_WO.translation() = Eigen::Vector3d(-bounds_W.center().x(), -bounds_W.center().y(), 0.0005 - bounds_W.min().z());
+    posed_W = part_O;
+    posed_W.Transform(X_WO);
+    const PointCloud cloud_W = grasp_test::RenderCloud({floor_W, posed_W}, 400, 2400.0);
+    GraspPlannerInput input;
+    input.instances = {{X_WO, 0.9}};
+    input.part_mesh_O = &part_O;
+    input.grasp_points = bench::DemoGraspPoints();
+    input.X_GT = bench::DemoX_GT();
+    input.gripper_T = gripper.get();
+    input.cloud_W = &cloud_W;
+    input.p_WS = grasp_test::kSensor_W;
+    GraspPlannerParams params;
+    params.max_tilt_rad = 60.0 * M_PI / 180.0;
+    auto plan = PlanGrasps(input, params);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    EXPECT_EQ(plan->verdict, PickVerdict::kGraspsFound) << "resting on the face with outward normal "
+                                                        << d.transpose() << " (in O)";
+  }
 }
 
 TEST(GraspPlanner, RejectsFingerIntoNeighbourAsCloudCollision) {
