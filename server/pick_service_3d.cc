@@ -109,13 +109,13 @@ std::optional<Eigen::AlignedBox3d> BinRoi_S(const v1::Cell* cell, const Eigen::I
   return roi_S;
 }
 
-// The cell's bin floor (z_B = 0, normal +Z_B into the bin) in S: the support plane the search leaves out.
-std::optional<Eigen::Hyperplane<double, 3>> BinFloor_S(const v1::Cell* cell, const Eigen::Isometry3d& X_WS) {
-  if (cell == nullptr || cell->bin().inner_size_m_size() != 3) return std::nullopt;
+// The cell's bin floor and walls in S: the search leaves their points out.
+std::vector<Eigen::Hyperplane<double, 3>> BinPlanesOfCell_S(const v1::Cell* cell, const Eigen::Isometry3d& X_WS) {
+  if (cell == nullptr || cell->bin().inner_size_m_size() != 3) return {};
   absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell->bin().x_wb(), "bin.X_WB");
-  if (!X_WB.ok()) return std::nullopt;
-  const Eigen::Isometry3d X_SB = X_WS.inverse() * *X_WB;
-  return Eigen::Hyperplane<double, 3>(X_SB.linear() * Eigen::Vector3d::UnitZ(), X_SB.translation());
+  if (!X_WB.ok()) return {};
+  const auto& size = cell->bin().inner_size_m();
+  return BinPlanes_S(X_WS.inverse() * *X_WB, Eigen::Vector3d(size[0], size[1], size[2]));
 }
 
 // The calibration hook: identity without a calibration.
@@ -164,7 +164,7 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
       std::chrono::duration<double>(stages.deadline() - std::chrono::system_clock::now()).count();
   params.time_budget_s = std::max(0.05, std::min(2.0, 0.8 * left_s));
   params.roi_S = BinRoi_S(cell, X_WS, (*model)->diameter_m());
-  params.support_plane_S = BinFloor_S(cell, X_WS);
+  params.bin_planes_S = BinPlanesOfCell_S(cell, X_WS);
   absl::StatusOr<DetectionResult> found = DetectParts(**model, *cloud_S, params);
   if (!found.ok()) return found.status();
   stages.Add("detect.prepare", Seconds(found->prepare_s));

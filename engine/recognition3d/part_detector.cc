@@ -35,11 +35,13 @@ absl::Status ValidateParams(const DetectionParams& p) {
   }
   if (p.icp.max_distance_rel.empty()) return absl::InvalidArgumentError("detection: icp.max_distance_rel is empty");
   if (p.roi_S && p.roi_S->isEmpty()) return absl::InvalidArgumentError("detection: roi_S is an empty box");
-  if (p.support_plane_S && (!p.support_plane_S->coeffs().allFinite() || p.support_plane_S->normal().norm() < 0.5)) {
-    return absl::InvalidArgumentError("detection: support_plane_S needs a finite unit normal");
+  for (const auto& plane : p.bin_planes_S) {
+    if (!plane.coeffs().allFinite() || std::abs(plane.normal().norm() - 1.0) > 1e-3) {
+      return absl::InvalidArgumentError("detection: every bin plane needs a finite unit normal");
+    }
   }
-  if (!(p.support_clearance_rel >= 0.0 && p.support_clearance_rel <= 0.5)) {
-    return absl::InvalidArgumentError("detection: support_clearance_rel must be in [0, 0.5]");
+  if (!(p.bin_plane_clearance_rel >= 0.0 && p.bin_plane_clearance_rel <= 0.5)) {
+    return absl::InvalidArgumentError("detection: bin_plane_clearance_rel must be in [0, 0.5]");
   }
   return absl::OkStatus();
 }
@@ -96,18 +98,21 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   prep.voxel_size_m = params.sampling_step_rel > 0.0 ? params.sampling_step_rel * D : model.sampling_step_m();
   absl::StatusOr<PreparedScene> prepared = PrepareScene(cloud_S, prep);
   if (!prepared.ok()) return prepared.status();
-  if (params.support_plane_S) {
-    const Eigen::Hyperplane<float, 3> floor = params.support_plane_S->cast<float>();
-    const float clearance = static_cast<float>(params.support_clearance_rel * D);
+  if (!params.bin_planes_S.empty()) {
+    std::vector<Eigen::Hyperplane<float, 3>> planes;
+    for (const auto& plane : params.bin_planes_S) planes.push_back(plane.cast<float>());
+    const float clearance = static_cast<float>(params.bin_plane_clearance_rel * D);
     PointCloud& c = prepared->cloud_S;
     size_t kept = 0;
     for (size_t i = 0; i < c.size(); ++i) {
-      if (floor.signedDistance(c.points[i]) <= clearance) continue;
+      bool bin = false;
+      for (const auto& plane : planes) bin = bin || plane.signedDistance(c.points[i]) <= clearance;
+      if (bin) continue;
       c.points[kept] = c.points[i];
       c.normals[kept] = c.normals[i];
       ++kept;
     }
-    result.support_points = static_cast<int64_t>(c.size() - kept);
+    result.bin_points = static_cast<int64_t>(c.size() - kept);
     c.points.resize(kept);
     c.normals.resize(kept);
   }
@@ -292,6 +297,22 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
   result.total_s = Since(t0);
   return result;
+}
+
+std::vector<Eigen::Hyperplane<double, 3>> BinPlanes_S(const Eigen::Isometry3d& X_SB, const Eigen::Vector3d& inner_size_m) {
+  std::vector<Eigen::Hyperplane<double, 3>> planes;
+  const auto add = [&](const Eigen::Vector3d& normal_B, const Eigen::Vector3d& point_B) {
+    planes.emplace_back(X_SB.linear() * normal_B, X_SB * point_B);
+  };
+  add(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero());
+  for (int axis = 0; axis < 2; ++axis) {
+    for (const double side : {-1.0, 1.0}) {
+      Eigen::Vector3d point_B = Eigen::Vector3d::Zero();
+      point_B[axis] = 0.5 * side * inner_size_m[axis];
+      add(-side * Eigen::Vector3d::Unit(axis), point_B);
+    }
+  }
+  return planes;
 }
 
 absl::StatusOr<DetectionResult> DetectParts(const TriangleMesh& mesh_O, const PartModelParams& model_params,

@@ -43,12 +43,13 @@ struct DetectionParams {
   // outside the box are rejected. This is the bin knowledge that separates a part lying on the floor from one
   // "sunk" flush into it, which no test on one view can (a planar face matches the floor perfectly).
   double roi_containment_rel = 0.1;
-  // The plane the parts rest on (the bin floor) in S, its normal pointing into the bin; unset = none known. Scene
-  // points within support_clearance_rel (of the diameter) of it, or below it, are the floor: they are neither
-  // references nor pair partners of the search (a floor is the largest flat face in the view and matches every
-  // flat face of the part); verification still sees them as free-space evidence.
-  std::optional<Eigen::Hyperplane<double, 3>> support_plane_S;
-  double support_clearance_rel = 0.03;
+  // The bin's inner surfaces (floor and walls) as planes in S, normals pointing into the bin (BinPlanes_S); empty =
+  // none known. Scene points within bin_plane_clearance_rel (of the diameter) of one, or behind it, are the bin:
+  // they are neither references nor pair partners of the search (a floor or wall is larger than any flat face of
+  // the part and matches all of them, and voting on it costs most of the time); verification still sees them as
+  // free-space evidence.
+  std::vector<Eigen::Hyperplane<double, 3>> bin_planes_S;
+  double bin_plane_clearance_rel = 0.03;
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
   int64_t max_input_points = 20'000'000;     // larger clouds: ResourceExhausted
   VotingParams voting;
@@ -73,7 +74,7 @@ struct Detection {
 struct DetectionResult {
   std::vector<Detection> detections;  // sorted by score, best first
   // Counts.
-  int64_t input_points = 0, prepared_points = 0, support_points = 0;  // support: on the floor, left out
+  int64_t input_points = 0, prepared_points = 0, bin_points = 0;  // bin: on its floor or walls, left out
   int references_available = 0, references_voted = 0;
   int64_t votes_cast = 0;
   int hypotheses = 0, clusters_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
@@ -89,6 +90,10 @@ struct DetectionResult {
 // does not fit the part (wrong units: the message says by how much); ResourceExhausted beyond max_input_points.
 absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointCloud& cloud_S,
                                             const DetectionParams& params = {});
+
+// The five inner surfaces of an open box bin (floor z_B = 0 and the walls at x_B, y_B = +-inner_size / 2), normals
+// into the bin, in S; X_SB: the bin frame B (origin at the floor's centre, +Z_B up) in the sensor frame S.
+std::vector<Eigen::Hyperplane<double, 3>> BinPlanes_S(const Eigen::Isometry3d& X_SB, const Eigen::Vector3d& inner_size_m);
 
 // Convenience for one-off calls: builds the model from mesh_O (metres, O) and detects. Servers cache the model.
 absl::StatusOr<DetectionResult> DetectParts(const TriangleMesh& mesh_O, const PartModelParams& model_params,

@@ -102,7 +102,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
         testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
     DetectionParams dp;
     dp.roi_S = roi_S;
-    dp.support_plane_S = testing_parts::BinFloor_S(scene->X_WS, scene->X_WB);
+    dp.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
     dp.max_instances = 4;
     const std::clock_t c0 = std::clock();
     auto top = DetectParts(model, *cloud, dp);
@@ -127,17 +127,17 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     const auto print_stages = [&](const char* what, const DetectionResult& r) {
       if (!std::getenv("EVAL_VERBOSE")) return;
       std::printf("  scene %d %s: %zu found, prepared %lld refs %d/%d hyps %d tested %d rejected test %d overlap %d "
-                  "roi %d floor pts %lld; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
+                  "roi %d bin pts %lld; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
                   s, what, r.detections.size(), static_cast<long long>(r.prepared_points), r.references_voted,
                   r.references_available, r.hypotheses, r.clusters_tested, r.rejected_by_test, r.rejected_by_overlap,
-                  r.rejected_by_roi, static_cast<long long>(r.support_points), r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
+                  r.rejected_by_roi, static_cast<long long>(r.bin_points), r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
                   r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
     };
     print_stages("top-4", *top);
     // All instances (recall).
     DetectionParams da;
     da.roi_S = roi_S;
-    da.support_plane_S = dp.support_plane_S;
+    da.bin_planes_S = dp.bin_planes_S;
     da.max_instances = static_cast<int>(scene->instances.size());
     da.time_budget_s = 10.0;
     auto all = DetectParts(model, *cloud, da);

@@ -92,8 +92,8 @@ TEST(PartDetector, FindsMostVisibleElbowsInSyntheticBinsWithAddSBelowTenPercent)
 
 // Plates lying flat on the bin floor, seen from above, show one flat face: only the distances between coplanar
 // points (the model's common feature cells) carry its outline, and point-to-plane ICP leaves the in-plane shift
-// free. With the floor given as support plane, common cells voting (strided) and the point-to-point term, nearly
-// all are found; skipping the common cells (common_pair_stride 0) loses many of them.
+// free. With the bin floor and walls given as bin planes, common cells voting (strided) and the point-to-point
+// term, nearly all are found; skipping the common cells (common_pair_stride 0) loses many of them.
 TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
   const TriangleMesh mesh = testing_parts::Elbow();
   const auto model = BuildModel(mesh);
@@ -111,11 +111,11 @@ TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
     params.max_instances = static_cast<int>(scene->instances.size());
     params.time_budget_s = 20.0;
     params.roi_S = testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
-    params.support_plane_S = testing_parts::BinFloor_S(scene->X_WS, scene->X_WB);
+    params.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
     params.voting.common_pair_stride = common_pair_stride;
     auto result = DetectParts(*model, *cloud, params);
     EXPECT_TRUE(result.ok()) << result.status();
-    EXPECT_GT(result->support_points, result->prepared_points);  // most of the view is floor
+    EXPECT_GT(result->bin_points, result->prepared_points);  // most of the view is the bin
     std::vector<uint8_t> matched(scene->instances.size(), 0);
     for (const Detection& d : result->detections) {
       const auto [i, adds] = BestMatch(*model, d.X_SO, scene->instances);

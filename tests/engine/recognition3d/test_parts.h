@@ -193,12 +193,6 @@ inline Eigen::AlignedBox3d BinInteriorRoi_S(const Eigen::Isometry3d& X_WS, const
 }
 
 // ADD-S (metres): mean distance from each model refine point at X_SO_est to the nearest one at X_SO_gt.
-// The bin floor (z_B = 0, normal +Z_B into the bin) in S.
-inline Eigen::Hyperplane<double, 3> BinFloor_S(const Eigen::Isometry3d& X_WS, const Eigen::Isometry3d& X_WB) {
-  const Eigen::Isometry3d X_SB = X_WS.inverse() * X_WB;
-  return Eigen::Hyperplane<double, 3>(X_SB.linear() * Eigen::Vector3d::UnitZ(), X_SB.translation());
-}
-
 inline double AddS(const PartModel& model, const Eigen::Isometry3d& X_SO_est, const Eigen::Isometry3d& X_SO_gt) {
   const auto& pts = model.refine_points_O();
   std::vector<Eigen::Vector3f> gt(pts.size());
