@@ -32,7 +32,7 @@ struct VotingParams {
   // (one flat face in view) they are all there is to match: its outline shows only in the distances between
   // coplanar points. So they vote, but only every common_pair_stride-th look-up (with that weight; a flat face's
   // coplanar partners are dense and redundant). 0 = skip them (fastest, misses flat-lying plates).
-  int common_pair_stride = 3;
+  int common_pair_stride = 5;
 };
 
 // One pose hypothesis from one reference point's accumulator.
