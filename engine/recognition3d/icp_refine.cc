@@ -1,6 +1,5 @@
 #include "engine/recognition3d/icp_refine.h"
 
-#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -16,11 +15,8 @@ IcpResult RefinePointToPlane(const PartModel& model, const Eigen::Isometry3d& X_
   const double D = model.diameter_m();
   Eigen::Isometry3d X_SO = X_SO_init;
   bool any_ok = false;
-  const size_t levels = params.max_distance_rel.size();
-  for (size_t level = 0; level < levels; ++level) {
-    const float max_dist = static_cast<float>(params.max_distance_rel[level] * D);
-    // Coarse to fine: the wide early levels only need the pose roughly, from every coarse_stride-th point.
-    const size_t stride = level + 2 < levels ? static_cast<size_t>(std::max(1, params.coarse_stride)) : 1;
+  for (const double rel : params.max_distance_rel) {
+    const float max_dist = static_cast<float>(rel * D);
     for (int it = 0; it < params.iterations_per_level; ++it) {
       const Eigen::Isometry3f X = X_SO.cast<float>();
       const Eigen::Vector3f toward_sensor_O =
@@ -30,7 +26,7 @@ IcpResult RefinePointToPlane(const PartModel& model, const Eigen::Isometry3d& X_
       Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
       int count = 0;
       double sum_r2 = 0.0;
-      for (size_t k = 0; k < points_O.size(); k += stride) {
+      for (size_t k = 0; k < points_O.size(); ++k) {
         if (!model.RefinePointVisible(view, static_cast<int>(k))) continue;
         const Eigen::Vector3f p = X * points_O[k];
         const Eigen::Vector3f n_m = X.linear() * normals_O[k];

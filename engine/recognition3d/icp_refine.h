@@ -20,7 +20,6 @@ namespace binpick {
 struct IcpParams {
   std::vector<double> max_distance_rel = {0.08, 0.04, 0.02, 0.01};  // correspondence distance per level (of diameter)
   int iterations_per_level = 6;
-  int coarse_stride = 3;           // levels before the last two use every coarse_stride-th model point
   double min_normal_dot = 0.5;     // cosine between the transformed model normal and the scene normal
   double convergence_m = 1e-5;     // a level ends when the update moves points less than this
   int min_correspondences = 12;    // fewer: stop and report not converged
