@@ -142,7 +142,11 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
 
   t = Clock::now();
   const Eigen::Vector3f viewpoint_S = Eigen::Vector3f::Zero();
-  const PpfVoting voting(model, scene_S, viewpoint_S, params.voting);
+  // Coplanar cells vote only with the bin's surfaces left out: otherwise a floor or table in view matches every
+  // flat face of the part at full strength (flush poses that crowd out the true ones when the budget is short).
+  VotingParams voting_params = params.voting;
+  if (params.bin_planes_S.empty()) voting_params.common_pair_stride = 0;
+  const PpfVoting voting(model, scene_S, viewpoint_S, voting_params);
   double max_icp_rel = 0.0;
   for (const double r : params.icp.max_distance_rel) max_icp_rel = std::max(max_icp_rel, r);
   const PointGrid icp_grid(&scene_S.points, static_cast<float>(std::max(max_icp_rel * D, 1e-4)));

@@ -31,7 +31,8 @@ struct VotingParams {
   // largest in the table and cost most of the voting time in piles of flat-faced parts, yet on a plate lying flat
   // (one flat face in view) they are all there is to match: its outline shows only in the distances between
   // coplanar points. So they vote, but only every common_pair_stride-th look-up (with that weight; a flat face's
-  // coplanar partners are dense and redundant). 0 = skip them (fastest, misses flat-lying plates).
+  // coplanar partners are dense and redundant). 0 = skip them (fastest, misses flat-lying plates). DetectParts
+  // uses 0 when no bin planes are given (a floor in the search would match every flat face at full strength).
   int common_pair_stride = 5;
 };
 
