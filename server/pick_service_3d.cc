@@ -44,6 +44,7 @@ v1::RejectionReason ReasonOf(GraspRejection r) {
     case GraspRejection::kBinCollision: return v1::REJECTION_REASON_BIN_COLLISION;
     case GraspRejection::kApproachPath: return v1::REJECTION_REASON_APPROACH_PATH;
     case GraspRejection::kRetreatPath: return v1::REJECTION_REASON_RETREAT_PATH;
+    case GraspRejection::kNoSeal: return v1::REJECTION_REASON_NO_SEAL;
     case GraspRejection::kNotPlanned: return v1::REJECTION_REASON_OVER_LIMIT;
     default: return v1::REJECTION_REASON_UNSPECIFIED;
   }
@@ -246,6 +247,8 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
     input.part_mesh_O = mesh_O->get();
     input.grasp_points = *grasp_points;
     input.X_GT = X_GT;
+    // A suction cup: its lip must seal on the face it lands on.
+    if (gripper->kind() == v1::GRIPPER_KIND_VACUUM) input.suction_lip_radius_m = 0.5 * gripper->cup_diameter_m();
     input.gripper_T = gripper_model->get();
     input.cloud_W = &cloud_W;
     input.p_WS = X_WS.translation();

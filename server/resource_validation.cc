@@ -210,6 +210,12 @@ absl::Status ValidateGripper(const binpick::v1::Gripper& gripper) {
   if (!std::isfinite(gripper.max_opening_m()) || gripper.max_opening_m() < 0) {
     return absl::InvalidArgumentError("gripper.max_opening_m must be a finite number >= 0");
   }
+  if (!std::isfinite(gripper.cup_diameter_m()) || gripper.cup_diameter_m() < 0) {
+    return absl::InvalidArgumentError("gripper.cup_diameter_m must be a finite number >= 0");
+  }
+  if (gripper.cup_diameter_m() > 0 && gripper.kind() != binpick::v1::GRIPPER_KIND_VACUUM) {
+    return absl::InvalidArgumentError("gripper.cup_diameter_m is for VACUUM grippers (the suction cup's lip)");
+  }
   for (int i = 0; i < gripper.contact_zones_size(); ++i) {
     const std::string what = absl::StrCat("gripper.contact_zones[", i, "]");
     const binpick::v1::ContactZone& z = gripper.contact_zones(i);

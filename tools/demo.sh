@@ -44,6 +44,9 @@ echo "demo: binpickd serving on $LISTEN (pid $(cat data/binpickd.pid), log data/
 "$BIN/binpick" grippers get demo-parallel >/dev/null 2>&1 || "$BIN/binpick" grippers create --id demo-parallel \
   --display-name "Parallel gripper 40 mm" --mesh data/demo/parallel_gripper.obj --units mm --kind parallel \
   --spec data/demo/parallel_gripper.spec.json >/dev/null
+"$BIN/binpick" grippers get demo-vacuum >/dev/null 2>&1 || "$BIN/binpick" grippers create --id demo-vacuum \
+  --display-name "Suction cup 16 mm" --mesh data/demo/vacuum_gripper.obj --units mm --kind vacuum \
+  --spec data/demo/vacuum_gripper.spec.json >/dev/null
 
 "$BIN/binpick" cells get demo-belt >/dev/null 2>&1 || "$BIN/binpick" cells create --id demo-belt \
   --display-name "Conveyor cell (seed 001)" --default-part demo-l-joint --default-gripper demo-parallel \

@@ -5,6 +5,9 @@ l_pipe_joint.obj   the seed 001 L-shaped pipe joint: two 70 x 26 x 20 mm arms at
                    their 70 x 70 mm bounding square, Z up from the face it lies on.
 parallel_gripper.obj  a parallel gripper: palm 80x30x20 mm above the TCP, two fingers 10x20x50 mm, 40 mm apart;
                    mesh frame M = TCP frame T (TCP between the finger tips, +Z pointing out of the gripper).
+vacuum_gripper.obj a suction gripper: a 16 mm diameter cup 10 mm tall (lip at the TCP plane z = 0), an 8 mm stem
+                   120 mm long, a 30 x 30 x 20 mm mount; mesh frame M = TCP frame T (TCP at the centre of the lip,
+                   +Z out of the cup into the part). The cup fits the 20 mm wide faces of a part on edge.
 l_pipe_joint.grasps.json  12 grasps for the parallel gripper on every face the part can lie on: across an arm
                    end on the top and the bottom face (lying flat), across the 20 mm plate from an end face or
                    a side (standing on edge); see main().
@@ -27,6 +30,22 @@ class Obj:
         for t in [(0, 2, 3), (0, 3, 1), (4, 5, 7), (4, 7, 6), (0, 1, 5), (0, 5, 4),
                   (2, 6, 7), (2, 7, 3), (0, 4, 6), (0, 6, 2), (1, 3, 7), (1, 7, 5)]:
             self.f.append(tuple(b + i for i in t))
+
+    def prism(self, radius, z0, z1, sides=16):  # closed n-gon prism about Z, vertices on the circle
+        b = len(self.v)
+        for z in (z0, z1):
+            for k in range(sides):
+                a = 2 * math.pi * k / sides
+                self.v.append((radius * math.cos(a), radius * math.sin(a), z))
+        self.v.append((0.0, 0.0, z0))
+        self.v.append((0.0, 0.0, z1))
+        c0, c1 = b + 2 * sides, b + 2 * sides + 1
+        for k in range(sides):
+            n = (k + 1) % sides
+            self.f.append((b + k, b + sides + n, b + sides + k))  # side, outward normals
+            self.f.append((b + k, b + n, b + sides + n))
+            self.f.append((c0, b + n, b + k))                     # z0 cap, normal -Z
+            self.f.append((c1, b + sides + k, b + sides + n))     # z1 cap, normal +Z
 
     def write(self, path):
         with open(path, "w") as out:
@@ -52,6 +71,12 @@ def main():
     grip.box((-30, -10, -50), (-20, 10, 0))       # finger 1 (tip at the TCP plane)
     grip.box((20, -10, -50), (30, 10, 0))         # finger 2
     grip.write(os.path.join(OUT, "parallel_gripper.obj"))
+
+    cup = Obj()
+    cup.prism(8.0, -10, 0)                        # cup, lip at the TCP plane
+    cup.prism(4.0, -130, -10)                     # stem
+    cup.box((-15, -15, -150), (15, 15, -130))     # mount
+    cup.write(os.path.join(OUT, "vacuum_gripper.obj"))
 
     # Grasp frames G: +Z_G into the part (the approach), X_G the closing direction of the fingers, G on the face
     # the fingertips pass. X_GT puts the TCP 10 mm into the part, so the 50 mm fingers straddle the part 10 mm

@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   std::string config_path;
   app.add_option("--config", config_path, "JSON configuration file")->required();
   app.footer(
-      "Config keys: server, token | token_file, cell, part, gripper, gripper_kind (parallel|vacuum),\n"
+      "Config keys: server, token | token_file, cell, part, gripper, gripper_kind (parallel|vacuum;\n"
+      "  default: the kind of the gripper on the server),\n"
       "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles (scans),\n"
       "  picks_per_scan (default 1: grasps taken from one reply, each independent of the earlier ones),\n"
       "  report_outcomes (default true: ReportPickOutcome per executed grasp),\n"

@@ -98,9 +98,36 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
                                                " -- no further moves; check the cell before restarting"));
     stopped = true;
   };
+  bool suction = options.suction;
+  if (options.gripper_kind_from_server) {
+    // The gripper's kind decides close/open or suction on/off: a cup driven with close/open would hold nothing.
+    std::string gripper = options.gripper;
+    grpc::Status rpc;
+    if (gripper.empty()) {
+      v1::GetCellRequest request;
+      request.set_name(options.cell);
+      v1::Cell cell;
+      rpc = vision.cells().GetCell(vision.NewContext().get(), request, &cell);
+      gripper = cell.default_gripper();
+    }
+    v1::Gripper g;
+    if (rpc.ok() && !gripper.empty()) {
+      v1::GetGripperRequest request;
+      request.set_name(gripper);
+      rpc = vision.grippers().GetGripper(vision.NewContext().get(), request, &g);
+    }
+    if (rpc.ok() && !gripper.empty()) {
+      suction = g.kind() == v1::GRIPPER_KIND_VACUUM;
+      out << "binpick-cell: gripper " << gripper << " is " << (suction ? "vacuum (suction on/off)" : "parallel (close/open)")
+          << "\n";
+    } else {
+      out << "binpick-cell: could not read the gripper's kind (" << (rpc.ok() ? "no gripper" : rpc.error_message())
+          << "); using " << (suction ? "suction on/off" : "close/open") << "\n";
+    }
+  }
   if (absl::Status s = robot.Connect(); !s.ok()) {
     robot_failed("connect", s);
-  } else if (absl::Status g = robot.Gripper(options.suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
+  } else if (absl::Status g = robot.Gripper(suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
              !g.ok()) {
     robot_failed("initial gripper open", g);
   }
@@ -246,7 +273,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
       run("move to pre-grasp", [&] { return robot.MoveJ(X_WT_pre, options.approach_speed); });
       run("move to grasp", [&] { return robot.MoveL(X_WT, options.contact_speed); });
       run("gripper close", [&] {
-        return robot.Gripper(options.suction ? GripperCommand::kSuctionOn : GripperCommand::kClose);
+        return robot.Gripper(suction ? GripperCommand::kSuctionOn : GripperCommand::kClose);
       });
       run("retreat", [&] { return robot.MoveL(X_WT_retreat, options.approach_speed); });
       const bool empty = s.ok() && robot.Status().hold == HoldState::kEmpty;
@@ -255,7 +282,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
         run("move to place", [&] { return robot.MoveL(options.X_W_place, options.contact_speed); });
       }
       run("gripper open", [&] {
-        return robot.Gripper(options.suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
+        return robot.Gripper(suction ? GripperCommand::kSuctionOff : GripperCommand::kOpen);
       });
       if (!empty) run("leave place", [&] { return robot.MoveL(X_WT_above_place, options.approach_speed); });
       const double robot_ms = MsSince(t_robot);
@@ -413,6 +440,7 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
   std::string token_file;
   double rpc_timeout_s = 10.0;
   std::string gripper_kind = "parallel";
+  c.loop.gripper_kind_from_server = !j.contains("gripper_kind");
   for (absl::Status s : {Read(j, "server", &c.server.address, ""), Read(j, "token", &c.server.token, ""),
                          Read(j, "token_file", &token_file, ""), Read(j, "cell", &c.loop.cell, ""),
                          Read(j, "part", &c.loop.part, ""), Read(j, "gripper", &c.loop.gripper, ""),

@@ -39,6 +39,10 @@ struct CellLoopOptions {
   std::string part;                        // "parts/{part}"; empty = the cell's default
   std::string gripper;                     // "grippers/{gripper}"; empty = the cell's default
   bool suction = false;                    // vacuum gripper: suction on/off instead of close/open
+  // Ask the server for the gripper's kind (the named gripper, else the cell's default) before the first move and
+  // set `suction` from it (VACUUM: suction on/off); a failed lookup keeps `suction` as given. The config sets
+  // this when it has no "gripper_kind".
+  bool gripper_kind_from_server = false;
   Eigen::Isometry3d X_W_place = Eigen::Isometry3d::Identity();  // TCP pose where the part is released
   double pre_grasp_offset_m = 0.08;        // pre-grasp: this far back along -Z_T from the grasp
   double retreat_height_m = 0.10;          // after grasping and above the place pose: this far up along +Z_W

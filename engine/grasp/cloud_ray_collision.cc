@@ -392,9 +392,11 @@ CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const
         ray.direction_F = R_BW * cloud.direction_W(i);
         float t0, t1;
         if (RayComponentBoxes(ray.origin_F, ray.direction_F, boxes, c, &t0, &t1) != BoxesOverlap::kYes) return true;
-        if (options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
-                                       : cloud.ExplainedBy(i, options.picked_instance) &&
-                                             body.InContactZone(ray.origin_F)) {
+        if ((options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
+                                        : cloud.ExplainedBy(i, options.picked_instance) &&
+                                              body.InContactZone(ray.origin_F)) ||
+            (options.ignore_beyond_plane &&
+             options.plane_normal_W.dot(cloud.point_W(i)) > options.plane_offset_W)) {
           if (level == 0) ++result.points_excluded;
           return true;
         }
@@ -457,8 +459,10 @@ CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const
     Ray ray;
     ray.origin_F = X_BW * cloud.point_W(i);
     ray.direction_F = R_BW * cloud.direction_W(i);
-    if (options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
-                                   : cloud.ExplainedBy(i, options.picked_instance) && body.InContactZone(ray.origin_F)) {
+    if ((options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
+                                    : cloud.ExplainedBy(i, options.picked_instance) &&
+                                          body.InContactZone(ray.origin_F)) ||
+        (options.ignore_beyond_plane && options.plane_normal_W.dot(cloud.point_W(i)) > options.plane_offset_W)) {
       ++result.points_excluded;
       continue;
     }

@@ -173,6 +173,13 @@ enum class RayCulling {
 struct CloudRayTestOptions {
   int picked_instance = -1;         // its explained points are not collisions inside the body's contact zones
   bool exclude_all_picked = false;  // retreat: the held part leaves with the body; none of its points (HeldBy) count
+  // A suction cup resting on a face: points beyond the plane {p : normal_W . p = offset_W} (normal_W . p_W >
+  // offset_W; normal into the part) are not collisions. The cup never goes below the face it lands on (approach
+  // down to it, retreat up from it), and a ray starts at its point and runs away from the sensor, which sees the
+  // face, so it stays beyond the plane: only the margin and the lip's press into the face reach there.
+  bool ignore_beyond_plane = false;
+  Eigen::Vector3f plane_normal_W = Eigen::Vector3f::UnitZ();
+  float plane_offset_W = 0.0f;
   bool stop_at_first_hit = true;
   bool measure_clearance = true;    // uses the body's clearance shells
   RayCulling culling = RayCulling::kComponentBounds;

@@ -34,6 +34,7 @@ const char* GraspRejectionName(GraspRejection reason) {
     case GraspRejection::kBinCollision: return "BIN_COLLISION";
     case GraspRejection::kApproachPath: return "APPROACH_PATH";
     case GraspRejection::kRetreatPath: return "RETREAT_PATH";
+    case GraspRejection::kNoSeal: return "NO_SEAL";
     case GraspRejection::kNotPlanned: return "NOT_PLANNED";
   }
   return "UNSPECIFIED";
@@ -48,6 +49,36 @@ const char* PickVerdictName(PickVerdict verdict) {
   return "UNSPECIFIED";
 }
 
+SuctionSealResult TestSuctionSeal(const RayCloud& cloud, const Eigen::Isometry3d& X_WG, int picked_instance,
+                                  double lip_radius_m, const SuctionSealParams& params) {
+  SuctionSealResult result;
+  const float r = static_cast<float>(lip_radius_m);
+  const float r_in = static_cast<float>(params.inner_radius_fraction * lip_radius_m);
+  const float above = static_cast<float>(params.above_m), below = static_cast<float>(params.below_m);
+  const float flat = static_cast<float>(params.flatness_m);
+  const int sectors = std::max(1, params.sectors);
+  const Eigen::AlignedBox3f box_G(Eigen::Vector3f(-r, -r, -above), Eigen::Vector3f(r, r, below));
+  const Eigen::Isometry3f X_GW = X_WG.inverse().cast<float>();
+  std::vector<int> support(sectors, 0);
+  cloud.ForEachPointWhoseRayMayReach(box_G, X_WG, [&](int32_t i) {
+    const Eigen::Vector3f q = X_GW * cloud.point_W(i);
+    const float rho = std::hypot(q.x(), q.y());
+    if (rho > r || rho < r_in || q.z() < -above || q.z() > below) return true;
+    ++result.points;
+    if (std::abs(q.z()) <= flat && cloud.ExplainedBy(i, picked_instance)) {
+      const double a = std::atan2(q.y(), q.x()) + M_PI;  // [0, 2 pi]
+      ++support[std::min(sectors - 1, static_cast<int>(a / (2.0 * M_PI) * sectors))];
+    } else {
+      ++result.leaks;
+    }
+    return true;
+  });
+  result.sectors_supported = static_cast<int>(std::count_if(support.begin(), support.end(), [](int n) { return n > 0; }));
+  result.seals = result.points > 0 && result.sectors_supported >= std::min(params.min_sectors, sectors) &&
+                 result.leaks <= params.max_leak_fraction * result.points;
+  return result;
+}
+
 absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const GraspPlannerParams& params) {
   const Clock::time_point start = Clock::now();
   if (input.gripper_T == nullptr) return absl::InvalidArgumentError("PlanGrasps: no gripper collision model given");
@@ -57,6 +88,13 @@ absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const Grasp
   }
   if (input.grasp_points.empty()) {
     return absl::InvalidArgumentError("PlanGrasps: the part has no grasp points; define at least one X_OG");
+  }
+  if (!std::isfinite(input.suction_lip_radius_m) || input.suction_lip_radius_m < 0.0 ||
+      !(params.seal.inner_radius_fraction >= 0.0 && params.seal.inner_radius_fraction < 1.0) ||
+      !(params.seal.flatness_m > 0.0) || params.seal.sectors < 1) {
+    return absl::InvalidArgumentError(
+        "PlanGrasps: suction_lip_radius_m must be >= 0, seal.inner_radius_fraction in [0, 1), seal.flatness_m > 0, "
+        "seal.sectors >= 1");
   }
   if (!input.X_GT.matrix().allFinite() || !input.p_WS.allFinite()) {
     return absl::InvalidArgumentError("PlanGrasps: X_GT or the sensor origin p_WS is not finite");
@@ -195,7 +233,30 @@ absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const Grasp
       continue;
     }
     Clock::time_point t0 = Clock::now();
+    if (input.suction_lip_radius_m > 0.0) {
+      const SuctionSealResult seal = TestSuctionSeal(*cloud, c.X_WT * input.X_GT.inverse(), c.key.instance,
+                                                     input.suction_lip_radius_m, params.seal);
+      if (!seal.seals) {
+        plan.stats.grasp_test_s += SecondsSince(t0);
+        reject(c, GraspRejection::kNoSeal,
+               absl::StrCat("the lip does not seal: ", seal.sectors_supported, " of ", params.seal.sectors,
+                            " sectors on the face, ", seal.leaks, " of ", seal.points, " points off it"));
+        continue;
+      }
+    }
     grasp_options.picked_instance = c.key.instance;
+    if (input.suction_lip_radius_m > 0.0) {
+      // The cup rests on the face (G's x-y plane): what lies beyond it (a flush neighbour beside the lip, the
+      // margin and the press below the lip) is not a collision; the seal test above owns the lip's footprint.
+      const Eigen::Isometry3d X_WG = c.X_WT * input.X_GT.inverse();
+      const Eigen::Vector3d n_W = X_WG.linear().col(2);
+      grasp_options.ignore_beyond_plane = true;
+      grasp_options.plane_normal_W = n_W.cast<float>();
+      grasp_options.plane_offset_W = static_cast<float>(n_W.dot(X_WG.translation()) - params.seal.above_plane_free_m);
+      removal_scene.gripper_ignores_beyond_plane = true;
+      removal_scene.plane_normal_W = grasp_options.plane_normal_W;
+      removal_scene.plane_offset_W = grasp_options.plane_offset_W;
+    }
     const CloudRayTestResult ray = TestBodyAgainstCloud(*input.gripper_T, *cloud, c.X_WT, grasp_options);
     plan.stats.rays_cast += ray.rays_cast;
     plan.stats.points_culled += ray.points_culled;

@@ -2,8 +2,11 @@
 // Grasp planner (seed 000, section V, gripping point determination): for every accepted part instance (best
 // recognition score first) and every grasp point of its part, every symmetric variant of the TCP pose
 // X_WT = X_WO * X_OG * X_GT is
-//   1. checked for confidence (LOW_CONFIDENCE) and approach tilt from world vertical (TILT),
-//   2. tested against the cloud with the ray test (CLOUD_COLLISION) and against the bin mesh (BIN_COLLISION),
+//   1. checked for confidence (LOW_CONFIDENCE) and approach tilt from world vertical (TILT); for a suction cup
+//      (GraspPlannerInput::suction_lip_radius_m > 0) the observed surface under the lip must seal (NO_SEAL, below),
+//   2. tested against the cloud with the ray test (CLOUD_COLLISION) and against the bin mesh (BIN_COLLISION); a
+//      suction cup's tests ignore the points beyond the face plane it lands on (SuctionSealParams::
+//      above_plane_free_m): it stays above that face, only its margin and press reach beyond,
 //   3. removal-simulated: approach from the pre-grasp pose and retreat with the held part (APPROACH_PATH,
 //      RETREAT_PATH),
 // and the surviving grasps are ranked by the score below. The best variant of each (instance, grasp point) is
@@ -16,6 +19,14 @@
 // + clearance_weight  * min(clearance, clearance_cap) / clearance_cap   (clearance: CloudRayTestResult)
 // + priority_weight   * grasp point priority
 // - wrist_weight_per_rad * |wrist yaw from GraspRankingParams::R_W_reference|
+//
+// Suction seal: the lip is the annulus [inner_radius_fraction * r, r] about the grasp point G in G's x-y plane (the
+// face the cup lands on; +Z_G into the part). The cloud points in that annulus (within `above_m` above and
+// `below_m` below the plane) are checked: a point explained by the picked instance within `flatness_m` of the plane
+// supports its angular sector; any other point there (another part, the surface falling away beyond an edge or
+// into a hole, something standing up) is a leak. The lip seals when at least `min_sectors` of `sectors` are
+// supported and at most `max_leak_fraction` of the annulus' points leak. No point in a sector (occluded, the lip
+// beyond an edge with nothing within below_m) leaves it unsupported: unknown does not seal.
 //
 // Frames: W is the world of the cell; a request without a cell passes the cloud in S, p_WS = 0 and
 // down_W = +Z (the sensor's viewing axis), and gets its grasps in S. Units SI.
@@ -47,6 +58,7 @@ enum class GraspRejection {
   kBinCollision,    // at the grasp pose the gripper intersects the bin
   kApproachPath,    // the approach from the pre-grasp pose collides (cloud or bin)
   kRetreatPath,     // the lift with the held part collides (cloud or bin)
+  kNoSeal,          // suction cup: the observed surface under the lip is not one flat face of the picked part
   kNotPlanned,      // beyond max_instances, or the deadline passed before this instance
 };
 const char* GraspRejectionName(GraspRejection reason);  // "CLOUD_COLLISION", ...
@@ -69,7 +81,32 @@ struct GraspPlannerInput {
   Eigen::Vector3d p_WS = Eigen::Vector3d::Zero(); // sensor origin in W
   const TriangleMesh* bin_mesh_W = nullptr;       // optional: walls and floor of the cell's bin, in W
   Eigen::Vector3d down_W = -Eigen::Vector3d::UnitZ();  // world vertical, pointing down (unit)
+  double suction_lip_radius_m = 0.0;              // > 0: a suction cup of this lip radius (seal check); 0: none
 };
+
+struct SuctionSealParams {
+  double inner_radius_fraction = 0.5;  // the annulus checked: [fraction * r, r]
+  double flatness_m = 0.0025;          // supported: within this of G's x-y plane (depth noise + pose error)
+  double above_m = 0.01;               // points this far above / below the plane are looked at
+  double below_m = 0.05;
+  int sectors = 8;
+  int min_sectors = 7;
+  double max_leak_fraction = 0.1;
+  // Collision tests of the cup (grasp pose, approach, retreat; not the held part) ignore the points beyond the
+  // face plane shifted this far out of the part (depth noise of a flush neighbour): the cup stays above the face.
+  double above_plane_free_m = 0.0015;
+};
+
+struct SuctionSealResult {
+  bool seals = false;
+  int points = 0;             // cloud points in the annulus
+  int leaks = 0;              // of which not on the picked part's face
+  int sectors_supported = 0;
+};
+
+// The seal test alone (see the header comment); X_WG: the grasp frame on the part (X_WT * X_GT^-1).
+SuctionSealResult TestSuctionSeal(const RayCloud& cloud, const Eigen::Isometry3d& X_WG, int picked_instance,
+                                  double lip_radius_m, const SuctionSealParams& params = {});
 
 struct GraspPlannerParams {
   double max_tilt_rad = 30.0 * M_PI / 180.0;  // approach axis (+Z_T) from down_W
@@ -79,6 +116,7 @@ struct GraspPlannerParams {
   RayCloudParams ray_cloud;
   RemovalSimulationParams removal;
   double held_part_margin_m = 0.003;          // inflation of the held part's collision mesh (retreat)
+  SuctionSealParams seal;                     // used when input.suction_lip_radius_m > 0
   RayCulling culling = RayCulling::kComponentBounds;
   bool measure_clearance = true;
   // Score weights (see the header comment).

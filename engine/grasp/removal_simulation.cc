@@ -126,6 +126,9 @@ RemovalSimulationResult SimulateRemoval(const RemovalScene& scene, const Eigen::
   options.measure_clearance = false;  // clearance is scored at the grasp pose; the paths only need a verdict
   options.picked_instance = picked_instance;
   options.culling = scene.culling;
+  options.ignore_beyond_plane = scene.gripper_ignores_beyond_plane;
+  options.plane_normal_W = scene.plane_normal_W;
+  options.plane_offset_W = scene.plane_offset_W;
   // Approach: the gripper alone; the picked part's points count except inside the contact zones.
   const std::vector<Eigen::Isometry3d> approach = ApproachPoses(X_WT, params);
   for (size_t k = 0; k < approach.size(); ++k) {
@@ -154,7 +157,9 @@ RemovalSimulationResult SimulateRemoval(const RemovalScene& scene, const Eigen::
     CloudRayTestResult r = TestBodyAgainstCloud(*scene.gripper_T, *scene.cloud, X_WT_k, options);
     account(r);
     if (!r.collides() && scene.held_part_O != nullptr) {
-      r = TestBodyAgainstCloud(*scene.held_part_O, *scene.cloud, X_WO_k, options);
+      CloudRayTestOptions held_options = options;
+      held_options.ignore_beyond_plane = false;  // the held part is below the face plane
+      r = TestBodyAgainstCloud(*scene.held_part_O, *scene.cloud, X_WO_k, held_options);
       account(r);
     }
     if (r.collides()) {

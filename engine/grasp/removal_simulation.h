@@ -59,6 +59,11 @@ struct RemovalScene {
   const BinCollisionScene* bin = nullptr;
   Eigen::Vector3d up_W = Eigen::Vector3d::UnitZ();  // unit; the retreat direction
   RayCulling culling = RayCulling::kComponentBounds;
+  // Suction: the gripper's tests ignore points beyond the face plane (CloudRayTestOptions::ignore_beyond_plane);
+  // the held part's do not.
+  bool gripper_ignores_beyond_plane = false;
+  Eigen::Vector3f plane_normal_W = Eigen::Vector3f::UnitZ();
+  float plane_offset_W = 0.0f;
 };
 
 struct RemovalSimulationResult {

@@ -223,6 +223,57 @@ TEST_F(SyntheticBinE2E, TheCellLoopEmptiesASyntheticBinOf8PartsOrSaysWhyItStoppe
   EXPECT_GE(summary.total_ms_median, summary.vision_ms_median);
 }
 
+// The demo suction cup (data/demo/vacuum_gripper.*, kind VACUUM, 16 mm lip) on the same bin: the loop asks the
+// server for the gripper's kind (no gripper_kind set) and drives suction on at the grasp, off at the place; the
+// synthetic bin takes the part under the cup. 8 parts (seed 7): measured 4 picks in 6 scans, 0 failed grasps,
+// then nothing_pickable (the 4 left lie on or under each other: the drop does not simulate physics); at least 3
+// picks and no miss are required (recognition has a time budget, a loaded machine may find less).
+TEST_F(SyntheticBinE2E, TheSuctionCupPicksFromASyntheticBinOf8PartsWithSuctionCommands) {
+  client::Client admin = server_.NewClient();
+  v1::CreateGripperRequest cg;
+  cg.set_gripper_id("cup");
+  cg.mutable_gripper()->set_kind(v1::GRIPPER_KIND_VACUUM);
+  *cg.mutable_gripper()->mutable_mesh() = *client::LoadMeshFile(DemoFile("vacuum_gripper.obj"), "mm");
+  ASSERT_TRUE(client::LoadSpecFile(DemoFile("vacuum_gripper.spec.json"), cg.mutable_gripper()).ok());
+  ASSERT_NEAR(cg.gripper().cup_diameter_m(), 0.016, 1e-12);
+  v1::Gripper gripper;
+  ASSERT_TRUE(admin.grippers().CreateGripper(admin.NewContext().get(), cg, &gripper).ok());
+  auto source = SyntheticBinSource::Create(BinOptions(8, 7));
+  ASSERT_TRUE(source.ok()) << source.status();
+  SyntheticBinSource* bin = source->get();
+  SimulatedRobot robot;
+  robot.SetWorld([bin](const Eigen::Isometry3d& X) { return bin->TryGrasp(X); },
+                 [bin](const Eigen::Isometry3d& X) { bin->Release(X); });
+  client::Client vision = Vision();
+  CellLoopOptions options = Loop();
+  options.gripper = "grippers/cup";
+  options.gripper_kind_from_server = true;  // what a config without "gripper_kind" sets
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **source, robot, log);
+  int misses = 0;
+  for (const BinGraspEvent& e : bin->grasps()) misses += e.taken ? 0 : 1;
+  std::fprintf(stderr, "%ssynthetic bin: %d dropped, %d delivered, %d left (%d visible), %d misses\n",
+               log.str().c_str(), bin->dropped(), bin->delivered(), bin->in_bin(), bin->visible_in_last_frame(),
+               misses);
+  EXPECT_NE(log.str().find("gripper grippers/cup is vacuum"), std::string::npos) << log.str();
+  EXPECT_TRUE(summary.stop == StopReason::kBeltEmpty || summary.stop == StopReason::kNothingPickable)
+      << StopReasonName(summary.stop) << ": " << summary.message;
+  EXPECT_GE(summary.picks, 3);
+  EXPECT_EQ(summary.picks, bin->delivered());
+  EXPECT_EQ(summary.failed_grasps, 0);
+  EXPECT_EQ(misses, 0);
+  // Suction commands only: on at each grasp, off at each place (and once at the start).
+  int on = 0, off = 0;
+  for (const RecordedCommand& c : robot.commands()) {
+    if (c.kind != RecordedCommand::Kind::kGripper) continue;
+    EXPECT_TRUE(c.gripper == GripperCommand::kSuctionOn || c.gripper == GripperCommand::kSuctionOff);
+    on += c.gripper == GripperCommand::kSuctionOn ? 1 : 0;
+    off += c.gripper == GripperCommand::kSuctionOff ? 1 : 0;
+  }
+  EXPECT_EQ(on, summary.picks + summary.failed_grasps);
+  EXPECT_EQ(off, on + 1);
+}
+
 // Replay of recorded depth scans: a folder of 16-bit PNGs with the intrinsics JSON beside each (as binpick-synth
 // bin writes them) goes to PlanPicks as depth images; the loop ends when the folder is done.
 TEST_F(SyntheticBinE2E, ReplaysAFolderOfDepthPngsAsDepthImages) {
