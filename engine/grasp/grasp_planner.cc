@@ -59,13 +59,18 @@ SuctionSealResult TestSuctionSeal(const RayCloud& cloud, const Eigen::Isometry3d
   const int sectors = std::max(1, params.sectors);
   const Eigen::AlignedBox3f box_G(Eigen::Vector3f(-r, -r, -above), Eigen::Vector3f(r, r, below));
   const Eigen::Isometry3f X_GW = X_WG.inverse().cast<float>();
+  const Eigen::Vector3f s_G = X_GW * cloud.p_WS().cast<float>();  // the sensor, in G (above the face: z < 0)
   std::vector<int> support(sectors, 0);
+  if (!(s_G.z() < 0.0f)) return result;  // the face turns away from the sensor: nothing under the lip is seen
   cloud.ForEachPointWhoseRayMayReach(box_G, X_WG, [&](int32_t i) {
-    const Eigen::Vector3f q = X_GW * cloud.point_W(i);
+    // What the sensor sees where its line of sight through this point crosses the face plane.
+    const Eigen::Vector3f p = X_GW * cloud.point_W(i);
+    if (p.z() < -above || p.z() > below || !(p.z() - s_G.z() > 0.0f)) return true;
+    const Eigen::Vector3f q = s_G + (-s_G.z() / (p.z() - s_G.z())) * (p - s_G);
     const float rho = std::hypot(q.x(), q.y());
-    if (rho > r || rho < r_in || q.z() < -above || q.z() > below) return true;
+    if (rho > r || rho < r_in) return true;
     ++result.points;
-    if (std::abs(q.z()) <= flat && cloud.ExplainedBy(i, picked_instance)) {
+    if (std::abs(p.z()) <= flat && cloud.ExplainedBy(i, picked_instance)) {
       const double a = std::atan2(q.y(), q.x()) + M_PI;  // [0, 2 pi]
       ++support[std::min(sectors - 1, static_cast<int>(a / (2.0 * M_PI) * sectors))];
     } else {

@@ -21,10 +21,11 @@
 // - wrist_weight_per_rad * |wrist yaw from GraspRankingParams::R_W_reference|
 //
 // Suction seal: the lip is the annulus [inner_radius_fraction * r, r] about the grasp point G in G's x-y plane (the
-// face the cup lands on; +Z_G into the part). The cloud points in that annulus (within `above_m` above and
-// `below_m` below the plane) are checked: a point explained by the picked instance within `flatness_m` of the plane
-// supports its angular sector; any other point there (another part, the surface falling away beyond an edge or
-// into a hole, something standing up) is a leak. The lip seals when at least `min_sectors` of `sectors` are
+// face the cup lands on; +Z_G into the part). Each cloud point (within `above_m` above and `below_m` below the
+// plane) stands for the annulus location where the sensor's line of sight through it crosses the plane: what is
+// seen there. A point explained by the picked instance within `flatness_m` of the plane supports its angular
+// sector; any other seen there (another part above the face, the surface falling away beyond an edge or into a
+// hole) is a leak. The lip seals when at least `min_sectors` of `sectors` are
 // supported and at most `max_leak_fraction` of the annulus' points leak. No point in a sector (occluded, the lip
 // beyond an edge with nothing within below_m) leaves it unsupported: unknown does not seal.
 //
@@ -88,7 +89,7 @@ struct SuctionSealParams {
   double inner_radius_fraction = 0.5;  // the annulus checked: [fraction * r, r]
   double flatness_m = 0.0025;          // supported: within this of G's x-y plane (depth noise + pose error)
   double above_m = 0.01;               // points this far above / below the plane are looked at
-  double below_m = 0.05;
+  double below_m = 0.2;
   int sectors = 8;
   int min_sectors = 7;
   double max_leak_fraction = 0.1;
