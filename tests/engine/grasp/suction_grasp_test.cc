@@ -3,6 +3,7 @@
 // flush beside the part does not block it, and the lip must seal (GraspRejection::kNoSeal): over an edge, or
 // partly on another part, it does not.
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -133,6 +134,32 @@ TEST(SuctionGrasp, SomethingOnTheFaceUnderTheLipBlocksTheCup) {
   Result r = Plan(cup, {Box({0.004, -0.03, 0.02}, {0.03, 0.03, 0.023})}, TopAt(0.0, 0.0));
   ASSERT_TRUE(r.plan.ok());
   EXPECT_TRUE(r.plan->grasps.empty());
+}
+
+// A part tilted 20 deg (resting on its long edge): the cup on the middle of its top face seals. What counts is
+// what the sensor sees through the lip (its line of sight to the face plane), not a column along the face normal:
+// such a column reaches past the part's outline below the face and finds the floor there (the first version of
+// the seal test rejected tilted parts in the demo bin that way).
+TEST(SuctionGrasp, ACupOnATiltedFaceSeals) {
+  const GripperCollisionModel cup = Cup();
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  X_WO.linear() = Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  X_WO.translation() = Eigen::Vector3d(0.0, 0.0, 0.03 * std::sin(20.0 * M_PI / 180.0) + 0.0005);
+  TriangleMesh part_W = kPart_O;
+  part_W.Transform(X_WO);
+  const PointCloud cloud_W = grasp_test::RenderCloud({kFloor_W, part_W});
+  GraspPlannerInput input;
+  input.instances = {{X_WO, 0.9}};
+  input.part_mesh_O = &kPart_O;
+  input.grasp_points = {TopAt(0.0, 0.0)};
+  input.X_GT = Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, 0.002));
+  input.gripper_T = &cup;
+  input.cloud_W = &cloud_W;
+  input.p_WS = grasp_test::kSensor_W;
+  input.suction_lip_radius_m = kLipRadius;
+  auto plan = PlanGrasps(input);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_EQ(plan->grasps.size(), 1u) << (plan->rejections.empty() ? "" : plan->rejections[0].detail);
 }
 
 TEST(SuctionGrasp, TestSuctionSealCountsSectorsAndLeaks) {
