@@ -95,28 +95,29 @@ absl::StatusOr<PointCloud> SceneCloud_S(const v1::PlanPicksRequest& request, con
   return DepthImageToCloud(*depth, d.depth_scale_m(), camera);
 }
 
-// The cell's bin as a box in S (axis-aligned hull of its corners), up to half a part diameter above the walls.
-std::optional<Eigen::AlignedBox3d> BinRoi_S(const v1::Cell* cell, const Eigen::Isometry3d& X_WS, double diameter_m) {
+// The cell's bin: its frame B in S and its inner size (metres); unset without a cell or a bin.
+struct CellBin {
+  Eigen::Isometry3d X_SB;
+  Eigen::Vector3d inner_size_m;
+};
+std::optional<CellBin> CellBin_S(const v1::Cell* cell, const Eigen::Isometry3d& X_WS) {
   if (cell == nullptr || cell->bin().inner_size_m_size() != 3) return std::nullopt;
   absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell->bin().x_wb(), "bin.X_WB");
   if (!X_WB.ok()) return std::nullopt;
   const auto& size = cell->bin().inner_size_m();
+  return CellBin{X_WS.inverse() * *X_WB, Eigen::Vector3d(size[0], size[1], size[2])};
+}
+
+// The bin as a box in S (axis-aligned hull of its corners), up to half a part diameter above the walls.
+Eigen::AlignedBox3d BinRoi_S(const CellBin& bin, double diameter_m) {
+  const Eigen::Vector3d& size = bin.inner_size_m;
   Eigen::AlignedBox3d roi_S;
   for (int i = 0; i < 8; ++i) {
     const Eigen::Vector3d p_B((i & 1 ? 0.5 : -0.5) * size[0], (i & 2 ? 0.5 : -0.5) * size[1],
                               i & 4 ? size[2] + 0.5 * diameter_m : -0.005);
-    roi_S.extend(X_WS.inverse() * (*X_WB * p_B));
+    roi_S.extend(bin.X_SB * p_B);
   }
   return roi_S;
-}
-
-// The cell's bin floor and walls in S: the search leaves their points out.
-std::vector<Eigen::Hyperplane<double, 3>> BinPlanesOfCell_S(const v1::Cell* cell, const Eigen::Isometry3d& X_WS) {
-  if (cell == nullptr || cell->bin().inner_size_m_size() != 3) return {};
-  absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell->bin().x_wb(), "bin.X_WB");
-  if (!X_WB.ok()) return {};
-  const auto& size = cell->bin().inner_size_m();
-  return BinPlanes_S(X_WS.inverse() * *X_WB, Eigen::Vector3d(size[0], size[1], size[2]));
 }
 
 // The calibration hook: identity without a calibration.
@@ -164,8 +165,10 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
   const double left_s =
       std::chrono::duration<double>(stages.deadline() - std::chrono::system_clock::now()).count();
   params.time_budget_s = std::max(0.05, std::min(2.0, 0.8 * left_s));
-  params.roi_S = BinRoi_S(cell, X_WS, (*model)->diameter_m());
-  params.bin_planes_S = BinPlanesOfCell_S(cell, X_WS);
+  if (const std::optional<CellBin> bin = CellBin_S(cell, X_WS)) {
+    params.roi_S = BinRoi_S(*bin, (*model)->diameter_m());
+    params.bin_planes_S = BinPlanes_S(bin->X_SB, bin->inner_size_m);  // floor and walls: left out of the search
+  }
   absl::StatusOr<DetectionResult> found = DetectParts(**model, *cloud_S, params);
   if (!found.ok()) return found.status();
   stages.Add("detect.prepare", Seconds(found->prepare_s));

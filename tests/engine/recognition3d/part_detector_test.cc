@@ -120,7 +120,9 @@ TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
     for (const Detection& d : result->detections) {
       const auto [i, adds] = BestMatch(*model, d.X_SO, scene->instances);
       // No false detection (skipping the common cells, a plate shifted in its plane passed the test once).
-      if (common_pair_stride > 0) EXPECT_LT(adds, 0.1 * model->diameter_m()) << "inliers " << d.inlier_fraction;
+      if (common_pair_stride > 0) {
+        EXPECT_LT(adds, 0.1 * model->diameter_m()) << "inliers " << d.inlier_fraction;
+      }
       if (i >= 0 && adds < 0.1 * model->diameter_m()) matched[i] = 1;
     }
     int found = 0;
