@@ -22,12 +22,14 @@ int main(int argc, char** argv) {
       "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles (scans),\n"
       "  picks_per_scan (default 1: grasps taken from one reply, each independent of the earlier ones),\n"
       "  report_outcomes (default true: ReportPickOutcome per executed grasp),\n"
-      "  max_empty_scans, max_failed_grasps_in_a_row, rpc_timeout_s, approach_speed / contact_speed\n"
+      "  max_empty_scans, max_shakes (default 0: when max_empty_scans scans in a row show parts but no grasp,\n"
+      "  shake the bin and scan again up to this many times in a row), max_failed_grasps_in_a_row, rpc_timeout_s, approach_speed / contact_speed\n"
       "  {linear_m_per_s, linear_m_per_s2, joint_rad_per_s, joint_rad_per_s2},\n"
       "  sensor {kind: folder, path | files} | {kind: depth_folder, path | files, intrinsics (default: the\n"
       "  .json beside each PNG)} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed} |\n"
       "  {kind: synthetic_bin, mesh, units (mm|m), parts, seed, settle_tilt_deg (default 20; < 0 random),\n"
       "  grasp_tolerance_m, bin_inner_size_m, record_dir (each scan + ground truth written there),\n"
+      "  resettle (default true: parts left settle under gravity after a pick),\n"
       "  bin_wall_thickness_m, X_WB},\n"
       "  robot {kind: simulated, fail_grasps, fault_at_command} | {kind: ur, host, port, completion\n"
       "  (callback|timed), callback_host, callback_port, command_timeout_s, gripper_output, ...} |\n"
@@ -79,8 +81,9 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("synthetic bin: %d dropped, %d delivered, %d left in the bin (%d visible in the last scan); %d "
-                "gripper closes, %d held nothing\n", bin.dropped(), bin.delivered(), bin.in_bin(),
-                bin.visible_in_last_frame(), static_cast<int>(bin.grasps().size()), misses);
+                "gripper closes, %d held nothing; %d shakes, %d settling moves\n", bin.dropped(), bin.delivered(),
+                bin.in_bin(), bin.visible_in_last_frame(), static_cast<int>(bin.grasps().size()), misses,
+                bin.shakes(), bin.settled_moves());
   }
   if (binpick::cell::IsErrorStop(summary.stop)) {
     std::cerr << "binpick-cell: stopped: " << summary.message << "\n";

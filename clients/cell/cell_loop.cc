@@ -131,7 +131,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
              !g.ok()) {
     robot_failed("initial gripper open", g);
   }
-  int empty_in_a_row = 0, no_parts_in_a_row = 0, failed_in_a_row = 0;
+  int empty_in_a_row = 0, no_parts_in_a_row = 0, failed_in_a_row = 0, shakes_in_a_row = 0;
   while (!stopped) {
     if (options.max_cycles > 0 && summary.cycles >= options.max_cycles) {
       stop(StopReason::kMaxCycles, absl::StrCat("reached max_cycles = ", options.max_cycles));
@@ -208,11 +208,37 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
       if (empty_in_a_row >= options.max_empty_scans) {
         if (no_parts_in_a_row == empty_in_a_row) {
           stop(StopReason::kBeltEmpty, absl::StrCat("no parts in ", empty_in_a_row, " scans in a row: belt/bin empty"));
-        } else {
-          stop(StopReason::kNothingPickable,
-               absl::StrCat("no grasp in ", empty_in_a_row, " scans in a row (last: ", record.outcome, ")"));
+          break;
         }
-        break;
+        const std::string why =
+            absl::StrCat("no grasp in ", empty_in_a_row, " scans in a row (last: ", record.outcome, ")");
+        if (shakes_in_a_row >= options.max_shakes) {
+          stop(StopReason::kNothingPickable,
+               options.max_shakes == 0
+                   ? why
+                   : absl::StrCat(why, " after ", shakes_in_a_row, " shakes in a row (max_shakes ", options.max_shakes,
+                                  ")"));
+          break;
+        }
+        // Parts are there but none can be taken: shake the bin so they come to lie differently, and look again.
+        const auto t_shake = Clock::now();
+        const absl::Status shaken = sensor.Shake();
+        if (absl::IsUnimplemented(shaken)) {
+          stop(StopReason::kNothingPickable,
+               absl::StrCat(why, "; max_shakes is ", options.max_shakes, " but the sensor source cannot shake the bin (",
+                            shaken.message(), ")"));
+          break;
+        }
+        if (!shaken.ok()) {
+          stop(StopReason::kSensorError, "bin shake failed: " + shaken.ToString());
+          break;
+        }
+        ++summary.shakes;
+        ++shakes_in_a_row;
+        out << absl::StrFormat("cycle %d: %s; shake %d (%d in a row, max_shakes %d): %s in %.1f ms\n", record.cycle,
+                               why, summary.shakes, shakes_in_a_row, options.max_shakes, sensor.LastShake(),
+                               MsSince(t_shake));
+        empty_in_a_row = no_parts_in_a_row = 0;
       }
       continue;
     }
@@ -304,6 +330,7 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
         record.outcome = "picked";
         ++summary.picks;
         failed_in_a_row = 0;
+        shakes_in_a_row = 0;
       }
       summary.records.push_back(record);
       out << absl::StrFormat("cycle %d%s: %s: %s %s (detection %d, score %.3f, rank %d of %d grasps) at %s; vision "
@@ -358,11 +385,11 @@ CellRunSummary RunCellLoop(const CellLoopOptions& options, client::Client& visio
     summary.total_ms_per_pick = summary.run_ms / summary.picks;
   }
   out << absl::StrFormat(
-      "summary: stopped: %s (%s); %d scans, %d picks, %d failed grasps, %d scans without a grasp (picks_per_scan "
-      "%d); per executed grasp: vision median %.1f ms (mean %.1f), total median %.1f ms (mean %.1f); per pick over "
-      "the run: vision %.1f ms, total %.1f ms (run %.0f ms)%s\n",
+      "summary: stopped: %s (%s); %d scans, %d picks, %d failed grasps, %d scans without a grasp, %d shakes "
+      "(picks_per_scan %d); per executed grasp: vision median %.1f ms (mean %.1f), total median %.1f ms (mean "
+      "%.1f); per pick over the run: vision %.1f ms, total %.1f ms (run %.0f ms)%s\n",
       StopReasonName(summary.stop), summary.message, summary.cycles, summary.picks, summary.failed_grasps,
-      summary.empty_scans, std::max(1, options.picks_per_scan), summary.vision_ms_median, summary.vision_ms_mean,
+      summary.empty_scans, summary.shakes, std::max(1, options.picks_per_scan), summary.vision_ms_median, summary.vision_ms_mean,
       summary.total_ms_median, summary.total_ms_mean, summary.vision_ms_per_pick, summary.total_ms_per_pick,
       summary.run_ms,
       summary.report_errors > 0 ? absl::StrCat("; ", summary.report_errors, " outcome reports failed") : "");
@@ -451,6 +478,7 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
                          Read(j, "picks_per_scan", &c.loop.picks_per_scan, ""),
                          Read(j, "report_outcomes", &c.loop.report_outcomes, ""),
                          Read(j, "max_empty_scans", &c.loop.max_empty_scans, ""),
+                         Read(j, "max_shakes", &c.loop.max_shakes, ""),
                          Read(j, "max_failed_grasps_in_a_row", &c.loop.max_failed_grasps_in_a_row, ""),
                          Read(j, "rpc_timeout_s", &rpc_timeout_s, "")}) {
     if (!s.ok()) return s;
@@ -473,6 +501,7 @@ absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& j, const std::s
     return Bad("max_cycles/max_empty_scans/max_failed_grasps_in_a_row", "must be >= 0 / >= 1 / >= 1");
   }
   if (c.loop.picks_per_scan < 1) return Bad("picks_per_scan", "must be >= 1 (grasps taken from one scan)");
+  if (c.loop.max_shakes < 0) return Bad("max_shakes", "must be >= 0 (0 = never shake the bin)");
   if (!(rpc_timeout_s > 0)) return Bad("rpc_timeout_s", "must be > 0");
   c.loop.rpc_timeout = std::chrono::milliseconds(static_cast<int64_t>(1e3 * rpc_timeout_s));
   c.server.timeout = c.loop.rpc_timeout;
@@ -534,7 +563,8 @@ absl::StatusOr<CellRig> BuildCellRig(const CellConfig& config) {
                            Read(sj, "grasp_tolerance_m", &o.grasp_tolerance_m, "sensor."),
                            Read(sj, "bin_inner_size_m", &inner, "sensor."),
                            Read(sj, "bin_wall_thickness_m", &o.bin_wall_thickness_m, "sensor."),
-                           Read(sj, "record_dir", &o.record_dir, "sensor.")}) {
+                           Read(sj, "record_dir", &o.record_dir, "sensor."),
+                           Read(sj, "resettle", &o.resettle, "sensor.")}) {
       if (!s.ok()) return s;
     }
     if (o.mesh_path.empty()) return Bad("sensor.mesh", "is required (the part mesh the bin is filled with)");

@@ -4,7 +4,8 @@
 // (straight up in W), place (above, down, open, up) -> next. Stops safely: after a robot error, a vision call that
 // fails (timeout, dropped connection, refused) or a sensor error no further command is sent; after
 // max_empty_scans scans in a row without a grasp (belt/bin empty or nothing pickable), at the end of a replay, or
-// after max_cycles. One line per cycle and a summary go to the given stream. Not thread-safe; one loop per cell.
+// after max_cycles. With max_shakes > 0, nothing pickable although parts are seen makes the loop shake the bin
+// (SensorSource::Shake) and scan again instead, up to max_shakes times in a row. One line per cycle and a summary go to the given stream. Not thread-safe; one loop per cell.
 //
 // Several picks per scan (picks_per_scan > 1): after the grasp on detection d the loop may take another grasp of
 // the same reply without scanning again, but only one on a detection not yet picked in this scan whose
@@ -51,7 +52,12 @@ struct CellLoopOptions {
   int max_cycles = 1000;                   // scans (0 = no limit)
   int picks_per_scan = 1;                  // grasps executed from one PlanPicks reply at most (see above)
   bool report_outcomes = true;             // ReportPickOutcome after every executed grasp
-  int max_empty_scans = 2;                 // scans in a row without a grasp before stopping
+  int max_empty_scans = 2;                 // scans in a row without a grasp before stopping (or shaking)
+  // When max_empty_scans scans in a row give no grasp although they show parts (not all NO_PARTS), the loop asks
+  // the sensor source to shake the bin and scans again, at most max_shakes times in a row (a successful pick resets
+  // the count); then it stops with nothing_pickable. 0 = never shake (stop at once). A source that cannot be shaken
+  // stops the loop (nothing_pickable) with a message that says so.
+  int max_shakes = 0;
   int max_failed_grasps_in_a_row = 3;      // grasps in a row that held nothing before stopping
   std::chrono::milliseconds rpc_timeout{10000};
   // Optional observer: called with every PlanPicks reply (scan number from 1) before any grasp of it is executed.
@@ -90,6 +96,7 @@ struct CellRunSummary {
   StopReason stop = StopReason::kMaxCycles;
   std::string message;           // why, in words (the error text for error stops)
   int cycles = 0, picks = 0, failed_grasps = 0, empty_scans = 0;  // cycles = scans (PlanPicks calls)
+  int shakes = 0;                // bin shakes (SensorSource::Shake calls that succeeded)
   int report_errors = 0;         // ReportPickOutcome calls that failed (logged; the loop goes on)
   std::vector<CycleRecord> records;
   // Over records that executed a grasp (picked or grasp_failed).

@@ -221,6 +221,25 @@ absl::StatusOr<std::unique_ptr<SyntheticBeltSource>> SyntheticBeltSource::Create
                                     "' (l_pipe_joint, t_bracket, notched_washer)");
 }
 
+absl::Status SensorSource::Shake() {
+  return absl::UnimplementedError(Describe() + " cannot be shaken");
+}
+
+absl::Status SyntheticBeltSource::Shake() {
+  // The parts in view leave their places and are put down again where TopUp puts newly fed parts.
+  const int in_view = static_cast<int>(on_belt_.size());
+  on_belt_.clear();
+  fed_ -= in_view;
+  if (absl::Status s = TopUp(); !s.ok()) return s;
+  ++shakes_;
+  last_shake_ = absl::StrCat("belt shaken: ", on_belt_.size(), " parts scattered");
+  if (static_cast<int>(on_belt_.size()) < in_view) {
+    absl::StrAppend(&last_shake_, " (", in_view - static_cast<int>(on_belt_.size()),
+                    " wait to be fed again: no free place)");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status SyntheticBeltSource::TopUp() {
   const cv::Matx33d H_WI = SeedConveyorHomography();
   const cv::Matx33d H_IW = H_WI.inv();

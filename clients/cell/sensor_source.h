@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
 #include "engine/render/planar_part_shapes.h"
@@ -46,6 +47,13 @@ class SensorSource {
   // The next image; nullopt when the source has no more (replay finished). Errors: unreadable file etc.
   virtual absl::StatusOr<std::optional<SensorFrame>> Next() = 0;
   virtual std::string Describe() const = 0;
+  // Shakes (stirs, vibrates) what the sensor looks at so the parts come to lie differently, as a cell does when
+  // its vision finds nothing pickable although parts remain (CellLoopOptions::max_shakes). The next Next() shows
+  // the result. Unimplemented (the default) when this source cannot be shaken (a replay, a real sensor without a
+  // shaker); another error when the shake failed.
+  virtual absl::Status Shake();
+  // What the last Shake() did, in words ("re-dropped 9 parts, seed ..."); empty before the first.
+  virtual std::string LastShake() const { return ""; }
 };
 
 // Replays *.png / *.jpg / *.jpeg files of a folder in name order (bytes sent as they are), or a given list of
@@ -103,6 +111,11 @@ class SyntheticBeltSource : public SensorSource {
   bool TryGrasp(const Eigen::Isometry3d& X_WT);
   // The held part is released (counted as delivered).
   void Release(const Eigen::Isometry3d& X_WT);
+  // A vibrating belt (a flexible feeder): the parts in view are scattered to fresh random places (seeded, no
+  // overlaps, as they are fed); none is lost.
+  absl::Status Shake() override;
+  std::string LastShake() const override { return last_shake_; }
+  int shakes() const { return shakes_; }
 
   int fed() const { return fed_; }
   int on_belt() const { return static_cast<int>(on_belt_.size()); }
@@ -121,7 +134,8 @@ class SyntheticBeltSource : public SensorSource {
   std::mt19937 rng_;
   std::vector<PlanePose2d> on_belt_;
   double top_z_m_ = 0;
-  int fed_ = 0, delivered_ = 0, held_ = 0, frames_ = 0;
+  int fed_ = 0, delivered_ = 0, held_ = 0, frames_ = 0, shakes_ = 0;
+  std::string last_shake_;
 };
 
 }  // namespace binpick::cell

@@ -80,7 +80,13 @@ absl::StatusOr<std::unique_ptr<SyntheticBinSource>> SyntheticBinSource::Create(c
   absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(source->mesh_O_, source->params_);
   if (!scene.ok()) return scene.status();
   source->scene_ = std::move(*scene);
+  source->dropped_ = static_cast<int>(source->scene_.instances.size());
   source->removed_.assign(source->scene_.instances.size(), false);
+  if (options.resettle) {
+    // The drop lowers each part until it first touches something; a real pile then settles (parts tip off edges).
+    if (absl::Status s = source->SettleRemaining(); !s.ok()) return s;
+    source->drop_render_is_current_ = source->settled_moves_ == 0;
+  }
   absl::StatusOr<EmbreeScene> part = EmbreeScene::Build({{&source->mesh_O_, Eigen::Isometry3d::Identity(), 0}});
   if (!part.ok()) return part.status();
   source->part_O_ = std::make_unique<EmbreeScene>(std::move(*part));
@@ -92,10 +98,11 @@ int SyntheticBinSource::in_bin() const {
 }
 
 absl::StatusOr<std::optional<SensorFrame>> SyntheticBinSource::Next() {
+  if (!settle_error_.ok()) return settle_error_;
   cv::Mat depth, labels;
   const bool untouched = std::find(removed_.begin(), removed_.end(), true) == removed_.end();
   std::vector<int> index;  // rendered instance -> scene instance
-  if (frames_ == 0 && untouched) {
+  if (frames_ == 0 && untouched && drop_render_is_current_) {
     // The first scan is the drop's own render: the same image as `binpick-synth bin` with this seed.
     depth = scene_.depth_m;
     labels = scene_.instance_id;
@@ -166,7 +173,8 @@ absl::Status SyntheticBinSource::Record(int scan, const std::string& png, const 
     parts.push_back({{"instance", index[k]}, {"X_WO", pose(scene_.instances[index[k]].X_WO)},
                      {"visible_px", seen_px[k]}});
   }
-  return write(base + ".truth.json", nlohmann::json{{"scan", scan}, {"in_bin", parts}}.dump(2) + "\n");
+  return write(base + ".truth.json",
+               nlohmann::json{{"scan", scan}, {"shakes", shakes_}, {"in_bin", parts}}.dump(2) + "\n");
 }
 
 std::string SyntheticBinSource::Describe() const {
@@ -175,10 +183,11 @@ std::string SyntheticBinSource::Describe() const {
   return absl::StrFormat(
       "synthetic bin: %d of %d parts dropped (%s, seed %u) into a %.0f x %.0f x %.0f mm bin; depth %d x %d, "
       "sensor X_WS position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (the cell's "
-      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm",
+      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm; parts left %s after a pick",
       dropped(), options_.parts, options_.mesh_path, options_.seed, 1e3 * options_.bin_inner_size_m.x(),
       1e3 * options_.bin_inner_size_m.y(), 1e3 * options_.bin_inner_size_m.z(), scene_.camera.width_px,
-      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), 1e3 * options_.grasp_tolerance_m);
+      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), 1e3 * options_.grasp_tolerance_m,
+      options_.resettle ? "resettle" : "do not resettle (resettle: false)");
 }
 
 bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
@@ -205,10 +214,61 @@ bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
   if (event.taken) {
     removed_[event.nearest_instance] = true;
     ++held_;
+    if (options_.resettle) settle_error_ = SettleRemaining();  // what lay on the part taken out comes down
   }
   if (event.nearest_instance < 0) event.distance_m = 0;
   grasps_.push_back(event);
   return event.taken;
+}
+
+absl::Status SyntheticBinSource::SettleRemaining() {
+  std::vector<Eigen::Isometry3d> X_WO;
+  std::vector<size_t> index;
+  for (size_t i = 0; i < removed_.size(); ++i) {
+    if (removed_[i]) continue;
+    X_WO.push_back(scene_.instances[i].X_WO);
+    index.push_back(i);
+  }
+  absl::StatusOr<SettleResult> settled = SettleInstances(mesh_O_, params_, &X_WO);
+  if (!settled.ok()) {
+    return absl::InternalError(absl::StrCat("synthetic bin: settling failed: ", settled.status().message()));
+  }
+  settled_moves_ += settled->moved;
+  const Eigen::Isometry3d X_SW = scene_.X_WS.inverse();
+  for (size_t k = 0; k < index.size(); ++k) {
+    scene_.instances[index[k]].X_WO = X_WO[k];
+    scene_.instances[index[k]].X_SO = X_SW * X_WO[k];
+  }
+  return absl::OkStatus();
+}
+
+absl::Status SyntheticBinSource::Shake() {
+  const int count = in_bin();
+  SyntheticBinParams params = params_;
+  params.num_instances = count;
+  // A fresh seed per shake; should the drop not place them all (a full bin), the next seeds are tried.
+  for (uint32_t retry = 0; retry < 4; ++retry) {
+    params.seed = options_.seed * 2654435761u + 0x9e3779b9u * static_cast<uint32_t>(shakes_ + 1) + 7919u * retry;
+    absl::StatusOr<std::vector<Eigen::Isometry3d>> X_WO = DropInstances(mesh_O_, params);
+    if (!X_WO.ok()) return X_WO.status();
+    if (static_cast<int>(X_WO->size()) < count) continue;
+    const Eigen::Isometry3d X_SW = scene_.X_WS.inverse();
+    scene_.instances.clear();
+    for (const Eigen::Isometry3d& X : *X_WO) {
+      SyntheticInstance instance;
+      instance.X_WO = X;
+      instance.X_SO = X_SW * X;
+      scene_.instances.push_back(instance);
+    }
+    removed_.assign(scene_.instances.size(), false);
+    if (options_.resettle) {
+      if (absl::Status s = SettleRemaining(); !s.ok()) return s;
+    }
+    ++shakes_;
+    last_shake_ = absl::StrFormat("bin shaken: %d parts dropped again (seed %u)", count, params.seed);
+    return absl::OkStatus();
+  }
+  return absl::InternalError(absl::StrCat("synthetic bin: the shake could not drop all ", count, " parts again"));
 }
 
 void SyntheticBinSource::Release(const Eigen::Isometry3d& /*X_WT*/) {

@@ -3,8 +3,12 @@
 // as `binpick-synth bin`) seen by a pinhole depth sensor above it, sent as 16-bit depth PNG + intrinsics. When the
 // simulated robot closes its gripper, the ground-truth instance nearest to the TCP is taken out of the scene if the
 // TCP lies inside it or within grasp_tolerance_m of its surface; otherwise the grasp holds nothing (a real
-// failure). The next scan is rendered without the removed parts. Parts do not resettle: what lay on a removed part
-// stays where it was (floating), as the renderer does not simulate physics. Not thread-safe; one loop owns it.
+// failure). The next scan is rendered without the removed parts. With `resettle` (the default) the pile settles
+// under gravity (SettleInstances) right after the drop, after every part taken out and after a shake: a part that
+// lost its support is lowered straight down until it touches the floor or another part, and a part resting with
+// its centre of mass beside its support tips over onto a stable pose; without it, the first scan is the drop's own
+// render (= `binpick-synth bin`) and what lay on a removed part stays where it was, floating. Shake() re-drops the parts left into the bin (the same count, a fresh seed per shake), as a cell's bin
+// shaker does when nothing is pickable. Not thread-safe; one loop owns it.
 
 #include <cstdint>
 #include <memory>
@@ -37,6 +41,9 @@ struct SyntheticBinOptions {
   // "settle_tilt_deg", default 20); negative = uniform random orientations, as `binpick-synth bin` drops them.
   double settle_tilt_max_rad = 20.0 * M_PI / 180.0;
   double depth_scale_m = 1e-4;            // metres per PNG unit
+  // The pile settles under gravity after the drop, after each part taken out and after a shake (config key
+  // "resettle", default true; see the file comment).
+  bool resettle = true;
   // When set (config key "record_dir"): every scan is also written there as scan_NNN.png (16-bit depth),
   // scan_NNN.json (intrinsics + X_WS, what `binpick pick --intrinsics` reads) and scan_NNN.truth.json (the parts
   // still in the bin: scene index, X_WO, first-hit pixels in this scan), to replay and diagnose a scan.
@@ -59,14 +66,24 @@ class SyntheticBinSource : public SensorSource {
   absl::StatusOr<std::optional<SensorFrame>> Next() override;
   std::string Describe() const override;
 
-  // The world side of the simulated robot (see the file comment). True if a part was taken.
+  // The world side of the simulated robot (see the file comment). True if a part was taken; with `resettle` the
+  // parts left settle right after (a settling error comes back from the next Next()).
   bool TryGrasp(const Eigen::Isometry3d& X_WT);
   void Release(const Eigen::Isometry3d& X_WT);
+  // The bin shaker: the parts still in the bin are dropped again into the empty bin (DropInstances, the same count,
+  // seed derived from `seed` and the shake number, orientations settled as configured), replacing the scene's
+  // instances (indices of earlier grasp events refer to the scene before). Internal error if the drop cannot place
+  // them all.
+  absl::Status Shake() override;
+  std::string LastShake() const override { return last_shake_; }
 
+  // The scene's instances: those of the last drop (the first one, or the last shake), removed() marks the taken.
   const SyntheticBinScene& scene() const { return scene_; }
   const Eigen::Isometry3d& X_WS() const { return scene_.X_WS; }
-  int dropped() const { return static_cast<int>(scene_.instances.size()); }
+  int dropped() const { return dropped_; }  // parts the first drop placed
   int in_bin() const;
+  int shakes() const { return shakes_; }
+  int settled_moves() const { return settled_moves_; }  // part movements by resettling over the run
   // Instances still in the bin with at least one first-hit pixel in the last rendered frame.
   int visible_in_last_frame() const { return visible_in_last_frame_; }
   int delivered() const { return delivered_; }
@@ -75,6 +92,8 @@ class SyntheticBinSource : public SensorSource {
 
  private:
   SyntheticBinSource() = default;
+  // SettleInstances on the parts still in the bin (scene_ updated, settled_moves_ counted).
+  absl::Status SettleRemaining();
   absl::Status Record(int scan, const std::string& png, const std::vector<int>& index,
                       const std::vector<int>& seen_px) const;
 
@@ -86,6 +105,10 @@ class SyntheticBinSource : public SensorSource {
   std::vector<bool> removed_;
   std::vector<BinGraspEvent> grasps_;
   int frames_ = 0, held_ = 0, delivered_ = 0, visible_in_last_frame_ = 0;
+  int dropped_ = 0, shakes_ = 0, settled_moves_ = 0;
+  absl::Status settle_error_;
+  bool drop_render_is_current_ = true;  // scene_.depth_m shows the instances as they are (nothing settled since)
+  std::string last_shake_;
 };
 
 }  // namespace binpick::cell

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <random>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -111,6 +113,12 @@ struct PlacedPart {
   Eigen::AlignedBox3d bounds_B;
 };
 
+// A placed part as an obstacle of the contact search: the part and its geometry id in the obstacle scene.
+struct Obstacle {
+  const PlacedPart* part;
+  int32_t geometry_id;
+};
+
 absl::Status ValidateParams(const TriangleMesh& part_mesh_O, const SyntheticBinParams& p) {
   if (part_mesh_O.triangles.empty() || part_mesh_O.vertices.empty()) {
     return absl::InvalidArgumentError("synthetic bin: the part mesh is empty");
@@ -147,13 +155,187 @@ absl::Status ValidateParams(const TriangleMesh& part_mesh_O, const SyntheticBinP
   return ValidatePinholeCamera(p.camera);
 }
 
+// How far the part at X_BO (bounds_B) can move straight down (-Z_B) before it touches the obstacles: downward rays
+// from its surface samples against `obstacles` (the bin and other parts, in B), and upward rays from the samples
+// of the obstacle parts under it against the moving part. Infinity when nothing lies below.
+absl::StatusOr<double> DropDistance(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                                    const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
+                                    const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts) {
+  const Eigen::Vector3d up_B = Eigen::Vector3d::UnitZ();
+  double drop = std::numeric_limits<double>::infinity();
+  std::vector<Ray> rays;
+  rays.reserve(samples_O.size());
+  for (const auto& s_O : samples_O) {
+    Ray ray;
+    ray.origin_F = (X_BO * s_O).cast<float>();
+    ray.direction_F = (-up_B).cast<float>();
+    rays.push_back(ray);
+  }
+  std::vector<RayHit> hits;
+  obstacles.CastRays(rays, &hits);
+  for (const auto& hit : hits) {
+    if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
+  }
+  absl::StatusOr<EmbreeScene> moving = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
+  if (!moving.ok()) return moving.status();
+  rays.clear();
+  for (const Obstacle& obstacle : obstacle_parts) {
+    const Eigen::AlignedBox3d& b = obstacle.part->bounds_B;
+    if (b.max().x() < bounds_B.min().x() || b.min().x() > bounds_B.max().x() || b.max().y() < bounds_B.min().y() ||
+        b.min().y() > bounds_B.max().y() || b.min().z() > bounds_B.max().z()) {
+      continue;  // not under the moving part
+    }
+    for (const auto& s_O : samples_O) {
+      Ray ray;
+      ray.origin_F = (obstacle.part->X_BO * s_O).cast<float>();
+      ray.direction_F = up_B.cast<float>();
+      rays.push_back(ray);
+    }
+  }
+  moving->CastRays(rays, &hits);
+  for (const auto& hit : hits) {
+    if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
+  }
+  return drop;
+}
+
+// Conservative check of the sampled surfaces (edge-edge contacts the rays can miss): true when a sample of the part
+// at X_BO lies inside an obstacle part or a sample of an obstacle part lies inside it. The bin is not tested: the
+// callers keep the part's bounds inside the walls and above the floor.
+absl::StatusOr<bool> Penetrates(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                                const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
+                                const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts) {
+  for (size_t k = 0; k < samples_O.size(); ++k) {
+    const Eigen::Vector3f s_B = (X_BO * samples_O[k]).cast<float>();
+    for (const Obstacle& obstacle : obstacle_parts) {
+      if (obstacle.part->bounds_B.contains(s_B.cast<double>()) && obstacles.IsInside(s_B, obstacle.geometry_id)) {
+        return true;
+      }
+    }
+  }
+  absl::StatusOr<EmbreeScene> moved = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
+  if (!moved.ok()) return moved.status();
+  for (const Obstacle& obstacle : obstacle_parts) {
+    if (!obstacle.part->bounds_B.intersects(bounds_B)) continue;
+    for (size_t k = 0; k < samples_O.size(); ++k) {
+      const Eigen::Vector3d s_B = obstacle.part->X_BO * samples_O[k];
+      if (bounds_B.contains(s_B) && moved->IsInside(s_B.cast<float>(), 0)) return true;
+    }
+  }
+  return false;
+}
+
+// The contact-search samples of a part: the same for the drop and for settling.
+std::vector<Eigen::Vector3d> ContactSamples(const TriangleMesh& part_mesh_O) {
+  return SampleSurface(part_mesh_O, part_mesh_O.BoundsDiagonal() / 50.0, 20000);
+}
+
+// Centre of mass of a closed mesh of uniform density (signed tetrahedra from the origin), in the mesh's frame; the
+// bounding box centre when the mesh encloses no volume.
+Eigen::Vector3d CentreOfMass(const TriangleMesh& mesh) {
+  double volume = 0.0;
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d& a = mesh.vertices[t[0]];
+    const Eigen::Vector3d& b = mesh.vertices[t[1]];
+    const Eigen::Vector3d& c = mesh.vertices[t[2]];
+    const double v = a.dot(b.cross(c)) / 6.0;
+    volume += v;
+    moment += v * (a + b + c) / 4.0;
+  }
+  if (std::abs(volume) < 1e-15) return mesh.Bounds().center();
+  return moment / volume;
+}
+
+// Where the part at X_BO touches what is under it: its samples with an obstacle at most `reach` below, and the
+// samples of obstacle parts at most `reach` under it (points in B).
+absl::StatusOr<std::vector<Eigen::Vector3d>> SupportPoints(const TriangleMesh& part_mesh_O,
+                                                           const std::vector<Eigen::Vector3d>& samples_O,
+                                                           const Eigen::Isometry3d& X_BO,
+                                                           const Eigen::AlignedBox3d& bounds_B,
+                                                           const EmbreeScene& obstacles,
+                                                           const std::vector<Obstacle>& obstacle_parts, double reach) {
+  std::vector<Eigen::Vector3d> support;
+  std::vector<Ray> rays;
+  for (const auto& s_O : samples_O) {
+    Ray ray;
+    ray.origin_F = (X_BO * s_O).cast<float>();
+    ray.direction_F = -Eigen::Vector3f::UnitZ();
+    ray.t_far = static_cast<float>(reach);
+    rays.push_back(ray);
+  }
+  std::vector<RayHit> hits;
+  obstacles.CastRays(rays, &hits);
+  for (size_t k = 0; k < hits.size(); ++k) {
+    if (hits[k].hit()) support.push_back(rays[k].origin_F.cast<double>());
+  }
+  absl::StatusOr<EmbreeScene> self = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
+  if (!self.ok()) return self.status();
+  rays.clear();
+  for (const Obstacle& obstacle : obstacle_parts) {
+    const Eigen::AlignedBox3d& b = obstacle.part->bounds_B;
+    if (b.max().x() < bounds_B.min().x() || b.min().x() > bounds_B.max().x() || b.max().y() < bounds_B.min().y() ||
+        b.min().y() > bounds_B.max().y() || b.max().z() < bounds_B.min().z() - reach ||
+        b.min().z() > bounds_B.max().z()) {
+      continue;
+    }
+    for (const auto& s_O : samples_O) {
+      Ray ray;
+      ray.origin_F = (obstacle.part->X_BO * s_O).cast<float>();
+      ray.direction_F = Eigen::Vector3f::UnitZ();
+      ray.t_far = static_cast<float>(reach);
+      rays.push_back(ray);
+    }
+  }
+  self->CastRays(rays, &hits);
+  for (size_t k = 0; k < hits.size(); ++k) {
+    if (hits[k].hit()) support.push_back(rays[k].origin_F.cast<double>());
+  }
+  return support;
+}
+
+// The point of the support polygon (the convex hull of the support points seen from above) nearest to p_xy, and
+// whether p_xy lies inside it (within `margin`). A single point or a line of support points has no inside.
+struct SupportTest {
+  bool inside = false;
+  Eigen::Vector2d nearest = Eigen::Vector2d::Zero();
+  double pivot_z = 0.0;  // height of the support point nearest to `nearest`
+};
+SupportTest TestSupport(const std::vector<Eigen::Vector3d>& support_B, const Eigen::Vector2d& p_xy, double margin) {
+  SupportTest result;
+  std::vector<cv::Point2f> points;
+  for (const auto& s : support_B) points.emplace_back(static_cast<float>(s.x()), static_cast<float>(s.y()));
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(points, hull);
+  const auto nearest_on_segment = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    return Eigen::Vector2d(a + t * ab);
+  };
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < hull.size(); ++k) {
+    const Eigen::Vector2d a(hull[k].x, hull[k].y);
+    const Eigen::Vector2d b(hull[(k + 1) % hull.size()].x, hull[(k + 1) % hull.size()].y);
+    const Eigen::Vector2d q = nearest_on_segment(a, b, p_xy);
+    if ((q - p_xy).norm() < best) best = (q - p_xy).norm(), result.nearest = q;
+  }
+  result.inside = best <= margin ||
+                  (hull.size() >= 3 && cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(p_xy.x()),
+                                                                              static_cast<float>(p_xy.y())),
+                                                            false) > 0);
+  double nearest_support = std::numeric_limits<double>::infinity();
+  for (const auto& s : support_B) {
+    const double d = (s.head<2>() - result.nearest).norm();
+    if (d < nearest_support) nearest_support = d, result.pivot_z = s.z();
+  }
+  return result;
+}
+
 // Sequential drop in B. Returns the placed parts in drop order.
 absl::StatusOr<std::vector<PlacedPart>> DropParts(const TriangleMesh& part_mesh_O, const TriangleMesh& bin_mesh_B,
                                                   const SyntheticBinParams& p) {
-  const double diameter = part_mesh_O.BoundsDiagonal();
-  const double spacing = diameter / 50.0;
-  const std::vector<Eigen::Vector3d> samples_O = SampleSurface(part_mesh_O, spacing, 20000);
-  const Eigen::Vector3d up_B = Eigen::Vector3d::UnitZ();
+  const std::vector<Eigen::Vector3d> samples_O = ContactSamples(part_mesh_O);
   const Eigen::Vector3d half_inner(0.5 * p.bin_inner_size_m.x(), 0.5 * p.bin_inner_size_m.y(), 0.0);
   const double gap = p.contact_gap_m;
 
@@ -163,8 +345,10 @@ absl::StatusOr<std::vector<PlacedPart>> DropParts(const TriangleMesh& part_mesh_
   for (int instance = 0; instance < p.num_instances; ++instance) {
     // Static scene: bin + every placed part (id = index + 1).
     std::vector<EmbreeSceneMesh> static_meshes = {{&bin_mesh_B, Eigen::Isometry3d::Identity(), kBinGeometryId}};
+    std::vector<Obstacle> obstacles;
     for (size_t i = 0; i < placed.size(); ++i) {
       static_meshes.push_back({&part_mesh_O, placed[i].X_BO, static_cast<int32_t>(i + 1)});
+      obstacles.push_back({&placed[i], static_cast<int32_t>(i + 1)});
     }
     absl::StatusOr<EmbreeScene> static_scene = EmbreeScene::Build(static_meshes);
     if (!static_scene.ok()) return static_scene.status();
@@ -193,71 +377,17 @@ absl::StatusOr<std::vector<PlacedPart>> DropParts(const TriangleMesh& part_mesh_
 
       // Drop distance: downward rays from the moving part's samples against the static scene, and upward rays
       // from the samples of placed parts under it against the moving part.
-      double drop = std::numeric_limits<double>::infinity();
-      std::vector<Ray> rays;
-      rays.reserve(samples_O.size());
-      for (const auto& s_O : samples_O) {
-        Ray ray;
-        ray.origin_F = (X_BO * s_O).cast<float>();
-        ray.direction_F = (-up_B).cast<float>();
-        rays.push_back(ray);
-      }
-      std::vector<RayHit> hits;
-      static_scene->CastRays(rays, &hits);
-      for (const auto& hit : hits) {
-        if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
-      }
-      absl::StatusOr<EmbreeScene> moving = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
-      if (!moving.ok()) return moving.status();
-      rays.clear();
-      for (const auto& part : placed) {
-        const Eigen::AlignedBox3d& b = part.bounds_B;
-        if (b.max().x() < start_bounds.min().x() || b.min().x() > start_bounds.max().x() ||
-            b.max().y() < start_bounds.min().y() || b.min().y() > start_bounds.max().y()) {
-          continue;  // not under the moving part
-        }
-        for (const auto& s_O : samples_O) {
-          Ray ray;
-          ray.origin_F = (part.X_BO * s_O).cast<float>();
-          ray.direction_F = up_B.cast<float>();
-          rays.push_back(ray);
-        }
-      }
-      moving->CastRays(rays, &hits);
-      for (const auto& hit : hits) {
-        if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
-      }
-      if (!std::isfinite(drop)) continue;  // cannot happen above the floor; be safe
-      X_BO.translation().z() -= std::max(0.0, drop - gap);
+      absl::StatusOr<double> drop = DropDistance(part_mesh_O, samples_O, X_BO, start_bounds, *static_scene, obstacles);
+      if (!drop.ok()) return drop.status();
+      if (!std::isfinite(*drop)) continue;  // cannot happen above the floor; be safe
+      X_BO.translation().z() -= std::max(0.0, *drop - gap);
       const Eigen::AlignedBox3d final_bounds = TransformedBounds(part_mesh_O, X_BO);
       if (final_bounds.max().z() > p.bin_inner_size_m.z()) continue;  // sticks out above the walls
       if (final_bounds.min().z() < -1e-9) continue;                  // below the floor (numerical safety)
-
-      // Conservative check of the sampled surfaces (edge-edge contacts the rays can miss): no sample of the new
-      // part inside a placed one, no sample of a placed neighbour inside the new part. The bin cannot be
-      // penetrated: the bounds are kept inside the walls and above the floor.
-      bool penetrates = false;
-      for (size_t k = 0; k < samples_O.size() && !penetrates; ++k) {
-        const Eigen::Vector3f s_B = (X_BO * samples_O[k]).cast<float>();
-        for (size_t i = 0; i < placed.size() && !penetrates; ++i) {
-          if (placed[i].bounds_B.contains(s_B.cast<double>())) {
-            penetrates = static_scene->IsInside(s_B, static_cast<int32_t>(i + 1));
-          }
-        }
-      }
-      if (!penetrates) {
-        absl::StatusOr<EmbreeScene> dropped = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
-        if (!dropped.ok()) return dropped.status();
-        for (const auto& part : placed) {
-          if (!part.bounds_B.intersects(final_bounds)) continue;
-          for (size_t k = 0; k < samples_O.size() && !penetrates; ++k) {
-            const Eigen::Vector3d s_B = part.X_BO * samples_O[k];
-            if (final_bounds.contains(s_B)) penetrates = dropped->IsInside(s_B.cast<float>(), 0);
-          }
-          if (penetrates) break;
-        }
-      }
-      if (penetrates) continue;
+      absl::StatusOr<bool> penetrates =
+          Penetrates(part_mesh_O, samples_O, X_BO, final_bounds, *static_scene, obstacles);
+      if (!penetrates.ok()) return penetrates.status();
+      if (*penetrates) continue;
       ++valid_candidates;
       if (!best.has_value() || X_BO.translation().z() < best->X_BO.translation().z()) best = {X_BO, final_bounds};
     }
@@ -344,6 +474,159 @@ absl::Status RenderBinDepth(const TriangleMesh& part_mesh_O, const TriangleMesh&
     }
   }
   return absl::OkStatus();
+}
+
+namespace {
+
+// Lowers *part straight down by its free distance (DropDistance less the gap) when that exceeds min_drop_m; should
+// the sampled contact search have missed an edge-edge contact (the penetration check says so), by half of it, a
+// quarter, ... True when it moved.
+absl::StatusOr<bool> LowerPart(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                               const EmbreeScene& scene, const std::vector<Obstacle>& obstacles, double gap,
+                               double min_drop_m, PlacedPart* part, double* max_drop_m) {
+  absl::StatusOr<double> drop = DropDistance(part_mesh_O, samples_O, part->X_BO, part->bounds_B, scene, obstacles);
+  if (!drop.ok()) return drop.status();
+  if (!std::isfinite(*drop) || *drop - gap <= min_drop_m) return false;  // supported (or below the floor)
+  for (double fraction = 1.0; fraction >= 1.0 / 16.0; fraction *= 0.5) {
+    const double lower = fraction * (*drop - gap);
+    if (lower <= min_drop_m) break;
+    Eigen::Isometry3d X_BO = part->X_BO;
+    X_BO.translation().z() -= lower;
+    const Eigen::AlignedBox3d bounds_B = TransformedBounds(part_mesh_O, X_BO);
+    if (bounds_B.min().z() < -1e-9) continue;  // below the floor (numerical safety)
+    absl::StatusOr<bool> penetrates = Penetrates(part_mesh_O, samples_O, X_BO, bounds_B, scene, obstacles);
+    if (!penetrates.ok()) return penetrates.status();
+    if (*penetrates) continue;
+    *part = {X_BO, bounds_B};
+    *max_drop_m = std::max(*max_drop_m, lower);
+    return true;
+  }
+  return false;
+}
+
+// One tipping step: when the part's centre of mass, seen from above, lies outside its support polygon, the part
+// turns about the horizontal axis through the nearest point of that polygon (perpendicular to the direction to the
+// centre of mass), the centre of mass going down, by tip_step_rad (halved until it enters nothing and stays
+// inside the walls; below 1/16 of the step it is wedged and stays). True when it turned.
+absl::StatusOr<bool> TipPart(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                             const Eigen::Vector3d& com_O, const EmbreeScene& scene,
+                             const std::vector<Obstacle>& obstacles, const SyntheticBinParams& bin,
+                             const SettleParams& settle, PlacedPart* part) {
+  const double reach = bin.contact_gap_m + settle.contact_reach_m;
+  absl::StatusOr<std::vector<Eigen::Vector3d>> support =
+      SupportPoints(part_mesh_O, samples_O, part->X_BO, part->bounds_B, scene, obstacles, reach);
+  if (!support.ok()) return support.status();
+  if (support->empty()) return false;  // touches nothing below (cannot happen after lowering); leave it
+  const Eigen::Vector3d com_B = part->X_BO * com_O;
+  const SupportTest test = TestSupport(*support, com_B.head<2>(), settle.stability_margin_m);
+  if (test.inside) return false;  // stable
+  const Eigen::Vector2d d_xy = (com_B.head<2>() - test.nearest).normalized();
+  const Eigen::Vector3d axis_B = Eigen::Vector3d::UnitZ().cross(Eigen::Vector3d(d_xy.x(), d_xy.y(), 0.0));
+  const Eigen::Vector3d pivot_B(test.nearest.x(), test.nearest.y(), test.pivot_z);
+  const Eigen::Vector3d half_inner(0.5 * bin.bin_inner_size_m.x(), 0.5 * bin.bin_inner_size_m.y(), 0.0);
+  for (double angle = settle.tip_step_rad; angle >= settle.tip_step_rad / 16.0; angle *= 0.5) {
+    // Positive turn about z x d: a point at +d from the pivot goes down. Lifted by the contact gap: near the pivot
+    // the turn closes the gap (between samples it could nick what the part rests on); lowering closes it again.
+    const Eigen::Isometry3d turn = Eigen::Translation3d(0.0, 0.0, bin.contact_gap_m) * Eigen::Translation3d(pivot_B) *
+                                   Eigen::AngleAxisd(angle, axis_B) * Eigen::Translation3d(-pivot_B);
+    const Eigen::Isometry3d X_BO = turn * part->X_BO;
+    const Eigen::AlignedBox3d bounds_B = TransformedBounds(part_mesh_O, X_BO);
+    if (bounds_B.min().z() < -1e-9 || bounds_B.min().x() < -half_inner.x() || bounds_B.max().x() > half_inner.x() ||
+        bounds_B.min().y() < -half_inner.y() || bounds_B.max().y() > half_inner.y()) {
+      continue;  // into the floor or a wall: a smaller turn
+    }
+    absl::StatusOr<bool> penetrates = Penetrates(part_mesh_O, samples_O, X_BO, bounds_B, scene, obstacles);
+    if (!penetrates.ok()) return penetrates.status();
+    if (*penetrates) continue;
+    *part = {X_BO, bounds_B};
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<Eigen::Isometry3d>> DropInstances(const TriangleMesh& part_mesh_O,
+                                                             const SyntheticBinParams& params) {
+  if (absl::Status status = ValidateParams(part_mesh_O, params); !status.ok()) return status;
+  const TriangleMesh bin_mesh_B = MakeBinMesh(params.bin_inner_size_m, params.bin_wall_thickness_m);
+  absl::StatusOr<std::vector<PlacedPart>> placed = DropParts(part_mesh_O, bin_mesh_B, params);
+  if (!placed.ok()) return placed.status();
+  std::vector<Eigen::Isometry3d> X_WO;
+  for (const PlacedPart& part : *placed) X_WO.push_back(params.X_WB * part.X_BO);
+  return X_WO;
+}
+
+absl::StatusOr<SettleResult> SettleInstances(const TriangleMesh& part_mesh_O, const SyntheticBinParams& bin,
+                                             std::vector<Eigen::Isometry3d>* X_WO_instances,
+                                             const SettleParams& settle) {
+  if (X_WO_instances == nullptr) return absl::InvalidArgumentError("settle: X_WO_instances is null");
+  if (absl::Status status = ValidateParams(part_mesh_O, bin); !status.ok()) return status;
+  if (!(settle.min_drop_m >= 0.0) || settle.max_passes < 1) {
+    return absl::InvalidArgumentError("settle: min_drop_m must be >= 0 and max_passes >= 1");
+  }
+  const Clock::time_point start = Clock::now();
+  const Eigen::Isometry3d X_BW = bin.X_WB.inverse();
+  std::vector<PlacedPart> parts;
+  for (const Eigen::Isometry3d& X_WO : *X_WO_instances) {
+    if (!X_WO.matrix().allFinite()) return absl::InvalidArgumentError("settle: an instance pose is not finite");
+    const Eigen::Isometry3d X_BO = X_BW * X_WO;
+    parts.push_back({X_BO, TransformedBounds(part_mesh_O, X_BO)});
+  }
+  const TriangleMesh bin_mesh_B = MakeBinMesh(bin.bin_inner_size_m, bin.bin_wall_thickness_m);
+  const std::vector<Eigen::Vector3d> samples_O = ContactSamples(part_mesh_O);
+  const double gap = bin.contact_gap_m;
+  const Eigen::Vector3d com_O = CentreOfMass(part_mesh_O);
+  SettleResult result;
+  std::vector<bool> moved(parts.size(), false);
+  for (int pass = 0; pass < settle.max_passes; ++pass) {
+    ++result.passes;
+    // Bottom-up: a part is lowered after the parts whose lowest point is lower (ties in index order), so what it
+    // falls onto has mostly settled already; another pass catches the rest.
+    std::vector<size_t> order(parts.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&parts](size_t a, size_t b) {
+      return parts[a].bounds_B.min().z() < parts[b].bounds_B.min().z();
+    });
+    int moved_this_pass = 0;
+    for (size_t i : order) {
+      // Obstacles: the bin and every other part where it is now (id = index + 1).
+      std::vector<EmbreeSceneMesh> meshes = {{&bin_mesh_B, Eigen::Isometry3d::Identity(), kBinGeometryId}};
+      std::vector<Obstacle> obstacles;
+      for (size_t j = 0; j < parts.size(); ++j) {
+        if (j == i) continue;
+        meshes.push_back({&part_mesh_O, parts[j].X_BO, static_cast<int32_t>(j + 1)});
+        obstacles.push_back({&parts[j], static_cast<int32_t>(j + 1)});
+      }
+      absl::StatusOr<EmbreeScene> scene = EmbreeScene::Build(meshes);
+      if (!scene.ok()) return scene.status();
+      // Lowered, then (tip) turned about the edge of its support it overhangs, lowered again, ... until it rests
+      // stably, cannot turn further without entering something, or max_tip_steps turns were made.
+      bool moved_now = false;
+      for (int step = 0;; ++step) {
+        absl::StatusOr<bool> lowered = LowerPart(part_mesh_O, samples_O, *scene, obstacles, gap, settle.min_drop_m,
+                                                 &parts[i], &result.max_drop_m);
+        if (!lowered.ok()) return lowered.status();
+        moved_now |= *lowered;
+        if (!settle.tip || step >= settle.max_tip_steps) break;
+        absl::StatusOr<bool> tipped = TipPart(part_mesh_O, samples_O, com_O, *scene, obstacles, bin, settle,
+                                              &parts[i]);
+        if (!tipped.ok()) return tipped.status();
+        if (!*tipped) break;
+        moved_now = true;
+        ++result.tip_steps;
+      }
+      if (moved_now) {
+        moved[i] = true;
+        ++moved_this_pass;
+      }
+    }
+    if (moved_this_pass == 0) break;
+  }
+  result.moved = static_cast<int>(std::count(moved.begin(), moved.end(), true));
+  for (size_t i = 0; i < parts.size(); ++i) (*X_WO_instances)[i] = bin.X_WB * parts[i].X_BO;
+  result.settle_s = SecondsSince(start);
+  return result;
 }
 
 absl::StatusOr<SyntheticBinScene> MakeSyntheticBinScene(const TriangleMesh& part_mesh_O,

@@ -251,6 +251,133 @@ TEST_F(CellLoopE2E, AGraspThatHoldsNothingLeavesThePartForTheNextScan) {
   EXPECT_NE(log.str().find("grasp_failed"), std::string::npos);
 }
 
+// The bin shake (max_shakes). A part with one grasp point whose grasp held nothing is not offered again at the same
+// place (REJECTION_REASON_RECENTLY_FAILED): the scans after the miss show a part but no grasp, as a stuck part in a
+// real bin. The part is the demo L with only its first grasp point.
+class CellLoopShakeE2E : public CellLoopE2E {
+ protected:
+  void SetUp() override {
+    CellLoopE2E::SetUp();
+    client::Client c = server_.NewClient();
+    v1::CreatePartRequest cp;
+    cp.set_part_id("l-joint-one-grasp");
+    *cp.mutable_part() = binpick::testing::DemoPart();
+    ASSERT_GE(cp.part().grasp_points_size(), 2);
+    cp.mutable_part()->mutable_grasp_points()->DeleteSubrange(1, cp.part().grasp_points_size() - 1);
+    v1::Part part;
+    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
+  }
+
+  CellLoopOptions ShakeLoop(int max_shakes) const {
+    CellLoopOptions o = Loop();
+    o.part = "parts/l-joint-one-grasp";
+    o.max_shakes = max_shakes;
+    o.max_cycles = 30;
+    return o;
+  }
+
+  // One part on the belt (each test places it elsewhere: failures are remembered per cell and place).
+  static std::unique_ptr<SyntheticBeltSource> OnePartBelt(uint32_t seed) {
+    SyntheticBeltOptions belt_options;
+    belt_options.total_parts = 1;
+    belt_options.seed = seed;
+    return std::move(*SyntheticBeltSource::Create(belt_options));
+  }
+};
+
+// The sensor without a shaker: forwards to a belt but keeps SensorSource's Shake() (Unimplemented).
+class NoShakerSource : public SensorSource {
+ public:
+  explicit NoShakerSource(SensorSource* inner) : inner_(inner) {}
+  absl::StatusOr<std::optional<SensorFrame>> Next() override { return inner_->Next(); }
+  std::string Describe() const override { return "fixed camera over " + inner_->Describe(); }
+
+ private:
+  SensorSource* inner_;
+};
+
+TEST_F(CellLoopShakeE2E, ShakesTheBeltWhenItsPartCannotBeGraspedWhereItLiesAndThenPicksIt) {
+  std::unique_ptr<SyntheticBeltSource> belt = OnePartBelt(5);
+  SyntheticBeltSource* b = belt.get();
+  SimulatedRobotOptions robot_options;
+  robot_options.fail_grasps = {1};
+  SimulatedRobot robot(robot_options);
+  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(ShakeLoop(2), vision, *belt, robot, log);
+  std::fprintf(stderr, "%s", log.str().c_str());
+  // Scan 1: the grasp holds nothing; 2, 3: the part is seen but not offered; shake; 4: picked; 5, 6: empty belt.
+  EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << summary.message;
+  EXPECT_EQ(summary.shakes, 1);
+  EXPECT_EQ(b->shakes(), 1);
+  EXPECT_EQ(summary.failed_grasps, 1);
+  EXPECT_EQ(summary.picks, 1);
+  EXPECT_EQ(b->delivered(), 1);
+  EXPECT_EQ(summary.cycles, 6);
+  ASSERT_GE(summary.records.size(), 4u);
+  EXPECT_EQ(summary.records[1].outcome, "not_pickable");
+  EXPECT_EQ(summary.records[2].outcome, "not_pickable");
+  EXPECT_EQ(summary.records[3].outcome, "picked");
+  EXPECT_GT((summary.records[3].X_WT.translation() - summary.records[0].X_WT.translation()).norm(), 0.01)
+      << "the shake moved the part";
+  EXPECT_NE(log.str().find("shake 1 (1 in a row, max_shakes 2): belt shaken: 1 parts scattered"), std::string::npos);
+  EXPECT_NE(log.str().find(", 1 shakes (picks_per_scan 1)"), std::string::npos) << "the summary line counts shakes";
+}
+
+TEST_F(CellLoopShakeE2E, ASourceThatCannotBeShakenStopsTheLoopAndSaysSo) {
+  std::unique_ptr<SyntheticBeltSource> belt = OnePartBelt(5);
+  SyntheticBeltSource* b = belt.get();
+  NoShakerSource camera(belt.get());
+  SimulatedRobotOptions robot_options;
+  robot_options.fail_grasps = {1};
+  SimulatedRobot robot(robot_options);
+  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(ShakeLoop(3), vision, camera, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kNothingPickable) << log.str();
+  EXPECT_EQ(summary.shakes, 0);
+  EXPECT_EQ(summary.cycles, 3);
+  EXPECT_NE(summary.message.find("no grasp in 2 scans in a row"), std::string::npos) << summary.message;
+  EXPECT_NE(summary.message.find("cannot shake the bin (fixed camera over synthetic belt"), std::string::npos)
+      << summary.message;
+  EXPECT_NE(summary.message.find("cannot be shaken"), std::string::npos) << summary.message;
+  EXPECT_EQ(b->on_belt(), 1);
+}
+
+TEST_F(CellLoopShakeE2E, StopsAfterMaxShakesInARowAndNeverShakesWithTheDefault) {
+  for (int max_shakes : {0, 2}) {
+    std::unique_ptr<SyntheticBeltSource> belt = OnePartBelt(max_shakes == 0 ? 6 : 8);
+    SyntheticBeltSource* b = belt.get();
+    SimulatedRobotOptions robot_options;
+    for (int i = 1; i <= 20; ++i) robot_options.fail_grasps.insert(i);  // this gripper never holds anything
+    SimulatedRobot robot(robot_options);
+    robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                   [b](const Eigen::Isometry3d& X) { b->Release(X); });
+    client::Client vision = Vision();
+    CellLoopOptions options = ShakeLoop(max_shakes);
+    options.max_failed_grasps_in_a_row = 20;
+    std::ostringstream log;
+    const CellRunSummary summary = RunCellLoop(options, vision, *belt, robot, log);
+    EXPECT_EQ(summary.stop, StopReason::kNothingPickable) << log.str();
+    EXPECT_EQ(summary.shakes, max_shakes) << log.str();
+    EXPECT_EQ(b->shakes(), max_shakes);
+    EXPECT_EQ(summary.picks, 0);
+    if (max_shakes == 0) {
+      EXPECT_EQ(summary.cycles, 3);  // miss, then 2 scans without a grasp: stopped as before shakes existed
+      EXPECT_EQ(summary.message, "no grasp in 2 scans in a row (last: not_pickable)");
+    } else {
+      // Each shake puts the part somewhere new: a grasp there fails too, then 2 scans without a grasp.
+      EXPECT_GE(summary.failed_grasps, 2);
+      EXPECT_LE(summary.cycles, 9);
+      EXPECT_NE(summary.message.find("after 2 shakes in a row (max_shakes 2)"), std::string::npos) << summary.message;
+    }
+  }
+}
+
 TEST_F(CellLoopE2E, StopsSafelyAndSaysWhyWhenTheRobotConnectionDropsMidCycle) {
   SyntheticBeltOptions belt_options;
   belt_options.total_parts = 3;

@@ -62,7 +62,9 @@ Eigen::Isometry3d TruthTcp(const Eigen::Isometry3d& X_WO, const v1::Part& part, 
 }
 
 TEST(SyntheticBinSource, FirstScanIsTheDropRenderAndAGraspOnlyHoldsAtARealPart) {
-  auto source = SyntheticBinSource::Create(BinOptions(8, 7));
+  SyntheticBinOptions options = BinOptions(8, 7);
+  options.resettle = false;  // the drop as it is, not settled
+  auto source = SyntheticBinSource::Create(options);
   ASSERT_TRUE(source.ok()) << source.status();
   SyntheticBinSource& bin = **source;
   ASSERT_EQ(bin.dropped(), 8);
@@ -117,6 +119,92 @@ TEST(SyntheticBinSource, FirstScanIsTheDropRenderAndAGraspOnlyHoldsAtARealPart) 
   }
   ASSERT_GT(was_visible, 100);
   EXPECT_GT(farther, 0.5 * was_visible);
+}
+
+// Resettling: a part that lay on the one taken out comes down; without `resettle` it stays where it was, floating.
+TEST(SyntheticBinSource, PartsThatLayOnThePartTakenOutComeDownUnlessResettleIsOff) {
+  const v1::Part part = binpick::testing::DemoPart();
+  absl::StatusOr<std::string> obj = client::ReadFileBytes(DemoFile("l_pipe_joint.obj"));
+  ASSERT_TRUE(obj.ok()) << obj.status();
+  absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(*obj, MeshFileFormat::kObj, 1e-3);
+  ASSERT_TRUE(mesh_O.ok()) << mesh_O.status();
+  for (bool resettle : {true, false}) {
+    SyntheticBinOptions options = BinOptions(8, 7);
+    options.resettle = resettle;
+    auto source = SyntheticBinSource::Create(options);
+    ASSERT_TRUE(source.ok()) << source.status();
+    SyntheticBinSource& bin = **source;
+    const std::vector<SyntheticInstance> before = bin.scene().instances;
+    // The part whose removal lets the most come down (the engine's own settle on the pile without it).
+    int k = -1, most_moved = 0;
+    for (int candidate = 0; candidate < bin.dropped(); ++candidate) {
+      std::vector<Eigen::Isometry3d> others;
+      for (int i = 0; i < bin.dropped(); ++i) {
+        if (i != candidate) others.push_back(before[i].X_WO);
+      }
+      auto settled = SettleInstances(*mesh_O, SyntheticBinParams(), &others);
+      ASSERT_TRUE(settled.ok()) << settled.status();
+      if (settled->moved > most_moved) most_moved = settled->moved, k = candidate;
+    }
+    ASSERT_GE(k, 0) << "seed 7 has no part lying on another";
+    const int moves_before = bin.settled_moves();
+    ASSERT_TRUE(bin.TryGrasp(TruthTcp(before[k].X_WO, part, 0)));
+    ASSERT_TRUE(bin.removed()[k]);
+    int came_down = 0, unchanged = 0;
+    for (int i = 0; i < bin.dropped(); ++i) {
+      if (i == k) continue;
+      const Eigen::Isometry3d& X_after = bin.scene().instances[i].X_WO;
+      if (X_after.translation().z() < before[i].X_WO.translation().z() - 0.002) ++came_down;
+      if (X_after.isApprox(before[i].X_WO, 1e-12)) ++unchanged;
+    }
+    if (resettle) {
+      EXPECT_GE(came_down, 1);
+      EXPECT_EQ(bin.settled_moves() - moves_before, most_moved);
+      EXPECT_EQ(unchanged, bin.dropped() - 1 - most_moved);
+    } else {
+      EXPECT_EQ(unchanged, bin.dropped() - 1) << "floating parts stay where they were";
+      EXPECT_EQ(bin.settled_moves(), 0);
+    }
+  }
+}
+
+// The shaker: the parts left are dropped again, the same count, somewhere else, the same way every run.
+TEST(SyntheticBinSource, AShakeDropsThePartsLeftAgainDeterministically) {
+  const v1::Part part = binpick::testing::DemoPart();
+  std::vector<std::vector<Eigen::Isometry3d>> runs;
+  for (int run = 0; run < 2; ++run) {
+    auto source = SyntheticBinSource::Create(BinOptions(8, 7));
+    ASSERT_TRUE(source.ok()) << source.status();
+    SyntheticBinSource& bin = **source;
+    ASSERT_TRUE(bin.Next().ok());
+    ASSERT_TRUE(bin.TryGrasp(TruthTcp(bin.scene().instances[0].X_WO, part, 0)));
+    bin.Release(Eigen::Isometry3d::Identity());
+    const std::vector<SyntheticInstance> before = bin.scene().instances;
+    EXPECT_EQ(bin.LastShake(), "");
+    ASSERT_TRUE(bin.Shake().ok());
+    EXPECT_EQ(bin.shakes(), 1);
+    EXPECT_EQ(bin.in_bin(), 7);
+    EXPECT_EQ(bin.dropped(), 8);
+    EXPECT_EQ(bin.delivered(), 1);
+    ASSERT_EQ(bin.scene().instances.size(), 7u);
+    EXPECT_NE(bin.LastShake().find("7 parts dropped again"), std::string::npos) << bin.LastShake();
+    std::vector<Eigen::Isometry3d> after;
+    for (const SyntheticInstance& instance : bin.scene().instances) {
+      after.push_back(instance.X_WO);
+      for (size_t i = 1; i < before.size(); ++i) {
+        EXPECT_GT((instance.X_WO.translation() - before[i].X_WO.translation()).norm(), 1e-6) << "part not moved";
+      }
+      EXPECT_GE(instance.X_WO.translation().z(), 0.0);
+    }
+    runs.push_back(after);
+    // The next scan shows the new pile.
+    auto frame = bin.Next();
+    ASSERT_TRUE(frame.ok() && frame->has_value()) << frame.status();
+    EXPECT_NE((*frame)->label.find("(7 in bin"), std::string::npos) << (*frame)->label;
+    EXPECT_GE(bin.visible_in_last_frame(), 4);
+  }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  for (size_t i = 0; i < runs[0].size(); ++i) EXPECT_TRUE(runs[0][i].matrix() == runs[1][i].matrix()) << i;
 }
 
 class SyntheticBinE2E : public ::testing::Test {

@@ -292,6 +292,197 @@ TEST(SyntheticBin, WritesA16BitPngAndIntrinsicsThatRoundTrip) {
   EXPECT_TRUE(EncodeDepthPng16(far, 1e-3).ok());
 }
 
+// How far instance i (of `part` at X_WO[i]) could fall straight down before touching the bin (X_WB = identity) or
+// another instance: downward rays from its samples against everything else, upward rays from the others' samples
+// against it. The test's own samples, not the engine's.
+double FreeDrop(const TriangleMesh& part, const TriangleMesh& bin_W, const std::vector<Eigen::Isometry3d>& X_WO,
+                size_t i, const std::vector<Eigen::Vector3d>& samples_O) {
+  std::vector<EmbreeSceneMesh> others = {{&bin_W, Eigen::Isometry3d::Identity(), 0}};
+  for (size_t j = 0; j < X_WO.size(); ++j) {
+    if (j != i) others.push_back({&part, X_WO[j], static_cast<int32_t>(j + 1)});
+  }
+  auto rest = EmbreeScene::Build(others);
+  auto self = EmbreeScene::Build({{&part, X_WO[i], 0}});
+  EXPECT_TRUE(rest.ok() && self.ok());
+  double drop = 1e9;
+  for (const auto& s_O : samples_O) {
+    Ray down;
+    down.origin_F = (X_WO[i] * s_O).cast<float>();
+    down.direction_F = -Eigen::Vector3f::UnitZ();
+    const RayHit hit = rest->CastRay(down);
+    if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
+    for (size_t j = 0; j < X_WO.size(); ++j) {
+      if (j == i) continue;
+      Ray up;
+      up.origin_F = (X_WO[j] * s_O).cast<float>();
+      up.direction_F = Eigen::Vector3f::UnitZ();
+      const RayHit up_hit = self->CastRay(up);
+      if (up_hit.hit()) drop = std::min(drop, static_cast<double>(up_hit.distance));
+    }
+  }
+  return drop;
+}
+
+TEST(SyntheticBin, SettleLowersAPartThatLostItsSupportAndLeavesAPartThatRests) {
+  const TriangleMesh box = MakeBoxMesh({0.08, 0.05, 0.02});
+  SyntheticBinParams bin = PileParams(1, 0);
+  bin.X_WB = Eigen::Translation3d(0.1, -0.2, 0.05) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  const double gap = bin.contact_gap_m;
+  // In B: one box flat on the floor, a second one turned by 0.5 rad lying on it, the contact gap between them.
+  Eigen::Isometry3d X_B_lower = Eigen::Isometry3d::Identity();
+  X_B_lower.translation() = Eigen::Vector3d(0.0, 0.0, 0.01 + gap);
+  Eigen::Isometry3d X_B_upper(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  X_B_upper.translation() = Eigen::Vector3d(0.02, 0.01, 0.02 + 2.0 * gap + 0.01);
+  const Eigen::Isometry3d X_W_lower = bin.X_WB * X_B_lower, X_W_upper = bin.X_WB * X_B_upper;
+
+  // Both there: each rests on something, nothing moves.
+  std::vector<Eigen::Isometry3d> both = {X_W_lower, X_W_upper};
+  auto rested = SettleInstances(box, bin, &both);
+  ASSERT_TRUE(rested.ok()) << rested.status();
+  EXPECT_EQ(rested->moved, 0);
+  EXPECT_EQ(rested->passes, 1);
+  EXPECT_TRUE(both[0].isApprox(X_W_lower, 1e-12));
+  EXPECT_TRUE(both[1].isApprox(X_W_upper, 1e-12));
+
+  // The lower one taken out: the upper one falls to the floor, straight down, orientation kept.
+  std::vector<Eigen::Isometry3d> left = {X_W_upper};
+  auto fell = SettleInstances(box, bin, &left);
+  ASSERT_TRUE(fell.ok()) << fell.status();
+  EXPECT_EQ(fell->moved, 1);
+  EXPECT_NEAR(fell->max_drop_m, 0.02 + gap, 1e-5);
+  const Eigen::Isometry3d X_B_fallen = bin.X_WB.inverse() * left[0];
+  EXPECT_TRUE(X_B_fallen.linear().isApprox(X_B_upper.linear(), 1e-9));
+  EXPECT_NEAR(X_B_fallen.translation().x(), 0.02, 1e-9);
+  EXPECT_NEAR(X_B_fallen.translation().y(), 0.01, 1e-9);
+  EXPECT_NEAR(X_B_fallen.translation().z(), 0.01 + gap, 1e-5);  // resting on the floor, the gap kept
+}
+
+TEST(SyntheticBin, SettlingAPileAfterTakingOutItsBottomPartsLeavesEveryPartRestingAndNoneInsideAnother) {
+  const TriangleMesh torus = MakeTorus(0.04, 0.012, 24, 12);
+  const TriangleMesh box = MakeBoxMesh({0.08, 0.05, 0.02});
+  for (const bool tip : {false, true}) {
+    for (const TriangleMesh* part : {&torus, &box}) {
+      const SyntheticBinParams params = PileParams(3, 12);
+      SettleParams settle;
+      settle.tip = tip;
+      auto scene = MakeSyntheticBinScene(*part, params);
+      ASSERT_TRUE(scene.ok()) << scene.status();
+      ASSERT_GE(scene->instances.size(), 10u);
+      // The first four dropped lie at the bottom of the pile: take them out.
+      std::vector<Eigen::Isometry3d> X_WO;
+      for (size_t i = 4; i < scene->instances.size(); ++i) X_WO.push_back(scene->instances[i].X_WO);
+      const std::vector<Eigen::Vector3d> samples_O = SurfaceSamples(*part, 12000);
+      double largest_free_drop = 0.0;
+      for (size_t i = 0; i < X_WO.size(); ++i) {
+        largest_free_drop = std::max(largest_free_drop, FreeDrop(*part, scene->bin_mesh_W, X_WO, i, samples_O));
+      }
+      EXPECT_GT(largest_free_drop, 0.005) << "the test needs parts that lost their support";
+      std::vector<Eigen::Isometry3d> settled = X_WO;
+      auto result = SettleInstances(*part, params, &settled, settle);
+      ASSERT_TRUE(result.ok()) << result.status();
+      std::printf("[ figures ] tip %d: %d of %zu moved in %d passes, %d tip steps (largest drop %.1f mm) in %.1f ms\n",
+                  tip, result->moved, settled.size(), result->passes, result->tip_steps, 1e3 * result->max_drop_m,
+                  1e3 * result->settle_s);
+      EXPECT_GE(result->moved, 1);
+      EXPECT_LT(result->passes, 8);
+      // Deterministic.
+      std::vector<Eigen::Isometry3d> again = X_WO;
+      ASSERT_TRUE(SettleInstances(*part, params, &again, settle).ok());
+      for (size_t i = 0; i < settled.size(); ++i) EXPECT_TRUE(settled[i].matrix() == again[i].matrix()) << i;
+      // Without tipping: orientation kept, moved straight down only, never up.
+      for (size_t i = 0; i < settled.size() && !tip; ++i) {
+        EXPECT_TRUE(settled[i].linear().isApprox(X_WO[i].linear(), 1e-12)) << i;
+        EXPECT_NEAR(settled[i].translation().x(), X_WO[i].translation().x(), 1e-12);
+        EXPECT_NEAR(settled[i].translation().y(), X_WO[i].translation().y(), 1e-12);
+        EXPECT_LE(settled[i].translation().z(), X_WO[i].translation().z());
+      }
+      // Every part now rests (within 1 mm of the floor or another part below it), inside the bin, and no part
+      // enters another (beyond 0.1 mm).
+      std::vector<EmbreeSceneMesh> meshes;
+      for (size_t i = 0; i < settled.size(); ++i) meshes.push_back({part, settled[i], static_cast<int32_t>(i + 1)});
+      auto world = EmbreeScene::Build(meshes);
+      ASSERT_TRUE(world.ok()) << world.status();
+      for (size_t i = 0; i < settled.size(); ++i) {
+        {
+          Eigen::AlignedBox3d b;
+          for (const auto& v : part->vertices) b.extend(settled[i] * v);
+          EXPECT_LT(FreeDrop(*part, scene->bin_mesh_W, settled, i, samples_O), 0.001)
+              << "instance " << i << " floats; bounds " << b.min().transpose() << " / " << b.max().transpose();
+        }
+        for (const auto& s_O : samples_O) {
+          const Eigen::Vector3d s_W = settled[i] * s_O;
+          ASSERT_GE(s_W.z(), 0.0);
+          ASSERT_LE(std::abs(s_W.x()), 0.5 * params.bin_inner_size_m.x());
+          for (size_t j = 0; j < settled.size(); ++j) {
+            if (j == i) continue;
+            if (world->IsInside(s_W.cast<float>(), static_cast<int32_t>(j + 1))) {
+              auto other = EmbreeScene::Build({{part, settled[j], 0}});
+              double depth = 1e9;
+              for (int a = 0; a < 6; ++a) {
+                Ray r;
+                r.origin_F = s_W.cast<float>();
+                r.direction_F = Eigen::Vector3f::Zero();
+                r.direction_F(a / 2) = a % 2 ? -1.0f : 1.0f;
+                const RayHit h = other->CastRay(r);
+                if (h.hit()) depth = std::min(depth, static_cast<double>(h.distance));
+              }
+              // The contact search's resolution (samples ~2 mm apart, 0.5 mm gap): a nick of curved surfaces between
+              // samples, never deeper than 0.1 mm (the axis-ray distance bounds the depth from above).
+              EXPECT_LT(depth, 1e-4) << "instance " << i << " penetrates instance " << j;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+// Tipping: a box resting on one long edge, tilted 30 deg, falls over onto its large face; a box standing on its
+// small end face (centre of mass above it) stays; with tip off the tilted one only comes down.
+TEST(SyntheticBin, SettleTipsAPartOnAnEdgeOntoAFaceAndLeavesAStablePartStanding) {
+  const TriangleMesh box = MakeBoxMesh({0.08, 0.05, 0.02});
+  const SyntheticBinParams bin = PileParams(1, 0);
+  const double gap = bin.contact_gap_m;
+  const auto lowest_z = [&box](const Eigen::Isometry3d& X_WO) {
+    double z = 1e9;
+    for (const auto& v : box.vertices) z = std::min(z, (X_WO * v).z());
+    return z;
+  };
+  Eigen::Isometry3d X_tilted(Eigen::AngleAxisd(30.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()));
+  X_tilted.translation() = Eigen::Vector3d(-0.05, 0.0, 0.0);
+  X_tilted.translation().z() += 0.004 - lowest_z(X_tilted);  // 4 mm above the floor
+  Eigen::Isometry3d X_standing(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()));  // on a 50 x 20 face
+  X_standing.translation() = Eigen::Vector3d(0.07, 0.0, 0.0);
+  X_standing.translation().z() += gap - lowest_z(X_standing);
+  for (const bool tip : {true, false}) {
+    SettleParams settle;
+    settle.tip = tip;
+    std::vector<Eigen::Isometry3d> X_WO = {X_tilted, X_standing};
+    auto result = SettleInstances(box, bin, &X_WO, settle);
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_TRUE(X_WO[1].isApprox(X_standing, 1e-12)) << "a stable part does not move";
+    EXPECT_NEAR(lowest_z(X_WO[0]), gap, 2e-4);
+    const double up_z = std::abs(X_WO[0].linear()(2, 2));  // +Z_O (the 80 x 50 face normal) against +Z_W
+    if (tip) {
+      EXPECT_GT(up_z, std::cos(3.0 * M_PI / 180.0)) << "lies flat";
+      EXPECT_GE(result->tip_steps, 3);
+      EXPECT_EQ(result->moved, 1);
+    } else {
+      EXPECT_TRUE(X_WO[0].linear().isApprox(X_tilted.linear(), 1e-12));
+      EXPECT_EQ(result->tip_steps, 0);
+    }
+  }
+}
+
+TEST(SyntheticBin, DropInstancesPlacesExactlyTheInstancesOfTheScene) {
+  const TriangleMesh torus = MakeTorus(0.04, 0.012, 24, 12);
+  auto scene = MakeSyntheticBinScene(torus, PileParams(42, 6));
+  auto poses = DropInstances(torus, PileParams(42, 6));
+  ASSERT_TRUE(scene.ok() && poses.ok());
+  ASSERT_EQ(poses->size(), scene->instances.size());
+  for (size_t i = 0; i < poses->size(); ++i) EXPECT_TRUE((*poses)[i].matrix() == scene->instances[i].X_WO.matrix());
+}
+
 TEST(SyntheticBin, RejectsAPartInMillimetresAndBadParameters) {
   TriangleMesh torus_mm = MakeTorus(40.0, 12.0, 12, 6);
   EXPECT_EQ(MakeSyntheticBinScene(torus_mm, PileParams(1, 3)).status().code(), absl::StatusCode::kInvalidArgument);
