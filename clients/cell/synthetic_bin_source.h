@@ -7,8 +7,9 @@
 // under gravity (SettleInstances) right after the drop, after every part taken out and after a shake: a part that
 // lost its support is lowered straight down until it touches the floor or another part, and a part resting with
 // its centre of mass beside its support tips over onto a stable pose; without it, the first scan is the drop's own
-// render (= `binpick-synth bin`) and what lay on a removed part stays where it was, floating. Shake() re-drops the parts left into the bin (the same count, a fresh seed per shake), as a cell's bin
-// shaker does when nothing is pickable. Not thread-safe; one loop owns it.
+// render (= `binpick-synth bin`) and what lay on a removed part stays where it was, floating. Shake() drops the
+// parts left into the bin again (the same count, a fresh seed per shake), as a cell's bin shaker stirs the pile
+// when nothing is pickable. Not thread-safe; one loop owns it.
 
 #include <cstdint>
 #include <memory>

@@ -128,9 +128,11 @@ struct SettleResult {
 // surface samples, then point-in-mesh checks of the samples; an edge-edge contact the rays missed makes it stop
 // higher); with settle.tip a part that then rests unstably (centre of mass beside its support) tips over its
 // support's edge onto a stable pose (see SettleParams). Parts are processed bottom-up (lowest point first) in
-// passes until a pass moves nothing. A part that rests stably does not move; nothing slides. The bin is bin's bin_inner_size_m / bin_wall_thickness_m at bin.X_WB (the
-// other fields of `bin` are ignored but must be valid). Deterministic. InvalidArgument as MakeSyntheticBinScene,
-// or for a non-finite pose.
+// passes until a pass moves nothing. A part that rests stably does not move; nothing slides. Resolution: surfaces
+// may come closer than the gap where the samples (diagonal / 50 apart) miss the closest point, rarely by up to
+// ~0.1 mm into each other. The bin is bin.bin_inner_size_m / bin.bin_wall_thickness_m at bin.X_WB, the gap
+// bin.contact_gap_m (the other fields of `bin` are ignored but must be valid). Deterministic. InvalidArgument as
+// MakeSyntheticBinScene, or for a non-finite pose.
 absl::StatusOr<SettleResult> SettleInstances(const TriangleMesh& part_mesh_O, const SyntheticBinParams& bin,
                                              std::vector<Eigen::Isometry3d>* X_WO_instances,
                                              const SettleParams& settle = {});

@@ -313,10 +313,11 @@ TEST_F(SyntheticBinE2E, TheCellLoopEmptiesASyntheticBinOf8PartsOrSaysWhyItStoppe
 
 // The demo suction cup (data/demo/vacuum_gripper.*, kind VACUUM, 16 mm lip) on the same bin: the loop asks the
 // server for the gripper's kind (no gripper_kind set) and drives suction on at the grasp, off at the place; the
-// synthetic bin takes the part under the cup. 8 parts (seed 7): measured 4 picks in 6 scans, 0 failed grasps,
-// then nothing_pickable (the 4 left lie on or under each other: the drop does not simulate physics); at least 3
-// picks and no miss are required (recognition has a time budget, a loaded machine may find less).
-TEST_F(SyntheticBinE2E, TheSuctionCupPicksFromASyntheticBinOf8PartsWithSuctionCommands) {
+// synthetic bin takes the part under the cup. 8 parts (seed 7, resettled): without shakes measured 5 picks in 7
+// scans, 0 failed grasps, then nothing_pickable (the 3 left lie flat against or across each other); with up to 10
+// shakes in a row the loop shakes when nothing is pickable and the bin ends empty (recognition has a time budget:
+// a loaded machine may find less and need more shakes).
+TEST_F(SyntheticBinE2E, TheSuctionCupEmptiesASyntheticBinOf8PartsWithSuctionCommandsAndBinShakes) {
   client::Client admin = server_.NewClient();
   v1::CreateGripperRequest cg;
   cg.set_gripper_id("cup");
@@ -336,6 +337,7 @@ TEST_F(SyntheticBinE2E, TheSuctionCupPicksFromASyntheticBinOf8PartsWithSuctionCo
   CellLoopOptions options = Loop();
   options.gripper = "grippers/cup";
   options.gripper_kind_from_server = true;  // what a config without "gripper_kind" sets
+  options.max_shakes = 10;
   std::ostringstream log;
   const CellRunSummary summary = RunCellLoop(options, vision, **source, robot, log);
   int misses = 0;
@@ -344,9 +346,11 @@ TEST_F(SyntheticBinE2E, TheSuctionCupPicksFromASyntheticBinOf8PartsWithSuctionCo
                log.str().c_str(), bin->dropped(), bin->delivered(), bin->in_bin(), bin->visible_in_last_frame(),
                misses);
   EXPECT_NE(log.str().find("gripper grippers/cup is vacuum"), std::string::npos) << log.str();
-  EXPECT_TRUE(summary.stop == StopReason::kBeltEmpty || summary.stop == StopReason::kNothingPickable)
-      << StopReasonName(summary.stop) << ": " << summary.message;
-  EXPECT_GE(summary.picks, 3);
+  EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << StopReasonName(summary.stop) << ": " << summary.message;
+  EXPECT_EQ(summary.picks, 8);
+  EXPECT_EQ(bin->in_bin(), 0);
+  EXPECT_EQ(summary.shakes, bin->shakes());
+  EXPECT_GE(summary.shakes, 1) << "seed 7 gets stuck at least once";
   EXPECT_EQ(summary.picks, bin->delivered());
   EXPECT_EQ(summary.failed_grasps, 0);
   EXPECT_EQ(misses, 0);

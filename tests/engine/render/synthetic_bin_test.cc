@@ -304,6 +304,19 @@ double FreeDrop(const TriangleMesh& part, const TriangleMesh& bin_W, const std::
   auto rest = EmbreeScene::Build(others);
   auto self = EmbreeScene::Build({{&part, X_WO[i], 0}});
   EXPECT_TRUE(rest.ok() && self.ok());
+  // Only instances whose bounds overlap i's seen from above can be under it.
+  const auto bounds = [&](const Eigen::Isometry3d& X) {
+    Eigen::AlignedBox3d b;
+    for (const auto& v : part.vertices) b.extend(X * v);
+    return b;
+  };
+  const Eigen::AlignedBox3d bounds_i = bounds(X_WO[i]);
+  std::vector<bool> overlaps_xy(X_WO.size());
+  for (size_t j = 0; j < X_WO.size(); ++j) {
+    const Eigen::AlignedBox3d b = bounds(X_WO[j]);
+    overlaps_xy[j] = b.min().x() <= bounds_i.max().x() && b.max().x() >= bounds_i.min().x() &&
+                     b.min().y() <= bounds_i.max().y() && b.max().y() >= bounds_i.min().y();
+  }
   double drop = 1e9;
   for (const auto& s_O : samples_O) {
     Ray down;
@@ -312,7 +325,7 @@ double FreeDrop(const TriangleMesh& part, const TriangleMesh& bin_W, const std::
     const RayHit hit = rest->CastRay(down);
     if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
     for (size_t j = 0; j < X_WO.size(); ++j) {
-      if (j == i) continue;
+      if (j == i || !overlaps_xy[j]) continue;
       Ray up;
       up.origin_F = (X_WO[j] * s_O).cast<float>();
       up.direction_F = Eigen::Vector3f::UnitZ();
