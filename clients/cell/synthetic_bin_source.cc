@@ -183,11 +183,11 @@ std::string SyntheticBinSource::Describe() const {
   return absl::StrFormat(
       "synthetic bin: %d of %d parts dropped (%s, seed %u) into a %.0f x %.0f x %.0f mm bin; depth %d x %d, "
       "sensor X_WS position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (the cell's "
-      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm; parts left %s after a pick",
+      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm; %s",
       dropped(), options_.parts, options_.mesh_path, options_.seed, 1e3 * options_.bin_inner_size_m.x(),
       1e3 * options_.bin_inner_size_m.y(), 1e3 * options_.bin_inner_size_m.z(), scene_.camera.width_px,
       scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), 1e3 * options_.grasp_tolerance_m,
-      options_.resettle ? "resettle" : "do not resettle (resettle: false)");
+      options_.resettle ? "the pile resettles under gravity" : "no resettling (resettle: false): parts left float");
 }
 
 bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
@@ -261,6 +261,7 @@ absl::Status SyntheticBinSource::Shake() {
       scene_.instances.push_back(instance);
     }
     removed_.assign(scene_.instances.size(), false);
+    drop_render_is_current_ = false;  // scene_.depth_m is the first drop's render
     if (options_.resettle) {
       if (absl::Status s = SettleRemaining(); !s.ok()) return s;
     }

@@ -78,7 +78,9 @@ class SyntheticBinSource : public SensorSource {
   absl::Status Shake() override;
   std::string LastShake() const override { return last_shake_; }
 
-  // The scene's instances: those of the last drop (the first one, or the last shake), removed() marks the taken.
+  // The scene's instances: those of the last drop (the first one, or the last shake) as they lie now (settled),
+  // removed() marks the taken. depth_m, instance_id and the instances' visible_* figures are those of the first
+  // drop's own render (before any settling).
   const SyntheticBinScene& scene() const { return scene_; }
   const Eigen::Isometry3d& X_WS() const { return scene_.X_WS; }
   int dropped() const { return dropped_; }  // parts the first drop placed
