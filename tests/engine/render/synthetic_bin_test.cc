@@ -412,7 +412,11 @@ TEST(SyntheticBin, SettlingAPileAfterTakingOutItsBottomPartsLeavesEveryPartResti
       // Every part now rests (within 1 mm of the floor or another part below it), inside the bin, and no part
       // enters another (beyond 0.1 mm).
       std::vector<EmbreeSceneMesh> meshes;
-      for (size_t i = 0; i < settled.size(); ++i) meshes.push_back({part, settled[i], static_cast<int32_t>(i + 1)});
+      std::vector<Eigen::AlignedBox3d> settled_bounds(settled.size());
+      for (size_t i = 0; i < settled.size(); ++i) {
+        meshes.push_back({part, settled[i], static_cast<int32_t>(i + 1)});
+        for (const auto& v : part->vertices) settled_bounds[i].extend(settled[i] * v);
+      }
       auto world = EmbreeScene::Build(meshes);
       ASSERT_TRUE(world.ok()) << world.status();
       for (size_t i = 0; i < settled.size(); ++i) {
@@ -427,7 +431,7 @@ TEST(SyntheticBin, SettlingAPileAfterTakingOutItsBottomPartsLeavesEveryPartResti
           ASSERT_GE(s_W.z(), 0.0);
           ASSERT_LE(std::abs(s_W.x()), 0.5 * params.bin_inner_size_m.x());
           for (size_t j = 0; j < settled.size(); ++j) {
-            if (j == i) continue;
+            if (j == i || !settled_bounds[j].contains(s_W)) continue;
             if (world->IsInside(s_W.cast<float>(), static_cast<int32_t>(j + 1))) {
               auto other = EmbreeScene::Build({{part, settled[j], 0}});
               double depth = 1e9;
