@@ -164,7 +164,9 @@ TEST_F(CellLoopE2E, ThreePicksPerScanEmptyTheBeltInFewerScansWithOnlyIndependent
     ASSERT_NE(from_reply, nullptr) << "cycle " << r.cycle << ": executed grasp not in the reply";
     std::vector<int>& earlier = picked_in_scan[r.cycle];
     EXPECT_EQ(static_cast<int>(earlier.size()) + 1, r.pick_in_scan);
-    if (earlier.empty()) EXPECT_EQ(from_reply->rank(), 1) << "the first grasp of a scan is the best one";
+    if (earlier.empty()) {
+      EXPECT_EQ(from_reply->rank(), 1) << "the first grasp of a scan is the best one";
+    }
     for (int d : earlier) {
       EXPECT_NE(from_reply->detection_id(), d) << "cycle " << r.cycle << ": detection picked twice";
       EXPECT_NE(std::find(from_reply->independent_of_detections().begin(),
@@ -175,7 +177,9 @@ TEST_F(CellLoopE2E, ThreePicksPerScanEmptyTheBeltInFewerScansWithOnlyIndependent
     earlier.push_back(from_reply->detection_id());
     EXPECT_LE(r.pick_in_scan, 3);
     if (r.pick_in_scan == 3) ++third_picks;
-    if (r.pick_in_scan > 1) EXPECT_EQ(r.vision_ms, 0.0);  // no new scan for it
+    if (r.pick_in_scan > 1) {
+      EXPECT_EQ(r.vision_ms, 0.0);  // no new scan for it
+    }
   }
   EXPECT_GE(third_picks, 4);
   // 1 initial open + 8 commands per grasp, as with one pick per scan.

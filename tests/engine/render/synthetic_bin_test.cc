@@ -277,7 +277,9 @@ TEST(SyntheticBin, WritesA16BitPngAndIntrinsicsThatRoundTrip) {
   for (size_t i = 0; i < cloud_png->size(); ++i) {
     const bool a = cloud_png->points[i].allFinite(), b = cloud_float->points[i].allFinite();
     ASSERT_EQ(a, b) << i;
-    if (a) ASSERT_NEAR(cloud_png->points[i].z(), cloud_float->points[i].z(), 0.5e-4 + 1e-6);
+    if (a) {
+      ASSERT_NEAR(cloud_png->points[i].z(), cloud_float->points[i].z(), 0.5e-4 + 1e-6);
+    }
   }
   std::FILE* json = std::fopen((dir + "/synthetic_bin_test_depth.json").c_str(), "r");
   ASSERT_NE(json, nullptr);
