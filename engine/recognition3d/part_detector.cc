@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
 #include "engine/cloud/scene_preparation.h"
@@ -27,8 +28,14 @@ absl::Status ValidateParams(const DetectionParams& p) {
   if (!(p.sampling_step_rel >= 0.0 && p.sampling_step_rel <= 0.25)) {
     return absl::InvalidArgumentError("detection: sampling_step_rel must be in [0, 0.25] (0 = the model's step)");
   }
-  if (p.max_references < 1 || p.references_per_round < 1 || p.verifications_per_round < 1) {
-    return absl::InvalidArgumentError("detection: max_references, references_per_round, verifications_per_round >= 1");
+  if (p.max_references < 1 || p.references_per_round < 1 || p.verifications_per_round < 1 ||
+      p.hypotheses_per_reference < 1 || p.prescore_points < 1 || p.voting.peaks_per_reference < 1) {
+    return absl::InvalidArgumentError(
+        "detection: max_references, references_per_round, verifications_per_round, hypotheses_per_reference, "
+        "prescore_points and voting.peaks_per_reference must be >= 1");
+  }
+  if (!(p.prescore_tolerance_rel > 0.0 && p.prescore_tolerance_rel <= 0.5)) {
+    return absl::InvalidArgumentError("detection: prescore_tolerance_rel must be in (0, 0.5]");
   }
   if (!(p.verification.chance_inlier_rate > 0.0 && p.verification.chance_inlier_rate < 1.0)) {
     return absl::InvalidArgumentError("detection: verification.chance_inlier_rate must be in (0, 1)");
@@ -181,8 +188,97 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   std::vector<Tried> tried;
   std::vector<PoseHypothesis> pool;
   VotingScratch scratch;
+  std::vector<std::pair<double, size_t>> prescored;
+  const float prescore_tol = static_cast<float>(params.prescore_tolerance_rel * D);
+  const int prescore_stride =
+      std::max(1, static_cast<int>(model.refine_points_O().size() / (2 * params.prescore_points)));  // ~half in view
   size_t next_ref = 0;
   const double refine_points = static_cast<double>(std::max<size_t>(1, model.refine_points_O().size()));
+
+  const float fine_tol = static_cast<float>(
+      std::max(vparams.inlier_tolerance_rel * D, vparams.min_inlier_tolerance_m));
+  // A cluster close to an already tried pose is only tried again with clearly more votes.
+  const auto seen = [&](const PoseCluster& cluster) {
+    for (const Tried& tr : tried) {
+      const PoseDistance d = SymmetricPoseDistance(tr.X_SO, cluster.X_SO, model.symmetry());
+      if (d.translation_m <= params.clustering.max_translation_rel * D &&
+          d.rotation_rad <= params.clustering.max_rotation_rad && cluster.votes < 1.5 * tr.votes) {
+        return true;
+      }
+    }
+    return false;
+  };
+  struct Candidate {
+    Eigen::Isometry3d cluster_X_SO;
+    double votes;
+    IcpResult icp;
+    VerificationResult v;
+    double score;
+  };
+  // Refines a cluster and tests it: the pose when it passes the test, lies in the ROI and is no duplicate.
+  const auto test_cluster = [&](const PoseCluster& cluster) -> std::optional<Candidate> {
+    tried.push_back({cluster.X_SO, cluster.votes});
+    ++result.clusters_tested;
+    auto t = Clock::now();
+    Candidate c{cluster.X_SO, cluster.votes,
+                RefinePointToPlane(model, cluster.X_SO, scene_S, icp_grid, viewpoint_S, params.icp), {}, 0.0};
+    result.refine_s += Since(t);
+    if (!c.icp.ok) {
+      ++result.rejected_by_test;
+      return std::nullopt;
+    }
+    if (params.roi_S && !InsideBox(model, c.icp.X_SO, roi_exact, 1)) {
+      ++result.rejected_by_roi;
+      return std::nullopt;
+    }
+    t = Clock::now();
+    c.v = VerifyPose(model, c.icp.X_SO, *range, vparams);
+    result.verify_s += Since(t);
+    if (!c.v.accepted) {
+      ++result.rejected_by_test;
+      return std::nullopt;
+    }
+    int overlapping = 0;
+    for (const int32_t px : c.v.explained_pixels) overlapping += claimed[px] != 0;
+    if (!c.v.explained_pixels.empty() &&
+        overlapping > params.max_overlap * static_cast<double>(c.v.explained_pixels.size())) {
+      ++result.rejected_by_overlap;
+      tried.push_back({c.icp.X_SO, std::numeric_limits<double>::infinity()});
+      return std::nullopt;
+    }
+    c.score = c.v.inlier_fraction * c.v.explained / refine_points;
+    return c;
+  };
+  // Accept: claim the explained surface (dilated to the refine point spacing in pixels).
+  const auto accept = [&](const Candidate& c) {
+    Detection det;
+    det.X_SO = c.icp.X_SO;
+    det.inlier_fraction = c.v.inlier_fraction;
+    det.visible_fraction = c.v.visible_fraction;
+    det.p_value = c.v.p_value;
+    det.explained_points = c.v.explained;
+    det.score = c.score;
+    det.votes = c.votes;
+    det.icp_rms_m = c.icp.rms_m;
+    det.found_after_s = Since(t0);
+    if (result.first_detection_s < 0.0) result.first_detection_s = det.found_after_s;
+    const double depth = std::max(1e-3, (c.icp.X_SO * model.centre_O().cast<double>()).norm());
+    const int radius = std::clamp(
+        static_cast<int>(std::ceil(0.75 * model.params().refine_step_rel * D / (range->pixel_angle_rad() * depth))),
+        1, 8);
+    for (const int32_t px : c.v.explained_pixels) {
+      const int u = px % range->width(), vv = px / range->width();
+      for (int dv = -radius; dv <= radius; ++dv) {
+        for (int du = -radius; du <= radius; ++du) {
+          const int32_t q = range->Index(u + du, vv + dv);
+          if (q >= 0) claimed[q] = 1;
+        }
+      }
+    }
+    tried.push_back({c.icp.X_SO, std::numeric_limits<double>::infinity()});
+    tried.push_back({c.cluster_X_SO, std::numeric_limits<double>::infinity()});
+    result.detections.push_back(det);
+  };
 
   while (static_cast<int>(result.detections.size()) < params.max_instances) {
     if (Clock::now() >= deadline) {
@@ -198,6 +294,19 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       if (consumed(r)) continue;
       const size_t before = pool.size();
       result.votes_cast += voting.Vote(r, &scratch, &pool);
+      if (static_cast<int>(pool.size() - before) > params.hypotheses_per_reference) {
+        // Rank this reference's peaks by the free-space check; Vote gave them by votes, which breaks ties.
+        prescored.clear();
+        for (size_t k = before; k < pool.size(); ++k) {
+          prescored.emplace_back(QuickInlierFraction(model, pool[k].X_SO, *range, prescore_tol, prescore_stride), k);
+        }
+        std::stable_sort(prescored.begin(), prescored.end(),
+                         [](const auto& a, const auto& b) { return a.first > b.first; });
+        prescored.resize(params.hypotheses_per_reference);
+        std::sort(prescored.begin(), prescored.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+        for (size_t k = 0; k < prescored.size(); ++k) pool[before + k] = pool[prescored[k].second];
+        pool.resize(before + prescored.size());
+      }
       result.hypotheses += static_cast<int>(pool.size() - before);
       if (params.roi_S) {
         // Hypotheses far outside the bin (a flat face matched to the floor puts the part under it) never enter
@@ -225,75 +334,36 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       if (tested >= params.verifications_per_round) break;
       if (static_cast<int>(result.detections.size()) >= params.max_instances) break;
       if (Clock::now() >= deadline) break;
-      if (cluster.distinct_references < params.min_cluster_references) continue;
-      bool seen = false;
-      for (const Tried& tr : tried) {
-        const PoseDistance d = SymmetricPoseDistance(tr.X_SO, cluster.X_SO, model.symmetry());
-        if (d.translation_m <= params.clustering.max_translation_rel * D &&
-            d.rotation_rad <= params.clustering.max_rotation_rad && cluster.votes < 1.5 * tr.votes) {
-          seen = true;
-          break;
-        }
-      }
-      if (seen) continue;
-      tried.push_back({cluster.X_SO, cluster.votes});
+      if (cluster.distinct_references < params.min_cluster_references || seen(cluster)) continue;
       ++tested;
-      ++result.clusters_tested;
-
-      t = Clock::now();
-      const IcpResult icp = RefinePointToPlane(model, cluster.X_SO, scene_S, icp_grid, viewpoint_S, params.icp);
-      result.refine_s += Since(t);
-      if (!icp.ok) {
-        ++result.rejected_by_test;
-        continue;
-      }
-      if (params.roi_S && !InsideBox(model, icp.X_SO, roi_exact, 1)) {
-        ++result.rejected_by_roi;
-        continue;
-      }
-      t = Clock::now();
-      const VerificationResult v = VerifyPose(model, icp.X_SO, *range, vparams);
-      result.verify_s += Since(t);
-      if (!v.accepted) {
-        ++result.rejected_by_test;
-        continue;
-      }
-      int overlapping = 0;
-      for (const int32_t px : v.explained_pixels) overlapping += claimed[px] != 0;
-      if (!v.explained_pixels.empty() &&
-          overlapping > params.max_overlap * static_cast<double>(v.explained_pixels.size())) {
-        ++result.rejected_by_overlap;
-        tried.push_back({icp.X_SO, std::numeric_limits<double>::infinity()});
-        continue;
-      }
-      // Accept: claim the explained surface (dilated to the refine point spacing in pixels).
-      Detection det;
-      det.X_SO = icp.X_SO;
-      det.inlier_fraction = v.inlier_fraction;
-      det.visible_fraction = v.visible_fraction;
-      det.p_value = v.p_value;
-      det.explained_points = v.explained;
-      det.score = v.inlier_fraction * v.explained / refine_points;
-      det.votes = cluster.votes;
-      det.icp_rms_m = icp.rms_m;
-      det.found_after_s = Since(t0);
-      if (result.first_detection_s < 0.0) result.first_detection_s = det.found_after_s;
-      const double depth = std::max(1e-3, (icp.X_SO * model.centre_O().cast<double>()).norm());
-      const int radius = std::clamp(
-          static_cast<int>(std::ceil(0.75 * model.params().refine_step_rel * D / (range->pixel_angle_rad() * depth))),
-          1, 8);
-      for (const int32_t px : v.explained_pixels) {
-        const int u = px % range->width(), vv = px / range->width();
-        for (int dv = -radius; dv <= radius; ++dv) {
-          for (int du = -radius; du <= radius; ++du) {
-            const int32_t q = range->Index(u + du, vv + dv);
-            if (q >= 0) claimed[q] = 1;
-          }
+      std::optional<Candidate> best = test_cluster(cluster);
+      if (!best) continue;
+      // Local competition: an accepted pose that leaves some of its points contradicted may be the near-twin of
+      // the true one (a plate turned over about its face shows the same outline; only a hole or an edge differs,
+      // which the test's 3x3 pixel window forgives). The other untried clusters around it that the scene's free
+      // space agrees with most are tested too, and the pose that explains the scene best pixel by pixel is kept.
+      if (best->v.inlier_fraction < params.rival_below_inlier_fraction) {
+        const Eigen::Vector3d centre_S = best->icp.X_SO * model.centre_O().cast<double>();
+        std::vector<std::pair<double, const PoseCluster*>> rivals;
+        for (const PoseCluster& other : clusters) {
+          if (&other == &cluster) continue;
+          if ((other.X_SO * model.centre_O().cast<double>() - centre_S).norm() > params.rival_radius_rel * D) continue;
+          if (seen(other)) continue;
+          rivals.emplace_back(QuickInlierFraction(model, other.X_SO, *range, prescore_tol, 1), &other);
+        }
+        std::stable_sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+        if (rivals.size() > static_cast<size_t>(params.max_rivals)) rivals.resize(params.max_rivals);
+        double best_fit = rivals.empty() ? 0.0 : QuickInlierFraction(model, best->icp.X_SO, *range, fine_tol, 1);
+        for (const auto& [q, other] : rivals) {
+          if (Clock::now() >= deadline) break;
+          ++result.rivals_tested;
+          std::optional<Candidate> rival = test_cluster(*other);
+          if (!rival) continue;
+          const double fit = QuickInlierFraction(model, rival->icp.X_SO, *range, fine_tol, 1);
+          if (fit > best_fit) best = rival, best_fit = fit;
         }
       }
-      tried.push_back({icp.X_SO, std::numeric_limits<double>::infinity()});
-      tried.push_back({cluster.X_SO, std::numeric_limits<double>::infinity()});
-      result.detections.push_back(det);
+      accept(*best);
     }
     if (last_round && tested == 0) break;
   }

@@ -50,6 +50,22 @@ struct DetectionParams {
   // free-space evidence.
   std::vector<Eigen::Hyperplane<double, 3>> bin_planes_S;
   double bin_plane_clearance_rel = 0.03;
+  // Raw hypotheses kept per reference: of the voting.peaks_per_reference accumulator peaks, the ones the scene's
+  // free space agrees with most (QuickInlierFraction at prescore_tolerance_rel of the diameter, on about
+  // prescore_points predicted-visible refine points), ties by votes. A flat face gives many near-equal peaks, most
+  // of them the part posed with that face on another flat region of it; votes cannot rank them, the view can.
+  int hypotheses_per_reference = 5;
+  double prescore_tolerance_rel = 0.05;
+  int prescore_points = 40;
+  // Local competition: when an accepted pose has an inlier fraction below rival_below_inlier_fraction (1 = unless
+  // every point is explained), the max_rivals other untried clusters centred within rival_radius_rel (of the
+  // diameter) of it that pass the quick free-space check best are refined and tested too, and of those accepted
+  // the one explaining the most predicted-visible points at their own pixel wins. A near-twin pose (a plate turned
+  // over about its face: the same outline, a hole elsewhere) passes the test, as its 3x3 pixel window forgives a
+  // small hole; the true pose explains the hole.
+  double rival_below_inlier_fraction = 1.0;
+  int max_rivals = 3;
+  double rival_radius_rel = 0.4;
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
   int64_t max_input_points = 20'000'000;     // larger clouds: ResourceExhausted
   VotingParams voting;
@@ -77,7 +93,7 @@ struct DetectionResult {
   int64_t input_points = 0, prepared_points = 0, bin_points = 0;  // bin: on its floor or walls, left out
   int references_available = 0, references_voted = 0;
   int64_t votes_cast = 0;
-  int hypotheses = 0, clusters_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
+  int hypotheses = 0, clusters_tested = 0, rivals_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
   bool budget_exhausted = false;      // stopped by time_budget_s
   // Wall-clock seconds per stage (voting, clustering, refine and verify summed over the rounds).
   double prepare_s = 0.0, range_image_s = 0.0, ranking_s = 0.0, voting_s = 0.0, clustering_s = 0.0,

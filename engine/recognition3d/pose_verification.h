@@ -96,6 +96,15 @@ struct VerificationResult {
 VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
                               const VerificationParams& params = {});
 
+// A quick free-space check of a raw (unrefined) pose hypothesis, to rank the many near-equal accumulator peaks a
+// flat face gives (a plate seen face-on matches every flat region of the part at many rotations, and voting cannot
+// tell them apart: the scene has no points where the model would have surface). Of every `stride`-th refine point,
+// the predicted-visible ones are looked up at their own pixel: explained within tolerance_m, contradicted when the scene lies
+// behind it (seen through), otherwise occluded or missing. Returns explained / (explained + contradicted), 0 when
+// no point gives evidence.
+double QuickInlierFraction(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
+                           float tolerance_m, int stride, double max_incidence_deg = 75.0);
+
 // Upper tail P(X >= k) of Binomial(n, p), computed in log space (exact sum).
 double BinomialUpperTail(int k, int n, double p);
 

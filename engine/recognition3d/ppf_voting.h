@@ -24,8 +24,8 @@ struct VotingParams {
   double reference_spacing_rel = 0.08;  // minimum distance between two reference points (of the diameter)
   double nearness_weight = 1.0;         // heuristic: 1 at the point nearest the sensor, 0 at the farthest
   double saliency_weight = 0.3;         // heuristic: 1 - mean normal agreement with the neighbours (edges, curves)
-  int peaks_per_reference = 5;          // hypotheses taken from one accumulator
-  double secondary_peak_ratio = 0.7;    // further peaks must reach this fraction of the best
+  int peaks_per_reference = 300;        // candidates taken from one accumulator (DetectParts keeps the best few)
+  double secondary_peak_ratio = 0.6;    // further peaks must reach this fraction of the best
   bool spread_neighbour_bins = true;    // also look up the adjacent feature cells a feature is within 1/4 bin of
   // The model's common feature cells (PartModel::common_cell_min_entries: coplanar pairs of one flat face) are the
   // largest in the table and cost most of the voting time in piles of flat-faced parts, yet on a plate lying flat

@@ -5,6 +5,11 @@
 //                   [part: elbow | pipe_elbow | bracket | shaft | real]
 // Synthetic: recall at ADD-S < 10% of the diameter among instances with visible fraction >= 60% (search for all),
 // precision of the top 4 and time to the top 4 (max_instances = 4), rotation/translation errors of matches.
+// EVAL_VERBOSE=1 prints every detection, miss and false detection. Search parameters for side-by-side runs:
+// EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
+// competition), EVAL_RIVALS (max_rivals), EVAL_MINREF (min_cluster_references), EVAL_SPACING
+// (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round); EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1
+// is the search before the free-space ranking of peaks and the local competition (commit 299392c).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -47,6 +52,17 @@ double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
+}
+
+// The search parameters the environment overrides (see the header comment).
+void Tune(DetectionParams& p) {
+  if (const char* e = std::getenv("EVAL_PEAKS")) p.voting.peaks_per_reference = std::atoi(e);
+  if (const char* e = std::getenv("EVAL_RATIO")) p.voting.secondary_peak_ratio = std::atof(e);
+  if (const char* e = std::getenv("EVAL_MINREF")) p.min_cluster_references = std::atoi(e);
+  if (const char* e = std::getenv("EVAL_SPACING")) p.voting.reference_spacing_rel = std::atof(e);
+  if (const char* e = std::getenv("EVAL_VPR")) p.verifications_per_round = std::atoi(e);
+  if (std::getenv("EVAL_NORIVAL")) p.rival_below_inlier_fraction = 0.0;
+  if (const char* e = std::getenv("EVAL_RIVALS")) p.max_rivals = std::atoi(e);
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
@@ -104,6 +120,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     dp.roi_S = roi_S;
     dp.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
     dp.max_instances = 4;
+    Tune(dp);
     const std::clock_t c0 = std::clock();
     auto top = DetectParts(model, *cloud, dp);
     cpu_top4.push_back(static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
@@ -136,6 +153,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     print_stages("top-4", *top);
     // All instances (recall).
     DetectionParams da;
+    Tune(da);
     da.roi_S = roi_S;
     da.bin_planes_S = dp.bin_planes_S;
     da.max_instances = static_cast<int>(scene->instances.size());
@@ -158,6 +176,12 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
         if (!range) range = *SceneRangeImage::Build(*cloud);
         const VerificationResult v = VerifyPose(model, d.X_SO, *range);
         const Eigen::Vector3d c = d.X_SO * model.centre_O().cast<double>();
+        // How the false pose relates to the instance it lies on (in O): tells a flip from a slide.
+        const Eigen::Isometry3d rel = scene->instances[best_i].X_SO.inverse() * d.X_SO;
+        const Eigen::AngleAxisd aa(rel.linear());
+        std::printf("  scene %d false pose = instance %d turned %.1f deg about (%.2f %.2f %.2f)_O, moved (%.1f %.1f "
+                    "%.1f) mm in O\n", s, best_i, aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(),
+                    rel.translation().x() * 1e3, rel.translation().y() * 1e3, rel.translation().z() * 1e3);
         std::printf("  scene %d FALSE detection at (%.0f %.0f %.0f) mm: nearest instance ADD-S %.2f D, inliers %.3f "
                     "visible %.3f n %d p %.1e boundary %.2f of %d px\n", s, c.x() * 1e3, c.y() * 1e3,
                     c.z() * 1e3, best / model.diameter_m(), v.inlier_fraction, v.visible_fraction,

@@ -140,6 +140,65 @@ TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
   EXPECT_LT(found_skipping, found) << found_skipping << " of " << visible << " when skipping the common cells";
 }
 
+// Brackets standing on the end of their base with the upright's outer face up: the view is one 40 x 50 mm plate
+// with a hole, which matches every flat region of the part at many rotations with near-equal votes (the scene
+// has no points where a wrong pose puts surface, and votes never count those). The true pose is one peak among
+// hundreds; ranking many peaks of a reference by the free-space check (QuickInlierFraction) finds it, taking the
+// five strongest by votes (peaks_per_reference = hypotheses_per_reference) loses most of them. Turned over about
+// the face, the bracket shows the same outline with the hole 10 mm away: local competition keeps the true one.
+TEST(PartDetector, FindsBracketsShowingOnlyTheirUprightFace) {
+  const TriangleMesh mesh = testing_parts::BracketWithHoles();
+  const auto model = BuildModel(mesh);
+  const Eigen::Vector3d inner(0.40, 0.30, 0.20);
+  const TriangleMesh bin_W = MakeBinMesh(inner, 0.01);  // B = W
+  const Eigen::Isometry3d X_WS = DefaultBinSensorPose(Eigen::Isometry3d::Identity());
+  std::vector<Eigen::Isometry3d> X_WO;
+  int k = 0;
+  for (const double x : {-0.12, 0.0, 0.12}) {
+    for (const double y : {-0.07, 0.07}) {
+      // O +X straight down (the upright's outer face, at x_O = -45 mm, faces the sensor), turned about the vertical.
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = (Eigen::AngleAxisd(0.9 * k++, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitY())).toRotationMatrix();
+      double z_min = std::numeric_limits<double>::infinity();
+      for (const auto& v : mesh.vertices) z_min = std::min(z_min, (X * v.cast<double>()).z());
+      X.translation() = Eigen::Vector3d(x, y, 0.0005 - z_min);
+      X_WO.push_back(X);
+    }
+  }
+  SyntheticBinScene scene;
+  scene.X_WS = X_WS;
+  scene.X_WB = Eigen::Isometry3d::Identity();
+  ASSERT_TRUE(RenderBinDepth(mesh, bin_W, X_WO, scene.camera, X_WS, SyntheticBinParams{}, 5, &scene.depth_m,
+                             &scene.instance_id).ok());
+  auto cloud = SyntheticSceneCloud_S(scene);
+  ASSERT_TRUE(cloud.ok()) << cloud.status();
+  const auto found_with = [&](int peaks_per_reference) {
+    DetectionParams params;
+    params.max_instances = static_cast<int>(X_WO.size());
+    params.time_budget_s = 20.0;
+    params.roi_S = testing_parts::BinInteriorRoi_S(X_WS, scene.X_WB, inner, 0.005, -0.005);
+    params.bin_planes_S = BinPlanes_S(X_WS.inverse(), inner);
+    params.voting.peaks_per_reference = peaks_per_reference;
+    auto result = DetectParts(*model, *cloud, params);
+    EXPECT_TRUE(result.ok()) << result.status();
+    int found = 0;
+    for (const Eigen::Isometry3d& X : X_WO) {
+      for (const Detection& d : result->detections) {
+        if (AddS(*model, d.X_SO, X_WS.inverse() * X) < 0.1 * model->diameter_m()) {
+          ++found;
+          break;
+        }
+      }
+    }
+    return found;
+  };
+  const int found = found_with(VotingParams{}.peaks_per_reference);
+  EXPECT_GE(found, 5) << found << " of " << X_WO.size();
+  const int found_by_votes = found_with(DetectionParams{}.hypotheses_per_reference);
+  EXPECT_LT(found_by_votes, found) << found_by_votes << " of " << X_WO.size() << " ranking peaks by votes alone";
+}
+
 TEST(TestParts, MeshesAreClosedWithOutwardNormals) {
   // Signed volume by the divergence theorem: positive and equal to the solid's volume only for a closed surface
   // with outward (counter-clockwise) triangles.
