@@ -442,6 +442,33 @@ TEST(PoseVerification, AcceptsTruePoseAndRejectsPoseFloatingInFreeSpace) {
   EXPECT_GT(lifted.contradicted, lifted.explained);
 }
 
+TEST(PoseVerification, QuickInlierFractionTellsTheTruePoseFromOnesInFreeSpace) {
+  const TriangleMesh mesh = testing_parts::Elbow();
+  const auto model = BuildModel(mesh);
+  const BinCase bin = MakeBin(mesh, 61, 1);
+  ASSERT_EQ(bin.scene.instances.size(), 1u);
+  auto range = SceneRangeImage::Build(bin.cloud_S);
+  ASSERT_TRUE(range.ok()) << range.status();
+  const Eigen::Isometry3d X_SO = bin.scene.instances[0].X_SO;
+  const float tol = static_cast<float>(0.05 * model->diameter_m());
+  // Points at the silhouette looked up at their own pixel may see the floor behind: not quite 1.
+  const double truth = QuickInlierFraction(*model, X_SO, *range, tol, 1);
+  EXPECT_GT(truth, 0.85);
+  EXPECT_NEAR(QuickInlierFraction(*model, X_SO, *range, tol, 10), truth, 0.05);  // a tenth of the points
+  Eigen::Isometry3d lifted = X_SO;
+  lifted.translation() *= 0.8;  // the floor is seen through it
+  EXPECT_LT(QuickInlierFraction(*model, lifted, *range, tol, 1), 0.1);
+  // Turned half a turn about the line of sight through its centre: partly on the part, partly over the floor.
+  const Eigen::Vector3d c = X_SO * model->centre_O().cast<double>();
+  const Eigen::Isometry3d turned =
+      Eigen::Translation3d(c) * Eigen::AngleAxisd(M_PI, c.normalized()) * Eigen::Translation3d(-c) * X_SO;
+  EXPECT_LT(QuickInlierFraction(*model, turned, *range, tol, 1), truth - 0.2);
+  // No scene data at all: no evidence.
+  Eigen::Isometry3d away = X_SO;
+  away.translation().x() += 10.0;
+  EXPECT_EQ(QuickInlierFraction(*model, away, *range, tol, 1), 0.0);
+}
+
 // Both of opencv-doc's real scans (a scanned model whose coordinates lie ~0.65 m from its own origin; clutter;
 // 64-89 % of the sensor-facing surface in view). rs22 was missed before poses were compared at the part's centre.
 class OpencvRealScan : public ::testing::TestWithParam<const char*> {};
