@@ -344,12 +344,16 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       // space agrees with most are tested too, and the pose that explains the scene best pixel by pixel is kept.
       if (best->v.inlier_fraction < params.rival_below_inlier_fraction) {
         const Eigen::Vector3d centre_S = best->icp.X_SO * model.centre_O().cast<double>();
+        // Rivals the free space already likes clearly less than the accepted pose are not worth a refinement.
+        const double min_q =
+            QuickInlierFraction(model, best->icp.X_SO, *range, prescore_tol, 1) - params.rival_quick_margin;
         std::vector<std::pair<double, const PoseCluster*>> rivals;
         for (const PoseCluster& other : clusters) {
           if (&other == &cluster) continue;
           if ((other.X_SO * model.centre_O().cast<double>() - centre_S).norm() > params.rival_radius_rel * D) continue;
           if (seen(other)) continue;
-          rivals.emplace_back(QuickInlierFraction(model, other.X_SO, *range, prescore_tol, 1), &other);
+          const double q = QuickInlierFraction(model, other.X_SO, *range, prescore_tol, 1);
+          if (q >= min_q) rivals.emplace_back(q, &other);
         }
         std::stable_sort(rivals.begin(), rivals.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
         if (rivals.size() > static_cast<size_t>(params.max_rivals)) rivals.resize(params.max_rivals);

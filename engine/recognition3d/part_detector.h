@@ -66,6 +66,7 @@ struct DetectionParams {
   double rival_below_inlier_fraction = 1.0;
   int max_rivals = 3;
   double rival_radius_rel = 0.4;
+  double rival_quick_margin = 0.1;  // rivals need a quick free-space check within this of the accepted pose's
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
   int64_t max_input_points = 20'000'000;     // larger clouds: ResourceExhausted
   VotingParams voting;

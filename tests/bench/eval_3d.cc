@@ -7,7 +7,7 @@
 // precision of the top 4 and time to the top 4 (max_instances = 4), rotation/translation errors of matches.
 // EVAL_VERBOSE=1 prints every detection, miss and false detection. Search parameters for side-by-side runs:
 // EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
-// competition), EVAL_RIVALS (max_rivals), EVAL_MINREF (min_cluster_references), EVAL_SPACING
+// competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
 // (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round); EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1
 // is the search before the free-space ranking of peaks and the local competition (commit 299392c).
 #include <algorithm>
@@ -63,6 +63,7 @@ void Tune(DetectionParams& p) {
   if (const char* e = std::getenv("EVAL_VPR")) p.verifications_per_round = std::atoi(e);
   if (std::getenv("EVAL_NORIVAL")) p.rival_below_inlier_fraction = 0.0;
   if (const char* e = std::getenv("EVAL_RIVALS")) p.max_rivals = std::atoi(e);
+  if (const char* e = std::getenv("EVAL_RIVAL_MARGIN")) p.rival_quick_margin = std::atof(e);
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
