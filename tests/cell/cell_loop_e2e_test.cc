@@ -24,6 +24,12 @@ using binpick::testing::BinpickdProcess;
 using binpick::testing::DemoFile;
 using binpick::testing::TempDir;
 
+// The simulated robot grasps from and releases onto the belt.
+void OnBelt(SimulatedRobot& robot, SyntheticBeltSource* b) {
+  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+}
+
 class CellLoopE2E : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -85,8 +91,7 @@ TEST_F(CellLoopE2E, EmptiesASyntheticBeltOf20PartsWithTheSimulatedRobot) {
   ASSERT_TRUE(belt.ok()) << belt.status();
   SyntheticBeltSource* b = belt->get();
   SimulatedRobot robot;
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   std::ostringstream log;
   const CellRunSummary summary = RunCellLoop(Loop(), vision, **belt, robot, log);
@@ -129,8 +134,7 @@ TEST_F(CellLoopE2E, ThreePicksPerScanEmptyTheBeltInFewerScansWithOnlyIndependent
   ASSERT_TRUE(belt.ok()) << belt.status();
   SyntheticBeltSource* b = belt->get();
   SimulatedRobot robot;
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   CellLoopOptions options = Loop();
   options.picks_per_scan = 3;
@@ -207,8 +211,7 @@ TEST_F(CellLoopE2E, AFailedGraspAmongSeveralPicksPerScanMakesTheLoopScanAgain) {
   SimulatedRobotOptions robot_options;
   robot_options.fail_grasps = {2};
   SimulatedRobot robot(robot_options);
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   CellLoopOptions options = Loop();
   options.picks_per_scan = 3;
@@ -243,8 +246,7 @@ TEST_F(CellLoopE2E, AGraspThatHoldsNothingLeavesThePartForTheNextScan) {
   SimulatedRobotOptions robot_options;
   robot_options.fail_grasps = {2, 3};
   SimulatedRobot robot(robot_options);
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   std::ostringstream log;
   const CellRunSummary summary = RunCellLoop(Loop(), vision, **belt, robot, log);
@@ -306,8 +308,7 @@ TEST_F(CellLoopShakeE2E, ShakesTheBeltWhenItsPartCannotBeGraspedWhereItLiesAndTh
   SimulatedRobotOptions robot_options;
   robot_options.fail_grasps = {1};
   SimulatedRobot robot(robot_options);
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   std::ostringstream log;
   const CellRunSummary summary = RunCellLoop(ShakeLoop(2), vision, *belt, robot, log);
@@ -337,8 +338,7 @@ TEST_F(CellLoopShakeE2E, ASourceThatCannotBeShakenStopsTheLoopAndSaysSo) {
   SimulatedRobotOptions robot_options;
   robot_options.fail_grasps = {1};
   SimulatedRobot robot(robot_options);
-  robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                 [b](const Eigen::Isometry3d& X) { b->Release(X); });
+  OnBelt(robot, b);
   client::Client vision = Vision();
   std::ostringstream log;
   const CellRunSummary summary = RunCellLoop(ShakeLoop(3), vision, camera, robot, log);
@@ -359,8 +359,7 @@ TEST_F(CellLoopShakeE2E, StopsAfterMaxShakesInARowAndNeverShakesWithTheDefault) 
     SimulatedRobotOptions robot_options;
     for (int i = 1; i <= 20; ++i) robot_options.fail_grasps.insert(i);  // this gripper never holds anything
     SimulatedRobot robot(robot_options);
-    robot.SetWorld([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
-                   [b](const Eigen::Isometry3d& X) { b->Release(X); });
+    OnBelt(robot, b);
     client::Client vision = Vision();
     CellLoopOptions options = ShakeLoop(max_shakes);
     options.max_failed_grasps_in_a_row = 20;

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <limits>
 #include <sstream>
@@ -422,14 +423,25 @@ TEST(BinPlanes, PointIntoTheBin) {
   for (const auto& plane : planes) EXPECT_NEAR(plane.normal().norm(), 1.0, 1e-12);
 }
 
-TEST(PoseVerification, AcceptsTruePoseAndRejectsPoseFloatingInFreeSpace) {
-  const TriangleMesh mesh = testing_parts::Elbow();
-  const auto model = BuildModel(mesh);
-  const BinCase bin = MakeBin(mesh, 61, 1);
-  ASSERT_EQ(bin.scene.instances.size(), 1u);
-  auto range = SceneRangeImage::Build(bin.cloud_S);
-  ASSERT_TRUE(range.ok()) << range.status();
-  const Eigen::Isometry3d X_SO = bin.scene.instances[0].X_SO;
+// One elbow in a bin, its range image and true pose.
+class PoseVerification : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    model = BuildModel(testing_parts::Elbow());
+    bin = MakeBin(testing_parts::Elbow(), 61, 1);
+    ASSERT_EQ(bin.scene.instances.size(), 1u);
+    auto r = SceneRangeImage::Build(bin.cloud_S);
+    ASSERT_TRUE(r.ok()) << r.status();
+    range = std::move(*r);
+    X_SO = bin.scene.instances[0].X_SO;
+  }
+  std::shared_ptr<const PartModel> model;
+  BinCase bin;
+  std::optional<SceneRangeImage> range;
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+};
+
+TEST_F(PoseVerification, AcceptsTruePoseAndRejectsPoseFloatingInFreeSpace) {
   const VerificationResult good = VerifyPose(*model, X_SO, *range);
   EXPECT_TRUE(good.accepted) << good.p_value;
   EXPECT_GT(good.inlier_fraction, 0.9);
@@ -442,14 +454,7 @@ TEST(PoseVerification, AcceptsTruePoseAndRejectsPoseFloatingInFreeSpace) {
   EXPECT_GT(lifted.contradicted, lifted.explained);
 }
 
-TEST(PoseVerification, QuickInlierFractionTellsTheTruePoseFromOnesInFreeSpace) {
-  const TriangleMesh mesh = testing_parts::Elbow();
-  const auto model = BuildModel(mesh);
-  const BinCase bin = MakeBin(mesh, 61, 1);
-  ASSERT_EQ(bin.scene.instances.size(), 1u);
-  auto range = SceneRangeImage::Build(bin.cloud_S);
-  ASSERT_TRUE(range.ok()) << range.status();
-  const Eigen::Isometry3d X_SO = bin.scene.instances[0].X_SO;
+TEST_F(PoseVerification, QuickInlierFractionTellsTheTruePoseFromOnesInFreeSpace) {
   const float tol = static_cast<float>(0.05 * model->diameter_m());
   // Points at the silhouette looked up at their own pixel may see the floor behind: not quite 1.
   const double truth = QuickInlierFraction(*model, X_SO, *range, tol, 1);
