@@ -164,13 +164,14 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
 
   VerificationParams vparams = params.verification;
   vparams.significance = params.significance;
-  std::vector<uint8_t> claimed(static_cast<size_t>(range->width()) * range->height(), 0);
+  // owner[px]: the accepted instance (index into `accepted`) that claimed range image pixel px first; -1 = none.
+  std::vector<int32_t> owner(static_cast<size_t>(range->width()) * range->height(), -1);
   std::vector<int32_t> ref_pixel(scene_S.size(), -1);
   for (size_t i = 0; i < scene_S.size(); ++i) {
     float z;
     ref_pixel[i] = range->PixelOf(scene_S.points[i], &z);
   }
-  const auto consumed = [&](int32_t ref) { return ref_pixel[ref] >= 0 && claimed[ref_pixel[ref]] != 0; };
+  const auto consumed = [&](int32_t ref) { return ref_pixel[ref] >= 0 && owner[ref_pixel[ref]] >= 0; };
 
   struct Tried {
     Eigen::Isometry3d X_SO;
@@ -189,6 +190,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   std::vector<PoseHypothesis> pool;
   VotingScratch scratch;
   std::vector<std::pair<double, size_t>> prescored;
+  std::vector<size_t> kept;
   const float prescore_tol = static_cast<float>(params.prescore_tolerance_rel * D);
   const int prescore_stride =
       std::max(1, static_cast<int>(model.refine_points_O().size() / (2 * params.prescore_points)));  // ~half in view
@@ -214,7 +216,17 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     IcpResult icp;
     VerificationResult v;
     double score;
+    std::vector<int32_t> replaces;  // accepted instances it displaces (indices into `accepted`)
   };
+  struct Accepted {
+    Candidate c;
+    double found_after_s;
+    std::vector<int32_t> pixels;  // claimed: the explained pixels dilated to the refine point spacing
+    bool replaced = false;
+  };
+  std::vector<Accepted> accepted;
+  int num_accepted = 0;  // not replaced
+  std::vector<int32_t> per_owner;
   // Refines a cluster and tests it: the pose when it passes the test, lies in the ROI and is no duplicate.
   const auto test_cluster = [&](const PoseCluster& cluster) -> std::optional<Candidate> {
     tried.push_back({cluster.X_SO, cluster.votes});
@@ -238,49 +250,77 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       ++result.rejected_by_test;
       return std::nullopt;
     }
-    int overlapping = 0;
-    for (const int32_t px : c.v.explained_pixels) overlapping += claimed[px] != 0;
-    if (!c.v.explained_pixels.empty() &&
-        overlapping > params.max_overlap * static_cast<double>(c.v.explained_pixels.size())) {
-      ++result.rejected_by_overlap;
-      tried.push_back({c.icp.X_SO, std::numeric_limits<double>::infinity()});
-      return std::nullopt;
-    }
     c.score = c.v.inlier_fraction * c.v.explained / refine_points;
+    // Two instances cannot explain the same surface. A pose whose explained pixels are much claimed already is a
+    // duplicate, unless it explains the scene clearly better than every instance it shares many pixels with: then
+    // it replaces them (a part accepted first across the edge of two others gives way to one of them).
+    per_owner.assign(accepted.size(), 0);
+    int overlapping = 0;
+    for (const int32_t px : c.v.explained_pixels) {
+      if (owner[px] >= 0) ++per_owner[owner[px]], ++overlapping;
+    }
+    const double n = static_cast<double>(c.v.explained_pixels.size());
+    if (n > 0 && overlapping > params.max_overlap * n) {
+      int left = overlapping;
+      bool better = params.replace_score_ratio > 0.0;
+      for (size_t k = 0; k < accepted.size() && better; ++k) {
+        if (per_owner[k] <= params.replace_min_share * n) continue;
+        better = c.score > params.replace_score_ratio * accepted[k].c.score;
+        c.replaces.push_back(static_cast<int32_t>(k));
+        left -= per_owner[k];
+      }
+      if (!better || left > params.max_overlap * n) {
+        ++result.rejected_by_overlap;
+        tried.push_back({c.icp.X_SO, std::numeric_limits<double>::infinity()});
+        return std::nullopt;
+      }
+    }
     return c;
   };
-  // Accept: claim the explained surface (dilated to the refine point spacing in pixels).
-  const auto accept = [&](const Candidate& c) {
-    Detection det;
-    det.X_SO = c.icp.X_SO;
-    det.inlier_fraction = c.v.inlier_fraction;
-    det.visible_fraction = c.v.visible_fraction;
-    det.p_value = c.v.p_value;
-    det.explained_points = c.v.explained;
-    det.score = c.score;
-    det.votes = c.votes;
-    det.icp_rms_m = c.icp.rms_m;
-    det.found_after_s = Since(t0);
-    if (result.first_detection_s < 0.0) result.first_detection_s = det.found_after_s;
-    const double depth = std::max(1e-3, (c.icp.X_SO * model.centre_O().cast<double>()).norm());
+  // Accept: release the instances it replaces, claim the explained surface (dilated to the refine point spacing in
+  // pixels).
+  const auto accept = [&](Candidate c) {
+    for (const int32_t k : c.replaces) {
+      accepted[k].replaced = true;
+      --num_accepted;
+      ++result.replaced;
+      for (const int32_t px : accepted[k].pixels) {
+        if (owner[px] == k) owner[px] = -1;
+      }
+      for (size_t j = 0; j < accepted.size(); ++j) {  // pixels claimed by two go to the other one
+        if (accepted[j].replaced) continue;
+        for (const int32_t px : accepted[j].pixels) {
+          if (owner[px] < 0) owner[px] = static_cast<int32_t>(j);
+        }
+      }
+    }
+    const int32_t id = static_cast<int32_t>(accepted.size());
+    Accepted a{std::move(c), Since(t0), {}, false};
+    if (result.first_detection_s < 0.0) result.first_detection_s = a.found_after_s;
+    const double depth = std::max(1e-3, (a.c.icp.X_SO * model.centre_O().cast<double>()).norm());
     const int radius = std::clamp(
         static_cast<int>(std::ceil(0.75 * model.params().refine_step_rel * D / (range->pixel_angle_rad() * depth))),
         1, 8);
-    for (const int32_t px : c.v.explained_pixels) {
+    for (const int32_t px : a.c.v.explained_pixels) {
       const int u = px % range->width(), vv = px / range->width();
       for (int dv = -radius; dv <= radius; ++dv) {
         for (int du = -radius; du <= radius; ++du) {
           const int32_t q = range->Index(u + du, vv + dv);
-          if (q >= 0) claimed[q] = 1;
+          if (q < 0) continue;
+          if (owner[q] < 0) owner[q] = id;
+          a.pixels.push_back(q);
         }
       }
     }
-    tried.push_back({c.icp.X_SO, std::numeric_limits<double>::infinity()});
-    tried.push_back({c.cluster_X_SO, std::numeric_limits<double>::infinity()});
-    result.detections.push_back(det);
+    std::sort(a.pixels.begin(), a.pixels.end());
+    a.pixels.erase(std::unique(a.pixels.begin(), a.pixels.end()), a.pixels.end());
+    tried.push_back({a.c.icp.X_SO, std::numeric_limits<double>::infinity()});
+    tried.push_back({a.c.cluster_X_SO, std::numeric_limits<double>::infinity()});
+    accepted.push_back(std::move(a));
+    ++num_accepted;
   };
 
-  while (static_cast<int>(result.detections.size()) < params.max_instances) {
+  while (num_accepted < params.max_instances) {
     if (Clock::now() >= deadline) {
       result.budget_exhausted = true;
       break;
@@ -302,10 +342,22 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
         }
         std::stable_sort(prescored.begin(), prescored.end(),
                          [](const auto& a, const auto& b) { return a.first > b.first; });
-        prescored.resize(params.hypotheses_per_reference);
-        std::sort(prescored.begin(), prescored.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-        for (size_t k = 0; k < prescored.size(); ++k) pool[before + k] = pool[prescored[k].second];
-        pool.resize(before + prescored.size());
+        // The best ones, each distinct from those kept before it (near-equal peaks of one pose would fill the
+        // slots and crowd out a second pose).
+        kept.clear();
+        for (const auto& [q, k] : prescored) {
+          if (static_cast<int>(kept.size()) >= params.hypotheses_per_reference) break;
+          const bool repeat = params.distinct_hypotheses &&
+                              std::any_of(kept.begin(), kept.end(), [&](size_t j) {
+                                const PoseDistance d = SymmetricPoseDistance(pool[j].X_SO, pool[k].X_SO, model.symmetry());
+                                return d.translation_m <= params.clustering.max_translation_rel * D &&
+                                       d.rotation_rad <= params.clustering.max_rotation_rad;
+                              });
+          if (!repeat) kept.push_back(k);
+        }
+        std::sort(kept.begin(), kept.end());
+        for (size_t k = 0; k < kept.size(); ++k) pool[before + k] = pool[kept[k]];
+        pool.resize(before + kept.size());
       }
       result.hypotheses += static_cast<int>(pool.size() - before);
       if (params.roi_S) {
@@ -332,7 +384,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     int tested = 0;
     for (const PoseCluster& cluster : clusters) {
       if (tested >= params.verifications_per_round) break;
-      if (static_cast<int>(result.detections.size()) >= params.max_instances) break;
+      if (num_accepted >= params.max_instances) break;
       if (Clock::now() >= deadline) break;
       if (cluster.distinct_references < params.min_cluster_references || seen(cluster)) continue;
       ++tested;
@@ -367,9 +419,23 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
           if (fit > best_fit) best = rival, best_fit = fit;
         }
       }
-      accept(*best);
+      accept(std::move(*best));
     }
     if (last_round && tested == 0) break;
+  }
+  for (const Accepted& a : accepted) {
+    if (a.replaced) continue;
+    Detection det;
+    det.X_SO = a.c.icp.X_SO;
+    det.inlier_fraction = a.c.v.inlier_fraction;
+    det.visible_fraction = a.c.v.visible_fraction;
+    det.p_value = a.c.v.p_value;
+    det.explained_points = a.c.v.explained;
+    det.score = a.c.score;
+    det.votes = a.c.votes;
+    det.icp_rms_m = a.c.icp.rms_m;
+    det.found_after_s = a.found_after_s;
+    result.detections.push_back(det);
   }
   std::stable_sort(result.detections.begin(), result.detections.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });

@@ -67,7 +67,14 @@ struct DetectionParams {
   int max_rivals = 3;
   double rival_radius_rel = 0.4;
   double rival_quick_margin = 0.1;  // rivals need a quick free-space check within this of the accepted pose's
+  // Of the peaks kept per reference, each must be distinct from the ones ranked above it (clustering distance).
+  bool distinct_hypotheses = true;
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
+  // A pose overlapping accepted instances beyond max_overlap replaces every one it shares more than
+  // replace_min_share of its explained pixels with, when its score is replace_score_ratio times theirs or more;
+  // else it is a duplicate. 0 = never replace (the first accepted keeps its surface).
+  double replace_score_ratio = 1.2;
+  double replace_min_share = 0.1;
   int64_t max_input_points = 20'000'000;     // larger clouds: ResourceExhausted
   VotingParams voting;
   ClusteringParams clustering;
@@ -95,6 +102,7 @@ struct DetectionResult {
   int references_available = 0, references_voted = 0;
   int64_t votes_cast = 0;
   int hypotheses = 0, clusters_tested = 0, rivals_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
+  int replaced = 0;  // accepted instances a better overlapping pose replaced (not in detections)
   bool budget_exhausted = false;      // stopped by time_budget_s
   // Wall-clock seconds per stage (voting, clustering, refine and verify summed over the rounds).
   double prepare_s = 0.0, range_image_s = 0.0, ranking_s = 0.0, voting_s = 0.0, clustering_s = 0.0,

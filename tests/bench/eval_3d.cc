@@ -8,8 +8,10 @@
 // EVAL_VERBOSE=1 prints every detection, miss and false detection. Search parameters for side-by-side runs:
 // EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
 // competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
-// (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round); EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1
-// is the search before the free-space ranking of peaks and the local competition (commit 299392c).
+// (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round), EVAL_NODISTINCT (distinct_hypotheses off),
+// EVAL_REPLACE (replace_score_ratio, 0 = never); EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
+// EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
+// EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -64,6 +66,8 @@ void Tune(DetectionParams& p) {
   if (std::getenv("EVAL_NORIVAL")) p.rival_below_inlier_fraction = 0.0;
   if (const char* e = std::getenv("EVAL_RIVALS")) p.max_rivals = std::atoi(e);
   if (const char* e = std::getenv("EVAL_RIVAL_MARGIN")) p.rival_quick_margin = std::atof(e);
+  if (std::getenv("EVAL_NODISTINCT")) p.distinct_hypotheses = false;
+  if (const char* e = std::getenv("EVAL_REPLACE")) p.replace_score_ratio = std::atof(e);
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
