@@ -233,7 +233,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     ++result.clusters_tested;
     auto t = Clock::now();
     Candidate c{cluster.X_SO, cluster.votes,
-                RefinePointToPlane(model, cluster.X_SO, scene_S, icp_grid, viewpoint_S, params.icp), {}, 0.0};
+                RefinePointToPlane(model, cluster.X_SO, scene_S, icp_grid, viewpoint_S, params.icp), {}, 0.0, {}};
     result.refine_s += Since(t);
     if (!c.icp.ok) {
       ++result.rejected_by_test;

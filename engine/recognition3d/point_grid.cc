@@ -45,8 +45,19 @@ PointGrid::PointGrid(const std::vector<Eigen::Vector3f>* points, float cell_m) :
   }
   SortByKey(&keyed);
   order_.resize(n);
-  for (int32_t i = 0; i < n; ++i) order_[i] = keyed[i].second;
+  sorted_.resize(n);
+  for (int32_t i = 0; i < n; ++i) {
+    order_[i] = keyed[i].second;
+    sorted_[i] = (*points_)[keyed[i].second];
+  }
 
+  const int64_t cells = static_cast<int64_t>(nx_) * ny_ * nz_;
+  if (cells <= 4 * static_cast<int64_t>(n) + (int64_t{1} << 20)) {
+    cell_start_.assign(cells + 1, 0);
+    for (int32_t i = 0; i < n; ++i) ++cell_start_[keyed[i].first + 1];
+    for (int64_t k = 0; k < cells; ++k) cell_start_[k + 1] += cell_start_[k];
+    return;
+  }
   int32_t num_cells = 0;
   for (int32_t i = 0; i < n; ++i) num_cells += (i == 0 || keyed[i].first != keyed[i - 1].first);
   uint64_t capacity = 16;
@@ -77,10 +88,14 @@ void PointGrid::CellOf(const Eigen::Vector3f& p, int* x, int* y, int* z) const {
   *z = static_cast<int>(std::floor((p.z() - origin_.z()) / cell_m_));
 }
 
-void PointGrid::CellRange(int x, int y, int z, int32_t* begin, int32_t* end) const {
+void PointGrid::RowRange(int x0, int x1, int y, int z, int32_t* begin, int32_t* end) const {
+  const int64_t key = CellKey(x0, y, z);
+  if (!cell_start_.empty()) {
+    *begin = cell_start_[key];
+    *end = cell_start_[key + (x1 - x0) + 1];
+    return;
+  }
   *begin = *end = 0;
-  if (x < 0 || y < 0 || z < 0 || x >= nx_ || y >= ny_ || z >= nz_) return;
-  const int64_t key = CellKey(x, y, z);
   uint64_t slot = Mix(static_cast<uint64_t>(key)) & table_mask_;
   while (table_keys_[slot] != -1) {
     if (table_keys_[slot] == key) {
@@ -99,12 +114,15 @@ void PointGrid::ForEachInCube(const Eigen::Vector3f& query, float r, Visit&& vis
   CellOf(query + Eigen::Vector3f::Constant(r), &x1, &y1, &z1);
   x0 = std::max(x0, 0), y0 = std::max(y0, 0), z0 = std::max(z0, 0);
   x1 = std::min(x1, nx_ - 1), y1 = std::min(y1, ny_ - 1), z1 = std::min(z1, nz_ - 1);
+  const bool dense = !cell_start_.empty();
   for (int z = z0; z <= z1; ++z) {
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
+        const int x_end = dense ? x1 : x;
         int32_t b, e;
-        CellRange(x, y, z, &b, &e);
-        for (int32_t k = b; k < e; ++k) visit(order_[k]);
+        RowRange(x, x_end, y, z, &b, &e);
+        for (int32_t k = b; k < e; ++k) visit(k);
+        x = x_end;
       }
     }
   }
@@ -113,8 +131,8 @@ void PointGrid::ForEachInCube(const Eigen::Vector3f& query, float r, Visit&& vis
 void PointGrid::RadiusSearch(const Eigen::Vector3f& query, float radius_m, std::vector<int32_t>* out) const {
   if (points_ == nullptr) return;
   const float r2 = radius_m * radius_m;
-  ForEachInCube(query, radius_m, [&](int32_t i) {
-    if (((*points_)[i] - query).squaredNorm() <= r2) out->push_back(i);
+  ForEachInCube(query, radius_m, [&](int32_t k) {
+    if ((sorted_[k] - query).squaredNorm() <= r2) out->push_back(order_[k]);
   });
 }
 
@@ -122,8 +140,9 @@ int32_t PointGrid::Nearest(const Eigen::Vector3f& query, float max_dist_m, float
   if (points_ == nullptr) return -1;
   float best = max_dist_m * max_dist_m;
   int32_t best_i = -1;
-  ForEachInCube(query, max_dist_m, [&](int32_t i) {
-    const float d2 = ((*points_)[i] - query).squaredNorm();
+  ForEachInCube(query, max_dist_m, [&](int32_t k) {
+    const int32_t i = order_[k];
+    const float d2 = (sorted_[k] - query).squaredNorm();
     if (d2 <= best) {
       if (d2 < best || i < best_i) best_i = i;
       best = d2;
@@ -134,8 +153,9 @@ int32_t PointGrid::Nearest(const Eigen::Vector3f& query, float max_dist_m, float
 }
 
 int64_t PointGrid::memory_bytes() const {
-  return static_cast<int64_t>(table_keys_.capacity() * sizeof(int64_t) +
-                              (table_begin_.capacity() + table_end_.capacity() + order_.capacity()) * sizeof(int32_t));
+  return static_cast<int64_t>(table_keys_.capacity() * sizeof(int64_t) + sorted_.capacity() * sizeof(Eigen::Vector3f) +
+                              (table_begin_.capacity() + table_end_.capacity() + order_.capacity() +
+                               cell_start_.capacity()) * sizeof(int32_t));
 }
 
 }  // namespace binpick

@@ -9,7 +9,7 @@
 // EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
 // competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
 // (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round), EVAL_NODISTINCT (distinct_hypotheses off),
-// EVAL_REPLACE (replace_score_ratio, 0 = never); EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
+// EVAL_REPLACE (replace_score_ratio, 0 = never); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
 // EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
 // EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
 #include <algorithm>
@@ -156,6 +156,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
                   r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
     };
     print_stages("top-4", *top);
+    if (std::getenv("EVAL_TOP4_ONLY")) continue;  // profiling the top-4 call
     // All instances (recall).
     DetectionParams da;
     Tune(da);

@@ -192,9 +192,18 @@ inline Eigen::AlignedBox3d BinInteriorRoi_S(const Eigen::Isometry3d& X_WS, const
   return box_S;
 }
 
-// ADD-S (metres): mean distance from each model refine point at X_SO_est to the nearest one at X_SO_gt.
+// ADD-S (metres): mean distance from each model refine point at X_SO_est to the nearest one at X_SO_gt. Exact up
+// to one diameter; poses farther apart return a lower bound above the diameter (the mean distance is at least the
+// distance between the two point sets' centroids less the set's radius about its centroid).
 inline double AddS(const PartModel& model, const Eigen::Isometry3d& X_SO_est, const Eigen::Isometry3d& X_SO_gt) {
   const auto& pts = model.refine_points_O();
+  Eigen::Vector3d centroid_O = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) centroid_O += p.cast<double>();
+  centroid_O /= std::max<size_t>(1, pts.size());
+  double radius = 0.0;
+  for (const auto& p : pts) radius = std::max(radius, (p.cast<double>() - centroid_O).norm());
+  const double bound = (X_SO_est * centroid_O - X_SO_gt * centroid_O).norm() - radius;
+  if (bound > model.diameter_m()) return bound;
   std::vector<Eigen::Vector3f> gt(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) gt[i] = X_SO_gt.cast<float>() * pts[i];
   const float r = 0.05f * static_cast<float>(model.diameter_m());
