@@ -100,7 +100,9 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
       const float fb = (alpha + kPi) / alpha_step;
       int bin = static_cast<int>(fb);
       if (bin >= nb) bin = nb - 1;
-      const int other = (fb - bin < 0.5f) ? (bin + nb - 1) % nb : (bin + 1) % nb;
+      int other = (fb - bin < 0.5f) ? bin - 1 : bin + 1;  // circular, without a division in this hot loop
+      if (other < 0) other = nb - 1;
+      if (other >= nb) other = 0;
       float* row = acc + static_cast<size_t>(e->i) * nb;
       row[bin] += weight;
       row[other] += 0.5f * weight;
