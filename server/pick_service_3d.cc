@@ -203,7 +203,19 @@ absl::Status PickServiceImpl::Plan3d(const v1::PlanPicksRequest& request, const 
     overlay.instances.push_back({static_cast<int>(i), found->detections[i].X_SO, found->detections[i].score});
   }
   std::shared_ptr<const GripperCollisionModel> gripper_for_picture;
-  if (instances.empty()) {
+  response->set_unexplained_points(found->unexplained_points);
+  // Emptiness does not rest on recognition alone: surface left in the bin means the bin is not empty.
+  const int64_t min_unrecognized = std::max<int64_t>(1, static_cast<int64_t>((*model)->points_O().size() / 10));
+  if (instances.empty() && !params.bin_planes_S.empty() && found->unexplained_points >= min_unrecognized) {
+    v1::Rejection* out = response->add_rejections();
+    out->set_reason(v1::REJECTION_REASON_UNRECOGNIZED_SURFACE);
+    out->set_message(absl::StrCat(
+        found->unexplained_points, " scene points in the bin above its floor (at least ", min_unrecognized,
+        " = a tenth of the part's surface) but no ", part.name(),
+        " recognized: the bin is not empty (a part showing too little of itself, or a foreign object)"));
+    out->set_detection_id(-1);
+    response->set_status(v1::PICK_STATUS_NOT_PICKABLE);
+  } else if (instances.empty()) {
     response->set_status(v1::PICK_STATUS_NO_PARTS);
   } else if (gripper == nullptr || grasp_points->empty()) {
     v1::Rejection* out = response->add_rejections();

@@ -125,6 +125,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   }
   const PointCloud& scene_S = prepared->cloud_S;
   result.prepared_points = static_cast<int64_t>(scene_S.size());
+  result.unexplained_points = result.prepared_points;
   result.prepare_s = Since(t);
   // The budget is checked between stages too, so a short deadline ends the call after at most one stage.
   const auto out_of_time = [&] {
@@ -439,6 +440,8 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   }
   std::stable_sort(result.detections.begin(), result.detections.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  result.unexplained_points = 0;
+  for (size_t i = 0; i < scene_S.size(); ++i) result.unexplained_points += !consumed(static_cast<int32_t>(i));
   result.total_s = Since(t0);
   return result;
 }

@@ -99,6 +99,10 @@ struct DetectionResult {
   std::vector<Detection> detections;  // sorted by score, best first
   // Counts.
   int64_t input_points = 0, prepared_points = 0, bin_points = 0;  // bin: on its floor or walls, left out
+  // Prepared points (the search's: inside the ROI, off the bin's floor and walls) on no accepted instance's
+  // surface. With no detection in a bin, many of them mean something lies there that was not recognized (a part
+  // showing too little of itself, a foreign object): the bin is not empty.
+  int64_t unexplained_points = 0;
   int references_available = 0, references_voted = 0;
   int64_t votes_cast = 0;
   int hypotheses = 0, clusters_tested = 0, rivals_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;

@@ -72,17 +72,19 @@ class Pick3dE2E : public ::testing::Test {
     ASSERT_TRUE(c.calibrations().CreateCalibration(c.NewContext().get(), ck, &calibration).ok());
   }
 
-  v1::PlanPicksRequest DepthRequest(const std::string& cell) const {
+  v1::PlanPicksRequest DepthRequest(const std::string& cell) const { return DepthRequest(cell, scene_); }
+  // The same sensor and bin (SyntheticBinParams defaults) with other contents.
+  static v1::PlanPicksRequest DepthRequest(const std::string& cell, const SyntheticBinScene& scene) {
     v1::PlanPicksRequest req;
     req.set_cell(cell);
     req.set_part("parts/l-joint");
     req.set_gripper("grippers/pg");
     v1::DepthImage* d = req.mutable_depth_image();
-    d->set_data(*EncodeDepthPng16(scene_.depth_m, 1e-4));
-    d->set_fx_px(scene_.camera.fx_px);
-    d->set_fy_px(scene_.camera.fy_px);
-    d->set_cx_px(scene_.camera.cx_px);
-    d->set_cy_px(scene_.camera.cy_px);
+    d->set_data(*EncodeDepthPng16(scene.depth_m, 1e-4));
+    d->set_fx_px(scene.camera.fx_px);
+    d->set_fy_px(scene.camera.fy_px);
+    d->set_cx_px(scene.camera.cx_px);
+    d->set_cy_px(scene.camera.cy_px);
     d->set_depth_scale_m(1e-4);
     return req;
   }
@@ -127,6 +129,39 @@ TEST_F(Pick3dE2E, FindsBinInstancesInWorldWithin10PercentAddSAndPlansGrasps) {
   }
   EXPECT_TRUE(reply.status() == v1::PICK_STATUS_GRASPS_FOUND || reply.status() == v1::PICK_STATUS_NOT_PICKABLE);
   EXPECT_EQ(reply.grasps_size() > 0, reply.status() == v1::PICK_STATUS_GRASPS_FOUND);
+}
+
+// "No parts" must not rest on recognition alone: an empty bin is NO_PARTS, but a bin holding something the part
+// model does not match (here three shafts, searched for as L joints) is NOT_PICKABLE with the surface counted.
+TEST_F(Pick3dE2E, EmptyBinIsNoPartsButUnrecognizedSurfaceIsNot) {
+  client::Client c = server_.NewClient();
+  auto model = PartModel::Build(mesh_O_);
+  ASSERT_TRUE(model.ok());
+  const int64_t tenth = static_cast<int64_t>((*model)->points_O().size() / 10);
+  SyntheticBinParams params;
+  params.seed = 3;
+  params.num_instances = 0;
+  auto empty = MakeSyntheticBinScene(mesh_O_, params);
+  ASSERT_TRUE(empty.ok()) << empty.status();
+  v1::PlanPicksResponse reply;
+  grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), DepthRequest("cells/bin", *empty), &reply);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(reply.status(), v1::PICK_STATUS_NO_PARTS);
+  EXPECT_EQ(reply.detections_size(), 0);
+  EXPECT_LT(reply.unexplained_points(), tenth);
+
+  params.num_instances = 3;
+  auto shafts = MakeSyntheticBinScene(testing_parts::Shaft(), params);
+  ASSERT_TRUE(shafts.ok()) << shafts.status();
+  reply.Clear();
+  s = c.picks().PlanPicks(c.NewContext().get(), DepthRequest("cells/bin", *shafts), &reply);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  ASSERT_EQ(reply.detections_size(), 0) << "an L joint was found among shafts";
+  EXPECT_EQ(reply.status(), v1::PICK_STATUS_NOT_PICKABLE);
+  EXPECT_GE(reply.unexplained_points(), tenth);
+  ASSERT_EQ(reply.rejections_size(), 1);
+  EXPECT_EQ(reply.rejections(0).reason(), v1::REJECTION_REASON_UNRECOGNIZED_SURFACE);
+  EXPECT_NE(reply.rejections(0).message().find("the bin is not empty"), std::string::npos) << reply.rejections(0).message();
 }
 
 TEST_F(Pick3dE2E, WithoutACellAnswersInTheSensorFrame) {
