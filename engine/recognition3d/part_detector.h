@@ -5,7 +5,8 @@
 // top of the pile first) are expanded in rounds, each voting (PPF 6D Hough voting) -> hypotheses of all rounds so
 // far are clustered in pose space (symmetry-aware) -> the strongest untried clusters are refined by point-to-plane
 // ICP and put to the statistical acceptance test -> accepted, non-overlapping instances claim their scene
-// surface, whose reference points are then skipped. The search stops when max_instances are accepted, the
+// surface, whose reference points are then skipped (a later pose overlapping one and scoring clearly higher
+// replaces it). The search stops when max_instances are accepted, the
 // references are exhausted, or the time budget is spent, so the first parts come fast.
 // Stateless free functions; thread-safe (the model is shared read-only); deterministic: the same inputs give the
 // same poses bit for bit (single-threaded, no unseeded randomness).

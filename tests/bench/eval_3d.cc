@@ -149,10 +149,10 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     const auto print_stages = [&](const char* what, const DetectionResult& r) {
       if (!std::getenv("EVAL_VERBOSE")) return;
       std::printf("  scene %d %s: %zu found, prepared %lld refs %d/%d hyps %d tested %d rejected test %d overlap %d "
-                  "roi %d bin pts %lld; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
+                  "roi %d replaced %d bin pts %lld; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
                   s, what, r.detections.size(), static_cast<long long>(r.prepared_points), r.references_voted,
                   r.references_available, r.hypotheses, r.clusters_tested, r.rejected_by_test, r.rejected_by_overlap,
-                  r.rejected_by_roi, static_cast<long long>(r.bin_points), r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
+                  r.rejected_by_roi, r.replaced, static_cast<long long>(r.bin_points), r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
                   r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
     };
     print_stages("top-4", *top);
