@@ -262,19 +262,22 @@ absl::StatusOr<GraspPlan> PlanGrasps(const GraspPlannerInput& input, const Grasp
       removal_scene.plane_normal_W = grasp_options.plane_normal_W;
       removal_scene.plane_offset_W = grasp_options.plane_offset_W;
     }
+    // The known bin first: a tilted approach swings the wrist into a wall, whose points the cloud shows too; the
+    // bin names the cause, the cloud test then finds what the bin model does not know (parts, unknown space).
+    if (bin != nullptr && bin->Intersects(*input.gripper_T, c.X_WT)) {
+      plan.stats.grasp_test_s += SecondsSince(t0);
+      reject(c, GraspRejection::kBinCollision, "the gripper intersects the bin");
+      continue;
+    }
     const CloudRayTestResult ray = TestBodyAgainstCloud(*input.gripper_T, *cloud, c.X_WT, grasp_options);
     plan.stats.rays_cast += ray.rays_cast;
     plan.stats.points_culled += ray.points_culled;
     plan.stats.points_tested += ray.points_total - ray.points_culled - ray.points_excluded;
-    if (ray.collides()) {
-      plan.stats.grasp_test_s += SecondsSince(t0);
-      reject(c, GraspRejection::kCloudCollision, absl::StrCat(ray.hits, " ray(s) hit the gripper"));
-      continue;
-    }
-    const bool bin_hit = bin != nullptr && bin->Intersects(*input.gripper_T, c.X_WT);
     plan.stats.grasp_test_s += SecondsSince(t0);
-    if (bin_hit) {
-      reject(c, GraspRejection::kBinCollision, "the gripper intersects the bin");
+    if (ray.collides()) {
+      // The test stops at the first ray that hits, so no count is given.
+      reject(c, GraspRejection::kCloudCollision,
+             "the cloud reaches into the gripper (a point's ray, through the occupied or unknown space behind it, hits it)");
       continue;
     }
     t0 = Clock::now();

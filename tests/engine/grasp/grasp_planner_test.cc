@@ -204,6 +204,26 @@ TEST(GraspPlanner, BinWallAtTheGraspIsBinCollision) {
   for (const auto& r : plan->rejections) ADD_FAILURE() << GraspRejectionName(r.reason) << ": " << r.detail;
 }
 
+TEST(GraspPlanner, SeenBinWallIsStillBinCollision) {
+  // The wall is in the cloud too (as real walls are), so the cloud test would refuse the grasp as well; the known
+  // bin names the cause (it is tested first).
+  const TriangleMesh wall_W = Box({0.029, -0.1, 0.0}, {0.04, 0.1, 0.05});
+  auto s = MakeScene({wall_W});
+  s->input.bin_mesh_W = &wall_W;
+  auto plan = PlanGrasps(s->input);
+  ASSERT_TRUE(plan.ok());
+  ASSERT_EQ(plan->rejections.size(), 1u);
+  EXPECT_EQ(plan->rejections[0].reason, GraspRejection::kBinCollision) << plan->rejections[0].detail;
+  // Without the bin model the same cloud refuses it as a cloud collision.
+  s->input.bin_mesh_W = nullptr;
+  plan = PlanGrasps(s->input);
+  ASSERT_TRUE(plan.ok());
+  ASSERT_EQ(plan->rejections.size(), 1u);
+  EXPECT_EQ(plan->rejections[0].reason, GraspRejection::kCloudCollision);
+  EXPECT_NE(plan->rejections[0].detail.find("the cloud reaches into the gripper"), std::string::npos)
+      << plan->rejections[0].detail;
+}
+
 TEST(GraspPlanner, ApproachThroughOverhangIsRejected) {
   // A plate above the grasp but with a gap under it just big enough for the final pose seen from the sensor:
   // the plate is seen, so the unknown space under it blocks the grasp pose already (CLOUD_COLLISION); tilted
