@@ -9,7 +9,8 @@
 // EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
 // competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
 // (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round), EVAL_NODISTINCT (distinct_hypotheses off),
-// EVAL_REPLACE (replace_score_ratio, 0 = never); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
+// EVAL_REPLACE (replace_score_ratio, 0 = never), EVAL_P2P (icp.point_to_point_weight), EVAL_ICP_IT (icp.iterations_per_level), EVAL_FLAT=1 (parts
+// resting on a face within 3 deg, as in a settled pile, instead of uniform orientations); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
 // EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
 // EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
 #include <algorithm>
@@ -68,6 +69,8 @@ void Tune(DetectionParams& p) {
   if (const char* e = std::getenv("EVAL_RIVAL_MARGIN")) p.rival_quick_margin = std::atof(e);
   if (std::getenv("EVAL_NODISTINCT")) p.distinct_hypotheses = false;
   if (const char* e = std::getenv("EVAL_REPLACE")) p.replace_score_ratio = std::atof(e);
+  if (const char* e = std::getenv("EVAL_P2P")) p.icp.point_to_point_weight = std::atof(e);
+  if (const char* e = std::getenv("EVAL_ICP_IT")) p.icp.iterations_per_level = std::atoi(e);
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
@@ -108,6 +111,7 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     // 600 x 450 mm bin that holds them.
     bp.num_instances = instances > 0 ? instances : 10 + (s * 7) % 21;
     if (instances <= 0) bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+    if (std::getenv("EVAL_FLAT")) bp.settle_tilt_max_rad = 0.05;  // resting on a face, as in a settled pile
     instances_dropped += static_cast<int>(bp.num_instances);
     auto scene = MakeSyntheticBinScene(part.mesh, bp);
     if (!scene.ok()) {
