@@ -9,7 +9,7 @@
 // EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
 // competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
 // (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round), EVAL_NODISTINCT (distinct_hypotheses off),
-// EVAL_REPLACE (replace_score_ratio, 0 = never), EVAL_P2P (icp.point_to_point_weight), EVAL_ICP_IT (icp.iterations_per_level), EVAL_FLAT=1 (parts
+// EVAL_REPLACE (replace_score_ratio, 0 = never), EVAL_P2P (icp.point_to_point_weight), EVAL_ICP_IT (icp.iterations_per_level), EVAL_COMMON (voting.common_pair_stride), EVAL_FLAT=1 (parts
 // resting on a face within 3 deg, as in a settled pile, instead of uniform orientations); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
 // EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
 // EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
@@ -71,6 +71,7 @@ void Tune(DetectionParams& p) {
   if (const char* e = std::getenv("EVAL_REPLACE")) p.replace_score_ratio = std::atof(e);
   if (const char* e = std::getenv("EVAL_P2P")) p.icp.point_to_point_weight = std::atof(e);
   if (const char* e = std::getenv("EVAL_ICP_IT")) p.icp.iterations_per_level = std::atoi(e);
+  if (const char* e = std::getenv("EVAL_COMMON")) p.voting.common_pair_stride = std::atoi(e);
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
