@@ -201,15 +201,16 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   const float fine_tol = static_cast<float>(
       std::max(vparams.inlier_tolerance_rel * D, vparams.min_inlier_tolerance_m));
   // A cluster close to an already tried pose is only tried again with clearly more votes.
+  // Two poses of one instance: within the clustering distance (modulo the part's symmetry).
+  const auto same_pose = [&](const Eigen::Isometry3d& a_SO, const Eigen::Isometry3d& b_SO) {
+    const PoseDistance d = SymmetricPoseDistance(a_SO, b_SO, model.symmetry());
+    return d.translation_m <= params.clustering.max_translation_rel * D &&
+           d.rotation_rad <= params.clustering.max_rotation_rad;
+  };
   const auto seen = [&](const PoseCluster& cluster) {
-    for (const Tried& tr : tried) {
-      const PoseDistance d = SymmetricPoseDistance(tr.X_SO, cluster.X_SO, model.symmetry());
-      if (d.translation_m <= params.clustering.max_translation_rel * D &&
-          d.rotation_rad <= params.clustering.max_rotation_rad && cluster.votes < 1.5 * tr.votes) {
-        return true;
-      }
-    }
-    return false;
+    return std::any_of(tried.begin(), tried.end(), [&](const Tried& tr) {
+      return same_pose(tr.X_SO, cluster.X_SO) && cluster.votes < 1.5 * tr.votes;
+    });
   };
   struct Candidate {
     Eigen::Isometry3d cluster_X_SO;
@@ -348,11 +349,8 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
         kept.clear();
         for (const auto& [q, k] : prescored) {
           if (static_cast<int>(kept.size()) >= params.hypotheses_per_reference) break;
-          const bool repeat = params.distinct_hypotheses &&
-                              std::any_of(kept.begin(), kept.end(), [&](size_t j) {
-                                const PoseDistance d = SymmetricPoseDistance(pool[j].X_SO, pool[k].X_SO, model.symmetry());
-                                return d.translation_m <= params.clustering.max_translation_rel * D &&
-                                       d.rotation_rad <= params.clustering.max_rotation_rad;
+          const bool repeat = params.distinct_hypotheses && std::any_of(kept.begin(), kept.end(), [&](size_t j) {
+                                return same_pose(pool[j].X_SO, pool[k].X_SO);
                               });
           if (!repeat) kept.push_back(k);
         }
