@@ -7,6 +7,13 @@ add_executable(engine_tests ${ENGINE_TEST_SOURCES})
 target_link_libraries(engine_tests PRIVATE binpick_engine ${OpenCV_LIBS} GTest::gtest_main)
 target_compile_definitions(engine_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60)
+# Embree picks its instruction set at run time and near-equal ray hits differ between them, so the engine tests run
+# a second time with Embree forced to AVX2, as on a CI machine without AVX-512 (engine/mesh/embree_scene.cc).
+file(READ /proc/cpuinfo BINPICK_CPUINFO LIMIT 20000)
+if(BINPICK_CPUINFO MATCHES " avx2 ")
+  gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "embree_avx2."
+                       PROPERTIES ENVIRONMENT "BINPICK_EMBREE_ISA=avx2")
+endif()
 
 add_subdirectory(server)
 add_subdirectory(e2e)

@@ -18,14 +18,12 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "engine/geometry/key_sort.h"
+#include "engine/common/stopwatch.h"
 
 namespace binpick {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+using Clock = StageClock;
 
 bool FiniteNormal(const Eigen::Vector3f& n) { return n.allFinite() && n.squaredNorm() > 1e-12f; }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 #include <string>
 
@@ -20,11 +21,20 @@ void EmbreeErrorFunction(void* /*user*/, RTCError code, const char* message) {
   g_embree_error = absl::StrCat("Embree error ", static_cast<int>(code), ": ", message ? message : "");
 }
 
+// Embree's device configuration: its instruction set is picked at run time from the CPU (SSE4.2, AVX2 or
+// AVX-512), and the traversal order, so near-equal hits, can differ between them. BINPICK_EMBREE_ISA (sse4.2,
+// avx2, avx512) forces one, so the suite can be run as on a CPU without AVX-512; unset, Embree chooses.
+std::string DeviceConfig() {
+  const char* isa = std::getenv("BINPICK_EMBREE_ISA");
+  return isa != nullptr && *isa != '\0' ? absl::StrCat("isa=", isa) : std::string();
+}
+
 // One device per process: creating a device starts Embree's thread pool (milliseconds), scenes are cheap.
 // Embree devices are thread-safe and reference counted; scenes keep it alive.
 RTCDevice SharedDevice() {
   static RTCDevice device = [] {
-    RTCDevice d = rtcNewDevice(nullptr);
+    const std::string config = DeviceConfig();
+    RTCDevice d = rtcNewDevice(config.empty() ? nullptr : config.c_str());
     if (d != nullptr) rtcSetDeviceErrorFunction(d, EmbreeErrorFunction, nullptr);
     return d;
   }();
@@ -111,7 +121,10 @@ absl::StatusOr<EmbreeScene> EmbreeScene::Build(const std::vector<EmbreeSceneMesh
 
   RTCDevice device = SharedDevice();
   if (device == nullptr) {
-    return absl::InternalError(absl::StrCat("EmbreeScene: rtcNewDevice failed: ", g_embree_error));
+    return absl::InternalError(absl::StrCat("EmbreeScene: rtcNewDevice(\"", DeviceConfig(), "\") failed with error ",
+                                            static_cast<int>(rtcGetDeviceError(nullptr)),
+                                            " (BINPICK_EMBREE_ISA must be unset or one of sse4.2, avx2, avx512 "
+                                            "that this CPU has)"));
   }
   auto impl = std::make_unique<Impl>();
   impl->scene = rtcNewScene(device);

@@ -9,13 +9,13 @@
 #include "absl/strings/str_cat.h"
 #include "engine/cloud/scene_preparation.h"
 #include "engine/recognition3d/point_grid.h"
+#include "engine/common/stopwatch.h"
 
 namespace binpick {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = StageClock;
 
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 absl::Status ValidateParams(const DetectionParams& p) {
   if (p.max_instances < 1) return absl::InvalidArgumentError("detection: max_instances must be >= 1");
@@ -126,12 +126,12 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   const PointCloud& scene_S = prepared->cloud_S;
   result.prepared_points = static_cast<int64_t>(scene_S.size());
   result.unexplained_points = result.prepared_points;
-  result.prepare_s = Since(t);
+  result.prepare_s = SecondsSince(t);
   // The budget is checked between stages too, so a short deadline ends the call after at most one stage.
   const auto out_of_time = [&] {
     if (Clock::now() < deadline) return false;
     result.budget_exhausted = true;
-    result.total_s = Since(t0);
+    result.total_s = SecondsSince(t0);
     return true;
   };
   if (out_of_time()) return result;
@@ -141,10 +141,10 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   t = Clock::now();
   absl::StatusOr<SceneRangeImage> range = SceneRangeImage::Build(cloud_S);
   if (!range.ok()) return range.status();
-  result.range_image_s = Since(t);
+  result.range_image_s = SecondsSince(t);
   if (out_of_time()) return result;
   if (scene_S.size() < 3) {
-    result.total_s = Since(t0);
+    result.total_s = SecondsSince(t0);
     return result;
   }
 
@@ -160,7 +160,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   const PointGrid icp_grid(&scene_S.points, static_cast<float>(std::max(max_icp_rel * D, 1e-4)));
   const std::vector<int32_t>& order = voting.reference_order();
   result.references_available = static_cast<int>(order.size());
-  result.ranking_s = Since(t);
+  result.ranking_s = SecondsSince(t);
   if (out_of_time()) return result;
 
   VerificationParams vparams = params.verification;
@@ -236,7 +236,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     auto t = Clock::now();
     Candidate c{cluster.X_SO, cluster.votes,
                 RefinePointToPlane(model, cluster.X_SO, scene_S, icp_grid, viewpoint_S, params.icp), {}, 0.0, {}};
-    result.refine_s += Since(t);
+    result.refine_s += SecondsSince(t);
     if (!c.icp.ok) {
       ++result.rejected_by_test;
       return std::nullopt;
@@ -247,7 +247,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
     }
     t = Clock::now();
     c.v = VerifyPose(model, c.icp.X_SO, *range, vparams);
-    result.verify_s += Since(t);
+    result.verify_s += SecondsSince(t);
     if (!c.v.accepted) {
       ++result.rejected_by_test;
       return std::nullopt;
@@ -297,7 +297,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       }
     }
     const int32_t id = static_cast<int32_t>(accepted.size());
-    Accepted a{std::move(c), Since(t0), {}, false};
+    Accepted a{std::move(c), SecondsSince(t0), {}, false};
     if (result.first_detection_s < 0.0) result.first_detection_s = a.found_after_s;
     const double depth = std::max(1e-3, (a.c.icp.X_SO * model.centre_O().cast<double>()).norm());
     const int radius = std::clamp(
@@ -372,13 +372,13 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
       ++result.references_voted;
     }
     const bool last_round = next_ref >= order.size() || result.references_voted >= params.max_references;
-    result.voting_s += Since(t);
+    result.voting_s += SecondsSince(t);
 
     t = Clock::now();
     pool.erase(std::remove_if(pool.begin(), pool.end(), [&](const PoseHypothesis& h) { return consumed(h.reference); }),
                pool.end());
     const std::vector<PoseCluster> clusters = ClusterPoses(pool, model, params.clustering);
-    result.clustering_s += Since(t);
+    result.clustering_s += SecondsSince(t);
 
     int tested = 0;
     for (const PoseCluster& cluster : clusters) {
@@ -440,7 +440,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
   result.unexplained_points = 0;
   for (size_t i = 0; i < scene_S.size(); ++i) result.unexplained_points += !consumed(static_cast<int32_t>(i));
-  result.total_s = Since(t0);
+  result.total_s = SecondsSince(t0);
   return result;
 }
 

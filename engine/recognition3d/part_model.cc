@@ -10,11 +10,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "engine/recognition3d/point_grid.h"
+#include "engine/geometry/angles.h"
 
 namespace binpick {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
 
 struct SurfaceSamples {
   std::vector<Eigen::Vector3f> points, normals;
@@ -191,7 +191,7 @@ bool PartModel::PairFeatureBins(const Eigen::Vector3f& p1, const Eigen::Vector3f
   const float dist = d.norm();
   if (dist < 1e-9f) return false;
   const Eigen::Vector3f u = d / dist;
-  const float angle_step = kPi / params_.angle_bins;
+  const float angle_step = kPiF / params_.angle_bins;
   f[0] = dist / static_cast<float>(distance_step_m_);
   f[1] = std::acos(std::clamp(n1.dot(u), -1.0f, 1.0f)) / angle_step;
   f[2] = std::acos(std::clamp(n2.dot(u), -1.0f, 1.0f)) / angle_step;
@@ -244,7 +244,7 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
       !(params.refine_step_rel > 0.002 && params.refine_step_rel <= params.sampling_step_rel) ||
       params.angle_bins < 4 || params.angle_bins > 90 || params.rotation_bins < 4 || params.rotation_bins > 360 ||
       params.visibility_views < 1 || params.visibility_views > 5000 ||
-      !(params.crease_angle_rad >= 0.0 && params.crease_angle_rad <= kPi) ||
+      !(params.crease_angle_rad >= 0.0 && params.crease_angle_rad <= kPiF) ||
       !(params.common_feature_share >= 0.0 && params.common_feature_share < 0.5)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "part model: params out of range (sampling_step_rel in [0.005, 0.25], refine_step_rel in (0.002, "
@@ -367,7 +367,7 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   model->visibility_words_ = (static_cast<size_t>(nr) + 63) / 64;
   model->visibility_.assign(static_cast<size_t>(V) * model->visibility_words_, 0);
   model->view_dirs_O_.resize(V);
-  const float golden = kPi * (3.0f - std::sqrt(5.0f));
+  const float golden = kPiF * (3.0f - std::sqrt(5.0f));
   const float half = static_cast<float>(0.5 * D) + 2.0f * cell;
   const int grid_n = static_cast<int>(std::ceil(2.0f * half / cell)) + 1;
   std::vector<float> zbuf(static_cast<size_t>(grid_n) * grid_n);

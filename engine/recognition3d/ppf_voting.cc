@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include "engine/geometry/angles.h"
 
 namespace binpick {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
-constexpr float kTwoPi = 2.0f * kPi;
+constexpr float kTwoPi = 2.0f * kPiF;
 
 // Bins to look up in one feature dimension: the own bin, plus the neighbour the value is within 1/4 bin of.
 int BinsOf(float f, int num_bins, bool spread, int out[2]) {
@@ -94,10 +94,10 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
     const ModelPairEntry* e_end = model_.EntriesEnd(key);
     for (const ModelPairEntry* e = model_.EntriesBegin(key); e != e_end; ++e) {
       float alpha = alpha_s - e->alpha_m;
-      if (alpha < -kPi) alpha += kTwoPi;
-      if (alpha >= kPi) alpha -= kTwoPi;
+      if (alpha < -kPiF) alpha += kTwoPi;
+      if (alpha >= kPiF) alpha -= kTwoPi;
       // Vote in the angle's bin and the nearer neighbouring bin (circular).
-      const float fb = (alpha + kPi) / alpha_step;
+      const float fb = (alpha + kPiF) / alpha_step;
       int bin = static_cast<int>(fb);
       if (bin >= nb) bin = nb - 1;
       int other = (fb - bin < 0.5f) ? bin - 1 : bin + 1;  // circular, without a division in this hot loop
@@ -170,7 +170,7 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
     const float l = row[(bin + nb - 1) % nb], c = row[bin], r = row[(bin + 1) % nb];
     const float denom = l - 2.0f * c + r;
     const float offset = std::abs(denom) > 1e-6f ? std::clamp(0.5f * (l - r) / denom, -0.5f, 0.5f) : 0.0f;
-    const float alpha = -kPi + (bin + 0.5f + offset) * alpha_step;
+    const float alpha = -kPiF + (bin + 0.5f + offset) * alpha_step;
     const Eigen::Isometry3f X_SO =
         X_SL * Eigen::Isometry3f(Eigen::AngleAxisf(alpha, Eigen::Vector3f::UnitX())) * model_.X_LO(i);
     PoseHypothesis h;

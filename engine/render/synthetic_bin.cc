@@ -17,14 +17,12 @@
 #include "absl/strings/str_cat.h"
 #include "engine/cloud/depth_image_cloud.h"
 #include "engine/mesh/embree_scene.h"
+#include "engine/common/stopwatch.h"
 
 namespace binpick {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+using Clock = StageClock;
 
 constexpr int32_t kBinGeometryId = 0;  // instance i has geometry id i + 1
 
@@ -397,22 +395,6 @@ absl::StatusOr<std::vector<PlacedPart>> DropParts(const TriangleMesh& part_mesh_
 }
 
 }  // namespace
-
-TriangleMesh MakeBinMesh(const Eigen::Vector3d& inner_size_m, double wall_thickness_m) {
-  const double ix = inner_size_m.x(), iy = inner_size_m.y(), h = inner_size_m.z(), t = wall_thickness_m;
-  TriangleMesh bin_B;
-  auto add_box = [&bin_B](const Eigen::Vector3d& size, const Eigen::Vector3d& centre_B) {
-    TriangleMesh box = MakeBoxMesh(size);
-    box.Transform(Eigen::Isometry3d(Eigen::Translation3d(centre_B)));
-    bin_B.Append(box);
-  };
-  add_box({ix + 2 * t, iy + 2 * t, t}, {0.0, 0.0, -0.5 * t});                 // floor, top face at z = 0
-  add_box({t, iy + 2 * t, h}, {-0.5 * (ix + t), 0.0, 0.5 * h});              // -x wall (with corners)
-  add_box({t, iy + 2 * t, h}, {0.5 * (ix + t), 0.0, 0.5 * h});               // +x wall
-  add_box({ix, t, h}, {0.0, -0.5 * (iy + t), 0.5 * h});                      // -y wall
-  add_box({ix, t, h}, {0.0, 0.5 * (iy + t), 0.5 * h});                       // +y wall
-  return bin_B;
-}
 
 Eigen::Isometry3d DefaultBinSensorPose(const Eigen::Isometry3d& X_WB, double height_m) {
   // S +Z = -Z_B (looking down), S +X = +X_B, S +Y = -Y_B: a right-handed frame.

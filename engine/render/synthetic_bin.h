@@ -18,6 +18,7 @@
 #include "absl/status/statusor.h"
 #include "engine/cloud/pinhole_camera.h"
 #include "engine/cloud/point_cloud.h"
+#include "engine/mesh/bin_mesh.h"
 #include "engine/mesh/triangle_mesh.h"
 
 namespace binpick {
@@ -79,10 +80,6 @@ struct SyntheticBinScene {
   static constexpr int32_t kBinLabel = -1;
   static constexpr int32_t kNoHitLabel = -2;
 };
-
-// The bin (floor slab + four wall slabs, each a closed box) in B: inner floor at z = 0, walls up to
-// z = inner_size.z().
-TriangleMesh MakeBinMesh(const Eigen::Vector3d& inner_size_m, double wall_thickness_m);
 
 // Default sensor pose: `height_m` above the inner floor centre of the bin at X_WB, looking down along -Z_B.
 Eigen::Isometry3d DefaultBinSensorPose(const Eigen::Isometry3d& X_WB, double height_m = 1.0);

@@ -26,6 +26,8 @@
 #include <vector>
 
 #include "engine/cloud/cloud_io.h"
+#include "engine/common/percentile.h"
+#include "engine/common/stopwatch.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_detector.h"
 #include "engine/recognition3d/point_grid.h"
@@ -40,8 +42,7 @@
 namespace binpick {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using Clock = StageClock;
 
 using testing_parts::AddS;
 
@@ -51,11 +52,6 @@ struct PartCase {
   PartSymmetry symmetry;
 };
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
 
 // The search parameters the environment overrides (see the header comment).
 void Tune(DetectionParams& p) {
@@ -268,13 +264,13 @@ void EvalRealScan(const std::string& scan_file) {
   }
   auto t = Clock::now();
   auto model = PartModel::Build(*mesh);
-  const double build_s = Since(t);
+  const double build_s = SecondsSince(t);
   if (!model.ok()) return;
   DetectionParams dp;
   dp.max_instances = 1;
   t = Clock::now();
   auto ours = DetectParts(**model, scene->cloud, dp);
-  const double match_s = Since(t);
+  const double match_s = SecondsSince(t);
   if (!ours.ok()) {
     std::printf("real scan: %s\n", std::string(ours.status().message()).c_str());
     return;
@@ -304,18 +300,18 @@ void EvalRealScan(const std::string& scan_file) {
     t = Clock::now();
     trained = new cv::ppf_match_3d::PPF3DDetector(0.025, 0.05);
     trained->trainModel(pc);
-    cv_train_s = Since(t);
+    cv_train_s = SecondsSince(t);
   }
   cv::ppf_match_3d::PPF3DDetector& detector = *trained;
   t = Clock::now();
   std::vector<cv::ppf_match_3d::Pose3DPtr> results;
   detector.match(pc_scene, results, 1.0 / 40.0, 0.05);
-  const double cv_match_s = Since(t);
+  const double cv_match_s = SecondsSince(t);
   t = Clock::now();
   std::vector<cv::ppf_match_3d::Pose3DPtr> sub(results.begin(), results.begin() + std::min<size_t>(2, results.size()));
   cv::ppf_match_3d::ICP icp(100, 0.005f, 2.5f, 8);
   icp.registerModelToScene(pc, pc_scene, sub);
-  const double cv_icp_s = Since(t);
+  const double cv_icp_s = SecondsSince(t);
   std::printf("OpenCV PPF3DDetector: train %.3f s, match %.3f s, ICP %.3f s, %zu poses\n", cv_train_s, cv_match_s,
               cv_icp_s, results.size());
   std::printf("ratios binpick/OpenCV: model build %.4f (goal <= 1/40 = 0.025), match+refine %.4f (goal <= 0.05)\n",

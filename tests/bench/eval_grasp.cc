@@ -27,14 +27,10 @@
 namespace binpick {
 namespace {
 
+using bench::ReadFile;
+
 using FclModel = fcl::BVHModel<fcl::OBBRSSd>;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::stringstream data;
-  data << file.rdbuf();
-  return data.str();
-}
 
 std::shared_ptr<FclModel> ToFcl(const TriangleMesh& mesh) {
   auto model = std::make_shared<FclModel>();

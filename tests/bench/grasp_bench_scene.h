@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/cloud/point_cloud.h"
+#include "engine/common/file_contents.h"
 #include "engine/grasp/grasp_planner.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/render/synthetic_bin.h"
@@ -27,15 +28,14 @@ inline std::string SourceRoot() {
   return cut == std::string::npos ? "." : root.substr(0, cut);
 }
 
+// The file's bytes; a bench without its data exits with the reason.
 inline std::string ReadFile(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) {
-    std::fprintf(stderr, "cannot read %s\n", path.c_str());
+  absl::StatusOr<std::string> bytes = ReadFileContents(path);
+  if (!bytes.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(bytes.status().message()).c_str());
     std::exit(2);
   }
-  std::stringstream data;
-  data << file.rdbuf();
-  return data.str();
+  return *std::move(bytes);
 }
 
 inline TriangleMesh DemoPartMesh_O() {

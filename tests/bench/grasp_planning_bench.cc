@@ -26,12 +26,7 @@
 namespace binpick {
 namespace {
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::stringstream data;
-  data << file.rdbuf();
-  return data.str();
-}
+using bench::ReadFile;
 
 struct Fixture {
   TriangleMesh part_O;

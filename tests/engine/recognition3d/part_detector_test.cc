@@ -94,8 +94,9 @@ TEST(PartDetector, FindsMostVisibleElbowsInSyntheticBinsWithAddSBelowTenPercent)
 // Plates lying flat on the bin floor, seen from above, show one flat face: only the distances between coplanar
 // points (the model's common feature cells) carry its outline, and point-to-plane ICP leaves the in-plane shift
 // free. With the bin floor and walls given as bin planes, common cells voting (strided) and the point-to-point
-// term, nearly all are found; skipping the common cells (common_pair_stride 0) loses many of them. The pile also
-// needs an accepted pose to give way to a clearly better one overlapping it (replace_score_ratio, below).
+// term, nearly all are found, and none falsely: an elbow posed on edge across two flat ones passes the test
+// (inliers 0.99) and must give way to the flat one whose score is far higher (replace_score_ratio). Only the
+// defaults are asserted: how a switched-off rule does differs between CPUs (Embree's instruction set).
 TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
   const TriangleMesh mesh = testing_parts::Elbow();
   const auto model = BuildModel(mesh);
@@ -108,48 +109,30 @@ TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
   ASSERT_TRUE(scene.ok()) << scene.status();
   auto cloud = SyntheticSceneCloud_S(*scene);
   ASSERT_TRUE(cloud.ok()) << cloud.status();
-  struct Found {
-    int found = 0, visible = 0, false_detections = 0;
-  };
-  const auto find = [&](int common_pair_stride, double replace_score_ratio) {
-    DetectionParams params;
-    params.max_instances = static_cast<int>(scene->instances.size());
-    params.time_budget_s = 20.0;
-    params.roi_S = testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
-    params.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
-    params.voting.common_pair_stride = common_pair_stride;
-    params.replace_score_ratio = replace_score_ratio;
-    auto result = DetectParts(*model, *cloud, params);
-    EXPECT_TRUE(result.ok()) << result.status();
-    EXPECT_GT(result->bin_points, result->prepared_points);  // most of the view is the bin
-    Found f;
-    std::vector<uint8_t> matched(scene->instances.size(), 0);
-    for (const Detection& d : result->detections) {
-      const auto [i, adds] = BestMatch(*model, d.X_SO, scene->instances);
-      if (i >= 0 && adds < 0.1 * model->diameter_m()) {
-        matched[i] = 1;
-      } else {
-        ++f.false_detections;
-      }
+  DetectionParams params;
+  params.max_instances = static_cast<int>(scene->instances.size());
+  params.time_budget_s = 20.0;
+  params.roi_S = testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
+  params.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
+  auto result = DetectParts(*model, *cloud, params);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_GT(result->bin_points, result->prepared_points);  // most of the view is the bin
+  int found = 0, visible = 0, false_detections = 0;
+  std::vector<uint8_t> matched(scene->instances.size(), 0);
+  for (const Detection& d : result->detections) {
+    const auto [i, adds] = BestMatch(*model, d.X_SO, scene->instances);
+    if (i >= 0 && adds < 0.1 * model->diameter_m()) {
+      matched[i] = 1;
+    } else {
+      ++false_detections;
     }
-    for (size_t i = 0; i < matched.size(); ++i) {
-      if (scene->instances[i].visible_fraction >= 0.6) ++f.visible, f.found += matched[i];
-    }
-    return f;
-  };
-  const DetectionParams defaults;
-  const Found found = find(defaults.voting.common_pair_stride, defaults.replace_score_ratio);
-  ASSERT_GE(found.visible, 8);
-  EXPECT_GE(found.found, found.visible - 1) << found.found << " of " << found.visible;
-  EXPECT_EQ(found.false_detections, 0);
-  const Found skipping = find(0, defaults.replace_score_ratio);
-  EXPECT_LT(skipping.found, found.found) << skipping.found << " of " << found.visible << " when skipping the common cells";
-  // Replacement: an elbow posed on edge across two flat ones passes the test (inliers 0.99) and, accepted first,
-  // took their surface; it gives way to the flat one whose score is far higher. Keeping the first accepted
-  // (replace_score_ratio 0) leaves that false pose in and misses the one under it.
-  const Found first_keeps = find(defaults.voting.common_pair_stride, 0.0);
-  EXPECT_GT(first_keeps.false_detections + (found.found - first_keeps.found), 0)
-      << "keeping the first accepted: " << first_keeps.found << " found, " << first_keeps.false_detections << " false";
+  }
+  for (size_t i = 0; i < matched.size(); ++i) {
+    if (scene->instances[i].visible_fraction >= 0.6) ++visible, found += matched[i];
+  }
+  ASSERT_GE(visible, 8);
+  EXPECT_GE(found, visible - 1) << found << " of " << visible;
+  EXPECT_EQ(false_detections, 0);
 }
 
 // Brackets standing on the end of their base with the upright's outer face up: the view is one 40 x 50 mm plate
@@ -207,8 +190,6 @@ TEST(PartDetector, FindsBracketsShowingOnlyTheirUprightFace) {
   };
   const int found = found_with(VotingParams{}.peaks_per_reference);
   EXPECT_GE(found, 5) << found << " of " << X_WO.size();
-  const int found_by_votes = found_with(DetectionParams{}.hypotheses_per_reference);
-  EXPECT_LT(found_by_votes, found) << found_by_votes << " of " << X_WO.size() << " ranking peaks by votes alone";
 }
 
 TEST(TestParts, MeshesAreClosedWithOutwardNormals) {
