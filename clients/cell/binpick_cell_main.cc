@@ -1,16 +1,16 @@
-// binpick-cell: the robot-side pick loop, configured by one JSON file (see cell_loop.h and --help).
+// binpick-cell: the robot-side pick loop, configured by one JSON file (see cell_loop.h, cell_config.h and --help).
 // Exit code 0 when the loop ended normally (belt empty, replay finished, max cycles), 1 when it stopped on an
 // error (robot, vision, sensor, too many failed grasps), 2 for a bad configuration.
 
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
+#include "clients/cell/cell_config.h"
 #include "clients/cell/cell_loop.h"
+#include "clients/cell/cell_rig.h"
+#include "clients/cell/simulated_world_report.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"binpick-cell: acquire -> PlanPicks -> move, until the belt/bin is empty or something goes wrong"};
@@ -36,20 +36,7 @@ int main(int argc, char** argv) {
       "  (callback|timed), callback_host, callback_port, command_timeout_s, gripper_output, ...} |\n"
       "  {kind: tcp_line, host, port, convention, move_l_frame, move_j_frame, gripper_frame, ack_timeout_s, ...}");
   CLI11_PARSE(app, argc, argv);
-  std::ifstream in(config_path);
-  if (!in) {
-    std::cerr << "binpick-cell: cannot read " << config_path << "\n";
-    return 2;
-  }
-  nlohmann::json json;
-  try {
-    in >> json;
-  } catch (const nlohmann::json::exception& e) {
-    std::cerr << "binpick-cell: " << config_path << " is not valid JSON: " << e.what() << "\n";
-    return 2;
-  }
-  const std::string base_dir = std::filesystem::absolute(config_path).parent_path().string();
-  absl::StatusOr<binpick::cell::CellConfig> config = binpick::cell::ParseCellConfig(json, base_dir);
+  absl::StatusOr<binpick::cell::CellConfig> config = binpick::cell::LoadCellConfig(config_path);
   if (!config.ok()) {
     std::cerr << "binpick-cell: " << config.status().message() << "\n";
     return 2;
@@ -62,30 +49,8 @@ int main(int argc, char** argv) {
   binpick::client::Client client(config->server);
   const binpick::cell::CellRunSummary summary =
       binpick::cell::RunCellLoop(config->loop, client, *rig->sensor, *rig->robot, std::cout);
-  if (rig->belt != nullptr) {
-    std::cout << "synthetic belt: " << rig->belt->fed() << " fed, " << rig->belt->delivered() << " delivered, "
-              << rig->belt->on_belt() << " left on the belt, " << rig->belt->waiting() << " not fed\n";
-  }
-  if (rig->bin != nullptr) {
-    const binpick::cell::SyntheticBinSource& bin = *rig->bin;
-    int misses = 0;
-    for (const binpick::cell::BinGraspEvent& e : bin.grasps()) {
-      if (e.taken) continue;
-      ++misses;
-      const Eigen::Vector3d p = 1e3 * e.p_WT;
-      if (e.nearest_instance < 0) {
-        std::printf("synthetic bin: grasp at [%.1f, %.1f, %.1f] mm held nothing: the bin is empty\n", p.x(), p.y(),
-                    p.z());
-      } else {
-        std::printf("synthetic bin: grasp at [%.1f, %.1f, %.1f] mm held nothing: nearest part (instance %d) %.1f mm "
-                    "from the TCP\n", p.x(), p.y(), p.z(), e.nearest_instance, 1e3 * e.distance_m);
-      }
-    }
-    std::printf("synthetic bin: %d dropped, %d delivered, %d left in the bin (%d visible in the last scan); %d "
-                "gripper closes, %d held nothing; %d shakes, %d settling moves\n", bin.dropped(), bin.delivered(),
-                bin.in_bin(), bin.visible_in_last_frame(), static_cast<int>(bin.grasps().size()), misses,
-                bin.shakes(), bin.settled_moves());
-  }
+  if (rig->belt != nullptr) std::cout << binpick::cell::SimulatedBeltReport(*rig->belt);
+  if (rig->bin != nullptr) std::cout << binpick::cell::SimulatedBinReport(*rig->bin);
   if (binpick::cell::IsErrorStop(summary.stop)) {
     std::cerr << "binpick-cell: stopped: " << summary.message << "\n";
     return 1;

@@ -3,21 +3,20 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "engine/common/file_contents.h"
 
 namespace binpick::cell {
 namespace fs = std::filesystem;
 
 absl::StatusOr<DepthIntrinsics> ReadDepthIntrinsicsFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError("cannot read depth intrinsics " + path);
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  const absl::StatusOr<std::string> text = ReadFileContents(path);
+  if (!text.ok()) return absl::NotFoundError("cannot read depth intrinsics " + path);
+  const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
   DepthIntrinsics k;
   const std::pair<const char*, double*> fields[] = {{"fx_px", &k.fx_px}, {"fy_px", &k.fy_px}, {"cx_px", &k.cx_px},
                                                     {"cy_px", &k.cy_px}, {"depth_scale_m", &k.depth_scale_m}};
@@ -100,12 +99,10 @@ absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::OpenFile
 absl::StatusOr<std::optional<SensorFrame>> FolderReplaySource::Next() {
   if (next_ >= files_.size()) return std::optional<SensorFrame>();
   const std::string& path = files_[next_++];
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError("cannot read " + path);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
+  absl::StatusOr<std::string> bytes = ReadFileContents(path);
+  if (!bytes.ok()) return absl::NotFoundError("cannot read " + path);
   SensorFrame frame;
-  frame.data = bytes.str();
+  frame.data = *std::move(bytes);
   frame.label = fs::path(path).filename().string();
   if (depth_) {
     if (absl::Status s = CheckDepthPng(frame.data, path, &frame.width_px, &frame.height_px); !s.ok()) return s;

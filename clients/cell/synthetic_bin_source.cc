@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "engine/common/file_contents.h"
 #include "engine/mesh/mesh_import.h"
 #include "nlohmann/json.hpp"
 
@@ -60,10 +61,9 @@ absl::StatusOr<std::unique_ptr<SyntheticBinSource>> SyntheticBinSource::Create(c
   if (!(options.metres_per_unit > 0)) return absl::InvalidArgumentError("synthetic bin: units must be mm or m");
   if (!(options.grasp_tolerance_m >= 0)) return absl::InvalidArgumentError("synthetic bin: grasp_tolerance_m >= 0");
   if (options.mesh_path.empty()) return absl::InvalidArgumentError("synthetic bin: mesh (part mesh file) is required");
-  std::ifstream in(options.mesh_path, std::ios::binary);
-  if (!in) return absl::NotFoundError("synthetic bin: cannot read mesh " + options.mesh_path);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(bytes, FormatOf(options.mesh_path), options.metres_per_unit);
+  const absl::StatusOr<std::string> bytes = ReadFileContents(options.mesh_path);
+  if (!bytes.ok()) return absl::NotFoundError("synthetic bin: cannot read mesh " + options.mesh_path);
+  absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(*bytes, FormatOf(options.mesh_path), options.metres_per_unit);
   if (!mesh_O.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("synthetic bin: mesh ", options.mesh_path, ": ",
                                                    mesh_O.status().message()));

@@ -11,7 +11,11 @@
 
 #include <gtest/gtest.h>
 
+#include "clients/cell/sensor_source.h"
+#include "clients/cell/simulated_robot.h"
+#include "clients/cell/tcp_line_driver.h"
 #include "clients/cpp/pick_commands.h"
+#include "engine/common/file_contents.h"
 #include "tests/cell/fake_robots.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
@@ -459,8 +463,7 @@ TEST_F(CellLoopE2E, TheBinpickCellBinaryRunsFromAJsonConfig) {
   }
   const std::string out_file = dir_.file("cell.out");
   const int rc = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
-  std::ifstream in(out_file);
-  const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string output = ReadFileContents(out_file).value_or("(no output file)");
   EXPECT_EQ(WEXITSTATUS(rc), 0) << output;
   EXPECT_NE(output.find("stopped: belt_empty"), std::string::npos) << output;
   EXPECT_NE(output.find("6 picks"), std::string::npos) << output;

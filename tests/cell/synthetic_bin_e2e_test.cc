@@ -16,8 +16,12 @@
 #include <gtest/gtest.h>
 
 #include "clients/cell/cell_loop.h"
+#include "clients/cell/proto_convert.h"
+#include "clients/cell/sensor_source.h"
+#include "clients/cell/simulated_robot.h"
 #include "clients/cell/synthetic_bin_source.h"
 #include "clients/cpp/resource_files.h"
+#include "engine/common/file_contents.h"
 #include "engine/mesh/mesh_import.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
@@ -38,14 +42,6 @@ v1::Pose ToProto(const Eigen::Isometry3d& X) {
   return pose;
 }
 
-Eigen::Isometry3d FromProto(const v1::Pose& pose) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(pose.position_m(0), pose.position_m(1), pose.position_m(2));
-  X.linear() = Eigen::Quaterniond(pose.quaternion_wxyz(0), pose.quaternion_wxyz(1), pose.quaternion_wxyz(2),
-                                  pose.quaternion_wxyz(3)).normalized().toRotationMatrix();
-  return X;
-}
-
 SyntheticBinOptions BinOptions(int parts, uint32_t seed) {
   SyntheticBinOptions o;
   o.mesh_path = DemoFile("l_pipe_joint.obj");
@@ -57,7 +53,7 @@ SyntheticBinOptions BinOptions(int parts, uint32_t seed) {
 // The TCP pose of a grasp point of the demo part on a ground-truth instance: X_WT = X_WO * X_OG * X_GT, with the
 // demo gripper's X_GT (10 mm into the part along +Z_G).
 Eigen::Isometry3d TruthTcp(const Eigen::Isometry3d& X_WO, const v1::Part& part, int grasp_point) {
-  const Eigen::Isometry3d X_OG = FromProto(part.grasp_points(grasp_point).x_og());
+  const Eigen::Isometry3d X_OG = IsometryFromProto(part.grasp_points(grasp_point).x_og());
   return X_WO * X_OG * Eigen::Translation3d(0, 0, 0.01);
 }
 
@@ -124,7 +120,7 @@ TEST(SyntheticBinSource, FirstScanIsTheDropRenderAndAGraspOnlyHoldsAtARealPart) 
 // Resettling: a part that lay on the one taken out comes down; without `resettle` it stays where it was, floating.
 TEST(SyntheticBinSource, PartsThatLayOnThePartTakenOutComeDownUnlessResettleIsOff) {
   const v1::Part part = binpick::testing::DemoPart();
-  absl::StatusOr<std::string> obj = client::ReadFileBytes(DemoFile("l_pipe_joint.obj"));
+  absl::StatusOr<std::string> obj = ReadFileContents(DemoFile("l_pipe_joint.obj"));
   ASSERT_TRUE(obj.ok()) << obj.status();
   absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(*obj, MeshFileFormat::kObj, 1e-3);
   ASSERT_TRUE(mesh_O.ok()) << mesh_O.status();
@@ -431,8 +427,7 @@ TEST_F(SyntheticBinE2E, TheBinpickCellBinaryRunsASyntheticBinFromAJsonConfig) {
   const std::string out_file = dir_.file("bin.out");
   const int rc =
       std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
-  std::ifstream in(out_file);
-  const std::string output((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string output = ReadFileContents(out_file).value_or("(no output file)");
   std::fprintf(stderr, "%s", output.c_str());
   EXPECT_NE(output.find("sensor synthetic bin: 3 of 3 parts dropped"), std::string::npos) << output;
   EXPECT_NE(output.find("summary: stopped:"), std::string::npos) << output;
@@ -449,8 +444,7 @@ TEST_F(SyntheticBinE2E, TheBinpickCellBinaryRunsASyntheticBinFromAJsonConfig) {
   const int bad =
       std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
   EXPECT_EQ(WEXITSTATUS(bad), 2);
-  std::ifstream in2(out_file);
-  const std::string bad_output((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  const std::string bad_output = ReadFileContents(out_file).value_or("(no output file)");
   EXPECT_NE(bad_output.find("sensor.mesh"), std::string::npos) << bad_output;
 }
 

@@ -1,0 +1,152 @@
+#include "clients/cell/cell_config.h"
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <sstream>
+#include <utility>
+
+#include "clients/cell/config_fields.h"
+#include "engine/common/file_contents.h"
+
+namespace binpick::cell {
+namespace {
+
+using Json = nlohmann::json;
+
+// Top-level keys that are not CellLoopOptions / ClientOptions fields as they stand.
+struct TopLevelKeys {
+  std::string token_file;
+  double rpc_timeout_s = 10.0;
+  std::string gripper_kind = "parallel";
+};
+
+absl::Status ReadTopLevelFields(const Json& j, CellConfig* c, TopLevelKeys* keys) {
+  CellLoopOptions& loop = c->loop;
+  return FirstConfigError(
+      {ReadConfigField(j, "server", &c->server.address), ReadConfigField(j, "token", &c->server.token),
+       ReadConfigField(j, "token_file", &keys->token_file), ReadConfigField(j, "cell", &loop.cell),
+       ReadConfigField(j, "part", &loop.part), ReadConfigField(j, "gripper", &loop.gripper),
+       ReadConfigField(j, "gripper_kind", &keys->gripper_kind),
+       ReadConfigField(j, "pre_grasp_offset_m", &loop.pre_grasp_offset_m),
+       ReadConfigField(j, "retreat_height_m", &loop.retreat_height_m),
+       ReadConfigField(j, "max_cycles", &loop.max_cycles),
+       ReadConfigField(j, "picks_per_scan", &loop.picks_per_scan),
+       ReadConfigField(j, "report_outcomes", &loop.report_outcomes),
+       ReadConfigField(j, "max_empty_scans", &loop.max_empty_scans),
+       ReadConfigField(j, "max_shakes", &loop.max_shakes),
+       ReadConfigField(j, "max_failed_grasps_in_a_row", &loop.max_failed_grasps_in_a_row),
+       ReadConfigField(j, "rpc_timeout_s", &keys->rpc_timeout_s)});
+}
+
+// Resource names and the gripper kind.
+absl::Status CheckNames(const TopLevelKeys& keys, CellLoopOptions* loop) {
+  if (loop->cell.rfind("cells/", 0) != 0) return ConfigError("cell", "must be \"cells/{cell}\"");
+  if (!loop->part.empty() && loop->part.rfind("parts/", 0) != 0) return ConfigError("part", "must be \"parts/{part}\"");
+  if (!loop->gripper.empty() && loop->gripper.rfind("grippers/", 0) != 0) {
+    return ConfigError("gripper", "must be \"grippers/{gripper}\"");
+  }
+  if (keys.gripper_kind != "parallel" && keys.gripper_kind != "vacuum") {
+    return ConfigError("gripper_kind", "parallel or vacuum");
+  }
+  loop->suction = keys.gripper_kind == "vacuum";
+  return absl::OkStatus();
+}
+
+// The first word of the file (a token and maybe a newline), as the token.
+absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
+  const absl::StatusOr<std::string> contents = ReadFileContents(path);
+  std::string token;
+  if (contents.ok()) std::istringstream(*contents) >> token;
+  if (token.empty()) return ConfigError("token_file", "cannot read " + path);
+  return token;
+}
+
+// The loop's distances and limits.
+absl::Status CheckLoopLimits(const CellLoopOptions& loop) {
+  if (!(loop.pre_grasp_offset_m >= 0)) return ConfigError("pre_grasp_offset_m", "must be >= 0");
+  if (!(loop.retreat_height_m >= 0)) return ConfigError("retreat_height_m", "must be >= 0");
+  if (loop.max_cycles < 0) return ConfigError("max_cycles", "must be >= 0 (0 = no limit)");
+  if (loop.max_empty_scans < 1) return ConfigError("max_empty_scans", "must be >= 1");
+  if (loop.max_failed_grasps_in_a_row < 1) return ConfigError("max_failed_grasps_in_a_row", "must be >= 1");
+  if (loop.picks_per_scan < 1) return ConfigError("picks_per_scan", "must be >= 1 (grasps taken from one scan)");
+  if (loop.max_shakes < 0) return ConfigError("max_shakes", "must be >= 0 (0 = never shake the bin)");
+  return absl::OkStatus();
+}
+
+// An optional speed object {linear_m_per_s, linear_m_per_s2, joint_rad_per_s, joint_rad_per_s2}, each > 0.
+absl::Status ReadSpeed(const Json& j, const std::string& key, MotionSpeed* speed) {
+  if (!j.contains(key)) return absl::OkStatus();
+  const Json& sj = j.at(key);
+  if (!sj.is_object()) return ConfigError(key, "must be an object");
+  for (auto [name, field] : {std::pair<const char*, double*>{"linear_m_per_s", &speed->linear_m_per_s},
+                             {"linear_m_per_s2", &speed->linear_m_per_s2},
+                             {"joint_rad_per_s", &speed->joint_rad_per_s},
+                             {"joint_rad_per_s2", &speed->joint_rad_per_s2}}) {
+    if (absl::Status s = ReadConfigField(sj, name, field, key + "."); !s.ok()) return s;
+    if (!(*field > 0)) return ConfigError(key + "." + name, "must be > 0");
+  }
+  return absl::OkStatus();
+}
+
+// The place pose and the speeds.
+absl::Status ReadMotion(const Json& j, CellLoopOptions* loop) {
+  if (!j.contains("place_X_WT")) return ConfigError("place_X_WT", "is required (TCP pose where parts are released)");
+  absl::StatusOr<Eigen::Isometry3d> X_W_place = ConfigPose(j.at("place_X_WT"), "place_X_WT");
+  if (!X_W_place.ok()) return X_W_place.status();
+  loop->X_W_place = *X_W_place;
+  if (absl::Status s = ReadSpeed(j, "approach_speed", &loop->approach_speed); !s.ok()) return s;
+  return ReadSpeed(j, "contact_speed", &loop->contact_speed);
+}
+
+// The sensor and robot objects.
+absl::Status ReadDevices(const Json& j, const std::string& base_dir, CellConfig* c) {
+  if (!j.contains("sensor") || !j.at("sensor").is_object()) {
+    return ConfigError("sensor", "is required (an object with kind)");
+  }
+  if (!j.contains("robot") || !j.at("robot").is_object()) return ConfigError("robot", "is required (an object with kind)");
+  absl::StatusOr<SensorConfig> sensor = ParseSensorConfig(j.at("sensor"), base_dir);
+  if (!sensor.ok()) return sensor.status();
+  c->sensor = std::move(*sensor);
+  absl::StatusOr<RobotConfig> robot = ParseRobotConfig(j.at("robot"));
+  if (!robot.ok()) return robot.status();
+  c->robot = std::move(*robot);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<CellConfig> ParseCellConfig(const Json& j, const std::string& base_dir) {
+  if (!j.is_object()) return ConfigError("top level", "must be a JSON object");
+  CellConfig c;
+  TopLevelKeys keys;
+  c.loop.gripper_kind_from_server = !j.contains("gripper_kind");
+  if (absl::Status s = ReadTopLevelFields(j, &c, &keys); !s.ok()) return s;
+  if (absl::Status s = CheckNames(keys, &c.loop); !s.ok()) return s;
+  if (!keys.token_file.empty()) {
+    absl::StatusOr<std::string> token = ReadTokenFile(ResolveConfigPath(base_dir, keys.token_file));
+    if (!token.ok()) return token.status();
+    c.server.token = *std::move(token);
+  }
+  if (absl::Status s = CheckLoopLimits(c.loop); !s.ok()) return s;
+  if (!(keys.rpc_timeout_s > 0)) return ConfigError("rpc_timeout_s", "must be > 0");
+  c.loop.rpc_timeout = std::chrono::milliseconds(static_cast<int64_t>(1e3 * keys.rpc_timeout_s));
+  c.server.timeout = c.loop.rpc_timeout;
+  if (absl::Status s = ReadMotion(j, &c.loop); !s.ok()) return s;
+  if (absl::Status s = ReadDevices(j, base_dir, &c); !s.ok()) return s;
+  return c;
+}
+
+absl::StatusOr<CellConfig> LoadCellConfig(const std::string& path) {
+  const absl::StatusOr<std::string> text = ReadFileContents(path);
+  if (!text.ok()) return absl::NotFoundError("cannot read " + path);
+  Json json;
+  try {
+    json = Json::parse(*text);
+  } catch (const Json::exception& e) {
+    return absl::InvalidArgumentError(path + " is not valid JSON: " + e.what());
+  }
+  return ParseCellConfig(json, std::filesystem::absolute(path).parent_path().string());
+}
+
+}  // namespace binpick::cell

@@ -1,0 +1,45 @@
+#pragma once
+// What one cell loop does (cell_loop.h): which part to pick with which gripper, where to put it, how the robot
+// moves, and when the loop stops. Filled by ParseCellConfig (cell_config.h) or by hand; a plain value.
+
+#include <chrono>
+#include <functional>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "binpick/v1/picks.pb.h"
+#include "clients/cell/robot_driver.h"
+
+namespace binpick::cell {
+
+struct CellLoopOptions {
+  std::string cell;                        // "cells/{cell}"
+  std::string part;                        // "parts/{part}"; empty = the cell's default
+  std::string gripper;                     // "grippers/{gripper}"; empty = the cell's default
+  bool suction = false;                    // vacuum gripper: suction on/off instead of close/open
+  // Ask the server for the gripper's kind (the named gripper, else the cell's default) before the first move and
+  // set `suction` from it (VACUUM: suction on/off); a failed lookup keeps `suction` as given. The config sets
+  // this when it has no "gripper_kind".
+  bool gripper_kind_from_server = false;
+  Eigen::Isometry3d X_W_place = Eigen::Isometry3d::Identity();  // TCP pose where the part is released
+  double pre_grasp_offset_m = 0.08;        // pre-grasp: this far back along -Z_T from the grasp
+  double retreat_height_m = 0.10;          // after grasping and above the place pose: this far up along +Z_W
+  MotionSpeed approach_speed;              // MoveJ to pre-grasp / above place, and retreats
+  MotionSpeed contact_speed{0.05, 0.5, 0.5, 1.0};  // the last MoveL into the grasp and onto the place pose
+  int max_cycles = 1000;                   // scans (0 = no limit)
+  int picks_per_scan = 1;                  // grasps executed from one PlanPicks reply at most (see cell_loop.h)
+  bool report_outcomes = true;             // ReportPickOutcome after every executed grasp
+  int max_empty_scans = 2;                 // scans in a row without a grasp before stopping (or shaking)
+  // When max_empty_scans scans in a row give no grasp although they show parts (not all NO_PARTS), the loop asks
+  // the sensor source to shake the bin and scans again, at most max_shakes times in a row (a successful pick resets
+  // the count); then it stops with nothing_pickable. 0 = never shake (stop at once). A source that cannot be shaken
+  // stops the loop (nothing_pickable) with a message that says so.
+  int max_shakes = 0;
+  int max_failed_grasps_in_a_row = 3;      // grasps in a row that held nothing before stopping
+  std::chrono::milliseconds rpc_timeout{10000};
+  // Optional observer: called with every PlanPicks reply (scan number from 1) before any grasp of it is executed.
+  std::function<void(int scan, const binpick::v1::PlanPicksResponse& reply)> on_reply;
+};
+
+}  // namespace binpick::cell

@@ -1,0 +1,28 @@
+#pragma once
+// The cell loop's side of the binpick.v1 messages: the PlanPicks request for an acquired frame, the
+// ReportPickOutcome request for an executed grasp, and reply poses as isometries. Stateless.
+
+#include <Eigen/Geometry>
+
+#include "binpick/v1/picks.pb.h"
+#include "clients/cell/cell_loop_options.h"
+#include "clients/cell/sensor_source.h"
+
+namespace binpick::cell {
+
+// The pose X_AB a message states (position in metres, unit quaternion w, x, y, z; normalized here). A missing
+// position or quaternion leaves that part of the identity.
+Eigen::Isometry3d IsometryFromProto(const binpick::v1::Pose& X_AB);
+
+// PlanPicks for `frame` on the options' cell, part and gripper: a depth frame as a depth image with its pinhole
+// intrinsics (as `binpick pick --depth --intrinsics` sends it), otherwise as an image (GRAY8 with its size when raw).
+// Takes the frame's bytes.
+binpick::v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorFrame&& frame);
+
+// The outcome of executing `grasp` of `reply`: success when the gripper held the part. The part is the reply's
+// (the cell's default resolved by the server), else the options'.
+binpick::v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options,
+                                                        const binpick::v1::PlanPicksResponse& reply,
+                                                        const binpick::v1::Grasp& grasp, bool held);
+
+}  // namespace binpick::cell

@@ -1,0 +1,169 @@
+// binpick-cell's configuration: every bad value is refused with its key named, paths are resolved against the
+// file's folder, and the sensor and robot objects come out as the options of their kind.
+
+#include "clients/cell/cell_config.h"
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/e2e/binpickd_process.h"
+
+namespace binpick::cell {
+namespace {
+
+using binpick::testing::TempDir;
+using Json = nlohmann::json;
+
+// The smallest valid configuration: a synthetic belt and the simulated robot.
+Json Minimal() {
+  return Json::parse(R"({"cell": "cells/c", "place_X_WT": {"position_m": [0.1, 0.2, 0.3]},
+                         "sensor": {"kind": "synthetic_belt"}, "robot": {"kind": "simulated"}})");
+}
+
+// The error message of parsing `json` ("" when it parses).
+std::string ErrorOf(const Json& json, const std::string& base_dir = "") {
+  absl::StatusOr<CellConfig> config = ParseCellConfig(json, base_dir);
+  if (config.ok()) return "";
+  EXPECT_EQ(config.status().code(), absl::StatusCode::kInvalidArgument) << config.status();
+  return std::string(config.status().message());
+}
+
+TEST(CellConfig, MinimalConfigGivesTheDefaultsAndAsksTheServerForTheGripperKind) {
+  absl::StatusOr<CellConfig> config = ParseCellConfig(Minimal(), "");
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->loop.cell, "cells/c");
+  EXPECT_TRUE(config->loop.gripper_kind_from_server);
+  EXPECT_FALSE(config->loop.suction);
+  EXPECT_EQ(config->loop.max_cycles, 1000);
+  EXPECT_EQ(config->loop.rpc_timeout, std::chrono::milliseconds(10000));
+  EXPECT_EQ(config->server.timeout, std::chrono::milliseconds(10000));
+  EXPECT_TRUE(config->loop.X_W_place.translation().isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  EXPECT_TRUE(config->loop.X_W_place.linear().isIdentity());
+  ASSERT_TRUE(std::holds_alternative<SyntheticBeltOptions>(config->sensor));
+  ASSERT_TRUE(std::holds_alternative<SimulatedRobotOptions>(config->robot));
+}
+
+TEST(CellConfig, EachLoopLimitOutOfRangeIsRefusedWithItsOwnKey) {
+  const std::pair<const char*, Json> cases[] = {
+      {"config: pre_grasp_offset_m: must be >= 0", -0.01},   {"config: retreat_height_m: must be >= 0", -1},
+      {"config: max_cycles: must be >= 0 (0 = no limit)", -1}, {"config: max_empty_scans: must be >= 1", 0},
+      {"config: max_failed_grasps_in_a_row: must be >= 1", 0}, {"config: picks_per_scan: must be >= 1", 0},
+      {"config: max_shakes: must be >= 0", -2},               {"config: rpc_timeout_s: must be > 0", 0}};
+  for (const auto& [expected, value] : cases) {
+    const std::string key = std::string(expected).substr(8, std::string(expected).find(':', 8) - 8);
+    Json json = Minimal();
+    json[key] = value;
+    EXPECT_EQ(ErrorOf(json).rfind(expected, 0), 0u) << key << ": " << ErrorOf(json);
+  }
+}
+
+TEST(CellConfig, AValueOfTheWrongTypeIsRefusedNotConverted) {
+  Json json = Minimal();
+  json["max_cycles"] = 1.5;
+  EXPECT_EQ(ErrorOf(json), "config: max_cycles: must be an integer");
+  json = Minimal();
+  json["report_outcomes"] = "yes";
+  EXPECT_EQ(ErrorOf(json), "config: report_outcomes: must be true or false");
+  json = Minimal();
+  json["picks_per_scan"] = true;
+  EXPECT_EQ(ErrorOf(json), "config: picks_per_scan: must be an integer");
+  json = Minimal();
+  json["sensor"]["seed"] = "7";
+  EXPECT_EQ(ErrorOf(json), "config: sensor.seed: must be an integer");
+  json = Minimal();
+  json["robot"]["fail_grasps"] = {1, 2.5};
+  EXPECT_EQ(ErrorOf(json), "config: robot.fail_grasps: must be a list of integers");
+  json = Minimal();
+  json["contact_speed"] = {{"linear_m_per_s", "fast"}};
+  EXPECT_EQ(ErrorOf(json), "config: contact_speed.linear_m_per_s: must be a number");
+}
+
+TEST(CellConfig, PoseAndSpeedErrorsNameTheNestedKey) {
+  Json json = Minimal();
+  json["place_X_WT"] = {{"position_m", {0, 0, 0}}, {"quaternion_wxyz", {2, 0, 0, 0}}};
+  EXPECT_EQ(ErrorOf(json), "config: place_X_WT.quaternion_wxyz: must have norm 1");
+  json["place_X_WT"] = {{"position_m", {0, 0}}};
+  EXPECT_EQ(ErrorOf(json), "config: place_X_WT.position_m: needs 3 numbers");
+  json = Minimal();
+  json["approach_speed"] = {{"joint_rad_per_s", 0}};
+  EXPECT_EQ(ErrorOf(json), "config: approach_speed.joint_rad_per_s: must be > 0");
+  json = Minimal();
+  json.erase("place_X_WT");
+  EXPECT_EQ(ErrorOf(json).rfind("config: place_X_WT: is required", 0), 0u);
+}
+
+TEST(CellConfig, SensorAndRobotErrorsNameTheirKeys) {
+  const std::pair<Json, const char*> sensors[] = {
+      {{{"kind", "lidar"}}, "config: sensor.kind: folder, depth_folder, synthetic_belt or synthetic_bin"},
+      {{{"kind", 3}}, "config: sensor.kind: must be a string"},
+      {{{"kind", "synthetic_belt"}, {"lamps", 5}}, "config: sensor.lamps: must be 1 to 4"},
+      {{{"kind", "synthetic_belt"}, {"time", "dusk"}}, "config: sensor.time: day, noon or night"},
+      {{{"kind", "synthetic_bin"}}, "config: sensor.mesh: is required (the part mesh the bin is filled with)"},
+      {{{"kind", "synthetic_bin"}, {"mesh", "m.obj"}, {"bin_inner_size_m", {0.4, 0.3}}},
+       "config: sensor.bin_inner_size_m: needs 3 numbers > 0 (x, y, wall height in metres)"},
+      {{{"kind", "synthetic_bin"}, {"mesh", "m.obj"}, {"parts", -1}}, "config: sensor.parts: must be >= 0"},
+      {{{"kind", "folder"}}, "config: sensor: give exactly one of path (a folder) or files (a list)"}};
+  for (const auto& [sensor, expected] : sensors) {
+    Json json = Minimal();
+    json["sensor"] = sensor;
+    EXPECT_EQ(ErrorOf(json), expected) << sensor.dump();
+  }
+  const std::pair<Json, const char*> robots[] = {
+      {{{"kind", "kuka"}}, "config: robot.kind: simulated, ur or tcp_line"},
+      {{{"kind", "ur"}, {"completion", "polled"}}, "config: robot.completion: callback or timed"},
+      {{{"kind", "ur"}, {"port", 70000}}, "config: robot.port: must be a TCP port, 1 to 65535"},
+      {{{"kind", "ur"}, {"timed_margin_s", -1}}, "config: robot.timed_margin_s: must be >= 0"},
+      {{{"kind", "tcp_line"}, {"ack_timeout_s", 0}}, "config: robot.ack_timeout_s: must be > 0"},
+      {{{"kind", "tcp_line"}, {"max_speed_mm_s", 0}}, "config: robot.max_speed_mm_s: must be > 0"}};
+  for (const auto& [robot, expected] : robots) {
+    Json json = Minimal();
+    json["robot"] = robot;
+    EXPECT_EQ(ErrorOf(json), expected) << robot.dump();
+  }
+}
+
+TEST(CellConfig, RelativePathsAreResolvedAgainstTheConfigFolder) {
+  Json json = Minimal();
+  json["sensor"] = {{"kind", "synthetic_bin"}, {"mesh", "parts/l.obj"}, {"record_dir", "/abs/scans"}, {"units", "m"}};
+  absl::StatusOr<CellConfig> bin = ParseCellConfig(json, "/cfg");
+  ASSERT_TRUE(bin.ok()) << bin.status();
+  const SyntheticBinOptions& options = std::get<SyntheticBinOptions>(bin->sensor);
+  EXPECT_EQ(options.mesh_path, "/cfg/parts/l.obj");
+  EXPECT_EQ(options.record_dir, "/abs/scans");
+  EXPECT_EQ(options.metres_per_unit, 1.0);
+  json["sensor"] = {{"kind", "depth_folder"}, {"files", {"a.png", "/b.png"}}, {"intrinsics", "k.json"}};
+  absl::StatusOr<CellConfig> replay = ParseCellConfig(json, "/cfg");
+  ASSERT_TRUE(replay.ok()) << replay.status();
+  const FolderReplayConfig& folder = std::get<FolderReplayConfig>(replay->sensor);
+  EXPECT_TRUE(folder.depth);
+  EXPECT_EQ(folder.files, (std::vector<std::string>{"/cfg/a.png", "/b.png"}));
+  EXPECT_EQ(folder.intrinsics, "/cfg/k.json");
+}
+
+TEST(CellConfig, TokenFileGivesItsFirstWordAndAnUnreadableOneIsRefused) {
+  TempDir dir;
+  std::ofstream(dir.file("token")) << "  s3cret-token\n";
+  Json json = Minimal();
+  json["token_file"] = "token";
+  absl::StatusOr<CellConfig> config = ParseCellConfig(json, dir.path());
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->server.token, "s3cret-token");
+  json["token_file"] = "missing";
+  EXPECT_EQ(ErrorOf(json, dir.path()), "config: token_file: cannot read " + dir.file("missing"));
+}
+
+TEST(CellConfig, LoadRefusesAFileThatIsMissingOrNotOneJsonValue) {
+  TempDir dir;
+  EXPECT_EQ(LoadCellConfig(dir.file("none.json")).status().message(), "cannot read " + dir.file("none.json"));
+  std::ofstream(dir.file("trailing.json")) << Minimal().dump() << " {}";
+  absl::StatusOr<CellConfig> trailing = LoadCellConfig(dir.file("trailing.json"));
+  EXPECT_EQ(trailing.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(trailing.status().message().find("is not valid JSON"), std::string::npos) << trailing.status();
+  std::ofstream(dir.file("good.json")) << Minimal().dump();
+  EXPECT_TRUE(LoadCellConfig(dir.file("good.json")).ok());
+}
+
+}  // namespace
+}  // namespace binpick::cell
