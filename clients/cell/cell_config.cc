@@ -104,7 +104,9 @@ absl::Status ReadDevices(const Json& j, const std::string& base_dir, CellConfig*
   if (!j.contains("sensor") || !j.at("sensor").is_object()) {
     return ConfigError("sensor", "is required (an object with kind)");
   }
-  if (!j.contains("robot") || !j.at("robot").is_object()) return ConfigError("robot", "is required (an object with kind)");
+  if (!j.contains("robot") || !j.at("robot").is_object()) {
+    return ConfigError("robot", "is required (an object with kind)");
+  }
   absl::StatusOr<SensorConfig> sensor = ParseSensorConfig(j.at("sensor"), base_dir);
   if (!sensor.ok()) return sensor.status();
   c->sensor = std::move(*sensor);

@@ -19,8 +19,8 @@ namespace binpick::cell {
 // The whole binpick-cell configuration.
 struct CellConfig {
   client::ClientOptions server;  // "server", "token" | "token_file"; its timeout = rpc_timeout_s
-  CellLoopOptions loop;
-  SensorConfig sensor;           // "sensor": {"kind": "folder" | "depth_folder" | "synthetic_belt" | "synthetic_bin", ..}
+  CellLoopOptions loop;          // the other top-level keys
+  SensorConfig sensor;           // "sensor": {"kind": "folder" | "depth_folder" | "synthetic_belt" | .._bin, ..}
   RobotConfig robot;             // "robot": {"kind": "simulated" | "ur" | "tcp_line", ..}
 };
 

@@ -168,10 +168,9 @@ void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::s
   }
   const std::string why = absl::StrCat("no grasp in ", empty_in_a_row_, " scans in a row (last: ", record.outcome, ")");
   if (shakes_in_a_row_ >= options_.max_shakes) {
-    return Stop(StopReason::kNothingPickable,
-                options_.max_shakes == 0 ? why
-                                         : absl::StrCat(why, " after ", shakes_in_a_row_, " shakes in a row (max_shakes ",
-                                                        options_.max_shakes, ")"));
+    const std::string after_shakes =
+        absl::StrCat(" after ", shakes_in_a_row_, " shakes in a row (max_shakes ", options_.max_shakes, ")");
+    return Stop(StopReason::kNothingPickable, options_.max_shakes == 0 ? why : why + after_shakes);
   }
   ShakeBin(record.cycle, why);
 }

@@ -84,8 +84,8 @@ void CellReport::Start(const std::string& cell, const std::string& sensor, const
 }
 
 void CellReport::GripperKindFromServer(const std::string& gripper, bool suction) {
-  out_ << "binpick-cell: gripper " << gripper << " is " << (suction ? "vacuum (suction on/off)" : "parallel (close/open)")
-       << "\n";
+  out_ << "binpick-cell: gripper " << gripper << " is "
+       << (suction ? "vacuum (suction on/off)" : "parallel (close/open)") << "\n";
 }
 
 void CellReport::GripperKindUnknown(const std::string& why, bool suction) {

@@ -18,31 +18,29 @@ absl::Status OpenReplay(const FolderReplayConfig& folder, CellRig* rig) {
   return absl::OkStatus();
 }
 
+// A synthetic source made from its options; `view` keeps a typed pointer to it for the simulated robot's world.
+template <typename Source, typename Options>
+absl::Status OpenSynthetic(const Options& options, Source** view, CellRig* rig) {
+  absl::StatusOr<std::unique_ptr<Source>> source = Source::Create(options);
+  if (!source.ok()) return source.status();
+  *view = source->get();
+  rig->sensor = std::move(*source);
+  return absl::OkStatus();
+}
+
 absl::Status OpenSyntheticBin(const SyntheticBinOptions& options, CellRig* rig) {
   if (!options.record_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(options.record_dir, ec);
     if (ec) return ConfigError("sensor.record_dir", "cannot be created: " + ec.message());
   }
-  absl::StatusOr<std::unique_ptr<SyntheticBinSource>> source = SyntheticBinSource::Create(options);
-  if (!source.ok()) return source.status();
-  rig->bin = source->get();
-  rig->sensor = std::move(*source);
-  return absl::OkStatus();
-}
-
-absl::Status OpenSyntheticBelt(const SyntheticBeltOptions& options, CellRig* rig) {
-  absl::StatusOr<std::unique_ptr<SyntheticBeltSource>> source = SyntheticBeltSource::Create(options);
-  if (!source.ok()) return source.status();
-  rig->belt = source->get();
-  rig->sensor = std::move(*source);
-  return absl::OkStatus();
+  return OpenSynthetic(options, &rig->bin, rig);
 }
 
 absl::Status OpenSensor(const SensorConfig& sensor, CellRig* rig) {
   if (const auto* folder = std::get_if<FolderReplayConfig>(&sensor)) return OpenReplay(*folder, rig);
   if (const auto* bin = std::get_if<SyntheticBinOptions>(&sensor)) return OpenSyntheticBin(*bin, rig);
-  return OpenSyntheticBelt(std::get<SyntheticBeltOptions>(sensor), rig);
+  return OpenSynthetic(std::get<SyntheticBeltOptions>(sensor), &rig->belt, rig);
 }
 
 // The simulated robot, its gripper acting on the synthetic belt or bin when the rig has one.

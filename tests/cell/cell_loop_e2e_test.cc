@@ -475,6 +475,8 @@ TEST_F(CellLoopE2E, TheBinpickCellBinaryRunsFromAJsonConfig) {
   }
   const int bad = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out_file + " 2>&1").c_str());
   EXPECT_EQ(WEXITSTATUS(bad), 2);
+  const std::string bad_output = ReadFileContents(out_file).value_or("(no output file)");
+  EXPECT_NE(bad_output.find("config: cell: must be \"cells/{cell}\""), std::string::npos) << bad_output;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "clients/cell/cell_report.h"
 
 #include <sstream>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -84,12 +85,8 @@ TEST(CellReport, SummaryLineCountsEverythingAndMentionsFailedReports) {
   CellRunSummary summary;
   summary.stop = StopReason::kBeltEmpty;
   summary.message = "no parts in 2 scans in a row: belt/bin empty";
-  summary.cycles = 9;
-  summary.picks = 6;
-  summary.failed_grasps = 1;
-  summary.empty_scans = 2;
-  summary.shakes = 1;
-  summary.report_errors = 2;
+  std::tie(summary.cycles, summary.picks, summary.failed_grasps) = std::make_tuple(9, 6, 1);
+  std::tie(summary.empty_scans, summary.shakes, summary.report_errors) = std::make_tuple(2, 1, 2);
   summary.run_ms = 1234.4;
   std::ostringstream out;
   CellReport(out, 0).Summary(summary);
