@@ -25,3 +25,10 @@ add_test(NAME PythonClientE2E
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/client_e2e_test.py $<TARGET_FILE:binpickd>
                  $<TARGET_FILE:binpick-synth> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
 set_tests_properties(PythonClientE2E PROPERTIES TIMEOUT 120)
+
+# The layering over the include graph (DESIGN.md): the engine reaches no server, client, proto, SQLite or gRPC
+# header and its core not engine/sim/; the server reaches no engine/sim/; clients reach no server/.
+add_test(NAME IncludesRespectTheLayering
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py ${PROJECT_SOURCE_DIR})
+add_test(NAME IncludeLayeringCheckReportsPlantedViolationsWithFileAndLine
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py --self-test)
