@@ -11,9 +11,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "engine/mesh/mesh_import.h"
-#include "engine/render/planar_part_shapes.h"
-#include "engine/render/synthetic_bin.h"
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/planar_part_shapes.h"
+#include "engine/sim/synthetic_bin.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"binpick-synth: synthetic sensor data"};

@@ -17,8 +17,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
-#include "engine/render/planar_part_shapes.h"
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/planar_part_shapes.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 
 namespace binpick::cell {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The simulated 3D bin cell: a seeded synthetic bin of dropped parts (engine/render/synthetic_bin.h, the same drop
+// The simulated 3D bin cell: a seeded synthetic bin of dropped parts (engine/sim/synthetic_bin.h, the same drop
 // as `binpick-synth bin`) seen by a pinhole depth sensor above it, sent as 16-bit depth PNG + intrinsics. When the
 // simulated robot closes its gripper, the ground-truth instance nearest to the TCP is taken out of the scene if the
 // TCP lies inside it or within grasp_tolerance_m of its surface; otherwise the grasp holds nothing (a real
@@ -24,7 +24,7 @@
 #include "clients/cell/sensor_source.h"
 #include "engine/mesh/embree_scene.h"
 #include "engine/mesh/triangle_mesh.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 
 namespace binpick::cell {
 

@@ -5,7 +5,7 @@ list(FILTER BENCH_SOURCES EXCLUDE REGEX "pick_roundtrip_bench")  # built below: 
 foreach(src ${BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE binpick_engine ${OpenCV_LIBS} benchmark::benchmark_main)
+  target_link_libraries(${name} PRIVATE binpick_sim binpick_engine ${OpenCV_LIBS} benchmark::benchmark_main)
 endforeach()
 file(GLOB EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/eval_*.cc)
 foreach(src ${EVAL_SOURCES})
@@ -13,12 +13,12 @@ foreach(src ${EVAL_SOURCES})
   string(REPLACE "eval_" "binpick-eval-" exe ${name})
   string(REPLACE "_" "-" exe ${exe})
   add_executable(${exe} ${src})
-  target_link_libraries(${exe} PRIVATE binpick_engine ${OpenCV_LIBS})
+  target_link_libraries(${exe} PRIVATE binpick_sim binpick_engine ${OpenCV_LIBS})
 endforeach()
 
 # PlanPicks round trip through a real binpickd (started by the benchmark itself) vs the engine in-process.
 add_executable(pick_roundtrip_bench pick_roundtrip_bench.cc ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
-target_link_libraries(pick_roundtrip_bench PRIVATE binpick_client binpick_engine ${OpenCV_LIBS} CLI11::CLI11
+target_link_libraries(pick_roundtrip_bench PRIVATE binpick_client binpick_sim binpick_engine ${OpenCV_LIBS} CLI11::CLI11
                                                    benchmark::benchmark_main)
 target_compile_definitions(pick_roundtrip_bench PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                         BINPICKD_PATH="$<TARGET_FILE:binpickd>")

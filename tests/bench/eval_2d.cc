@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "engine/recognition2d/planar_part_detector.h"
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 
 using namespace binpick;
 

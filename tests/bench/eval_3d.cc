@@ -31,7 +31,7 @@
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_detector.h"
 #include "engine/recognition3d/point_grid.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 #if defined(BINPICK_HAVE_OPENCV_PPF)

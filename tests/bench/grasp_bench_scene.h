@@ -18,7 +18,7 @@
 #include "engine/common/file_contents.h"
 #include "engine/grasp/grasp_planner.h"
 #include "engine/mesh/mesh_import.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 
 namespace binpick::bench {
 

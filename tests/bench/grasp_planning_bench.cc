@@ -20,7 +20,7 @@
 
 #include "engine/grasp/grasp_planner.h"
 #include "engine/mesh/mesh_import.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/bench/grasp_bench_scene.h"
 
 namespace binpick {

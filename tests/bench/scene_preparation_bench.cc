@@ -9,7 +9,7 @@
 
 #include "engine/cloud/scene_preparation.h"
 #include "engine/recognition3d/point_grid.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 namespace binpick {

@@ -21,7 +21,7 @@
 
 #include "engine/grasp/grasp_planner.h"
 #include "engine/recognition3d/part_detector.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/bench/grasp_bench_scene.h"
 #include "tests/engine/recognition3d/test_parts.h"
 

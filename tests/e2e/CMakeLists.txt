@@ -16,7 +16,7 @@ endforeach()
 file(GLOB E2E_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 add_executable(e2e_tests ${E2E_TEST_SOURCES} ${E2E_PROTO_SRCS} ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
 target_include_directories(e2e_tests PRIVATE ${E2E_GEN})
-target_link_libraries(e2e_tests PRIVATE binpick_client binpick_server binpick_engine ${OpenCV_LIBS} CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(e2e_tests PRIVATE binpick_client binpick_server binpick_sim binpick_engine ${OpenCV_LIBS} CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              BINPICKD_PATH="$<TARGET_FILE:binpickd>"
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")

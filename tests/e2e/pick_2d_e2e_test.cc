@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "clients/cpp/pick_commands.h"
-#include "engine/render/planar_part_shapes.h"
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/planar_part_shapes.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
 

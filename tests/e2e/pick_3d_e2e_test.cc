@@ -13,7 +13,7 @@
 #include "engine/cloud/packed_cloud.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_model.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "server/proto_convert.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"

@@ -4,7 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "engine/render/planar_part_shapes.h"
+#include "engine/sim/planar_part_shapes.h"
 
 namespace binpick {
 namespace {

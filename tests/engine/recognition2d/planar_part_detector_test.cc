@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 
 namespace binpick {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "engine/cloud/cloud_io.h"
 #include "engine/mesh/mesh_import.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 namespace binpick {

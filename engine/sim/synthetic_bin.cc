@@ -1,4 +1,4 @@
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "engine/render/synthetic_conveyor_image.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 
 #include <algorithm>
 #include <cmath>

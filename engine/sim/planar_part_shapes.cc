@@ -1,4 +1,4 @@
-#include "engine/render/planar_part_shapes.h"
+#include "engine/sim/planar_part_shapes.h"
 
 #include <cmath>
 

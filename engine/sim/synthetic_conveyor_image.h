@@ -12,7 +12,7 @@
 
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
-#include "engine/render/planar_part_shapes.h"
+#include "engine/sim/planar_part_shapes.h"
 
 namespace binpick {
 
