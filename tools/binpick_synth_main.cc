@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "engine/mesh/mesh_import.h"
+#include "engine/sim/depth_png_files.h"
 #include "engine/sim/planar_part_shapes.h"
 #include "engine/sim/synthetic_bin.h"
 #include "engine/sim/synthetic_conveyor_image.h"

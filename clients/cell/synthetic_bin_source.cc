@@ -9,6 +9,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "engine/mesh/mesh_import.h"
+#include "engine/sim/bin_depth_render.h"
+#include "engine/sim/bin_drop.h"
+#include "engine/sim/depth_png_files.h"
+#include "engine/sim/pile_settling.h"
 #include "nlohmann/json.hpp"
 
 namespace binpick::cell {

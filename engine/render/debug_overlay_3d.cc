@@ -129,6 +129,172 @@ std::string ShortReason(const std::string& reason) {
   return it == kShort.end() ? r : it->second;
 }
 
+// The depth picture of cloud_S colour-mapped, linear between the 1st and 99th percentile of the seen depths
+// (near = red, far = blue), dimmed; black where nothing is seen. Sets *z_near and *z_far (metres) to that range.
+cv::Mat DepthColourCanvas(const PointCloud& cloud_S, const DebugView3d& view, double* z_near_out, double* z_far_out) {
+  // Tried: a rank (histogram-equalised) map; it spreads the sensor noise of a flat bin floor over every colour.
+  const cv::Mat z = DepthPicture(cloud_S, view);
+  std::vector<float> seen;
+  seen.reserve(z.total() / 4);
+  for (int v = 0; v < z.rows; v += 2) {
+    const float* row = z.ptr<float>(v);
+    for (int u = 0; u < z.cols; u += 2) {
+      if (row[u] > 0) seen.push_back(row[u]);
+    }
+  }
+  double z_near = 0, z_far = 1;
+  if (!seen.empty()) {
+    std::sort(seen.begin(), seen.end());
+    z_near = seen[static_cast<size_t>(0.01 * (seen.size() - 1))];
+    z_far = seen[static_cast<size_t>(0.99 * (seen.size() - 1))];
+    if (z_far - z_near < 1e-4) z_far = z_near + 1e-4;
+  }
+  cv::Mat level(z.size(), CV_8UC1), valid(z.size(), CV_8UC1);
+  for (int v = 0; v < z.rows; ++v) {
+    const float* in = z.ptr<float>(v);
+    uchar* out = level.ptr<uchar>(v);
+    uchar* ok = valid.ptr<uchar>(v);
+    for (int u = 0; u < z.cols; ++u) {
+      ok[u] = in[u] > 0 ? 255 : 0;
+      out[u] = cv::saturate_cast<uchar>(255.0 * (z_far - in[u]) / (z_far - z_near));
+    }
+  }
+  cv::Mat coloured;
+  cv::applyColorMap(level, coloured, TurboOrJet());
+  cv::Mat canvas = cv::Mat::zeros(z.size(), CV_8UC3);
+  coloured.convertTo(coloured, CV_8UC3, kDim);
+  coloured.copyTo(canvas, valid);
+  *z_near_out = z_near;
+  *z_far_out = z_far;
+  return canvas;
+}
+
+// Rejected candidates: faint crosses, one short label per cluster of nearby ones ("tilt 3, cloud 1").
+void DrawRejected(const DebugView3d& view, const std::vector<DebugOverlay3d::Rejected>& rejected, cv::Mat& canvas) {
+  struct Cluster {
+    cv::Point at;
+    std::map<std::string, int> reasons;
+  };
+  std::vector<Cluster> clusters;
+  for (const DebugOverlay3d::Rejected& r : rejected) {
+    const Eigen::Vector3d p_S = r.X_ST.translation();
+    if (!view.Visible(p_S)) continue;
+    const Eigen::Vector2d uv = view.Project(p_S);
+    if (!Sane(uv)) continue;
+    cv::drawMarker(canvas, Px(uv), kRejected, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
+    Cluster* home = nullptr;
+    for (Cluster& c : clusters) {
+      if (cv::norm(c.at - Px(uv)) < 16.0) home = &c;
+    }
+    if (home == nullptr) {
+      clusters.push_back({Px(uv), {}});
+      home = &clusters.back();
+    }
+    ++home->reasons[ShortReason(r.reason)];
+  }
+  for (const Cluster& c : clusters) {
+    std::string label;
+    for (const auto& [reason, count] : c.reasons) {
+      absl::StrAppend(&label, label.empty() ? "" : ", ", reason, count > 1 ? absl::StrCat(" ", count) : "");
+    }
+    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(40, 40, 40), 2,
+                cv::LINE_AA);
+    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, kRejected, 1, cv::LINE_AA);
+  }
+}
+
+// Instances: silhouette of the posed part mesh (a circle at O without a mesh), "#id score" above it.
+void DrawInstances(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas) {
+  for (const DebugOverlay3d::Instance& inst : overlay.instances) {
+    cv::Point label_at;
+    if (overlay.part_mesh_O != nullptr && !overlay.part_mesh_O->triangles.empty()) {
+      const auto contours = SilhouetteContours(*overlay.part_mesh_O, inst.X_SO, view);
+      if (contours.empty()) continue;
+      Outline(canvas, contours, kDebugOverlay3dOutlineBgr, 2);
+      cv::Rect bounds = cv::boundingRect(contours[0]);
+      for (const auto& c : contours) bounds |= cv::boundingRect(c);
+      label_at = cv::Point(bounds.x, std::max(12, bounds.y - 5));
+    } else {
+      const Eigen::Vector3d p_S = inst.X_SO.translation();
+      if (!view.Visible(p_S)) continue;
+      const cv::Point at = Px(view.Project(p_S));
+      cv::circle(canvas, at, 6, kDebugOverlay3dOutlineBgr, 2, cv::LINE_AA);
+      label_at = at + cv::Point(8, -8);
+    }
+    const std::string label = absl::StrFormat("#%d %.2f", inst.id, inst.score);
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline);
+    cv::Mat box = canvas(cv::Rect(label_at.x - 2, label_at.y - size.height - 3, size.width + 4, size.height + 6) &
+                         cv::Rect(0, 0, canvas.cols, canvas.rows));
+    box.convertTo(box, -1, 0.3);
+    Text(canvas, label, label_at, kDebugOverlay3dOutlineBgr, 0.42);
+  }
+}
+
+// Grasps, best drawn last (on top): gripper footprint, approach arrow pre-grasp -> grasp, rank and name.
+void DrawGrasps(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas) {
+  const int shown = std::min<int>(overlay.max_grasps, static_cast<int>(overlay.grasps.size()));
+  for (int i = shown - 1; i >= 0; --i) {
+    const DebugOverlay3d::Grasp& g = overlay.grasps[i];
+    const bool best = g.rank == 1;
+    const int thick = best ? 2 : 1;
+    if (overlay.gripper_mesh_T != nullptr && !overlay.gripper_mesh_T->triangles.empty()) {
+      Outline(canvas, SilhouetteContours(*overlay.gripper_mesh_T, g.X_ST, view), kGrasp, 1);
+    }
+    const Eigen::Vector3d p_grasp_S = g.X_ST.translation();
+    const Eigen::Vector3d p_pre_S = g.X_ST * Eigen::Vector3d(0, 0, -overlay.approach_distance_m);
+    if (!view.Visible(p_grasp_S)) continue;
+    const Eigen::Vector2d at = view.Project(p_grasp_S);
+    if (!Sane(at)) continue;
+    const bool arrow = view.Visible(p_pre_S) && Sane(view.Project(p_pre_S)) &&
+                       (view.Project(p_pre_S) - at).norm() >= 10.0;
+    if (arrow) {
+      const Eigen::Vector2d from = view.Project(p_pre_S);
+      const double tip = std::min(0.35, 10.0 / (from - at).norm());
+      cv::arrowedLine(canvas, Px(from), Px(at), kShadow, thick + 2, cv::LINE_AA, 0, tip);
+      cv::arrowedLine(canvas, Px(from), Px(at), kGrasp, thick, cv::LINE_AA, 0, tip);
+    } else {
+      // The approach points (almost) straight into the picture: a crossed circle, as for an arrow seen from behind.
+      cv::circle(canvas, Px(at), 7, kShadow, thick + 2, cv::LINE_AA);
+      cv::circle(canvas, Px(at), 7, kGrasp, thick, cv::LINE_AA);
+      cv::drawMarker(canvas, Px(at), kGrasp, cv::MARKER_TILTED_CROSS, 10, 1, cv::LINE_AA);
+    }
+    cv::circle(canvas, Px(at), best ? 3 : 2, kGrasp, cv::FILLED, cv::LINE_AA);
+    Text(canvas, absl::StrCat(g.rank, " ", g.label), Px(at) + cv::Point(9, -9), kGrasp, best ? 0.5 : 0.4,
+         best ? 2 : 1);
+  }
+}
+
+// Caption band on top, legend (depth range, colour ramp, what the colours mean) at the bottom.
+void DrawCaptionAndLegend(const DebugView3d& view, const std::string& caption, double z_near, double z_far,
+                          cv::Mat& canvas) {
+  const auto band = [&](int y0, int h) {
+    cv::Mat roi = canvas(cv::Rect(0, y0, canvas.cols, h) & cv::Rect(0, 0, canvas.cols, canvas.rows));
+    roi.convertTo(roi, -1, 0.35);
+  };
+  if (!caption.empty()) {
+    band(0, 22);
+    Text(canvas, caption, cv::Point(6, 16), cv::Scalar(255, 255, 255), 0.45);
+  }
+  if (canvas.rows > 60 && canvas.cols > 200) {
+    const int y = canvas.rows - 20;
+    band(y - 4, 24);
+    cv::Mat ramp(1, 80, CV_8UC1);
+    for (int i = 0; i < 80; ++i) ramp.at<uchar>(0, i) = cv::saturate_cast<uchar>(255 - i * 255 / 79);
+    cv::Mat ramp_bgr;
+    cv::applyColorMap(ramp, ramp_bgr, TurboOrJet());
+    cv::resize(ramp_bgr, ramp_bgr, cv::Size(80, 10), 0, 0, cv::INTER_NEAREST);
+    const std::string near = absl::StrFormat("%.3f m", z_near);
+    Text(canvas, near, cv::Point(6, y + 10), cv::Scalar(255, 255, 255), 0.38);
+    const int bar_x = 6 + 8 * static_cast<int>(near.size());
+    if (bar_x + 80 < canvas.cols) ramp_bgr.copyTo(canvas(cv::Rect(bar_x, y + 1, 80, 10)));
+    Text(canvas,
+         absl::StrFormat("%.3f m   magenta: parts  white: grasps  grey: rejected%s",
+                         z_far, view.kind == DebugView3d::Kind::kOrthographicTop ? "  |  top view" : ""),
+         cv::Point(bar_x + 86, y + 10), cv::Scalar(255, 255, 255), 0.38);
+  }
+}
+
 }  // namespace
 
 Eigen::Vector2d DebugView3d::Project(const Eigen::Vector3d& p_S) const {
@@ -208,159 +374,14 @@ absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const De
   if (view.width_px <= 0 || view.height_px <= 0 || view.width_px > 8192 || view.height_px > 8192) {
     return absl::InvalidArgumentError("debug picture: the view must be 1..8192 px on each side");
   }
-  // Depth colour map, linear between the 1st and 99th percentile of the seen depths (near = red, far = blue).
-  // Tried: a rank (histogram-equalised) map; it spreads the sensor noise of a flat bin floor over every colour.
-  const cv::Mat z = DepthPicture(cloud_S, view);
-  std::vector<float> seen;
-  seen.reserve(z.total() / 4);
-  for (int v = 0; v < z.rows; v += 2) {
-    const float* row = z.ptr<float>(v);
-    for (int u = 0; u < z.cols; u += 2) {
-      if (row[u] > 0) seen.push_back(row[u]);
-    }
-  }
   double z_near = 0, z_far = 1;
-  if (!seen.empty()) {
-    std::sort(seen.begin(), seen.end());
-    z_near = seen[static_cast<size_t>(0.01 * (seen.size() - 1))];
-    z_far = seen[static_cast<size_t>(0.99 * (seen.size() - 1))];
-    if (z_far - z_near < 1e-4) z_far = z_near + 1e-4;
-  }
-  cv::Mat level(z.size(), CV_8UC1), valid(z.size(), CV_8UC1);
-  for (int v = 0; v < z.rows; ++v) {
-    const float* in = z.ptr<float>(v);
-    uchar* out = level.ptr<uchar>(v);
-    uchar* ok = valid.ptr<uchar>(v);
-    for (int u = 0; u < z.cols; ++u) {
-      ok[u] = in[u] > 0 ? 255 : 0;
-      out[u] = cv::saturate_cast<uchar>(255.0 * (z_far - in[u]) / (z_far - z_near));
-    }
-  }
-  cv::Mat coloured;
-  cv::applyColorMap(level, coloured, TurboOrJet());
-  cv::Mat canvas = cv::Mat::zeros(z.size(), CV_8UC3);
-  coloured.convertTo(coloured, CV_8UC3, kDim);
-  coloured.copyTo(canvas, valid);
-
-  // Rejected candidates: faint crosses, one short label per cluster of nearby ones ("tilt 3, cloud 1").
-  struct Cluster {
-    cv::Point at;
-    std::map<std::string, int> reasons;
-  };
-  std::vector<Cluster> clusters;
-  for (const DebugOverlay3d::Rejected& r : overlay.rejected) {
-    const Eigen::Vector3d p_S = r.X_ST.translation();
-    if (!view.Visible(p_S)) continue;
-    const Eigen::Vector2d uv = view.Project(p_S);
-    if (!Sane(uv)) continue;
-    cv::drawMarker(canvas, Px(uv), kRejected, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
-    Cluster* home = nullptr;
-    for (Cluster& c : clusters) {
-      if (cv::norm(c.at - Px(uv)) < 16.0) home = &c;
-    }
-    if (home == nullptr) {
-      clusters.push_back({Px(uv), {}});
-      home = &clusters.back();
-    }
-    ++home->reasons[ShortReason(r.reason)];
-  }
-  for (const Cluster& c : clusters) {
-    std::string label;
-    for (const auto& [reason, count] : c.reasons) {
-      absl::StrAppend(&label, label.empty() ? "" : ", ", reason, count > 1 ? absl::StrCat(" ", count) : "");
-    }
-    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(40, 40, 40), 2,
-                cv::LINE_AA);
-    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, kRejected, 1, cv::LINE_AA);
-  }
-
-  // Instances: silhouette of the posed part mesh, "#id score" above it.
-  for (const DebugOverlay3d::Instance& inst : overlay.instances) {
-    cv::Point label_at;
-    if (overlay.part_mesh_O != nullptr && !overlay.part_mesh_O->triangles.empty()) {
-      const auto contours = SilhouetteContours(*overlay.part_mesh_O, inst.X_SO, view);
-      if (contours.empty()) continue;
-      Outline(canvas, contours, kDebugOverlay3dOutlineBgr, 2);
-      cv::Rect bounds = cv::boundingRect(contours[0]);
-      for (const auto& c : contours) bounds |= cv::boundingRect(c);
-      label_at = cv::Point(bounds.x, std::max(12, bounds.y - 5));
-    } else {
-      const Eigen::Vector3d p_S = inst.X_SO.translation();
-      if (!view.Visible(p_S)) continue;
-      const cv::Point at = Px(view.Project(p_S));
-      cv::circle(canvas, at, 6, kDebugOverlay3dOutlineBgr, 2, cv::LINE_AA);
-      label_at = at + cv::Point(8, -8);
-    }
-    const std::string label = absl::StrFormat("#%d %.2f", inst.id, inst.score);
-    int baseline = 0;
-    const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline);
-    cv::Mat box = canvas(cv::Rect(label_at.x - 2, label_at.y - size.height - 3, size.width + 4, size.height + 6) &
-                         cv::Rect(0, 0, canvas.cols, canvas.rows));
-    box.convertTo(box, -1, 0.3);
-    Text(canvas, label, label_at, kDebugOverlay3dOutlineBgr, 0.42);
-  }
-
-  // Grasps, best drawn last (on top): gripper footprint, approach arrow pre-grasp -> grasp, rank and name.
-  const int shown = std::min<int>(overlay.max_grasps, static_cast<int>(overlay.grasps.size()));
-  for (int i = shown - 1; i >= 0; --i) {
-    const DebugOverlay3d::Grasp& g = overlay.grasps[i];
-    const bool best = g.rank == 1;
-    const int thick = best ? 2 : 1;
-    if (overlay.gripper_mesh_T != nullptr && !overlay.gripper_mesh_T->triangles.empty()) {
-      Outline(canvas, SilhouetteContours(*overlay.gripper_mesh_T, g.X_ST, view), kGrasp, 1);
-    }
-    const Eigen::Vector3d p_grasp_S = g.X_ST.translation();
-    const Eigen::Vector3d p_pre_S = g.X_ST * Eigen::Vector3d(0, 0, -overlay.approach_distance_m);
-    if (!view.Visible(p_grasp_S)) continue;
-    const Eigen::Vector2d at = view.Project(p_grasp_S);
-    if (!Sane(at)) continue;
-    const bool arrow = view.Visible(p_pre_S) && Sane(view.Project(p_pre_S)) &&
-                       (view.Project(p_pre_S) - at).norm() >= 10.0;
-    if (arrow) {
-      const Eigen::Vector2d from = view.Project(p_pre_S);
-      const double tip = std::min(0.35, 10.0 / (from - at).norm());
-      cv::arrowedLine(canvas, Px(from), Px(at), kShadow, thick + 2, cv::LINE_AA, 0, tip);
-      cv::arrowedLine(canvas, Px(from), Px(at), kGrasp, thick, cv::LINE_AA, 0, tip);
-    } else {
-      // The approach points (almost) straight into the picture: a crossed circle, as for an arrow seen from behind.
-      cv::circle(canvas, Px(at), 7, kShadow, thick + 2, cv::LINE_AA);
-      cv::circle(canvas, Px(at), 7, kGrasp, thick, cv::LINE_AA);
-      cv::drawMarker(canvas, Px(at), kGrasp, cv::MARKER_TILTED_CROSS, 10, 1, cv::LINE_AA);
-    }
-    cv::circle(canvas, Px(at), best ? 3 : 2, kGrasp, cv::FILLED, cv::LINE_AA);
-    Text(canvas, absl::StrCat(g.rank, " ", g.label), Px(at) + cv::Point(9, -9), kGrasp, best ? 0.5 : 0.4,
-         best ? 2 : 1);
-  }
-
-  // Caption band on top, legend at the bottom.
-  const auto band = [&](int y0, int h) {
-    cv::Mat roi = canvas(cv::Rect(0, y0, canvas.cols, h) & cv::Rect(0, 0, canvas.cols, canvas.rows));
-    roi.convertTo(roi, -1, 0.35);
-  };
-  if (!overlay.caption.empty()) {
-    band(0, 22);
-    Text(canvas, overlay.caption, cv::Point(6, 16), cv::Scalar(255, 255, 255), 0.45);
-  }
-  if (canvas.rows > 60 && canvas.cols > 200) {
-    const int y = canvas.rows - 20;
-    band(y - 4, 24);
-    cv::Mat ramp(1, 80, CV_8UC1);
-    for (int i = 0; i < 80; ++i) ramp.at<uchar>(0, i) = cv::saturate_cast<uchar>(255 - i * 255 / 79);
-    cv::Mat ramp_bgr;
-    cv::applyColorMap(ramp, ramp_bgr, TurboOrJet());
-    cv::resize(ramp_bgr, ramp_bgr, cv::Size(80, 10), 0, 0, cv::INTER_NEAREST);
-    const std::string near = absl::StrFormat("%.3f m", z_near);
-    Text(canvas, near, cv::Point(6, y + 10), cv::Scalar(255, 255, 255), 0.38);
-    const int bar_x = 6 + 8 * static_cast<int>(near.size());
-    if (bar_x + 80 < canvas.cols) ramp_bgr.copyTo(canvas(cv::Rect(bar_x, y + 1, 80, 10)));
-    Text(canvas,
-         absl::StrFormat("%.3f m   magenta: parts  white: grasps  grey: rejected%s",
-                         z_far, view.kind == DebugView3d::Kind::kOrthographicTop ? "  |  top view" : ""),
-         cv::Point(bar_x + 86, y + 10), cv::Scalar(255, 255, 255), 0.38);
-  }
+  cv::Mat canvas = DepthColourCanvas(cloud_S, view, &z_near, &z_far);
+  DrawRejected(view, overlay.rejected, canvas);
+  DrawInstances(view, overlay, canvas);
+  DrawGrasps(view, overlay, canvas);
+  DrawCaptionAndLegend(view, overlay.caption, z_near, z_far, canvas);
   return canvas;
 }
-
 absl::StatusOr<std::string> RenderDebugOverlay3dPng(const PointCloud& cloud_S, const DebugView3d& view,
                                                    const DebugOverlay3d& overlay) {
   absl::StatusOr<cv::Mat> canvas = RenderDebugOverlay3d(cloud_S, view, overlay);

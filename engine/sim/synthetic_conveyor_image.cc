@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "engine/geometry/angles.h"
 
 namespace binpick {
 namespace {
@@ -47,6 +48,143 @@ Lighting MakeLighting(int lamps, TimeOfDay time, std::mt19937& rng) {
   return l;
 }
 
+// Reflectances of the scene, drawn once per image.
+struct Albedos {
+  double weave_phase;  // of the belt's weave pattern, radians
+  double belt, part, rail;
+};
+
+// Part coverage (0..1) of every image pixel, anti-aliased by supersampling each part's bounding box.
+cv::Mat PartCoverage(const std::vector<PlacedConveyorPart>& parts, const cv::Size& size_px) {
+  const cv::Rect image_rect(0, 0, size_px.width, size_px.height);
+  cv::Mat coverage = cv::Mat::zeros(size_px, CV_32F);
+  for (const PlacedConveyorPart& part : parts) {
+    const auto& rings_I = part.rings_I;
+    cv::Point2d lo(1e9, 1e9), hi(-1e9, -1e9);
+    for (const auto& ring : rings_I) {
+      for (const cv::Point2d& p : ring) {
+        lo = cv::Point2d(std::min(lo.x, p.x), std::min(lo.y, p.y));
+        hi = cv::Point2d(std::max(hi.x, p.x), std::max(hi.y, p.y));
+      }
+    }
+    const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(lo.x)) - 2,
+                                            static_cast<int>(std::floor(lo.y)) - 2),
+                                  cv::Point(static_cast<int>(std::ceil(hi.x)) + 3,
+                                            static_cast<int>(std::ceil(hi.y)) + 3)) & image_rect;
+    cv::Mat ss = cv::Mat::zeros(box.height * kSuper, box.width * kSuper, CV_8UC1);
+    std::vector<std::vector<cv::Point>> rings_ss;
+    for (const auto& ring : rings_I) {
+      std::vector<cv::Point> r;
+      for (const cv::Point2d& p : ring) {
+        // Image px centre i covers [i - 0.5, i + 0.5]; supersampled centre j covers the same in 1/kSuper steps.
+        const cv::Point2d q = (p - cv::Point2d(box.x, box.y) + cv::Point2d(0.5, 0.5)) * kSuper - cv::Point2d(0.5, 0.5);
+        r.emplace_back(cvRound(q.x * (1 << kFillShift)), cvRound(q.y * (1 << kFillShift)));
+      }
+      rings_ss.push_back(std::move(r));
+    }
+    cv::fillPoly(ss, rings_ss, cv::Scalar(255), cv::LINE_8, kFillShift);
+    cv::Mat small;
+    cv::resize(ss, small, box.size(), 0, 0, cv::INTER_AREA);
+    cv::Mat roi = coverage(box);
+    small.convertTo(roi, CV_32F, 1.0 / 255.0);
+  }
+  return coverage;
+}
+
+// Scene radiance: belt (dark, faint weave), rails (bright metal), part (white PVC) under the lighting.
+cv::Mat SceneRadiance(const cv::Size& size_px, const cv::Rect& belt, const cv::Mat& coverage, const Lighting& light,
+                      const Albedos& albedo_of) {
+  const double W = size_px.width, Hh = size_px.height;
+  cv::Mat radiance(size_px, CV_32F);
+  for (int v = 0; v < radiance.rows; ++v) {
+    float* row = radiance.ptr<float>(v);
+    const float* cov = coverage.ptr<float>(v);
+    const bool in_belt_rows = v >= belt.y && v < belt.br().y;
+    for (int u = 0; u < radiance.cols; ++u) {
+      const double x = u / W - 0.5, y = v / Hh - 0.5;
+      const double vignette = 1.0 - 0.35 * (x * x + y * y);
+      const double lamp = light.lamp_level * std::max(0.05, 1.0 + light.lamp_slope_u * 2 * x + light.lamp_slope_v * 2 * y);
+      const double ambient = light.ambient * (1.0 + light.ambient_slope_v * 2 * y);
+      const double irradiance = (lamp + ambient) * vignette;
+      double albedo;
+      if (in_belt_rows && u >= belt.x && u < belt.br().x) {
+        const double weave = 1.0 + 0.05 * std::sin(0.9 * u + albedo_of.weave_phase) * std::sin(0.7 * v);
+        albedo = albedo_of.belt * weave * (1 - cov[u]) + albedo_of.part * cov[u];
+      } else {
+        albedo = albedo_of.rail * (1.0 + 0.1 * std::sin(0.05 * u));
+      }
+      row[u] = static_cast<float>(kExposure * albedo * irradiance);
+    }
+  }
+  return radiance;
+}
+
+// Adds an elongated Gaussian glint centred at c (px; length and width sigmas in px, angle from +u) of `amplitude`
+// gray levels to *radiance, weighted by only_where (CV_32F, same size) when given.
+void AddGlint(cv::Mat* radiance, cv::Point2d c, double length, double width, double angle, double amplitude,
+              const cv::Mat* only_where) {
+  const int r = static_cast<int>(std::ceil(2.5 * length));
+  const double ca = std::cos(angle), sa = std::sin(angle);
+  for (int v = std::max(0, static_cast<int>(c.y) - r); v < std::min(radiance->rows, static_cast<int>(c.y) + r); ++v) {
+    float* row = radiance->ptr<float>(v);
+    for (int u = std::max(0, static_cast<int>(c.x) - r); u < std::min(radiance->cols, static_cast<int>(c.x) + r); ++u) {
+      const double du = u - c.x, dv = v - c.y;
+      const double a = (ca * du + sa * dv) / length, b = (-sa * du + ca * dv) / width;
+      const double weight = only_where ? only_where->at<float>(v, u) : 1.0;
+      row[u] += static_cast<float>(weight * amplitude * std::exp(-0.5 * (a * a + b * b)));
+    }
+  }
+}
+
+// Specular highlights: elongated glints on the parts, and belt_highlights lamp reflections on the belt kept off the
+// parts (up to the brightness of the part, so a blob may form: the detector must reject it).
+void AddHighlights(const std::vector<PlacedConveyorPart>& parts, const cv::Mat& coverage, const cv::Rect& belt,
+                   int belt_highlights, const Lighting& light, double part_albedo, std::mt19937& rng,
+                   cv::Mat* radiance) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (const PlacedConveyorPart& part : parts) {
+    const int glints = 1 + static_cast<int>(uni(rng) * 2);
+    for (int g = 0; g < glints; ++g) {
+      const cv::Point2d c = part.truth.pose_I.p_I +
+                            cv::Point2d((uni(rng) - 0.5) * part.radius_px, (uni(rng) - 0.5) * part.radius_px);
+      AddGlint(radiance, c, 6 + 6 * uni(rng), 2 + 2 * uni(rng), uni(rng) * kPi,
+               light.part_glare * (0.5 + 0.5 * uni(rng)), &coverage);
+    }
+  }
+  for (int g = 0; g < belt_highlights; ++g) {
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      const cv::Point2d c(belt.x + uni(rng) * belt.width, belt.y + uni(rng) * belt.height);
+      const double length = 10 + 15 * uni(rng);
+      bool near_part = false;
+      for (const PlacedConveyorPart& part : parts) {
+        near_part |= cv::norm(c - part.centre_I) < part.radius_px + 2.5 * length + 4;
+      }
+      if (near_part) continue;
+      AddGlint(radiance, c, length, 2 + 3 * uni(rng), uni(rng) * kPi,
+               kExposure * part_albedo * (light.lamp_level + light.ambient) * (0.3 + 0.7 * uni(rng)), nullptr);
+      break;
+    }
+  }
+}
+
+// Camera: slight optical blur, then shot + read noise, 8-bit quantisation with saturation. Blurs *radiance.
+cv::Mat CameraImage(cv::Mat* radiance, const Lighting& light, std::mt19937& rng) {
+  cv::GaussianBlur(*radiance, *radiance, cv::Size(5, 5), 0.7);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  cv::Mat gray(radiance->size(), CV_8UC1);
+  for (int v = 0; v < radiance->rows; ++v) {
+    const float* row = radiance->ptr<float>(v);
+    uchar* o = gray.ptr<uchar>(v);
+    for (int u = 0; u < radiance->cols; ++u) {
+      const double level = row[u];
+      const double sigma = std::sqrt(light.read_noise * light.read_noise +
+                                     light.gain_noise * light.gain_noise * std::max(0.0, level));
+      o[u] = cv::saturate_cast<uchar>(level + sigma * normal(rng));
+    }
+  }
+  return gray;
+}
+
 }  // namespace
 
 const char* TimeOfDayName(TimeOfDay time) {
@@ -81,178 +219,27 @@ absl::StatusOr<SyntheticConveyorImage> RenderSyntheticConveyorImage(const Planar
   if (params.num_parts < 0) return absl::InvalidArgumentError("num_parts must be >= 0");
   const cv::Matx33d H_WI = params.H_WI == cv::Matx33d::eye() ? SeedConveyorHomography() : params.H_WI;
   if (std::abs(cv::determinant(H_WI)) < 1e-300) return absl::InvalidArgumentError("H_WI is singular");
-  const cv::Matx33d H_IW = H_WI.inv();
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
 
-  // --- Place the parts in the robot plane; their outlines are projected into the image.
-  double radius_m = 0;
-  for (const auto& ring : shape.rings) {
-    for (const cv::Point2d& p : ring) radius_m = std::max(radius_m, cv::norm(p));
-  }
+  // The parts are placed in the robot plane; their outlines are projected into the image.
+  absl::StatusOr<std::vector<PlacedConveyorPart>> parts =
+      PlaceConveyorParts(shape, params.num_parts, params.allow_mirrored, belt, H_WI, rng);
+  if (!parts.ok()) return parts.status();
   SyntheticConveyorImage out;
   out.belt_roi_px = belt;
-  std::vector<std::vector<std::vector<cv::Point2d>>> outlines_I;  // per part, rings in px
-  std::vector<std::pair<cv::Point2d, double>> discs_I;             // per part: centre px, radius px
-  for (int n = 0; n < params.num_parts; ++n) {
-    bool placed = false;
-    for (int attempt = 0; attempt < 200 && !placed; ++attempt) {
-      const cv::Point2d c_I(belt.x + uni(rng) * belt.width, belt.y + uni(rng) * belt.height);
-      absl::StatusOr<cv::Point2d> c_W = ApplyHomography(H_WI, c_I);
-      if (!c_W.ok()) continue;
-      SyntheticPartTruth truth;
-      truth.pose_W = PlanePose2d{c_W->x, c_W->y, WrapAngle((uni(rng) * 2.0 - 1.0) * M_PI)};
-      truth.mirrored = params.allow_mirrored && shape.chiral && uni(rng) < 0.5;
-      const double c = std::cos(truth.pose_W.yaw_rad), s = std::sin(truth.pose_W.yaw_rad);
-      std::vector<std::vector<cv::Point2d>> rings_I;
-      bool inside = true;
-      cv::Point2d lo(1e9, 1e9), hi(-1e9, -1e9);
-      for (const auto& ring : shape.rings) {
-        std::vector<cv::Point2d> ring_I;
-        for (const cv::Point2d& p_O : ring) {
-          const double y = truth.mirrored ? -p_O.y : p_O.y;
-          const cv::Point2d p_W(c_W->x + c * p_O.x - s * y, c_W->y + s * p_O.x + c * y);
-          absl::StatusOr<cv::Point2d> p_I = ApplyHomography(H_IW, p_W);
-          if (!p_I.ok()) { inside = false; break; }
-          ring_I.push_back(*p_I);
-          lo = cv::Point2d(std::min(lo.x, p_I->x), std::min(lo.y, p_I->y));
-          hi = cv::Point2d(std::max(hi.x, p_I->x), std::max(hi.y, p_I->y));
-        }
-        rings_I.push_back(std::move(ring_I));
-      }
-      const double margin = 4.0;
-      if (!inside || lo.x < belt.x + margin || lo.y < belt.y + margin || hi.x > belt.br().x - 1 - margin ||
-          hi.y > belt.br().y - 1 - margin) {
-        continue;
-      }
-      const cv::Point2d centre_I = 0.5 * (lo + hi);
-      const double r_I = 0.5 * cv::norm(hi - lo);
-      bool overlaps = false;
-      for (const auto& [other, r] : discs_I) overlaps |= cv::norm(other - centre_I) < r + r_I + 4.0;
-      if (overlaps) continue;
-      absl::StatusOr<ImagePose2d> pose_I = MapPlanePoseToImage(H_WI, truth.pose_W);
-      if (!pose_I.ok()) continue;
-      truth.pose_I = *pose_I;
-      out.parts.push_back(truth);
-      outlines_I.push_back(std::move(rings_I));
-      discs_I.emplace_back(centre_I, r_I);
-      placed = true;
-    }
-    if (!placed) {
-      return absl::InvalidArgumentError(absl::StrCat("could not place part ", n + 1, " of ", params.num_parts,
-                                                     " on the belt without overlap"));
-    }
-  }
+  for (const PlacedConveyorPart& part : *parts) out.parts.push_back(part.truth);
+  const cv::Mat coverage = PartCoverage(*parts, params.size_px);
 
-  // --- Part coverage (0..1), anti-aliased by supersampling each part's bounding box.
-  cv::Mat coverage = cv::Mat::zeros(params.size_px, CV_32F);
-  for (const auto& rings_I : outlines_I) {
-    cv::Point2d lo(1e9, 1e9), hi(-1e9, -1e9);
-    for (const auto& ring : rings_I) {
-      for (const cv::Point2d& p : ring) {
-        lo = cv::Point2d(std::min(lo.x, p.x), std::min(lo.y, p.y));
-        hi = cv::Point2d(std::max(hi.x, p.x), std::max(hi.y, p.y));
-      }
-    }
-    const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(lo.x)) - 2,
-                                            static_cast<int>(std::floor(lo.y)) - 2),
-                                  cv::Point(static_cast<int>(std::ceil(hi.x)) + 3,
-                                            static_cast<int>(std::ceil(hi.y)) + 3)) & image_rect;
-    cv::Mat ss = cv::Mat::zeros(box.height * kSuper, box.width * kSuper, CV_8UC1);
-    std::vector<std::vector<cv::Point>> rings_ss;
-    for (const auto& ring : rings_I) {
-      std::vector<cv::Point> r;
-      for (const cv::Point2d& p : ring) {
-        // Image px centre i covers [i - 0.5, i + 0.5]; supersampled centre j covers the same in 1/kSuper steps.
-        const cv::Point2d q = (p - cv::Point2d(box.x, box.y) + cv::Point2d(0.5, 0.5)) * kSuper - cv::Point2d(0.5, 0.5);
-        r.emplace_back(cvRound(q.x * (1 << kFillShift)), cvRound(q.y * (1 << kFillShift)));
-      }
-      rings_ss.push_back(std::move(r));
-    }
-    cv::fillPoly(ss, rings_ss, cv::Scalar(255), cv::LINE_8, kFillShift);
-    cv::Mat small;
-    cv::resize(ss, small, box.size(), 0, 0, cv::INTER_AREA);
-    cv::Mat roi = coverage(box);
-    small.convertTo(roi, CV_32F, 1.0 / 255.0);
-  }
-
-  // --- Scene radiance: belt (dark, faint weave), rails (bright metal), part (white PVC) under the lighting.
   const Lighting light = MakeLighting(params.lamps, params.time_of_day, rng);
-  const double weave_phase = uni(rng) * 2 * M_PI;
-  const double belt_albedo = 0.16 + 0.04 * uni(rng), part_albedo = 0.70 + 0.1 * uni(rng), rail_albedo = 0.6;
-  const double W = params.size_px.width, Hh = params.size_px.height;
-  cv::Mat radiance(params.size_px, CV_32F);
-  for (int v = 0; v < radiance.rows; ++v) {
-    float* row = radiance.ptr<float>(v);
-    const float* cov = coverage.ptr<float>(v);
-    const bool in_belt_rows = v >= belt.y && v < belt.br().y;
-    for (int u = 0; u < radiance.cols; ++u) {
-      const double x = u / W - 0.5, y = v / Hh - 0.5;
-      const double vignette = 1.0 - 0.35 * (x * x + y * y);
-      const double lamp = light.lamp_level * std::max(0.05, 1.0 + light.lamp_slope_u * 2 * x + light.lamp_slope_v * 2 * y);
-      const double ambient = light.ambient * (1.0 + light.ambient_slope_v * 2 * y);
-      const double irradiance = (lamp + ambient) * vignette;
-      double albedo;
-      if (in_belt_rows && u >= belt.x && u < belt.br().x) {
-        const double weave = 1.0 + 0.05 * std::sin(0.9 * u + weave_phase) * std::sin(0.7 * v);
-        albedo = belt_albedo * weave * (1 - cov[u]) + part_albedo * cov[u];
-      } else {
-        albedo = rail_albedo * (1.0 + 0.1 * std::sin(0.05 * u));
-      }
-      row[u] = static_cast<float>(kExposure * albedo * irradiance);
-    }
-  }
-  // Specular highlights: elongated glints on the parts and lamp reflections on the belt (off the parts).
-  const auto add_glint = [&](cv::Point2d c, double length, double width, double angle, double amplitude,
-                             const cv::Mat* only_where) {
-    const int r = static_cast<int>(std::ceil(2.5 * length));
-    const double ca = std::cos(angle), sa = std::sin(angle);
-    for (int v = std::max(0, static_cast<int>(c.y) - r); v < std::min(radiance.rows, static_cast<int>(c.y) + r); ++v) {
-      float* row = radiance.ptr<float>(v);
-      for (int u = std::max(0, static_cast<int>(c.x) - r); u < std::min(radiance.cols, static_cast<int>(c.x) + r); ++u) {
-        const double du = u - c.x, dv = v - c.y;
-        const double a = (ca * du + sa * dv) / length, b = (-sa * du + ca * dv) / width;
-        const double weight = only_where ? only_where->at<float>(v, u) : 1.0;
-        row[u] += static_cast<float>(weight * amplitude * std::exp(-0.5 * (a * a + b * b)));
-      }
-    }
-  };
-  for (size_t p = 0; p < out.parts.size(); ++p) {
-    const int glints = 1 + static_cast<int>(uni(rng) * 2);
-    for (int g = 0; g < glints; ++g) {
-      const cv::Point2d c = out.parts[p].pose_I.p_I +
-                            cv::Point2d((uni(rng) - 0.5) * discs_I[p].second, (uni(rng) - 0.5) * discs_I[p].second);
-      add_glint(c, 6 + 6 * uni(rng), 2 + 2 * uni(rng), uni(rng) * M_PI, light.part_glare * (0.5 + 0.5 * uni(rng)),
-                &coverage);
-    }
-  }
-  for (int g = 0; g < params.belt_highlights; ++g) {
-    for (int attempt = 0; attempt < 20; ++attempt) {
-      const cv::Point2d c(belt.x + uni(rng) * belt.width, belt.y + uni(rng) * belt.height);
-      const double length = 10 + 15 * uni(rng);
-      bool near_part = false;
-      for (const auto& [centre, r] : discs_I) near_part |= cv::norm(c - centre) < r + 2.5 * length + 4;
-      if (near_part) continue;
-      // A lamp reflection: up to the brightness of the part, so a blob may form (the detector must reject it).
-      add_glint(c, length, 2 + 3 * uni(rng), uni(rng) * M_PI,
-                kExposure * part_albedo * (light.lamp_level + light.ambient) * (0.3 + 0.7 * uni(rng)), nullptr);
-      break;
-    }
-  }
-  // Camera: slight optical blur, then shot + read noise, 8-bit quantisation with saturation.
-  cv::GaussianBlur(radiance, radiance, cv::Size(5, 5), 0.7);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  out.gray.create(params.size_px, CV_8UC1);
-  for (int v = 0; v < radiance.rows; ++v) {
-    const float* row = radiance.ptr<float>(v);
-    uchar* o = out.gray.ptr<uchar>(v);
-    for (int u = 0; u < radiance.cols; ++u) {
-      const double level = row[u];
-      const double sigma = std::sqrt(light.read_noise * light.read_noise +
-                                     light.gain_noise * light.gain_noise * std::max(0.0, level));
-      o[u] = cv::saturate_cast<uchar>(level + sigma * normal(rng));
-    }
-  }
+  Albedos albedos;
+  albedos.weave_phase = uni(rng) * 2 * kPi;
+  albedos.belt = 0.16 + 0.04 * uni(rng);
+  albedos.part = 0.70 + 0.1 * uni(rng);
+  albedos.rail = 0.6;
+  cv::Mat radiance = SceneRadiance(params.size_px, belt, coverage, light, albedos);
+  AddHighlights(*parts, coverage, belt, params.belt_highlights, light, albedos.part, rng, &radiance);
+  out.gray = CameraImage(&radiance, light, rng);
   return out;
 }
 

@@ -12,13 +12,17 @@
 
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
+#include "engine/sim/conveyor_part_placement.h"
 #include "engine/sim/planar_part_shapes.h"
 
 namespace binpick {
 
+// The daylight of seed 001's experiment (none at night).
 enum class TimeOfDay { kDay = 0, kNoon = 1, kNight = 2 };
+// "day", "noon" or "night".
 const char* TimeOfDayName(TimeOfDay time);
 
+// What one conveyor image shows and under which light.
 struct SyntheticConveyorParams {
   cv::Size size_px{640, 480};
   cv::Matx33d H_WI = cv::Matx33d::eye();   // image px -> robot plane metres; identity = use SeedConveyorHomography()
@@ -30,12 +34,7 @@ struct SyntheticConveyorParams {
   int belt_highlights = 3;                 // specular reflections of the lamps on the belt (kept off the parts)
 };
 
-struct SyntheticPartTruth {
-  PlanePose2d pose_W;   // X_WO in the robot plane (metres, radians)
-  ImagePose2d pose_I;   // O and the direction of +X_O in the image (px, radians from +u towards +v)
-  bool mirrored = false;
-};
-
+// A rendered conveyor image with its ground truth.
 struct SyntheticConveyorImage {
   cv::Mat gray;                            // CV_8UC1, size_px
   std::vector<SyntheticPartTruth> parts;   // ground truth, one per part

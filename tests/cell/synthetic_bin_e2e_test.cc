@@ -19,6 +19,8 @@
 #include "clients/cell/synthetic_bin_source.h"
 #include "clients/cpp/resource_files.h"
 #include "engine/mesh/mesh_import.h"
+#include "engine/sim/depth_png_files.h"
+#include "engine/sim/pile_settling.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
 

@@ -20,6 +20,7 @@
 #include "engine/calibration/rigid_point_fit.h"
 #include "engine/cloud/packed_cloud.h"
 #include "engine/mesh/mesh_import.h"
+#include "engine/sim/depth_png_files.h"
 #include "engine/sim/synthetic_bin.h"
 #include "server/proto_convert.h"
 #include "server/sensor_to_world_mapping.h"

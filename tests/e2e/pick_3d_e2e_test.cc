@@ -13,6 +13,7 @@
 #include "engine/cloud/packed_cloud.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_model.h"
+#include "engine/sim/depth_png_files.h"
 #include "engine/sim/synthetic_bin.h"
 #include "server/proto_convert.h"
 #include "tests/e2e/binpickd_process.h"

@@ -10,7 +10,9 @@
 #include <gtest/gtest.h>
 
 #include "engine/cloud/cloud_io.h"
+#include "engine/mesh/bin_mesh.h"
 #include "engine/mesh/mesh_import.h"
+#include "engine/sim/bin_depth_render.h"
 #include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 

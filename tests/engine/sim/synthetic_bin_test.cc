@@ -10,6 +10,9 @@
 
 #include "engine/cloud/depth_image_cloud.h"
 #include "engine/mesh/embree_scene.h"
+#include "engine/sim/bin_drop.h"
+#include "engine/sim/depth_png_files.h"
+#include "engine/sim/pile_settling.h"
 
 namespace binpick {
 namespace {
