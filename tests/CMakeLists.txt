@@ -4,7 +4,8 @@ include(GoogleTest)
 # Engine unit tests: tests/engine/<module>/<name>_test.cc, one binary.
 file(GLOB_RECURSE ENGINE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*_test.cc)
 add_executable(engine_tests ${ENGINE_TEST_SOURCES})
-target_link_libraries(engine_tests PRIVATE binpick_sim binpick_engine ${OpenCV_LIBS} GTest::gtest_main)
+target_link_libraries(engine_tests PRIVATE binpick_sim binpick_engine ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+                                           GTest::gtest_main)
 target_compile_definitions(engine_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60)
 # Embree picks its instruction set at run time and near-equal ray hits differ between them, so the engine tests run
