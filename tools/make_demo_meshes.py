@@ -58,7 +58,7 @@ class Obj:
 
 def main():
     os.makedirs(OUT, exist_ok=True)
-    # The seed's L-shaped pipe joint as seen from above (engine/render/planar_part_shapes.cc, same outline):
+    # The seed's L-shaped pipe joint as seen from above (engine/sim/planar_part_shapes.cc, same outline):
     # arms 70 x 26 mm, 20 mm thick; O at the centre of the 70 x 70 mm bounding square, Z up from the face it
     # lies on; the X arm is on the y < 0 side.
     part = Obj()

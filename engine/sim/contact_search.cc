@@ -60,44 +60,59 @@ std::vector<Eigen::Vector3d> ContactSamples(const TriangleMesh& part_mesh_O) {
   return SampleSurface(part_mesh_O, part_mesh_O.BoundsDiagonal() / 50.0, 20000);
 }
 
-absl::StatusOr<double> DropDistance(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
-                                    const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
-                                    const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts) {
-  const Eigen::Vector3d up_B = Eigen::Vector3d::UnitZ();
-  double drop = std::numeric_limits<double>::infinity();
+absl::Status CastVerticalContactRays(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                                     const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
+                                     const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts,
+                                     double reach_m,
+                                     const std::function<void(const Eigen::Vector3f& origin_B, float distance)>& on_hit) {
+  const float t_far = static_cast<float>(reach_m);
   std::vector<Ray> rays;
   rays.reserve(samples_O.size());
   for (const auto& s_O : samples_O) {
     Ray ray;
     ray.origin_F = (X_BO * s_O).cast<float>();
-    ray.direction_F = (-up_B).cast<float>();
+    ray.direction_F = -Eigen::Vector3f::UnitZ();
+    ray.t_far = t_far;
     rays.push_back(ray);
   }
   std::vector<RayHit> hits;
   obstacles.CastRays(rays, &hits);
-  for (const auto& hit : hits) {
-    if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
+  for (size_t k = 0; k < hits.size(); ++k) {
+    if (hits[k].hit()) on_hit(rays[k].origin_F, hits[k].distance);
   }
-  absl::StatusOr<EmbreeScene> moving = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
-  if (!moving.ok()) return moving.status();
+  absl::StatusOr<EmbreeScene> self = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
+  if (!self.ok()) return self.status();
   rays.clear();
   for (const Obstacle& obstacle : obstacle_parts) {
     const Eigen::AlignedBox3d& b = obstacle.part->bounds_B;
     if (b.max().x() < bounds_B.min().x() || b.min().x() > bounds_B.max().x() || b.max().y() < bounds_B.min().y() ||
-        b.min().y() > bounds_B.max().y() || b.min().z() > bounds_B.max().z()) {
-      continue;  // not under the moving part
+        b.min().y() > bounds_B.max().y() || b.max().z() < bounds_B.min().z() - reach_m ||
+        b.min().z() > bounds_B.max().z()) {
+      continue;  // not under the part
     }
     for (const auto& s_O : samples_O) {
       Ray ray;
       ray.origin_F = (obstacle.part->X_BO * s_O).cast<float>();
-      ray.direction_F = up_B.cast<float>();
+      ray.direction_F = Eigen::Vector3f::UnitZ();
+      ray.t_far = t_far;
       rays.push_back(ray);
     }
   }
-  moving->CastRays(rays, &hits);
-  for (const auto& hit : hits) {
-    if (hit.hit()) drop = std::min(drop, static_cast<double>(hit.distance));
+  self->CastRays(rays, &hits);
+  for (size_t k = 0; k < hits.size(); ++k) {
+    if (hits[k].hit()) on_hit(rays[k].origin_F, hits[k].distance);
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<double> DropDistance(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                                    const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
+                                    const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts) {
+  double drop = std::numeric_limits<double>::infinity();
+  absl::Status cast = CastVerticalContactRays(
+      part_mesh_O, samples_O, X_BO, bounds_B, obstacles, obstacle_parts, std::numeric_limits<double>::infinity(),
+      [&drop](const Eigen::Vector3f&, float distance) { drop = std::min(drop, static_cast<double>(distance)); });
+  if (!cast.ok()) return cast;
   return drop;
 }
 

@@ -5,10 +5,12 @@
 // (+Z up); parts are instances of one mesh O. Free functions; thread-safe (the scenes are only read).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "engine/mesh/embree_scene.h"
 #include "engine/mesh/triangle_mesh.h"
@@ -35,6 +37,16 @@ Eigen::AlignedBox3d TransformedBounds(const TriangleMesh& mesh_O, const Eigen::I
 // inside the triangles (at most 20000), about 1/50 of the bounding diagonal apart. The same mesh always gives the
 // same samples (fixed seed); the drop and settling use the same ones.
 std::vector<Eigen::Vector3d> ContactSamples(const TriangleMesh& part_mesh_O);
+
+// The vertical rays of the contact search of the part at X_BO (bounds_B), each reach_m long (infinity: unbounded):
+// down (-Z_B) from its samples against `obstacles` (the bin and other parts, in B), then up (+Z_B) from the samples
+// of the obstacle parts under it (overlapping it in x and y, bottom below its top, top no lower than reach_m under
+// its bottom) against the part alone. Calls on_hit(origin_B, distance) for every hit, in that order.
+absl::Status CastVerticalContactRays(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
+                                     const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
+                                     const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts,
+                                     double reach_m,
+                                     const std::function<void(const Eigen::Vector3f& origin_B, float distance)>& on_hit);
 
 // How far the part at X_BO (bounds_B) can move straight down (-Z_B) before it touches the obstacles: downward rays
 // from its surface samples against `obstacles` (the bin and other parts, in B), and upward rays from the samples

@@ -7,48 +7,15 @@
 
 namespace binpick {
 
-absl::StatusOr<std::vector<Eigen::Vector3d>> SupportPoints(const TriangleMesh& part_mesh_O,
-                                                           const std::vector<Eigen::Vector3d>& samples_O,
-                                                           const Eigen::Isometry3d& X_BO,
-                                                           const Eigen::AlignedBox3d& bounds_B,
-                                                           const EmbreeScene& obstacles,
-                                                           const std::vector<Obstacle>& obstacle_parts, double reach) {
+absl::StatusOr<std::vector<Eigen::Vector3d>> SupportPoints(
+    const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O, const Eigen::Isometry3d& X_BO,
+    const Eigen::AlignedBox3d& bounds_B, const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts,
+    double reach) {
   std::vector<Eigen::Vector3d> support;
-  std::vector<Ray> rays;
-  for (const auto& s_O : samples_O) {
-    Ray ray;
-    ray.origin_F = (X_BO * s_O).cast<float>();
-    ray.direction_F = -Eigen::Vector3f::UnitZ();
-    ray.t_far = static_cast<float>(reach);
-    rays.push_back(ray);
-  }
-  std::vector<RayHit> hits;
-  obstacles.CastRays(rays, &hits);
-  for (size_t k = 0; k < hits.size(); ++k) {
-    if (hits[k].hit()) support.push_back(rays[k].origin_F.cast<double>());
-  }
-  absl::StatusOr<EmbreeScene> self = EmbreeScene::Build({{&part_mesh_O, X_BO, 0}});
-  if (!self.ok()) return self.status();
-  rays.clear();
-  for (const Obstacle& obstacle : obstacle_parts) {
-    const Eigen::AlignedBox3d& b = obstacle.part->bounds_B;
-    if (b.max().x() < bounds_B.min().x() || b.min().x() > bounds_B.max().x() || b.max().y() < bounds_B.min().y() ||
-        b.min().y() > bounds_B.max().y() || b.max().z() < bounds_B.min().z() - reach ||
-        b.min().z() > bounds_B.max().z()) {
-      continue;
-    }
-    for (const auto& s_O : samples_O) {
-      Ray ray;
-      ray.origin_F = (obstacle.part->X_BO * s_O).cast<float>();
-      ray.direction_F = Eigen::Vector3f::UnitZ();
-      ray.t_far = static_cast<float>(reach);
-      rays.push_back(ray);
-    }
-  }
-  self->CastRays(rays, &hits);
-  for (size_t k = 0; k < hits.size(); ++k) {
-    if (hits[k].hit()) support.push_back(rays[k].origin_F.cast<double>());
-  }
+  absl::Status cast = CastVerticalContactRays(
+      part_mesh_O, samples_O, X_BO, bounds_B, obstacles, obstacle_parts, reach,
+      [&support](const Eigen::Vector3f& origin_B, float) { support.push_back(origin_B.cast<double>()); });
+  if (!cast.ok()) return cast;
   return support;
 }
 

@@ -16,12 +16,10 @@ namespace binpick {
 
 // Where the part at X_BO (bounds_B) touches what is under it: its samples with an obstacle at most `reach` below,
 // and the samples of obstacle parts at most `reach` under it (points in B).
-absl::StatusOr<std::vector<Eigen::Vector3d>> SupportPoints(const TriangleMesh& part_mesh_O,
-                                                           const std::vector<Eigen::Vector3d>& samples_O,
-                                                           const Eigen::Isometry3d& X_BO,
-                                                           const Eigen::AlignedBox3d& bounds_B,
-                                                           const EmbreeScene& obstacles,
-                                                           const std::vector<Obstacle>& obstacle_parts, double reach);
+absl::StatusOr<std::vector<Eigen::Vector3d>> SupportPoints(
+    const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O, const Eigen::Isometry3d& X_BO,
+    const Eigen::AlignedBox3d& bounds_B, const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts,
+    double reach);
 
 // The point of the support polygon (the convex hull of the support points seen from above) nearest to p_xy, and
 // whether p_xy lies inside it (within `margin`). A single point or a line of support points has no inside.

@@ -9,13 +9,7 @@ namespace binpick {
 namespace {
 
 TEST(DepthPngFiles, IntrinsicsJsonHoldsEveryNumberExactlyInOrderWithTheQuaternionTurnedToWAtLeastZero) {
-  PinholeCamera camera;
-  camera.width_px = 1280;
-  camera.height_px = 720;
-  camera.fx_px = 912.3456789012345;
-  camera.fy_px = 911.0000000000001;
-  camera.cx_px = 640.123456789;
-  camera.cy_px = 359.87654321;
+  const PinholeCamera camera{1280, 720, 912.3456789012345, 911.0000000000001, 640.123456789, 359.87654321};
   // A rotation whose quaternion Eigen gives with w < 0 (angle > pi about an axis, i.e. w = cos(angle / 2) < 0).
   Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
   X_WS.linear() = Eigen::AngleAxisd(4.0, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
