@@ -4,7 +4,8 @@ include(GoogleTest)
 # Engine unit tests: tests/engine/<module>/<name>_test.cc, one binary.
 file(GLOB_RECURSE ENGINE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*_test.cc)
 add_executable(engine_tests ${ENGINE_TEST_SOURCES})
-target_link_libraries(engine_tests PRIVATE binpick_engine ${OpenCV_LIBS} GTest::gtest_main)
+target_link_libraries(engine_tests PRIVATE binpick_sim binpick_engine ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+                                           GTest::gtest_main)
 target_compile_definitions(engine_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60)
 # Embree picks its instruction set at run time and near-equal ray hits differ between them, so the engine tests run
@@ -25,3 +26,10 @@ add_test(NAME PythonClientE2E
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/client_e2e_test.py $<TARGET_FILE:binpickd>
                  $<TARGET_FILE:binpick-synth> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
 set_tests_properties(PythonClientE2E PROPERTIES TIMEOUT 120)
+
+# The layering over the include graph (DESIGN.md): the engine reaches no server, client, proto, SQLite or gRPC
+# header and its core not engine/sim/; the server reaches no engine/sim/; clients reach no server/.
+add_test(NAME IncludesRespectTheLayering
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py ${PROJECT_SOURCE_DIR})
+add_test(NAME IncludeLayeringCheckReportsPlantedViolationsWithFileAndLine
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py --self-test)

@@ -9,7 +9,7 @@ add_library(binpick_cell STATIC
   cell_run_summary.cc proto_convert.cc grasp_choice.cc pick_motion.cc gripper_kind_lookup.cc cell_report.cc
   simulated_world_report.cc cell_loop.cc)
 target_include_directories(binpick_cell PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(binpick_cell PUBLIC binpick_client binpick_engine ${OpenCV_LIBS} Eigen3::Eigen
+target_link_libraries(binpick_cell PUBLIC binpick_client binpick_sim binpick_engine ${OpenCV_LIBS} Eigen3::Eigen
                                           nlohmann_json::nlohmann_json absl::status absl::statusor absl::strings
                                           absl::str_format)
 

@@ -1,4 +1,4 @@
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 
 #include <cmath>
 #include <cstdio>
@@ -10,6 +10,9 @@
 
 #include "engine/cloud/depth_image_cloud.h"
 #include "engine/mesh/embree_scene.h"
+#include "engine/sim/bin_drop.h"
+#include "engine/sim/depth_png_files.h"
+#include "engine/sim/pile_settling.h"
 
 namespace binpick {
 namespace {
