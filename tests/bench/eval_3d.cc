@@ -13,6 +13,8 @@
 // resting on a face within 3 deg, as in a settled pile, instead of uniform orientations); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
 // EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
 // EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
+// EVAL_BUDGET_S overrides every call's time_budget_s (a large value makes the detections independent of the machine's
+// load, for before/after diffs); EVAL_POSES=1 prints every detection's pose and figures as exact hex floats.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -68,6 +70,23 @@ void Tune(DetectionParams& p) {
   if (const char* e = std::getenv("EVAL_P2P")) p.icp.point_to_point_weight = std::atof(e);
   if (const char* e = std::getenv("EVAL_ICP_IT")) p.icp.iterations_per_level = std::atoi(e);
   if (const char* e = std::getenv("EVAL_COMMON")) p.voting.common_pair_stride = std::atoi(e);
+  if (const char* e = std::getenv("EVAL_BUDGET_S")) p.time_budget_s = std::atof(e);
+}
+
+// EVAL_POSES=1: every detection of one call, pose X_SO and figures as exact hex floats (for bit-for-bit diffs).
+void PrintPoses(const std::string& what, const DetectionResult& r) {
+  if (!std::getenv("EVAL_POSES")) return;
+  std::printf("  %s: %zu detections, budget exhausted %d\n", what.c_str(), r.detections.size(),
+              r.budget_exhausted ? 1 : 0);
+  for (size_t k = 0; k < r.detections.size(); ++k) {
+    const Detection& d = r.detections[k];
+    std::printf("  %s pose %zu:", what.c_str(), k);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) std::printf(" %a", d.X_SO.matrix()(i, j));
+    }
+    std::printf(" inl %a vis %a p %a score %a expl %d votes %a rms %a\n", d.inlier_fraction, d.visible_fraction,
+                d.p_value, d.score, d.explained_points, d.votes, d.icp_rms_m);
+  }
 }
 
 void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
@@ -150,24 +169,26 @@ void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
     const auto print_stages = [&](const char* what, const DetectionResult& r) {
       if (!std::getenv("EVAL_VERBOSE")) return;
       std::printf("  scene %d %s: %zu found, prepared %lld refs %d/%d hyps %d tested %d rejected test %d overlap %d "
-                  "roi %d replaced %d bin pts %lld; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
+                  "roi %d replaced %d bin pts %lld budget %d; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
                   s, what, r.detections.size(), static_cast<long long>(r.prepared_points), r.references_voted,
                   r.references_available, r.hypotheses, r.clusters_tested, r.rejected_by_test, r.rejected_by_overlap,
-                  r.rejected_by_roi, r.replaced, static_cast<long long>(r.bin_points), r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
+                  r.rejected_by_roi, r.replaced, static_cast<long long>(r.bin_points), r.budget_exhausted ? 1 : 0, r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
                   r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
     };
     print_stages("top-4", *top);
+    PrintPoses(part.name + " scene " + std::to_string(s) + " top-4", *top);
     if (std::getenv("EVAL_TOP4_ONLY")) continue;  // profiling the top-4 call
     // All instances (recall).
     DetectionParams da;
+    da.time_budget_s = 10.0;
     Tune(da);
     da.roi_S = roi_S;
     da.bin_planes_S = dp.bin_planes_S;
     da.max_instances = static_cast<int>(scene->instances.size());
-    da.time_budget_s = 10.0;
     auto all = DetectParts(model, *cloud, da);
     if (!all.ok()) continue;
     print_stages("all", *all);
+    PrintPoses(part.name + " scene " + std::to_string(s) + " all", *all);
     t_all.push_back(all->total_s);
     std::vector<uint8_t> matched(scene->instances.size(), 0);
     std::optional<SceneRangeImage> range;
@@ -268,6 +289,7 @@ void EvalRealScan(const std::string& scan_file) {
   if (!model.ok()) return;
   DetectionParams dp;
   dp.max_instances = 1;
+  if (const char* e = std::getenv("EVAL_BUDGET_S")) dp.time_budget_s = std::atof(e);
   t = Clock::now();
   auto ours = DetectParts(**model, scene->cloud, dp);
   const double match_s = SecondsSince(t);
@@ -283,6 +305,7 @@ void EvalRealScan(const std::string& scan_file) {
               build_s, (*model)->memory_bytes() / 1e6, static_cast<long long>((*model)->num_pairs()), match_s,
               ours->prepare_s, ours->range_image_s, ours->voting_s, ours->refine_s, ours->verify_s,
               ours->detections.size(), ours->references_voted, ours->clusters_tested, ours->rejected_by_test);
+  PrintPoses(scan_file, *ours);
   for (const Detection& d : ours->detections) {
     const Eigen::Vector3d p = d.X_SO.translation();
     const Eigen::Quaterniond q(d.X_SO.linear());
