@@ -91,7 +91,7 @@ PointCloud VoxelSubsample(const PointCloud& cloud, double voxel_m) {
   return out;
 }
 
-// Indices of the finite points of cloud_S inside params.roi_W (all finite points without a ROI), in order; counts
+// Indices of the finite points of cloud_S inside params.roi_W and params.roi_S (each when set), in order; counts
 // the finite points into *finite_points.
 std::vector<int32_t> CropToRoi(const PointCloud& cloud_S, const ScenePreparationParams& params,
                                int64_t* finite_points) {
@@ -100,11 +100,14 @@ std::vector<int32_t> CropToRoi(const PointCloud& cloud_S, const ScenePreparation
   const Eigen::Isometry3f X_WS = params.X_WS.cast<float>();
   const std::optional<Eigen::AlignedBox3f> roi_W =
       params.roi_W.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_W->cast<float>()) : std::nullopt;
+  const std::optional<Eigen::AlignedBox3f> roi_S =
+      params.roi_S.has_value() ? std::optional<Eigen::AlignedBox3f>(params.roi_S->cast<float>()) : std::nullopt;
   for (size_t i = 0; i < cloud_S.points.size(); ++i) {
     const Eigen::Vector3f& p_S = cloud_S.points[i];
     if (!p_S.allFinite()) continue;
     ++*finite_points;
     if (roi_W.has_value() && !roi_W->contains(X_WS * p_S)) continue;
+    if (roi_S.has_value() && !roi_S->contains(p_S)) continue;
     kept.push_back(static_cast<int32_t>(i));
   }
   return kept;
@@ -344,6 +347,11 @@ absl::Status Validate(const PointCloud& cloud_S, const ScenePreparationParams& p
       return absl::InvalidArgumentError("roi_W is empty or not finite; give min < max in world metres");
     }
   }
+  if (params.roi_S.has_value()) {
+    if (params.roi_S->isEmpty() || !params.roi_S->min().allFinite() || !params.roi_S->max().allFinite()) {
+      return absl::InvalidArgumentError("roi_S is empty or not finite; give min < max in sensor metres");
+    }
+  }
   if ((params.normal_method == NormalMethod::kIntegralImage || params.normal_method == NormalMethod::kPixelWindow) &&
       !cloud_S.organized()) {
     return absl::InvalidArgumentError(
@@ -354,6 +362,89 @@ absl::Status Validate(const PointCloud& cloud_S, const ScenePreparationParams& p
     return absl::InvalidArgumentError("normal_radius_rel and normal_radius_m must be positive, normal_min_neighbours >= 3");
   }
   return absl::OkStatus();
+}
+
+// Steps 1 and 2 of PrepareScene off the pixel-window path: integral-image normals on the full organized image when
+// `integral`, then the crop to the ROI dropping non-finite points; with carry_normals the kept points keep their
+// normal (integral, else the file's), unit length and turned toward the sensor.
+PointCloud CropCarryingNormals(const PointCloud& cloud_S, const ScenePreparationParams& params, bool integral,
+                               bool carry_normals, PreparedScene* out) {
+  std::vector<Eigen::Vector3f> organized_normals;
+  if (integral) {
+    const Clock::time_point t = Clock::now();
+    organized_normals = IntegralImageNormals(cloud_S, params);
+    out->normals_s += SecondsSince(t);
+  }
+  const Clock::time_point crop_start = Clock::now();
+  PointCloud kept;
+  kept.points.reserve(cloud_S.size());
+  if (carry_normals) kept.normals.reserve(cloud_S.size());
+  const std::vector<int32_t> kept_index = CropToRoi(cloud_S, params, &out->finite_points);
+  for (const int32_t i : kept_index) {
+    const Eigen::Vector3f& p_S = cloud_S.points[i];
+    kept.points.push_back(p_S);
+    if (carry_normals) {
+      Eigen::Vector3f n_S = integral ? organized_normals[i] : cloud_S.normals[i];
+      if (FiniteNormal(n_S)) {
+        n_S.normalize();
+        if (OrientTowardSensor(p_S, &n_S)) ++out->normals_flipped;
+      }
+      kept.normals.push_back(n_S);
+    }
+  }
+  out->after_crop = static_cast<int64_t>(kept.size());
+  out->crop_s = SecondsSince(crop_start);
+  return kept;
+}
+
+// Step 3: voxel subsampling of *kept (normals averaged when carried). A dense cloud without normals (many points per
+// voxel, e.g. a high-resolution scanner) gets each voxel's PCA normal from its own points instead of k neighbours
+// among the voxel centroids, which blur edges. Returns whether the voxels gave the normals.
+bool SubsampleKept(const ScenePreparationParams& params, bool carry_normals, PointCloud* kept, PreparedScene* out) {
+  if (!(params.voxel_size_m > 0.0)) return false;
+  const Clock::time_point t = Clock::now();
+  bool voxel_normals = false;
+  if (!carry_normals && params.normal_method == NormalMethod::kAuto) {
+    PointCloud dense;
+    voxel_normals = VoxelSubsampleWithPcaNormals(*kept, params.voxel_size_m, params.voxel_normal_min_points, &dense);
+    if (voxel_normals) {
+      *kept = std::move(dense);
+      for (size_t i = 0; i < kept->size(); ++i) {
+        if (FiniteNormal(kept->normals[i]) && OrientTowardSensor(kept->points[i], &kept->normals[i])) {
+          ++out->normals_flipped;
+        }
+      }
+    }
+  }
+  if (!voxel_normals) *kept = VoxelSubsample(*kept, params.voxel_size_m);
+  out->subsample_s = SecondsSince(t);
+  return voxel_normals;
+}
+
+// Step 4: k-neighbour PCA normals of the subsampled unorganized cloud, turned toward the sensor.
+void EstimateKNeighbourNormals(const ScenePreparationParams& params, PointCloud* kept, PreparedScene* out) {
+  const Clock::time_point t = Clock::now();
+  kept->normals = KNeighbourNormals(*kept, params);
+  for (size_t i = 0; i < kept->size(); ++i) {
+    if (FiniteNormal(kept->normals[i]) && OrientTowardSensor(kept->points[i], &kept->normals[i])) {
+      ++out->normals_flipped;
+    }
+  }
+  out->normals_s += SecondsSince(t);
+}
+
+// Step 5: the points of `kept` with a finite normal (normalised) into out->cloud_S; the others counted as dropped.
+void KeepPointsWithNormals(const PointCloud& kept, PreparedScene* out) {
+  out->cloud_S.points.reserve(kept.size());
+  out->cloud_S.normals.reserve(kept.size());
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if (!FiniteNormal(kept.normals[i])) {
+      ++out->dropped_without_normal;
+      continue;
+    }
+    out->cloud_S.points.push_back(kept.points[i]);
+    out->cloud_S.normals.push_back(kept.normals[i].normalized());
+  }
 }
 
 }  // namespace
@@ -375,88 +466,21 @@ absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const Scen
   const bool keep_file_normals =
       !integral && params.normal_method == NormalMethod::kAuto && cloud_S.has_normals();
   out.used_integral_image = integral;
-
-  // 1. Organized: normals on the full image (the integral image needs the grid).
-  std::vector<Eigen::Vector3f> organized_normals;
-  if (integral) {
-    const Clock::time_point t = Clock::now();
-    organized_normals = IntegralImageNormals(cloud_S, params);
-    out.normals_s += SecondsSince(t);
-  }
-
-  // 2. Crop to the ROI in W and drop non-finite points, keeping the normals that travel with the points.
-  const Clock::time_point crop_start = Clock::now();
-  PointCloud kept;
   const bool carry_normals = integral || keep_file_normals;
-  kept.points.reserve(cloud_S.size());
-  if (carry_normals) kept.normals.reserve(cloud_S.size());
-  const std::vector<int32_t> kept_index = CropToRoi(cloud_S, params, &out.finite_points);
-  for (const int32_t i : kept_index) {
-    const Eigen::Vector3f& p_S = cloud_S.points[i];
-    kept.points.push_back(p_S);
-    if (carry_normals) {
-      Eigen::Vector3f n_S = integral ? organized_normals[i] : cloud_S.normals[i];
-      if (FiniteNormal(n_S)) {
-        n_S.normalize();
-        if (OrientTowardSensor(p_S, &n_S)) ++out.normals_flipped;
-      }
-      kept.normals.push_back(n_S);
-    }
-  }
-  out.after_crop = static_cast<int64_t>(kept.size());
-  out.crop_s = SecondsSince(crop_start);
+
+  // 1.-2. Normals of the full organized image (integral), then the crop (with the normals that travel along).
+  PointCloud kept = CropCarryingNormals(cloud_S, params, integral, carry_normals, &out);
   if (out.finite_points == 0) return absl::InvalidArgumentError("scene cloud has no finite point");
   if (kept.empty()) {
     out.total_s = SecondsSince(start);
     return out;  // nothing in the ROI is a valid (empty) answer: the bin may be empty
   }
-
-  // 3. Voxel subsampling (normals averaged when carried). A dense cloud without normals (many points per voxel,
-  // e.g. a high-resolution scanner) gets each voxel's PCA normal from its own points instead of k neighbours among
-  // the voxel centroids, which blur edges.
-  bool voxel_normals = false;
-  if (params.voxel_size_m > 0.0) {
-    const Clock::time_point t = Clock::now();
-    if (!carry_normals && params.normal_method == NormalMethod::kAuto) {
-      PointCloud dense;
-      voxel_normals = VoxelSubsampleWithPcaNormals(kept, params.voxel_size_m, params.voxel_normal_min_points, &dense);
-      if (voxel_normals) {
-        kept = std::move(dense);
-        for (size_t i = 0; i < kept.size(); ++i) {
-          if (FiniteNormal(kept.normals[i]) && OrientTowardSensor(kept.points[i], &kept.normals[i])) {
-            ++out.normals_flipped;
-          }
-        }
-      }
-    }
-    if (!voxel_normals) kept = VoxelSubsample(kept, params.voxel_size_m);
-    out.subsample_s = SecondsSince(t);
-  }
+  // 3. Voxel subsampling; 4. k-neighbour PCA normals where none travelled along or came from the voxels.
+  const bool voxel_normals = SubsampleKept(params, carry_normals, &kept, &out);
   out.after_subsampling = static_cast<int64_t>(kept.size());
-
-  // 4. Unorganized without usable normals: k-neighbour PCA normals on the subsampled cloud.
-  if (!carry_normals && !voxel_normals) {
-    const Clock::time_point t = Clock::now();
-    kept.normals = KNeighbourNormals(kept, params);
-    for (size_t i = 0; i < kept.size(); ++i) {
-      if (FiniteNormal(kept.normals[i]) && OrientTowardSensor(kept.points[i], &kept.normals[i])) {
-        ++out.normals_flipped;
-      }
-    }
-    out.normals_s += SecondsSince(t);
-  }
-
+  if (!carry_normals && !voxel_normals) EstimateKNeighbourNormals(params, &kept, &out);
   // 5. Keep the points with a normal.
-  out.cloud_S.points.reserve(kept.size());
-  out.cloud_S.normals.reserve(kept.size());
-  for (size_t i = 0; i < kept.size(); ++i) {
-    if (!FiniteNormal(kept.normals[i])) {
-      ++out.dropped_without_normal;
-      continue;
-    }
-    out.cloud_S.points.push_back(kept.points[i]);
-    out.cloud_S.normals.push_back(kept.normals[i].normalized());
-  }
+  KeepPointsWithNormals(kept, &out);
   out.total_s = SecondsSince(start);
   return out;
 }

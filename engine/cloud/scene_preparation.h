@@ -1,6 +1,6 @@
 #pragma once
-// Scene preparation for 3D recognition: crop a sensor cloud to a world box (the bin / ROI), voxel-subsample it
-// and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth image) get a PCA
+// Scene preparation for 3D recognition: crop a sensor cloud to a box in world or sensor coordinates (the bin / ROI),
+// voxel-subsample it and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth image) get a PCA
 // normal per kept point from its pixel neighbourhood (radius-gated in 3D), or on request integral-image normals
 // (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds get
 // k-nearest-neighbour PCA normals (PCL NormalEstimationOMP) unless they already carry normals (then these are
@@ -30,7 +30,8 @@ enum class NormalMethod {
 
 struct ScenePreparationParams {
   Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();  // pose of the sensor in world
-  std::optional<Eigen::AlignedBox3d> roi_W;                // crop box in W (metres); unset = keep everything
+  std::optional<Eigen::AlignedBox3d> roi_W;                // crop box in W (metres, through X_WS); unset = no box
+  std::optional<Eigen::AlignedBox3d> roi_S;                // crop box in S (metres); unset = no box. Both set: both
   double voxel_size_m = 0.0;                               // voxel edge for subsampling; 0 = no subsampling
   NormalMethod normal_method = NormalMethod::kAuto;
   int normal_k_neighbours = 12;                            // unorganized clouds
@@ -66,7 +67,7 @@ struct PreparedScene {
 // Runs crop -> subsample -> normals on cloud_S (organized clouds, kAuto / kPixelWindow: crop -> subsample -> a
 // pixel-window normal per kept point; kIntegralImage: normals -> crop -> subsample, with normals averaged per voxel
 // and renormalised). InvalidArgument for an empty cloud, a cloud without a finite point,
-// non-finite params, negative voxel size, k < 3, an empty ROI box, or mismatched normals size.
+// non-finite params, negative voxel size, k < 3, an empty ROI box (roi_W or roi_S), or mismatched normals size.
 absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const ScenePreparationParams& params);
 
 }  // namespace binpick

@@ -19,6 +19,7 @@
 
 #include "absl/status/statusor.h"
 #include "engine/cloud/point_cloud.h"
+#include "engine/recognition3d/bin_planes.h"  // BinPlanes_S, for bin_planes_S
 #include "engine/recognition3d/icp_refine.h"
 #include "engine/recognition3d/part_model.h"
 #include "engine/recognition3d/pose_clustering.h"
@@ -120,10 +121,6 @@ struct DetectionResult {
 // does not fit the part (wrong units: the message says by how much); ResourceExhausted beyond max_input_points.
 absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointCloud& cloud_S,
                                             const DetectionParams& params = {});
-
-// The five inner surfaces of an open box bin (floor z_B = 0 and the walls at x_B, y_B = +-inner_size / 2), normals
-// into the bin, in S; X_SB: the bin frame B (origin at the floor's centre, +Z_B up) in the sensor frame S.
-std::vector<Eigen::Hyperplane<double, 3>> BinPlanes_S(const Eigen::Isometry3d& X_SB, const Eigen::Vector3d& inner_size_m);
 
 // Convenience for one-off calls: builds the model from mesh_O (metres, O) and detects. Servers cache the model.
 absl::StatusOr<DetectionResult> DetectParts(const TriangleMesh& mesh_O, const PartModelParams& model_params,

@@ -133,7 +133,189 @@ void Subsample(const SurfaceSamples& dense, float step, float merge_angle, uint3
   }
 }
 
+// The argument checks of PartModel::Build.
+absl::Status ValidateBuildInput(const TriangleMesh& mesh_O, const PartModelParams& params) {
+  if (mesh_O.vertices.empty() || mesh_O.triangles.empty()) {
+    return absl::InvalidArgumentError("part model: the mesh is empty; give a triangle mesh of the part");
+  }
+  for (const auto& v : mesh_O.vertices) {
+    if (!v.allFinite()) return absl::InvalidArgumentError("part model: the mesh has a non-finite vertex");
+  }
+  const int nv = static_cast<int>(mesh_O.vertices.size());
+  for (const auto& t : mesh_O.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || t[k] >= nv) return absl::InvalidArgumentError("part model: a triangle index is out of range");
+    }
+  }
+  const double area = mesh_O.SurfaceArea();
+  if (!(area > 0.0)) return absl::InvalidArgumentError("part model: the mesh has zero surface area");
+  if (!(params.sampling_step_rel >= 0.005 && params.sampling_step_rel <= 0.25) ||
+      !(params.refine_step_rel > 0.002 && params.refine_step_rel <= params.sampling_step_rel) ||
+      params.angle_bins < 4 || params.angle_bins > 90 || params.rotation_bins < 4 || params.rotation_bins > 360 ||
+      params.visibility_views < 1 || params.visibility_views > 5000 ||
+      !(params.crease_angle_rad >= 0.0 && params.crease_angle_rad <= kPiF) ||
+      !(params.common_feature_share >= 0.0 && params.common_feature_share < 0.5)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "part model: params out of range (sampling_step_rel in [0.005, 0.25], refine_step_rel in (0.002, "
+        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360], common_feature_share in [0, 0.5), crease_angle_rad in "
+        "[0, pi]); "
+        "got sampling_step_rel=",
+        params.sampling_step_rel, " refine_step_rel=", params.refine_step_rel));
+  }
+  if (params.symmetry.kind == PartSymmetry::Kind::kDiscrete && params.symmetry.order < 2) {
+    return absl::InvalidArgumentError("part model: a discrete symmetry needs order >= 2");
+  }
+  if (params.symmetry.kind != PartSymmetry::Kind::kNone &&
+      (!params.symmetry.axis_O.allFinite() || params.symmetry.axis_O.norm() < 1e-9 ||
+       !params.symmetry.point_O.allFinite())) {
+    return absl::InvalidArgumentError("part model: the symmetry axis must be a finite non-zero vector");
+  }
+  return absl::OkStatus();
+}
+
+// The largest distance among the samples: exact over a strided subset of up to 3000 of them, which is within a
+// fraction of the sample spacing of the true diameter.
+double SampleDiameter(const std::vector<Eigen::Vector3f>& points) {
+  const size_t stride = std::max<size_t>(1, points.size() / 3000);
+  double best2 = 0.0;
+  for (size_t i = 0; i < points.size(); i += stride) {
+    for (size_t j = i + stride; j < points.size(); j += stride) {
+      best2 = std::max<double>(best2, (points[i] - points[j]).squaredNorm());
+    }
+  }
+  return std::sqrt(best2);
+}
+
+// Common feature cells: the most populated share of the used cells (flat faces put many pairs in few cells). The
+// entry count of the cell at that rank, or 0 (none); counts[k + 1] holds the entries of key k.
+uint32_t CommonCellMinEntries(const std::vector<uint32_t>& counts, double share) {
+  std::vector<uint32_t> used;
+  for (size_t k = 1; k < counts.size(); ++k) {
+    if (counts[k] > 0) used.push_back(counts[k]);
+  }
+  const size_t rank = static_cast<size_t>(share * static_cast<double>(used.size()));
+  if (used.empty() || rank == 0 || rank >= used.size()) return 0;
+  std::nth_element(used.begin(), used.begin() + (rank - 1), used.end(), std::greater<uint32_t>());
+  return used[rank - 1];
+}
+
+struct FeatureTable {
+  std::vector<uint32_t> offsets;        // CSR over feature keys, size num_keys + 1
+  std::vector<ModelPairEntry> entries;  // sorted by key
+  uint32_t common_cell_min_entries = 0;
+};
+
+// The feature table of the model's voting points (their local frames and distance bins already set): count per
+// key, prefix sums, fill. All ordered pairs within the diameter.
+FeatureTable BuildFeatureTable(const PartModel& model, double common_feature_share) {
+  const std::vector<Eigen::Vector3f>& points = model.points_O();
+  const std::vector<Eigen::Vector3f>& normals = model.normals_O();
+  const int n = static_cast<int>(points.size());
+  const int na = model.angle_bins();
+  const int64_t num_keys = static_cast<int64_t>(model.num_distance_bins()) * na * na * na;
+  std::vector<int32_t> pair_keys(static_cast<size_t>(n) * n, -1);
+  std::vector<uint32_t> counts(num_keys + 1, 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i == j) continue;
+      float f[4];
+      if (!model.PairFeatureBins(points[i], normals[i], points[j], normals[j], f)) continue;
+      const int64_t key = model.FeatureKey(static_cast<int>(f[0]), std::min(static_cast<int>(f[1]), na - 1),
+                                           std::min(static_cast<int>(f[2]), na - 1),
+                                           std::min(static_cast<int>(f[3]), na - 1));
+      if (key < 0) continue;
+      pair_keys[static_cast<size_t>(i) * n + j] = static_cast<int32_t>(key);
+      ++counts[key + 1];
+    }
+  }
+  FeatureTable table;
+  table.common_cell_min_entries = CommonCellMinEntries(counts, common_feature_share);
+  for (int64_t k = 0; k < num_keys; ++k) counts[k + 1] += counts[k];
+  table.entries.resize(counts[num_keys]);
+  std::vector<uint32_t> fill(counts.begin(), counts.end() - 1);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const int32_t key = pair_keys[static_cast<size_t>(i) * n + j];
+      if (key < 0) continue;
+      const Eigen::Vector3f q_L = model.X_LO(i) * points[j];
+      table.entries[fill[key]++] = ModelPairEntry{static_cast<uint16_t>(i), 0, PairAngle(q_L)};
+    }
+  }
+  table.offsets = std::move(counts);
+  return table;
+}
+
+// An orthographic z-buffer over the part along one view direction u (unit, O, from the part toward the sensor):
+// square cells of `cell` in the plane normal to u, `n` x `n` of them centred on the part's centre c.
+struct ViewGrid {
+  Eigen::Vector3f c, u, e1, e2;
+  float cell, half;
+  int n;
+  void CellOf(const Eigen::Vector3f& p, int* ix, int* iy) const {
+    const Eigen::Vector3f q = p - c;
+    *ix = std::clamp(static_cast<int>((q.dot(e1) + half) / cell), 0, n - 1);
+    *iy = std::clamp(static_cast<int>((q.dot(e2) + half) / cell), 0, n - 1);
+  }
+  float Depth(const Eigen::Vector3f& p) const { return -u.dot(p - c); }  // grows away from the sensor
+};
+
+// Sets the bit of every refine point visible in view `grid`: it faces the view and lies within its own surface's
+// depth spread of the cell's front-most dense sample. *zbuf: n * n scratch.
+void MarkVisible(const PartModel& model, const std::vector<Eigen::Vector3f>& dense_O, const ViewGrid& grid,
+                 std::vector<float>* zbuf, uint64_t* bits) {
+  std::fill(zbuf->begin(), zbuf->end(), std::numeric_limits<float>::infinity());
+  for (const auto& p : dense_O) {
+    int ix, iy;
+    grid.CellOf(p, &ix, &iy);
+    float& zb = (*zbuf)[static_cast<size_t>(iy) * grid.n + ix];
+    zb = std::min(zb, grid.Depth(p));
+  }
+  const int nr = static_cast<int>(model.refine_points_O().size());
+  for (int k = 0; k < nr; ++k) {
+    const float facing = model.refine_normals_O()[k].dot(grid.u);
+    if (facing < 0.1f) continue;
+    const Eigen::Vector3f& p = model.refine_points_O()[k];
+    int ix, iy;
+    grid.CellOf(p, &ix, &iy);
+    const float tan_theta = std::sqrt(std::max(0.0f, 1.0f - facing * facing)) / facing;
+    const float tol = grid.cell * (0.5f + std::min(tan_theta, 3.0f));
+    if (grid.Depth(p) <= (*zbuf)[static_cast<size_t>(iy) * grid.n + ix] + tol) bits[k >> 6] |= (1ull << (k & 63));
+  }
+}
+
+struct Visibility {
+  std::vector<Eigen::Vector3f> view_dirs_O;  // unit, from the part toward the sensor
+  std::vector<uint64_t> bits;                // views x words
+  size_t words = 0;
+};
+
+// Per-view self-visibility of the model's refine points from `views` directions on a Fibonacci sphere, z-buffers of
+// the dense samples with cells of one refine step.
+Visibility BuildVisibility(const PartModel& model, const std::vector<Eigen::Vector3f>& dense_O, int views) {
+  const double D = model.diameter_m();
+  const float cell = static_cast<float>(model.params().refine_step_rel * D);
+  Visibility out;
+  out.words = (model.refine_points_O().size() + 63) / 64;
+  out.bits.assign(static_cast<size_t>(views) * out.words, 0);
+  out.view_dirs_O.resize(views);
+  const float golden = kPiF * (3.0f - std::sqrt(5.0f));
+  const float half = static_cast<float>(0.5 * D) + 2.0f * cell;
+  const int grid_n = static_cast<int>(std::ceil(2.0f * half / cell)) + 1;
+  std::vector<float> zbuf(static_cast<size_t>(grid_n) * grid_n);
+  for (int v = 0; v < views; ++v) {
+    const float z = views == 1 ? 1.0f : 1.0f - 2.0f * (v + 0.5f) / views;
+    const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    const Eigen::Vector3f u(r * std::cos(golden * v), r * std::sin(golden * v), z);
+    out.view_dirs_O[v] = u;
+    const Eigen::Vector3f e1 = u.unitOrthogonal();
+    const ViewGrid grid{model.centre_O(), u, e1, u.cross(e1), cell, half, grid_n};
+    MarkVisible(model, dense_O, grid, &zbuf, out.bits.data() + static_cast<size_t>(v) * out.words);
+  }
+  return out;
+}
+
 }  // namespace
+
 
 std::vector<Eigen::Isometry3d> PartSymmetry::Elements(int continuous_samples) const {
   std::vector<Eigen::Isometry3d> out;
@@ -226,75 +408,30 @@ int64_t PartModel::memory_bytes() const {
 absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const TriangleMesh& mesh_O,
                                                                   const PartModelParams& params) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (mesh_O.vertices.empty() || mesh_O.triangles.empty()) {
-    return absl::InvalidArgumentError("part model: the mesh is empty; give a triangle mesh of the part");
-  }
-  for (const auto& v : mesh_O.vertices) {
-    if (!v.allFinite()) return absl::InvalidArgumentError("part model: the mesh has a non-finite vertex");
-  }
-  const int nv = static_cast<int>(mesh_O.vertices.size());
-  for (const auto& t : mesh_O.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      if (t[k] < 0 || t[k] >= nv) return absl::InvalidArgumentError("part model: a triangle index is out of range");
-    }
-  }
-  const double area = mesh_O.SurfaceArea();
-  if (!(area > 0.0)) return absl::InvalidArgumentError("part model: the mesh has zero surface area");
-  if (!(params.sampling_step_rel >= 0.005 && params.sampling_step_rel <= 0.25) ||
-      !(params.refine_step_rel > 0.002 && params.refine_step_rel <= params.sampling_step_rel) ||
-      params.angle_bins < 4 || params.angle_bins > 90 || params.rotation_bins < 4 || params.rotation_bins > 360 ||
-      params.visibility_views < 1 || params.visibility_views > 5000 ||
-      !(params.crease_angle_rad >= 0.0 && params.crease_angle_rad <= kPiF) ||
-      !(params.common_feature_share >= 0.0 && params.common_feature_share < 0.5)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "part model: params out of range (sampling_step_rel in [0.005, 0.25], refine_step_rel in (0.002, "
-        "sampling_step_rel], angle_bins in [4, 90], rotation_bins in [4, 360], common_feature_share in [0, 0.5), crease_angle_rad in "
-        "[0, pi]); "
-        "got sampling_step_rel=",
-        params.sampling_step_rel, " refine_step_rel=", params.refine_step_rel));
-  }
-  if (params.symmetry.kind == PartSymmetry::Kind::kDiscrete && params.symmetry.order < 2) {
-    return absl::InvalidArgumentError("part model: a discrete symmetry needs order >= 2");
-  }
-  if (params.symmetry.kind != PartSymmetry::Kind::kNone &&
-      (!params.symmetry.axis_O.allFinite() || params.symmetry.axis_O.norm() < 1e-9 ||
-       !params.symmetry.point_O.allFinite())) {
-    return absl::InvalidArgumentError("part model: the symmetry axis must be a finite non-zero vector");
-  }
-
+  if (absl::Status s = ValidateBuildInput(mesh_O, params); !s.ok()) return s;
   std::shared_ptr<PartModel> model(new PartModel());
   model->params_ = params;
   model->params_.symmetry.axis_O = params.symmetry.axis_O.normalized();
 
   // Dense samples: about 16 per (refine step)^2 of surface so that per-view z-buffers with refine-step cells have
   // no holes. The diameter is not known yet: the bounding-box diagonal bounds it from above.
+  const double area = mesh_O.SurfaceArea();
   const double diag = mesh_O.BoundsDiagonal();
   const double dense_spacing = 0.25 * params.refine_step_rel * diag;
   const int dense_count = static_cast<int>(std::clamp(area / (dense_spacing * dense_spacing), 20000.0, 400000.0));
   const SurfaceSamples dense = SampleSurface(mesh_O, dense_count, params.seed, params.crease_angle_rad);
 
-  // Diameter: the largest distance among the samples (exact over a strided subset of up to 3000 of them, which is
-  // within a fraction of the sample spacing of the true diameter).
-  {
-    Eigen::AlignedBox3f box;
-    for (const auto& p : dense.points) box.extend(p);
-    model->centre_O_ = box.center();
-    // Pose distances and cluster means measure positions at symmetry.point_O. Any point on the axis describes the
-    // same symmetry, so it is moved to the axis point nearest the part's centre (no symmetry: the centre itself):
-    // measured at a point far from the part (a scan's model in sensor coordinates), a small rotation would move
-    // it by more than the clustering radius.
-    PartSymmetry& sym = model->params_.symmetry;
-    const Eigen::Vector3d c = box.center().cast<double>();
-    sym.point_O = sym.kind == PartSymmetry::Kind::kNone ? c : sym.point_O + (c - sym.point_O).dot(sym.axis_O) * sym.axis_O;
-    const size_t stride = std::max<size_t>(1, dense.points.size() / 3000);
-    double best2 = 0.0;
-    for (size_t i = 0; i < dense.points.size(); i += stride) {
-      for (size_t j = i + stride; j < dense.points.size(); j += stride) {
-        best2 = std::max<double>(best2, (dense.points[i] - dense.points[j]).squaredNorm());
-      }
-    }
-    model->diameter_m_ = std::sqrt(best2);
-  }
+  Eigen::AlignedBox3f box;
+  for (const auto& p : dense.points) box.extend(p);
+  model->centre_O_ = box.center();
+  // Pose distances and cluster means measure positions at symmetry.point_O. Any point on the axis describes the
+  // same symmetry, so it is moved to the axis point nearest the part's centre (no symmetry: the centre itself):
+  // measured at a point far from the part (a scan's model in sensor coordinates), a small rotation would move
+  // it by more than the clustering radius.
+  PartSymmetry& sym = model->params_.symmetry;
+  const Eigen::Vector3d c = box.center().cast<double>();
+  sym.point_O = sym.kind == PartSymmetry::Kind::kNone ? c : sym.point_O + (c - sym.point_O).dot(sym.axis_O) * sym.axis_O;
+  model->diameter_m_ = SampleDiameter(dense.points);
   const double D = model->diameter_m_;
   model->sampling_step_m_ = params.sampling_step_rel * D;
   model->distance_step_m_ = model->sampling_step_m_;
@@ -311,98 +448,16 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   model->X_LO_.resize(n);
   for (int i = 0; i < n; ++i) model->X_LO_[i] = LocalFrameOf(model->points_O_[i], model->normals_O_[i]);
 
-  // Feature table: count per key, prefix sums, fill (CSR). All ordered pairs within the diameter.
-  const int na = params.angle_bins;
   model->num_distance_bins_ = static_cast<int>(std::floor(D / model->distance_step_m_)) + 1;
-  const int64_t num_keys = static_cast<int64_t>(model->num_distance_bins_) * na * na * na;
-  std::vector<int32_t> pair_keys(static_cast<size_t>(n) * n, -1);
-  std::vector<uint32_t> counts(num_keys + 1, 0);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      if (i == j) continue;
-      float f[4];
-      if (!model->PairFeatureBins(model->points_O_[i], model->normals_O_[i], model->points_O_[j],
-                                  model->normals_O_[j], f)) {
-        continue;
-      }
-      const int64_t key = model->FeatureKey(static_cast<int>(f[0]), std::min(static_cast<int>(f[1]), na - 1),
-                                            std::min(static_cast<int>(f[2]), na - 1),
-                                            std::min(static_cast<int>(f[3]), na - 1));
-      if (key < 0) continue;
-      pair_keys[static_cast<size_t>(i) * n + j] = static_cast<int32_t>(key);
-      ++counts[key + 1];
-    }
-  }
-  {
-    // Common feature cells: the most populated share of the used cells (flat faces put many pairs in few cells).
-    std::vector<uint32_t> used;
-    for (int64_t k = 1; k <= num_keys; ++k) {
-      if (counts[k] > 0) used.push_back(counts[k]);
-    }
-    const size_t rank = static_cast<size_t>(params.common_feature_share * static_cast<double>(used.size()));
-    if (!used.empty() && rank > 0 && rank < used.size()) {
-      std::nth_element(used.begin(), used.begin() + (rank - 1), used.end(), std::greater<uint32_t>());
-      model->common_cell_min_entries_ = used[rank - 1];
-    }
-  }
-  for (int64_t k = 0; k < num_keys; ++k) counts[k + 1] += counts[k];
-  model->offsets_ = counts;
-  model->entries_.resize(counts[num_keys]);
-  std::vector<uint32_t> fill(counts.begin(), counts.end() - 1);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      const int32_t key = pair_keys[static_cast<size_t>(i) * n + j];
-      if (key < 0) continue;
-      const Eigen::Vector3f q_L = model->X_LO_[i] * model->points_O_[j];
-      model->entries_[fill[key]++] = ModelPairEntry{static_cast<uint16_t>(i), 0, PairAngle(q_L)};
-    }
-  }
+  FeatureTable table = BuildFeatureTable(*model, params.common_feature_share);
+  model->offsets_ = std::move(table.offsets);
+  model->entries_ = std::move(table.entries);
+  model->common_cell_min_entries_ = table.common_cell_min_entries;
 
-  // Per-view self-visibility of the refine points: orthographic z-buffer of the dense samples along each view
-  // direction (a Fibonacci sphere), cells of one refine step. A refine point is visible from a view when it faces
-  // it and lies within its own surface's depth spread of the cell's front-most sample.
-  const int V = params.visibility_views;
-  const float cell = static_cast<float>(params.refine_step_rel * D);
-  const int nr = static_cast<int>(model->refine_points_O_.size());
-  model->visibility_words_ = (static_cast<size_t>(nr) + 63) / 64;
-  model->visibility_.assign(static_cast<size_t>(V) * model->visibility_words_, 0);
-  model->view_dirs_O_.resize(V);
-  const float golden = kPiF * (3.0f - std::sqrt(5.0f));
-  const float half = static_cast<float>(0.5 * D) + 2.0f * cell;
-  const int grid_n = static_cast<int>(std::ceil(2.0f * half / cell)) + 1;
-  std::vector<float> zbuf(static_cast<size_t>(grid_n) * grid_n);
-  const Eigen::Vector3f c = model->centre_O_;
-  for (int v = 0; v < V; ++v) {
-    const float z = V == 1 ? 1.0f : 1.0f - 2.0f * (v + 0.5f) / V;
-    const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
-    const Eigen::Vector3f u(r * std::cos(golden * v), r * std::sin(golden * v), z);  // toward the sensor
-    model->view_dirs_O_[v] = u;
-    const Eigen::Vector3f e1 = u.unitOrthogonal();
-    const Eigen::Vector3f e2 = u.cross(e1);
-    std::fill(zbuf.begin(), zbuf.end(), std::numeric_limits<float>::infinity());
-    const auto cell_of = [&](const Eigen::Vector3f& p, int* ix, int* iy) {
-      const Eigen::Vector3f q = p - c;
-      *ix = std::clamp(static_cast<int>((q.dot(e1) + half) / cell), 0, grid_n - 1);
-      *iy = std::clamp(static_cast<int>((q.dot(e2) + half) / cell), 0, grid_n - 1);
-    };
-    for (const auto& p : dense.points) {
-      int ix, iy;
-      cell_of(p, &ix, &iy);
-      float& zb = zbuf[static_cast<size_t>(iy) * grid_n + ix];
-      zb = std::min(zb, -u.dot(p - c));  // depth grows away from the sensor
-    }
-    uint64_t* bits = model->visibility_.data() + static_cast<size_t>(v) * model->visibility_words_;
-    for (int k = 0; k < nr; ++k) {
-      const float facing = model->refine_normals_O_[k].dot(u);
-      if (facing < 0.1f) continue;
-      const Eigen::Vector3f& p = model->refine_points_O_[k];
-      int ix, iy;
-      cell_of(p, &ix, &iy);
-      const float tan_theta = std::sqrt(std::max(0.0f, 1.0f - facing * facing)) / facing;
-      const float tol = cell * (0.5f + std::min(tan_theta, 3.0f));
-      if (-u.dot(p - c) <= zbuf[static_cast<size_t>(iy) * grid_n + ix] + tol) bits[k >> 6] |= (1ull << (k & 63));
-    }
-  }
+  Visibility visibility = BuildVisibility(*model, dense.points, params.visibility_views);
+  model->view_dirs_O_ = std::move(visibility.view_dirs_O);
+  model->visibility_ = std::move(visibility.bits);
+  model->visibility_words_ = visibility.words;
 
   model->build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return std::shared_ptr<const PartModel>(std::move(model));

@@ -23,6 +23,31 @@ int BinsOf(float f, int num_bins, bool spread, int out[2]) {
   return n;
 }
 
+// Adds the votes of feature cell `key` for a scene pair at rotation angle alpha_s to the accumulator `acc` (rows:
+// model points, nb rotation bins of alpha_step): each entry votes `weight` in its angle's bin and half that in the
+// nearer neighbouring bin (circular). Returns the number of entries that voted.
+int64_t VoteCell(const PartModel& model, int64_t key, float alpha_s, float weight, int nb, float alpha_step,
+                 float* acc) {
+  int64_t votes = 0;
+  const ModelPairEntry* e_end = model.EntriesEnd(key);
+  for (const ModelPairEntry* e = model.EntriesBegin(key); e != e_end; ++e) {
+    float alpha = alpha_s - e->alpha_m;
+    if (alpha < -kPiF) alpha += kTwoPi;
+    if (alpha >= kPiF) alpha -= kTwoPi;
+    const float fb = (alpha + kPiF) / alpha_step;
+    int bin = static_cast<int>(fb);
+    if (bin >= nb) bin = nb - 1;
+    int other = (fb - bin < 0.5f) ? bin - 1 : bin + 1;  // circular, without a division in this hot loop
+    if (other < 0) other = nb - 1;
+    if (other >= nb) other = 0;
+    float* row = acc + static_cast<size_t>(e->i) * nb;
+    row[bin] += weight;
+    row[other] += 0.5f * weight;
+    ++votes;
+  }
+  return votes;
+}
+
 }  // namespace
 
 PpfVoting::PpfVoting(const PartModel& model, const PointCloud& scene_S, const Eigen::Vector3f& viewpoint_S,
@@ -76,6 +101,13 @@ PpfVoting::PpfVoting(const PartModel& model, const PointCloud& scene_S, const Ei
 }
 
 int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<PoseHypothesis>* out) const {
+  const Eigen::Isometry3f X_LS = LocalFrameOf(scene_S_.points[reference], scene_S_.normals[reference]);
+  const int64_t votes = Accumulate(reference, X_LS, scratch);
+  if (votes > 0) AppendPeaks(reference, X_LS, scratch->accumulator, out);
+  return votes;
+}
+
+int64_t PpfVoting::Accumulate(int32_t reference, const Eigen::Isometry3f& X_LS, VotingScratch* scratch) const {
   const int num_model = static_cast<int>(model_.points_O().size());
   const int nb = model_.params().rotation_bins;
   const int na = model_.angle_bins();
@@ -85,31 +117,10 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
   const Eigen::Vector3f& s_r = scene_S_.points[reference];
   const Eigen::Vector3f& n_r = scene_S_.normals[reference];
   grid_.RadiusSearch(s_r, static_cast<float>(model_.diameter_m()), &scratch->neighbours);
-  const Eigen::Isometry3f X_LS = LocalFrameOf(s_r, n_r);
   float* acc = scratch->accumulator.data();
   int64_t votes = 0;
   const int64_t common_limit = model_.common_cell_min_entries();
   const int common_stride = params_.common_pair_stride;
-  const auto vote_cell = [&](int64_t key, float alpha_s, float weight) {
-    const ModelPairEntry* e_end = model_.EntriesEnd(key);
-    for (const ModelPairEntry* e = model_.EntriesBegin(key); e != e_end; ++e) {
-      float alpha = alpha_s - e->alpha_m;
-      if (alpha < -kPiF) alpha += kTwoPi;
-      if (alpha >= kPiF) alpha -= kTwoPi;
-      // Vote in the angle's bin and the nearer neighbouring bin (circular).
-      const float fb = (alpha + kPiF) / alpha_step;
-      int bin = static_cast<int>(fb);
-      if (bin >= nb) bin = nb - 1;
-      int other = (fb - bin < 0.5f) ? bin - 1 : bin + 1;  // circular, without a division in this hot loop
-      if (other < 0) other = nb - 1;
-      if (other >= nb) other = 0;
-      float* row = acc + static_cast<size_t>(e->i) * nb;
-      row[bin] += weight;
-      row[other] += 0.5f * weight;
-      ++votes;
-    }
-  };
-
   int64_t common_seen = 0;
   for (const int32_t j : scratch->neighbours) {
     if (j == reference) continue;
@@ -130,20 +141,26 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
             if (common_limit > 0 && model_.EntriesEnd(key) - model_.EntriesBegin(key) >= common_limit) {
               // A common (coplanar) cell: every common_stride-th such look-up votes, with that weight.
               if (common_stride > 0 && common_seen++ % common_stride == 0) {
-                vote_cell(key, alpha_s, static_cast<float>(common_stride));
+                votes += VoteCell(model_, key, alpha_s, static_cast<float>(common_stride), nb, alpha_step, acc);
               }
               continue;
             }
-            vote_cell(key, alpha_s, 1.0f);
+            votes += VoteCell(model_, key, alpha_s, 1.0f, nb, alpha_step, acc);
           }
         }
       }
     }
   }
-  if (votes == 0) return 0;
+  return votes;
+}
 
+void PpfVoting::AppendPeaks(int32_t reference, const Eigen::Isometry3f& X_LS, const std::vector<float>& accumulator,
+                            std::vector<PoseHypothesis>* out) const {
   // Peaks: the best cell, then further cells reaching secondary_peak_ratio of it (not adjacent to a taken one).
-  const size_t cells = scratch->accumulator.size();
+  const int nb = model_.params().rotation_bins;
+  const float alpha_step = kTwoPi / nb;
+  const float* acc = accumulator.data();
+  const size_t cells = accumulator.size();
   float best = 0.0f;
   for (size_t c = 0; c < cells; ++c) best = std::max(best, acc[c]);
   std::vector<std::pair<float, int32_t>> peaks;
@@ -179,7 +196,6 @@ int64_t PpfVoting::Vote(int32_t reference, VotingScratch* scratch, std::vector<P
     h.reference = reference;
     out->push_back(h);
   }
-  return votes;
 }
 
 }  // namespace binpick

@@ -66,6 +66,13 @@ class PpfVoting {
   int64_t Vote(int32_t reference, VotingScratch* scratch, std::vector<PoseHypothesis>* out) const;
 
  private:
+  // Fills scratch->accumulator with the votes of `reference` (local frame X_LS) paired with its neighbours within
+  // the diameter; returns the number of votes.
+  int64_t Accumulate(int32_t reference, const Eigen::Isometry3f& X_LS, VotingScratch* scratch) const;
+  // Appends the accumulator's peaks as hypotheses of `reference`.
+  void AppendPeaks(int32_t reference, const Eigen::Isometry3f& X_LS, const std::vector<float>& accumulator,
+                   std::vector<PoseHypothesis>* out) const;
+
   const PartModel& model_;
   const PointCloud& scene_S_;
   VotingParams params_;

@@ -1,0 +1,25 @@
+#pragma once
+// InstanceCandidate: a cluster the detector's search has refined (PoseRefinement), that passed the acceptance test
+// (AcceptanceTest) and the overlap check against the instances accepted so far (InstanceClaims::Admit): what the
+// stages hand each other between a cluster and an accepted instance. A plain value type.
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "engine/recognition3d/icp_refine.h"
+#include "engine/recognition3d/pose_verification.h"
+
+namespace binpick {
+
+struct InstanceCandidate {
+  Eigen::Isometry3d cluster_X_SO = Eigen::Isometry3d::Identity();  // the cluster's pose (O in S) before refinement
+  double votes = 0.0;                                              // Hough votes of the cluster
+  IcpResult icp;                                                   // the refined pose icp.X_SO
+  VerificationResult verification;                                 // of the refined pose
+  double score = 0.0;  // inlier_fraction * explained / model refine points (AcceptanceTest::Score)
+  std::vector<int32_t> replaces;  // accepted instances (InstanceClaims indices) it displaces when accepted
+};
+
+}  // namespace binpick
