@@ -1,8 +1,8 @@
 #pragma once
 // Scene preparation for 3D recognition: crop a sensor cloud to a box in world or sensor coordinates (the bin / ROI),
-// voxel-subsample it and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth image) get a PCA
-// normal per kept point from its pixel neighbourhood (radius-gated in 3D), or on request integral-image normals
-// (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds get
+// voxel-subsample it and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth
+// image) get a PCA normal per kept point from its pixel neighbourhood (radius-gated in 3D), or on request
+// integral-image normals (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds get
 // k-nearest-neighbour PCA normals (PCL NormalEstimationOMP) unless they already carry normals (then these are
 // only re-oriented). Each stage reports counts and wall-clock timings. Stateless free function; thread-safe;
 // deterministic (same input and params -> same output, bit for bit, for any num_threads).

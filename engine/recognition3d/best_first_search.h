@@ -14,7 +14,7 @@
 
 #include "engine/cloud/point_cloud.h"
 #include "engine/common/stopwatch.h"
-#include "engine/recognition3d/acceptance_test.h"
+#include "engine/recognition3d/pose_acceptance.h"
 #include "engine/recognition3d/cluster_evaluation.h"
 #include "engine/recognition3d/instance_claims.h"
 #include "engine/recognition3d/local_competition.h"
@@ -55,7 +55,7 @@ class BestFirstSearch {
   InstanceClaims claims_;
   VotingRound voting_round_;
   const PoseRefinement refinement_;
-  const AcceptanceTest acceptance_;
+  const PoseAcceptance acceptance_;
   ClusterEvaluation evaluation_;
   const LocalCompetition competition_;
   std::vector<PoseHypothesis> pool_;  // hypotheses of all rounds so far

@@ -1,14 +1,14 @@
 #pragma once
 // ClusterEvaluation: what the detector's search does with one pose cluster it chose to try: marks it tried
 // (TriedPoses), refines it (PoseRefinement: ICP, then the search box), puts it to the acceptance test
-// (AcceptanceTest) and checks it against the instances accepted so far (InstanceClaims::Admit). A duplicate is
+// (PoseAcceptance) and checks it against the instances accepted so far (InstanceClaims::Admit). A duplicate is
 // settled in TriedPoses, so no later cluster at its refined pose is tried again.
 // Ownership: keeps references to the stages and the tried poses (all must outlive it). Thread-safety: not
 // thread-safe (one search).
 
 #include <optional>
 
-#include "engine/recognition3d/acceptance_test.h"
+#include "engine/recognition3d/pose_acceptance.h"
 #include "engine/recognition3d/instance_candidate.h"
 #include "engine/recognition3d/instance_claims.h"
 #include "engine/recognition3d/pose_refinement.h"
@@ -18,7 +18,7 @@ namespace binpick {
 
 class ClusterEvaluation {
  public:
-  ClusterEvaluation(const PoseRefinement& refinement, const AcceptanceTest& acceptance, const InstanceClaims& claims,
+  ClusterEvaluation(const PoseRefinement& refinement, const PoseAcceptance& acceptance, const InstanceClaims& claims,
                     TriedPoses* tried)
       : refinement_(refinement), acceptance_(acceptance), claims_(claims), tried_(tried) {}
 
@@ -29,7 +29,7 @@ class ClusterEvaluation {
 
  private:
   const PoseRefinement& refinement_;
-  const AcceptanceTest& acceptance_;
+  const PoseAcceptance& acceptance_;
   const InstanceClaims& claims_;
   TriedPoses* tried_;
 };

@@ -6,8 +6,8 @@
 // distinct_hypotheses is set. A flat face gives many near-equal peaks, most of them the part posed with that face
 // on another flat region of it: votes cannot rank them, the view can; and near-equal peaks of one pose would fill
 // the slots and crowd out a second pose.
-// Ownership: keeps references to the model, the range image, the params and the SameInstancePose (all must
-// outlive it). Thread-safety: not thread-safe (reuses buffers).
+// Ownership: keeps references to the model and the range image (both must outlive it). Thread-safety: not
+// thread-safe (reuses buffers).
 
 #include <cstddef>
 #include <utility>
@@ -30,8 +30,9 @@ class HypothesisRanking {
  private:
   const PartModel& model_;
   const SceneRangeImage& range_;
-  const DetectionParams& params_;
-  const SameInstancePose& same_;
+  SameInstancePose same_;
+  int keep_;        // hypotheses_per_reference
+  bool distinct_;   // distinct_hypotheses
   float tolerance_m_;
   int stride_;
   std::vector<std::pair<double, size_t>> prescored_;

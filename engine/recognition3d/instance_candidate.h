@@ -1,6 +1,6 @@
 #pragma once
 // InstanceCandidate: a cluster the detector's search has refined (PoseRefinement), that passed the acceptance test
-// (AcceptanceTest) and the overlap check against the instances accepted so far (InstanceClaims::Admit): what the
+// (PoseAcceptance) and the overlap check against the instances accepted so far (InstanceClaims::Admit): what the
 // stages hand each other between a cluster and an accepted instance. A plain value type.
 
 #include <cstdint>
@@ -18,7 +18,7 @@ struct InstanceCandidate {
   double votes = 0.0;                                              // Hough votes of the cluster
   IcpResult icp;                                                   // the refined pose icp.X_SO
   VerificationResult verification;                                 // of the refined pose
-  double score = 0.0;  // inlier_fraction * explained / model refine points (AcceptanceTest::Score)
+  double score = 0.0;  // inlier_fraction * explained / model refine points (PoseAcceptance::Score)
   std::vector<int32_t> replaces;  // accepted instances (InstanceClaims indices) it displaces when accepted
 };
 

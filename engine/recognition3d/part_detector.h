@@ -8,6 +8,9 @@
 // surface, whose reference points are then skipped (a later pose overlapping one and scoring clearly higher
 // replaces it). The search stops when max_instances are accepted, the
 // references are exhausted, or the time budget is spent, so the first parts come fast.
+// DetectParts only orchestrates: CheckDetectionInput (detection_input_check.h), PrepareSearchScene
+// (search_scene.h), SceneRangeImage (pose_verification.h) and BestFirstSearch (best_first_search.h, which names
+// its stages: voting round, hypothesis ranking, clustering, refinement, acceptance, claims, local competition).
 // Stateless free functions; thread-safe (the model is shared read-only); deterministic: the same inputs give the
 // same poses bit for bit (single-threaded, no unseeded randomness).
 

@@ -59,6 +59,28 @@ TEST(ScenePreparation, CropsToTheWorldBoxGivenTheSensorPose) {
   EXPECT_TRUE(prepared->cloud_S.empty());
 }
 
+// The box in S is applied to the points as they are, whatever X_WS says; with both boxes a point must lie in both.
+TEST(ScenePreparation, CropsToTheSensorBoxWithoutThePoseAndToBothBoxesTogether) {
+  PointCloud cloud_S = PlaneCloud_S(21, 0.01, 1.0);  // x, y in [-0.1, 0.1], z = 1 in S
+  ScenePreparationParams params;
+  params.X_WS.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  params.X_WS.translation() = Eigen::Vector3d(0, 0, 1);
+  params.roi_S = Eigen::AlignedBox3d(Eigen::Vector3d(-0.105, -0.005, 0.9), Eigen::Vector3d(0.105, 0.105, 1.1));
+  params.normal_method = NormalMethod::kKNeighbours;
+  auto prepared = PrepareScene(cloud_S, params);
+  ASSERT_TRUE(prepared.ok()) << prepared.status();
+  EXPECT_EQ(prepared->after_crop, 21 * 11);  // y_S in {0, 0.01, ..., 0.1}
+  for (const auto& p_S : prepared->cloud_S.points) EXPECT_GE(p_S.y(), -0.005f);
+  // And x_W = x_S >= -0.005 through the world box: the quarter x, y >= 0.
+  params.roi_W = Eigen::AlignedBox3d(Eigen::Vector3d(-0.005, -0.2, -0.01), Eigen::Vector3d(0.2, 0.2, 0.01));
+  prepared = PrepareScene(cloud_S, params);
+  ASSERT_TRUE(prepared.ok()) << prepared.status();
+  EXPECT_EQ(prepared->after_crop, 11 * 11);
+  params.roi_W.reset();
+  params.roi_S = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.1, 0.1, std::nan("")));
+  EXPECT_EQ(PrepareScene(cloud_S, params).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(ScenePreparation, VoxelSubsamplingKeepsOneCentroidPerOccupiedVoxel) {
   PointCloud cloud_S = PlaneCloud_S(40, 0.001, 0.5);  // 40 x 40 points, 1 mm apart
   ScenePreparationParams params;

@@ -59,6 +59,33 @@ TEST(PartModel, SmoothsNormalsAcrossFlatEdgesAndKeepsSharpOnes) {
   EXPECT_LT(cap, 1e-3);
 }
 
+// Per-view self-visibility, seen from above (+Z_O) on the angle bracket: the base's top face is visible, except
+// where the tab stands on it (the face under the tab is inside the part); the bottom face is never.
+TEST(PartModel, ViewFromAboveSeesTheTopFaceAndNotWhatTheTabHides) {
+  auto model = PartModel::Build(testing_parts::Bracket());
+  ASSERT_TRUE(model.ok()) << model.status();
+  const PartModel& m = **model;
+  const int view = m.NearestView(Eigen::Vector3f::UnitZ());
+  int open = 0, open_seen = 0, under_tab = 0, under_tab_seen = 0, bottom = 0, bottom_seen = 0;
+  for (size_t k = 0; k < m.refine_points_O().size(); ++k) {
+    const Eigen::Vector3f& p = m.refine_points_O()[k];
+    const Eigen::Vector3f& n = m.refine_normals_O()[k];
+    const bool seen = m.RefinePointVisible(view, static_cast<int>(k));
+    if (std::abs(p.z()) < 1e-4f && n.z() < -0.9f) ++bottom, bottom_seen += seen;
+    if (std::abs(p.z() - 0.006f) > 1e-4f || n.z() < 0.9f) continue;  // the base's top face only
+    const bool in_tab = p.x() > 0.012f && p.x() < 0.028f && p.y() > 0.008f && p.y() < 0.016f;
+    const bool near_tab = p.x() > 0.004f && p.x() < 0.036f && p.y() > 0.0f && p.y() < 0.024f;
+    if (in_tab) ++under_tab, under_tab_seen += seen;
+    if (!near_tab && p.x() > -0.03f) ++open, open_seen += seen;
+  }
+  ASSERT_GT(open, 100);
+  ASSERT_GT(under_tab, 5);
+  ASSERT_GT(bottom, 100);
+  EXPECT_GT(open_seen, 0.95 * open);
+  EXPECT_EQ(under_tab_seen, 0);
+  EXPECT_EQ(bottom_seen, 0);
+}
+
 TEST(PartModel, EveryModelPairIsFoundInTheCellOfItsFeature) {
   auto model = PartModel::Build(testing_parts::Bracket());
   ASSERT_TRUE(model.ok()) << model.status();

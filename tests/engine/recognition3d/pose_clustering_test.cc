@@ -44,5 +44,34 @@ TEST(ClusterPoses, MeasuresAtThePartNotAtAFarOrigin) {
   EXPECT_LT(SymmetricPoseDistance(clusters[0].X_SO, X_SO, (*model)->symmetry()).rotation_rad, 1e-6);
 }
 
+// Hypotheses of two instances a diameter apart form two clusters, the one with more votes first; a hypothesis
+// within the radius of the first joins it and moves its vote-weighted mean; each cluster counts its references.
+TEST(ClusterPoses, SeparatesInstancesAndSortsClustersByVotes) {
+  auto model = PartModel::Build(testing_parts::Elbow());
+  ASSERT_TRUE(model.ok()) << model.status();
+  const double D = (*model)->diameter_m();
+  const Eigen::Vector3d anchor_O = (*model)->symmetry().point_O;
+  const auto at = [&](const Eigen::Vector3d& p_S, float votes, int32_t reference) {
+    PoseHypothesis h;
+    h.X_SO = Eigen::Translation3d(p_S - anchor_O);  // anchor point at p_S
+    h.votes = votes;
+    h.reference = reference;
+    return h;
+  };
+  const Eigen::Vector3d a_S(0.0, 0.0, 0.9), b_S(D, 0.0, 0.9);
+  const std::vector<PoseHypothesis> hypotheses = {at(a_S, 10, 1), at(b_S, 30, 2),
+                                                  at(a_S + Eigen::Vector3d(0.02 * D, 0, 0), 30, 3), at(b_S, 5, 2)};
+  const std::vector<PoseCluster> clusters = ClusterPoses(hypotheses, **model);
+  ASSERT_EQ(clusters.size(), 2u);
+  EXPECT_EQ(clusters[0].votes, 40.0);  // a: 10 + 30, though b was clustered first
+  EXPECT_EQ(clusters[0].members, 2);
+  EXPECT_EQ(clusters[0].distinct_references, 2);
+  EXPECT_NEAR((clusters[0].X_SO * anchor_O - (a_S + Eigen::Vector3d(0.015 * D, 0, 0))).norm(), 0.0, 1e-9);
+  EXPECT_EQ(clusters[1].votes, 35.0);
+  EXPECT_EQ(clusters[1].members, 2);
+  EXPECT_EQ(clusters[1].distinct_references, 1);  // both from reference 2
+  EXPECT_NEAR((clusters[1].X_SO * anchor_O - b_S).norm(), 0.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace binpick

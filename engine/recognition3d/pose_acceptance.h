@@ -1,5 +1,5 @@
 #pragma once
-// AcceptanceTest: the detector's acceptance stage, the seed's statistical test of a refined pose (VerifyPose: the
+// PoseAcceptance: the detector's acceptance stage, the seed's statistical test of a refined pose (VerifyPose: the
 // binomial test of explained against contradicted predicted-visible points at the level `significance`, the
 // visible-fraction floor and the boundary check), and the score that ranks accepted poses: inlier fraction times
 // explained points over the model's refine points (a pose explaining much of the part, and well, ranks first).
@@ -14,10 +14,10 @@
 
 namespace binpick {
 
-class AcceptanceTest {
+class PoseAcceptance {
  public:
   // The test's params are params.verification with its significance replaced by params.significance.
-  AcceptanceTest(const PartModel& model, const SceneRangeImage& range, const DetectionParams& params);
+  PoseAcceptance(const PartModel& model, const SceneRangeImage& range, const DetectionParams& params);
 
   // Tests refined pose X_SO (part O in S): the verification when it is accepted, else nullopt (counted in
   // result->rejected_by_test). Adds the test's time to result->verify_s.

@@ -1,4 +1,4 @@
-#include "engine/recognition3d/acceptance_test.h"
+#include "engine/recognition3d/pose_acceptance.h"
 
 #include <algorithm>
 
@@ -6,13 +6,13 @@
 
 namespace binpick {
 
-AcceptanceTest::AcceptanceTest(const PartModel& model, const SceneRangeImage& range, const DetectionParams& params)
+PoseAcceptance::PoseAcceptance(const PartModel& model, const SceneRangeImage& range, const DetectionParams& params)
     : model_(model), range_(range), params_(params.verification),
       refine_points_(static_cast<double>(std::max<size_t>(1, model.refine_points_O().size()))) {
   params_.significance = params.significance;
 }
 
-std::optional<VerificationResult> AcceptanceTest::Test(const Eigen::Isometry3d& X_SO, DetectionResult* result) const {
+std::optional<VerificationResult> PoseAcceptance::Test(const Eigen::Isometry3d& X_SO, DetectionResult* result) const {
   const StageClock::time_point t = StageClock::now();
   VerificationResult v = VerifyPose(model_, X_SO, range_, params_);
   result->verify_s += SecondsSince(t);
@@ -23,7 +23,7 @@ std::optional<VerificationResult> AcceptanceTest::Test(const Eigen::Isometry3d& 
   return v;
 }
 
-double AcceptanceTest::Score(const VerificationResult& v) const {
+double PoseAcceptance::Score(const VerificationResult& v) const {
   return v.inlier_fraction * v.explained / refine_points_;
 }
 

@@ -1,0 +1,55 @@
+#pragma once
+// A synthetic bin of elbows prepared the way DetectParts prepares it, for the tests of the detector's stages
+// (tests/engine/recognition3d/*): the part model, the rendered scene and its cloud in S, the range image of the
+// whole cloud, detection params with the bin's ROI and planes, and the search's points (PrepareSearchScene).
+// Header-only; each call renders and builds anew (deterministic for a seed).
+
+#include <memory>
+#include <optional>
+
+#include <gtest/gtest.h>
+
+#include "engine/recognition3d/part_detector.h"
+#include "engine/recognition3d/search_scene.h"
+#include "engine/render/synthetic_bin.h"
+#include "tests/engine/recognition3d/test_parts.h"
+
+namespace binpick::testing_parts {
+
+struct StageScene {
+  std::shared_ptr<const PartModel> model;
+  SyntheticBinScene bin;
+  PointCloud cloud_S;                  // the whole rendered cloud (S)
+  std::optional<SceneRangeImage> range;
+  DetectionParams params;              // roi_S and bin_planes_S of the bin
+  PointCloud scene_S;                  // the search's points
+  int64_t bin_points = 0;
+};
+
+// `instances` elbows dropped into the default bin with `seed`.
+inline StageScene MakeStageScene(int instances, uint32_t seed) {
+  StageScene s;
+  auto model = PartModel::Build(Elbow());
+  EXPECT_TRUE(model.ok()) << model.status();
+  s.model = *model;
+  SyntheticBinParams bp;
+  bp.seed = seed;
+  bp.num_instances = instances;
+  auto bin = MakeSyntheticBinScene(Elbow(), bp);
+  EXPECT_TRUE(bin.ok()) << bin.status();
+  s.bin = std::move(*bin);
+  auto cloud = SyntheticSceneCloud_S(s.bin);
+  EXPECT_TRUE(cloud.ok()) << cloud.status();
+  s.cloud_S = std::move(*cloud);
+  auto range = SceneRangeImage::Build(s.cloud_S);
+  EXPECT_TRUE(range.ok()) << range.status();
+  s.range = std::move(*range);
+  s.params.roi_S = BinInteriorRoi_S(s.bin.X_WS, s.bin.X_WB, bp.bin_inner_size_m, 0.005, -0.005);
+  s.params.bin_planes_S = BinPlanes_S(s.bin.X_WS.inverse() * s.bin.X_WB, bp.bin_inner_size_m);
+  auto scene = PrepareSearchScene(*s.model, s.cloud_S, s.params, &s.bin_points);
+  EXPECT_TRUE(scene.ok()) << scene.status();
+  s.scene_S = std::move(*scene);
+  return s;
+}
+
+}  // namespace binpick::testing_parts
