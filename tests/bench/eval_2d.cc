@@ -2,10 +2,13 @@
 // i.e. 1200), L-shaped pipe joint at random position and angle, the seed's calibration. Success = top detection
 // within 1 mm and 1 deg of the ground truth in robot coordinates. Prints a Table IV-like table and the engine
 // time per image (median, p99; one core). Usage: binpick-eval-2d [images_per_cell] [first_seed]
+// EVAL_VERBOSE=1 also prints every detection, rejection and quality figure of every image (all digits, no
+// timings), so two builds can be diffed detection by detection.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -15,10 +18,37 @@
 
 using namespace binpick;
 
+namespace {
+
+// One image's full result, every number with 17 significant digits (timings left out).
+void PrintResult(int lamps, const char* time_of_day, uint32_t seed, const PlanarDetectionResult& res) {
+  const ImageQuality& q = res.quality;
+  std::printf("image %d lamp(s) %s seed %u: %s mean %.17g contrast %.17g noise %.17g uneven %.17g flattened %d "
+              "threshold %.17g noise_aware %d foreground %.17g best %.17g specks %d\n",
+              lamps, time_of_day, seed, ImageVerdictName(q.verdict), q.mean_level, q.contrast_levels, q.noise_levels,
+              q.illumination_unevenness, q.background_flattened, q.threshold_level, q.noise_aware_threshold,
+              q.foreground_fraction, q.best_agreement, res.specks);
+  for (const PlanarDetection& d : res.detections) {
+    std::printf("  detection W %.17g %.17g %.17g I %.17g %.17g %.17g mirrored %d score %.17g area %.17g rms %.17g "
+                "rect %.9g %.9g %.9g %.9g %.9g contour %zu\n",
+                d.pose_W.x_m, d.pose_W.y_m, d.pose_W.yaw_rad, d.pose_I.p_I.x, d.pose_I.p_I.y, d.pose_I.angle_rad,
+                d.mirrored, d.score, d.area_ratio, d.fit_rms_m, d.rect_I.center.x, d.rect_I.center.y,
+                d.rect_I.size.width, d.rect_I.size.height, d.rect_I.angle, d.contour_I.size());
+  }
+  for (const BlobRejection& r : res.rejections) {
+    std::printf("  rejection %s at %.17g %.17g area %.17g iou %.17g: %s\n", BlobRejectionReasonName(r.reason),
+                r.centre_I.x, r.centre_I.y, r.area_ratio, r.iou, r.message.c_str());
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   const int per_cell = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100;
   const uint32_t first_seed = argc > 2 ? static_cast<uint32_t>(std::atoi(argv[2])) : 1;
   cv::setNumThreads(1);
+  const char* verbose_env = std::getenv("EVAL_VERBOSE");
+  const bool verbose = verbose_env != nullptr && std::string(verbose_env) == "1";
   const PlanarShape shape = MakeLPipeJointShape();
   auto tmpl = PartTemplate2d::FromMesh(shape.mesh_O, 0.00025);
   if (!tmpl.ok()) { std::fprintf(stderr, "%s\n", tmpl.status().ToString().c_str()); return 1; }
@@ -42,6 +72,7 @@ int main(int argc, char** argv) {
         if (!img.ok()) { std::fprintf(stderr, "%s\n", img.status().ToString().c_str()); return 1; }
         auto res = detector->Detect(img->gray, H_WI);
         if (!res.ok()) { std::fprintf(stderr, "%s\n", res.status().ToString().c_str()); return 1; }
+        if (verbose) PrintResult(lamps, TimeOfDayName(times[t]), seed, *res);
         times_s.push_back(res->timings.total_s);
         ++total;
         bool ok = false;

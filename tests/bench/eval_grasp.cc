@@ -6,6 +6,8 @@
 // planning call. FCL is used here only, never in the engine.
 //
 // Usage: binpick-eval-grasp [num_bins=500] [first_seed=1]
+// EVAL_VERBOSE=1 also prints every returned grasp and every rejection of every bin (all digits, no timings), so
+// two builds can be diffed grasp by grasp; BINPICK_EVAL_VERBOSE prints the FCL-feasible rejections.
 #include <fcl/fcl.h>
 
 #include <algorithm>
@@ -51,6 +53,40 @@ bool Collide(const std::shared_ptr<FclModel>& a, const Eigen::Isometry3d& X_Wa, 
   fcl::CollisionResultd result;
   fcl::collide(&oa, &ob, request, result);
   return result.isCollision();
+}
+
+// A pose with 17 significant digits per entry of its 3 x 4 matrix, row by row.
+std::string PoseDigits(const Eigen::Isometry3d& X) {
+  std::string out;
+  char buffer[32];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      std::snprintf(buffer, sizeof(buffer), " %.17g", X.matrix()(r, c));
+      out += buffer;
+    }
+  }
+  return out;
+}
+
+// Every returned grasp and rejection of one bin and the plan's counters (timings left out).
+void PrintPlan(int seed, const GraspPlan& plan) {
+  const GraspPlanStats& s = plan.stats;
+  std::printf("bin %d: %s instances %d/%d candidates %d accepted %d rejected %d filled %lld rays %lld culled %lld "
+              "tested %lld\n",
+              seed, PickVerdictName(plan.verdict), s.instances_planned, s.instances_given, s.candidates, s.accepted,
+              s.rejected, static_cast<long long>(s.filled_points), static_cast<long long>(s.rays_cast),
+              static_cast<long long>(s.points_culled), static_cast<long long>(s.points_tested));
+  for (const PlannedGrasp& g : plan.grasps) {
+    std::printf("  grasp bin %d instance %d point %d variant %d score %.17g tilt %.17g wrist %.17g height %.17g "
+                "clearance %.17g X_WT%s\n",
+                seed, g.key.instance, g.key.grasp_point, g.key.variant, g.score, g.tilt_rad, g.wrist_yaw_rad,
+                g.height_m, g.clearance_m, PoseDigits(g.X_WT).c_str());
+  }
+  for (const RejectedGrasp& r : plan.rejections) {
+    std::printf("  rejected bin %d instance %d point %d variant %d %s (%s) X_WT%s\n", seed, r.key.instance,
+                r.key.grasp_point, r.key.variant, GraspRejectionName(r.reason), r.detail.c_str(),
+                PoseDigits(r.X_WT).c_str());
+  }
 }
 
 struct Check {
@@ -140,6 +176,8 @@ int Run(int num_bins, int first_seed) {
   std::vector<double> plan_ms;
   double prepare_s = 0.0, grasp_test_s = 0.0, removal_s = 0.0;
   const bool verbose = std::getenv("BINPICK_EVAL_VERBOSE") != nullptr;
+  const char* dump_env = std::getenv("EVAL_VERBOSE");
+  const bool dump = dump_env != nullptr && std::string(dump_env) == "1";
   const auto wall_start = std::chrono::steady_clock::now();
   for (int b = 0; b < num_bins; ++b) {
     SyntheticBinParams scene_params;
@@ -171,6 +209,7 @@ int Run(int num_bins, int first_seed) {
       std::fprintf(stderr, "seed %d: %s\n", first_seed + b, std::string(plan.status().message()).c_str());
       return 2;
     }
+    if (dump) PrintPlan(first_seed + b, *plan);
     ++bins;
     prepare_s += plan->stats.prepare_s;
     grasp_test_s += plan->stats.grasp_test_s;
