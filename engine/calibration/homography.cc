@@ -52,6 +52,56 @@ absl::StatusOr<HomographyFit> FitWithResiduals(const cv::Matx33d& H_WI, const st
   return fit;
 }
 
+// The four extreme inner corners of a checkerboard grid (columns, rows): (0, 0), (cols-1, 0), (0, rows-1), last.
+std::array<cv::Point2i, 4> GridExtremes(cv::Size inner_corners) {
+  const int cols = inner_corners.width, rows = inner_corners.height;
+  return {cv::Point2i(0, 0), cv::Point2i(cols - 1, 0), cv::Point2i(0, rows - 1), cv::Point2i(cols - 1, rows - 1)};
+}
+
+// The grid extremes sorted into image upper-left/upper-right/bottom-left/bottom-right: order[k] is the index into
+// GridExtremes of image corner k (UL, UR, BL, BR). InvalidArgument when a board turned by about 45 degrees makes
+// them ambiguous.
+absl::StatusOr<std::array<int, 4>> OuterCornerOrder(const std::vector<cv::Point2f>& corners, cv::Size inner_corners) {
+  const std::array<cv::Point2i, 4> grid_extremes = GridExtremes(inner_corners);
+  std::array<int, 4> order{};
+  std::array<double, 4> s, d;
+  for (int k = 0; k < 4; ++k) {
+    const cv::Point2d p(corners[grid_extremes[k].y * inner_corners.width + grid_extremes[k].x]);
+    s[k] = p.x + p.y;
+    d[k] = p.x - p.y;
+  }
+  order[0] = static_cast<int>(std::min_element(s.begin(), s.end()) - s.begin());
+  order[3] = static_cast<int>(std::max_element(s.begin(), s.end()) - s.begin());
+  order[1] = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
+  order[2] = static_cast<int>(std::min_element(d.begin(), d.end()) - d.begin());
+  std::array<int, 4> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  if (std::unique(sorted.begin(), sorted.end()) != sorted.end()) {
+    return absl::InvalidArgumentError(
+        "checkerboard is rotated about 45 degrees in the image: its outer corners cannot be told apart as "
+        "upper-left/upper-right/bottom-left/bottom-right; turn the board");
+  }
+  return order;
+}
+
+// UL-UR and UL-BL of the taught corners must span the grid's width or height (which one depends on the board's
+// rotation, seen from the grid extremes at UL and UR), within 5 %.
+absl::Status CheckTaughtSpans(const std::array<cv::Point2d, 4>& p_W_outer, const cv::Point2i& g_ul,
+                              const cv::Point2i& g_ur, cv::Size inner_corners, double square_size_m) {
+  const int cols = inner_corners.width, rows = inner_corners.height;
+  const double a = cv::norm(p_W_outer[1] - p_W_outer[0]);
+  const double b = cv::norm(p_W_outer[2] - p_W_outer[0]);
+  const bool ur_along_cols = g_ul.y == g_ur.y;
+  const double expect_a = (ur_along_cols ? cols - 1 : rows - 1) * square_size_m;
+  const double expect_b = (ur_along_cols ? rows - 1 : cols - 1) * square_size_m;
+  if (std::abs(a - expect_a) > 0.05 * expect_a || std::abs(b - expect_b) > 0.05 * expect_b) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "taught corners do not match the board: upper-left to upper-right is ", a * 1e3, " mm (board: ",
+        expect_a * 1e3, " mm), upper-left to bottom-left is ", b * 1e3, " mm (board: ", expect_b * 1e3, " mm)"));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 double WrapAngle(double a) {
@@ -165,42 +215,16 @@ absl::StatusOr<HomographyFit> SolveHomographyFromCheckerboard(const cv::Mat& gra
   cv::cornerSubPix(gray, corners, cv::Size(5, 5), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 40, 0.01));
   const int cols = inner_corners.width, rows = inner_corners.height;
-  // Grid (i, j) -> image. The four grid extremes, sorted into image upper-left/upper-right/bottom-left/right.
-  const std::array<cv::Point2i, 4> grid_extremes = {cv::Point2i(0, 0), cv::Point2i(cols - 1, 0),
-                                                    cv::Point2i(0, rows - 1), cv::Point2i(cols - 1, rows - 1)};
+  const std::array<cv::Point2i, 4> grid_extremes = GridExtremes(inner_corners);
   const auto image_of = [&](const cv::Point2i& g) { return cv::Point2d(corners[g.y * cols + g.x]); };
-  std::array<int, 4> order{};  // order[k] = index into grid_extremes of the image corner k (UL, UR, BL, BR)
-  {
-    std::array<double, 4> s, d;
-    for (int k = 0; k < 4; ++k) {
-      const cv::Point2d p = image_of(grid_extremes[k]);
-      s[k] = p.x + p.y;
-      d[k] = p.x - p.y;
-    }
-    order[0] = static_cast<int>(std::min_element(s.begin(), s.end()) - s.begin());
-    order[3] = static_cast<int>(std::max_element(s.begin(), s.end()) - s.begin());
-    order[1] = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
-    order[2] = static_cast<int>(std::min_element(d.begin(), d.end()) - d.begin());
-    std::array<int, 4> sorted = order;
-    std::sort(sorted.begin(), sorted.end());
-    if (std::unique(sorted.begin(), sorted.end()) != sorted.end()) {
-      return absl::InvalidArgumentError(
-          "checkerboard is rotated about 45 degrees in the image: its outer corners cannot be told apart as "
-          "upper-left/upper-right/bottom-left/bottom-right; turn the board");
-    }
-  }
+  absl::StatusOr<std::array<int, 4>> sorted_order = OuterCornerOrder(corners, inner_corners);
+  if (!sorted_order.ok()) return sorted_order.status();
+  const std::array<int, 4>& order = *sorted_order;
   if (square_size_m > 0.0) {
-    // UL-UR and UL-BL must span the grid's width or height (which one depends on the board's rotation).
-    const double a = cv::norm(p_W_outer[1] - p_W_outer[0]);
-    const double b = cv::norm(p_W_outer[2] - p_W_outer[0]);
-    const cv::Point2i g_ul = grid_extremes[order[0]], g_ur = grid_extremes[order[1]];
-    const bool ur_along_cols = g_ul.y == g_ur.y;
-    const double expect_a = (ur_along_cols ? cols - 1 : rows - 1) * square_size_m;
-    const double expect_b = (ur_along_cols ? rows - 1 : cols - 1) * square_size_m;
-    if (std::abs(a - expect_a) > 0.05 * expect_a || std::abs(b - expect_b) > 0.05 * expect_b) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "taught corners do not match the board: upper-left to upper-right is ", a * 1e3, " mm (board: ",
-          expect_a * 1e3, " mm), upper-left to bottom-left is ", b * 1e3, " mm (board: ", expect_b * 1e3, " mm)"));
+    if (absl::Status s = CheckTaughtSpans(p_W_outer, grid_extremes[order[0]], grid_extremes[order[1]],
+                                          inner_corners, square_size_m);
+        !s.ok()) {
+      return s;
     }
   }
   // Board grid coordinates (i, j) -> robot plane, through the 4 taught corners (a plane-to-plane map).
@@ -238,6 +262,16 @@ absl::StatusOr<cv::Point2d> ApplyHomography(const cv::Matx33d& H, const cv::Poin
     return absl::InvalidArgumentError("point maps to infinity through the homography (on its horizon line)");
   }
   return cv::Point2d(q[0] / q[2], q[1] / q[2]);
+}
+
+absl::StatusOr<double> LocalMetresPerPixel(const cv::Matx33d& H_WI, const cv::Point2d& p_I) {
+  absl::StatusOr<cv::Point2d> a = ApplyHomography(H_WI, p_I);
+  if (!a.ok()) return a.status();
+  absl::StatusOr<cv::Point2d> b = ApplyHomography(H_WI, p_I + cv::Point2d(1, 0));
+  if (!b.ok()) return b.status();
+  absl::StatusOr<cv::Point2d> c = ApplyHomography(H_WI, p_I + cv::Point2d(0, 1));
+  if (!c.ok()) return c.status();
+  return std::sqrt(std::abs((*b - *a).cross(*c - *a)));
 }
 
 absl::StatusOr<PlanePose2d> MapImagePoseToPlane(const cv::Matx33d& H_WI, const ImagePose2d& pose_I,

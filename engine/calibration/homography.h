@@ -63,6 +63,10 @@ absl::StatusOr<HomographyFit> SolveHomographyFromCheckerboard(const cv::Mat& gra
 // maps to infinity (|w| tiny) or is not finite. Units: whatever H maps from/to.
 absl::StatusOr<cv::Point2d> ApplyHomography(const cv::Matx33d& H, const cv::Point2d& p);
 
+// Local scale of H_WI at pixel p_I: the square root of the plane area (m^2) spanned by the pixel steps +u and +v
+// from p_I (forward differences), metres per px. InvalidArgument if p_I or a neighbour maps to infinity.
+absl::StatusOr<double> LocalMetresPerPixel(const cv::Matx33d& H_WI, const cv::Point2d& p_I);
+
 // A 2D pose in the image: a point and a direction.
 struct ImagePose2d {
   cv::Point2d p_I;          // px, (u right, v down)

@@ -1,0 +1,53 @@
+#include "engine/recognition2d/contrast_normalisation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace binpick {
+
+int HistogramPercentile(const GrayHistogram& histogram, double total, double f) {
+  double acc = 0;
+  for (int i = 0; i < 256; ++i) {
+    acc += histogram[i];
+    if (acc >= f * total) return i;
+  }
+  return 255;
+}
+
+GrayStatistics MeasureGrayStatistics(const cv::Mat& image) {
+  GrayStatistics stats;
+  GrayHistogram diff_hist{};
+  for (int v = 0; v < image.rows; v += 2) {
+    const uchar* row = image.ptr<uchar>(v);
+    for (int u = 0; u < image.cols; u += 2) ++stats.histogram[row[u]];
+    stats.samples += (image.cols + 1) / 2;
+    if (v % 4 == 0) {
+      for (int u = 1; u < image.cols; ++u) ++diff_hist[std::abs(row[u] - row[u - 1])];
+    }
+  }
+  double sum = 0;
+  for (int i = 0; i < 256; ++i) sum += static_cast<double>(i) * stats.histogram[i];
+  stats.mean_level = sum / stats.samples;
+  stats.p1_level = HistogramPercentile(stats.histogram, stats.samples, 0.01);
+  stats.p99_level = HistogramPercentile(stats.histogram, stats.samples, 0.99);
+  stats.contrast_levels = stats.p99_level - stats.p1_level;
+  double diff_total = 0;
+  for (int c : diff_hist) diff_total += c;
+  stats.noise_levels = 1.4826 * HistogramPercentile(diff_hist, diff_total, 0.5) / std::sqrt(2.0);
+  return stats;
+}
+
+cv::Mat NormaliseContrast(const cv::Mat& image, const GrayStatistics& statistics, bool part_brighter_than_background) {
+  const int lo = statistics.p1_level, hi = statistics.p99_level;
+  cv::Mat lut(1, 256, CV_8U);
+  for (int i = 0; i < 256; ++i) {
+    const double x = std::clamp((i - lo) * 255.0 / (hi - lo), 0.0, 255.0);
+    lut.at<uchar>(i) = cv::saturate_cast<uchar>(part_brighter_than_background ? x : 255.0 - x);
+  }
+  cv::Mat normalised;
+  cv::LUT(image, lut, normalised);
+  return normalised;
+}
+
+}  // namespace binpick
