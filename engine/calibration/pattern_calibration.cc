@@ -398,57 +398,53 @@ absl::StatusOr<std::vector<SphereFit>> FindSpheresByClustering(const std::vector
   return spheres;
 }
 
-absl::StatusOr<PatternMeasurement> MatchSpherePattern(const std::vector<Eigen::Vector3d>& found_p_SC,
-                                                      const SpherePattern& pattern, const PatternMatchParams& params) {
-  if (absl::Status s = ValidateSpherePattern(pattern, params.distance_tolerance_m); !s.ok()) return s;
+namespace {
+
+// Assigns every found centre to the nearest unused pattern sphere within tol under X_SP (greedy by distance, ties
+// by found then pattern index): (*index)[a] = pattern sphere of found centre a, or -1. Returns the number
+// assigned; *sum2 = the sum of their squared distances.
+int AssignToPattern(const Eigen::Isometry3d& X_SP, const std::vector<Eigen::Vector3d>& found_p_SC,
+                    const SpherePattern& pattern, double tol, std::vector<int>* index, double* sum2) {
   const int m = static_cast<int>(found_p_SC.size());
   const int n = static_cast<int>(pattern.p_PC.size());
-  const int need = std::max(3, params.min_matched);
-  for (int a = 0; a < m; ++a) {
-    if (!found_p_SC[a].allFinite()) {
-      return absl::InvalidArgumentError(absl::StrCat("found sphere centre ", a, " is not finite"));
+  struct Cand {
+    double d;
+    int a, i;
+  };
+  std::vector<Cand> cands;
+  for (int a = 0; a < m; ++a)
+    for (int i = 0; i < n; ++i) {
+      const double d = (X_SP * pattern.p_PC[i] - found_p_SC[a]).norm();
+      if (d <= tol) cands.push_back({d, a, i});
     }
+  std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
+    return x.d != y.d ? x.d < y.d : (x.a != y.a ? x.a < y.a : x.i < y.i);
+  });
+  index->assign(m, -1);
+  std::vector<bool> used(n, false);
+  int count = 0;
+  *sum2 = 0.0;
+  for (const Cand& c : cands) {
+    if ((*index)[c.a] >= 0 || used[c.i]) continue;
+    (*index)[c.a] = c.i;
+    used[c.i] = true;
+    ++count;
+    *sum2 += c.d * c.d;
   }
-  if (m < need) {
-    return absl::InvalidArgumentError(absl::StrCat("pattern not found: ", m, " spheres found, need at least ",
-                                                   need, "; check the pattern is in view and the sphere radius"));
-  }
-  const double tol = params.distance_tolerance_m;
+  return count;
+}
+
+// Every triple of found centres against every triple of pattern spheres with the same pairwise distances (within
+// tol): the pose X_SP of the triple, then the assignment of all centres under it. Keeps the assignment with the
+// most matches (ties: the smaller sum of squares); returns its count and *best_index.
+int BestTripleAssignment(const std::vector<Eigen::Vector3d>& found_p_SC, const SpherePattern& pattern, double tol,
+                         std::vector<int>* best_index) {
+  const int m = static_cast<int>(found_p_SC.size());
+  const int n = static_cast<int>(pattern.p_PC.size());
   auto dS = [&](int a, int b) { return (found_p_SC[a] - found_p_SC[b]).norm(); };
   auto dP = [&](int i, int j) { return (pattern.p_PC[i] - pattern.p_PC[j]).norm(); };
-
-  // Assigns every found centre to the nearest unused pattern sphere within tol under X_SP (greedy by distance).
-  auto assign = [&](const Eigen::Isometry3d& X_SP, std::vector<int>* index, double* sum2) {
-    struct Cand {
-      double d;
-      int a, i;
-    };
-    std::vector<Cand> cands;
-    for (int a = 0; a < m; ++a)
-      for (int i = 0; i < n; ++i) {
-        const double d = (X_SP * pattern.p_PC[i] - found_p_SC[a]).norm();
-        if (d <= tol) cands.push_back({d, a, i});
-      }
-    std::sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
-      return x.d != y.d ? x.d < y.d : (x.a != y.a ? x.a < y.a : x.i < y.i);
-    });
-    index->assign(m, -1);
-    std::vector<bool> used(n, false);
-    int count = 0;
-    *sum2 = 0.0;
-    for (const Cand& c : cands) {
-      if ((*index)[c.a] >= 0 || used[c.i]) continue;
-      (*index)[c.a] = c.i;
-      used[c.i] = true;
-      ++count;
-      *sum2 += c.d * c.d;
-    }
-    return count;
-  };
-
   int best_count = 0;
   double best_sum2 = 0.0;
-  std::vector<int> best_index;
   for (int a = 0; a < m; ++a)
     for (int b = a + 1; b < m; ++b)
       for (int c = b + 1; c < m; ++c) {
@@ -463,23 +459,24 @@ absl::StatusOr<PatternMeasurement> MatchSpherePattern(const std::vector<Eigen::V
                                  {found_p_SC[a], found_p_SC[b], found_p_SC[c]});
               std::vector<int> index;
               double sum2 = 0.0;
-              const int count = assign(X_SP, &index, &sum2);
+              const int count = AssignToPattern(X_SP, found_p_SC, pattern, tol, &index, &sum2);
               if (count > best_count || (count == best_count && sum2 < best_sum2)) {
                 best_count = count;
                 best_sum2 = sum2;
-                best_index = std::move(index);
+                *best_index = std::move(index);
               }
             }
           }
       }
-  if (best_count < need) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "pattern not found: at most ", best_count, " of ", m, " found spheres fit the pattern layout within ",
-        Mm(tol), ", need ", need, "; check the pattern is fully in view, the layout and the sphere radius"));
-  }
-  // Least squares over all matched spheres; one re-assignment round with the refined pose.
+  return best_count;
+}
+
+// Least squares over all matched spheres of `index`, with up to two re-assignment rounds under the refined pose;
+// the residual of every matched pattern sphere.
+PatternMeasurement RefinePatternMatch(const std::vector<Eigen::Vector3d>& found_p_SC, const SpherePattern& pattern,
+                                      double tol, int need, std::vector<int> index) {
+  const int m = static_cast<int>(found_p_SC.size());
   PatternMeasurement out;
-  std::vector<int> index = best_index;
   for (int round = 0; round < 3; ++round) {
     std::vector<Eigen::Vector3d> p_P, p_S;
     for (int a = 0; a < m; ++a) {
@@ -491,11 +488,12 @@ absl::StatusOr<PatternMeasurement> MatchSpherePattern(const std::vector<Eigen::V
     out.X_SP = KabschRigidFit(p_P, p_S);
     double sum2 = 0.0;
     std::vector<int> next;
-    if (assign(out.X_SP, &next, &sum2) < need || next == index || round == 2) break;  // X_SP matches `index`
+    const int count = AssignToPattern(out.X_SP, found_p_SC, pattern, tol, &next, &sum2);
+    if (count < need || next == index || round == 2) break;  // X_SP matches `index`
     index = std::move(next);
   }
   out.pattern_index = index;
-  out.residuals_m.assign(n, -1.0);
+  out.residuals_m.assign(pattern.p_PC.size(), -1.0);
   double sum2 = 0.0;
   for (int a = 0; a < m; ++a) {
     if (index[a] < 0) continue;
@@ -506,6 +504,33 @@ absl::StatusOr<PatternMeasurement> MatchSpherePattern(const std::vector<Eigen::V
   }
   out.rms_m = std::sqrt(sum2 / out.num_matched);
   return out;
+}
+
+}  // namespace
+
+absl::StatusOr<PatternMeasurement> MatchSpherePattern(const std::vector<Eigen::Vector3d>& found_p_SC,
+                                                      const SpherePattern& pattern, const PatternMatchParams& params) {
+  if (absl::Status s = ValidateSpherePattern(pattern, params.distance_tolerance_m); !s.ok()) return s;
+  const int m = static_cast<int>(found_p_SC.size());
+  const int need = std::max(3, params.min_matched);
+  for (int a = 0; a < m; ++a) {
+    if (!found_p_SC[a].allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat("found sphere centre ", a, " is not finite"));
+    }
+  }
+  if (m < need) {
+    return absl::InvalidArgumentError(absl::StrCat("pattern not found: ", m, " spheres found, need at least ",
+                                                   need, "; check the pattern is in view and the sphere radius"));
+  }
+  const double tol = params.distance_tolerance_m;
+  std::vector<int> best_index;
+  const int best_count = BestTripleAssignment(found_p_SC, pattern, tol, &best_index);
+  if (best_count < need) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "pattern not found: at most ", best_count, " of ", m, " found spheres fit the pattern layout within ",
+        Mm(tol), ", need ", need, "; check the pattern is fully in view, the layout and the sphere radius"));
+  }
+  return RefinePatternMatch(found_p_SC, pattern, tol, need, std::move(best_index));
 }
 
 absl::StatusOr<PatternMeasurement> MeasureSpherePatternInCloud(const std::vector<Eigen::Vector3d>& cloud_S,

@@ -56,6 +56,151 @@ double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
 }
 
+namespace {
+
+// The rays of a cloud before indexing, in input order: one per finite point, then one per filled pixel.
+struct Rays {
+  std::vector<Eigen::Vector3f> points_W, directions_W;
+  std::vector<float> ranges;
+  std::vector<uint8_t> filled;
+  std::vector<int32_t> ray_of_pixel;  // organized clouds with hole filling: each pixel's ray, -1 = no return
+
+  void Add(const Eigen::Vector3f& p_W, const Eigen::Vector3f& d_W, float range, uint8_t is_filled) {
+    points_W.push_back(p_W);
+    directions_W.push_back(d_W);
+    ranges.push_back(range);
+    filled.push_back(is_filled);
+  }
+};
+
+// The ray from the sensor origin p_WS through every finite point; ray_of_pixel too when `index_pixels`.
+// InvalidArgument for a point at the sensor origin.
+absl::StatusOr<Rays> CollectRays(const PointCloud& cloud_W, const Eigen::Vector3f& p_WS, bool index_pixels) {
+  Rays rays;
+  rays.points_W.reserve(cloud_W.size());
+  rays.directions_W.reserve(cloud_W.size());
+  rays.ranges.reserve(cloud_W.size());
+  rays.filled.reserve(cloud_W.size());
+  rays.ray_of_pixel.assign(index_pixels ? cloud_W.size() : 0, -1);
+  for (size_t k = 0; k < cloud_W.points.size(); ++k) {
+    const Eigen::Vector3f& p = cloud_W.points[k];
+    if (!p.allFinite()) continue;
+    const Eigen::Vector3f d = p - p_WS;
+    const float r = d.norm();
+    if (!(r > 1e-6f)) return absl::InvalidArgumentError("RayCloud: a cloud point lies at the sensor origin");
+    if (index_pixels) rays.ray_of_pixel[k] = static_cast<int32_t>(rays.points_W.size());
+    rays.Add(p, d / r, r, 0);
+  }
+  return rays;
+}
+
+// Conservative hole filling of a w x h organized cloud: a missing pixel with valid pixels on more than one side
+// within `rad` gets a ray along the mean of their directions from the nearest of their ranges. A summed-area
+// table of the valid pixels skips, in O(1), the missing pixels with fewer than 3 valid neighbours (most of them:
+// the sky around the bin, wide dropouts). Returns the number of rays added.
+int FillHoles(int w, int h, int rad, const Eigen::Vector3f& p_WS, Rays* rays) {
+  const std::vector<int32_t>& ray_of_pixel = rays->ray_of_pixel;
+  std::vector<int32_t> valid_sum(static_cast<size_t>(w + 1) * (h + 1), 0);
+  for (int v = 0; v < h; ++v) {
+    int32_t row = 0;
+    for (int u = 0; u < w; ++u) {
+      row += ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0 ? 1 : 0;
+      valid_sum[static_cast<size_t>(v + 1) * (w + 1) + u + 1] = valid_sum[static_cast<size_t>(v) * (w + 1) + u + 1] + row;
+    }
+  }
+  const size_t num_valid = rays->points_W.size();
+  int num_filled = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      if (ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0) continue;
+      const int u0 = std::max(0, u - rad), u1 = std::min(w - 1, u + rad);
+      const int v0 = std::max(0, v - rad), v1 = std::min(h - 1, v + rad);
+      const int32_t around = valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u1 + 1] -
+                             valid_sum[static_cast<size_t>(v0) * (w + 1) + u1 + 1] -
+                             valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u0] +
+                             valid_sum[static_cast<size_t>(v0) * (w + 1) + u0];
+      if (around < 3) continue;
+      Eigen::Vector3f sum_dir = Eigen::Vector3f::Zero();
+      float min_range = std::numeric_limits<float>::infinity();
+      int count = 0;
+      for (int vv = v0; vv <= v1; ++vv) {
+        for (int uu = u0; uu <= u1; ++uu) {
+          const int32_t i = ray_of_pixel[static_cast<size_t>(vv) * w + uu];
+          if (i < 0 || static_cast<size_t>(i) >= num_valid) continue;
+          sum_dir += rays->directions_W[i];
+          min_range = std::min(min_range, rays->ranges[i]);
+          ++count;
+        }
+      }
+      // Needs valid pixels on more than one side, so the edge of the sensor's view is not extended outwards.
+      if (count < 3 || sum_dir.norm() <= 0.0f) continue;
+      const Eigen::Vector3f d = sum_dir.normalized();
+      rays->Add(p_WS + d * min_range, d, min_range, 1);
+      ++num_filled;
+    }
+  }
+  return num_filled;
+}
+
+// The angular index's layout: a virtual pinhole around the mean viewing direction, cells of (u, v) tangent
+// coordinates, and each ray's cell (-1 for the wide rays, more than ~78 deg off the axis).
+struct AngularGrid {
+  Eigen::Vector3d axis_W = Eigen::Vector3d::UnitZ(), e1_W = Eigen::Vector3d::UnitX(), e2_W = Eigen::Vector3d::UnitY();
+  double u_min = 0.0, v_min = 0.0, cell = 1.0;
+  int cols = 1, rows = 1;
+  std::vector<int32_t> cell_of;
+};
+
+AngularGrid LayOutAngularGrid(const std::vector<Eigen::Vector3f>& directions_W, double cell_size) {
+  AngularGrid grid;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& d : directions_W) mean += d.cast<double>();
+  grid.axis_W = mean.norm() > 1e-9 ? mean.normalized() : Eigen::Vector3d::UnitZ();
+  grid.e1_W = grid.axis_W.unitOrthogonal();
+  grid.e2_W = grid.axis_W.cross(grid.e1_W);
+  grid.cell = cell_size;
+  const size_t n = directions_W.size();
+  std::vector<double> us(n), vs(n);
+  std::vector<bool> wide(n, false);
+  double u_min = INFINITY, u_max = -INFINITY, v_min = INFINITY, v_max = -INFINITY;
+  constexpr double kMinAxial = 0.2;  // directions more than ~78 deg off the axis go to the wide list
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = directions_W[i].cast<double>();
+    const double w = d.dot(grid.axis_W);
+    if (w < kMinAxial) {
+      wide[i] = true;
+      continue;
+    }
+    us[i] = d.dot(grid.e1_W) / w;
+    vs[i] = d.dot(grid.e2_W) / w;
+    u_min = std::min(u_min, us[i]);
+    u_max = std::max(u_max, us[i]);
+    v_min = std::min(v_min, vs[i]);
+    v_max = std::max(v_max, vs[i]);
+  }
+  if (!(u_min <= u_max)) u_min = u_max = v_min = v_max = 0.0;
+  grid.u_min = u_min;
+  grid.v_min = v_min;
+  grid.cols = std::max(1, static_cast<int>(std::floor((u_max - u_min) / grid.cell)) + 1);
+  grid.rows = std::max(1, static_cast<int>(std::floor((v_max - v_min) / grid.cell)) + 1);
+  if (static_cast<int64_t>(grid.cols) * grid.rows > 4'000'000) {  // keep the grid bounded
+    const double scale = std::sqrt(static_cast<double>(grid.cols) * grid.rows / 4'000'000.0);
+    grid.cell *= scale;
+    grid.cols = std::max(1, static_cast<int>(std::floor((u_max - u_min) / grid.cell)) + 1);
+    grid.rows = std::max(1, static_cast<int>(std::floor((v_max - v_min) / grid.cell)) + 1);
+  }
+  grid.cell_of.assign(n, -1);
+  for (size_t i = 0; i < n; ++i) {
+    if (wide[i]) continue;
+    const int col = std::min(grid.cols - 1, static_cast<int>((us[i] - u_min) / grid.cell));
+    const int row = std::min(grid.rows - 1, static_cast<int>((vs[i] - v_min) / grid.cell));
+    grid.cell_of[i] = row * grid.cols + col;
+  }
+  return grid;
+}
+
+}  // namespace
+
 absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen::Vector3d& p_WS,
                                          const RayCloudParams& params) {
   if (!p_WS.allFinite()) return absl::InvalidArgumentError("RayCloud: the sensor origin p_WS is not finite");
@@ -65,121 +210,27 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
   if (params.hole_fill_radius_px < 0) return absl::InvalidArgumentError("RayCloud: hole_fill_radius_px < 0");
   RayCloud out;
   out.p_WS_ = p_WS;
-  const Eigen::Vector3f c = p_WS.cast<float>();
-  std::vector<Eigen::Vector3f> points, directions;
-  std::vector<float> ranges;
-  std::vector<uint8_t> filled;
-  points.reserve(cloud_W.size());
-  directions.reserve(cloud_W.size());
-  ranges.reserve(cloud_W.size());
-  filled.reserve(cloud_W.size());
+  const Eigen::Vector3f p_WS_f = p_WS.cast<float>();
   const bool fill_holes = cloud_W.organized() && params.hole_fill_radius_px > 0;
-  // Organized clouds: the index of each pixel's ray (-1 = no return), for the hole filling below.
-  std::vector<int32_t> ray_of_pixel(fill_holes ? cloud_W.size() : 0, -1);
-  for (size_t k = 0; k < cloud_W.points.size(); ++k) {
-    const Eigen::Vector3f& p = cloud_W.points[k];
-    if (!p.allFinite()) continue;
-    const Eigen::Vector3f d = p - c;
-    const float r = d.norm();
-    if (!(r > 1e-6f)) return absl::InvalidArgumentError("RayCloud: a cloud point lies at the sensor origin");
-    if (fill_holes) ray_of_pixel[k] = static_cast<int32_t>(points.size());
-    points.push_back(p);
-    directions.push_back(d / r);
-    ranges.push_back(r);
-    filled.push_back(0);
-  }
-  // Conservative hole filling for organized clouds. A summed-area table of the valid pixels skips, in O(1), the
-  // missing pixels with fewer than 3 valid neighbours (most of them: the sky around the bin, wide dropouts).
+  absl::StatusOr<Rays> rays = CollectRays(cloud_W, p_WS_f, fill_holes);
+  if (!rays.ok()) return rays.status();
   if (fill_holes) {
-    const int w = cloud_W.width, h = cloud_W.height, rad = params.hole_fill_radius_px;
-    std::vector<int32_t> valid_sum(static_cast<size_t>(w + 1) * (h + 1), 0);
-    for (int v = 0; v < h; ++v) {
-      int32_t row = 0;
-      for (int u = 0; u < w; ++u) {
-        row += ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0 ? 1 : 0;
-        valid_sum[static_cast<size_t>(v + 1) * (w + 1) + u + 1] = valid_sum[static_cast<size_t>(v) * (w + 1) + u + 1] + row;
-      }
-    }
-    const size_t num_valid = points.size();
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        if (ray_of_pixel[static_cast<size_t>(v) * w + u] >= 0) continue;
-        const int u0 = std::max(0, u - rad), u1 = std::min(w - 1, u + rad);
-        const int v0 = std::max(0, v - rad), v1 = std::min(h - 1, v + rad);
-        const int32_t around = valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u1 + 1] -
-                               valid_sum[static_cast<size_t>(v0) * (w + 1) + u1 + 1] -
-                               valid_sum[static_cast<size_t>(v1 + 1) * (w + 1) + u0] +
-                               valid_sum[static_cast<size_t>(v0) * (w + 1) + u0];
-        if (around < 3) continue;
-        Eigen::Vector3f sum_dir = Eigen::Vector3f::Zero();
-        float min_range = std::numeric_limits<float>::infinity();
-        int count = 0;
-        for (int vv = v0; vv <= v1; ++vv) {
-          for (int uu = u0; uu <= u1; ++uu) {
-            const int32_t i = ray_of_pixel[static_cast<size_t>(vv) * w + uu];
-            if (i < 0 || static_cast<size_t>(i) >= num_valid) continue;
-            sum_dir += directions[i];
-            min_range = std::min(min_range, ranges[i]);
-            ++count;
-          }
-        }
-        // Needs valid pixels on more than one side, so the edge of the sensor's view is not extended outwards.
-        if (count < 3 || sum_dir.norm() <= 0.0f) continue;
-        const Eigen::Vector3f d = sum_dir.normalized();
-        points.push_back(c + d * min_range);
-        directions.push_back(d);
-        ranges.push_back(min_range);
-        filled.push_back(1);
-        ++out.num_filled_;
-      }
-    }
+    out.num_filled_ = FillHoles(cloud_W.width, cloud_W.height, params.hole_fill_radius_px, p_WS_f, &*rays);
   }
-
-  // Angular index around the mean viewing direction.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& d : directions) mean += d.cast<double>();
-  out.axis_W_ = mean.norm() > 1e-9 ? mean.normalized() : Eigen::Vector3d::UnitZ();
-  out.e1_W_ = out.axis_W_.unitOrthogonal();
-  out.e2_W_ = out.axis_W_.cross(out.e1_W_);
-  out.cell_ = params.cell_size;
-  const size_t n = points.size();
-  std::vector<double> us(n), vs(n);
-  std::vector<bool> wide(n, false);
-  double u_min = INFINITY, u_max = -INFINITY, v_min = INFINITY, v_max = -INFINITY;
-  constexpr double kMinAxial = 0.2;  // directions more than ~78 deg off the axis go to the wide list
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d d = directions[i].cast<double>();
-    const double w = d.dot(out.axis_W_);
-    if (w < kMinAxial) {
-      wide[i] = true;
-      continue;
-    }
-    us[i] = d.dot(out.e1_W_) / w;
-    vs[i] = d.dot(out.e2_W_) / w;
-    u_min = std::min(u_min, us[i]);
-    u_max = std::max(u_max, us[i]);
-    v_min = std::min(v_min, vs[i]);
-    v_max = std::max(v_max, vs[i]);
-  }
-  if (!(u_min <= u_max)) u_min = u_max = v_min = v_max = 0.0;
-  out.u_min_ = u_min;
-  out.v_min_ = v_min;
-  out.cols_ = std::max(1, static_cast<int>(std::floor((u_max - u_min) / out.cell_)) + 1);
-  out.rows_ = std::max(1, static_cast<int>(std::floor((v_max - v_min) / out.cell_)) + 1);
-  if (static_cast<int64_t>(out.cols_) * out.rows_ > 4'000'000) {  // keep the grid bounded
-    const double scale = std::sqrt(static_cast<double>(out.cols_) * out.rows_ / 4'000'000.0);
-    out.cell_ *= scale;
-    out.cols_ = std::max(1, static_cast<int>(std::floor((u_max - u_min) / out.cell_)) + 1);
-    out.rows_ = std::max(1, static_cast<int>(std::floor((v_max - v_min) / out.cell_)) + 1);
-  }
-  std::vector<int32_t> cell_of(n, -1);
+  const AngularGrid grid = LayOutAngularGrid(rays->directions_W, params.cell_size);
+  out.axis_W_ = grid.axis_W;
+  out.e1_W_ = grid.e1_W;
+  out.e2_W_ = grid.e2_W;
+  out.cell_ = grid.cell;
+  out.u_min_ = grid.u_min;
+  out.v_min_ = grid.v_min;
+  out.cols_ = grid.cols;
+  out.rows_ = grid.rows;
+  // Counting sort of the rays by cell (better locality), the wide rays last.
+  const size_t n = rays->points_W.size();
   std::vector<int32_t> count(static_cast<size_t>(out.cols_) * out.rows_ + 1, 0);
   for (size_t i = 0; i < n; ++i) {
-    if (wide[i]) continue;
-    const int col = std::min(out.cols_ - 1, static_cast<int>((us[i] - u_min) / out.cell_));
-    const int row = std::min(out.rows_ - 1, static_cast<int>((vs[i] - v_min) / out.cell_));
-    cell_of[i] = row * out.cols_ + col;
-    ++count[cell_of[i] + 1];
+    if (grid.cell_of[i] >= 0) ++count[grid.cell_of[i] + 1];
   }
   for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
   out.cell_start_ = count;
@@ -187,16 +238,18 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
   std::vector<int32_t> order(n);
   std::vector<int32_t> fill = count;
   int32_t next_wide = num_gridded;
-  for (size_t i = 0; i < n; ++i) order[wide[i] ? next_wide++ : fill[cell_of[i]]++] = static_cast<int32_t>(i);
+  for (size_t i = 0; i < n; ++i) {
+    order[grid.cell_of[i] < 0 ? next_wide++ : fill[grid.cell_of[i]]++] = static_cast<int32_t>(i);
+  }
   out.points_W_.resize(n);
   out.directions_W_.resize(n);
   out.ranges_.resize(n);
   out.filled_.resize(n);
   for (size_t k = 0; k < n; ++k) {
-    out.filled_[k] = filled[order[k]];
-    out.points_W_[k] = points[order[k]];
-    out.directions_W_[k] = directions[order[k]];
-    out.ranges_[k] = ranges[order[k]];
+    out.filled_[k] = rays->filled[order[k]];
+    out.points_W_[k] = rays->points_W[order[k]];
+    out.directions_W_[k] = rays->directions_W[order[k]];
+    out.ranges_[k] = rays->ranges[order[k]];
   }
   for (int32_t k = num_gridded; k < static_cast<int32_t>(n); ++k) out.wide_points_.push_back(k);
   out.cell_min_range_.assign(static_cast<size_t>(out.cols_) * out.rows_, std::numeric_limits<float>::infinity());
@@ -210,22 +263,22 @@ absl::StatusOr<RayCloud> RayCloud::Build(const PointCloud& cloud_W, const Eigen:
   return out;
 }
 
-void RayCloud::PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB,
+void RayCloud::PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_K, const Eigen::Isometry3d& X_WK,
                                        std::vector<int32_t>* indices) const {
   indices->clear();
-  ForEachInWindow(WindowOf(box_B, X_WB), [indices](int32_t i) {
+  ForEachInWindow(WindowOf(box_K, X_WK), [indices](int32_t i) {
     indices->push_back(i);
     return true;
   });
 }
 
-RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X_WB) const {
+RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X_WK) const {
   CellWindow win;
   if (box.isEmpty() || points_W_.empty()) return win;
   double u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY, r_max = 0.0;
   bool behind = false;
   for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d q = X_WB * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) - p_WS_;
+    const Eigen::Vector3d q = X_WK * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)) - p_WS_;
     const double r = q.norm();
     r_max = std::max(r_max, r);
     const double w = q.dot(axis_W_);
@@ -251,9 +304,9 @@ RayCloud::CellWindow RayCloud::WindowOf(const Eigen::AlignedBox3d& box, const Ei
   return win;
 }
 
-void RayCloud::AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+void RayCloud::AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_K, const Eigen::Isometry3d& X_WK,
                                              std::vector<int32_t>* indices) const {
-  ForEachPointWhoseRayMayReach(box_B, X_WB, [indices](int32_t i) {
+  ForEachPointWhoseRayMayReach(box_K, X_WK, [indices](int32_t i) {
     indices->push_back(i);
     return true;
   });
@@ -374,11 +427,11 @@ inline BoxesOverlap RayComponentBoxes(const Eigen::Vector3f& o, const Eigen::Vec
 // box it overlaps; it is cast over the hull of its overlaps with all the level's boxes, which holds every
 // crossing of the level's closed components.
 CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const RayCloud& cloud,
-                                        const Eigen::Isometry3d& X_WB, const CloudRayTestOptions& options) {
+                                        const Eigen::Isometry3d& X_WK, const CloudRayTestOptions& options) {
   CloudRayTestResult result;
   result.points_total = static_cast<int64_t>(cloud.size());
-  const Eigen::Isometry3f X_BW = X_WB.inverse().cast<float>();
-  const Eigen::Matrix3f R_BW = X_BW.linear();
+  const Eigen::Isometry3f X_KW = X_WK.inverse().cast<float>();
+  const Eigen::Matrix3f R_KW = X_KW.linear();
   // Level 0: the collision mesh; level k + 1: clearance shell k. Returns the rays that hit the level's mesh
   // (stops at the first when `stop`); counts excluded and cast rays on level 0 only.
   auto test_level = [&](int level, bool stop) -> int {
@@ -386,10 +439,10 @@ CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const
     const EmbreeScene& scene = level == 0 ? body.collision_scene_B() : body.clearance_shell_B(level - 1);
     int hits = 0;
     for (size_t c = 0; c < boxes.size(); ++c) {
-      const bool go_on = cloud.ForEachPointWhoseRayMayReach(boxes[c], X_WB, [&](int32_t i) {
+      const bool go_on = cloud.ForEachPointWhoseRayMayReach(boxes[c], X_WK, [&](int32_t i) {
         Ray ray;
-        ray.origin_F = X_BW * cloud.point_W(i);
-        ray.direction_F = R_BW * cloud.direction_W(i);
+        ray.origin_F = X_KW * cloud.point_W(i);
+        ray.direction_F = R_KW * cloud.direction_W(i);
         float t0, t1;
         if (RayComponentBoxes(ray.origin_F, ray.direction_F, boxes, c, &t0, &t1) != BoxesOverlap::kYes) return true;
         if ((options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
@@ -434,19 +487,19 @@ CloudRayTestResult TestBodyByComponents(const GripperCollisionModel& body, const
 }  // namespace
 
 CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const RayCloud& cloud,
-                                        const Eigen::Isometry3d& X_WB, const CloudRayTestOptions& options) {
-  if (options.culling == RayCulling::kComponentBounds) return TestBodyByComponents(body, cloud, X_WB, options);
+                                        const Eigen::Isometry3d& X_WK, const CloudRayTestOptions& options) {
+  if (options.culling == RayCulling::kComponentBounds) return TestBodyByComponents(body, cloud, X_WK, options);
   CloudRayTestResult result;
   result.points_total = static_cast<int64_t>(cloud.size());
   const bool shells = options.measure_clearance && body.num_clearance_shells() > 0;
-  const Eigen::AlignedBox3d& bounds_B = shells ? body.outer_bounds_B() : body.collision_bounds_B();
-  const Eigen::AlignedBox3f box_B = bounds_B.cast<float>();
-  const Eigen::Isometry3f X_BW = X_WB.inverse().cast<float>();
-  const Eigen::Matrix3f R_BW = X_BW.linear();
+  const Eigen::AlignedBox3d& bounds_K = shells ? body.outer_bounds_B() : body.collision_bounds_B();
+  const Eigen::AlignedBox3f box_K = bounds_K.cast<float>();
+  const Eigen::Isometry3f X_KW = X_WK.inverse().cast<float>();
+  const Eigen::Matrix3f R_KW = X_KW.linear();
 
   std::vector<int32_t> indices;
   if (options.culling == RayCulling::kAngularIndexBounds) {
-    cloud.PointsWhoseRaysMayReach(bounds_B, X_WB, &indices);
+    cloud.PointsWhoseRaysMayReach(bounds_K, X_WK, &indices);
   } else {
     indices.resize(cloud.size());
     for (size_t i = 0; i < cloud.size(); ++i) indices[i] = static_cast<int32_t>(i);
@@ -457,8 +510,8 @@ CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const
   const int num_shells = body.num_clearance_shells();
   for (int32_t i : indices) {
     Ray ray;
-    ray.origin_F = X_BW * cloud.point_W(i);
-    ray.direction_F = R_BW * cloud.direction_W(i);
+    ray.origin_F = X_KW * cloud.point_W(i);
+    ray.direction_F = R_KW * cloud.direction_W(i);
     if ((options.exclude_all_picked ? cloud.HeldBy(i, options.picked_instance)
                                     : cloud.ExplainedBy(i, options.picked_instance) &&
                                           body.InContactZone(ray.origin_F)) ||
@@ -468,7 +521,7 @@ CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const
     }
     if (options.culling != RayCulling::kNone) {
       float t0, t1;
-      if (!RayBox(ray.origin_F, ray.direction_F, box_B, &t0, &t1)) {
+      if (!RayBox(ray.origin_F, ray.direction_F, box_K, &t0, &t1)) {
         ++result.points_culled;
         continue;
       }

@@ -6,7 +6,8 @@
 // RayCloud is prepared once per planning call: the points in W, their unit viewing directions, an angular index
 // (a virtual pinhole grid around the mean viewing direction) that culls the points whose rays cannot reach a box,
 // and per point the set of part instances that explain it (within a tolerance of the posed model surface).
-// Per candidate the rays are moved into the body frame (the body's Embree scene never moves), culled against the
+// Per candidate the rays are moved into the moving body's frame K (the body's Embree scene never moves; K = T for
+// a gripper, K = O for a held part; B is the bin in DESIGN.md's table), culled against the
 // bounds of each of the body's connected components, and cast; cost follows the points near the body, not the
 // whole cloud.
 // Organized clouds: a missing pixel (no return) whose neighbours have returns is filled, conservatively, with a
@@ -66,16 +67,16 @@ class RayCloud {
   absl::Status LabelInstances(const TriangleMesh& mesh_O, const std::vector<Eigen::Isometry3d>& X_WO,
                               const InstanceLabelParams& params = {});
 
-  // Indices of the points whose ray may reach box_B posed at X_WB (a superset; exact: none is missed).
-  void PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB,
+  // Indices of the points whose ray may reach box_K (in a frame K) posed at X_WK (a superset; exact: none is missed).
+  void PointsWhoseRaysMayReach(const Eigen::AlignedBox3d& box_K, const Eigen::Isometry3d& X_WK,
                                std::vector<int32_t>* indices) const;
   // The same set, appended to `indices`, skipping the index cells whose nearest point is beyond the box's
   // farthest corner (a ray starts at its point, so it cannot reach a box that lies entirely nearer the sensor).
-  void AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+  void AppendPointsWhoseRaysMayReach(const Eigen::AlignedBox3f& box_K, const Eigen::Isometry3d& X_WK,
                                      std::vector<int32_t>* indices) const;
   // Calls visit(i) for the same set, in index order; stops early (returns false) when visit returns false.
   template <typename Visit>
-  bool ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+  bool ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_K, const Eigen::Isometry3d& X_WK,
                                     Visit&& visit) const;
 
   size_t size() const { return points_W_.size(); }
@@ -120,15 +121,15 @@ class RayCloud {
     int c0 = 0, c1 = -1, r0 = 0, r1 = -1;
     float r_limit = 0.0f;
   };
-  CellWindow WindowOf(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB) const;
+  CellWindow WindowOf(const Eigen::AlignedBox3d& box_K, const Eigen::Isometry3d& X_WK) const;
   template <typename Visit>
   bool ForEachInWindow(const CellWindow& win, Visit&& visit) const;
 };
 
 template <typename Visit>
-bool RayCloud::ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_B, const Eigen::Isometry3d& X_WB,
+bool RayCloud::ForEachPointWhoseRayMayReach(const Eigen::AlignedBox3f& box_K, const Eigen::Isometry3d& X_WK,
                                             Visit&& visit) const {
-  return ForEachInWindow(WindowOf(box_B.cast<double>(), X_WB), visit);
+  return ForEachInWindow(WindowOf(box_K.cast<double>(), X_WK), visit);
 }
 
 template <typename Visit>
@@ -157,7 +158,7 @@ bool RayCloud::ForEachInWindow(const CellWindow& win, Visit&& visit) const {
 // How rays are culled before they are cast (the benchmark compares them; results are identical).
 enum class RayCulling {
   kNone,                // every ray is cast against the body's scene
-  kBounds,              // rays that miss the body's bounds (slab test in B) are not cast
+  kBounds,              // rays that miss the body's bounds (slab test in K) are not cast
   kAngularIndexBounds,  // the angular index first, then the bounds: cost follows the points near the body
   // Per connected component of the body and per level: the angular index for each component's box (cells
   // whose nearest point lies beyond the box skipped), then the slab test against the component boxes; the
@@ -198,9 +199,9 @@ struct CloudRayTestResult {
   bool collides() const { return hits > 0; }
 };
 
-// Tests `body` posed at X_WB (B = the body frame: T for a gripper, O for a held part) against the cloud.
+// Tests `body` posed at X_WK (K = the moving body's frame: T for a gripper, O for a held part) against the cloud.
 CloudRayTestResult TestBodyAgainstCloud(const GripperCollisionModel& body, const RayCloud& cloud,
-                                        const Eigen::Isometry3d& X_WB, const CloudRayTestOptions& options = {});
+                                        const Eigen::Isometry3d& X_WK, const CloudRayTestOptions& options = {});
 
 // Distance from p to the triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5), metres.
 double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,

@@ -16,7 +16,8 @@ double ApproachTilt(const Eigen::Isometry3d& X_WT, const Eigen::Vector3d& down_W
 std::optional<CandidateRejection> FilterCandidate(int rank, int planned, bool deadline_passed, double instance_score,
                                                   double tilt_rad, const GraspPlannerParams& params) {
   if (rank >= planned || deadline_passed) {
-    return CandidateRejection{GraspRejection::kNotPlanned, deadline_passed ? "deadline passed" : "beyond max_instances"};
+    return CandidateRejection{GraspRejection::kNotPlanned,
+                              deadline_passed ? "deadline passed" : "beyond max_instances"};
   }
   if (instance_score < params.min_instance_score) {
     return CandidateRejection{GraspRejection::kLowConfidence,

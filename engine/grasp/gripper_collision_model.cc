@@ -105,9 +105,11 @@ TriangleMesh InflateMesh(const TriangleMesh& welded_mesh, double distance_m) {
   return out;
 }
 
-absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const TriangleMesh& mesh_M,
-                                                                   const Eigen::Isometry3d& X_BM,
-                                                                   const GripperCollisionModelParams& params) {
+namespace {
+
+// InvalidArgument for an empty or non-finite mesh, bad indices, a non-finite X_KM or bad params.
+absl::Status ValidateBuildInput(const TriangleMesh& mesh_M, const Eigen::Isometry3d& X_KM,
+                                const GripperCollisionModelParams& params) {
   if (mesh_M.triangles.empty() || mesh_M.vertices.empty()) {
     return absl::InvalidArgumentError("GripperCollisionModel: the collision mesh has no triangles");
   }
@@ -121,7 +123,7 @@ absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const Triangl
       }
     }
   }
-  if (!X_BM.matrix().allFinite()) return absl::InvalidArgumentError("GripperCollisionModel: X_BM is not finite");
+  if (!X_KM.matrix().allFinite()) return absl::InvalidArgumentError("GripperCollisionModel: X_KM is not finite");
   if (!(params.margin_m >= 0.0) || !std::isfinite(params.margin_m)) {
     return absl::InvalidArgumentError("GripperCollisionModel: margin_m must be finite and >= 0");
   }
@@ -136,91 +138,121 @@ absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const Triangl
   for (const auto& zone : params.contact_zones_B) {
     if (zone.isEmpty()) return absl::InvalidArgumentError("GripperCollisionModel: a contact zone box is empty");
   }
+  return absl::OkStatus();
+}
 
-  TriangleMesh mesh_B = mesh_M;
-  mesh_B.Transform(X_BM);
-  mesh_B = WeldMesh(mesh_B);
-  if (mesh_B.triangles.empty()) {
+// mesh_M placed in K and welded; *volume_m3 = its enclosed volume. InvalidArgument when nothing is left or it
+// encloses less than min_volume_m3 (a flat mesh).
+absl::StatusOr<TriangleMesh> WeldedSolidMesh_K(const TriangleMesh& mesh_M, const Eigen::Isometry3d& X_KM,
+                                               double min_volume_m3, double* volume_m3) {
+  TriangleMesh mesh_K = mesh_M;
+  mesh_K.Transform(X_KM);
+  mesh_K = WeldMesh(mesh_K);
+  if (mesh_K.triangles.empty()) {
     return absl::InvalidArgumentError("GripperCollisionModel: every triangle of the mesh is degenerate");
   }
-  const double volume = std::abs(EnclosedVolume(mesh_B));
-  const Eigen::Vector3d extent = mesh_B.Bounds().sizes();
-  if (volume < params.min_volume_m3 || extent.minCoeff() <= 0.0) {
+  const double volume = std::abs(EnclosedVolume(mesh_K));
+  const Eigen::Vector3d extent = mesh_K.Bounds().sizes();
+  if (volume < min_volume_m3 || extent.minCoeff() <= 0.0) {
     return absl::InvalidArgumentError(absl::StrCat(
         "GripperCollisionModel: the collision mesh encloses no volume (", volume * 1e9,
         " mm^3, bounds ", extent.x() * 1e3, " x ", extent.y() * 1e3, " x ", extent.z() * 1e3,
         " mm); give a closed mesh of the gripper's solid parts"));
   }
+  *volume_m3 = volume;
+  return mesh_K;
+}
 
-  GripperCollisionModel model;
-  model.params_ = params;
-  model.volume_m3_ = volume;
-  std::vector<int> component_of_triangle;
-  const int num_components = MeshComponents(mesh_B, &component_of_triangle);
-
-  // One sub-mesh per component, so the scene's geometry id = component index.
-  auto build_scene = [&](const TriangleMesh& mesh) -> absl::StatusOr<EmbreeScene> {
-    std::vector<TriangleMesh> parts(num_components);
-    for (auto& part : parts) part.vertices = mesh.vertices;
-    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      parts[component_of_triangle[t]].triangles.push_back(mesh.triangles[t]);
-    }
-    std::vector<EmbreeSceneMesh> inputs;
-    for (int c = 0; c < num_components; ++c) inputs.push_back({&parts[c], Eigen::Isometry3d::Identity(), c});
-    return EmbreeScene::Build(inputs);
-  };
-
-  auto component_bounds = [&](const TriangleMesh& mesh) {
-    std::vector<Eigen::AlignedBox3f> boxes(num_components);
-    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      for (int32_t v : mesh.triangles[t]) boxes[component_of_triangle[t]].extend(mesh.vertices[v].cast<float>());
-    }
-    for (auto& box : boxes) {  // a float rounding margin: culling must stay conservative
-      box.min().array() -= 1e-6f;
-      box.max().array() += 1e-6f;
-    }
-    return boxes;
-  };
-
-  model.collision_mesh_B_ = InflateMesh(mesh_B, params.margin_m);
-  model.component_bounds_B_.push_back(component_bounds(model.collision_mesh_B_));
-  absl::StatusOr<EmbreeScene> scene = build_scene(model.collision_mesh_B_);
-  if (!scene.ok()) return scene.status();
-  model.collision_scene_B_ = std::make_unique<EmbreeScene>(std::move(*scene));
-  model.collision_bounds_B_ = model.collision_mesh_B_.Bounds();
-  model.outer_bounds_B_ = model.collision_bounds_B_;
-  for (double level : params.clearance_levels_m) {
-    model.shell_meshes_B_.push_back(InflateMesh(mesh_B, params.margin_m + level));
-    model.component_bounds_B_.push_back(component_bounds(model.shell_meshes_B_.back()));
-    absl::StatusOr<EmbreeScene> shell = build_scene(model.shell_meshes_B_.back());
-    if (!shell.ok()) return shell.status();
-    model.shell_scenes_B_.push_back(std::move(*shell));
-    model.outer_bounds_B_ = model.shell_meshes_B_.back().Bounds();
+// An Embree scene of `mesh` with one sub-mesh per connected component, so the geometry id = component index.
+absl::StatusOr<EmbreeScene> ComponentScene(const TriangleMesh& mesh, const std::vector<int>& component_of_triangle,
+                                           int num_components) {
+  std::vector<TriangleMesh> parts(num_components);
+  for (auto& part : parts) part.vertices = mesh.vertices;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    parts[component_of_triangle[t]].triangles.push_back(mesh.triangles[t]);
   }
+  std::vector<EmbreeSceneMesh> inputs;
+  for (int c = 0; c < num_components; ++c) inputs.push_back({&parts[c], Eigen::Isometry3d::Identity(), c});
+  return EmbreeScene::Build(inputs);
+}
 
+// The bounds of each connected component of `mesh`, grown by a float rounding margin (culling stays conservative).
+std::vector<Eigen::AlignedBox3f> ComponentBounds(const TriangleMesh& mesh,
+                                                 const std::vector<int>& component_of_triangle, int num_components) {
+  std::vector<Eigen::AlignedBox3f> boxes(num_components);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int32_t v : mesh.triangles[t]) boxes[component_of_triangle[t]].extend(mesh.vertices[v].cast<float>());
+  }
+  for (auto& box : boxes) {
+    box.min().array() -= 1e-6f;
+    box.max().array() += 1e-6f;
+  }
+  return boxes;
+}
+
+// The unique edges of `mesh` (endpoints, ordered by vertex index pair).
+std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> UniqueEdges(const TriangleMesh& mesh) {
   std::set<std::pair<int32_t, int32_t>> edges;
-  for (const auto& t : model.collision_mesh_B_.triangles) {
+  for (const auto& t : mesh.triangles) {
     for (int k = 0; k < 3; ++k) edges.emplace(std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]));
   }
-  for (const auto& [a, b] : edges) {
-    model.edges_B_.emplace_back(model.collision_mesh_B_.vertices[a].cast<float>(),
-                                model.collision_mesh_B_.vertices[b].cast<float>());
-  }
-  model.component_vertices_B_.assign(num_components, Eigen::Vector3f::Zero());
+  std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> out;
+  for (const auto& [a, b] : edges) out.emplace_back(mesh.vertices[a].cast<float>(), mesh.vertices[b].cast<float>());
+  return out;
+}
+
+// One vertex per connected component: the first vertex of its first triangle.
+std::vector<Eigen::Vector3f> ComponentVertices(const TriangleMesh& mesh, const std::vector<int>& component_of_triangle,
+                                               int num_components) {
+  std::vector<Eigen::Vector3f> vertices(num_components, Eigen::Vector3f::Zero());
   std::vector<bool> seen(num_components, false);
-  for (size_t t = 0; t < model.collision_mesh_B_.triangles.size(); ++t) {
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const int c = component_of_triangle[t];
     if (seen[c]) continue;
     seen[c] = true;
-    model.component_vertices_B_[c] = model.collision_mesh_B_.vertices[model.collision_mesh_B_.triangles[t][0]].cast<float>();
+    vertices[c] = mesh.vertices[mesh.triangles[t][0]].cast<float>();
   }
-  for (const auto& zone : params.contact_zones_B) model.contact_zones_B_.push_back(zone.cast<float>());
+  return vertices;
+}
+
+}  // namespace
+
+absl::StatusOr<GripperCollisionModel> GripperCollisionModel::Build(const TriangleMesh& mesh_M,
+                                                                   const Eigen::Isometry3d& X_KM,
+                                                                   const GripperCollisionModelParams& params) {
+  if (absl::Status s = ValidateBuildInput(mesh_M, X_KM, params); !s.ok()) return s;
+  GripperCollisionModel model;
+  model.params_ = params;
+  absl::StatusOr<TriangleMesh> mesh_K = WeldedSolidMesh_K(mesh_M, X_KM, params.min_volume_m3, &model.volume_m3_);
+  if (!mesh_K.ok()) return mesh_K.status();
+  std::vector<int> component_of_triangle;
+  const int num_components = MeshComponents(*mesh_K, &component_of_triangle);
+
+  model.collision_mesh_K_ = InflateMesh(*mesh_K, params.margin_m);
+  model.component_bounds_K_.push_back(ComponentBounds(model.collision_mesh_K_, component_of_triangle, num_components));
+  absl::StatusOr<EmbreeScene> scene = ComponentScene(model.collision_mesh_K_, component_of_triangle, num_components);
+  if (!scene.ok()) return scene.status();
+  model.collision_scene_K_ = std::make_unique<EmbreeScene>(std::move(*scene));
+  model.collision_bounds_K_ = model.collision_mesh_K_.Bounds();
+  model.outer_bounds_K_ = model.collision_bounds_K_;
+  for (double level : params.clearance_levels_m) {
+    model.shell_meshes_K_.push_back(InflateMesh(*mesh_K, params.margin_m + level));
+    const TriangleMesh& shell_K = model.shell_meshes_K_.back();
+    model.component_bounds_K_.push_back(ComponentBounds(shell_K, component_of_triangle, num_components));
+    absl::StatusOr<EmbreeScene> shell = ComponentScene(shell_K, component_of_triangle, num_components);
+    if (!shell.ok()) return shell.status();
+    model.shell_scenes_K_.push_back(std::move(*shell));
+    model.outer_bounds_K_ = shell_K.Bounds();
+  }
+  model.edges_K_ = UniqueEdges(model.collision_mesh_K_);
+  model.component_vertices_K_ = ComponentVertices(model.collision_mesh_K_, component_of_triangle, num_components);
+  for (const auto& zone : params.contact_zones_B) model.contact_zones_K_.push_back(zone.cast<float>());
   return model;
 }
 
-bool GripperCollisionModel::InContactZone(const Eigen::Vector3f& p_B) const {
-  for (const auto& zone : contact_zones_B_) {
-    if (zone.contains(p_B)) return true;
+bool GripperCollisionModel::InContactZone(const Eigen::Vector3f& p_K) const {
+  for (const auto& zone : contact_zones_K_) {
+    if (zone.contains(p_K)) return true;
   }
   return false;
 }

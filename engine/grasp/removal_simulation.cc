@@ -9,9 +9,9 @@
 namespace binpick {
 namespace {
 
-Eigen::AlignedBox3d BoxInW(const Eigen::AlignedBox3d& box_B, const Eigen::Isometry3d& X_WB) {
+Eigen::AlignedBox3d BoxInW(const Eigen::AlignedBox3d& box_K, const Eigen::Isometry3d& X_WK) {
   Eigen::AlignedBox3d box_W;
-  for (int k = 0; k < 8; ++k) box_W.extend(X_WB * box_B.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  for (int k = 0; k < 8; ++k) box_W.extend(X_WK * box_K.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
   return box_W;
 }
 
@@ -66,31 +66,31 @@ absl::StatusOr<BinCollisionScene> BinCollisionScene::Build(const TriangleMesh& b
   return out;
 }
 
-bool BinCollisionScene::Intersects(const GripperCollisionModel& body, const Eigen::Isometry3d& X_WB) const {
-  const Eigen::AlignedBox3d body_W = BoxInW(body.collision_bounds_B(), X_WB);
-  const Eigen::Isometry3f X_WBf = X_WB.cast<float>();
-  const Eigen::Isometry3f X_BW = X_WB.inverse().cast<float>();
+bool BinCollisionScene::Intersects(const GripperCollisionModel& body, const Eigen::Isometry3d& X_WK) const {
+  const Eigen::AlignedBox3d body_W = BoxInW(body.collision_bounds_B(), X_WK);
+  const Eigen::Isometry3f X_WKf = X_WK.cast<float>();
+  const Eigen::Isometry3f X_KW = X_WK.inverse().cast<float>();
   bool any_overlap = false;
   for (int c = 0; c < num_components(); ++c) {
     if (!component_bounds_W_[c].intersects(body_W)) continue;
     any_overlap = true;
     // Bin edges against the body's faces.
     for (const auto& [a, b] : component_edges_W_[c]) {
-      if (SegmentHits(body.collision_scene_B(), X_BW * a, X_BW * b)) return true;
+      if (SegmentHits(body.collision_scene_B(), X_KW * a, X_KW * b)) return true;
     }
     // The bin component inside a body component, or a body component inside the bin component.
-    const Eigen::Vector3f p_B = X_BW * component_vertices_W_[c];
+    const Eigen::Vector3f p_K = X_KW * component_vertices_W_[c];
     for (int k = 0; k < body.num_components(); ++k) {
-      if (body.collision_scene_B().IsInside(p_B, k)) return true;
+      if (body.collision_scene_B().IsInside(p_K, k)) return true;
     }
-    for (const Eigen::Vector3f& v_B : body.component_vertices_B()) {
-      if (scene_W_->IsInside(X_WBf * v_B, c)) return true;
+    for (const Eigen::Vector3f& v_K : body.component_vertices_B()) {
+      if (scene_W_->IsInside(X_WKf * v_K, c)) return true;
     }
   }
   if (!any_overlap) return false;
   // Body edges against the bin's faces.
   for (const auto& [a, b] : body.edges_B()) {
-    if (SegmentHits(*scene_W_, X_WBf * a, X_WBf * b)) return true;
+    if (SegmentHits(*scene_W_, X_WKf * a, X_WKf * b)) return true;
   }
   return false;
 }

@@ -34,8 +34,8 @@ class BinCollisionScene {
   int num_components() const { return static_cast<int>(component_bounds_W_.size()); }
   const Eigen::AlignedBox3d& component_bounds_W(int c) const { return component_bounds_W_[c]; }
 
-  // True when `body` posed at X_WB (its inflated collision mesh) intersects the bin.
-  bool Intersects(const GripperCollisionModel& body, const Eigen::Isometry3d& X_WB) const;
+  // True when `body` posed at X_WK (its inflated collision mesh) intersects the bin.
+  bool Intersects(const GripperCollisionModel& body, const Eigen::Isometry3d& X_WK) const;
 
  private:
   BinCollisionScene() = default;

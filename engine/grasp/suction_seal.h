@@ -1,5 +1,6 @@
 #pragma once
-// The suction-cup seal test of the grasp planner (used when GraspPlannerInput::suction_lip_radius_m > 0): the lip is the annulus [inner_radius_fraction * r, r] about the grasp point G in G's x-y plane (the
+// The suction-cup seal test of the grasp planner (used when GraspPlannerInput::suction_lip_radius_m > 0).
+// The lip is the annulus [inner_radius_fraction * r, r] about the grasp point G in G's x-y plane (the
 // face the cup lands on; +Z_G into the part). Each cloud point (within `above_m` above and `below_m` below the
 // plane) stands for the annulus location where the sensor's line of sight through it crosses the plane: what is
 // seen there. A point explained by the picked instance within `flatness_m` of the plane supports its angular

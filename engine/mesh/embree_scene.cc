@@ -73,6 +73,9 @@ struct EmbreeScene::Impl {
     if (scene != nullptr) rtcReleaseScene(scene);
   }
 
+  // Adds `in` (its vertices placed in F, its face normals) as the next geometry. Internal when Embree fails.
+  absl::Status AttachMesh(RTCDevice device, const EmbreeSceneMesh& in);
+
   RayHit ToHit(unsigned geom_id, unsigned prim_id, float t) const {
     RayHit hit;
     if (geom_id == RTC_INVALID_GEOMETRY_ID || geom_id >= geometry_ids.size()) return hit;
@@ -89,7 +92,10 @@ EmbreeScene::EmbreeScene(EmbreeScene&&) noexcept = default;
 EmbreeScene& EmbreeScene::operator=(EmbreeScene&&) noexcept = default;
 EmbreeScene::~EmbreeScene() = default;
 
-absl::StatusOr<EmbreeScene> EmbreeScene::Build(const std::vector<EmbreeSceneMesh>& meshes) {
+namespace {
+
+// InvalidArgument for a null or empty mesh, a negative id, a non-finite pose or vertex, or a bad vertex index.
+absl::Status ValidateSceneMeshes(const std::vector<EmbreeSceneMesh>& meshes) {
   if (meshes.empty()) return absl::InvalidArgumentError("EmbreeScene: no meshes given; pass at least one mesh");
   for (size_t m = 0; m < meshes.size(); ++m) {
     const EmbreeSceneMesh& in = meshes[m];
@@ -118,7 +124,55 @@ absl::StatusOr<EmbreeScene> EmbreeScene::Build(const std::vector<EmbreeSceneMesh
       }
     }
   }
+  return absl::OkStatus();
+}
 
+}  // namespace
+
+absl::Status EmbreeScene::Impl::AttachMesh(RTCDevice device, const EmbreeSceneMesh& in) {
+  const TriangleMesh& mesh = *in.mesh_M;
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  if (geom == nullptr) {
+    return absl::InternalError(absl::StrCat("EmbreeScene: rtcNewGeometry failed: ", g_embree_error));
+  }
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                               3 * sizeof(float), mesh.vertices.size()));
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                 3 * sizeof(unsigned), mesh.triangles.size()));
+  if (vertices == nullptr || indices == nullptr) {
+    rtcReleaseGeometry(geom);
+    return absl::InternalError(absl::StrCat("EmbreeScene: buffer allocation failed: ", g_embree_error));
+  }
+  std::vector<Eigen::Vector3f> vertices_F(mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d p_F = in.X_FM * mesh.vertices[i];
+    bounds_F.extend(p_F);
+    vertices_F[i] = p_F.cast<float>();
+    vertices[3 * i + 0] = vertices_F[i].x();
+    vertices[3 * i + 1] = vertices_F[i].y();
+    vertices[3 * i + 2] = vertices_F[i].z();
+  }
+  std::vector<Eigen::Vector3f> normals_F(mesh.triangles.size());
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(tri[k]);
+    // In double, from the original vertices: small triangles keep an accurate normal.
+    const Eigen::Vector3d a = in.X_FM * mesh.vertices[tri[0]];
+    const Eigen::Vector3d n = (in.X_FM * mesh.vertices[tri[1]] - a).cross(in.X_FM * mesh.vertices[tri[2]] - a);
+    const double length = n.norm();
+    normals_F[t] = length > 0.0 ? Eigen::Vector3f((n / length).cast<float>()) : Eigen::Vector3f::Zero().eval();
+  }
+  rtcCommitGeometry(geom);
+  rtcAttachGeometryByID(scene, geom, static_cast<unsigned>(geometry_ids.size()));
+  rtcReleaseGeometry(geom);
+  geometry_ids.push_back(in.geometry_id);
+  face_normals_F.push_back(std::move(normals_F));
+  num_triangles += static_cast<int64_t>(mesh.triangles.size());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<EmbreeScene> EmbreeScene::Build(const std::vector<EmbreeSceneMesh>& meshes) {
+  if (absl::Status s = ValidateSceneMeshes(meshes); !s.ok()) return s;
   RTCDevice device = SharedDevice();
   if (device == nullptr) {
     return absl::InternalError(absl::StrCat("EmbreeScene: rtcNewDevice(\"", DeviceConfig(), "\") failed with error ",
@@ -134,46 +188,8 @@ absl::StatusOr<EmbreeScene> EmbreeScene::Build(const std::vector<EmbreeSceneMesh
   // Robust traversal: no missed hits on shared edges (needed by the parity test).
   rtcSetSceneFlags(impl->scene, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
-
   for (const EmbreeSceneMesh& in : meshes) {
-    const TriangleMesh& mesh = *in.mesh_M;
-    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    if (geom == nullptr) {
-      return absl::InternalError(absl::StrCat("EmbreeScene: rtcNewGeometry failed: ", g_embree_error));
-    }
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                                 3 * sizeof(float), mesh.vertices.size()));
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                   3 * sizeof(unsigned), mesh.triangles.size()));
-    if (vertices == nullptr || indices == nullptr) {
-      rtcReleaseGeometry(geom);
-      return absl::InternalError(absl::StrCat("EmbreeScene: buffer allocation failed: ", g_embree_error));
-    }
-    std::vector<Eigen::Vector3f> vertices_F(mesh.vertices.size());
-    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-      const Eigen::Vector3d p_F = in.X_FM * mesh.vertices[i];
-      impl->bounds_F.extend(p_F);
-      vertices_F[i] = p_F.cast<float>();
-      vertices[3 * i + 0] = vertices_F[i].x();
-      vertices[3 * i + 1] = vertices_F[i].y();
-      vertices[3 * i + 2] = vertices_F[i].z();
-    }
-    std::vector<Eigen::Vector3f> normals_F(mesh.triangles.size());
-    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      const auto& tri = mesh.triangles[t];
-      for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(tri[k]);
-      // In double, from the original vertices: small triangles keep an accurate normal.
-      const Eigen::Vector3d a = in.X_FM * mesh.vertices[tri[0]];
-      const Eigen::Vector3d n = (in.X_FM * mesh.vertices[tri[1]] - a).cross(in.X_FM * mesh.vertices[tri[2]] - a);
-      const double length = n.norm();
-      normals_F[t] = length > 0.0 ? Eigen::Vector3f((n / length).cast<float>()) : Eigen::Vector3f::Zero().eval();
-    }
-    rtcCommitGeometry(geom);
-    rtcAttachGeometryByID(impl->scene, geom, static_cast<unsigned>(impl->geometry_ids.size()));
-    rtcReleaseGeometry(geom);
-    impl->geometry_ids.push_back(in.geometry_id);
-    impl->face_normals_F.push_back(std::move(normals_F));
-    impl->num_triangles += static_cast<int64_t>(mesh.triangles.size());
+    if (absl::Status s = impl->AttachMesh(device, in); !s.ok()) return s;
   }
   rtcCommitScene(impl->scene);
   if (rtcGetDeviceError(device) != RTC_ERROR_NONE) {

@@ -253,5 +253,19 @@ TEST(Homography, SolvesFromCheckerboardImage) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(Homography, LocalMetresPerPixelIsTheScaleOfAScaleHomographyAndShrinksTowardsTheHorizon) {
+  const cv::Matx33d H_WI(0.002, 0, 0, 0, 0.002, 0, 0, 0, 1);
+  absl::StatusOr<double> scale = LocalMetresPerPixel(H_WI, cv::Point2d(320, 240));
+  ASSERT_TRUE(scale.ok()) << scale.status();
+  EXPECT_NEAR(*scale, 0.002, 1e-15);
+  // A tilted camera: w = 1 + 0.001 v, so a pixel covers more of the plane near v = 0 than further down.
+  const cv::Matx33d H_tilted(0.002, 0, 0, 0, 0.002, 0, 0, 0.001, 1);
+  absl::StatusOr<double> near_top = LocalMetresPerPixel(H_tilted, cv::Point2d(320, 10));
+  absl::StatusOr<double> lower = LocalMetresPerPixel(H_tilted, cv::Point2d(320, 400));
+  ASSERT_TRUE(near_top.ok() && lower.ok());
+  EXPECT_GT(*near_top, *lower);
+  EXPECT_FALSE(LocalMetresPerPixel(H_tilted, cv::Point2d(320, -1000)).ok());  // on the horizon line
+}
+
 }  // namespace
 }  // namespace binpick

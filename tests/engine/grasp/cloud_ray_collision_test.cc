@@ -170,19 +170,19 @@ TEST(CloudRayCollision, ComponentCullingMatchesCastingEveryRay) {
 
 TEST(CloudRayCollision, AngularIndexNeverDropsAReachingRay) {
   Fixture f = MakeScene({Box({0.03, -0.03, 0.0}, {0.06, 0.03, 0.05})}, DemoGripperParams());
-  const Eigen::AlignedBox3d box_B(Eigen::Vector3d(-0.01, -0.02, -0.03), Eigen::Vector3d(0.02, 0.01, 0.0));
-  const Eigen::Isometry3d X_WB = TopDownTcp({0.02, 0.01, 0.04}, 0.3);
+  const Eigen::AlignedBox3d box_K(Eigen::Vector3d(-0.01, -0.02, -0.03), Eigen::Vector3d(0.02, 0.01, 0.0));
+  const Eigen::Isometry3d X_WK = TopDownTcp({0.02, 0.01, 0.04}, 0.3);
   std::vector<int32_t> indices;
-  f.cloud.PointsWhoseRaysMayReach(box_B, X_WB, &indices);
+  f.cloud.PointsWhoseRaysMayReach(box_K, X_WK, &indices);
   std::vector<bool> returned(f.cloud.size(), false);
   for (int32_t i : indices) returned[i] = true;
-  const Eigen::Isometry3d X_BW = X_WB.inverse();
+  const Eigen::Isometry3d X_KW = X_WK.inverse();
   int reaching = 0;
   for (int32_t i = 0; i < static_cast<int32_t>(f.cloud.size()); ++i) {
     // Brute force: sample the ray densely.
     bool reaches = false;
     for (double t = 0.0; t < 0.3 && !reaches; t += 0.0002) {
-      reaches = box_B.contains(X_BW * (f.cloud.point_W(i) + t * f.cloud.direction_W(i)).cast<double>());
+      reaches = box_K.contains(X_KW * (f.cloud.point_W(i) + t * f.cloud.direction_W(i)).cast<double>());
     }
     if (reaches) {
       ++reaching;
@@ -196,11 +196,11 @@ TEST(CloudRayCollision, AngularIndexNeverDropsAReachingRay) {
 TEST(CloudRayCollision, CellSkippingQueryReturnsTheSamePoints) {
   Fixture f = MakeScene({Box({0.03, -0.03, 0.0}, {0.06, 0.03, 0.05})}, DemoGripperParams());
   for (double z : {0.0, 0.02, 0.06}) {
-    const Eigen::AlignedBox3f box_B(Eigen::Vector3f(-0.01f, -0.02f, -0.03f), Eigen::Vector3f(0.02f, 0.01f, 0.0f));
-    const Eigen::Isometry3d X_WB = TopDownTcp({0.02, 0.01, z}, 0.3);
+    const Eigen::AlignedBox3f box_K(Eigen::Vector3f(-0.01f, -0.02f, -0.03f), Eigen::Vector3f(0.02f, 0.01f, 0.0f));
+    const Eigen::Isometry3d X_WK = TopDownTcp({0.02, 0.01, z}, 0.3);
     std::vector<int32_t> all, skipping;
-    f.cloud.PointsWhoseRaysMayReach(box_B.cast<double>(), X_WB, &all);
-    f.cloud.AppendPointsWhoseRaysMayReach(box_B, X_WB, &skipping);
+    f.cloud.PointsWhoseRaysMayReach(box_K.cast<double>(), X_WK, &all);
+    f.cloud.AppendPointsWhoseRaysMayReach(box_K, X_WK, &skipping);
     EXPECT_EQ(all, skipping) << z;
   }
 }
