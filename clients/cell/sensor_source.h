@@ -83,7 +83,7 @@ class FolderReplaySource : public SensorSource {
 };
 
 // Renders a 640 x 480 gray conveyor image of flat parts at given poses in the robot plane (z = 0), with the lamp /
-// time-of-day lighting and camera noise of engine/render/synthetic_conveyor_image (a simplified copy: that
+// time-of-day lighting and camera noise of engine/sim/synthetic_conveyor_image (a simplified copy: that
 // renderer places parts at random and cannot take poses). Deterministic for a given noise seed.
 absl::StatusOr<cv::Mat> RenderConveyorAtPoses(const PlanarShape& shape, const SyntheticConveyorParams& params,
                                               const std::vector<PlanePose2d>& poses_W, uint32_t noise_seed);

@@ -11,7 +11,7 @@
 
 #include "engine/recognition3d/part_detector.h"
 #include "engine/recognition3d/search_scene.h"
-#include "engine/render/synthetic_bin.h"
+#include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 namespace binpick::testing_parts {
