@@ -103,6 +103,22 @@ absl::Status SqliteDb::Exec(const std::string& sql) {
   return Error(rc, message);
 }
 
+absl::Status SqliteDb::InTransaction(const std::function<absl::Status()>& body) {
+  if (absl::Status s = Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+  // Rolls back unless the COMMIT went through; runs on a failed status and while an exception unwinds alike.
+  struct RollbackUnlessCommitted {
+    SqliteDb* db;
+    bool committed = false;
+    ~RollbackUnlessCommitted() {
+      if (!committed) db->Exec("ROLLBACK").IgnoreError();
+    }
+  } guard{this};
+  absl::Status status = body();
+  if (status.ok()) status = Exec("COMMIT");
+  guard.committed = status.ok();
+  return status;
+}
+
 absl::Status SqliteDb::Error(int rc, std::string_view what) const {
   const std::string message = absl::StrCat("database: ", sqlite3_errmsg(db_), " (", std::string(what), ")");
   switch (rc) {

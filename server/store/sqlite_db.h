@@ -3,6 +3,7 @@
 // Not thread-safe: the owner (Store) serialises all use of one SqliteDb.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -58,6 +59,9 @@ class SqliteDb {
   // busy -> Unavailable, everything else -> Internal. `what` says which operation failed.
   absl::Status Error(int rc, std::string_view what) const;
   sqlite3* raw() { return db_; }
+  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT. Rolled back on every other exit: a failed status, a failed
+  // COMMIT, or an exception (which is then rethrown), so the connection is never left inside a transaction.
+  absl::Status InTransaction(const std::function<absl::Status()>& body);
 
  private:
   explicit SqliteDb(sqlite3* db) : db_(db) {}

@@ -18,16 +18,6 @@ int64_t NowMicros() {
       .count();
 }
 
-// Runs `body` inside BEGIN IMMEDIATE ... COMMIT; rolls back when it fails.
-template <typename Fn>
-absl::Status InTransaction(SqliteDb& db, Fn&& body) {
-  if (absl::Status s = db.Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
-  absl::Status status = body();
-  if (status.ok()) status = db.Exec("COMMIT");
-  if (!status.ok()) db.Exec("ROLLBACK").IgnoreError();
-  return status;
-}
-
 absl::StatusOr<int> AppliedVersion(SqliteDb& db) {
   if (absl::Status s = db.Exec(
           "CREATE TABLE IF NOT EXISTS schema_migrations (version INTEGER PRIMARY KEY, name TEXT NOT NULL, "
@@ -90,7 +80,7 @@ absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) 
   int version = *applied;
   for (const Migration& m : migrations) {
     if (m.version <= version || m.version > target) continue;
-    absl::Status s = InTransaction(sql, [&]() -> absl::Status {
+    absl::Status s = sql.InTransaction([&]() -> absl::Status {
       if (absl::Status e = sql.Exec(m.sql); !e.ok()) return e;
       absl::StatusOr<Statement> ins =
           sql.Prepare("INSERT INTO schema_migrations (version, name, applied_time_us) VALUES (?, ?, ?)");
@@ -272,7 +262,7 @@ absl::StatusOr<std::vector<StoredResource>> Store::Write(std::vector<ResourceWri
   }
   std::vector<StoredResource> stored(writes.size());
   const int64_t now_us = NowMicros();
-  absl::Status status = InTransaction(*db_, [&]() -> absl::Status {
+  absl::Status status = db_->InTransaction([&]() -> absl::Status {
     for (size_t i = 0; i < writes.size(); ++i) {
       if (absl::Status s = WriteOne(writes[i], now_us, &stored[i]); !s.ok()) return s;
     }
@@ -285,7 +275,7 @@ absl::StatusOr<std::vector<StoredResource>> Store::Write(std::vector<ResourceWri
 
 absl::Status Store::Delete(const std::string& name) {
   std::lock_guard<std::mutex> lock(mu_);
-  return InTransaction(*db_, [&]() -> absl::Status {
+  return db_->InTransaction([&]() -> absl::Status {
     absl::StatusOr<Statement> refs = db_->Prepare(
         "SELECT from_name FROM resource_refs WHERE to_name = ? AND from_name <> ? ORDER BY from_name LIMIT 1");
     if (!refs.ok()) return refs.status();

@@ -1,9 +1,9 @@
-# Protos of the standard gRPC health and reflection services, for the tests' own calls.
+# The standard gRPC reflection protocol, for the tests' own calls (health: binpick_health_proto, as binpickd).
 set(E2E_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${E2E_GEN})
 get_target_property(GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
 set(E2E_PROTO_SRCS)
-foreach(rel grpc/health/v1/health.proto grpc/reflection/v1alpha/reflection.proto)
+foreach(rel grpc/reflection/v1alpha/reflection.proto)
   string(REGEX REPLACE "\\.proto$" "" base ${rel})
   add_custom_command(
     OUTPUT ${E2E_GEN}/${base}.pb.cc ${E2E_GEN}/${base}.grpc.pb.cc ${E2E_GEN}/${base}.pb.h ${E2E_GEN}/${base}.grpc.pb.h
@@ -16,7 +16,7 @@ endforeach()
 file(GLOB E2E_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 add_executable(e2e_tests ${E2E_TEST_SOURCES} ${E2E_PROTO_SRCS} ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
 target_include_directories(e2e_tests PRIVATE ${E2E_GEN})
-target_link_libraries(e2e_tests PRIVATE binpick_client binpick_server binpick_engine ${OpenCV_LIBS} CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(e2e_tests PRIVATE binpick_health_proto binpick_client binpick_server binpick_engine ${OpenCV_LIBS} CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              BINPICKD_PATH="$<TARGET_FILE:binpickd>"
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")

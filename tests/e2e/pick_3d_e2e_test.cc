@@ -316,3 +316,99 @@ TEST_F(Pick3dE2E, DebugPictureOfAnUnorganizedCloudIsATopViewWithOutlines) {
 
 }  // namespace
 }  // namespace binpick::testing
+
+namespace binpick::testing {
+namespace {
+
+// A 300 mm cube around the TCP, in mm: a "gripper" that collides with everything it is placed at.
+v1::Gripper GiantCubeGripper() {
+  v1::Gripper gripper;
+  gripper.set_kind(v1::GRIPPER_KIND_PARALLEL);
+  std::string obj;
+  for (int i = 0; i < 8; ++i) {
+    obj += "v " + std::to_string(i & 1 ? 150 : -150) + " " + std::to_string(i & 2 ? 150 : -150) + " " +
+           std::to_string(i & 4 ? 150 : -150) + "\n";
+  }
+  // 12 outward triangles of the cube (vertex i has x = bit 0, y = bit 1, z = bit 2).
+  obj += "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\nf 3 7 8\nf 3 8 4\nf 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n";
+  v1::Mesh* mesh = gripper.mutable_mesh();
+  mesh->set_data(obj);
+  mesh->set_format(v1::MESH_FORMAT_OBJ);
+  mesh->set_unit(v1::LENGTH_UNIT_MILLIMETRE);
+  return gripper;
+}
+
+int MatchedDetections(const v1::PlanPicksResponse& reply, const PartModel& model, const SyntheticBinScene& scene) {
+  int matched = 0;
+  for (const v1::Detection& d : reply.detections()) {
+    const Eigen::Isometry3d X_WO = *server::PoseFromProto(d.x_wo(), "X_WO");
+    double best = 1e9;
+    for (const SyntheticInstance& truth : scene.instances) best = std::min(best, AddS(model, X_WO, truth.X_WO));
+    matched += best < 0.1 * model.diameter_m() ? 1 : 0;
+  }
+  return matched;
+}
+
+// Revisions restart at 1 when a resource is deleted and created again under the same name, so derived data cached
+// by name + revision (the gripper's collision scene, the part's voting model) was the old geometry's: the
+// collision test ran against the deleted gripper. Caches are keyed by content.
+TEST_F(Pick3dE2E, RecreatedGripperAndPartAreUsedWithTheirNewGeometry) {
+  client::Client c = server_.NewClient();
+  const auto create_gripper = [&](const v1::Gripper& g) {
+    v1::CreateGripperRequest cg;
+    cg.set_gripper_id("swap");
+    *cg.mutable_gripper() = g;
+    v1::Gripper created;
+    const grpc::Status s = c.grippers().CreateGripper(c.NewContext().get(), cg, &created);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    EXPECT_EQ(created.revision(), 1);
+  };
+  const auto plan = [&](const std::string& part, const std::string& gripper) {
+    v1::PlanPicksRequest req = DepthRequest("cells/bin");
+    req.set_part(part);
+    req.set_gripper(gripper);
+    v1::PlanPicksResponse reply;
+    const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return reply;
+  };
+  v1::Gripper demo = DemoGripper();
+  ASSERT_TRUE(client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), &demo).ok());
+  create_gripper(demo);
+  const v1::PlanPicksResponse before = plan("parts/l-joint", "grippers/swap");
+  ASSERT_GT(before.grasps_size(), 0) << "the demo gripper fits somewhere in this bin";
+
+  v1::DeleteGripperRequest dg;
+  dg.set_name("grippers/swap");
+  google::protobuf::Empty empty;
+  ASSERT_TRUE(c.grippers().DeleteGripper(c.NewContext().get(), dg, &empty).ok());
+  create_gripper(GiantCubeGripper());
+  const v1::PlanPicksResponse after = plan("parts/l-joint", "grippers/swap");
+  EXPECT_EQ(after.grasps_size(), 0) << "a 300 mm cube at the TCP collides wherever it goes";
+  EXPECT_GT(after.rejections_size(), 0);
+
+  // The part: the L joint, then under the same name the suction cup's mesh (not an L).
+  auto model = PartModel::Build(mesh_O_);
+  ASSERT_TRUE(model.ok());
+  const auto create_part = [&](const std::string& mesh_file) {
+    v1::CreatePartRequest cp;
+    cp.set_part_id("swap");
+    *cp.mutable_part() = DemoPart();
+    *cp.mutable_part()->mutable_mesh() = *client::LoadMeshFile(DemoFile(mesh_file), "mm");
+    v1::Part created;
+    const grpc::Status s = c.parts().CreatePart(c.NewContext().get(), cp, &created);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    EXPECT_EQ(created.revision(), 1);
+  };
+  create_part("l_pipe_joint.obj");
+  EXPECT_GE(MatchedDetections(plan("parts/swap", "grippers/pg"), **model, scene_), 1);
+  v1::DeletePartRequest dp;
+  dp.set_name("parts/swap");
+  ASSERT_TRUE(c.parts().DeletePart(c.NewContext().get(), dp, &empty).ok());
+  create_part("vacuum_gripper.obj");
+  EXPECT_EQ(MatchedDetections(plan("parts/swap", "grippers/pg"), **model, scene_), 0)
+      << "L joints were found with the L joint's model after its mesh was replaced";
+}
+
+}  // namespace
+}  // namespace binpick::testing

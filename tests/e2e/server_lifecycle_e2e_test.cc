@@ -122,11 +122,15 @@ TEST(ServerLifecycleE2E, ReflectionListsTheServicesAndHealthIsServingWithoutToke
                                "binpick.v1.CalibrationService", "grpc.health.v1.Health"}) {
     EXPECT_TRUE(services.count(expected)) << expected;
   }
-  // grpcurl describe needs the file descriptors: ask for one symbol.
-  req.set_file_containing_symbol("binpick.v1.PartService");
-  ASSERT_TRUE(stream->Write(req));
-  ASSERT_TRUE(stream->Read(&resp));
-  EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
+  // grpcurl describes a service before it calls it: it asks for the file that holds the symbol. Health too, as
+  // README's `grpcurl -plaintext ADDR grpc.health.v1.Health/Check` does (it failed: "Symbol not found").
+  for (const char* symbol : {"binpick.v1.PartService", "grpc.health.v1.Health"}) {
+    req.set_file_containing_symbol(symbol);
+    ASSERT_TRUE(stream->Write(req));
+    ASSERT_TRUE(stream->Read(&resp));
+    EXPECT_FALSE(resp.has_error_response()) << symbol << ": " << resp.error_response().error_message();
+    EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0) << symbol;
+  }
   stream->WritesDone();
 }
 
