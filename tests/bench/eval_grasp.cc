@@ -125,11 +125,7 @@ Check CheckGrasp(const Eigen::Isometry3d& X_WT, int picked, const SyntheticBinSc
 }
 
 int Run(int num_bins, int first_seed) {
-  // The source tree: from this file's path (the build passes absolute paths), or the working directory.
-  std::string root = __FILE__;
-  const size_t cut = root.rfind("/tests/bench/");
-  root = cut == std::string::npos ? "." : root.substr(0, cut);
-  if (!std::ifstream(root + "/data/demo/l_pipe_joint.obj")) root = ".";
+  const std::string root = bench::SourceRoot();
   auto part_mesh = ImportMesh(ReadFile(root + "/data/demo/l_pipe_joint.obj"), MeshFileFormat::kObj, 1e-3);
   auto gripper_mesh = ImportMesh(ReadFile(root + "/data/demo/parallel_gripper.obj"), MeshFileFormat::kObj, 1e-3);
   if (!part_mesh.ok() || !gripper_mesh.ok()) {

@@ -22,11 +22,9 @@
 
 namespace binpick::bench {
 
-inline std::string SourceRoot() {
-  std::string root = __FILE__;
-  const size_t cut = root.rfind("/tests/bench/");
-  return cut == std::string::npos ? "." : root.substr(0, cut);
-}
+// The source tree, as the build names it (BINPICK_SOURCE_DIR): never derived from __FILE__, which ccache's
+// base_dir makes relative to the build directory.
+inline std::string SourceRoot() { return BINPICK_SOURCE_DIR; }
 
 // The file's bytes; a bench without its data exits with the reason.
 inline std::string ReadFile(const std::string& path) {

@@ -38,8 +38,7 @@ struct Fixture {
   static Fixture& Get() {
     static Fixture* fixture = [] {
       auto* f = new Fixture;
-      std::string root = __FILE__;
-      root = root.substr(0, root.rfind("/tests/bench/"));
+      const std::string root = bench::SourceRoot();
       f->part_O = *ImportMesh(ReadFile(root + "/data/demo/l_pipe_joint.obj"), MeshFileFormat::kObj, 1e-3);
       const TriangleMesh gripper_M =
           *ImportMesh(ReadFile(root + "/data/demo/parallel_gripper.obj"), MeshFileFormat::kObj, 1e-3);
