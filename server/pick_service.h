@@ -1,22 +1,26 @@
 #pragma once
-// PickService: PlanPicks as a thin adapter: resolve cell/part/gripper/calibration, decode the input, run the
-// engine (2D: PlanarPartDetector + grasp ranking), convert back. Thread-safe; stateless but for caches.
+// PickService: PlanPicks as a thin adapter: authorize, resolve the cell, part, gripper and calibration, decode the
+// input, load the cached models, hand everything to the engine's PlanPicks (engine/pick/plan_picks.h, which
+// makes every pick decision) and convert its answer back. ReportPickOutcome records what the robot saw (the
+// engine's failure memory reads it back); GetPickStats counts. Thread-safe; stateless but for caches.
+
+#include <optional>
+#include <string>
 
 #include "binpick/v1/picks.grpc.pb.h"
-#include "engine/grasp/gripper_collision_model.h"
-#include "engine/recognition3d/part_model.h"
-#include "server/derived_cache.h"
-#include "server/planar_detector_cache.h"
+#include "engine/pick/pick_request.h"
+#include "engine/pick/pick_stage_clock.h"
+#include "server/pick_model_cache.h"
 #include "server/resource_repository.h"
 #include "server/rpc_runner.h"
 
 namespace binpick::server {
 
-class PickStages;
+struct PickInputs;  // the decoded input and cached models a PickRequest borrows (pick_service.cc)
 
 class PickServiceImpl final : public binpick::v1::PickService::Service {
  public:
-  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo) : rpc_(rpc), repo_(repo) {}
+  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo) : rpc_(rpc), repo_(repo), models_(repo) {}
   grpc::Status PlanPicks(grpc::ServerContext* context, const binpick::v1::PlanPicksRequest* request,
                          binpick::v1::PlanPicksResponse* response) override;
   grpc::Status ReportPickOutcome(grpc::ServerContext* context, const binpick::v1::ReportPickOutcomeRequest* request,
@@ -24,25 +28,28 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
   grpc::Status GetPickStats(grpc::ServerContext* context, const binpick::v1::GetPickStatsRequest* request,
                             binpick::v1::PickStats* response) override;
 
-  // A failed grasp is avoided for this long, within this distance of its TCP position (same part + grasp point).
-  static constexpr int64_t kFailureMemoryUs = 10 * 60 * 1'000'000ll;
-  static constexpr double kFailureRadiusM = 0.010;
-
  private:
+  // The resources one PlanPicks names (or the cell's defaults), as stored.
+  struct Resolved {
+    std::optional<binpick::v1::Cell> cell;
+    binpick::v1::Part part;
+    std::optional<binpick::v1::Gripper> gripper;
+    std::optional<binpick::v1::Calibration> calibration;  // with a cell: HOMOGRAPHY (image) or sensor to world
+  };
+
   absl::Status Plan(grpc::ServerContext* context, const Principal& who, const binpick::v1::PlanPicksRequest& request,
                     binpick::v1::PlanPicksResponse* response);
-  // The 3D path (cloud or depth image): recognition3d + grasp planner. cell, gripper, calibration may be null.
-  absl::Status Plan3d(const binpick::v1::PlanPicksRequest& request, const binpick::v1::Cell* cell,
-                      const binpick::v1::Part& part, const binpick::v1::Gripper* gripper,
-                      const Eigen::Isometry3d& X_GT, const binpick::v1::Calibration* calibration,
-                      int max_detections, PickStages& stages, binpick::v1::PlanPicksResponse* response);
+  absl::StatusOr<Resolved> Resolve(const Principal& who, const binpick::v1::PlanPicksRequest& request) const;
+  // Decode the image or cloud into `inputs`, load the models of the path and point `pick` at them; marks the
+  // "decode" and "model" stages.
+  absl::Status LoadImageInputs(const binpick::v1::PlanPicksRequest& request, const Resolved& resolved,
+                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs);
+  absl::Status LoadCloudInputs(const binpick::v1::PlanPicksRequest& request, const Resolved& resolved,
+                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs);
 
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;
-  PlanarDetectorCache detectors_;
-  DerivedCache<PartModel> part_models_;
-  DerivedCache<TriangleMesh> part_meshes_;
-  DerivedCache<GripperCollisionModel> gripper_models_;
+  PickModelCache models_;
 };
 
 // The cell's active calibration of `kind`, or FailedPrecondition saying how to make one.

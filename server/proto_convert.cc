@@ -17,6 +17,28 @@ binpick::v1::Pose PoseToProto(const Eigen::Isometry3d& X_AB) {
   return pose;
 }
 
+double MetresPerUnit(binpick::v1::LengthUnit unit) {
+  switch (unit) {
+    case binpick::v1::LENGTH_UNIT_METRE: return 1.0;
+    case binpick::v1::LENGTH_UNIT_MILLIMETRE: return 1e-3;
+    case binpick::v1::LENGTH_UNIT_CENTIMETRE: return 1e-2;
+    case binpick::v1::LENGTH_UNIT_INCH: return 0.0254;
+    default: return 0.0;
+  }
+}
+
+PartSymmetry PartSymmetryFromProto(const binpick::v1::Symmetry& s) {
+  PartSymmetry symmetry;
+  if (s.axis_size() == 3) symmetry.axis_O = Eigen::Vector3d(s.axis(0), s.axis(1), s.axis(2)).normalized();
+  if (s.kind() == binpick::v1::SYMMETRY_KIND_DISCRETE) {
+    symmetry.kind = PartSymmetry::Kind::kDiscrete;
+    symmetry.order = s.order();
+  } else if (s.kind() == binpick::v1::SYMMETRY_KIND_CONTINUOUS) {
+    symmetry.kind = PartSymmetry::Kind::kContinuous;
+  }
+  return symmetry;
+}
+
 absl::StatusOr<std::vector<GraspPointModel>> GraspPointsFromPart(const binpick::v1::Part& part) {
   std::vector<GraspPointModel> models;
   for (const binpick::v1::GraspPoint& g : part.grasp_points()) {

@@ -46,16 +46,6 @@ struct SensorToWorldSolution {
   std::optional<Eigen::Isometry3d> X_SP;  // pattern forms: the pattern pose in S used
 };
 
-double MetresPerUnit(v1::LengthUnit unit) {
-  switch (unit) {
-    case v1::LENGTH_UNIT_METRE: return 1.0;
-    case v1::LENGTH_UNIT_MILLIMETRE: return 1e-3;
-    case v1::LENGTH_UNIT_CENTIMETRE: return 1e-2;
-    case v1::LENGTH_UNIT_INCH: return 0.0254;
-    default: return 0.0;
-  }
-}
-
 // X_SP of the default sphere pattern measured in the request's pattern cloud (sensor frame).
 absl::StatusOr<PatternMeasurement> MeasurePatternCloud(const v1::PointCloud& c) {
   if (c.in_world()) {
@@ -392,7 +382,7 @@ Status CalibrationServiceImpl::VerifySensorToWorld(ServerContext* c, const v1::V
     if (!cell.ok()) return cell.status();
     absl::StatusOr<v1::Calibration> active = ActiveSensorToWorldCalibration(*repo_, m.parent());
     if (!active.ok()) return active.status();
-    absl::StatusOr<SensorToWorldMapping> mapping = SensorToWorldMapping::FromCalibration(*active);
+    absl::StatusOr<SensorToWorldMapping> mapping = SensorToWorldMappingFromCalibration(*active);
     if (!mapping.ok()) return mapping.status();
     const Eigen::Isometry3d* X_WS_active = &mapping->X_WS();  // per-area: its global transform
     absl::StatusOr<SensorToWorldSolution> solution = SolveSensorToWorldRequestX(m);

@@ -248,7 +248,7 @@ TEST_F(CalibrationSolversE2E, PerAreaBeatsTheSingleTransformThreeTimesOnAWarpedS
     get.set_name(reply.name());
     v1::Calibration stored;
     ASSERT_TRUE(c.calibrations().GetCalibration(c.NewContext().get(), get, &stored).ok());
-    absl::StatusOr<server::SensorToWorldMapping> mapping = server::SensorToWorldMapping::FromCalibration(stored);
+    absl::StatusOr<SensorToWorldMapping> mapping = server::SensorToWorldMappingFromCalibration(stored);
     ASSERT_TRUE(mapping.ok()) << mapping.status();
     ASSERT_TRUE(mapping->per_area());
     std::mt19937 rng(2);
@@ -349,7 +349,7 @@ TEST_F(CalibrationSolversE2E, PlanPicksMapsDetectionsWithTheActivePerAreaCalibra
   grpc::Status s = c.calibrations().SolvePerArea(c.NewContext().get(), areas, &per_area);
   ASSERT_TRUE(s.ok()) << s.error_message();
   EXPECT_FALSE(per_area.active());
-  absl::StatusOr<server::SensorToWorldMapping> mapping = server::SensorToWorldMapping::FromCalibration(per_area);
+  absl::StatusOr<SensorToWorldMapping> mapping = server::SensorToWorldMappingFromCalibration(per_area);
   ASSERT_TRUE(mapping.ok()) << mapping.status();
 
   v1::CreateCalibrationRequest ck;

@@ -1,0 +1,69 @@
+#include "server/pick_model_cache.h"
+
+#include "absl/strings/str_cat.h"
+#include "server/proto_convert.h"
+#include "server/resource_validation.h"
+
+namespace binpick::server {
+namespace {
+
+namespace v1 = binpick::v1;
+
+std::string KeyOf(const std::string& name, int64_t revision) { return absl::StrCat(name, "@", revision); }
+
+absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(const v1::Gripper& full) {
+  const bool has_collision = full.has_collision_mesh() && !full.collision_mesh().data().empty();
+  absl::StatusOr<TriangleMesh> mesh_M = ImportApiMesh(has_collision ? full.collision_mesh() : full.mesh(),
+                                                      has_collision ? "gripper.collision_mesh" : "gripper.mesh");
+  if (!mesh_M.ok()) return mesh_M.status();
+  absl::StatusOr<Eigen::Isometry3d> X_TM = PoseFromProto(full.x_tm(), "gripper.X_TM");
+  if (!X_TM.ok()) return X_TM.status();
+  GripperCollisionModelParams params;
+  for (const v1::ContactZone& z : full.contact_zones()) {
+    params.contact_zones_B.emplace_back(Eigen::Vector3d(z.min_m(0), z.min_m(1), z.min_m(2)),
+                                        Eigen::Vector3d(z.max_m(0), z.max_m(1), z.max_m(2)));
+  }
+  absl::StatusOr<GripperCollisionModel> built = GripperCollisionModel::Build(*mesh_M, *X_TM, params);
+  if (!built.ok()) return built.status();
+  return std::make_shared<const GripperCollisionModel>(std::move(*built));
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(const v1::Part& part) {
+  return part_meshes_.Get(KeyOf(part.name(), part.revision()),
+                          [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
+                            absl::StatusOr<v1::Part> full = repo_->Get<v1::Part>(part.name(), part.revision(), true);
+                            if (!full.ok()) return full.status();
+                            absl::StatusOr<TriangleMesh> mesh = ImportApiMesh(full->mesh(), "part.mesh");
+                            if (!mesh.ok()) return mesh.status();
+                            return std::make_shared<const TriangleMesh>(std::move(*mesh));
+                          });
+}
+
+absl::StatusOr<std::shared_ptr<const PartModel>> PickModelCache::Model3d(const v1::Part& part,
+                                                                       const TriangleMesh& mesh_O) {
+  return part_models_.Get(KeyOf(part.name(), part.revision()),
+                          [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
+                            PartModelParams params;
+                            params.symmetry = PartSymmetryFromProto(part.symmetry());
+                            return PartModel::Build(mesh_O, params);
+                          });
+}
+
+absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detector2d(
+    const v1::Part& part, const PlanarDetectionParams& params) {
+  return detectors_.Get(part, params, [&]() { return repo_->Get<v1::Part>(part.name(), part.revision(), true); });
+}
+
+absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> PickModelCache::Gripper(const v1::Gripper& gripper) {
+  return gripper_models_.Get(KeyOf(gripper.name(), gripper.revision()),
+                             [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
+                               absl::StatusOr<v1::Gripper> full =
+                                   repo_->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);
+                               if (!full.ok()) return full.status();
+                               return BuildGripperModel(*full);
+                             });
+}
+
+}  // namespace binpick::server

@@ -1,0 +1,43 @@
+#pragma once
+// PickModelCache: the derived models PlanPicks hands the engine, built from the stored part and gripper on a miss
+// and shared read-only afterwards: a part's mesh (O, metres) and voting model (3D), its planar detector (2D), a
+// gripper's collision model. Keyed by name + revision (+ the detector's params); entries may be dropped at any
+// time. Thread-safe.
+
+#include <memory>
+
+#include "absl/status/statusor.h"
+#include "binpick/v1/grippers.pb.h"
+#include "binpick/v1/parts.pb.h"
+#include "engine/grasp/gripper_collision_model.h"
+#include "engine/mesh/triangle_mesh.h"
+#include "engine/recognition2d/planar_part_detector.h"
+#include "engine/recognition3d/part_model.h"
+#include "server/derived_cache.h"
+#include "server/planar_detector_cache.h"
+#include "server/resource_repository.h"
+
+namespace binpick::server {
+
+class PickModelCache {
+ public:
+  // `repo` is borrowed for the cache's lifetime: misses load the full resource (mesh bytes) from it.
+  explicit PickModelCache(const ResourceRepository* repo) : repo_(repo) {}
+
+  // `part` (basic view: name, revision, symmetry) names the entry; its mesh is loaded on a miss.
+  absl::StatusOr<std::shared_ptr<const TriangleMesh>> PartMesh(const binpick::v1::Part& part);
+  absl::StatusOr<std::shared_ptr<const PartModel>> Model3d(const binpick::v1::Part& part, const TriangleMesh& mesh_O);
+  absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> Detector2d(const binpick::v1::Part& part,
+                                                                       const PlanarDetectionParams& params);
+  // The gripper's collision model: its collision mesh (or its mesh when it has none) at X_TM, contact zones.
+  absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> Gripper(const binpick::v1::Gripper& gripper);
+
+ private:
+  const ResourceRepository* repo_;
+  PlanarDetectorCache detectors_;
+  DerivedCache<PartModel> part_models_;
+  DerivedCache<TriangleMesh> part_meshes_;
+  DerivedCache<GripperCollisionModel> gripper_models_;
+};
+
+}  // namespace binpick::server
