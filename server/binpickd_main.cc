@@ -12,6 +12,8 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include "absl/strings/str_cat.h"
+#include "engine/common/file_contents.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
@@ -20,15 +22,7 @@
 
 namespace {
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"binpickd: binpick vision server (gRPC)"};
+struct Flags {
   std::string listen = "127.0.0.1:50051";
   std::string db_path = "data/binpick.db";
   std::string admin_token;
@@ -37,51 +31,114 @@ int main(int argc, char** argv) {
   bool insecure_no_auth = false;
   int max_message_mib = 256;
   int64_t max_mesh_mib = 256;
-  app.add_option("--listen", listen, "address:port to listen on (port 0 = any free port)")
+};
+
+void AddFlags(CLI::App& app, Flags* f) {
+  app.add_option("--listen", f->listen, "address:port to listen on (port 0 = any free port)")
       ->envname("BINPICK_LISTEN")->capture_default_str();
-  app.add_option("--db", db_path, "SQLite database file (created and migrated when missing)")
+  app.add_option("--db", f->db_path, "SQLite database file (created and migrated when missing)")
       ->envname("BINPICK_DB")->capture_default_str();
-  app.add_option("--admin-token", admin_token, "bearer token with full access")->envname("BINPICK_ADMIN_TOKEN");
-  app.add_flag("--insecure-no-auth", insecure_no_auth, "accept every call as admin (local debugging only)");
-  app.add_option("--log-level", log_level, "trace|debug|info|warn|error")
+  app.add_option("--admin-token", f->admin_token, "bearer token with full access")->envname("BINPICK_ADMIN_TOKEN");
+  app.add_flag("--insecure-no-auth", f->insecure_no_auth, "accept every call as admin (local debugging only)");
+  app.add_option("--log-level", f->log_level, "trace|debug|info|warn|error")
       ->envname("BINPICK_LOG_LEVEL")->capture_default_str();
-  app.add_option("--max-message-mib", max_message_mib, "largest request/reply, MiB (>= 64 for real clouds)")
+  app.add_option("--max-message-mib", f->max_message_mib, "largest request/reply, MiB (>= 64 for real clouds)")
       ->envname("BINPICK_MAX_MESSAGE_MIB")->check(CLI::Range(1, 2047))->capture_default_str();
-  app.add_option("--max-mesh-mib", max_mesh_mib, "largest mesh upload, MiB")->capture_default_str();
-  app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS instead of plaintext")
+  app.add_option("--max-mesh-mib", f->max_mesh_mib, "largest mesh upload, MiB")->capture_default_str();
+  app.add_option("--tls-cert", f->tls_cert, "PEM certificate chain: serve TLS instead of plaintext")
       ->envname("BINPICK_TLS_CERT");
-  app.add_option("--tls-key", tls_key, "PEM private key for --tls-cert")->envname("BINPICK_TLS_KEY");
-  app.add_option("--port-file", port_file, "write the bound port to this file once serving");
+  app.add_option("--tls-key", f->tls_key, "PEM private key for --tls-cert")->envname("BINPICK_TLS_KEY");
+  app.add_option("--port-file", f->port_file, "write the bound port to this file once serving");
+}
+
+// Plaintext, or TLS from the PEM files; an unreadable file is an error naming it (not an empty PEM).
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags& f) {
+  if (f.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  absl::StatusOr<std::string> key = binpick::ReadFileContents(f.tls_key);
+  if (!key.ok()) return absl::Status(key.status().code(), absl::StrCat("--tls-key: ", key.status().message()));
+  absl::StatusOr<std::string> cert = binpick::ReadFileContents(f.tls_cert);
+  if (!cert.ok()) return absl::Status(cert.status().code(), absl::StrCat("--tls-cert: ", cert.status().message()));
+  grpc::SslServerCredentialsOptions ssl;
+  ssl.pem_key_cert_pairs.push_back({*std::move(key), *std::move(cert)});
+  return grpc::SslServerCredentials(ssl);
+}
+
+// The five binpick services over one repository, registered with a builder.
+struct Services {
+  Services(binpick::store::Store* store, const Flags& f)
+      : auth(store, f.admin_token, f.insecure_no_auth), rpc(&auth), repo(store, MeshLimits(f)), parts(&rpc, &repo),
+        grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo), picks(&rpc, &repo) {}
+  static binpick::MeshImportLimits MeshLimits(const Flags& f) {
+    binpick::MeshImportLimits limits;
+    limits.max_bytes = f.max_mesh_mib << 20;
+    return limits;
+  }
+  void RegisterWith(grpc::ServerBuilder* builder) {
+    builder->RegisterService(&parts);
+    builder->RegisterService(&grippers);
+    builder->RegisterService(&cells);
+    builder->RegisterService(&calibrations);
+    builder->RegisterService(&picks);
+  }
+  binpick::server::Authenticator auth;
+  binpick::server::RpcRunner rpc;
+  binpick::server::ResourceRepository repo;
+  binpick::server::PartServiceImpl parts;
+  binpick::server::GripperServiceImpl grippers;
+  binpick::server::CellServiceImpl cells;
+  binpick::server::CalibrationServiceImpl calibrations;
+  binpick::server::PickServiceImpl picks;
+};
+
+// Builds and starts the server (health and reflection on); null when it cannot listen. *port: the bound port.
+std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::ServerCredentials> credentials,
+                                          Services* services, int* port) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(f.listen, std::move(credentials), port);
+  builder.SetMaxReceiveMessageSize(f.max_message_mib << 20);
+  builder.SetMaxSendMessageSize(f.max_message_mib << 20);
+  services->RegisterWith(&builder);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || *port == 0) return nullptr;
+  server->GetHealthCheckService()->SetServingStatus(true);
+  return server;
+}
+
+// Written to a temporary file and renamed, so a reader never sees a partial port.
+void WritePortFile(const std::string& path, int port) {
+  std::ofstream(path + ".tmp") << port << "\n";
+  std::rename((path + ".tmp").c_str(), path.c_str());
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "binpickd: %s\n", message.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"binpickd: binpick vision server (gRPC)"};
+  Flags flags;
+  AddFlags(app, &flags);
   CLI11_PARSE(app, argc, argv);
 
-  spdlog::set_level(spdlog::level::from_str(log_level));
+  spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%eZ %l %v", spdlog::pattern_time_type::utc);
-  if (admin_token.empty() && !insecure_no_auth) {
+  if (flags.admin_token.empty() && !flags.insecure_no_auth) {
     spdlog::warn("no --admin-token: only cell tokens are accepted, nobody can create resources");
   }
-  if (insecure_no_auth) spdlog::warn("--insecure-no-auth: every caller is admin; never use this on a network");
-  if (tls_cert.empty() != tls_key.empty()) {
-    std::fprintf(stderr, "binpickd: --tls-cert and --tls-key go together\n");
-    return 2;
-  }
+  if (flags.insecure_no_auth) spdlog::warn("--insecure-no-auth: every caller is admin; never use this on a network");
+  if (flags.tls_cert.empty() != flags.tls_key.empty()) return Fail("--tls-cert and --tls-key go together");
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(flags);
+  if (!credentials.ok()) return Fail(std::string(credentials.status().message()));
 
-  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open({db_path});
-  if (!store.ok()) {
-    std::fprintf(stderr, "binpickd: %s\n", std::string(store.status().message()).c_str());
-    return 2;
-  }
-  spdlog::info("database path={} schema_version={}", db_path, (*store)->schema_version());
-
-  binpick::server::Authenticator auth(store->get(), admin_token, insecure_no_auth);
-  binpick::server::RpcRunner rpc(&auth);
-  binpick::MeshImportLimits mesh_limits;
-  mesh_limits.max_bytes = max_mesh_mib << 20;
-  binpick::server::ResourceRepository repo(store->get(), mesh_limits);
-  binpick::server::PartServiceImpl parts(&rpc, &repo);
-  binpick::server::GripperServiceImpl grippers(&rpc, &repo);
-  binpick::server::CellServiceImpl cells(&rpc, &repo);
-  binpick::server::CalibrationServiceImpl calibrations(&rpc, &repo);
-  binpick::server::PickServiceImpl picks(&rpc, &repo);
+  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open({flags.db_path});
+  if (!store.ok()) return Fail(std::string(store.status().message()));
+  spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
+  Services services(store->get(), flags);
 
   // Block SIGINT/SIGTERM before gRPC starts its threads, so only sigwait below sees them.
   sigset_t signals;
@@ -90,36 +147,12 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
-  if (!tls_cert.empty()) {
-    grpc::SslServerCredentialsOptions ssl;
-    ssl.pem_key_cert_pairs.push_back({ReadFile(tls_key), ReadFile(tls_cert)});
-    credentials = grpc::SslServerCredentials(ssl);
-  }
   int port = 0;
-  builder.AddListeningPort(listen, credentials, &port);
-  builder.SetMaxReceiveMessageSize(max_message_mib << 20);
-  builder.SetMaxSendMessageSize(max_message_mib << 20);
-  builder.RegisterService(&parts);
-  builder.RegisterService(&grippers);
-  builder.RegisterService(&cells);
-  builder.RegisterService(&calibrations);
-  builder.RegisterService(&picks);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    std::fprintf(stderr, "binpickd: cannot listen on %s (address in use or invalid)\n", listen.c_str());
-    return 2;
-  }
-  server->GetHealthCheckService()->SetServingStatus(true);
-  spdlog::info("serving listen={} port={} tls={} max_message_mib={}", listen, port, !tls_cert.empty(),
-               max_message_mib);
-  if (!port_file.empty()) {
-    std::ofstream(port_file + ".tmp") << port << "\n";
-    std::rename((port_file + ".tmp").c_str(), port_file.c_str());
-  }
+  std::unique_ptr<grpc::Server> server = StartServer(flags, *std::move(credentials), &services, &port);
+  if (server == nullptr) return Fail("cannot listen on " + flags.listen + " (address in use or invalid)");
+  spdlog::info("serving listen={} port={} tls={} max_message_mib={}", flags.listen, port, !flags.tls_cert.empty(),
+               flags.max_message_mib);
+  if (!flags.port_file.empty()) WritePortFile(flags.port_file, port);
 
   int received = 0;
   sigwait(&signals, &received);

@@ -11,15 +11,16 @@
 #include "engine/calibration/hand_eye_calibration.h"
 #include "engine/calibration/per_area_calibration.h"
 #include "engine/calibration/rigid_point_fit.h"
+#include "engine/geometry/angles.h"
+#include "engine/pick/cell_regions.h"
 #include "server/auth.h"
+#include "server/pick_convert.h"
 #include "server/proto_convert.h"
 #include "server/resource_services.h"
 #include "server/resource_validation.h"
 
 namespace binpick::server {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 std::string NoteWith(const std::string& note, const std::string& method) {
   return note.empty() ? absl::StrCat("solved with ", method) : absl::StrCat(note, " (solved with ", method, ")");
@@ -37,23 +38,10 @@ absl::Status GridRegion(const v1::SolvePerAreaRequest& req, const v1::Cell& cell
     params->y_min_m = 1e-3 * req.grid_min_mm(1);
     params->x_max_m = 1e-3 * req.grid_max_mm(0);
     params->y_max_m = 1e-3 * req.grid_max_mm(1);
-  } else if (cell.bin().inner_size_m_size() == 3) {
-    absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell.bin().x_wb(), "bin.X_WB");
-    if (!X_WB.ok()) return X_WB.status();
-    const auto& size = cell.bin().inner_size_m();
-    Eigen::AlignedBox2d box;
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector3d p_W = *X_WB * Eigen::Vector3d((i & 1 ? 0.5 : -0.5) * size[0],
-                                                          (i & 2 ? 0.5 : -0.5) * size[1], 0.0);
-      box.extend(p_W.head<2>());
-    }
-    params->x_min_m = box.min().x();
-    params->y_min_m = box.min().y();
-    params->x_max_m = box.max().x();
-    params->y_max_m = box.max().y();
   } else {
-    Eigen::AlignedBox2d box;
-    for (const Eigen::Vector3d& p : points_W) box.extend(p.head<2>());
+    absl::StatusOr<std::optional<CellBin>> bin = CellBinFromProto(cell);
+    if (!bin.ok()) return bin.status();
+    const Eigen::AlignedBox2d box = PerAreaGridRectangle_W(*bin, points_W);
     params->x_min_m = box.min().x();
     params->y_min_m = box.min().y();
     params->x_max_m = box.max().x();
@@ -67,6 +55,54 @@ absl::Status GridRegion(const v1::SolvePerAreaRequest& req, const v1::Cell& cell
         "points that span world X and Y");
   }
   return absl::OkStatus();
+}
+
+// The stored form of a solved per-area calibration: grid, global and per-area transforms, residuals of the blended
+// mapping per pair; both RMS figures over the global fit's inliers (the pairs RANSAC kept), so they compare the
+// same points.
+v1::Calibration PerAreaCalibrationProto(const PerAreaCalibration& fit, const PerAreaParams& params,
+                                        const std::vector<Eigen::Vector3d>& points_S,
+                                        const std::vector<Eigen::Vector3d>& points_W) {
+  v1::Calibration calibration;
+  calibration.set_kind(v1::CALIBRATION_KIND_PER_AREA);
+  *calibration.mutable_x_ws() = PoseToProto(fit.global.X_WS);
+  calibration.set_areas_x(params.areas_x);
+  calibration.set_areas_y(params.areas_y);
+  calibration.add_grid_min_m(params.x_min_m);
+  calibration.add_grid_min_m(params.y_min_m);
+  calibration.add_grid_max_m(params.x_max_m);
+  calibration.add_grid_max_m(params.y_max_m);
+  calibration.set_blend_fraction(params.blend_fraction);
+  const double dx = (params.x_max_m - params.x_min_m) / params.areas_x;
+  const double dy = (params.y_max_m - params.y_min_m) / params.areas_y;
+  for (int iy = 0; iy < params.areas_y; ++iy) {
+    for (int ix = 0; ix < params.areas_x; ++ix) {
+      const int a = iy * params.areas_x + ix;
+      v1::AreaTransform* area = calibration.add_areas();
+      area->add_min_m(params.x_min_m + ix * dx);
+      area->add_min_m(params.y_min_m + iy * dy);
+      area->add_max_m(params.x_min_m + (ix + 1) * dx);
+      area->add_max_m(params.y_min_m + (iy + 1) * dy);
+      *area->mutable_x_ws() = PoseToProto(fit.X_WS_area[a]);
+      area->set_own_point_count(fit.own_points[a]);
+      area->set_used_point_count(fit.used_points[a]);
+      area->set_rms_mm(fit.area_rms_m[a] * 1e3);
+    }
+  }
+  double sum2 = 0.0;
+  int n = 0;
+  for (size_t i = 0; i < points_S.size(); ++i) {
+    const double r = (MapSensorPointToWorld(fit, points_S[i]) - points_W[i]).norm();
+    calibration.add_residuals_mm(r * 1e3);
+    if (fit.global.inliers[i]) {
+      sum2 += r * r;
+      ++n;
+    }
+  }
+  calibration.set_rms_mm(n > 0 ? 1e3 * std::sqrt(sum2 / n) : 0.0);
+  calibration.set_single_transform_rms_mm(fit.global.rms_m * 1e3);
+  calibration.set_inlier_count(fit.global.num_inliers);
+  return calibration;
 }
 
 absl::StatusOr<Eigen::Isometry3d> SamplePose(const v1::HandEyeSample& s, bool flange, int i) {
@@ -113,48 +149,8 @@ Status CalibrationServiceImpl::SolvePerArea(ServerContext* c, const v1::SolvePer
     absl::StatusOr<PerAreaCalibration> fit = FitPerAreaCalibration(points_S, points_W, params);
     if (!fit.ok()) return fit.status();
 
-    v1::Calibration calibration;
-    calibration.set_kind(v1::CALIBRATION_KIND_PER_AREA);
+    v1::Calibration calibration = PerAreaCalibrationProto(*fit, params, points_S, points_W);
     calibration.set_active(!req->leave_inactive());
-    *calibration.mutable_x_ws() = PoseToProto(fit->global.X_WS);
-    calibration.set_areas_x(params.areas_x);
-    calibration.set_areas_y(params.areas_y);
-    calibration.add_grid_min_m(params.x_min_m);
-    calibration.add_grid_min_m(params.y_min_m);
-    calibration.add_grid_max_m(params.x_max_m);
-    calibration.add_grid_max_m(params.y_max_m);
-    calibration.set_blend_fraction(params.blend_fraction);
-    const double dx = (params.x_max_m - params.x_min_m) / params.areas_x;
-    const double dy = (params.y_max_m - params.y_min_m) / params.areas_y;
-    for (int iy = 0; iy < params.areas_y; ++iy) {
-      for (int ix = 0; ix < params.areas_x; ++ix) {
-        const int a = iy * params.areas_x + ix;
-        v1::AreaTransform* area = calibration.add_areas();
-        area->add_min_m(params.x_min_m + ix * dx);
-        area->add_min_m(params.y_min_m + iy * dy);
-        area->add_max_m(params.x_min_m + (ix + 1) * dx);
-        area->add_max_m(params.y_min_m + (iy + 1) * dy);
-        *area->mutable_x_ws() = PoseToProto(fit->X_WS_area[a]);
-        area->set_own_point_count(fit->own_points[a]);
-        area->set_used_point_count(fit->used_points[a]);
-        area->set_rms_mm(fit->area_rms_m[a] * 1e3);
-      }
-    }
-    // Residuals of the blended per-area mapping per pair; both RMS figures over the global fit's inliers (the
-    // pairs RANSAC kept), so they compare the same points.
-    double sum2 = 0.0;
-    int n = 0;
-    for (size_t i = 0; i < points_S.size(); ++i) {
-      const double r = (MapSensorPointToWorld(*fit, points_S[i]) - points_W[i]).norm();
-      calibration.add_residuals_mm(r * 1e3);
-      if (fit->global.inliers[i]) {
-        sum2 += r * r;
-        ++n;
-      }
-    }
-    calibration.set_rms_mm(n > 0 ? 1e3 * std::sqrt(sum2 / n) : 0.0);
-    calibration.set_single_transform_rms_mm(fit->global.rms_m * 1e3);
-    calibration.set_inlier_count(fit->global.num_inliers);
     calibration.set_note(NoteWith(
         req->note(), absl::StrCat("per-area ", params.areas_x, "x", params.areas_y, " grid over ",
                                   points_S.size(), " points: rms ", calibration.rms_mm(), " mm vs ",

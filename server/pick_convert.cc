@@ -135,15 +135,20 @@ absl::StatusOr<cv::Mat> DecodeRequestImage(const v1::Image& image) {
   return gray;
 }
 
+absl::StatusOr<std::optional<CellBin>> CellBinFromProto(const v1::Cell& cell) {
+  if (cell.bin().inner_size_m_size() != 3) return std::nullopt;
+  absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell.bin().x_wb(), "bin.X_WB");
+  if (!X_WB.ok()) return X_WB.status();
+  const auto& size = cell.bin().inner_size_m();
+  return CellBin(*X_WB, Eigen::Vector3d(size[0], size[1], size[2]), cell.bin().wall_thickness_m());
+}
+
 absl::StatusOr<PickCell> PickCellFromProto(const v1::Cell& cell, const v1::Calibration& calibration,
                                            bool image_input) {
   PickCell out;
-  if (cell.bin().inner_size_m_size() == 3) {
-    absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell.bin().x_wb(), "bin.X_WB");
-    if (!X_WB.ok()) return X_WB.status();
-    const auto& size = cell.bin().inner_size_m();
-    out.bin.emplace(*X_WB, Eigen::Vector3d(size[0], size[1], size[2]), cell.bin().wall_thickness_m());
-  }
+  absl::StatusOr<std::optional<CellBin>> bin = CellBinFromProto(cell);
+  if (!bin.ok()) return bin.status();
+  out.bin = *std::move(bin);
   if (cell.max_tilt_deg() > 0) out.max_tilt_rad = cell.max_tilt_deg() / kRadToDeg;
   const v1::ImageRect& roi = cell.roi().image_rect();
   out.roi_px = cv::Rect(roi.x_px(), roi.y_px(), roi.width_px(), roi.height_px());

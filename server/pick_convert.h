@@ -33,6 +33,9 @@ struct DecodedCloud {
 absl::StatusOr<DecodedCloud> DecodeRequestCloud(const binpick::v1::PlanPicksRequest& request);
 absl::StatusOr<cv::Mat> DecodeRequestImage(const binpick::v1::Image& image);
 
+// The cell's bin (unset when the cell has none: inner_size_m not given). InvalidArgument for a malformed X_WB.
+absl::StatusOr<std::optional<CellBin>> CellBinFromProto(const binpick::v1::Cell& cell);
+
 // The cell as the engine's pick sees it, with its calibration: the HOMOGRAPHY one for images (`image_input`),
 // else the sensor-to-world one. Errors of malformed poses or calibrations.
 absl::StatusOr<PickCell> PickCellFromProto(const binpick::v1::Cell& cell, const binpick::v1::Calibration& calibration,

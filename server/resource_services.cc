@@ -10,6 +10,8 @@
 #include "engine/calibration/rigid_point_fit.h"
 #include "engine/cloud/packed_cloud.h"
 #include "engine/recognition2d/gray_image_decode.h"
+#include "engine/pick/cell_regions.h"
+#include "server/pick_convert.h"
 #include "server/pick_service.h"
 #include "server/proto_convert.h"
 #include "server/resource_validation.h"
@@ -387,19 +389,9 @@ Status CalibrationServiceImpl::VerifySensorToWorld(ServerContext* c, const v1::V
     const Eigen::Isometry3d* X_WS_active = &mapping->X_WS();  // per-area: its global transform
     absl::StatusOr<SensorToWorldSolution> solution = SolveSensorToWorldRequestX(m);
     if (!solution.ok()) return solution.status();
-    WorkingVolume volume;
-    if (cell->bin().inner_size_m_size() == 3) {
-      absl::StatusOr<Eigen::Isometry3d> X_WB = PoseFromProto(cell->bin().x_wb(), "bin.X_WB");
-      if (!X_WB.ok()) return X_WB.status();
-      const auto& size = cell->bin().inner_size_m();
-      volume.X_WB = *X_WB;
-      volume.min_B = Eigen::Vector3d(-0.5 * size[0], -0.5 * size[1], 0.0);
-      volume.max_B = Eigen::Vector3d(0.5 * size[0], 0.5 * size[1], size[2]);
-    } else {  // no bin: a 1 m cube below the sensor
-      volume.X_WB = *X_WS_active;
-      volume.min_B = Eigen::Vector3d(-0.5, -0.5, 0.0);
-      volume.max_B = Eigen::Vector3d(0.5, 0.5, 1.0);
-    }
+    absl::StatusOr<std::optional<CellBin>> bin = CellBinFromProto(*cell);
+    if (!bin.ok()) return bin.status();
+    const WorkingVolume volume = DriftWorkingVolume(*bin, *X_WS_active);
     absl::StatusOr<CalibrationDrift> drift = MeasureCalibrationDrift(*X_WS_active, solution->X_WS, volume);
     if (!drift.ok()) return drift.status();
     resp->set_calibration(active->name());

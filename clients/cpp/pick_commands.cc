@@ -41,11 +41,12 @@ void PrintPickSummary(const v1::PlanPicksResponse& reply) {
                                                                     : "frame " + reply.frame();  // 3D: no image verdict
   std::printf("status %s: %d detections, %d grasps, %d rejected; %s\n", v1::PickStatus_Name(reply.status()).c_str(),
               reply.detections_size(), reply.grasps_size(), reply.rejections_size(), tail.c_str());
+  const std::string frame = reply.frame().empty() ? "W" : reply.frame();  // the poses' frame: X_WT or X_ST
   for (const v1::Grasp& g : reply.grasps()) {
     const auto& p = g.x_wt().position_m();
-    std::printf("  grasp %d: detection %d %-10s X_WT position [%.1f, %.1f, %.1f] mm, wrist %.1f deg, score %.3f\n",
-                g.rank(), g.detection_id(), g.grasp_point().c_str(), p[0] * 1e3, p[1] * 1e3, p[2] * 1e3,
-                g.wrist_yaw_deg(), g.score());
+    std::printf("  grasp %d: detection %d %-10s X_%sT position [%.1f, %.1f, %.1f] mm, wrist %.1f deg, score %.3f\n",
+                g.rank(), g.detection_id(), g.grasp_point().c_str(), frame.c_str(), p[0] * 1e3, p[1] * 1e3,
+                p[2] * 1e3, g.wrist_yaw_deg(), g.score());
   }
   for (const v1::Rejection& r : reply.rejections()) {
     std::printf("  rejected: %s: %s\n", v1::RejectionReason_Name(r.reason()).c_str(), r.message().c_str());
@@ -172,11 +173,35 @@ absl::StatusOr<std::vector<v1::SensorWorldPair>> ReadSensorWorldPairsCsv(const s
   return pairs;
 }
 
+namespace {
+
+// The wire fields are x_wo / x_wt whatever the frame (API compatibility); the JSON names a pose by its actual
+// frame: X_SO and X_ST when the reply is in the sensor frame S (no cell).
+void NamePosesByFrame(const std::string& frame, nlohmann::json* json) {
+  if (frame.empty() || frame == "W") return;
+  const std::string part_pose = "X_" + frame + "O", tcp_pose = "X_" + frame + "T";
+  auto rename = [](nlohmann::json& item, const char* from, const std::string& to) {
+    if (!item.contains(from)) return;
+    item[to] = std::move(item[from]);
+    item.erase(from);
+  };
+  for (const char* list : {"detections", "grasps", "rejections"}) {
+    if (!json->contains(list)) continue;
+    for (nlohmann::json& item : (*json)[list]) {
+      rename(item, "X_WO", part_pose);
+      rename(item, "X_WT", tcp_pose);
+    }
+  }
+}
+
+}  // namespace
+
 nlohmann::json PickReplyJson(const v1::PlanPicksResponse& reply) {
   v1::PlanPicksResponse copy = reply;
   copy.clear_debug_png();
   copy.clear_timings();
   nlohmann::json json = ToJson(copy);
+  NamePosesByFrame(reply.frame(), &json);
   if (json.contains("rejections")) {
     json["rejected"] = json["rejections"];
     json.erase("rejections");

@@ -44,7 +44,8 @@ absl::StatusOr<std::vector<binpick::v1::PixelToPlanePair>> ReadPixelPairsCsv(con
 // Reads "sensor_x_mm,sensor_y_mm,sensor_z_mm,world_x_mm,world_y_mm,world_z_mm" lines (same rules).
 absl::StatusOr<std::vector<binpick::v1::SensorWorldPair>> ReadSensorWorldPairsCsv(const std::string& path);
 
-// The pick reply as the CLI prints it: {"status","detections","grasps","rejected","image_quality","timing_ms",..}.
+// The pick reply as the CLI prints it: {"status","detections","grasps","rejected","image_quality","timing_ms",..};
+// poses named by the reply's frame: "X_WO"/"X_WT" in world, "X_SO"/"X_ST" in the sensor frame (no cell).
 nlohmann::json PickReplyJson(const binpick::v1::PlanPicksResponse& reply);
 
 }  // namespace binpick::client

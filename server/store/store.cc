@@ -57,6 +57,100 @@ StoredResource ReadResource(const Statement& q) {
 constexpr char kSelectResource[] =
     "SELECT name, collection, COALESCE(parent, ''), revision, body, create_time_us, update_time_us FROM resources";
 
+// Mesh bytes, stored once per sha256.
+absl::Status WriteMeshes(SqliteDb& db, const std::vector<MeshBlob>& meshes) {
+  for (const MeshBlob& mesh : meshes) {
+    absl::StatusOr<Statement> ins =
+        db.Prepare("INSERT OR IGNORE INTO meshes (sha256, data, size_bytes) VALUES (?, ?, ?)");
+    if (!ins.ok()) return ins.status();
+    if (absl::Status s =
+            ins->Bind(1, mesh.sha256).BindBlob(2, mesh.data).Bind(3, static_cast<int64_t>(mesh.data.size())).Run();
+        !s.ok()) {
+      return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
+// A new resource at revision 1 (its parent must exist).
+absl::Status InsertFirstRevision(SqliteDb& db, int64_t now_us, StoredResource* r) {
+  if (!r->parent.empty()) {
+    absl::StatusOr<Statement> p = db.Prepare("SELECT 1 FROM resources WHERE name = ?");
+    if (!p.ok()) return p.status();
+    p->Bind(1, r->parent);
+    absl::StatusOr<bool> found = p->Step();
+    if (!found.ok()) return found.status();
+    if (!*found) return absl::NotFoundError(absl::StrCat("parent ", r->parent, " does not exist"));
+  }
+  absl::StatusOr<Statement> ins = db.Prepare(
+      "INSERT INTO resources (name, collection, parent, revision, body, create_time_us, update_time_us) "
+      "VALUES (?, ?, ?, 1, ?, ?, ?)");
+  if (!ins.ok()) return ins.status();
+  ins->Bind(1, r->name).Bind(2, r->collection).BindBlob(4, r->body).Bind(5, now_us).Bind(6, now_us);
+  if (r->parent.empty()) ins->BindNull(3); else ins->Bind(3, r->parent);
+  if (absl::Status s = ins->Run(); !s.ok()) {
+    if (absl::IsAlreadyExists(s)) return absl::AlreadyExistsError(absl::StrCat(r->name, " already exists"));
+    return s;
+  }
+  r->revision = 1;
+  r->create_time_us = now_us;
+  return absl::OkStatus();
+}
+
+// The stored revision (which must be `expected_revision`) moves to the history; *r becomes the next one and its
+// references are rewritten by the caller.
+absl::Status WriteNextRevision(SqliteDb& db, int64_t expected_revision, int64_t now_us, StoredResource* r) {
+  absl::StatusOr<Statement> cur =
+      db.Prepare("SELECT revision, body, create_time_us, update_time_us FROM resources WHERE name = ?");
+  if (!cur.ok()) return cur.status();
+  cur->Bind(1, r->name);
+  absl::StatusOr<bool> found = cur->Step();
+  if (!found.ok()) return found.status();
+  if (!*found) return absl::NotFoundError(absl::StrCat(r->name, " does not exist"));
+  const int64_t revision = cur->ColumnInt(0);
+  if (revision != expected_revision) {
+    return absl::AbortedError(absl::StrCat(r->name, " is at revision ", revision, ", not ", expected_revision,
+                                           ": someone else changed it; read it again and retry"));
+  }
+  absl::StatusOr<Statement> hist = db.Prepare(
+      "INSERT INTO resource_history (name, revision, body, create_time_us, update_time_us) VALUES (?, ?, ?, ?, ?)");
+  if (!hist.ok()) return hist.status();
+  r->create_time_us = cur->ColumnInt(2);
+  if (absl::Status s = hist->Bind(1, r->name)
+                           .Bind(2, revision)
+                           .BindBlob(3, cur->ColumnBlob(1))
+                           .Bind(4, r->create_time_us)
+                           .Bind(5, cur->ColumnInt(3))
+                           .Run();
+      !s.ok()) {
+    return s;
+  }
+  absl::StatusOr<Statement> upd =
+      db.Prepare("UPDATE resources SET revision = ?, body = ?, update_time_us = ? WHERE name = ?");
+  if (!upd.ok()) return upd.status();
+  if (absl::Status s = upd->Bind(1, revision + 1).BindBlob(2, r->body).Bind(3, now_us).Bind(4, r->name).Run();
+      !s.ok()) {
+    return s;
+  }
+  r->revision = revision + 1;
+  absl::StatusOr<Statement> del = db.Prepare("DELETE FROM resource_refs WHERE from_name = ?");
+  if (!del.ok()) return del.status();
+  return del->Bind(1, r->name).Run();
+}
+
+// The resources `from` names (NotFound for one that does not exist).
+absl::Status WriteRefs(SqliteDb& db, const std::string& from, const std::vector<std::string>& refs) {
+  for (const std::string& to : refs) {
+    absl::StatusOr<Statement> ref = db.Prepare("INSERT OR IGNORE INTO resource_refs (from_name, to_name) VALUES (?, ?)");
+    if (!ref.ok()) return ref.status();
+    if (absl::Status s = ref->Bind(1, from).Bind(2, to).Run(); !s.ok()) {
+      if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(to, " does not exist"));
+      return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 Store::Store(std::unique_ptr<SqliteDb> db, int schema_version)
@@ -177,83 +271,11 @@ absl::StatusOr<std::string> Store::GetMesh(const std::string& sha256) {
 
 absl::Status Store::WriteOne(ResourceWrite& write, int64_t now_us, StoredResource* out) {
   StoredResource& r = write.resource;
-  for (const MeshBlob& mesh : write.meshes) {
-    absl::StatusOr<Statement> ins =
-        db_->Prepare("INSERT OR IGNORE INTO meshes (sha256, data, size_bytes) VALUES (?, ?, ?)");
-    if (!ins.ok()) return ins.status();
-    if (absl::Status s =
-            ins->Bind(1, mesh.sha256).BindBlob(2, mesh.data).Bind(3, static_cast<int64_t>(mesh.data.size())).Run();
-        !s.ok()) {
-      return s;
-    }
-  }
-  if (write.expected_revision == 0) {
-    if (!r.parent.empty()) {
-      absl::StatusOr<Statement> p = db_->Prepare("SELECT 1 FROM resources WHERE name = ?");
-      if (!p.ok()) return p.status();
-      p->Bind(1, r.parent);
-      absl::StatusOr<bool> found = p->Step();
-      if (!found.ok()) return found.status();
-      if (!*found) return absl::NotFoundError(absl::StrCat("parent ", r.parent, " does not exist"));
-    }
-    absl::StatusOr<Statement> ins = db_->Prepare(
-        "INSERT INTO resources (name, collection, parent, revision, body, create_time_us, update_time_us) "
-        "VALUES (?, ?, ?, 1, ?, ?, ?)");
-    if (!ins.ok()) return ins.status();
-    ins->Bind(1, r.name).Bind(2, r.collection).BindBlob(4, r.body).Bind(5, now_us).Bind(6, now_us);
-    if (r.parent.empty()) ins->BindNull(3); else ins->Bind(3, r.parent);
-    if (absl::Status s = ins->Run(); !s.ok()) {
-      if (absl::IsAlreadyExists(s)) return absl::AlreadyExistsError(absl::StrCat(r.name, " already exists"));
-      return s;
-    }
-    r.revision = 1;
-    r.create_time_us = now_us;
-  } else {
-    absl::StatusOr<Statement> cur =
-        db_->Prepare("SELECT revision, body, create_time_us, update_time_us FROM resources WHERE name = ?");
-    if (!cur.ok()) return cur.status();
-    cur->Bind(1, r.name);
-    absl::StatusOr<bool> found = cur->Step();
-    if (!found.ok()) return found.status();
-    if (!*found) return absl::NotFoundError(absl::StrCat(r.name, " does not exist"));
-    const int64_t revision = cur->ColumnInt(0);
-    if (revision != write.expected_revision) {
-      return absl::AbortedError(absl::StrCat(r.name, " is at revision ", revision, ", not ", write.expected_revision,
-                                             ": someone else changed it; read it again and retry"));
-    }
-    absl::StatusOr<Statement> hist = db_->Prepare(
-        "INSERT INTO resource_history (name, revision, body, create_time_us, update_time_us) VALUES (?, ?, ?, ?, ?)");
-    if (!hist.ok()) return hist.status();
-    r.create_time_us = cur->ColumnInt(2);
-    if (absl::Status s = hist->Bind(1, r.name)
-                             .Bind(2, revision)
-                             .BindBlob(3, cur->ColumnBlob(1))
-                             .Bind(4, r.create_time_us)
-                             .Bind(5, cur->ColumnInt(3))
-                             .Run();
-        !s.ok()) {
-      return s;
-    }
-    absl::StatusOr<Statement> upd =
-        db_->Prepare("UPDATE resources SET revision = ?, body = ?, update_time_us = ? WHERE name = ?");
-    if (!upd.ok()) return upd.status();
-    if (absl::Status s = upd->Bind(1, revision + 1).BindBlob(2, r.body).Bind(3, now_us).Bind(4, r.name).Run();
-        !s.ok()) {
-      return s;
-    }
-    r.revision = revision + 1;
-    absl::StatusOr<Statement> del = db_->Prepare("DELETE FROM resource_refs WHERE from_name = ?");
-    if (!del.ok()) return del.status();
-    if (absl::Status s = del->Bind(1, r.name).Run(); !s.ok()) return s;
-  }
-  for (const std::string& to : write.refs) {
-    absl::StatusOr<Statement> ref = db_->Prepare("INSERT OR IGNORE INTO resource_refs (from_name, to_name) VALUES (?, ?)");
-    if (!ref.ok()) return ref.status();
-    if (absl::Status s = ref->Bind(1, r.name).Bind(2, to).Run(); !s.ok()) {
-      if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(to, " does not exist"));
-      return s;
-    }
-  }
+  if (absl::Status s = WriteMeshes(*db_, write.meshes); !s.ok()) return s;
+  absl::Status written = write.expected_revision == 0 ? InsertFirstRevision(*db_, now_us, &r)
+                                                      : WriteNextRevision(*db_, write.expected_revision, now_us, &r);
+  if (!written.ok()) return written;
+  if (absl::Status s = WriteRefs(*db_, r.name, write.refs); !s.ok()) return s;
   if (write.token_sha256.has_value()) {
     absl::StatusOr<Statement> tok =
         db_->Prepare("INSERT OR REPLACE INTO cell_tokens (cell, token_sha256, create_time_us) VALUES (?, ?, ?)");

@@ -1,0 +1,180 @@
+// The 3D pick's policy (engine/pick/bin_pick_planner.h) on synthetic bins of the demo part: answers in W through
+// the cell's calibration or in S without a cell, NO_PARTS for an empty bin, NOT_PICKABLE + UNRECOGNIZED_SURFACE for
+// a bin holding something that is not the part, NO_GRIPPER, the widening from 4 to 12 parts, the detection budget.
+#include "engine/pick/bin_pick_planner.h"
+
+#include <algorithm>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "engine/pick/bin_emptiness.h"
+#include "engine/pick/independent_detections.h"
+#include "engine/pick/plan_picks.h"
+#include "tests/engine/pick/pick_test_scenes.h"
+#include "tests/engine/recognition3d/test_parts.h"
+
+namespace binpick {
+namespace {
+
+using pick_test::BinCellOf;
+using pick_test::BinRequest;
+using pick_test::DemoBinOf8;
+
+bool HasStage(const PickStageClock& clock, const std::string& stage) {
+  return std::any_of(clock.timings().begin(), clock.timings().end(),
+                     [&](const PickStageTiming& t) { return t.stage == stage; });
+}
+
+int CountReason(const PickResult& result, PickRejectionReason reason) {
+  return static_cast<int>(std::count_if(result.rejections.begin(), result.rejections.end(),
+                                        [&](const PickRejection& r) { return r.reason == reason; }));
+}
+
+// Distance (metres) from the centre of the part at X_AO to the nearest ground-truth part's centre (A = W, or S).
+double NearestTruthM(const SyntheticBinScene& scene, const Eigen::Isometry3d& X_AO, bool in_S) {
+  const Eigen::Vector3d c_O = pick_test::Demo().mesh_O.Bounds().center();
+  double best = std::numeric_limits<double>::infinity();
+  for (const SyntheticInstance& truth : scene.instances) {
+    best = std::min(best, (X_AO * c_O - (in_S ? truth.X_SO : truth.X_WO) * c_O).norm());
+  }
+  return best;
+}
+
+TEST(BinPickPlanner, FindsFourPartsOfTheDemoBinInWorldWithIndependentGrasps) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), true), &clock);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->status, PickStatus::kGraspsFound);
+  EXPECT_EQ(result->frame, PickFrame::kWorld);
+  ASSERT_EQ(result->detections.size(), static_cast<size_t>(kDefaultBinDetections));
+  for (const PickDetection& d : result->detections) {
+    EXPECT_LT(NearestTruthM(bin.scene, d.X_WO, false), 0.005);
+  }
+  ASSERT_FALSE(result->grasps.empty());
+  std::vector<InstancePose> instances;
+  for (const PickDetection& d : result->detections) instances.push_back({d.X_WO, d.inlier_fraction});
+  for (const PickGrasp& g : result->grasps) {
+    EXPECT_EQ(g.independent_of_detections,
+              IndependentDetectionsInBin(instances, g.detection_id, pick_test::Demo().mesh_O.Bounds().center(),
+                                         pick_test::Demo().model->diameter_m()));
+  }
+  EXPECT_TRUE(result->unexplained_points.has_value());
+  EXPECT_FALSE(HasStage(clock, "widen"));
+  EXPECT_TRUE(HasStage(clock, "total"));
+}
+
+// Without a cell nothing tells the bin from the parts, so the bin's own pixels are left out of this cloud.
+TEST(BinPickPlanner, AnswersInTheSensorFrameWithoutACell) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  PointCloud parts_only_S = bin.cloud_S;
+  for (int v = 0; v < bin.scene.instance_id.rows; ++v) {
+    for (int u = 0; u < bin.scene.instance_id.cols; ++u) {
+      if (bin.scene.instance_id.at<int32_t>(v, u) < 0) {
+        parts_only_S.points[v * bin.scene.instance_id.cols + u] = Eigen::Vector3f::Constant(NAN);
+      }
+    }
+  }
+  PickRequest request = BinRequest(parts_only_S, std::nullopt, true);
+  request.options.max_detections = 1;
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->frame, PickFrame::kSensor);
+  ASSERT_EQ(result->detections.size(), 1u);
+  EXPECT_LT(NearestTruthM(bin.scene, result->detections[0].X_WO, true), 0.005);  // X_WO is X_SO here
+  EXPECT_GT(NearestTruthM(bin.scene, result->detections[0].X_WO, false), 0.5);   // not in W (sensor 1 m up)
+}
+
+TEST(BinPickPlanner, EmptyBinIsNoParts) {
+  const SyntheticBinScene scene = pick_test::MakeBin(0, 14);
+  absl::StatusOr<PointCloud> cloud_S = SyntheticSceneCloud_S(scene);
+  ASSERT_TRUE(cloud_S.ok());
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(BinRequest(*cloud_S, BinCellOf(scene), true), &clock);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->status, PickStatus::kNoParts);
+  EXPECT_TRUE(result->detections.empty());
+  EXPECT_TRUE(result->rejections.empty());
+}
+
+// Cylinders (a foreign object for the L joint) in the bin: nothing recognized, but the bin is not empty.
+TEST(BinPickPlanner, ForeignObjectsInTheBinAreUnrecognizedSurfaceNotNoParts) {
+  const TriangleMesh cylinder_O = testing_parts::Cylinder(0.03, 0.0, 0.05);
+  const SyntheticBinScene scene = pick_test::MakeBin(3, 5, &cylinder_O);
+  absl::StatusOr<PointCloud> cloud_S = SyntheticSceneCloud_S(scene);
+  ASSERT_TRUE(cloud_S.ok());
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> in_cell = PlanPicks(BinRequest(*cloud_S, BinCellOf(scene), true), &clock);
+  ASSERT_TRUE(in_cell.ok()) << in_cell.status();
+  ASSERT_TRUE(in_cell->detections.empty()) << "a cylinder taken for the L joint";
+  EXPECT_EQ(in_cell->status, PickStatus::kNotPickable);
+  EXPECT_EQ(CountReason(*in_cell, PickRejectionReason::kUnrecognizedSurface), 1);
+  EXPECT_GE(*in_cell->unexplained_points, MinUnrecognizedPoints(*pick_test::Demo().model));
+}
+
+// No gripper: nothing can be collision-checked, so the first four parts are not pickable and the pick looks at up
+// to twelve before it says so. A request that names the number gets that number.
+TEST(BinPickPlanner, WidensToTwelvePartsWhenTheFirstFourAreNotPickable) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> widened = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), false), &clock);
+  ASSERT_TRUE(widened.ok()) << widened.status();
+  EXPECT_EQ(widened->status, PickStatus::kNotPickable);
+  EXPECT_EQ(CountReason(*widened, PickRejectionReason::kNoGripper), 1);
+  EXPECT_TRUE(HasStage(clock, "widen"));
+  EXPECT_GT(widened->detections.size(), static_cast<size_t>(kDefaultBinDetections));
+  EXPECT_LE(widened->detections.size(), static_cast<size_t>(kWidenedBinDetections));
+
+  PickRequest named = BinRequest(bin.cloud_S, BinCellOf(bin.scene), false);
+  named.options.max_detections = kDefaultBinDetections;
+  PickStageClock clock_named = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> as_asked = PlanPicks(named, &clock_named);
+  ASSERT_TRUE(as_asked.ok()) << as_asked.status();
+  EXPECT_EQ(as_asked->detections.size(), static_cast<size_t>(kDefaultBinDetections));
+  EXPECT_FALSE(HasStage(clock_named, "widen"));
+}
+
+TEST(BinPickPlanner, WidensOnlyWhenTheNumberIsOpenAndFourPartsSeenNonePickable) {
+  PickResult four_unpickable;
+  four_unpickable.status = PickStatus::kNotPickable;
+  four_unpickable.detections.resize(kDefaultBinDetections);
+  EXPECT_TRUE(ShouldWidenBinSearch(PickOptions{}, four_unpickable));
+  PickOptions named;
+  named.max_detections = 4;
+  EXPECT_FALSE(ShouldWidenBinSearch(named, four_unpickable));
+  PickResult three = four_unpickable;
+  three.detections.resize(3);  // the bin holds no more: a wider look finds nothing new
+  EXPECT_FALSE(ShouldWidenBinSearch(PickOptions{}, three));
+  PickResult pickable = four_unpickable;
+  pickable.status = PickStatus::kGraspsFound;
+  EXPECT_FALSE(ShouldWidenBinSearch(PickOptions{}, pickable));
+}
+
+TEST(BinPickPlanner, DetectionBudgetIsEightyPercentOfTheTimeLeftWithinLimits) {
+  EXPECT_DOUBLE_EQ(BinDetectionBudgetS(1.0), 0.8);
+  EXPECT_DOUBLE_EQ(BinDetectionBudgetS(30.0), 2.0);
+  EXPECT_DOUBLE_EQ(BinDetectionBudgetS(0.01), 0.05);
+  EXPECT_DOUBLE_EQ(BinDetectionBudgetS(-1.0), 0.05);  // passed: the stage check reports it
+}
+
+TEST(BinPickPlanner, CloudInWorldNeedsACell) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  PickRequest request = BinRequest(bin.cloud_S, std::nullopt, true);
+  request.scene.cloud_in_world = true;
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(BinPickPlanner, PassedDeadlineStopsAfterDetectionWithDeadlineExceeded) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  PickStageClock clock(std::chrono::system_clock::now() - std::chrono::seconds(1));
+  absl::StatusOr<PickResult> result = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), true), &clock);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
+  EXPECT_NE(result.status().message().find("'detect'"), std::string::npos) << result.status();
+}
+
+}  // namespace
+}  // namespace binpick
