@@ -182,6 +182,7 @@ std::vector<RecentFailure> RecentFailuresFromStore(const std::vector<store::Pick
 
 void PickResultToProto(const PickResult& result, v1::PlanPicksResponse* response) {
   response->set_status(StatusOf(result.status));
+  response->set_frame(result.frame == PickFrame::kSensor ? "S" : "W");
   for (size_t i = 0; i < result.detections.size(); ++i) {
     DetectionToProto(result.detections[i], static_cast<int>(i), response->add_detections());
   }

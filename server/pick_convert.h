@@ -47,8 +47,8 @@ absl::StatusOr<PickGripper> PickGripperFromProto(const binpick::v1::Gripper& gri
 // The store's failed outcomes as the engine's failure memory.
 std::vector<RecentFailure> RecentFailuresFromStore(const std::vector<store::PickOutcome>& outcomes);
 
-// The engine's answer into `response` (status, detections, grasps, rejections, image quality, unexplained points,
-// debug picture); the header fields (part, gripper, calibration, frame) are the caller's.
+// The engine's answer into `response` (status, frame, detections, grasps, rejections, image quality, unexplained
+// points, debug picture); the header fields (part, gripper, calibration and their revisions) are the caller's.
 void PickResultToProto(const PickResult& result, binpick::v1::PlanPicksResponse* response);
 void StageTimingsToProto(const std::vector<PickStageTiming>& timings, binpick::v1::PlanPicksResponse* response);
 

@@ -24,9 +24,12 @@ class PickModelCache {
   // `repo` is borrowed for the cache's lifetime: misses load the full resource (mesh bytes) from it.
   explicit PickModelCache(const ResourceRepository* repo) : repo_(repo) {}
 
-  // `part` (basic view: name, revision, symmetry) names the entry; its mesh is loaded on a miss.
+  // `part` (basic view: name, revision, symmetry) names each entry; its full resource is loaded on a miss.
+  // The part's mesh in O (metres).
   absl::StatusOr<std::shared_ptr<const TriangleMesh>> PartMesh(const binpick::v1::Part& part);
+  // The part's 3D voting model, built from mesh_O (PartMesh) with the part's symmetry.
   absl::StatusOr<std::shared_ptr<const PartModel>> Model3d(const binpick::v1::Part& part, const TriangleMesh& mesh_O);
+  // The part's 2D detector for `params` (engine/pick/belt_pick_planner.h: PlanarDetectionParamsForPick).
   absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> Detector2d(const binpick::v1::Part& part,
                                                                        const PlanarDetectionParams& params);
   // The gripper's collision model: its collision mesh (or its mesh when it has none) at X_TM, contact zones.

@@ -33,9 +33,9 @@ int64_t NowMicros() {
              std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-// The reply's header: which resources answered, with their revisions, and the frame of its poses.
+// The reply's header: which resources answered, with their revisions.
 void SetReplyHeader(const v1::Part& part, const v1::Gripper* gripper, const v1::Calibration* calibration,
-                    bool have_cell, v1::PlanPicksResponse* response) {
+                    v1::PlanPicksResponse* response) {
   if (gripper != nullptr) {
     response->set_gripper(gripper->name());
     response->set_gripper_revision(gripper->revision());
@@ -46,7 +46,6 @@ void SetReplyHeader(const v1::Part& part, const v1::Gripper* gripper, const v1::
   }
   response->set_part(part.name());
   response->set_part_revision(part.revision());
-  response->set_frame(have_cell ? "W" : "S");
 }
 
 }  // namespace
@@ -183,7 +182,7 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
     pick.gripper = *gripper;
   }
   SetReplyHeader(resolved->part, resolved->gripper ? &*resolved->gripper : nullptr,
-                 resolved->calibration ? &*resolved->calibration : nullptr, resolved->cell.has_value(), response);
+                 resolved->calibration ? &*resolved->calibration : nullptr, response);
   if (absl::Status s = clock.Done("resolve"); !s.ok()) return s;
 
   if (resolved->cell) {

@@ -9,6 +9,7 @@
 #include "absl/strings/str_split.h"
 #include "engine/geometry/rigid_transform.h"
 #include "server/auth.h"
+#include "server/proto_convert.h"
 
 namespace binpick::server {
 namespace {
@@ -74,16 +75,6 @@ absl::Status CheckRefName(const std::string& name, const std::string& collection
   absl::StatusOr<std::string> id = IdOf(name, collection);
   if (!id.ok()) return absl::InvalidArgumentError(absl::StrCat(what, ": ", id.status().message()));
   return absl::OkStatus();
-}
-
-double MetresPerUnit(binpick::v1::LengthUnit unit) {
-  switch (unit) {
-    case binpick::v1::LENGTH_UNIT_METRE: return 1.0;
-    case binpick::v1::LENGTH_UNIT_MILLIMETRE: return 1e-3;
-    case binpick::v1::LENGTH_UNIT_CENTIMETRE: return 1e-2;
-    case binpick::v1::LENGTH_UNIT_INCH: return 0.0254;
-    default: return 0.0;
-  }
 }
 
 }  // namespace

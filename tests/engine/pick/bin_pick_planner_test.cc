@@ -41,10 +41,15 @@ double NearestTruthM(const SyntheticBinScene& scene, const Eigen::Isometry3d& X_
   return best;
 }
 
+// The demo bin in its cell, with or without the demo gripper.
+absl::StatusOr<PickResult> PlanDemoBin(bool with_gripper, PickStageClock* clock) {
+  return PlanPicks(BinRequest(DemoBinOf8().cloud_S, BinCellOf(DemoBinOf8().scene), with_gripper), clock);
+}
+
 TEST(BinPickPlanner, FindsFourPartsOfTheDemoBinInWorldWithIndependentGrasps) {
   const pick_test::DemoBin& bin = DemoBinOf8();
   PickStageClock clock = pick_test::MinuteClock();
-  absl::StatusOr<PickResult> result = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), true), &clock);
+  absl::StatusOr<PickResult> result = PlanDemoBin(true, &clock);
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->status, PickStatus::kGraspsFound);
   EXPECT_EQ(result->frame, PickFrame::kWorld);
@@ -117,9 +122,8 @@ TEST(BinPickPlanner, ForeignObjectsInTheBinAreUnrecognizedSurfaceNotNoParts) {
 // No gripper: nothing can be collision-checked, so the first four parts are not pickable and the pick looks at up
 // to twelve before it says so. A request that names the number gets that number.
 TEST(BinPickPlanner, WidensToTwelvePartsWhenTheFirstFourAreNotPickable) {
-  const pick_test::DemoBin& bin = DemoBinOf8();
   PickStageClock clock = pick_test::MinuteClock();
-  absl::StatusOr<PickResult> widened = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), false), &clock);
+  absl::StatusOr<PickResult> widened = PlanDemoBin(false, &clock);
   ASSERT_TRUE(widened.ok()) << widened.status();
   EXPECT_EQ(widened->status, PickStatus::kNotPickable);
   EXPECT_EQ(CountReason(*widened, PickRejectionReason::kNoGripper), 1);
@@ -127,7 +131,7 @@ TEST(BinPickPlanner, WidensToTwelvePartsWhenTheFirstFourAreNotPickable) {
   EXPECT_GT(widened->detections.size(), static_cast<size_t>(kDefaultBinDetections));
   EXPECT_LE(widened->detections.size(), static_cast<size_t>(kWidenedBinDetections));
 
-  PickRequest named = BinRequest(bin.cloud_S, BinCellOf(bin.scene), false);
+  PickRequest named = BinRequest(DemoBinOf8().cloud_S, BinCellOf(DemoBinOf8().scene), false);
   named.options.max_detections = kDefaultBinDetections;
   PickStageClock clock_named = pick_test::MinuteClock();
   absl::StatusOr<PickResult> as_asked = PlanPicks(named, &clock_named);
@@ -169,9 +173,8 @@ TEST(BinPickPlanner, CloudInWorldNeedsACell) {
 }
 
 TEST(BinPickPlanner, PassedDeadlineStopsAfterDetectionWithDeadlineExceeded) {
-  const pick_test::DemoBin& bin = DemoBinOf8();
   PickStageClock clock(std::chrono::system_clock::now() - std::chrono::seconds(1));
-  absl::StatusOr<PickResult> result = PlanPicks(BinRequest(bin.cloud_S, BinCellOf(bin.scene), true), &clock);
+  absl::StatusOr<PickResult> result = PlanDemoBin(true, &clock);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
   EXPECT_NE(result.status().message().find("'detect'"), std::string::npos) << result.status();
 }
