@@ -13,10 +13,12 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <sstream>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "engine/cloud/pcd_header.h"
+#include "engine/common/ply_header.h"
 
 namespace binpick {
 namespace {
@@ -84,59 +86,91 @@ bool FieldFits(const pcl::PCLPointCloud2& cloud, const pcl::PCLPointField& field
          field.offset + pcl::getFieldSize(field.datatype) <= cloud.point_step;
 }
 
-// PCL's PCDReader dereferences missing header fields (it crashes on a file without FIELDS / SIZE / TYPE), so the
-// header is checked here first: the mandatory lines must be present, agree in their counts, and DATA must name a
-// known encoding. `head` is the start of the file (the header is ASCII and short).
-absl::Status CheckPcdHeader(const std::string& head, const std::string& what) {
-  std::istringstream lines(head);
-  std::string line;
-  size_t fields = 0, sizes = 0, types = 0, counts = 0;
-  bool width = false, data = false;
-  while (std::getline(lines, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream words(line);
-    std::string key, word;
-    words >> key;
-    size_t n = 0;
-    std::string last;
-    while (words >> word) {
-      ++n;
-      last = word;
-    }
-    if (key == "FIELDS" || key == "COLUMNS") fields = n;
-    else if (key == "SIZE") sizes = n;
-    else if (key == "TYPE") types = n;
-    else if (key == "COUNT") counts = n;
-    else if (key == "WIDTH") width = n == 1;
-    else if (key == "DATA") {
-      data = n == 1 && (last == "ascii" || last == "binary" || last == "binary_compressed");
-      break;
-    } else if (key != "VERSION" && key != "HEIGHT" && key != "VIEWPOINT" && key != "POINTS") {
-      return absl::InvalidArgumentError(absl::StrCat(what, " has an unknown PCD header line \"", line.substr(0, 40),
-                                                     "\"; it is not a PCD file"));
-    }
+// a * b, saturating at INT64_MAX (a, b >= 0).
+int64_t SaturatingMul(int64_t a, int64_t b) {
+  if (b != 0 && a > std::numeric_limits<int64_t>::max() / b) return std::numeric_limits<int64_t>::max();
+  return a * b;
+}
+
+// PCL's PLYReader resizes its point buffer to the declared vertex count before it reads the body, so the header's
+// counts are checked first: the vertices against max_points, their bytes in memory against max_bytes, and all
+// declared records against the body they must fit in.
+absl::Status CheckPlyDeclaredSize(absl::string_view head, int64_t file_bytes, const CloudLoadLimits& limits,
+                                  const std::string& what) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(head);
+  if (!header.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(what, " is not a readable PLY point cloud: ",
+                                                   header.status().message()));
   }
-  if (fields == 0 || sizes != fields || types != fields || (counts != 0 && counts != fields) || !width || !data) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        what, " has no valid PCD header (needs FIELDS, SIZE, TYPE with one entry per field, WIDTH and DATA "
-              "ascii|binary|binary_compressed)"));
+  const PlyElement* vertex = FindPlyElement(*header, "vertex");
+  int64_t points = 0, point_bytes = 0;
+  if (vertex != nullptr) {
+    points = vertex->count;
+    for (const PlyProperty& property : vertex->properties) point_bytes += property.value_bytes;
+  }
+  if (points > limits.max_points || SaturatingMul(points, point_bytes) > limits.max_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(what, " declares ", points, " points (", point_bytes,
+                                                     " bytes each), more than the limit of ", limits.max_points,
+                                                     " points or ", limits.max_bytes, " bytes"));
+  }
+  const int64_t body_bytes = file_bytes - static_cast<int64_t>(header->header_bytes);
+  if (MinimumPlyBodyBytes(*header) > body_bytes) {
+    return absl::InvalidArgumentError(absl::StrCat(what, " is truncated: its header declares more records than its ",
+                                                   body_bytes, " bytes of data can hold"));
+  }
+  return absl::OkStatus();
+}
+
+// PCL's PCDReader dereferences missing header fields and allocates WIDTH x HEIGHT (or POINTS) x the point size, or
+// a binary_compressed file's stated uncompressed size, before it reads the body; it reads a compressed block of
+// the stated size from the mapped file. So all of them are checked against the limits and the body first.
+absl::Status CheckPcdDeclaredSize(absl::string_view head, int64_t file_bytes, const CloudLoadLimits& limits,
+                                  const std::string& what) {
+  absl::StatusOr<PcdHeader> header = ReadPcdHeader(head, what);
+  if (!header.ok()) return header.status();
+  const int64_t points = std::max(SaturatingMul(header->width, header->height), header->points);
+  const int64_t blob_bytes = SaturatingMul(points, header->point_bytes);
+  if (points > limits.max_points || blob_bytes > limits.max_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(what, " declares ", points, " points (", header->point_bytes,
+                                                     " bytes each), more than the limit of ", limits.max_points,
+                                                     " points or ", limits.max_bytes, " bytes"));
+  }
+  const int64_t body_bytes = file_bytes - static_cast<int64_t>(header->header_bytes);
+  bool fits = true;
+  if (header->data == PcdData::kAscii) {
+    fits = SaturatingMul(points, header->values) <= body_bytes;  // at least one character a value
+  } else if (header->data == PcdData::kBinary) {
+    fits = blob_bytes <= body_bytes;
+  } else {
+    // binary_compressed: uint32 compressed size, uint32 uncompressed size (little-endian), then the LZF block.
+    const size_t at = header->header_bytes;
+    uint32_t sizes[2] = {0, 0};
+    if (at + 8 <= head.size()) std::memcpy(sizes, head.data() + at, 8);
+    fits = at + 8 <= head.size() && int64_t{sizes[0]} <= body_bytes - 8 && int64_t{sizes[1]} == blob_bytes;
+  }
+  if (!fits) {
+    return absl::InvalidArgumentError(absl::StrCat(what, " is truncated or corrupt: its header declares ", points,
+                                                   " points, which its ", body_bytes, " bytes of data cannot hold"));
   }
   return absl::OkStatus();
 }
 
 absl::StatusOr<LoadedCloud> LoadFromPath(const std::string& path, CloudFileFormat format, double metres_per_unit,
                                          const CloudLoadLimits& limits, const std::string& what) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const auto file_bytes = static_cast<int64_t>(in.tellg());
+  in.seekg(0);
+  std::string head(64 * 1024, '\0');  // the header and a compressed PCD's sizes; PCL takes the file name
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
   pcl::PCLPointCloud2 blob;
   int rc = -1;
   if (format == CloudFileFormat::kPly) {
+    if (absl::Status status = CheckPlyDeclaredSize(head, file_bytes, limits, what); !status.ok()) return status;
     pcl::PLYReader reader;
     rc = reader.read(path, blob);
   } else {
-    std::ifstream in(path, std::ios::binary);
-    std::string head(64 * 1024, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    head.resize(static_cast<size_t>(in.gcount()));
-    if (absl::Status status = CheckPcdHeader(head, what); !status.ok()) return status;
+    if (absl::Status status = CheckPcdDeclaredSize(head, file_bytes, limits, what); !status.ok()) return status;
     pcl::PCDReader reader;
     rc = reader.read(path, blob);
   }

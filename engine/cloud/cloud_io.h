@@ -14,7 +14,7 @@ namespace binpick {
 enum class CloudFileFormat { kPly, kPcd };
 
 struct CloudLoadLimits {
-  int64_t max_bytes = 1ll << 30;      // larger inputs: ResourceExhausted
+  int64_t max_bytes = 1ll << 30;      // larger inputs, or more declared point bytes in memory: ResourceExhausted
   int64_t max_points = 50'000'000;    // more points: ResourceExhausted
 };
 
@@ -28,8 +28,9 @@ struct LoadedCloud {
 
 // Parses `data` (the bytes of a file of `format`) and scales coordinates by `metres_per_unit` (1e-3 for
 // millimetres, 1.0 for metres). Faces in PLY files are ignored. Organized PCD files are flattened (NaNs dropped).
-// InvalidArgument for empty, unparsable or point-free data, or a non-positive/non-finite metres_per_unit;
-// ResourceExhausted beyond `limits`.
+// InvalidArgument for empty, unparsable, truncated or point-free data, or a non-positive/non-finite
+// metres_per_unit; ResourceExhausted beyond `limits`. The header's declared point count and sizes are checked
+// against `limits` and the data's size before PCL allocates anything for them.
 absl::StatusOr<LoadedCloud> LoadCloud(const std::string& data, CloudFileFormat format, double metres_per_unit,
                                       const CloudLoadLimits& limits = {});
 

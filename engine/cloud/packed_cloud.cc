@@ -7,18 +7,16 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "engine/common/image_header.h"
 
 namespace binpick {
 namespace {
 
-std::vector<Eigen::Vector3f> Unpack(const std::string& bytes) {
-  std::vector<Eigen::Vector3f> out(bytes.size() / 12);
-  for (size_t i = 0; i < out.size(); ++i) {
-    float v[3];
-    std::memcpy(v, bytes.data() + 12 * i, 12);  // x86/ARM little-endian hosts: the wire order
-    out[i] = Eigen::Vector3f(v[0], v[1], v[2]);
-  }
-  return out;
+// Record i of packed little-endian float32 xyz (x86/ARM hosts are little-endian: the wire order).
+Eigen::Vector3f Record(const std::string& bytes, size_t i) {
+  float v[3];
+  std::memcpy(v, bytes.data() + 12 * i, 12);
+  return Eigen::Vector3f(v[0], v[1], v[2]);
 }
 
 }  // namespace
@@ -45,18 +43,22 @@ absl::StatusOr<PointCloud> UnpackXyzCloud(const std::string& points_xyz_f32, con
     return absl::InvalidArgumentError(absl::StrCat("organized cloud of ", width_px, " x ", height_px, " needs ",
                                                    static_cast<int64_t>(width_px) * height_px, " points, got ", n));
   }
-  std::vector<Eigen::Vector3f> points = Unpack(points_xyz_f32);
-  std::vector<Eigen::Vector3f> normals = Unpack(normals_xyz_f32);
+  // Read in place: the only allocation is the cloud itself, n points (n <= max_points checked above).
+  const bool has_normals = !normals_xyz_f32.empty();
   PointCloud cloud;
+  cloud.points.reserve(static_cast<size_t>(n));
+  if (has_normals) cloud.normals.reserve(static_cast<size_t>(n));
   const float scale = static_cast<float>(metres_per_unit);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (size_t i = 0; i < points.size(); ++i) {
-    const bool finite = points[i].allFinite();
+  for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
+    const Eigen::Vector3f point = Record(points_xyz_f32, i);
+    const bool finite = point.allFinite();
     if (!finite && !organized) continue;
-    cloud.points.push_back(finite ? Eigen::Vector3f(scale * points[i]) : Eigen::Vector3f(nan, nan, nan));
-    if (!normals.empty()) {
-      const float norm = normals[i].norm();
-      cloud.normals.push_back(std::isfinite(norm) && norm > 0 ? Eigen::Vector3f(normals[i] / norm)
+    cloud.points.push_back(finite ? Eigen::Vector3f(scale * point) : Eigen::Vector3f(nan, nan, nan));
+    if (has_normals) {
+      const Eigen::Vector3f normal = Record(normals_xyz_f32, i);
+      const float norm = normal.norm();
+      cloud.normals.push_back(std::isfinite(norm) && norm > 0 ? Eigen::Vector3f(normal / norm)
                                                              : Eigen::Vector3f(nan, nan, nan));
     }
   }
@@ -76,11 +78,16 @@ std::string PackXyz(const std::vector<Eigen::Vector3f>& points) {
   return bytes;
 }
 
-absl::StatusOr<cv::Mat> DecodeDepthImage16(const std::string& bytes, bool raw_uint16, int width_px, int height_px) {
+absl::StatusOr<cv::Mat> DecodeDepthImage16(const std::string& bytes, bool raw_uint16, int width_px, int height_px,
+                                           int64_t max_pixels) {
   if (bytes.empty()) return absl::InvalidArgumentError("depth image data is empty");
   if (raw_uint16) {
     if (width_px <= 0 || height_px <= 0) {
       return absl::InvalidArgumentError("a raw depth image needs width_px and height_px > 0");
+    }
+    if (static_cast<int64_t>(width_px) * height_px > max_pixels) {
+      return absl::ResourceExhaustedError(absl::StrCat("raw depth image of ", width_px, " x ", height_px,
+                                                       " px has more than the limit of ", max_pixels, " pixels"));
     }
     if (static_cast<int64_t>(bytes.size()) != 2ll * width_px * height_px) {
       return absl::InvalidArgumentError(absl::StrCat("raw depth image of ", width_px, " x ", height_px, " needs ",
@@ -89,6 +96,17 @@ absl::StatusOr<cv::Mat> DecodeDepthImage16(const std::string& bytes, bool raw_ui
     cv::Mat depth(height_px, width_px, CV_16UC1);
     std::memcpy(depth.data, bytes.data(), bytes.size());
     return depth;
+  }
+  // Everything cv::imdecode would allocate or refuse later is checked on the PNG header first: a 2 MB PNG can
+  // declare 32768 x 32768 pixels (2 GiB decoded, 12 GiB more as a cloud).
+  if (!HasPngSignature(bytes)) return absl::InvalidArgumentError("depth image is corrupt or not a PNG");
+  absl::StatusOr<ImageHeader> header = ReadImageHeader(bytes);
+  if (!header.ok()) return absl::InvalidArgumentError(absl::StrCat("depth image: ", header.status().message()));
+  if (absl::Status s = CheckImagePixels(*header, max_pixels, "depth image"); !s.ok()) return s;
+  if (header->bit_depth != 16) return absl::InvalidArgumentError("depth image must be a 16-bit single-channel PNG");
+  if ((width_px > 0 && header->width_px != width_px) || (height_px > 0 && header->height_px != height_px)) {
+    return absl::InvalidArgumentError(absl::StrCat("depth image is ", header->width_px, " x ", header->height_px,
+                                                   " but width_px/height_px say ", width_px, " x ", height_px));
   }
   cv::Mat depth;
   try {

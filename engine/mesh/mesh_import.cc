@@ -1,13 +1,20 @@
 #include "engine/mesh/mesh_import.h"
 
 #include <cmath>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
 
+#include <assimp/BaseImporter.h>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "engine/mesh/declared_mesh_size.h"
+#include "engine/mesh/upload_only_io_system.h"
 
 namespace binpick {
 
@@ -23,40 +30,53 @@ const char* MeshFileExtension(MeshFileFormat format) {
   return "";
 }
 
-absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat format, double metres_per_unit,
-                                        const MeshImportLimits& limits) {
+namespace {
+
+// Unregisters every assimp importer that does not claim `ext`: when the loader for the declared format refuses the
+// data, assimp would otherwise guess the format with its other ~50 loaders. Returns the removed importers (the
+// Importer no longer owns them).
+std::vector<std::unique_ptr<Assimp::BaseImporter>> KeepOnlyImportersFor(Assimp::Importer* importer,
+                                                                        const char* ext) {
+  std::vector<std::unique_ptr<Assimp::BaseImporter>> removed;
+  for (size_t i = importer->GetImporterCount(); i-- > 0;) {
+    Assimp::BaseImporter* candidate = importer->GetImporter(i);
+    std::set<std::string> extensions;
+    candidate->GetExtensionList(extensions);
+    if (extensions.count(ext) == 0 && importer->UnregisterLoader(candidate) == AI_SUCCESS) {
+      removed.emplace_back(candidate);
+    }
+  }
+  return removed;
+}
+
+// The declared counts against the limits, before assimp allocates for them.
+absl::Status CheckDeclaredSize(std::string_view data, MeshFileFormat format, const MeshImportLimits& limits) {
   const char* ext = MeshFileExtension(format);
-  if (data.empty()) return absl::InvalidArgumentError(absl::StrCat("mesh is empty (0 bytes of ", ext, ")"));
-  if (static_cast<int64_t>(data.size()) > limits.max_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat("mesh has ", data.size(), " bytes; the limit is ",
-                                                     limits.max_bytes, ": simplify it or upload a collision mesh"));
-  }
-  if (!(metres_per_unit > 0.0) || !std::isfinite(metres_per_unit)) {
-    return absl::InvalidArgumentError("mesh unit scale must be a positive finite number");
-  }
-  Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFileFromMemory(
-      data.data(), data.size(),
-      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-          aiProcess_SortByPType,
-      ext);
-  if (scene == nullptr) {
+  absl::StatusOr<DeclaredMeshSize> declared = ReadDeclaredMeshSize(data, format);
+  if (!declared.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("mesh is not a readable ", ext, " file: ",
-                                                   importer.GetErrorString()));
+                                                   declared.status().message()));
   }
-  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mNumMeshes == 0) {
-    return absl::InvalidArgumentError(absl::StrCat("mesh (", ext, ") holds no triangle geometry"));
+  if (declared->triangles > limits.max_triangles || declared->vertices / 3 > limits.max_triangles) {
+    return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", declared->triangles, " faces and ",
+                                                     declared->vertices, " vertices; the limit is ",
+                                                     limits.max_triangles, " triangles: decimate it"));
   }
+  return absl::OkStatus();
+}
+
+// Converts the scene's triangle meshes to metres; checks every face index against its mesh.
+absl::StatusOr<TriangleMesh> ConvertScene(const aiScene& scene, double metres_per_unit,
+                                          const MeshImportLimits& limits, const char* ext) {
   TriangleMesh mesh;
   int64_t triangle_count = 0;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) triangle_count += scene->mMeshes[m]->mNumFaces;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) triangle_count += scene.mMeshes[m]->mNumFaces;
   if (triangle_count > limits.max_triangles) {
     return absl::ResourceExhaustedError(absl::StrCat("mesh has ", triangle_count, " triangles; the limit is ",
                                                      limits.max_triangles, ": decimate it"));
   }
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* in = scene->mMeshes[m];
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh* in = scene.mMeshes[m];
     if ((in->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) == 0) continue;
     const auto offset = static_cast<int32_t>(mesh.vertices.size());
     for (unsigned v = 0; v < in->mNumVertices; ++v) {
@@ -70,6 +90,10 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
     for (unsigned f = 0; f < in->mNumFaces; ++f) {
       const aiFace& face = in->mFaces[f];
       if (face.mNumIndices != 3) continue;
+      if (face.mIndices[0] >= in->mNumVertices || face.mIndices[1] >= in->mNumVertices ||
+          face.mIndices[2] >= in->mNumVertices) {
+        return absl::InvalidArgumentError(absl::StrCat("mesh face ", f, " refers to a vertex that does not exist"));
+      }
       mesh.triangles.push_back({offset + static_cast<int32_t>(face.mIndices[0]),
                                 offset + static_cast<int32_t>(face.mIndices[1]),
                                 offset + static_cast<int32_t>(face.mIndices[2])});
@@ -82,6 +106,38 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
     return absl::InvalidArgumentError(absl::StrCat("mesh (", ext, ") is degenerate: zero surface area"));
   }
   return mesh;
+}
+
+}  // namespace
+
+absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat format, double metres_per_unit,
+                                        const MeshImportLimits& limits) {
+  const char* ext = MeshFileExtension(format);
+  if (data.empty()) return absl::InvalidArgumentError(absl::StrCat("mesh is empty (0 bytes of ", ext, ")"));
+  if (static_cast<int64_t>(data.size()) > limits.max_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("mesh has ", data.size(), " bytes; the limit is ",
+                                                     limits.max_bytes, ": simplify it or upload a collision mesh"));
+  }
+  if (!(metres_per_unit > 0.0) || !std::isfinite(metres_per_unit)) {
+    return absl::InvalidArgumentError("mesh unit scale must be a positive finite number");
+  }
+  if (absl::Status s = CheckDeclaredSize(data, format, limits); !s.ok()) return s;
+  Assimp::Importer importer;
+  const std::vector<std::unique_ptr<Assimp::BaseImporter>> removed = KeepOnlyImportersFor(&importer, ext);
+  auto* io = new UploadOnlyIOSystem(data, absl::StrCat("upload.", ext));  // the importer owns it
+  importer.SetIOHandler(io);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene = importer.ReadFile(io->name(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
+                                                           aiProcess_JoinIdenticalVertices |
+                                                           aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  if (scene == nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat("mesh is not a readable ", ext, " file: ",
+                                                   importer.GetErrorString()));
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mNumMeshes == 0) {
+    return absl::InvalidArgumentError(absl::StrCat("mesh (", ext, ") holds no triangle geometry"));
+  }
+  return ConvertScene(*scene, metres_per_unit, limits, ext);
 }
 
 }  // namespace binpick

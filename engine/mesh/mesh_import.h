@@ -22,8 +22,10 @@ struct MeshImportLimits {
 
 // Parses `data` as `format`, scales vertices by `metres_per_unit` (1e-3 for millimetres) and bakes node
 // transforms into the vertices, so the result is in the file's root frame, in metres.
-// InvalidArgument with the reason for empty, unparsable, triangle-free, non-finite or degenerate meshes;
-// ResourceExhausted beyond `limits`.
+// InvalidArgument with the reason for empty, unparsable, truncated, triangle-free, non-finite or degenerate meshes
+// and face indices out of range; ResourceExhausted beyond `limits`, checked on the counts the file declares before
+// assimp parses it. Only assimp's loader for `format` runs, and the data is the only file it can open: references
+// to other files (an OBJ mtllib, a glTF buffer uri) are refused.
 absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat format, double metres_per_unit,
                                         const MeshImportLimits& limits = {});
 

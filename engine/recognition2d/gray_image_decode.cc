@@ -4,17 +4,9 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "engine/common/image_header.h"
 
 namespace binpick {
-namespace {
-
-bool IsPng(const std::string& b) { return b.size() >= 8 && b.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0; }
-bool IsJpeg(const std::string& b) {
-  return b.size() >= 3 && static_cast<unsigned char>(b[0]) == 0xFF && static_cast<unsigned char>(b[1]) == 0xD8 &&
-         static_cast<unsigned char>(b[2]) == 0xFF;
-}
-
-}  // namespace
 
 absl::StatusOr<cv::Mat> DecodeGrayImage(const std::string& bytes, GrayImageEncoding encoding, int width_px,
                                         int height_px, int64_t max_pixels) {
@@ -33,7 +25,7 @@ absl::StatusOr<cv::Mat> DecodeGrayImage(const std::string& bytes, GrayImageEncod
     }
     return cv::Mat(height_px, width_px, CV_8UC1, const_cast<char*>(bytes.data())).clone();
   }
-  const bool png = IsPng(bytes), jpeg = IsJpeg(bytes);
+  const bool png = HasPngSignature(bytes), jpeg = HasJpegSignature(bytes);
   if (encoding == GrayImageEncoding::kPng && !png) {
     return absl::InvalidArgumentError(jpeg ? "image is labelled PNG but holds JPEG data" : "image is not PNG data");
   }
@@ -43,6 +35,10 @@ absl::StatusOr<cv::Mat> DecodeGrayImage(const std::string& bytes, GrayImageEncod
   if (!png && !jpeg) {
     return absl::InvalidArgumentError("image data is neither PNG nor JPEG (use encoding GRAY8 for raw pixels)");
   }
+  // The declared size is checked before cv::imdecode allocates it (a few kB of PNG can declare gigapixels).
+  absl::StatusOr<ImageHeader> header = ReadImageHeader(bytes);
+  if (!header.ok()) return header.status();
+  if (absl::Status s = CheckImagePixels(*header, max_pixels, "image"); !s.ok()) return s;
   cv::Mat gray;
   try {
     gray = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),

@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include "absl/status/statusor.h"
+#include "engine/common/image_header.h"
 
 namespace binpick {
 
@@ -13,8 +14,10 @@ enum class GrayImageEncoding { kAuto, kPng, kJpeg, kGray8 };
 
 // kAuto tells PNG from JPEG by their magic bytes. kGray8 needs width_px * height_px == bytes.size().
 // InvalidArgument naming the problem for empty, truncated, corrupt or mislabelled data; ResourceExhausted for
-// images over `max_pixels`.
+// images over `max_pixels`, refused from the PNG/JPEG header (or width_px * height_px for GRAY8) before any pixel
+// is decoded or allocated.
 absl::StatusOr<cv::Mat> DecodeGrayImage(const std::string& bytes, GrayImageEncoding encoding, int width_px = 0,
-                                        int height_px = 0, int64_t max_pixels = 100'000'000);
+                                        int height_px = 0,
+                                        int64_t max_pixels = kDefaultMaxImagePixels);
 
 }  // namespace binpick

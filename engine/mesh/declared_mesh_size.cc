@@ -1,0 +1,168 @@
+#include "engine/mesh/declared_mesh_size.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/string_view.h"
+#include "engine/common/ply_header.h"
+
+namespace binpick {
+namespace {
+
+constexpr int64_t kSaturated = std::numeric_limits<int64_t>::max();
+// assimp's GetNextLine copies a line into a 4096-byte buffer and writes its terminator one past the end when the
+// line is longer (OFF and others), so no line may reach that length.
+constexpr size_t kMaxLineBytes = 4095;
+
+// The leading decimal digits of `token` as a number, saturating; -1 if it does not start with a digit.
+int64_t LeadingNumber(absl::string_view token) {
+  if (token.empty() || !absl::ascii_isdigit(static_cast<unsigned char>(token[0]))) return -1;
+  int64_t value = 0;
+  for (char c : token) {
+    if (!absl::ascii_isdigit(static_cast<unsigned char>(c))) break;
+    if (value > (kSaturated - 9) / 10) return kSaturated;
+    value = 10 * value + (c - '0');
+  }
+  return value;
+}
+
+// Lines holding a non-blank character (line ends as assimp sees them: \r \n \f \0); also checks their length.
+absl::StatusOr<int64_t> CountTextLines(absl::string_view data, const char* what) {
+  int64_t lines = 0;
+  size_t at = 0;
+  while (at < data.size()) {
+    const size_t end = std::min(data.find_first_of(absl::string_view("\r\n\f\0", 4), at), data.size());
+    if (end - at > kMaxLineBytes) {
+      return absl::InvalidArgumentError(absl::StrCat(what, " has a line longer than ", kMaxLineBytes, " bytes"));
+    }
+    if (data.substr(at, end - at).find_first_not_of(" \t") != absl::string_view::npos) ++lines;
+    at = end + 1;
+  }
+  return lines;
+}
+
+absl::StatusOr<DeclaredMeshSize> StlSize(absl::string_view data) {
+  DeclaredMeshSize size;
+  if (data.size() >= 84) {
+    uint32_t facets = 0;
+    std::memcpy(&facets, data.data() + 80, 4);  // little-endian, as the hosts binpick runs on
+    // assimp calls the file binary when 84 + 50 * facets equals its size in uint32 arithmetic (wrapping), and then
+    // allocates for `facets`; the same test here, with the count taken at its face value.
+    if (static_cast<uint32_t>(84u + 50u * facets) == data.size()) {
+      size.triangles = facets;
+      size.vertices = 3 * int64_t{facets};
+      return size;
+    }
+  }
+  // ASCII: three "vertex" keywords per facet.
+  int64_t vertices = 0;
+  for (size_t at = data.find("vertex"); at != absl::string_view::npos; at = data.find("vertex", at + 6)) ++vertices;
+  size.vertices = vertices;
+  size.triangles = vertices / 3;
+  return size;
+}
+
+absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
+  DeclaredMeshSize size;
+  for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar("\r\n"))) {
+    line = absl::StripLeadingAsciiWhitespace(line);
+    if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
+    if (line[0] == 'v') {
+      ++size.vertices;
+    } else if (line[0] == 'f') {  // a polygon of n corners becomes n - 2 triangles
+      const std::vector<absl::string_view> corners = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
+                                                                   absl::SkipEmpty());
+      size.triangles += std::max<int64_t>(1, static_cast<int64_t>(corners.size()) - 2);
+    }
+  }
+  return size;
+}
+
+// OFF header as assimp reads it: an optional [ST][C][N][4][n]OFF keyword (then a dimension after 'n'), the vertex
+// count, the face count; '#' starts a comment.
+absl::StatusOr<DeclaredMeshSize> OffSize(absl::string_view data) {
+  std::vector<absl::string_view> tokens;
+  for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar(absl::string_view("\r\n\f\0", 4)))) {
+    line = line.substr(0, line.find('#'));
+    for (absl::string_view token : absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipEmpty())) {
+      tokens.push_back(token);
+    }
+    if (tokens.size() >= 4) break;
+  }
+  size_t next = 0;
+  if (!tokens.empty() && absl::EndsWith(tokens[0], "OFF")) {
+    next = absl::StrContains(tokens[0], 'n') ? 2 : 1;  // nOFF: a dimension follows
+  }
+  if (tokens.size() < next + 2 || LeadingNumber(tokens[next]) < 0 || LeadingNumber(tokens[next + 1]) < 0) {
+    return absl::InvalidArgumentError("OFF header is invalid: it needs OFF, the vertex count and the face count");
+  }
+  DeclaredMeshSize size;
+  size.vertices = LeadingNumber(tokens[next]);
+  size.triangles = LeadingNumber(tokens[next + 1]);
+  absl::StatusOr<int64_t> lines = CountTextLines(data, "OFF data");
+  if (!lines.ok()) return lines.status();
+  if (size.vertices > *lines - size.triangles) {  // one line for each vertex and each face
+    return absl::InvalidArgumentError(absl::StrCat("OFF header declares ", size.vertices, " vertices and ",
+                                                   size.triangles, " faces but the file has only ", *lines,
+                                                   " lines: it is truncated"));
+  }
+  return size;
+}
+
+absl::StatusOr<DeclaredMeshSize> PlySize(absl::string_view data) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(data);
+  if (!header.ok()) return header.status();
+  const absl::string_view body = data.substr(header->header_bytes);
+  if (MinimumPlyBodyBytes(*header) > static_cast<int64_t>(body.size())) {
+    return absl::InvalidArgumentError("PLY header declares more records than its data can hold: it is truncated");
+  }
+  if (absl::Status s = CheckPlyBody(*header, body); !s.ok()) return s;
+  DeclaredMeshSize size;
+  for (const PlyElement& element : header->elements) {
+    if (element.name == "face" || element.name == "tristrips") size.triangles += element.count;
+    size.vertices = std::max(size.vertices, element.count);  // assimp keeps every record of other elements too
+  }
+  return size;
+}
+
+// glTF JSON or GLB: the largest accessor "count" bounds what the importer allocates for vertices and indices.
+absl::StatusOr<DeclaredMeshSize> GltfSize(absl::string_view data) {
+  int64_t largest = 0;
+  constexpr absl::string_view kKey = "\"count\"";
+  for (size_t at = data.find(kKey); at != absl::string_view::npos; at = data.find(kKey, at + kKey.size())) {
+    size_t value = data.find_first_not_of(" \t\r\n", at + kKey.size());
+    if (value == absl::string_view::npos || data[value] != ':') continue;
+    value = data.find_first_not_of(" \t\r\n", value + 1);
+    if (value == absl::string_view::npos) continue;
+    largest = std::max(largest, LeadingNumber(data.substr(value, 24)));
+  }
+  DeclaredMeshSize size;
+  size.vertices = largest;
+  size.triangles = largest / 3;
+  return size;
+}
+
+}  // namespace
+
+absl::StatusOr<DeclaredMeshSize> ReadDeclaredMeshSize(std::string_view bytes, MeshFileFormat format) {
+  const absl::string_view data(bytes.data(), bytes.size());
+  switch (format) {
+    case MeshFileFormat::kStl: return StlSize(data);
+    case MeshFileFormat::kObj: return ObjSize(data);
+    case MeshFileFormat::kOff: return OffSize(data);
+    case MeshFileFormat::kPly: return PlySize(data);
+    case MeshFileFormat::kGltf:
+    case MeshFileFormat::kGlb: return GltfSize(data);
+  }
+  return absl::InvalidArgumentError("unknown mesh format");
+}
+
+}  // namespace binpick
