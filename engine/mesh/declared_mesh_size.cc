@@ -34,21 +34,6 @@ int64_t LeadingNumber(absl::string_view token) {
   return value;
 }
 
-// Lines holding a non-blank character (line ends as assimp sees them: \r \n \f \0); also checks their length.
-absl::StatusOr<int64_t> CountTextLines(absl::string_view data, const char* what) {
-  int64_t lines = 0;
-  size_t at = 0;
-  while (at < data.size()) {
-    const size_t end = std::min(data.find_first_of(absl::string_view("\r\n\f\0", 4), at), data.size());
-    if (end - at > kMaxLineBytes) {
-      return absl::InvalidArgumentError(absl::StrCat(what, " has a line longer than ", kMaxLineBytes, " bytes"));
-    }
-    if (data.substr(at, end - at).find_first_not_of(" \t") != absl::string_view::npos) ++lines;
-    at = end + 1;
-  }
-  return lines;
-}
-
 absl::StatusOr<DeclaredMeshSize> StlSize(absl::string_view data) {
   DeclaredMeshSize size;
   if (data.size() >= 84) {
@@ -62,7 +47,12 @@ absl::StatusOr<DeclaredMeshSize> StlSize(absl::string_view data) {
       return size;
     }
   }
-  // ASCII: three "vertex" keywords per facet.
+  // ASCII: three "vertex" keywords per facet; "endsolid" closes the file (assimp imports a truncated one silently,
+  // as a part with triangles missing).
+  if (data.find("endsolid") == absl::string_view::npos) {
+    return absl::InvalidArgumentError("STL data is neither binary (84 + 50 bytes a facet) nor a complete ASCII STL "
+                                      "(no endsolid): it is truncated");
+  }
   int64_t vertices = 0;
   for (size_t at = data.find("vertex"); at != absl::string_view::npos; at = data.find("vertex", at + 6)) ++vertices;
   size.vertices = vertices;
@@ -87,15 +77,22 @@ absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
 }
 
 // OFF header as assimp reads it: an optional [ST][C][N][4][n]OFF keyword (then a dimension after 'n'), the vertex
-// count, the face count; '#' starts a comment.
+// count, the face count; '#' starts a comment. Then one line a vertex and one a face; the line holding the counts
+// is counted too (assimp reads what follows the counts on it as the first vertex line), so one missing line can
+// pass here and ends as a face without indices, which aiProcess_ValidateDataStructure refuses.
 absl::StatusOr<DeclaredMeshSize> OffSize(absl::string_view data) {
+  std::vector<absl::string_view> lines = absl::StrSplit(data, absl::ByAnyChar(absl::string_view("\r\n\f\0", 4)));
   std::vector<absl::string_view> tokens;
-  for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar(absl::string_view("\r\n\f\0", 4)))) {
-    line = line.substr(0, line.find('#'));
-    for (absl::string_view token : absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipEmpty())) {
+  size_t counts_line = 0;
+  for (size_t i = 0; i < lines.size() && tokens.size() < 4; ++i) {
+    if (lines[i].size() > kMaxLineBytes) {
+      return absl::InvalidArgumentError(absl::StrCat("OFF data has a line longer than ", kMaxLineBytes, " bytes"));
+    }
+    for (absl::string_view token : absl::StrSplit(lines[i].substr(0, lines[i].find('#')), absl::ByAnyChar(" \t"),
+                                                   absl::SkipEmpty())) {
       tokens.push_back(token);
     }
-    if (tokens.size() >= 4) break;
+    counts_line = i;
   }
   size_t next = 0;
   if (!tokens.empty() && absl::EndsWith(tokens[0], "OFF")) {
@@ -107,12 +104,17 @@ absl::StatusOr<DeclaredMeshSize> OffSize(absl::string_view data) {
   DeclaredMeshSize size;
   size.vertices = LeadingNumber(tokens[next]);
   size.triangles = LeadingNumber(tokens[next + 1]);
-  absl::StatusOr<int64_t> lines = CountTextLines(data, "OFF data");
-  if (!lines.ok()) return lines.status();
-  if (size.vertices > *lines - size.triangles) {  // one line for each vertex and each face
+  int64_t records = 0;
+  for (size_t i = counts_line; i < lines.size(); ++i) {
+    if (lines[i].size() > kMaxLineBytes) {
+      return absl::InvalidArgumentError(absl::StrCat("OFF data has a line longer than ", kMaxLineBytes, " bytes"));
+    }
+    if (lines[i].find_first_not_of(" \t") != absl::string_view::npos) ++records;
+  }
+  if (size.vertices > records - size.triangles) {
     return absl::InvalidArgumentError(absl::StrCat("OFF header declares ", size.vertices, " vertices and ",
-                                                   size.triangles, " faces but the file has only ", *lines,
-                                                   " lines: it is truncated"));
+                                                   size.triangles, " faces but the file has only ", records,
+                                                   " lines for them: it is truncated"));
   }
   return size;
 }

@@ -19,8 +19,9 @@ struct DeclaredMeshSize {
 // Reads the declared counts: the facet count of a binary STL (told from ASCII exactly as assimp does), the OFF and
 // PLY header counts, the largest glTF/GLB accessor "count"; ASCII STL and OBJ, which declare nothing, are bounded by
 // a scan of their vertex and face lines. InvalidArgument naming the problem when a header is malformed, or when the
-// body cannot hold the declared records (OFF and ASCII PLY: fewer lines than records; binary PLY: records walked
-// and found truncated or with a negative list length), or when a line is too long for assimp's 4 KiB line buffer.
+// body cannot hold the declared records (OFF and ASCII PLY: fewer lines than records; PLY: records walked and found
+// truncated or with a negative or overlong list), when an ASCII STL has no endsolid (truncated), or when an OFF line
+// is too long for assimp's 4 KiB line buffer.
 absl::StatusOr<DeclaredMeshSize> ReadDeclaredMeshSize(std::string_view data, MeshFileFormat format);
 
 }  // namespace binpick

@@ -1,10 +1,13 @@
 #include "engine/cloud/cloud_io.h"
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "tests/engine/common/hostile_input.h"
 
 namespace binpick {
 namespace {
@@ -82,6 +85,70 @@ TEST(CloudIo, RejectsEmptyCorruptAndPointFreeData) {
   limits.max_points = 2;
   EXPECT_EQ(LoadCloud(kAsciiPly, CloudFileFormat::kPly, 1.0, limits).status().code(),
             absl::StatusCode::kResourceExhausted);
+}
+
+// PCL resizes its point buffer to the declared count before reading the body: a 200-byte file declaring 2e9
+// points made it allocate (and zero) 24 GB or throw std::bad_alloc out of LoadCloud. The header is checked first
+// now. Each case runs in a child whose address space may grow by 1 GiB only.
+TEST(CloudIo, RefusesHeadersDeclaringMorePointsThanTheLimitsBeforePclAllocates) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  struct Case {
+    const char* name;
+    std::string data;
+    CloudFileFormat format;
+  };
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  const std::string pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  for (const Case& c : {Case{"ascii PLY", "ply\nformat ascii 1.0\nelement vertex 2000000000\n" + xyz +
+                                              "end_header\n" + std::string(200, '1'), CloudFileFormat::kPly},
+                        Case{"binary PLY", "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\n" + xyz +
+                                               "end_header\n" + std::string(200, '\0'), CloudFileFormat::kPly},
+                        Case{"ascii PCD", pcd + "WIDTH 2000000000\nHEIGHT 1\nPOINTS 2000000000\nDATA ascii\n1 2 3\n",
+                             CloudFileFormat::kPcd},
+                        Case{"binary PCD", pcd + "WIDTH 50000\nHEIGHT 40000\nDATA binary\n" + std::string(200, '\0'),
+                             CloudFileFormat::kPcd}}) {
+    EXPECT_EXIT(
+        {
+          testing::LimitAddressSpaceToCurrentPlus(1ull << 30);
+          testing::ExitWithStatusCode(LoadCloud(c.data, c.format, 1.0).status());
+        },
+        ::testing::ExitedWithCode(static_cast<int>(absl::StatusCode::kResourceExhausted)), "")
+        << c.name;
+  }
+}
+
+// A binary_compressed PCD states its compressed and uncompressed sizes; PCL resized to the latter and read the
+// former from the mapped file, past its end.
+TEST(CloudIo, RefusesCompressedPcdsWhoseStatedSizesTheFileCannotHold) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const std::string header =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\nPOINTS 10\n"
+      "DATA binary_compressed\n";
+  auto sizes = [](uint32_t compressed, uint32_t uncompressed) {
+    std::string s(8, '\0');
+    std::memcpy(s.data(), &compressed, 4);
+    std::memcpy(s.data() + 4, &uncompressed, 4);
+    return s;
+  };
+  for (const std::string& data : {header + sizes(1u << 30, 120) + std::string(64, 'x'),
+                                  header + sizes(16, 0xFFFFFFF0u) + std::string(64, 'x'), header + "abc"}) {
+    EXPECT_EXIT(
+        {
+          testing::LimitAddressSpaceToCurrentPlus(1ull << 30);
+          testing::ExitWithStatusCode(LoadCloud(data, CloudFileFormat::kPcd, 1.0).status());
+        },
+        ::testing::ExitedWithCode(static_cast<int>(absl::StatusCode::kInvalidArgument)), "");
+  }
+}
+
+TEST(CloudIo, RefusesPlyBodiesShorterThanTheirDeclaredRecords) {
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 10\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
+  EXPECT_TRUE(LoadCloud(header + std::string(120, '\0'), CloudFileFormat::kPly, 1.0).ok());
+  const absl::Status status = LoadCloud(header + std::string(119, '\0'), CloudFileFormat::kPly, 1.0).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(status.message().find("truncated"), std::string::npos) << status;
 }
 
 TEST(CloudIo, ReportsMissingFilesAndUnknownExtensions) {

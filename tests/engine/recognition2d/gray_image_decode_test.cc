@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/engine/common/hostile_input.h"
+
 namespace binpick {
 namespace {
 
@@ -42,6 +44,33 @@ TEST(GrayImageDecode, RejectsEmptyCorruptMislabelledAndMissizedData) {
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(DecodeGrayImage(png, GrayImageEncoding::kAuto, 0, 0, 100).status().code(),
             absl::StatusCode::kResourceExhausted);
+}
+
+// A few kB of PNG declaring 48 MP: refused from its header under the default 40 MP limit, before cv::imdecode
+// allocates the image (the limit was 100 MP and checked after decoding).
+TEST(GrayImageDecode, RefusesImagesDeclaringMoreThan40MegapixelsBeforeDecodingThem) {
+  const std::string bomb = testing::ZeroPng(8000, 6000, 8);
+  ASSERT_LT(bomb.size(), 100'000u);
+  const absl::Status status = DecodeGrayImage(bomb, GrayImageEncoding::kAuto).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
+  EXPECT_NE(status.message().find("8000 x 6000"), std::string::npos) << status;
+  EXPECT_TRUE(DecodeGrayImage(testing::ZeroPng(640, 480, 8), GrayImageEncoding::kPng).ok());
+  EXPECT_EQ(DecodeGrayImage(std::string(1000, 'x'), GrayImageEncoding::kGray8, 1 << 16, 1 << 16).status().code(),
+            absl::StatusCode::kResourceExhausted);
+}
+
+// libjpeg decodes a JPEG cut short "successfully" and leaves the rows it could not read uninitialised: the same
+// request gave a different image on every call (and memory of earlier requests). Such JPEGs are refused now.
+TEST(GrayImageDecode, RefusesTruncatedJpegsInsteadOfReturningUninitialisedRows) {
+  cv::Mat img(120, 160, CV_8UC1);
+  cv::randu(img, 0, 255);
+  const std::string jpeg = Encode(img, ".jpg");
+  ASSERT_TRUE(DecodeGrayImage(jpeg, GrayImageEncoding::kAuto).ok());
+  for (size_t size : {jpeg.size() / 10, jpeg.size() / 2, jpeg.size() - 2}) {
+    EXPECT_EQ(DecodeGrayImage(jpeg.substr(0, size), GrayImageEncoding::kAuto).status().code(),
+              absl::StatusCode::kInvalidArgument)
+        << size << " of " << jpeg.size() << " bytes";
+  }
 }
 
 }  // namespace

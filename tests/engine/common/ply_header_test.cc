@@ -1,0 +1,86 @@
+#include "engine/common/ply_header.h"
+
+#include <cstdint>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace binpick {
+namespace {
+
+const char kMeshHeader[] =
+    "ply\r\nformat binary_little_endian 1.0\ncomment made by hand\nelement vertex 3\nproperty float x\n"
+    "property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+
+std::string Floats(int n) { return std::string(4 * n, '\0'); }
+
+TEST(PlyHeader, ParsesElementsPropertiesAndTheBodyOffset) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(std::string(kMeshHeader) + "body");
+  ASSERT_TRUE(header.ok()) << header.status();
+  EXPECT_EQ(header->format, PlyFormat::kBinaryLittleEndian);
+  ASSERT_EQ(header->elements.size(), 2u);
+  EXPECT_EQ(header->elements[0].name, "vertex");
+  EXPECT_EQ(header->elements[0].count, 3);
+  ASSERT_EQ(header->elements[0].properties.size(), 3u);
+  EXPECT_EQ(header->elements[0].properties[2].value_bytes, 4);
+  const PlyProperty& list = header->elements[1].properties[0];
+  EXPECT_EQ(list.list_count_bytes, 1);
+  EXPECT_EQ(list.value_bytes, 4);
+  EXPECT_FALSE(list.list_count_signed);
+  EXPECT_EQ(header->header_bytes, std::string(kMeshHeader).size());
+  EXPECT_EQ(FindPlyElement(*header, "face")->count, 1);
+  EXPECT_EQ(FindPlyElement(*header, "edge"), nullptr);
+  // 3 vertices of 12 bytes, one face of at least its 1-byte length.
+  EXPECT_EQ(MinimumPlyBodyBytes(*header), 37);
+}
+
+TEST(PlyHeader, RefusesMalformedHeaders) {
+  for (const char* text : {"", "plx\nformat ascii 1.0\nend_header\n", "ply\nformat ascii 1.0\nelement vertex 3\n",
+                           "ply\nelement vertex 3\nend_header\n", "ply\nformat ascii 1.0\nproperty float x\nend_header\n",
+                           "ply\nformat ascii 1.0\nelement vertex -3\nend_header\n",
+                           "ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n",
+                           "ply\nformat ascii 1.0\nelement vertex 3\nproperty float128 x\nend_header\n",
+                           "ply\nformat ebcdic 1.0\nend_header\n", "ply\nformat ascii 1.0\nfrobnicate\nend_header\n"}) {
+    EXPECT_EQ(ReadPlyHeader(text).status().code(), absl::StatusCode::kInvalidArgument) << text;
+  }
+}
+
+TEST(PlyHeader, SaturatesTheMinimumBodyOfHugeCounts) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(
+      "ply\nformat binary_big_endian 1.0\nelement vertex 9000000000000000000\nproperty double x\nend_header\n");
+  ASSERT_TRUE(header.ok()) << header.status();
+  EXPECT_EQ(MinimumPlyBodyBytes(*header), INT64_MAX);
+}
+
+TEST(PlyHeader, WalksBinaryBodiesAndRefusesTruncatedOrNegativeLists) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(kMeshHeader);
+  ASSERT_TRUE(header.ok()) << header.status();
+  const std::string face = std::string("\x03", 1) + std::string(12, '\0');
+  EXPECT_TRUE(CheckPlyBody(*header, Floats(9) + face).ok());
+  EXPECT_FALSE(CheckPlyBody(*header, Floats(9) + face.substr(0, 12)).ok());
+  EXPECT_FALSE(CheckPlyBody(*header, Floats(8)).ok());
+  std::string long_list = Floats(9) + std::string("\xFF", 1) + std::string(12, '\0');
+  EXPECT_FALSE(CheckPlyBody(*header, long_list).ok());
+
+  absl::StatusOr<PlyHeader> signed_lists = ReadPlyHeader(
+      "ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n");
+  ASSERT_TRUE(signed_lists.ok());
+  EXPECT_TRUE(CheckPlyBody(*signed_lists, std::string("\0\0\0\1", 4) + std::string(4, '\0')).ok());
+  EXPECT_EQ(CheckPlyBody(*signed_lists, std::string("\xFF\xFF\xFF\xFF", 4) + std::string(4, '\0')).code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(PlyHeader, WalksAsciiBodiesOneRecordALine) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n");
+  ASSERT_TRUE(header.ok()) << header.status();
+  EXPECT_TRUE(CheckPlyBody(*header, "1 2\n\n3 4\n3 0 1 1\n").ok());
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n").ok());             // the face is missing
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3\n3 0 1 1\n").ok());      // a vertex lacks y
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n4000000000 0 1\n").ok());  // a list longer than its line
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n-1 0 1\n").ok());
+}
+
+}  // namespace
+}  // namespace binpick
