@@ -25,3 +25,4 @@ add_test(NAME PythonClientE2E
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/client_e2e_test.py $<TARGET_FILE:binpickd>
                  $<TARGET_FILE:binpick-synth> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
 set_tests_properties(PythonClientE2E PROPERTIES TIMEOUT 120)
+add_subdirectory(fuzz)
