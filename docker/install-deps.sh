@@ -28,6 +28,7 @@ BUILD_PKGS=(
   libfcl-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libcli11-dev
   libssl-dev openssl opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
+  clang-14 llvm-14 libclang-rt-14-dev
 )
 
 if [ "${1:-}" = "--runtime" ]; then
