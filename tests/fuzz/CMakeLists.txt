@@ -15,22 +15,24 @@ set(PARSER_SOURCES
   ${PROJECT_SOURCE_DIR}/engine/mesh/declared_mesh_size.cc ${PROJECT_SOURCE_DIR}/engine/mesh/mesh_import.cc
   ${PROJECT_SOURCE_DIR}/engine/mesh/triangle_mesh.cc ${PROJECT_SOURCE_DIR}/engine/mesh/upload_only_io_system.cc
   ${PROJECT_SOURCE_DIR}/engine/recognition2d/gray_image_decode.cc)
-# The cell driver's frame formatting (binpick_cell would pull in the whole engine and client).
-set(LINE_DRIVER_SOURCES
-  ${PROJECT_SOURCE_DIR}/clients/cell/tcp_line_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/rotation_conventions.cc
-  ${PROJECT_SOURCE_DIR}/clients/cell/tcp_connection.cc ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc)
+# The cell drivers (binpick_cell would pull in the whole engine and client).
+set(DRIVER_SOURCES
+  ${PROJECT_SOURCE_DIR}/clients/cell/tcp_line_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/ur_script_driver.cc
+  ${PROJECT_SOURCE_DIR}/clients/cell/rotation_conventions.cc ${PROJECT_SOURCE_DIR}/clients/cell/tcp_connection.cc
+  ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc)
 # The CLI's JSON files (binpick_client would add its gRPC stubs; binpick_proto still links gRPC, see README).
 set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOURCE_DIR}/clients/cpp/resource_files.cc)
 
 if(BINPICK_FUZZ)
-  find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+  # The parser sources of binpick_engine, built with binpick_engine's own settings and dependencies.
   add_library(binpick_fuzz_parsers STATIC ${PARSER_SOURCES})
-  target_include_directories(binpick_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
-  target_include_directories(binpick_fuzz_parsers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  target_compile_definitions(binpick_fuzz_parsers PRIVATE ${PCL_DEFINITIONS})
-  target_link_libraries(binpick_fuzz_parsers
-    PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings ${OpenCV_LIBS}
-    PRIVATE assimp::assimp ${PCL_LIBRARIES})
+  foreach(property INCLUDE_DIRECTORIES COMPILE_DEFINITIONS LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES
+                   INTERFACE_LINK_LIBRARIES)
+    get_target_property(value binpick_engine ${property})
+    if(value)
+      set_property(TARGET binpick_fuzz_parsers PROPERTY ${property} "${value}")
+    endif()
+  endforeach()
   set(ENGINE_PARSERS binpick_fuzz_parsers)
 else()
   set(ENGINE_PARSERS binpick_engine)
@@ -61,5 +63,7 @@ binpick_fuzz_target(mesh_import LIBS ${ENGINE_PARSERS})
 binpick_fuzz_target(json_spec SOURCES ${JSON_SOURCES} LIBS binpick_proto nlohmann_json::nlohmann_json absl::status
                     absl::statusor absl::strings)
 binpick_fuzz_target(page_token LIBS binpick_store)
-binpick_fuzz_target(line_frame SOURCES ${LINE_DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
+binpick_fuzz_target(line_frame SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
+                    absl::strings absl::str_format)
+binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
