@@ -13,6 +13,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "engine/common/ply_header.h"
+#include "engine/mesh/ascii_stl_scan.h"
 
 namespace binpick {
 namespace {
@@ -47,16 +48,16 @@ absl::StatusOr<DeclaredMeshSize> StlSize(absl::string_view data) {
       return size;
     }
   }
-  // ASCII: three "vertex" keywords per facet; "endsolid" closes the file (assimp imports a truncated one silently,
-  // as a part with triangles missing).
+  // ASCII: read as assimp will read it; "endsolid" closes the file (assimp imports a truncated one silently, as a
+  // part with triangles missing).
   if (data.find("endsolid") == absl::string_view::npos) {
     return absl::InvalidArgumentError("STL data is neither binary (84 + 50 bytes a facet) nor a complete ASCII STL "
                                       "(no endsolid): it is truncated");
   }
-  int64_t vertices = 0;
-  for (size_t at = data.find("vertex"); at != absl::string_view::npos; at = data.find("vertex", at + 6)) ++vertices;
-  size.vertices = vertices;
-  size.triangles = vertices / 3;
+  absl::StatusOr<int64_t> vertices = ScanAsciiStl(data);
+  if (!vertices.ok()) return vertices.status();
+  size.vertices = *vertices;
+  size.triangles = *vertices / 3;
   return size;
 }
 

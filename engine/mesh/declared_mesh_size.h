@@ -17,8 +17,8 @@ struct DeclaredMeshSize {
 };
 
 // Reads the declared counts: the facet count of a binary STL (told from ASCII exactly as assimp does), the OFF and
-// PLY header counts, the largest glTF/GLB accessor "count"; ASCII STL and OBJ, which declare nothing, are bounded by
-// a scan of their vertex and face lines. InvalidArgument naming the problem when a header is malformed, or when the
+// PLY header counts, the largest glTF/GLB accessor "count"; an ASCII STL is read as assimp will read it
+// (ScanAsciiStl) and an OBJ, which declares nothing, is bounded by a scan of its vertex and face lines. InvalidArgument naming the problem when a header is malformed, or when the
 // body cannot hold the declared records (OFF and ASCII PLY: fewer lines than records; PLY: records walked and found
 // truncated or with a negative or overlong list), when an ASCII STL has no endsolid (truncated), or when an OFF line
 // is too long for assimp's 4 KiB line buffer.
