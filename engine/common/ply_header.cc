@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
+#include "engine/common/real_number_syntax.h"
 
 namespace binpick {
 namespace {
@@ -31,7 +32,10 @@ absl::StatusOr<PlyProperty> ParseProperty(const std::vector<absl::string_view>& 
     return absl::InvalidArgumentError("PLY header has a malformed property line");
   }
   property.name = std::string(words.back());
-  property.value_bytes = TypeBytes(words[words.size() - 2]);
+  const absl::string_view value_type = words[words.size() - 2];
+  property.value_bytes = TypeBytes(value_type);
+  property.value_float = value_type == "float" || value_type == "float32" || value_type == "double" ||
+                         value_type == "float64";
   if (list) {
     const absl::string_view count_type = words[2];
     property.list_count_bytes = TypeBytes(count_type);
@@ -127,6 +131,13 @@ absl::Status CheckBinaryBody(const PlyHeader& header, absl::string_view body) {
   return absl::OkStatus();
 }
 
+// An ASCII value of `property`'s type: a real number as assimp reads it, or an integer.
+bool IsValue(absl::string_view token, const PlyProperty& property) {
+  if (property.value_float) return IsRealNumber(token);
+  if (!token.empty() && (token[0] == '-' || token[0] == '+')) token.remove_prefix(1);
+  return !token.empty() && token.find_first_not_of("0123456789") == absl::string_view::npos;
+}
+
 // The next line holding a non-blank character, from `*at` on; false at the end of `body`.
 bool NextAsciiRecord(absl::string_view body, size_t* at, absl::string_view* line) {
   while (*at < body.size()) {
@@ -144,7 +155,7 @@ absl::Status CheckAsciiBody(const PlyHeader& header, absl::string_view body) {
   for (const PlyElement& element : header.elements) {
     for (int64_t i = 0; i < element.count; ++i) {
       if (!NextAsciiRecord(body, &at, &line)) return BadRecord(element, i, "is missing: the data ends before it");
-      const std::vector<absl::string_view> tokens = absl::StrSplit(line, absl::ByAnyChar(" \t\f\v"), absl::SkipEmpty());
+      const std::vector<absl::string_view> tokens = absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipEmpty());
       size_t next = 0;
       for (const PlyProperty& property : element.properties) {
         if (next >= tokens.size()) return BadRecord(element, i, "has fewer values than its properties");
@@ -158,7 +169,9 @@ absl::Status CheckAsciiBody(const PlyHeader& header, absl::string_view body) {
         if (length > static_cast<int64_t>(tokens.size() - next)) {
           return BadRecord(element, i, "has fewer values than its properties");
         }
-        next += static_cast<size_t>(length);
+        for (size_t end = next + static_cast<size_t>(length); next < end; ++next) {
+          if (!IsValue(tokens[next], property)) return BadRecord(element, i, "has a value that is not a number");
+        }
       }
     }
   }

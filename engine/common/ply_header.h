@@ -18,6 +18,7 @@ enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
 struct PlyProperty {
   std::string name;
   int value_bytes = 0;       // size of the scalar, or of each list entry
+  bool value_float = false;  // the scalar or list entries are float/double (else integers)
   int list_count_bytes = 0;  // size of a list's length prefix; 0 for a scalar property
   bool list_count_signed = false;   // the length prefix is char/short/int (a negative length is malformed)
   bool list_count_integer = true;   // false for a float/double length prefix (malformed)
@@ -49,8 +50,9 @@ const PlyElement* FindPlyElement(const PlyHeader& header, absl::string_view name
 int64_t MinimumPlyBodyBytes(const PlyHeader& header);
 
 // Walks `body` (the bytes after the header) record by record without storing anything: binary records must fit in
-// the body, ASCII records (one line each, as assimp reads them) must hold their properties, and list lengths must
-// be non-negative integers that fit. InvalidArgument naming the first bad record; O(body size) when the body is at
+// the body, ASCII records (one line each, as assimp reads them) must hold their properties as space- or
+// tab-separated numbers of their type (IsRealNumber for float/double, [+-]digits for integers), and list lengths
+// must be non-negative integers that fit. InvalidArgument naming the first bad record; O(body size) when the body is at
 // least MinimumPlyBodyBytes long (check that first).
 absl::Status CheckPlyBody(const PlyHeader& header, absl::string_view body);
 

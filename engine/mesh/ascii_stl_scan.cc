@@ -5,13 +5,12 @@
 #include <string>
 
 #include "absl/status/status.h"
-#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "engine/common/real_number_syntax.h"
 
 namespace binpick {
 namespace {
 
-constexpr size_t kNotANumber = std::string::npos;
 constexpr size_t kMaxNameBytes = 1024;  // assimp's MAXLEN
 
 // The data as assimp sees it: a C string (reading past the end, or an embedded zero, gives '\0').
@@ -19,16 +18,9 @@ class Text {
  public:
   explicit Text(absl::string_view data) : data_(data) {}
   char at(size_t i) const { return i < data_.size() ? data_[i] : '\0'; }
-  bool digit(size_t i) const { return at(i) >= '0' && at(i) <= '9'; }
   bool starts(size_t i, const char* word) const {
     for (size_t k = 0; word[k] != '\0'; ++k) {
       if (at(i + k) != word[k]) return false;
-    }
-    return true;
-  }
-  bool starts_ignoring_case(size_t i, const char* word) const {
-    for (size_t k = 0; word[k] != '\0'; ++k) {
-      if (absl::ascii_tolower(static_cast<unsigned char>(at(i + k))) != word[k]) return false;
     }
     return true;
   }
@@ -49,43 +41,9 @@ size_t SkipSpacesAndLineEnd(const Text& t, size_t i) {
   return i;
 }
 
-// assimp's strtoul10_64: the end of the digits at i; on uint64 overflow it returns without moving (i).
-size_t UnsignedEnd(const Text& t, size_t i) {
-  uint64_t value = 0;
-  size_t k = i;
-  for (; t.digit(k); ++k) {
-    const uint64_t next = value * 10 + static_cast<uint64_t>(t.at(k) - '0');
-    if (next < value) return i;
-    value = next;
-  }
-  return k;
-}
-
-// Where assimp's fast_atoreal_move stops reading a number at i, or kNotANumber where it throws.
-size_t RealEnd(const Text& t, size_t i) {
-  if (t.at(i) == '-' || t.at(i) == '+') ++i;
-  if (t.starts_ignoring_case(i, "nan")) return i + 3;
-  if (t.starts_ignoring_case(i, "inf")) return t.starts_ignoring_case(i + 3, "inity") ? i + 8 : i + 3;
-  const bool point = t.at(i) == '.' || t.at(i) == ',';
-  if (!t.digit(i) && !(point && t.digit(i + 1))) return kNotANumber;
-  if (!point) i = UnsignedEnd(t, i);
-  if ((t.at(i) == '.' || t.at(i) == ',') && t.digit(i + 1)) {
-    for (++i; t.digit(i);) ++i;
-  } else if (t.at(i) == '.') {
-    ++i;
-  }
-  if (t.at(i) == 'e' || t.at(i) == 'E') {
-    ++i;
-    if (t.at(i) == '-' || t.at(i) == '+') ++i;
-    if (!t.digit(i)) return kNotANumber;
-    i = UnsignedEnd(t, i);
-  }
-  return i;
-}
-
-// Three numbers separated by spaces or tabs (not line ends), from i; kNotANumber if one fails.
-size_t TripleEnd(const Text& t, size_t i) {
-  for (int k = 0; k < 3 && i != kNotANumber; ++k) i = RealEnd(t, SkipSpaces(t, i));
+// Three numbers separated by spaces or tabs (not line ends), from i; kNotARealNumber if one fails.
+size_t TripleEnd(absl::string_view data, const Text& t, size_t i) {
+  for (int k = 0; k < 3 && i != kNotARealNumber; ++k) i = RealNumberEnd(data, SkipSpaces(t, i));
   return i;
 }
 
@@ -127,7 +85,7 @@ absl::StatusOr<int64_t> ScanAsciiStl(absl::string_view data) {
         i = SkipSpaces(t, i + 6);
         if (!t.starts(i, "normal")) continue;
         if (t.at(i + 6) == '\0') return Refuse(facets, "the data ends inside its normal");
-        if ((i = TripleEnd(t, i + 7)) == kNotANumber) return Refuse(facets, "its normal is not three numbers");
+        if ((i = TripleEnd(data, t, i + 7)) == kNotARealNumber) return Refuse(facets, "its normal is not three numbers");
         normals += 3;
       } else if (t.starts(i, "vertex") && IsSpaceOrNewLine(t.at(i + 6))) {
         if (corners >= 3) {
@@ -135,7 +93,7 @@ absl::StatusOr<int64_t> ScanAsciiStl(absl::string_view data) {
           continue;
         }
         if (t.at(i + 6) == '\0') return Refuse(facets, "the data ends inside a vertex");
-        if ((i = TripleEnd(t, i + 7)) == kNotANumber) return Refuse(facets, "a vertex is not three numbers");
+        if ((i = TripleEnd(data, t, i + 7)) == kNotARealNumber) return Refuse(facets, "a vertex is not three numbers");
         ++positions;
         ++corners;
       } else if (t.starts(i, "endsolid")) {

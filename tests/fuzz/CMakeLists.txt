@@ -12,6 +12,7 @@ set(PARSER_SOURCES
   ${PROJECT_SOURCE_DIR}/engine/cloud/cloud_io.cc ${PROJECT_SOURCE_DIR}/engine/cloud/depth_image_cloud.cc
   ${PROJECT_SOURCE_DIR}/engine/cloud/packed_cloud.cc ${PROJECT_SOURCE_DIR}/engine/cloud/pcd_header.cc
   ${PROJECT_SOURCE_DIR}/engine/common/image_header.cc ${PROJECT_SOURCE_DIR}/engine/common/ply_header.cc
+  ${PROJECT_SOURCE_DIR}/engine/common/real_number_syntax.cc
   ${PROJECT_SOURCE_DIR}/engine/mesh/ascii_stl_scan.cc ${PROJECT_SOURCE_DIR}/engine/mesh/declared_mesh_size.cc
   ${PROJECT_SOURCE_DIR}/engine/mesh/mesh_import.cc
   ${PROJECT_SOURCE_DIR}/engine/mesh/triangle_mesh.cc ${PROJECT_SOURCE_DIR}/engine/mesh/upload_only_io_system.cc

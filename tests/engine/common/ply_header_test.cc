@@ -80,6 +80,10 @@ TEST(PlyHeader, WalksAsciiBodiesOneRecordALine) {
   EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3\n3 0 1 1\n").ok());      // a vertex lacks y
   EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n4000000000 0 1\n").ok());  // a list longer than its line
   EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n-1 0 1\n").ok());
+  // assimp throws (and leaked its mesh) on a float it cannot read; integers must be integers.
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 \x82" "4\n3 0 1 1\n").ok());
+  EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n3 0 1 x\n").ok());
+  EXPECT_TRUE(CheckPlyBody(*header, "1e2 -nan\n.5 4,5\n3 0 1 +1\n").ok());
 }
 
 }  // namespace
