@@ -33,3 +33,6 @@ add_test(NAME IncludesRespectTheLayering
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py ${PROJECT_SOURCE_DIR})
 add_test(NAME IncludeLayeringCheckReportsPlantedViolationsWithFileAndLine
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/include_layering_test.py --self-test)
+
+# Every parser's fuzz target, replayed over its corpus (the libFuzzer campaigns: the fuzz preset, by hand).
+add_subdirectory(fuzz)
