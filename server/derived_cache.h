@@ -1,6 +1,6 @@
 #pragma once
-// DerivedCache: derived data (a part's voting model, a gripper's collision scene) keyed by resource name +
-// revision (+ parameters). Entries are immutable and shared read-only; the cache may be dropped at any time.
+// DerivedCache: derived data (a part's voting model, a gripper's collision scene) keyed by content
+// (server/derived_model_keys.h; an empty key is never cached). Entries are immutable and shared read-only; the cache may be dropped at any time.
 // Thread-safe. Two concurrent misses of one key both build; the first stored wins (harmless, no lock held while
 // building).
 
@@ -21,6 +21,7 @@ class DerivedCache {
 
   absl::StatusOr<std::shared_ptr<const T>> Get(const std::string& key,
                                                const std::function<absl::StatusOr<std::shared_ptr<const T>>()>& build) {
+    if (key.empty()) return build();  // no content key (e.g. a mesh without SHA-256): never cached
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (auto it = entries_.find(key); it != entries_.end()) return it->second;

@@ -1,6 +1,7 @@
 #include "server/pick_model_cache.h"
 
 #include "absl/strings/str_cat.h"
+#include "server/derived_model_keys.h"
 #include "server/proto_convert.h"
 #include "server/resource_validation.h"
 
@@ -8,8 +9,6 @@ namespace binpick::server {
 namespace {
 
 namespace v1 = binpick::v1;
-
-std::string KeyOf(const std::string& name, int64_t revision) { return absl::StrCat(name, "@", revision); }
 
 absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(const v1::Gripper& full) {
   const bool has_collision = full.has_collision_mesh() && !full.collision_mesh().data().empty();
@@ -31,7 +30,7 @@ absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(c
 }  // namespace
 
 absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(const v1::Part& part) {
-  return part_meshes_.Get(KeyOf(part.name(), part.revision()),
+  return part_meshes_.Get(MeshContentKey(part.mesh()),
                           [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
                             absl::StatusOr<v1::Part> full = repo_->Get<v1::Part>(part.name(), part.revision(), true);
                             if (!full.ok()) return full.status();
@@ -43,7 +42,7 @@ absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(con
 
 absl::StatusOr<std::shared_ptr<const PartModel>> PickModelCache::Model3d(const v1::Part& part,
                                                                        const TriangleMesh& mesh_O) {
-  return part_models_.Get(KeyOf(part.name(), part.revision()),
+  return part_models_.Get(PartModelContentKey(part),
                           [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
                             PartModelParams params;
                             params.symmetry = PartSymmetryFromProto(part.symmetry());
@@ -57,7 +56,7 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detect
 }
 
 absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> PickModelCache::Gripper(const v1::Gripper& gripper) {
-  return gripper_models_.Get(KeyOf(gripper.name(), gripper.revision()),
+  return gripper_models_.Get(GripperModelContentKey(gripper),
                              [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
                                absl::StatusOr<v1::Gripper> full =
                                    repo_->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);

@@ -1,8 +1,8 @@
 #pragma once
 // PickModelCache: the derived models PlanPicks hands the engine, built from the stored part and gripper on a miss
 // and shared read-only afterwards: a part's mesh (O, metres) and voting model (3D), its planar detector (2D), a
-// gripper's collision model. Keyed by name + revision (+ the detector's params); entries may be dropped at any
-// time. Thread-safe.
+// gripper's collision model. Keyed by content (server/derived_model_keys.h: mesh SHA-256 + what the model is built
+// with, + the detector's params), never by name + revision; entries may be dropped at any time. Thread-safe.
 
 #include <memory>
 
@@ -24,7 +24,8 @@ class PickModelCache {
   // `repo` is borrowed for the cache's lifetime: misses load the full resource (mesh bytes) from it.
   explicit PickModelCache(const ResourceRepository* repo) : repo_(repo) {}
 
-  // `part` (basic view: name, revision, symmetry) names each entry; its full resource is loaded on a miss.
+  // `part` (basic view: mesh SHA-256, symmetry, template settings) keys each entry; its full resource is loaded on a
+// miss.
   // The part's mesh in O (metres).
   absl::StatusOr<std::shared_ptr<const TriangleMesh>> PartMesh(const binpick::v1::Part& part);
   // The part's 3D voting model, built from mesh_O (PartMesh) with the part's symmetry.

@@ -1,6 +1,7 @@
 #include "server/planar_detector_cache.h"
 
 #include "absl/strings/str_cat.h"
+#include "server/derived_model_keys.h"
 #include "server/resource_validation.h"
 
 namespace binpick::server {
@@ -9,10 +10,11 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::G
     const binpick::v1::Part& part_basic, const PlanarDetectionParams& params,
     const std::function<absl::StatusOr<binpick::v1::Part>()>& load_full) {
   const cv::Rect& roi = params.roi_px;
-  const std::string key = absl::StrCat(part_basic.name(), "@", part_basic.revision(), "/", roi.x, ",", roi.y, ",",
-                                       roi.width, ",", roi.height, "/", params.allow_mirrored, "/",
-                                       params.max_detections);
-  {
+  const std::string content = PartTemplateContentKey(part_basic);
+  const std::string key = content.empty() ? "" : absl::StrCat(content, "/", roi.x, ",", roi.y, ",", roi.width, ",",
+                                                              roi.height, "/", params.allow_mirrored, "/",
+                                                              params.max_detections);
+  if (!key.empty()) {
     std::lock_guard<std::mutex> lock(mu_);
     if (auto it = entries_.find(key); it != entries_.end()) return it->second;
   }
@@ -36,6 +38,7 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::G
   absl::StatusOr<PlanarPartDetector> detector = PlanarPartDetector::Create(*part_template, params);
   if (!detector.ok()) return detector.status();
   auto shared = std::make_shared<const PlanarPartDetector>(std::move(*detector));
+  if (key.empty()) return shared;
   std::lock_guard<std::mutex> lock(mu_);
   if (entries_.size() >= max_entries_) entries_.clear();
   entries_[key] = shared;

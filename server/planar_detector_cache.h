@@ -1,5 +1,6 @@
 #pragma once
-// Cache of 2D detectors (template + precomputed fields), keyed by part name + revision + detection params.
+// Cache of 2D detectors (template + precomputed fields), keyed by the template's content
+// (server/derived_model_keys.h) + detection params.
 // Derived data: may be dropped at any time and rebuilt. Thread-safe; entries are shared read-only.
 
 #include <map>
