@@ -4,23 +4,20 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/engine/recognition3d/test_parts.h"
+#include "tests/engine/recognition3d/stage_scene.h"
 
 namespace binpick {
 namespace {
 
-class DetectionInputCheckTest : public ::testing::Test {
+class DetectionInputCheckTest : public testing_parts::ElbowModelTest {
  protected:
   void SetUp() override {
-    auto built = PartModel::Build(testing_parts::Elbow());
-    ASSERT_TRUE(built.ok()) << built.status();
-    model = *built;
+    ElbowModelTest::SetUp();
     for (int i = 0; i < 100; ++i) cloud_S.points.emplace_back(0.001f * i, 0.0f, 0.8f);  // a line 0.8 m away
   }
   absl::StatusCode Check(const PointCloud& cloud, const DetectionParams& params) const {
     return CheckDetectionInput(*model, cloud, params).code();
   }
-  std::shared_ptr<const PartModel> model;
   PointCloud cloud_S;
 };
 

@@ -7,12 +7,12 @@
 namespace binpick {
 namespace {
 
-class HypothesisRankingTest : public ::testing::Test {
+// One reference's peaks: the true pose, a 1 mm twin, the pose half-turned about the line of sight, and two
+// floating ones with more votes.
+class HypothesisRankingTest : public testing_parts::OneElbowTest {
  protected:
   void SetUp() override {
-    scene = testing_parts::MakeStageScene(1, 61);
-    ASSERT_EQ(scene.bin.instances.size(), 1u);
-    const Eigen::Isometry3d X_SO = scene.bin.instances[0].X_SO;
+    OneElbowTest::SetUp();
     const Eigen::Vector3d c = X_SO * scene.model->centre_O().cast<double>();
     Eigen::Isometry3d lifted = X_SO;
     lifted.translation() *= 0.8;  // floating toward the sensor: the floor is seen through it
@@ -33,7 +33,6 @@ class HypothesisRankingTest : public ::testing::Test {
     h.reference = reference;
     return h;
   }
-  testing_parts::StageScene scene;
   std::vector<PoseHypothesis> pool;
 };
 

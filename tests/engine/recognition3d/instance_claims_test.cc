@@ -7,12 +7,12 @@
 namespace binpick {
 namespace {
 
-class InstanceClaimsTest : public ::testing::Test {
+// The true pose as an accepted candidate.
+class InstanceClaimsTest : public testing_parts::OneElbowTest {
  protected:
   void SetUp() override {
-    scene = testing_parts::MakeStageScene(1, 61);
-    ASSERT_EQ(scene.bin.instances.size(), 1u);
-    truth.icp.X_SO = truth.cluster_X_SO = scene.bin.instances[0].X_SO;
+    OneElbowTest::SetUp();
+    truth.icp.X_SO = truth.cluster_X_SO = X_SO;
     truth.verification = VerifyPose(*scene.model, truth.icp.X_SO, *scene.range);
     ASSERT_TRUE(truth.verification.accepted);
     ASSERT_GT(truth.verification.explained_pixels.size(), 100u);
@@ -26,7 +26,6 @@ class InstanceClaimsTest : public ::testing::Test {
     }
     return best;
   }
-  testing_parts::StageScene scene;
   InstanceCandidate truth;
 };
 

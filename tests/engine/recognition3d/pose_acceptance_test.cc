@@ -7,17 +7,7 @@
 namespace binpick {
 namespace {
 
-class PoseAcceptanceTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    scene = testing_parts::MakeStageScene(1, 61);
-    ASSERT_EQ(scene.bin.instances.size(), 1u);
-    X_SO = scene.bin.instances[0].X_SO;
-  }
-  testing_parts::StageScene scene;
-  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
-  DetectionResult result;
-};
+using PoseAcceptanceTest = testing_parts::OneElbowTest;
 
 TEST_F(PoseAcceptanceTest, AcceptsTheTruePoseAndScoresWhatItExplains) {
   const PoseAcceptance acceptance(*scene.model, *scene.range, scene.params);

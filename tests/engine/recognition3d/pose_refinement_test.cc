@@ -7,19 +7,16 @@
 namespace binpick {
 namespace {
 
-class PoseRefinementTest : public ::testing::Test {
+// The true pose, and one 3.6 mm and 3 degrees off it.
+class PoseRefinementTest : public testing_parts::OneElbowTest {
  protected:
   void SetUp() override {
-    scene = testing_parts::MakeStageScene(1, 61);
-    ASSERT_EQ(scene.bin.instances.size(), 1u);
-    X_SO = scene.bin.instances[0].X_SO;
+    OneElbowTest::SetUp();
     const Eigen::Vector3d c = X_SO * scene.model->centre_O().cast<double>();
     X_SO_off = Eigen::Translation3d(0.003, -0.002, 0.0) * Eigen::Translation3d(c) *
                Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()) * Eigen::Translation3d(-c) * X_SO;
   }
-  testing_parts::StageScene scene;
-  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity(), X_SO_off = Eigen::Isometry3d::Identity();
-  DetectionResult result;
+  Eigen::Isometry3d X_SO_off = Eigen::Isometry3d::Identity();
 };
 
 TEST_F(PoseRefinementTest, PullsAPerturbedPoseOntoThePart) {

@@ -2,17 +2,15 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/engine/recognition3d/test_parts.h"
+#include "tests/engine/recognition3d/stage_scene.h"
 
 namespace binpick {
 namespace {
 
-class RoiContainmentTest : public ::testing::Test {
+class RoiContainmentTest : public testing_parts::ElbowModelTest {
  protected:
   void SetUp() override {
-    auto built = PartModel::Build(testing_parts::Elbow());
-    ASSERT_TRUE(built.ok()) << built.status();
-    model = *built;
+    ElbowModelTest::SetUp();
     D = model->diameter_m();
     box_S = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.15, 0.7), Eigen::Vector3d(0.2, 0.15, 1.0));
   }
@@ -27,7 +25,6 @@ class RoiContainmentTest : public ::testing::Test {
     for (const auto& p : model->refine_points_O()) reach = std::max(reach, (X_SO * p.cast<double>()).x());
     return reach - 0.2;
   }
-  std::shared_ptr<const PartModel> model;
   double D = 0.0;
   Eigen::AlignedBox3d box_S;
 };

@@ -1,14 +1,16 @@
 #pragma once
 // A synthetic bin of elbows prepared the way DetectParts prepares it, for the tests of the detector's stages
 // (tests/engine/recognition3d/*): the part model, the rendered scene and its cloud in S, the range image of the
-// whole cloud, detection params with the bin's ROI and planes, and the search's points (PrepareSearchScene).
-// Header-only; each call renders and builds anew (deterministic for a seed).
+// whole cloud, detection params with the bin's ROI and planes, and the search's points (PrepareSearchScene); a
+// fixture with one elbow, and the chain of stages a cluster goes through. Header-only; each call renders and builds
+// anew (deterministic for a seed).
 
 #include <memory>
 #include <optional>
 
 #include <gtest/gtest.h>
 
+#include "engine/recognition3d/cluster_evaluation.h"
 #include "engine/recognition3d/part_detector.h"
 #include "engine/recognition3d/search_scene.h"
 #include "engine/render/synthetic_bin.h"
@@ -50,6 +52,57 @@ inline StageScene MakeStageScene(int instances, uint32_t seed) {
   EXPECT_TRUE(scene.ok()) << scene.status();
   s.scene_S = std::move(*scene);
   return s;
+}
+
+// The elbow's part model, for the stage tests that need no scene.
+class ElbowModelTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto built = PartModel::Build(Elbow());
+    ASSERT_TRUE(built.ok()) << built.status();
+    model = *built;
+  }
+  std::shared_ptr<const PartModel> model;
+};
+
+// One elbow in a bin (seed 61) and its true pose X_SO, with a result for the stages' counts.
+class OneElbowTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scene = MakeStageScene(1, 61);
+    ASSERT_EQ(scene.bin.instances.size(), 1u);
+    X_SO = scene.bin.instances[0].X_SO;
+  }
+  StageScene scene;
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+  DetectionResult result;
+};
+
+// The stages a cluster goes through in the search, over `scene` (which must outlive them), as BestFirstSearch
+// wires them: containment, refinement, acceptance, claims, tried poses and the evaluation that runs them.
+struct EvaluationStages {
+  explicit EvaluationStages(const StageScene& scene)
+      : roi(*scene.model, scene.params.roi_S, scene.params.roi_containment_rel),
+        refinement(*scene.model, scene.scene_S, scene.params.icp, roi),
+        acceptance(*scene.model, *scene.range, scene.params),
+        claims(*scene.model, *scene.range, scene.scene_S, scene.params),
+        tried(SameInstancePose(*scene.model, scene.params.clustering)),
+        evaluation(refinement, acceptance, claims, &tried) {}
+  RoiContainment roi;
+  PoseRefinement refinement;
+  PoseAcceptance acceptance;
+  InstanceClaims claims;
+  TriedPoses tried;
+  ClusterEvaluation evaluation;
+};
+
+// A pose cluster at X_SO with `votes`, three members from three references.
+inline PoseCluster ClusterAt(const Eigen::Isometry3d& X_SO, double votes) {
+  PoseCluster c;
+  c.X_SO = X_SO;
+  c.votes = votes;
+  c.members = c.distinct_references = 3;
+  return c;
 }
 
 }  // namespace binpick::testing_parts

@@ -2,17 +2,15 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/engine/recognition3d/test_parts.h"
+#include "tests/engine/recognition3d/stage_scene.h"
 
 namespace binpick {
 namespace {
 
-class TriedPosesTest : public ::testing::Test {
+class TriedPosesTest : public testing_parts::ElbowModelTest {
  protected:
   void SetUp() override {
-    auto built = PartModel::Build(testing_parts::Elbow());
-    ASSERT_TRUE(built.ok()) << built.status();
-    model = *built;
+    ElbowModelTest::SetUp();
     X_SO.translation() = Eigen::Vector3d(0.01, 0.02, 0.9);
   }
   PoseCluster ClusterAt(const Eigen::Isometry3d& X, double votes) const {
@@ -21,7 +19,6 @@ class TriedPosesTest : public ::testing::Test {
     c.votes = votes;
     return c;
   }
-  std::shared_ptr<const PartModel> model;
   Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
 };
 
