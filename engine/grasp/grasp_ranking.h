@@ -24,6 +24,7 @@ double GraspScore(const PlannedGrasp& grasp, double instance_score, int priority
 // The best-scoring grasp of every (instance, grasp point).
 class BestGraspPerSlot {
  public:
+  // Empty slots for num_instances x num_grasp_points.
   BestGraspPerSlot(int num_instances, int num_grasp_points);
   // Keeps `grasp` when its slot is empty or it beats the kept one by more than 1e-12.
   void Offer(const PlannedGrasp& grasp);

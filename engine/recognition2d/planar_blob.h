@@ -14,6 +14,7 @@ namespace binpick {
 struct BlobContours {
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;
+  // True when contour i is a hole (it has a parent outer contour).
   bool is_hole(size_t i) const { return hierarchy[i][3] >= 0; }
 };
 

@@ -50,6 +50,7 @@ class TemplateFit2d {
   // True when the template's rectangle orientation is ill-defined (its area rises by < 3 % within 10 deg of the
   // minimum): dense candidates are used.
   bool dense_candidates() const { return dense_candidates_; }
+  // The template the fit was built from (a copy, owned).
   const PartTemplate2d& part_template() const { return template_; }
 
  private:
