@@ -23,6 +23,9 @@
 namespace binpick::bench {
 
 inline std::string SourceRoot() {
+#ifdef BINPICK_SOURCE_DIR
+  return BINPICK_SOURCE_DIR;  // tests: absolute (__FILE__ is relative to the build directory under ccache base_dir)
+#endif
   std::string root = __FILE__;
   const size_t cut = root.rfind("/tests/bench/");
   return cut == std::string::npos ? "." : root.substr(0, cut);
