@@ -22,7 +22,11 @@ inline constexpr int kMaxPickDetections = 100;
 // InvalidArgument when max_detections is outside 0..kMaxPickDetections (callers may check before loading).
 absl::Status ValidatePickOptions(const PickOptions& options);
 
-// InvalidArgument when the scene has neither or both of a cloud and an image, or for bad options; otherwise as
+// InvalidArgument unless every pose the pick relies on (X_GT, the calibration's X_WS, the bin's X_WB) is a rigid
+// transform: the engine assumes it everywhere (inverses as transposes, frames composed without re-orthonormalising).
+absl::Status ValidatePickPoses(const PickRequest& request);
+
+// InvalidArgument when the scene has neither or both of a cloud and an image, for bad options or poses; otherwise as
 // PlanBinPicks / PlanBeltPicks.
 absl::StatusOr<PickResult> PlanPicks(const PickRequest& request, PickStageClock* clock);
 

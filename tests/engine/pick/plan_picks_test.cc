@@ -1,6 +1,8 @@
 // PlanPicks (engine/pick/plan_picks.h): the entry point's own checks before it hands over to the 3D or 2D pick.
 #include "engine/pick/plan_picks.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "engine/pick/belt_pick_planner.h"
@@ -31,6 +33,28 @@ TEST(PlanPicks, RefusesMaxDetectionsOutsideZeroToOneHundred) {
   EXPECT_EQ(over.message(), "max_detections must be 0..100 (0 = 8 for images, 4 for clouds)");
   options.max_detections = 100;
   EXPECT_TRUE(ValidatePickOptions(options).ok());
+}
+
+// The engine composes and inverts poses as rigid transforms; a scaled or sheared X_WS (a calibration written by
+// hand as a 4x4 matrix) must be refused, not silently mapped.
+TEST(PlanPicks, RefusesPosesThatAreNotRigidTransforms) {
+  PickRequest request;
+  EXPECT_TRUE(ValidatePickPoses(request).ok());
+  request.gripper.X_GT.linear() *= 1.01;
+  EXPECT_EQ(ValidatePickPoses(request).code(), absl::StatusCode::kInvalidArgument);
+  request.gripper.X_GT = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
+  X_WS.linear()(0, 1) = 0.2;  // sheared
+  request.cell.emplace();
+  request.cell->sensor_to_world = SensorToWorldMapping(X_WS);
+  const absl::Status sheared = ValidatePickPoses(request);
+  EXPECT_EQ(sheared.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(sheared.message().find("X_WS"), std::string::npos) << sheared.message();
+  request.cell->sensor_to_world = SensorToWorldMapping(Eigen::Isometry3d::Identity());
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  X_WB.translation().x() = std::nan("");
+  request.cell->bin.emplace(X_WB, Eigen::Vector3d(0.4, 0.3, 0.2), 0.01);
+  EXPECT_EQ(ValidatePickPoses(request).code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST(PlanPicks, RefusesAPathWithoutItsModels) {
