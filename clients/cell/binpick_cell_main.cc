@@ -17,14 +17,19 @@ int main(int argc, char** argv) {
   std::string config_path;
   app.add_option("--config", config_path, "JSON configuration file")->required();
   app.footer(
-      "Config keys: server, token | token_file, cell, part, gripper, gripper_kind (parallel|vacuum;\n"
+      "Config keys: server, token | token_file, tls (default false), ca_cert, client_cert + client_key (PEM files;\n"
+      "  mTLS), cell, part, gripper, gripper_kind (parallel|vacuum;\n"
       "  default: the kind of the gripper on the server),\n"
       "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles (scans),\n"
       "  picks_per_scan (default 1: grasps taken from one reply, each independent of the earlier ones),\n"
       "  report_outcomes (default true: ReportPickOutcome per executed grasp),\n"
       "  max_empty_scans, max_shakes (default 0: when max_empty_scans scans in a row show parts but no grasp,\n"
       "  shake the bin and scan again up to this many times in a row), max_failed_grasps_in_a_row,\n"
-      "  rpc_timeout_s, approach_speed / contact_speed\n"
+      "  rpc_timeout_s, max_reconnects (default 0: stop when the robot link drops; else re-open it and resend the\n"
+      "  failed command, at most this many attempts per run), reconnect_backoff_s (default 0.5, doubling),\n"
+      "  approach_speed / contact_speed\n"
+      "  workspace {min_m [x,y,z], max_m [x,y,z], max_tilt_deg} (world box every TCP target must be in; required\n"
+      "  for ur and tcp_line robots; simulated default -1.5..1.5, -1.5..1.5, -0.5..1.5 m, any tilt),\n"
       "  {linear_m_per_s, linear_m_per_s2, joint_rad_per_s, joint_rad_per_s2},\n"
       "  sensor {kind: folder, path | files} | {kind: depth_folder, path | files, intrinsics (default: the\n"
       "  .json beside each PNG)} | {kind: synthetic_belt, shape, parts, max_on_belt, lamps, time, seed} |\n"
@@ -45,6 +50,9 @@ int main(int argc, char** argv) {
   if (!rig.ok()) {
     std::cerr << "binpick-cell: " << rig.status().message() << "\n";
     return 2;
+  }
+  if (const std::string warning = binpick::client::PlaintextWarning(config->server); !warning.empty()) {
+    std::cerr << "binpick-cell: " << warning << "\n";
   }
   binpick::client::Client client(config->server);
   const binpick::cell::CellRunSummary summary =

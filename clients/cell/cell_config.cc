@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <sstream>
 #include <utility>
+#include <variant>
+#include <vector>
 
 #include "clients/cell/config_fields.h"
 #include "engine/common/file_contents.h"
@@ -18,7 +20,9 @@ using Json = nlohmann::json;
 struct TopLevelKeys {
   std::string token_file;
   double rpc_timeout_s = 10.0;
+  double reconnect_backoff_s = 0.5;
   std::string gripper_kind = "parallel";
+  std::string ca_cert, client_cert, client_key;  // PEM file paths (TLS)
 };
 
 absl::Status ReadTopLevelFields(const Json& j, CellConfig* c, TopLevelKeys* keys) {
@@ -36,7 +40,10 @@ absl::Status ReadTopLevelFields(const Json& j, CellConfig* c, TopLevelKeys* keys
        ReadConfigField(j, "max_empty_scans", &loop.max_empty_scans),
        ReadConfigField(j, "max_shakes", &loop.max_shakes),
        ReadConfigField(j, "max_failed_grasps_in_a_row", &loop.max_failed_grasps_in_a_row),
-       ReadConfigField(j, "rpc_timeout_s", &keys->rpc_timeout_s)});
+       ReadConfigField(j, "rpc_timeout_s", &keys->rpc_timeout_s), ReadConfigField(j, "tls", &c->server.tls),
+       ReadConfigField(j, "ca_cert", &keys->ca_cert), ReadConfigField(j, "client_cert", &keys->client_cert),
+       ReadConfigField(j, "client_key", &keys->client_key), ReadConfigField(j, "max_reconnects", &loop.max_reconnects),
+       ReadConfigField(j, "reconnect_backoff_s", &keys->reconnect_backoff_s)});
 }
 
 // Resource names and the gripper kind.
@@ -60,6 +67,36 @@ absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
   if (contents.ok()) std::istringstream(*contents) >> token;
   if (token.empty()) return ConfigError("token_file", "cannot read " + path);
   return token;
+}
+
+// One PEM file named by the config key `key`: its bytes (InvalidArgument naming the key when unreadable or not PEM).
+absl::StatusOr<std::string> ReadPemFile(const std::string& key, const std::string& path) {
+  absl::StatusOr<std::string> pem = ReadFileContents(path);
+  if (!pem.ok()) return ConfigError(key, "cannot read " + path);
+  if (pem->find("-----BEGIN ") == std::string::npos) return ConfigError(key, path + " is not a PEM file");
+  return pem;
+}
+
+// "tls", "ca_cert" (trusted roots; default the system's), "client_cert" + "client_key" (mTLS): the PEM files read
+// into the client options. Certificates without "tls": true are refused (they would be silently unused).
+absl::Status ReadTls(const TopLevelKeys& keys, const std::string& base_dir, client::ClientOptions* server) {
+  const std::pair<const char*, const std::string*> files[] = {
+      {"ca_cert", &keys.ca_cert}, {"client_cert", &keys.client_cert}, {"client_key", &keys.client_key}};
+  for (const auto& [key, path] : files) {
+    if (!path->empty() && !server->tls) return ConfigError(key, "needs \"tls\": true");
+  }
+  if (keys.client_cert.empty() != keys.client_key.empty()) {
+    return ConfigError(keys.client_cert.empty() ? "client_cert" : "client_key",
+                       "client_cert and client_key go together (mTLS)");
+  }
+  std::string* pems[] = {&server->ca_cert_pem, &server->client_cert_pem, &server->client_key_pem};
+  for (int i = 0; i < 3; ++i) {
+    if (files[i].second->empty()) continue;
+    absl::StatusOr<std::string> pem = ReadPemFile(files[i].first, ResolveConfigPath(base_dir, *files[i].second));
+    if (!pem.ok()) return pem.status();
+    *pems[i] = *std::move(pem);
+  }
+  return absl::OkStatus();
 }
 
 // The loop's distances and limits.
@@ -116,6 +153,44 @@ absl::Status ReadDevices(const Json& j, const std::string& base_dir, CellConfig*
   return absl::OkStatus();
 }
 
+// "workspace": {"min_m": [x, y, z], "max_m": [x, y, z], "max_tilt_deg": T}: the box in W the TCP must stay in and
+// the largest approach tilt from straight down. Required for a real robot; the simulated one defaults to MoveLimits.
+absl::Status ReadWorkspace(const Json& j, bool real_robot, MoveLimits* limits) {
+  if (!j.contains("workspace")) {
+    if (!real_robot) return absl::OkStatus();
+    return ConfigError("workspace", "is required for a real robot: {\"min_m\": [x, y, z], \"max_m\": [x, y, z], "
+                                    "\"max_tilt_deg\": T}, the box in world (robot base) the TCP must stay in and "
+                                    "the largest approach tilt from straight down");
+  }
+  const Json& wj = j.at("workspace");
+  if (!wj.is_object()) return ConfigError("workspace", "must be an object {min_m, max_m, max_tilt_deg}");
+  std::vector<double> min_m, max_m;
+  const absl::Status read = FirstConfigError({ReadConfigField(wj, "min_m", &min_m, "workspace."),
+                                              ReadConfigField(wj, "max_m", &max_m, "workspace."),
+                                              ReadConfigField(wj, "max_tilt_deg", &limits->max_tilt_deg, "workspace.")});
+  if (!read.ok()) return read;
+  if (min_m.size() != 3) return ConfigError("workspace.min_m", "needs 3 numbers (x, y, z in metres)");
+  if (max_m.size() != 3) return ConfigError("workspace.max_m", "needs 3 numbers (x, y, z in metres)");
+  if (!wj.contains("max_tilt_deg")) return ConfigError("workspace.max_tilt_deg", "is required (degrees, 0 = down)");
+  limits->min_m = Eigen::Vector3d(min_m[0], min_m[1], min_m[2]);
+  limits->max_m = Eigen::Vector3d(max_m[0], max_m[1], max_m[2]);
+  if (absl::Status s = CheckMoveLimits(*limits); !s.ok()) return ConfigError("workspace", std::string(s.message()));
+  return absl::OkStatus();
+}
+
+// Gives the loop's workspace to the robot driver too (each move is checked again there) and checks the place
+// moves once: a place pose outside the workspace would refuse every grasp.
+absl::Status ApplyWorkspace(const MoveLimits& limits, CellConfig* c) {
+  std::visit([&](auto& robot) { robot.workspace = limits; }, c->robot);
+  const Eigen::Isometry3d X_WT_above_place =
+      Eigen::Translation3d(0, 0, c->loop.retreat_height_m) * c->loop.X_W_place;
+  for (const auto& [name, X] : {std::pair<const char*, Eigen::Isometry3d>{"place", c->loop.X_W_place},
+                                {"above place (retreat_height_m)", X_WT_above_place}}) {
+    if (absl::Status s = CheckMove(X, limits, name); !s.ok()) return ConfigError("place_X_WT", std::string(s.message()));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<CellConfig> ParseCellConfig(const Json& j, const std::string& base_dir) {
@@ -130,12 +205,21 @@ absl::StatusOr<CellConfig> ParseCellConfig(const Json& j, const std::string& bas
     if (!token.ok()) return token.status();
     c.server.token = *std::move(token);
   }
+  if (absl::Status s = ReadTls(keys, base_dir, &c.server); !s.ok()) return s;
   if (absl::Status s = CheckLoopLimits(c.loop); !s.ok()) return s;
   if (!(keys.rpc_timeout_s > 0)) return ConfigError("rpc_timeout_s", "must be > 0");
+  if (c.loop.max_reconnects < 0) return ConfigError("max_reconnects", "must be >= 0 (0 = stop at a dropped link)");
+  if (!(keys.reconnect_backoff_s > 0 && keys.reconnect_backoff_s <= 60)) {
+    return ConfigError("reconnect_backoff_s", "must be > 0 and <= 60");
+  }
+  c.loop.reconnect_backoff = std::chrono::milliseconds(static_cast<int64_t>(1e3 * keys.reconnect_backoff_s));
   c.loop.rpc_timeout = std::chrono::milliseconds(static_cast<int64_t>(1e3 * keys.rpc_timeout_s));
   c.server.timeout = c.loop.rpc_timeout;
   if (absl::Status s = ReadMotion(j, &c.loop); !s.ok()) return s;
   if (absl::Status s = ReadDevices(j, base_dir, &c); !s.ok()) return s;
+  const bool real_robot = !std::holds_alternative<SimulatedRobotOptions>(c.robot);
+  if (absl::Status s = ReadWorkspace(j, real_robot, &c.loop.workspace); !s.ok()) return s;
+  if (absl::Status s = ApplyWorkspace(c.loop.workspace, &c); !s.ok()) return s;
   return c;
 }
 

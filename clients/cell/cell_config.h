@@ -18,15 +18,18 @@ namespace binpick::cell {
 
 // The whole binpick-cell configuration.
 struct CellConfig {
-  client::ClientOptions server;  // "server", "token" | "token_file"; its timeout = rpc_timeout_s
-  CellLoopOptions loop;          // the other top-level keys
+  // "server", "token" | "token_file", "tls", "ca_cert", "client_cert" + "client_key" (PEM files, read here);
+  // its timeout = rpc_timeout_s
+  client::ClientOptions server;
+  CellLoopOptions loop;          // the other top-level keys ("workspace" also goes to the robot's options)
   SensorConfig sensor;           // "sensor": {"kind": "folder" | "depth_folder" | "synthetic_belt" | .._bin, ..}
   RobotConfig robot;             // "robot": {"kind": "simulated" | "ur" | "tcp_line", ..}
 };
 
 // Parses and checks the configuration `json`. InvalidArgument "config: <key>: <what>" naming the first bad key
-// (a token_file that cannot be read included). `base_dir` resolves relative paths (token_file, sensor path / files /
-// mesh / intrinsics / record_dir).
+// (a token_file or PEM file that cannot be read included; "workspace" missing for a ur or tcp_line robot; a place
+// pose outside it). `base_dir` resolves relative paths (token_file, ca_cert, client_cert, client_key, sensor path /
+// files / mesh / intrinsics / record_dir).
 absl::StatusOr<CellConfig> ParseCellConfig(const nlohmann::json& json, const std::string& base_dir);
 
 // Reads the configuration file at `path` and parses it (relative paths from the file's folder). NotFound

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -50,9 +51,19 @@ class CellLoop {
   void ShakeBin(int cycle, const std::string& why);
   void PickFromReply(const v1::PlanPicksResponse& reply, const std::string& label, const CycleRecord& scan_record,
                      StageClock::time_point t_scan);
-  // Moves the robot through `grasp`, records and reports it; false when the loop must scan again or stops.
-  bool TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const std::string& label,
-                 StageClock::time_point t_start, CycleRecord& record);
+  // The grasp's X_WT when its whole pick motion passes the move check; InvalidArgument "move refused: ..." else.
+  absl::StatusOr<Eigen::Isometry3d> CheckedGraspPose(const v1::Grasp& grasp) const;
+  // A grasp not attempted because its motion was refused: recorded, counted and logged; the loop goes on.
+  void RefuseGrasp(const v1::Grasp& grasp, const std::string& label, int cycle, const absl::Status& why);
+  // Every grasp of a reply was refused: max_empty_scans such scans in a row stop the loop (nothing_pickable, no
+  // shake).
+  void EveryGraspRefused(int cycle, int refused);
+  // Moves the robot through `grasp` (TCP pose X_WT, checked), records and reports it; false when the loop must scan
+  // again or stops.
+  bool TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const Eigen::Isometry3d& X_WT,
+                 const std::string& label, StageClock::time_point t_start, CycleRecord& record);
+  // The robot link dropped: waits the backoff and re-opens it, while max_reconnects allows; true when it is open.
+  bool Relink();
   void CountOutcome(bool held_nothing, CycleRecord& record);
   void ReportOutcome(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const CycleRecord& record,
                      bool held);
@@ -66,6 +77,8 @@ class CellLoop {
   CellRunSummary summary_;
   bool stopped_ = false;
   double vision_ms_sum_ = 0;
+  int refused_scans_in_a_row_ = 0;  // scans whose every grasp the move check refused
+  int reconnects_at_last_success_ = 0;  // reconnect attempts made before the last successful one (backoff)
   int empty_in_a_row_ = 0, no_parts_in_a_row_ = 0, failed_in_a_row_ = 0, shakes_in_a_row_ = 0;
 };
 
@@ -193,33 +206,73 @@ void CellLoop::ShakeBin(int cycle, const std::string& why) {
 }
 
 // The grasps of this reply, one after the other: the first in rank order, then (picks_per_scan > 1) the best one
-// on another detection that the reply says stays valid after every pick made from this scan so far.
+// on another detection that the reply says stays valid after every pick made from this scan so far. A grasp whose
+// motion fails the move check is not attempted (logged) and the next one in rank order is tried instead.
 void CellLoop::PickFromReply(const v1::PlanPicksResponse& reply, const std::string& label,
                              const CycleRecord& scan_record, StageClock::time_point t_scan) {
   std::vector<int> picked_detections;
+  std::vector<const v1::Grasp*> refused;
   const int picks_wanted = std::max(1, options_.picks_per_scan);
-  for (int pick = 1; pick <= picks_wanted; ++pick) {
-    const v1::Grasp* grasp = NextIndependentGrasp(reply, picked_detections);
+  int pick = 0;
+  while (pick < picks_wanted) {
+    const v1::Grasp* grasp = NextIndependentGrasp(reply, picked_detections, refused);
+    if (grasp == nullptr && pick == 0) return EveryGraspRefused(scan_record.cycle, static_cast<int>(refused.size()));
     if (grasp == nullptr) return report_.NoFurtherGrasp(scan_record.cycle, picked_detections);
+    const absl::StatusOr<Eigen::Isometry3d> X_WT = CheckedGraspPose(*grasp);
+    if (!X_WT.ok()) {
+      RefuseGrasp(*grasp, label, scan_record.cycle, X_WT.status());
+      refused.push_back(grasp);
+      continue;
+    }
+    ++pick;
     const StageClock::time_point t_pick = StageClock::now();
     // The first grasp's record is the scan's (with its vision time); later ones time their robot work only.
     CycleRecord record = pick == 1 ? scan_record : CycleRecord();
     record.cycle = scan_record.cycle;
     record.pick_in_scan = pick;
     picked_detections.push_back(grasp->detection_id());
-    if (!TakeGrasp(reply, *grasp, label, pick == 1 ? t_scan : t_pick, record)) return;
+    if (!TakeGrasp(reply, *grasp, *X_WT, label, pick == 1 ? t_scan : t_pick, record)) return;
   }
 }
 
-bool CellLoop::TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const std::string& label,
-                         StageClock::time_point t_start, CycleRecord& record) {
+absl::StatusOr<Eigen::Isometry3d> CellLoop::CheckedGraspPose(const v1::Grasp& grasp) const {
+  absl::StatusOr<Eigen::Isometry3d> X_WT = IsometryFromProto(grasp.x_wt());
+  if (!X_WT.ok()) return absl::InvalidArgumentError(absl::StrCat("move refused: grasp X_WT: ", X_WT.status().message()));
+  if (absl::Status s = CheckPickMotion(*X_WT, options_); !s.ok()) return s;
+  return X_WT;
+}
+
+void CellLoop::RefuseGrasp(const v1::Grasp& grasp, const std::string& label, int cycle, const absl::Status& why) {
+  CycleRecord record;
+  record.cycle = cycle;
+  record.outcome = "not_attempted";
+  record.detection_id = grasp.detection_id();
+  record.grasp_point = grasp.grasp_point();
+  summary_.records.push_back(record);
+  ++summary_.refused_grasps;
+  report_.GraspRefused(record, label, why);
+}
+
+void CellLoop::EveryGraspRefused(int cycle, int refused) {
+  if (++refused_scans_in_a_row_ < options_.max_empty_scans) return;
+  Stop(StopReason::kNothingPickable,
+       absl::StrCat("no grasp could be sent in ", refused_scans_in_a_row_, " scans in a row (scan ", cycle, ": all ",
+                    refused,
+                    " grasps refused by the move check): check the config's workspace box and tilt limit and the "
+                    "calibration"));
+}
+
+bool CellLoop::TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const Eigen::Isometry3d& X_WT,
+                         const std::string& label, StageClock::time_point t_start, CycleRecord& record) {
   record.detection_id = grasp.detection_id();
   record.grasp_point = grasp.grasp_point();
   record.independent_of_detections.assign(grasp.independent_of_detections().begin(),
                                           grasp.independent_of_detections().end());
-  record.X_WT = IsometryFromProto(grasp.x_wt());
+  record.X_WT = X_WT;
+  refused_scans_in_a_row_ = 0;
   const StageClock::time_point t_robot = StageClock::now();
-  const PickMotionResult motion = RunPickMotion(robot_, record.X_WT, options_, suction_);
+  const PickMotionResult motion =
+      RunPickMotion(robot_, record.X_WT, options_, suction_, [this] { return Relink(); });
   const double robot_ms = MillisecondsSince(t_robot);
   record.total_ms = MillisecondsSince(t_start);
   if (!motion.status.ok()) {
@@ -239,6 +292,23 @@ bool CellLoop::TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& gr
     return false;
   }
   return !motion.held_nothing;  // after an empty grasp the scene may have moved: look again before the next one
+}
+
+bool CellLoop::Relink() {
+  while (summary_.reconnect_attempts < options_.max_reconnects) {
+    const int doublings = std::min(summary_.reconnect_attempts - reconnects_at_last_success_, 4);
+    const std::chrono::milliseconds backoff = options_.reconnect_backoff * (1 << doublings);
+    std::this_thread::sleep_for(backoff);
+    ++summary_.reconnect_attempts;
+    const absl::Status reopened = robot_.Reconnect();
+    report_.Reconnect(summary_.reconnect_attempts, options_.max_reconnects, backoff.count(), reopened);
+    if (reopened.ok()) {
+      reconnects_at_last_success_ = summary_.reconnect_attempts;
+      return true;
+    }
+    if (!absl::IsUnavailable(reopened)) return false;  // not a lost link: a person must look
+  }
+  return false;
 }
 
 void CellLoop::CountOutcome(bool held_nothing, CycleRecord& record) {

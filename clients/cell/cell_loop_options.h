@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "binpick/v1/picks.pb.h"
+#include "clients/cell/move_check.h"
 #include "clients/cell/robot_driver.h"
 
 namespace binpick::cell {
@@ -25,6 +26,9 @@ struct CellLoopOptions {
   Eigen::Isometry3d X_W_place = Eigen::Isometry3d::Identity();  // TCP pose where the part is released
   double pre_grasp_offset_m = 0.08;        // pre-grasp: this far back along -Z_T from the grasp
   double retreat_height_m = 0.10;          // after grasping and above the place pose: this far up along +Z_W
+  // Every pose of a pick motion (pre-grasp, grasp, retreat, above place, place) must pass CheckMove with these
+  // limits before the motion's first command is sent; a grasp that does not is not attempted (move_check.h).
+  MoveLimits workspace;
   MotionSpeed approach_speed;              // MoveJ to pre-grasp / above place, and retreats
   MotionSpeed contact_speed{0.05, 0.5, 0.5, 1.0};  // the last MoveL into the grasp and onto the place pose
   int max_cycles = 1000;                   // scans (0 = no limit)
@@ -38,6 +42,12 @@ struct CellLoopOptions {
   int max_shakes = 0;
   int max_failed_grasps_in_a_row = 3;      // grasps in a row that held nothing before stopping
   std::chrono::milliseconds rpc_timeout{10000};
+  // A robot command that fails because the link dropped (Unavailable) is sent again after RobotDriver::Reconnect,
+  // waiting reconnect_backoff before the first attempt and twice as long before each next one (at most 16x); at
+  // most max_reconnects attempts over the whole run (0 = stop at the first drop). The pick in flight goes on from the
+  // failed command (absolute targets and gripper outputs: resending is safe), so no pick is repeated or lost.
+  int max_reconnects = 0;
+  std::chrono::milliseconds reconnect_backoff{500};
   // Optional observer: called with every PlanPicks reply (scan number from 1) before any grasp of it is executed.
   std::function<void(int scan, const binpick::v1::PlanPicksResponse& reply)> on_reply;
 };

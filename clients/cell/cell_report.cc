@@ -149,7 +149,21 @@ void CellReport::Summary(const CellRunSummary& summary) {
       summary.empty_scans, summary.shakes, picks_wanted_, summary.vision_ms_median, summary.vision_ms_mean,
       summary.total_ms_median, summary.total_ms_mean, summary.vision_ms_per_pick, summary.total_ms_per_pick,
       summary.run_ms,
-      summary.report_errors > 0 ? absl::StrCat("; ", summary.report_errors, " outcome reports failed") : "");
+      summary.report_errors > 0 ? absl::StrCat("; ", summary.report_errors, " outcome reports failed") : "")
+       << (summary.refused_grasps > 0
+               ? absl::StrCat("summary: ", summary.refused_grasps, " grasps not attempted (move check refused)\n")
+               : "");
+}
+
+void CellReport::Reconnect(int attempt, int max, int64_t backoff_ms, const absl::Status& result) {
+  out_ << absl::StrFormat("robot link lost: reconnect %d/%d after %d ms: %s\n", attempt, max, backoff_ms,
+                          result.ok() ? "connected, resending the command that failed" : result.ToString());
+}
+
+void CellReport::GraspRefused(const CycleRecord& record, const std::string& frame_label, const absl::Status& why) {
+  out_ << absl::StrFormat("cycle %d: %s: grasp %s of detection %d NOT ATTEMPTED: %s -- nothing sent, the loop goes "
+                          "on\n",
+                          record.cycle, frame_label, record.grasp_point, record.detection_id, why.message());
 }
 
 }  // namespace binpick::cell

@@ -4,6 +4,7 @@
 // lines and the cell tests check some: change the texts only together with them. Writes to the caller's stream;
 // not thread-safe.
 
+#include <cstdint>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -47,6 +48,10 @@ class CellReport {
   // The robot command `step` failed during the grasp of `record`.
   void RobotError(const CycleRecord& record, const std::string& frame_label, const std::string& step,
                   const absl::Status& status);
+  // The grasp of `record` was not attempted: its motion failed the move check (`why`); nothing was sent.
+  void GraspRefused(const CycleRecord& record, const std::string& frame_label, const absl::Status& why);
+  // Reconnect attempt `attempt` of at most `max` after a dropped robot link, made after `backoff_ms`.
+  void Reconnect(int attempt, int max, int64_t backoff_ms, const absl::Status& result);
   // An executed grasp (`record.outcome` picked or grasp_failed) of a reply with `grasps_in_reply` grasps.
   void Grasp(const CycleRecord& record, const std::string& frame_label, const binpick::v1::Grasp& grasp,
              int grasps_in_reply, double robot_ms);

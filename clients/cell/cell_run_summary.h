@@ -29,7 +29,8 @@ bool IsErrorStop(StopReason reason);
 struct CycleRecord {
   int cycle = 0;                 // the scan (1-based)
   int pick_in_scan = 0;          // 1 for the first grasp of a scan, 2.. for further ones; 0 when none was taken
-  std::string outcome;           // picked, grasp_failed, no_parts, not_pickable, poor_image, robot_error, ...
+  std::string outcome;           // picked, grasp_failed, no_parts, not_pickable, poor_image, robot_error,
+                                 // not_attempted (the move check refused the grasp's motion), ...
   double vision_ms = 0;          // PlanPicks round trip seen by the cell (0 for the 2nd.. grasp of a scan)
   double total_ms = 0;           // acquire + vision + robot (robot only for the 2nd.. grasp of a scan)
   Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  // the grasp taken (when one was)
@@ -44,6 +45,8 @@ struct CellRunSummary {
   int cycles = 0, picks = 0, failed_grasps = 0, empty_scans = 0;  // cycles = scans (PlanPicks calls)
   int shakes = 0;                // bin shakes (SensorSource::Shake calls that succeeded)
   int report_errors = 0;         // ReportPickOutcome calls that failed (logged; the loop goes on)
+  int reconnect_attempts = 0;    // RobotDriver::Reconnect calls after a dropped robot link (max_reconnects)
+  int refused_grasps = 0;        // grasps not attempted: their motion failed the move check (move_check.h)
   std::vector<CycleRecord> records;
   // Over records that executed a grasp (picked or grasp_failed).
   double vision_ms_median = 0, vision_ms_mean = 0, total_ms_median = 0, total_ms_mean = 0;

@@ -5,8 +5,10 @@
 namespace binpick::cell {
 
 const binpick::v1::Grasp* NextIndependentGrasp(const binpick::v1::PlanPicksResponse& reply,
-                                               const std::vector<int>& picked_detections) {
+                                               const std::vector<int>& picked_detections,
+                                               const std::vector<const binpick::v1::Grasp*>& skipped) {
   for (const binpick::v1::Grasp& grasp : reply.grasps()) {
+    if (std::find(skipped.begin(), skipped.end(), &grasp) != skipped.end()) continue;
     if (std::find(picked_detections.begin(), picked_detections.end(), grasp.detection_id()) !=
         picked_detections.end()) {
       continue;

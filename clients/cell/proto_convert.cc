@@ -1,22 +1,41 @@
 #include "clients/cell/proto_convert.h"
 
+#include <cmath>
 #include <utility>
+
+#include "absl/strings/str_cat.h"
 
 namespace binpick::cell {
 
 namespace v1 = binpick::v1;
 
-Eigen::Isometry3d IsometryFromProto(const v1::Pose& X_AB) {
+namespace {
+// As the API and README state for every pose.
+constexpr double kUnitQuaternionTolerance = 1e-3;
+}  // namespace
+
+absl::StatusOr<Eigen::Isometry3d> IsometryFromProto(const v1::Pose& X_AB) {
+  if (X_AB.position_m_size() != 3) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pose has ", X_AB.position_m_size(), " position numbers, needs 3 (x, y, z in metres)"));
+  }
+  if (X_AB.quaternion_wxyz_size() != 4) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pose has ", X_AB.quaternion_wxyz_size(), " quaternion numbers, needs 4 (w, x, y, z)"));
+  }
+  const Eigen::Vector3d p_AB(X_AB.position_m(0), X_AB.position_m(1), X_AB.position_m(2));
+  const Eigen::Quaterniond q_AB(X_AB.quaternion_wxyz(0), X_AB.quaternion_wxyz(1), X_AB.quaternion_wxyz(2),
+                                X_AB.quaternion_wxyz(3));
+  if (!p_AB.allFinite() || !q_AB.coeffs().allFinite()) {
+    return absl::InvalidArgumentError("pose has a non-finite number (NaN or infinity)");
+  }
+  if (std::abs(q_AB.norm() - 1.0) > kUnitQuaternionTolerance) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pose quaternion has norm ", q_AB.norm(), ", must be 1 within ", kUnitQuaternionTolerance));
+  }
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  if (X_AB.position_m_size() == 3) {
-    X.translation() = Eigen::Vector3d(X_AB.position_m(0), X_AB.position_m(1), X_AB.position_m(2));
-  }
-  if (X_AB.quaternion_wxyz_size() == 4) {
-    X.linear() = Eigen::Quaterniond(X_AB.quaternion_wxyz(0), X_AB.quaternion_wxyz(1), X_AB.quaternion_wxyz(2),
-                                    X_AB.quaternion_wxyz(3))
-                     .normalized()
-                     .toRotationMatrix();
-  }
+  X.translation() = p_AB;
+  X.linear() = q_AB.normalized().toRotationMatrix();
   return X;
 }
 

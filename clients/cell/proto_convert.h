@@ -4,15 +4,18 @@
 
 #include <Eigen/Geometry>
 
+#include "absl/status/statusor.h"
 #include "binpick/v1/picks.pb.h"
 #include "clients/cell/cell_loop_options.h"
 #include "clients/cell/sensor_source.h"
 
 namespace binpick::cell {
 
-// The pose X_AB a message states (position in metres, unit quaternion w, x, y, z; normalized here). A missing
-// position or quaternion leaves that part of the identity.
-Eigen::Isometry3d IsometryFromProto(const binpick::v1::Pose& X_AB);
+// The pose X_AB a message states (position in metres, unit quaternion w, x, y, z; normalized here). InvalidArgument
+// when the position is not 3 finite numbers or the quaternion not 4 finite numbers of norm 1 within 1e-3: a missing
+// position is not (0, 0, 0) and a missing or zero quaternion is not the identity rotation (a robot must never be
+// sent there).
+absl::StatusOr<Eigen::Isometry3d> IsometryFromProto(const binpick::v1::Pose& X_AB);
 
 // PlanPicks for `frame` on the options' cell, part and gripper: a depth frame as a depth image with its pinhole
 // intrinsics (as `binpick pick --depth --intrinsics` sends it), otherwise as an image (GRAY8 with its size when raw).

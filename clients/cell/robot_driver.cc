@@ -1,5 +1,7 @@
 #include "clients/cell/robot_driver.h"
 
+#include <string>
+
 namespace binpick::cell {
 
 const char* GripperCommandName(GripperCommand command) {
@@ -10,6 +12,20 @@ const char* GripperCommandName(GripperCommand command) {
     case GripperCommand::kSuctionOff: return "suction_off";
   }
   return "?";
+}
+
+absl::Status RobotDriver::Reconnect() {
+  return absl::UnimplementedError("the " + Name() + " driver has no connection to re-open");
+}
+
+absl::Status ReconnectLostLink(RobotStatus* status, bool open, const std::function<absl::Status()>& connect) {
+  if (status->failed && status->connected) {
+    return absl::FailedPreconditionError("not a lost connection, the robot driver failed: " + status->error);
+  }
+  if (open && !status->failed) return absl::OkStatus();
+  status->failed = false;
+  status->error.clear();
+  return connect();
 }
 
 }  // namespace binpick::cell

@@ -6,6 +6,7 @@
 // the driver refuses further motion (the cell must be checked by a person). Not thread-safe: one caller.
 
 #include <chrono>
+#include <functional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -35,6 +36,8 @@ struct RobotStatus {
   std::string error;            // what went wrong, when failed
   HoldState hold = HoldState::kUnknown;
   int commands_done = 0;        // confirmed commands since Connect
+  int foreign_callbacks_refused = 0;  // UR: confirmation connections from a peer other than the robot, closed
+  int stream_bytes_skipped = 0;       // UR: bytes of the controller stream skipped to resynchronise on a package
 };
 
 class RobotDriver {
@@ -50,9 +53,19 @@ class RobotDriver {
   virtual absl::Status Gripper(GripperCommand command) = 0;
   // Dwell on the robot side.
   virtual absl::Status Wait(std::chrono::milliseconds duration) = 0;
+  // After a lost connection (a call answered Unavailable; Status().connected is false): opens it again and clears
+  // that failure, so the caller may send the failed command again (every command is an absolute target or an
+  // idempotent output: sending it twice does what sending it once does). FailedPrecondition when the driver failed
+  // otherwise (a robot error or a missing confirmation: a person must check the cell); Unavailable when the robot
+  // cannot be reached; OK when connected. The default (a driver without a link) is Unimplemented.
+  virtual absl::Status Reconnect();
   virtual RobotStatus Status() const = 0;
   // Short name for logs ("ur", "tcp_line", "simulated").
   virtual std::string Name() const = 0;
 };
+
+// The drivers' Reconnect: FailedPrecondition when *status failed while connected (not a lost link); OK when `open`
+// and not failed; otherwise clears the failure and returns `connect()`.
+absl::Status ReconnectLostLink(RobotStatus* status, bool open, const std::function<absl::Status()>& connect);
 
 }  // namespace binpick::cell

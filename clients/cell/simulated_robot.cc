@@ -30,6 +30,7 @@ absl::Status SimulatedRobot::Begin() {
 }
 
 absl::Status SimulatedRobot::MoveL(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {
+  if (absl::Status s = CheckMove(X_WT, options_.workspace); !s.ok()) return s;
   if (absl::Status s = Begin(); !s.ok()) return s;
   commands_.push_back({RecordedCommand::Kind::kMoveL, X_WT, speed});
   X_WT_ = X_WT;
@@ -38,6 +39,7 @@ absl::Status SimulatedRobot::MoveL(const Eigen::Isometry3d& X_WT, const MotionSp
 }
 
 absl::Status SimulatedRobot::MoveJ(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {
+  if (absl::Status s = CheckMove(X_WT, options_.workspace); !s.ok()) return s;
   if (absl::Status s = Begin(); !s.ok()) return s;
   commands_.push_back({RecordedCommand::Kind::kMoveJ, X_WT, speed});
   X_WT_ = X_WT;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "clients/cell/move_check.h"
 #include "clients/cell/robot_driver.h"
 
 namespace binpick::cell {
@@ -16,6 +17,7 @@ namespace binpick::cell {
 struct SimulatedRobotOptions {
   std::set<int> fail_grasps;    // 1-based numbers of gripper closes that take nothing (the part stays put)
   int fault_at_command = 0;     // 1-based command number that fails with Aborted ("simulated fault"); 0 = never
+  MoveLimits workspace;         // every move target must pass CheckMove (move_check.h); refused ones are not recorded
 };
 
 // One recorded command.

@@ -9,6 +9,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <sys/time.h>
+
 #include <cerrno>
 #include <cstring>
 
@@ -38,6 +40,31 @@ TcpConnection& TcpConnection::operator=(TcpConnection&& other) noexcept {
     other.fd_ = -1;
   }
   return *this;
+}
+
+void TcpConnection::ConfigureSocket(std::chrono::milliseconds send_timeout) {
+  if (fd_ < 0) return;
+  const int one = 1, idle_s = 5, interval_s = 2, probes = 3;
+  setsockopt(fd_, SOL_SOCKET, SO_KEEPALIVE, &one, sizeof(one));
+  setsockopt(fd_, IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof(idle_s));
+  setsockopt(fd_, IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof(interval_s));
+  setsockopt(fd_, IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof(probes));
+  timeval tv{};
+  tv.tv_sec = static_cast<time_t>(send_timeout.count() / 1000);
+  tv.tv_usec = static_cast<suseconds_t>((send_timeout.count() % 1000) * 1000);
+  setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
+}
+
+std::string TcpConnection::PeerAddress() const {
+  if (fd_ < 0) return "";
+  sockaddr_storage addr{};
+  socklen_t len = sizeof(addr);
+  if (getpeername(fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return "";
+  char text[INET6_ADDRSTRLEN] = {0};
+  const void* ip = addr.ss_family == AF_INET ? static_cast<const void*>(&reinterpret_cast<sockaddr_in*>(&addr)->sin_addr)
+                                             : static_cast<const void*>(&reinterpret_cast<sockaddr_in6*>(&addr)->sin6_addr);
+  if (inet_ntop(addr.ss_family, ip, text, sizeof(text)) == nullptr) return "";
+  return text;
 }
 
 void TcpConnection::Close() {
@@ -81,7 +108,9 @@ absl::StatusOr<TcpConnection> TcpConnection::Connect(const std::string& host, in
       const int one = 1;
       setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
       freeaddrinfo(res);
-      return TcpConnection(fd);
+      TcpConnection connection(fd);
+      connection.ConfigureSocket();
+      return connection;
     }
     last_error = std::strerror(errno);
     ::close(fd);
@@ -96,6 +125,10 @@ absl::Status TcpConnection::SendAll(const std::string& bytes) {
   while (sent < bytes.size()) {
     const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
     if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      return absl::DeadlineExceededError(absl::StrCat("the peer took no data within the send timeout (", sent, " of ",
+                                                      bytes.size(), " bytes sent)"));
+    }
     if (n <= 0) return absl::UnavailableError(absl::StrCat("connection lost while sending: ", std::strerror(errno)));
     sent += static_cast<size_t>(n);
   }
@@ -108,6 +141,7 @@ absl::Status TcpConnection::ReadAvailable(std::chrono::milliseconds wait, std::s
   buffer_.clear();
   const auto deadline = std::chrono::steady_clock::now() + wait;
   bool first = true;
+  size_t received = 0;
   while (true) {
     pollfd p{fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, first ? MillisUntil(deadline) : 0);
@@ -120,18 +154,29 @@ absl::Status TcpConnection::ReadAvailable(std::chrono::milliseconds wait, std::s
     if (n == 0) return absl::UnavailableError("the robot closed the connection");
     if (n < 0) return absl::UnavailableError(absl::StrCat("connection lost: ", std::strerror(errno)));
     out->append(chunk, static_cast<size_t>(n));
+    received += static_cast<size_t>(n);
+    if (received > kMaxAvailableBytes) {
+      return absl::ResourceExhaustedError(absl::StrCat("the peer sent more than ", kMaxAvailableBytes,
+                                                       " bytes unasked: flooding"));
+    }
   }
 }
 
-absl::StatusOr<std::string> TcpConnection::ReadLine(std::chrono::steady_clock::time_point deadline) {
+absl::StatusOr<std::string> TcpConnection::ReadLine(std::chrono::steady_clock::time_point deadline,
+                                                    size_t max_line_bytes) {
   if (fd_ < 0) return absl::UnavailableError("connection is closed");
   while (true) {
     const size_t nl = buffer_.find('\n');
-    if (nl != std::string::npos) {
+    if (nl != std::string::npos && nl <= max_line_bytes) {
       std::string line = buffer_.substr(0, nl);
       buffer_.erase(0, nl + 1);
       if (!line.empty() && line.back() == '\r') line.pop_back();
       return line;
+    }
+    if (buffer_.size() > max_line_bytes) {
+      buffer_.clear();
+      return absl::ResourceExhaustedError(
+          absl::StrCat("the peer sent more than ", max_line_bytes, " bytes without a newline"));
     }
     pollfd p{fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, MillisUntil(deadline));
@@ -199,7 +244,9 @@ absl::StatusOr<TcpConnection> TcpListener::Accept(std::chrono::steady_clock::tim
     const int fd = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
     if (fd < 0 && (errno == EINTR || errno == ECONNABORTED)) continue;
     if (fd < 0) return absl::UnavailableError(std::strerror(errno));
-    return TcpConnection(fd);
+    TcpConnection connection(fd);
+    connection.ConfigureSocket();
+    return connection;
   }
 }
 

@@ -12,6 +12,7 @@ namespace {
 
 // A printf conversion for a number from the FMT part of "{name:FMT}": ".Nf", "f", "d", "e" with optional width.
 absl::StatusOr<std::string> FormatNumber(double value, const std::string& fmt) {
+  if (!std::isfinite(value)) return absl::InvalidArgumentError("is not a finite number: refusing to send it");
   std::string spec = fmt.empty() ? ".6g" : fmt;
   const char conv = spec.back();
   if (conv != 'f' && conv != 'd' && conv != 'e' && conv != 'g') {
@@ -23,13 +24,19 @@ absl::StatusOr<std::string> FormatNumber(double value, const std::string& fmt) {
       return absl::InvalidArgumentError("bad number format '" + fmt + "'");
     }
   }
+  if (conv == 'd' && std::abs(value) > 9e18) return absl::InvalidArgumentError("is too large for an integer field");
   char buf[64];
+  int written = 0;
   if (conv == 'd') {
     const std::string f = "%" + spec.substr(0, spec.size() - 1) + "lld";
-    std::snprintf(buf, sizeof(buf), f.c_str(), static_cast<long long>(std::llround(value)));
+    written = std::snprintf(buf, sizeof(buf), f.c_str(), static_cast<long long>(std::llround(value)));
   } else {
     const std::string f = "%" + spec;
-    std::snprintf(buf, sizeof(buf), f.c_str(), value);
+    written = std::snprintf(buf, sizeof(buf), f.c_str(), value);
+  }
+  if (written < 0 || static_cast<size_t>(written) >= sizeof(buf)) {
+    return absl::InvalidArgumentError(absl::StrCat("would take ", written, " characters with format '", fmt,
+                                                   "' (at most ", sizeof(buf) - 1, "): refusing to cut it"));
   }
   std::string out = buf;
   // "-0.00" would tell a robot nothing new; print "0.00".
@@ -70,7 +77,7 @@ absl::StatusOr<std::string> TcpLineDriver::FormatFrame(const std::string& templ,
     const std::string fmt = colon == std::string::npos ? "" : field.substr(colon + 1);
     if (auto it = numbers.find(name); it != numbers.end()) {
       absl::StatusOr<std::string> s = FormatNumber(it->second, fmt);
-      if (!s.ok()) return s.status();
+      if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("field {", name, "} ", s.status().message()));
       out += *s;
     } else if (auto w = words.find(name); w != words.end()) {
       out += w->second;
@@ -148,12 +155,20 @@ absl::Status TcpLineDriver::Connect() {
   return absl::OkStatus();
 }
 
+absl::Status TcpLineDriver::Reconnect() {
+  return ReconnectLostLink(&status_, connection_.is_open(), [this] {
+    connection_.Close();
+    return Connect();
+  });
+}
+
 absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* reply_rest) {
   if (status_.failed) return absl::FailedPreconditionError("robot driver failed earlier: " + status_.error);
   if (!connection_.is_open()) return absl::FailedPreconditionError("TCP-line driver is not connected");
   // Anything the robot said unasked before this frame (e.g. it closed the connection) counts now.
   std::string unasked;
   if (absl::Status s = connection_.ReadAvailable(std::chrono::milliseconds(0), &unasked); !s.ok()) {
+    if (absl::IsResourceExhausted(s)) return Fail(absl::AbortedError("robot " + options_.host + ": " + s.ToString()));
     return Fail(absl::UnavailableError(absl::StrCat("robot ", options_.host, ":", options_.port,
                                                     " closed the connection")));
   }
@@ -171,6 +186,9 @@ absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* repl
   if (absl::IsDeadlineExceeded(line.status())) {
     return Fail(absl::DeadlineExceededError(absl::StrCat("robot did not answer '", shown, "' within ",
                                                          options_.ack_timeout.count(), " ms")));
+  }
+  if (absl::IsResourceExhausted(line.status())) {
+    return Fail(absl::AbortedError(absl::StrCat("robot answered '", shown, "' with garbage: ", line.status().message())));
   }
   if (!line.ok()) {
     return Fail(absl::UnavailableError(absl::StrCat("robot ", options_.host, ":", options_.port,
@@ -191,6 +209,7 @@ absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* repl
 }
 
 absl::Status TcpLineDriver::Move(const std::string& templ, const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {
+  if (absl::Status s = CheckMove(X_WT, options_.workspace); !s.ok()) return s;
   std::map<std::string, double> fields = PoseFields(X_WT, options_.convention);
   fields["speed_mm_s"] = 1e3 * speed.linear_m_per_s;
   fields["speed_pct"] = std::clamp(100.0 * 1e3 * speed.linear_m_per_s / options_.max_speed_mm_s, 0.0, 100.0);

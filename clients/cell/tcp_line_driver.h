@@ -4,6 +4,7 @@
 // template; the robot answers one line per frame: "OK" (optionally "OK HOLDING" / "OK EMPTY" after a gripper
 // close, when it can sense the part) or "ERR <text>". No answer within ack_timeout is DeadlineExceeded; a closed
 // connection is Unavailable; "ERR ..." or anything unexpected is Aborted. After an error no further frames are sent.
+// A move whose target fails CheckMove (options.workspace) is InvalidArgument and nothing is sent.
 //
 // Templates: literal text with {name} or {name:FMT} fields, FMT a printf-style precision for numbers (".2f",
 // ".0f", "d"); "{{" and "}}" are literal braces. Fields:
@@ -19,6 +20,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "clients/cell/move_check.h"
 #include "clients/cell/robot_driver.h"
 #include "clients/cell/rotation_conventions.h"
 #include "clients/cell/tcp_connection.h"
@@ -39,6 +41,7 @@ struct TcpLineDriverOptions {
   std::string ok_reply = "OK";
   std::string error_prefix = "ERR";
   double max_speed_mm_s = 1000.0;                 // 100 % for speed_pct
+  MoveLimits workspace;                           // every move target must pass CheckMove (move_check.h)
 };
 
 class TcpLineDriver : public RobotDriver {
@@ -50,10 +53,12 @@ class TcpLineDriver : public RobotDriver {
   absl::Status MoveJ(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) override;
   absl::Status Gripper(GripperCommand command) override;
   absl::Status Wait(std::chrono::milliseconds duration) override;
+  absl::Status Reconnect() override;
   RobotStatus Status() const override { return status_; }
   std::string Name() const override { return "tcp_line"; }
 
-  // Fills a template (syntax above). InvalidArgument for unknown fields, bad formats or unbalanced braces.
+  // Fills a template (syntax above). InvalidArgument for unknown fields, bad formats, unbalanced braces, a number
+  // that is NaN or infinite (never printed) or one whose text would not fit 63 characters (never cut).
   static absl::StatusOr<std::string> FormatFrame(const std::string& templ, const std::map<std::string, double>& numbers,
                                                  const std::map<std::string, std::string>& words);
   // The numeric fields of a move frame for X_WT in `convention`.

@@ -1,7 +1,10 @@
 #include "clients/cell/ur_script_driver.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
+#include <iterator>
+#include <random>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
@@ -13,10 +16,28 @@ namespace {
 
 constexpr uint8_t kRobotMessagePackage = 20;
 constexpr int8_t kRuntimeExceptionMessage = 10;
+constexpr uint32_t kMaxPackageBytes = 64 * 1024;  // real packages are a few KiB
+constexpr size_t kMaxCallbackLineBytes = 256;
+constexpr std::chrono::milliseconds kCallbackIdleLimit{2000};
 
 uint32_t BigEndian32(const std::string& s, size_t at) {
   return (uint32_t(uint8_t(s[at])) << 24) | (uint32_t(uint8_t(s[at + 1])) << 16) |
          (uint32_t(uint8_t(s[at + 2])) << 8) | uint32_t(uint8_t(s[at + 3]));
+}
+
+// Package types of the secondary interface (UR's client interface documentation): modbus info 5, robot state 16,
+// robot message 20, HMC message 22, safety setup 23, safety compliance tolerances 24, program state 25.
+bool PlausiblePackageHeader(uint32_t length, uint8_t type) {
+  constexpr uint8_t kKnownTypes[] = {5, 16, 20, 22, 23, 24, 25};
+  return length >= 5 && length <= kMaxPackageBytes &&
+         std::find(std::begin(kKnownTypes), std::end(kKnownTypes), type) != std::end(kKnownTypes);
+}
+
+// A per-run random confirmation nonce (64 bits, hex): a forged or stale "binpick_done" line cannot guess it.
+std::string RandomNonce() {
+  std::random_device device;
+  const uint64_t value = (uint64_t(device()) << 32) ^ uint64_t(device());
+  return absl::StrFormat("%016x", value);
 }
 
 // Time of a trapezoid profile over `distance` at speed v and acceleration a.
@@ -29,7 +50,7 @@ double ProfileSeconds(double distance, double v, double a) {
 
 }  // namespace
 
-UrScriptDriver::UrScriptDriver(UrScriptDriverOptions options) : options_(std::move(options)) {}
+UrScriptDriver::UrScriptDriver(UrScriptDriverOptions options) : options_(std::move(options)), nonce_(RandomNonce()) {}
 
 std::string UrScriptDriver::PoseLiteral(const Eigen::Isometry3d& X_WT) {
   const UrRotationVector r = ToUrRotationVector(X_WT.linear());
@@ -53,8 +74,10 @@ absl::Status UrScriptDriver::Connect() {
   absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout);
   if (!c.ok()) return c.status();
   connection_ = std::move(*c);
+  robot_address_ = connection_.PeerAddress();
   if (options_.completion == UrScriptDriverOptions::Completion::kCallback && listener_ == nullptr) {
-    absl::StatusOr<std::unique_ptr<TcpListener>> l = TcpListener::Listen(options_.callback_bind, options_.callback_port);
+    const std::string bind = options_.callback_bind.empty() ? options_.callback_host : options_.callback_bind;
+    absl::StatusOr<std::unique_ptr<TcpListener>> l = TcpListener::Listen(bind, options_.callback_port);
     if (!l.ok()) return l.status();
     listener_ = std::move(*l);
   }
@@ -62,16 +85,29 @@ absl::Status UrScriptDriver::Connect() {
   return absl::OkStatus();
 }
 
+absl::Status UrScriptDriver::Reconnect() {
+  return ReconnectLostLink(&status_, connection_.is_open(), [this] {
+    connection_.Close();
+    stream_.clear();
+    pending_callbacks_.clear();
+    return Connect();  // the listener, its port and the run's nonce stay
+  });
+}
+
 absl::Status UrScriptDriver::Drain(std::chrono::milliseconds wait) {
   absl::Status s = connection_.ReadAvailable(wait, &stream_);
+  if (absl::IsResourceExhausted(s)) return absl::AbortedError("UR controller " + options_.host + ": " + s.ToString());
   if (!s.ok()) return absl::UnavailableError("UR controller " + options_.host + " closed the connection (" +
                                             std::string(s.message()) + ")");
   // Packages: int32 length (big-endian, including these 5 bytes), uint8 type, payload.
   while (stream_.size() >= 5) {
     const uint32_t length = BigEndian32(stream_, 0);
-    if (length < 5 || length > (1u << 20)) {  // not a package stream we understand: forget it
-      stream_.clear();
-      break;
+    if (!PlausiblePackageHeader(length, uint8_t(stream_[4]))) {
+      // Not the start of a package (a corrupt or cut one): step one byte and look for the next header, so a
+      // runtime exception that follows is still seen.
+      stream_.erase(0, 1);
+      ++status_.stream_bytes_skipped;
+      continue;
     }
     if (stream_.size() < length) break;
     const uint8_t type = uint8_t(stream_[4]);
@@ -98,7 +134,7 @@ absl::Status UrScriptDriver::Run(const std::string& body, std::chrono::milliseco
   std::string program = absl::StrCat("def binpick_cmd_", seq, "():\n", body);
   if (callback) {
     absl::StrAppend(&program, "  socket_open(\"", options_.callback_host, "\", ", listener_->port(),
-                    ", \"binpick_ack\")\n", "  socket_send_line(\"binpick_done ", seq, "\", \"binpick_ack\")\n",
+                    ", \"binpick_ack\")\n", "  socket_send_line(\"binpick_done ", nonce_, " ", seq, "\", \"binpick_ack\")\n",
                     "  socket_close(\"binpick_ack\")\n");
   }
   absl::StrAppend(&program, "end\n");
@@ -115,32 +151,64 @@ absl::Status UrScriptDriver::Run(const std::string& body, std::chrono::milliseco
     ++status_.commands_done;
     return absl::OkStatus();
   }
-  const auto deadline = start + options_.command_timeout;
+  return AwaitConfirmation(seq, start + options_.command_timeout);
+}
+
+bool UrScriptDriver::AcceptCallback(std::chrono::steady_clock::time_point until) {
+  absl::StatusOr<TcpConnection> accepted = listener_->Accept(until);
+  if (!accepted.ok()) return absl::IsDeadlineExceeded(accepted.status());
+  if (accepted->PeerAddress() != robot_address_) {  // only the robot may confirm
+    ++status_.foreign_callbacks_refused;
+    return true;
+  }
+  pending_callbacks_.push_back({std::move(*accepted), "", std::chrono::steady_clock::now()});
+  return true;
+}
+
+bool UrScriptDriver::ConfirmationArrived(const std::string& expected) {
+  const auto now = std::chrono::steady_clock::now();
+  bool confirmed = false;
+  for (auto it = pending_callbacks_.begin(); it != pending_callbacks_.end();) {
+    const absl::Status read = it->connection.ReadAvailable(std::chrono::milliseconds(0), &it->received);
+    const size_t nl = it->received.find('\n');
+    std::string line = it->received.substr(0, nl);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const bool complete = nl != std::string::npos;
+    confirmed = confirmed || (complete && line == expected);
+    // A line is answered once; a connection that sends too much, closes early or idles too long is dropped,
+    // without delaying the others.
+    const bool drop = complete || !read.ok() || it->received.size() > kMaxCallbackLineBytes ||
+                      now - it->since > kCallbackIdleLimit;
+    it = drop ? pending_callbacks_.erase(it) : std::next(it);
+  }
+  return confirmed;
+}
+
+absl::Status UrScriptDriver::AwaitConfirmation(int seq, std::chrono::steady_clock::time_point deadline) {
+  const std::string expected = absl::StrCat("binpick_done ", nonce_, " ", seq);
   while (true) {
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) {
+      pending_callbacks_.clear();
       return Fail(absl::DeadlineExceededError(absl::StrCat(
           "UR command ", seq, " not confirmed within ", options_.command_timeout.count(),
           " ms (robot stopped, program not started, or it cannot reach ", options_.callback_host, ":",
           listener_->port(), ")")));
     }
-    absl::StatusOr<TcpConnection> ack = listener_->Accept(std::min(deadline, now + std::chrono::milliseconds(20)));
-    if (ack.ok()) {
-      absl::StatusOr<std::string> line = ack->ReadLine(std::chrono::steady_clock::now() + std::chrono::seconds(2));
-      const std::string expected = absl::StrCat("binpick_done ", seq);
-      if (line.ok() && *line == expected) {
-        ++status_.commands_done;
-        return absl::OkStatus();
-      }
-      // A stale or foreign line: keep waiting for ours.
-    } else if (!absl::IsDeadlineExceeded(ack.status())) {
-      return Fail(ack.status());
+    if (!AcceptCallback(std::min(deadline, now + std::chrono::milliseconds(10)))) {
+      return Fail(absl::UnavailableError("UR callback listener failed"));
+    }
+    if (ConfirmationArrived(expected)) {
+      pending_callbacks_.clear();
+      ++status_.commands_done;
+      return absl::OkStatus();
     }
     if (absl::Status s = Drain(std::chrono::milliseconds(0)); !s.ok()) return Fail(s);
   }
 }
 
 absl::Status UrScriptDriver::MoveL(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {
+  if (absl::Status s = CheckMove(X_WT, options_.workspace); !s.ok()) return s;
   const double d = have_last_ ? (X_WT.translation() - X_WT_last_.translation()).norm() : 0.0;
   const auto estimate = std::chrono::milliseconds(
       static_cast<int64_t>(1e3 * ProfileSeconds(d, speed.linear_m_per_s, speed.linear_m_per_s2)));
@@ -155,6 +223,7 @@ absl::Status UrScriptDriver::MoveL(const Eigen::Isometry3d& X_WT, const MotionSp
 }
 
 absl::Status UrScriptDriver::MoveJ(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {
+  if (absl::Status s = CheckMove(X_WT, options_.workspace); !s.ok()) return s;
   // Estimate: the TCP path at 0.5 m per radian of the leading axis, or a full second when nothing is known.
   const double d = have_last_ ? (X_WT.translation() - X_WT_last_.translation()).norm() : 0.5;
   const double angle_rad = d / 0.5;

@@ -21,9 +21,17 @@ struct ClientOptions {
   std::string token;                 // sent as "authorization: Bearer <token>" when not empty
   bool tls = false;
   std::string ca_cert_pem;           // TLS: trusted roots (empty = system roots)
+  // TLS with a client certificate (mTLS, for a server started with --tls-client-ca): PEM chain and private key,
+  // both or neither.
+  std::string client_cert_pem;
+  std::string client_key_pem;
   int max_message_mib = 256;
   std::chrono::milliseconds timeout{30000};  // deadline of every call
 };
+
+// A loud warning when `options` would send tokens and grasps in clear over a network: no TLS and an address that
+// is not loopback (127.0.0.0/8, [::1], localhost, unix:); "" otherwise.
+std::string PlaintextWarning(const ClientOptions& options);
 
 class Client {
  public:

@@ -341,6 +341,26 @@ int main(int argc, char** argv) {
         client.ca_cert_pem = *pem;
       },
       "PEM file of the CA that signed the server's certificate (TLS)");
+  const auto read_pem = [](const char* flag, std::string* pem) {
+    return [flag, pem](const std::string& path) {
+      absl::StatusOr<std::string> bytes = binpick::client::ReadFileBytes(path);
+      if (!bytes.ok()) throw CLI::ValidationError(flag, std::string(bytes.status().message()));
+      *pem = *bytes;
+    };
+  };
+  CLI::Option* tls_flag = app.get_option("--tls");
+  CLI::Option* client_cert = app.add_option_function<std::string>(
+      "--client-cert", read_pem("--client-cert", &client.client_cert_pem),
+      "PEM certificate chain this client presents (mTLS; with --tls and --client-key)");
+  CLI::Option* client_key = app.add_option_function<std::string>(
+      "--client-key", read_pem("--client-key", &client.client_key_pem), "PEM private key of --client-cert");
+  client_cert->needs(tls_flag)->needs(client_key);
+  client_key->needs(client_cert);
+  app.parse_complete_callback([&client] {
+    if (const std::string warning = binpick::client::PlaintextWarning(client); !warning.empty()) {
+      std::cerr << "binpick: " << warning << "\n";
+    }
+  });
   app.add_flag("--json", out.json, "print results as JSON");
   app.fallthrough();
   binpick::client::AddPickCommands(app, &client, &out.json, &exit_code);

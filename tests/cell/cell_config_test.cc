@@ -154,6 +154,75 @@ TEST(CellConfig, TokenFileGivesItsFirstWordAndAnUnreadableOneIsRefused) {
   EXPECT_EQ(ErrorOf(json, dir.path()), "config: token_file: cannot read " + dir.file("missing"));
 }
 
+// A real robot needs the workspace box; a malformed one names its key; the place pose must lie in it; the driver
+// gets the same limits as the loop.
+TEST(CellConfig, WorkspaceIsRequiredForARealRobotCheckedAndGivenToTheDriver) {
+  Json json = Minimal();
+  json["place_X_WT"] = {{"position_m", {0.1, 0.2, 0.3}}, {"quaternion_wxyz", {0, 1, 0, 0}}};  // TCP pointing down
+  json["robot"] = {{"kind", "tcp_line"}};
+  EXPECT_EQ(ErrorOf(json).rfind("config: workspace: is required for a real robot", 0), 0u) << ErrorOf(json);
+  json["robot"] = {{"kind", "ur"}};
+  EXPECT_EQ(ErrorOf(json).rfind("config: workspace: is required for a real robot", 0), 0u) << ErrorOf(json);
+  const Json good = {{"min_m", {-0.5, -0.5, 0.0}}, {"max_m", {0.8, 0.6, 0.6}}, {"max_tilt_deg", 45}};
+  json["workspace"] = good;
+  absl::StatusOr<CellConfig> config = ParseCellConfig(json, "");
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_TRUE(config->loop.workspace.max_m.isApprox(Eigen::Vector3d(0.8, 0.6, 0.6)));
+  EXPECT_EQ(config->loop.workspace.max_tilt_deg, 45);
+  const UrScriptDriverOptions& ur = std::get<UrScriptDriverOptions>(config->robot);
+  EXPECT_TRUE(ur.workspace.min_m.isApprox(Eigen::Vector3d(-0.5, -0.5, 0.0)));
+  EXPECT_EQ(ur.workspace.max_tilt_deg, 45);
+  const std::pair<Json, const char*> bad[] = {
+      {{{"min_m", {0, 0}}, {"max_m", {1, 1, 1}}, {"max_tilt_deg", 45}},
+       "config: workspace.min_m: needs 3 numbers (x, y, z in metres)"},
+      {{{"min_m", {0, 0, 0}}, {"max_m", {1, 1, 1}}}, "config: workspace.max_tilt_deg: is required (degrees, 0 = down)"},
+      {{{"min_m", {0, 0, 0}}, {"max_m", {1, -1, 1}}, {"max_tilt_deg", 45}},
+       "config: workspace: min_m must be below max_m on x, y and z (finite metres)"},
+      {{{"min_m", {0, 0, 0}}, {"max_m", {1, 1, 1}}, {"max_tilt_deg", 200}},
+       "config: workspace: max_tilt_deg must be in (0, 180]"},
+      {{{"min_m", {0, 0, 0}}, {"max_m", {1, 1, 1}}, {"max_tilt_deg", "45"}},
+       "config: workspace.max_tilt_deg: must be a number"},
+      {Json("box"), "config: workspace: must be an object {min_m, max_m, max_tilt_deg}"}};
+  for (const auto& [workspace, expected] : bad) {
+    json["workspace"] = workspace;
+    EXPECT_EQ(ErrorOf(json), expected) << workspace.dump();
+  }
+  json["workspace"] = good;
+  json["place_X_WT"] = {{"position_m", {0.1, 0.2, 0.55}}, {"quaternion_wxyz", {0, 1, 0, 0}}};  // above: 0.65 m
+  EXPECT_EQ(ErrorOf(json).rfind("config: place_X_WT: move refused: above place", 0), 0u) << ErrorOf(json);
+  json["place_X_WT"] = {{"position_m", {0.1, 0.2, 0.3}}};  // identity rotation: the TCP points up (180 deg)
+  EXPECT_NE(ErrorOf(json).find("over the tilt limit"), std::string::npos) << ErrorOf(json);
+  // The simulated robot keeps the documented default when the key is absent.
+  absl::StatusOr<CellConfig> simulated = ParseCellConfig(Minimal(), "");
+  ASSERT_TRUE(simulated.ok()) << simulated.status();
+  EXPECT_TRUE(simulated->loop.workspace.min_m.isApprox(MoveLimits().min_m));
+}
+
+TEST(CellConfig, TlsFilesAreReadAndCertificatesWithoutTlsOrHalfAPairAreRefused) {
+  TempDir dir;
+  std::ofstream(dir.file("ca.pem")) << "-----BEGIN CERTIFICATE-----\nca\n-----END CERTIFICATE-----\n";
+  std::ofstream(dir.file("client.pem")) << "-----BEGIN CERTIFICATE-----\nclient\n-----END CERTIFICATE-----\n";
+  std::ofstream(dir.file("client.key")) << "-----BEGIN PRIVATE KEY-----\nkey\n-----END PRIVATE KEY-----\n";
+  std::ofstream(dir.file("not.pem")) << "hello\n";
+  Json json = Minimal();
+  json["ca_cert"] = "ca.pem";
+  EXPECT_EQ(ErrorOf(json, dir.path()), "config: ca_cert: needs \"tls\": true");
+  json["tls"] = true;
+  json["client_cert"] = "client.pem";
+  EXPECT_EQ(ErrorOf(json, dir.path()), "config: client_key: client_cert and client_key go together (mTLS)");
+  json["client_key"] = "client.key";
+  absl::StatusOr<CellConfig> config = ParseCellConfig(json, dir.path());
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_TRUE(config->server.tls);
+  EXPECT_NE(config->server.ca_cert_pem.find("ca"), std::string::npos);
+  EXPECT_NE(config->server.client_cert_pem.find("client"), std::string::npos);
+  EXPECT_NE(config->server.client_key_pem.find("PRIVATE KEY"), std::string::npos);
+  json["ca_cert"] = "not.pem";
+  EXPECT_EQ(ErrorOf(json, dir.path()), "config: ca_cert: " + dir.file("not.pem") + " is not a PEM file");
+  json["ca_cert"] = "missing.pem";
+  EXPECT_EQ(ErrorOf(json, dir.path()), "config: ca_cert: cannot read " + dir.file("missing.pem"));
+}
+
 TEST(CellConfig, LoadRefusesAFileThatIsMissingOrNotOneJsonValue) {
   TempDir dir;
   EXPECT_EQ(LoadCellConfig(dir.file("none.json")).status().message(), "cannot read " + dir.file("none.json"));

@@ -19,6 +19,7 @@
 #include "tests/cell/fake_robots.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
+#include "tests/e2e/tls_test_certs.h"
 
 namespace binpick::cell {
 namespace {
@@ -34,41 +35,47 @@ void OnBelt(SimulatedRobot& robot, SyntheticBeltSource* b) {
                  [b](const Eigen::Isometry3d& X) { b->Release(X); });
 }
 
+// The belt cell of tools/demo.sh on the server `c` talks to (admin): the demo part and gripper, a cell with its ROI
+// and the seed's homography. *token gets the cell's token.
+void CreateBeltCell(client::Client& c, std::string* token) {
+  v1::CreatePartRequest cp;
+  cp.set_part_id("l-joint");
+  *cp.mutable_part() = binpick::testing::DemoPart();
+  v1::Part part;
+  ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
+  v1::CreateGripperRequest cg;
+  cg.set_gripper_id("parallel");
+  *cg.mutable_gripper() = binpick::testing::DemoGripper();
+  v1::Gripper gripper;
+  ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
+  v1::CreateCellRequest cc;
+  cc.set_cell_id("belt");
+  cc.mutable_cell()->set_default_part("parts/l-joint");
+  cc.mutable_cell()->set_default_gripper("grippers/parallel");
+  cc.mutable_cell()->set_robot_brand(v1::ROBOT_BRAND_MITSUBISHI);
+  v1::ImageRect* roi = cc.mutable_cell()->mutable_roi()->mutable_image_rect();
+  roi->set_y_px(40);
+  roi->set_width_px(640);
+  roi->set_height_px(400);
+  v1::Cell cell;
+  ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
+  *token = cell.token();
+  auto pairs = client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"));
+  ASSERT_TRUE(pairs.ok()) << pairs.status();
+  v1::SolveHomographyRequest sh;
+  sh.set_parent("cells/belt");
+  sh.set_calibration_id("seed");
+  for (const auto& p : *pairs) *sh.add_pairs() = p;
+  v1::Calibration calibration;
+  ASSERT_TRUE(c.calibrations().SolveHomography(c.NewContext().get(), sh, &calibration).ok());
+}
+
 class CellLoopE2E : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(server_.ok()) << server_.log();
     client::Client c = server_.NewClient();
-    v1::CreatePartRequest cp;
-    cp.set_part_id("l-joint");
-    *cp.mutable_part() = binpick::testing::DemoPart();
-    v1::Part part;
-    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
-    v1::CreateGripperRequest cg;
-    cg.set_gripper_id("parallel");
-    *cg.mutable_gripper() = binpick::testing::DemoGripper();
-    v1::Gripper gripper;
-    ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
-    v1::CreateCellRequest cc;
-    cc.set_cell_id("belt");
-    cc.mutable_cell()->set_default_part("parts/l-joint");
-    cc.mutable_cell()->set_default_gripper("grippers/parallel");
-    cc.mutable_cell()->set_robot_brand(v1::ROBOT_BRAND_MITSUBISHI);
-    v1::ImageRect* roi = cc.mutable_cell()->mutable_roi()->mutable_image_rect();
-    roi->set_y_px(40);
-    roi->set_width_px(640);
-    roi->set_height_px(400);
-    v1::Cell cell;
-    ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
-    token_ = cell.token();
-    auto pairs = client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"));
-    ASSERT_TRUE(pairs.ok()) << pairs.status();
-    v1::SolveHomographyRequest sh;
-    sh.set_parent("cells/belt");
-    sh.set_calibration_id("seed");
-    for (const auto& p : *pairs) *sh.add_pairs() = p;
-    v1::Calibration calibration;
-    ASSERT_TRUE(c.calibrations().SolveHomography(c.NewContext().get(), sh, &calibration).ok());
+    CreateBeltCell(c, &token_);
   }
 
   CellLoopOptions Loop() const {
@@ -409,6 +416,65 @@ TEST_F(CellLoopE2E, StopsSafelyAndSaysWhyWhenTheRobotConnectionDropsMidCycle) {
   EXPECT_TRUE(IsErrorStop(summary.stop));
 }
 
+// The robot link drops 3 times during a 20-part run: after a gripper close was executed (frame 4), before a
+// retreat was executed (frame 30) and after a pre-grasp move (frame 60; frames counted as received, resends too).
+// The loop re-opens the link with backoff, resends the command that failed and goes on: every part delivered,
+// none grasped twice, no empty grasp.
+TEST_F(CellLoopE2E, TheRobotLinkDroppedThreeTimesReconnectsAndDeliversEveryPartOnce) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 20;
+  belt_options.seed = 11;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok()) << belt.status();
+  SyntheticBeltSource* b = belt->get();
+  // Frames: 1 initial open, then 8 a pick (2 pre-grasp, 3 grasp, 4 close, 5 retreat, .., 8 open, 9 leave).
+  testing::WorldLineRobot fake([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                               [b](const Eigen::Isometry3d& X) { b->Release(X); }, {4, 60}, {30});
+  TcpLineDriverOptions o;
+  o.port = fake.port();
+  o.ack_timeout = std::chrono::milliseconds(3000);
+  TcpLineDriver robot(o);
+  CellLoopOptions options = Loop();
+  options.max_reconnects = 3;
+  options.reconnect_backoff = std::chrono::milliseconds(20);
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << log.str();
+  EXPECT_EQ(summary.reconnect_attempts, 3) << log.str();
+  EXPECT_EQ(fake.connections(), 4);
+  EXPECT_EQ(summary.picks, 20) << log.str();
+  EXPECT_EQ(summary.failed_grasps, 0);
+  EXPECT_EQ(fake.grasps_taken(), 20 + 1);  // the close resent after the first drop found the part already held
+  EXPECT_EQ(b->delivered(), 20);
+  EXPECT_EQ(b->on_belt(), 0);
+  EXPECT_EQ(b->waiting(), 0);
+  EXPECT_NE(log.str().find("robot link lost: reconnect 1/3 after 20 ms: connected"), std::string::npos) << log.str();
+}
+
+// With max_reconnects used up the next drop stops the loop as before.
+TEST_F(CellLoopE2E, ADropAfterTheLastAllowedReconnectStopsTheLoop) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 5;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok());
+  SyntheticBeltSource* b = belt->get();
+  testing::WorldLineRobot fake([b](const Eigen::Isometry3d& X) { return b->TryGrasp(X); },
+                               [b](const Eigen::Isometry3d& X) { b->Release(X); }, {}, {3, 7});
+  TcpLineDriverOptions o;
+  o.port = fake.port();
+  TcpLineDriver robot(o);
+  CellLoopOptions options = Loop();
+  options.max_reconnects = 1;
+  options.reconnect_backoff = std::chrono::milliseconds(10);
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kRobotError) << log.str();
+  EXPECT_EQ(summary.reconnect_attempts, 1);
+  EXPECT_NE(summary.message.find("closed the connection"), std::string::npos) << summary.message;
+}
+
 TEST_F(CellLoopE2E, ARobotThatAnswersAnErrorStopsTheLoopBeforeAnyFurtherMove) {
   SyntheticBeltOptions belt_options;
   belt_options.total_parts = 3;
@@ -431,6 +497,46 @@ TEST_F(CellLoopE2E, ARobotThatAnswersAnErrorStopsTheLoopBeforeAnyFurtherMove) {
   EXPECT_NEAR(std::stod(frames[2][0]), p.x(), 0.006);
   EXPECT_NEAR(std::stod(frames[2][1]), p.y(), 0.006);
   EXPECT_NEAR(std::stod(frames[2][2]), p.z(), 0.006);
+}
+
+// A workspace box around the place pose only: every grasp the server finds on the belt lies outside it, so none
+// is attempted, the fake robot gets no move frame at all (only the initial gripper open), each refusal is logged
+// with why, and the loop goes on scanning until max_empty_scans scans in a row gave nothing it could send.
+TEST_F(CellLoopE2E, GraspsOutsideTheWorkspaceAreNeverSentAndTheLoopGoesOn) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 3;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok());
+  CellLoopOptions options = Loop();
+  options.workspace.min_m = Eigen::Vector3d(0.25, 0.2, 0.0);
+  options.workspace.max_m = Eigen::Vector3d(0.35, 0.3, 0.2);
+  int grasps_outside = 0;
+  options.on_reply = [&](int, const v1::PlanPicksResponse& reply) {
+    for (const v1::Grasp& g : reply.grasps()) {
+      const Eigen::Vector3d p(g.x_wt().position_m(0), g.x_wt().position_m(1), g.x_wt().position_m(2));
+      grasps_outside += (p.array() < options.workspace.min_m.array()).any() ||
+                        (p.array() > options.workspace.max_m.array()).any();
+    }
+  };
+  testing::FakeLineRobot fake;
+  TcpLineDriverOptions o;
+  o.port = fake.port();
+  o.workspace = options.workspace;
+  TcpLineDriver robot(o);
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  EXPECT_EQ(summary.stop, StopReason::kNothingPickable) << log.str();
+  EXPECT_EQ(summary.cycles, options.max_empty_scans) << log.str();
+  EXPECT_GT(grasps_outside, 0);
+  EXPECT_EQ(summary.refused_grasps, grasps_outside);
+  EXPECT_EQ(summary.picks, 0);
+  EXPECT_NE(log.str().find("NOT ATTEMPTED: move refused: pre-grasp at ["), std::string::npos) << log.str();
+  EXPECT_NE(summary.message.find("refused by the move check"), std::string::npos) << summary.message;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto frames = fake.frames();
+  ASSERT_EQ(frames.size(), 1u);  // the initial gripper open, no move
+  EXPECT_EQ(frames[0][0], "GRIP");
 }
 
 TEST_F(CellLoopE2E, AVisionServerThatIsGoneStopsTheLoopWithoutMovingTheRobot) {
@@ -477,6 +583,43 @@ TEST_F(CellLoopE2E, TheBinpickCellBinaryRunsFromAJsonConfig) {
   EXPECT_EQ(WEXITSTATUS(bad), 2);
   const std::string bad_output = ReadFileContents(out_file).value_or("(no output file)");
   EXPECT_NE(bad_output.find("config: cell: must be \"cells/{cell}\""), std::string::npos) << bad_output;
+}
+
+// binpick-cell over TLS: the real binpickd serving TLS with certificates made at test time, the config's tls and
+// ca_cert; the same config without TLS cannot talk to it (the loop stops on the vision call, the robot unmoved).
+TEST(CellLoopTlsE2E, TheBinpickCellBinaryPicksOverTlsAndNotInClear) {
+  TempDir dir;
+  const binpick::testing::TestCertificates certs = binpick::testing::MakeTestCertificates(dir.path());
+  ASSERT_TRUE(certs.ok) << ReadFileContents(dir.file("openssl.log")).value_or("");
+  BinpickdProcess server(dir.file("db"), {"--tls-cert", certs.server_cert_path, "--tls-key", certs.server_key_path});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::ClientOptions admin;
+  admin.address = server.address();
+  admin.token = binpick::testing::kAdminToken;
+  admin.tls = true;
+  admin.ca_cert_pem = certs.ca_pem;
+  client::Client c(admin);
+  std::string token;
+  CreateBeltCell(c, &token);
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
+  const auto run = [&](bool tls) {
+    const std::string config = dir.file("cell.json");
+    std::ofstream(config) << "{\"server\":\"" << server.address() << "\",\"token\":\"" << token << "\","
+                          << (tls ? "\"tls\":true,\"ca_cert\":\"" + certs.ca_pem_path + "\"," : "")
+                          << "\"cell\":\"cells/belt\",\"rpc_timeout_s\":3,"
+                          << "\"place_X_WT\":{\"position_m\":[0.3,0.25,0.05],\"quaternion_wxyz\":[0,1,0,0]},"
+                          << "\"sensor\":{\"kind\":\"synthetic_belt\",\"parts\":3,\"seed\":5},"
+                          << "\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":20}";
+    const std::string out = dir.file("cell.out");
+    const int rc = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out + " 2>&1").c_str());
+    return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileContents(out).value_or(""));
+  };
+  const auto [tls_rc, tls_output] = run(true);
+  EXPECT_EQ(tls_rc, 0) << tls_output;
+  EXPECT_NE(tls_output.find("3 picks"), std::string::npos) << tls_output;
+  const auto [plain_rc, plain_output] = run(false);
+  EXPECT_EQ(plain_rc, 1) << plain_output;
+  EXPECT_NE(plain_output.find("stopped: vision_error"), std::string::npos) << plain_output;
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <functional>
+#include <set>
 #include <mutex>
 #include <regex>
 #include <sstream>
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "absl/strings/str_split.h"
+#include "clients/cell/rotation_conventions.h"
 #include "clients/cell/tcp_connection.h"
 
 namespace binpick::cell::testing {
@@ -46,7 +49,8 @@ struct ParsedUrCommand {
 
 class FakeUrController {
  public:
-  enum class Behaviour { kAck, kSilentFrom, kDropAt, kRuntimeErrorAt };
+  // kGarbageThenRuntimeErrorAt: at program `at`, a corrupt package start, then the runtime exception, in one write.
+  enum class Behaviour { kAck, kSilentFrom, kDropAt, kRuntimeErrorAt, kGarbageThenRuntimeErrorAt };
   // `at` = 1-based program number where the behaviour starts (kAck ignores it).
   explicit FakeUrController(Behaviour behaviour = Behaviour::kAck, int at = 0) : behaviour_(behaviour), at_(at) {
     listener_ = std::move(*TcpListener::Listen("127.0.0.1", 0));
@@ -92,7 +96,8 @@ class FakeUrController {
         return;
       }
       if (behaviour_ == Behaviour::kSilentFrom && n >= at_) continue;
-      if (behaviour_ == Behaviour::kRuntimeErrorAt && n == at_) {
+      const bool garbage = behaviour_ == Behaviour::kGarbageThenRuntimeErrorAt && n == at_;
+      if ((behaviour_ == Behaviour::kRuntimeErrorAt && n == at_) || garbage) {
         // Robot message package: int32 length, uint8 type 20, uint64 timestamp, int8 source, int8 type 10
         // (runtime exception), int32 line, int32 column, text.
         const std::string msg = "movel: Inverse kinematics failed";
@@ -105,6 +110,8 @@ class FakeUrController {
         pkg += char(10);
         pkg += std::string("\0\0\0\2\0\0\0\3", 8);
         pkg += msg;
+        // A package cut short by a controller hiccup: a length that claims 2 GiB, then junk.
+        if (garbage) pkg = std::string("\x7f\xff\xff\xff\x10junk\x00\x03", 11) + pkg;
         (void)c->SendAll(pkg);
         continue;
       }
@@ -221,6 +228,78 @@ class FakeLineRobot {
   std::atomic<bool> stop_{false};
   std::mutex mu_;
   std::vector<std::vector<std::string>> frames_;
+};
+
+// A line robot (the TCP-line driver's default Mitsubishi frames) that acts on a world: move frames set its TCP pose
+// (parsed back from x, y, z mm and A, B, C deg), "GRIP,CLOSE" calls `grasp` at that pose once (answering
+// "OK HOLDING" / "OK EMPTY"; closing again while holding keeps the part), "GRIP,OPEN" while holding calls
+// `release`. At the frame numbers in `drop_after` it executes the frame and then drops the connection without
+// answering; at those in `drop_before` it drops it without executing. It accepts the next connection after a drop.
+class WorldLineRobot {
+ public:
+  using GraspHook = std::function<bool(const Eigen::Isometry3d& X_WT)>;
+  using ReleaseHook = std::function<void(const Eigen::Isometry3d& X_WT)>;
+  WorldLineRobot(GraspHook grasp, ReleaseHook release, std::set<int> drop_after, std::set<int> drop_before)
+      : grasp_(std::move(grasp)), release_(std::move(release)), drop_after_(std::move(drop_after)),
+        drop_before_(std::move(drop_before)) {
+    listener_ = std::move(*TcpListener::Listen("127.0.0.1", 0));
+    thread_ = std::thread([this] { Serve(); });
+  }
+  ~WorldLineRobot() {
+    stop_ = true;
+    thread_.join();
+  }
+  int port() const { return listener_->port(); }
+  int connections() const { return connections_; }
+  int grasps_taken() const { return grasps_taken_; }
+
+ private:
+  void Serve() {
+    const auto soon = [] { return std::chrono::steady_clock::now() + std::chrono::milliseconds(50); };
+    int n = 0;
+    while (!stop_) {
+      absl::StatusOr<TcpConnection> c = listener_->Accept(soon());
+      if (!c.ok()) continue;
+      ++connections_;
+      while (!stop_) {
+        absl::StatusOr<std::string> line = c->ReadLine(soon());
+        if (absl::IsDeadlineExceeded(line.status())) continue;
+        if (!line.ok()) break;
+        ++n;
+        if (drop_before_.count(n) > 0) break;
+        const std::string reply = Execute(absl::StrSplit(*line, ','));
+        if (drop_after_.count(n) > 0) break;
+        (void)c->SendAll(reply + "\n");
+      }
+    }
+  }
+
+  std::string Execute(const std::vector<std::string>& f) {
+    if (f.size() == 2 && f[0] == "GRIP") {
+      if (f[1] == "CLOSE") {
+        if (!holding_) holding_ = grasp_(X_WT_);
+        grasps_taken_ += holding_ ? 1 : 0;
+        return holding_ ? "OK HOLDING" : "OK EMPTY";
+      }
+      if (holding_) release_(X_WT_);
+      holding_ = false;
+      return "OK";
+    }
+    if (f.size() != 6) return "ERR bad frame";
+    X_WT_.translation() = 1e-3 * Eigen::Vector3d(std::stod(f[0]), std::stod(f[1]), std::stod(f[2]));
+    X_WT_.linear() = FromMitsubishiAbc({std::stod(f[3]), std::stod(f[4]), std::stod(f[5])});
+    return "OK";
+  }
+
+  GraspHook grasp_;
+  ReleaseHook release_;
+  std::set<int> drop_after_, drop_before_;
+  std::unique_ptr<TcpListener> listener_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> connections_{0}, grasps_taken_{0};
+  bool holding_ = false;
+  Eigen::Isometry3d X_WT_ = Eigen::Isometry3d::Identity();
 };
 
 }  // namespace binpick::cell::testing

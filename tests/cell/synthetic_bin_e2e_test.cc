@@ -55,7 +55,7 @@ SyntheticBinOptions BinOptions(int parts, uint32_t seed) {
 // The TCP pose of a grasp point of the demo part on a ground-truth instance: X_WT = X_WO * X_OG * X_GT, with the
 // demo gripper's X_GT (10 mm into the part along +Z_G).
 Eigen::Isometry3d TruthTcp(const Eigen::Isometry3d& X_WO, const v1::Part& part, int grasp_point) {
-  const Eigen::Isometry3d X_OG = IsometryFromProto(part.grasp_points(grasp_point).x_og());
+  const Eigen::Isometry3d X_OG = IsometryFromProto(part.grasp_points(grasp_point).x_og()).value();
   return X_WO * X_OG * Eigen::Translation3d(0, 0, 0.01);
 }
 

@@ -91,7 +91,7 @@ TEST(UrScriptDriver, ReportsARuntimeExceptionTheControllerStreams) {
   FakeUrController robot(FakeUrController::Behaviour::kRuntimeErrorAt, 1);
   UrScriptDriver driver(Options(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
-  absl::Status s = driver.MoveL(testing::DownPose(2.0, 0, 0.1, 0), {});
+  absl::Status s = driver.MoveL(testing::DownPose(1.4, 0, 0.1, 0), {});  // in the box, out of reach
   EXPECT_TRUE(absl::IsAborted(s)) << s;
   EXPECT_NE(s.message().find("Inverse kinematics failed"), std::string::npos) << s;
   EXPECT_NE(s.message().find("line 2:3"), std::string::npos) << s;

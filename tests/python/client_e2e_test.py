@@ -14,7 +14,7 @@ sys.path[:0] = [STUBS, os.path.join(SOURCE, "clients", "python")]
 
 import grpc  # noqa: E402
 
-from binpick_client import Client, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
+from binpick_client import Client, plaintext_warning, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
 
 TOKEN = "python-test-token"
 
@@ -80,6 +80,69 @@ class PythonClientE2E(unittest.TestCase):
             anonymous.list_parts()
         self.assertEqual(caught.exception.code(), grpc.StatusCode.UNAUTHENTICATED)
 
+
+def make_test_certificates(folder):
+    """A CA and a server certificate for 127.0.0.1 signed by it, plus a second CA, made with the openssl CLI."""
+    ec = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
+    with open(os.path.join(folder, "server.ext"), "w") as ext:
+        ext.write("subjectAltName=IP:127.0.0.1,DNS:localhost\n")
+    for args in (["req", "-x509"] + ec + ["-keyout", "ca.key", "-out", "ca.pem", "-days", "2", "-subj", "/CN=py-ca"],
+                 ["req", "-x509"] + ec + ["-keyout", "o.key", "-out", "other_ca.pem", "-days", "2", "-subj", "/CN=o"],
+                 ["req"] + ec + ["-keyout", "server.key", "-out", "server.csr", "-subj", "/CN=localhost"],
+                 ["x509", "-req", "-in", "server.csr", "-CA", "ca.pem", "-CAkey", "ca.key", "-CAcreateserial",
+                  "-out", "server.pem", "-days", "2", "-extfile", "server.ext"]):
+        subprocess.run(["openssl"] + args, cwd=folder, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+
+
+class PythonClientTlsE2E(unittest.TestCase):
+    """binpickd serving TLS (--tls-cert/--tls-key): the client reaches it with the CA it trusts, not in clear and not
+    with another CA; a plaintext client to a non-loopback address warns."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.mkdtemp(prefix="binpick-py-tls-")
+        make_test_certificates(cls.dir)
+        port_file = os.path.join(cls.dir, "port")
+        cls.server = subprocess.Popen([BINPICKD, "--listen", "127.0.0.1:0", "--db", os.path.join(cls.dir, "db"),
+                                       "--admin-token", TOKEN, "--port-file", port_file, "--log-level", "warn",
+                                       "--tls-cert", os.path.join(cls.dir, "server.pem"),
+                                       "--tls-key", os.path.join(cls.dir, "server.key")])
+        for _ in range(200):
+            if os.path.exists(port_file) and open(port_file).read().strip():
+                break
+            time.sleep(0.05)
+        cls.address = "127.0.0.1:" + open(port_file).read().strip()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(10)
+        shutil.rmtree(cls.dir)
+
+    def pem(self, name):
+        return open(os.path.join(self.dir, name), "rb").read()
+
+    def test_lists_parts_over_tls_with_the_trusted_ca(self):
+        client = Client(self.address, token=TOKEN, tls=True, root_certificates=self.pem("ca.pem"), timeout_s=5)
+        self.assertEqual(client.list_parts(), [])
+
+    def test_refuses_another_ca_and_plaintext(self):
+        for client in (Client(self.address, token=TOKEN, root_certificates=self.pem("other_ca.pem"), timeout_s=5),
+                       Client(self.address, token=TOKEN, timeout_s=5)):
+            with self.assertRaises(grpc.RpcError) as caught:
+                client.list_parts()
+            self.assertEqual(caught.exception.code(), grpc.StatusCode.UNAVAILABLE)
+
+    def test_half_a_client_certificate_pair_is_refused(self):
+        with self.assertRaises(ValueError):
+            Client(self.address, tls=True, certificate_chain=b"-----BEGIN CERTIFICATE-----")
+
+    def test_plaintext_to_a_network_address_warns(self):
+        self.assertIn("WITHOUT TLS", plaintext_warning("10.1.2.3:50051"))
+        self.assertIn("WITHOUT TLS", plaintext_warning("vision.plant:50051"))
+        for address in ("127.0.0.1:50051", "localhost:1", "[::1]:1", "unix:/run/b.sock"):
+            self.assertEqual(plaintext_warning(address), "", address)
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0]])

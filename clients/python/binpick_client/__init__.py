@@ -9,25 +9,62 @@ The generated stubs (binpick/v1/*_pb2*.py) must be importable: the build writes 
 (cmake target binpick_python_stubs); add that folder and clients/python to PYTHONPATH.
 """
 
+import sys
+
 import grpc
 
 from binpick.v1 import calibrations_pb2, calibrations_pb2_grpc, cells_pb2, cells_pb2_grpc
 from binpick.v1 import common_pb2, grippers_pb2_grpc, parts_pb2, parts_pb2_grpc, picks_pb2, picks_pb2_grpc
 
-__all__ = ["Client", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
+__all__ = ["Client", "plaintext_warning", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
+
+
+def _target_host(address):
+    for scheme in ("dns:///", "dns:", "ipv4:", "ipv6:"):
+        if address.startswith(scheme):
+            address = address[len(scheme):]
+            break
+    if address.startswith("["):
+        return address[1:address.find("]")]
+    if address.count(":") == 1:
+        return address.split(":")[0]
+    return address
+
+
+def plaintext_warning(address):
+    """A warning text when connecting to `address` without TLS would cross a network (not loopback), else ""."""
+    if address.startswith("unix:"):
+        return ""
+    host = _target_host(address)
+    if host in ("localhost", "::1") or host.startswith("127."):
+        return ""
+    return ("WARNING: connecting to " + address + " WITHOUT TLS: the token and every grasp cross the network in "
+            "clear and anyone on it can read or forge them; pass tls=True (and root_certificates)")
 
 
 class Client:
     """One channel to binpickd with the bearer token on every call. Thread-safe like its gRPC channel."""
 
     def __init__(self, address="127.0.0.1:50051", token=None, timeout_s=30.0, max_message_mib=256,
-                 root_certificates=None):
+                 root_certificates=None, tls=False, private_key=None, certificate_chain=None):
+        """tls (or root_certificates) connects with TLS; root_certificates: PEM bytes of the CA that signed the
+        server's certificate (None = the system's roots); private_key + certificate_chain: PEM bytes of this
+        client's key and certificate (mTLS, for a server started with --tls-client-ca), both or neither.
+        Without TLS to an address that is not loopback a loud warning goes to stderr (tokens cross in clear)."""
         self.address = address
         options = [("grpc.max_send_message_length", max_message_mib << 20),
                    ("grpc.max_receive_message_length", max_message_mib << 20)]
-        if root_certificates is not None:
-            self.channel = grpc.secure_channel(address, grpc.ssl_channel_credentials(root_certificates), options)
+        if (private_key is None) != (certificate_chain is None):
+            raise ValueError("private_key and certificate_chain go together (mTLS)")
+        tls = tls or root_certificates is not None or certificate_chain is not None
+        if tls:
+            credentials = grpc.ssl_channel_credentials(root_certificates=root_certificates, private_key=private_key,
+                                                       certificate_chain=certificate_chain)
+            self.channel = grpc.secure_channel(address, credentials, options)
         else:
+            warning = plaintext_warning(address)
+            if warning:
+                sys.stderr.write("binpick_client: " + warning + "\n")
             self.channel = grpc.insecure_channel(address, options)
         self.metadata = [("authorization", "Bearer " + token)] if token else []
         self.timeout_s = timeout_s
