@@ -165,9 +165,10 @@ absl::Status ReadWorkspace(const Json& j, bool real_robot, MoveLimits* limits) {
   const Json& wj = j.at("workspace");
   if (!wj.is_object()) return ConfigError("workspace", "must be an object {min_m, max_m, max_tilt_deg}");
   std::vector<double> min_m, max_m;
-  const absl::Status read = FirstConfigError({ReadConfigField(wj, "min_m", &min_m, "workspace."),
-                                              ReadConfigField(wj, "max_m", &max_m, "workspace."),
-                                              ReadConfigField(wj, "max_tilt_deg", &limits->max_tilt_deg, "workspace.")});
+  const absl::Status read =
+      FirstConfigError({ReadConfigField(wj, "min_m", &min_m, "workspace."),
+                        ReadConfigField(wj, "max_m", &max_m, "workspace."),
+                        ReadConfigField(wj, "max_tilt_deg", &limits->max_tilt_deg, "workspace.")});
   if (!read.ok()) return read;
   if (min_m.size() != 3) return ConfigError("workspace.min_m", "needs 3 numbers (x, y, z in metres)");
   if (max_m.size() != 3) return ConfigError("workspace.max_m", "needs 3 numbers (x, y, z in metres)");
@@ -186,7 +187,8 @@ absl::Status ApplyWorkspace(const MoveLimits& limits, CellConfig* c) {
       Eigen::Translation3d(0, 0, c->loop.retreat_height_m) * c->loop.X_W_place;
   for (const auto& [name, X] : {std::pair<const char*, Eigen::Isometry3d>{"place", c->loop.X_W_place},
                                 {"above place (retreat_height_m)", X_WT_above_place}}) {
-    if (absl::Status s = CheckMove(X, limits, name); !s.ok()) return ConfigError("place_X_WT", std::string(s.message()));
+    const absl::Status s = CheckMove(X, limits, name);
+    if (!s.ok()) return ConfigError("place_X_WT", std::string(s.message()));
   }
   return absl::OkStatus();
 }

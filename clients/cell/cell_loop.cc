@@ -237,7 +237,9 @@ void CellLoop::PickFromReply(const v1::PlanPicksResponse& reply, const std::stri
 
 absl::StatusOr<Eigen::Isometry3d> CellLoop::CheckedGraspPose(const v1::Grasp& grasp) const {
   absl::StatusOr<Eigen::Isometry3d> X_WT = IsometryFromProto(grasp.x_wt());
-  if (!X_WT.ok()) return absl::InvalidArgumentError(absl::StrCat("move refused: grasp X_WT: ", X_WT.status().message()));
+  if (!X_WT.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("move refused: grasp X_WT: ", X_WT.status().message()));
+  }
   if (absl::Status s = CheckPickMotion(*X_WT, options_); !s.ok()) return s;
   return X_WT;
 }

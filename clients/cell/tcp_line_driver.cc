@@ -188,7 +188,8 @@ absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* repl
                                                          options_.ack_timeout.count(), " ms")));
   }
   if (absl::IsResourceExhausted(line.status())) {
-    return Fail(absl::AbortedError(absl::StrCat("robot answered '", shown, "' with garbage: ", line.status().message())));
+    return Fail(
+        absl::AbortedError(absl::StrCat("robot answered '", shown, "' with garbage: ", line.status().message())));
   }
   if (!line.ok()) {
     return Fail(absl::UnavailableError(absl::StrCat("robot ", options_.host, ":", options_.port,

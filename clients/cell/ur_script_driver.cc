@@ -134,7 +134,8 @@ absl::Status UrScriptDriver::Run(const std::string& body, std::chrono::milliseco
   std::string program = absl::StrCat("def binpick_cmd_", seq, "():\n", body);
   if (callback) {
     absl::StrAppend(&program, "  socket_open(\"", options_.callback_host, "\", ", listener_->port(),
-                    ", \"binpick_ack\")\n", "  socket_send_line(\"binpick_done ", nonce_, " ", seq, "\", \"binpick_ack\")\n",
+                    ", \"binpick_ack\")\n", "  socket_send_line(\"binpick_done ", nonce_, " ", seq,
+                    "\", \"binpick_ack\")\n",
                     "  socket_close(\"binpick_ack\")\n");
   }
   absl::StrAppend(&program, "end\n");
