@@ -36,3 +36,8 @@ if(OPENCV_SURFACE_MATCHING_LIB)
   target_link_libraries(binpick-eval-3d PRIVATE ${OPENCV_SURFACE_MATCHING_LIB})
   target_compile_definitions(binpick-eval-3d PRIVATE BINPICK_HAVE_OPENCV_PPF)
 endif()
+
+# The strict 3D yardstick end to end, short: 2 seeded bins of 8 elbows, random and settled, through PlanPicks
+# (exit code 1 when a scene or a pick fails). The full evaluation is by hand: binpick-eval-3d (README).
+add_test(NAME Eval3dStrictYardstickShort COMMAND binpick-eval-3d 2 8 elbow)
+set_tests_properties(Eval3dStrictYardstickShort PROPERTIES TIMEOUT 120)

@@ -1,25 +1,30 @@
-// binpick-eval-3d: accuracy and speed of the 3D recognizer (engine/recognition3d) on seeded synthetic bins and on
-// the opencv-doc real scan, side by side with OpenCV's cv::ppf_match_3d::PPF3DDetector when it is linked
+// binpick-eval-3d: accuracy and speed of the 3D pick's recognition on seeded synthetic bins, scored strictly, and on
+// the opencv-doc real scans, side by side with OpenCV's cv::ppf_match_3d::PPF3DDetector when it is linked
 // (BINPICK_HAVE_OPENCV_PPF defined and opencv_surface_matching linked).
-//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a larger bin]
-//                   [part: elbow | pipe_elbow | bracket | shaft | real]
-// Synthetic: recall at ADD-S < 10% of the diameter among instances with visible fraction >= 60% (search for all),
-// precision of the top 4 and time to the top 4 (max_instances = 4), rotation/translation errors of matches.
-// EVAL_VERBOSE=1 prints every detection, miss and false detection. Search parameters for side-by-side runs:
-// EVAL_PEAKS (voting.peaks_per_reference), EVAL_RATIO (voting.secondary_peak_ratio), EVAL_NORIVAL (no local
-// competition), EVAL_RIVALS (max_rivals), EVAL_RIVAL_MARGIN (rival_quick_margin), EVAL_MINREF (min_cluster_references), EVAL_SPACING
-// (voting.reference_spacing_rel), EVAL_VPR (verifications_per_round), EVAL_NODISTINCT (distinct_hypotheses off),
-// EVAL_REPLACE (replace_score_ratio, 0 = never), EVAL_P2P (icp.point_to_point_weight), EVAL_ICP_IT (icp.iterations_per_level), EVAL_COMMON (voting.common_pair_stride), EVAL_FLAT=1 (parts
-// resting on a face within 3 deg, as in a settled pile, instead of uniform orientations); EVAL_TOP4_ONLY=1 skips the search for all (recall), for profiling; EVAL_PEAKS=5 EVAL_RATIO=0.7 EVAL_NORIVAL=1 EVAL_NODISTINCT=1
-// EVAL_REPLACE=0 is the search before the free-space ranking of peaks and the local competition (commit 299392c);
-// EVAL_NODISTINCT=1 EVAL_REPLACE=0 the search of commit 39d1d10.
-// EVAL_BUDGET_S overrides every call's time_budget_s (a large value makes the detections independent of the machine's
-// load, for before/after diffs); EVAL_POSES=1 prints every detection's pose and figures as exact hex floats.
+//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a 600 x 450 bin]
+//                   [part: elbow | pipe_elbow | bracket | shaft | procedural | tools | <workshop tool> | real]
+// Every scene is run through engine/pick's PlanPicks as binpickd runs it for a cell: the bin cell (ROI, floor and
+// walls from CellBin), the sensor calibration X_WS, the production time budget (2 s, no deadline), no gripper:
+//   top-4: max_detections 4 (the first look of a default pick; precision of its answer);
+//   all:   max_detections = the instances in the bin (recall; the same code path and budget, more instances asked).
+// Each seeded scene is scored twice, side by side: the random drop (uniform orientations, as dropped) and the same
+// drop settled under gravity (SettleInstances: parts lowered and tipped onto stable poses) and rendered again.
+// The yardstick (engine/sim/pose_metrics.h): a detection is correct when its ADD minimised over the part's own
+// symmetries (found from the mesh, engine/sim/part_symmetry.h) is below 10 % of the diameter, matched one to one
+// (a second detection of a matched instance is a false positive); recall over instances >= 60 % visible; errors of
+// the matched (rotation over the symmetries, centroid translation), for all and for parts lying flat. The old
+// figures (ADD-S < 10 % D, any match, duplicates counted correct) are printed beside them.
+// Seeds: report seeds 2000 + scene (EVAL_SEED_BASE overrides); the search defaults and the acceptance test were
+// tuned on seeds 1000-1004, so the report seeds are held out. Parts: the four procedural ones and the CAD meshes of
+// ../shared/data/workshop-tools (BINPICK_WORKSHOP_TOOLS overrides the folder; mm). EVAL_PILE=random|settled runs
+// one kind only; EVAL_VERBOSE=1 prints every miss and false detection. Exit code 1 when a scene or a pick failed.
+// The real scans: DetectParts with max_instances 1 (EVAL_BUDGET_S sets its budget, EVAL_POSES=1 prints the poses).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -28,11 +33,18 @@
 #include <vector>
 
 #include "engine/cloud/cloud_io.h"
+#include "engine/common/file_contents.h"
 #include "engine/common/percentile.h"
 #include "engine/common/stopwatch.h"
 #include "engine/mesh/mesh_import.h"
+#include "engine/pick/plan_picks.h"
 #include "engine/recognition3d/part_detector.h"
 #include "engine/recognition3d/point_grid.h"
+#include "engine/sim/bin_depth_render.h"
+#include "engine/sim/instance_visibility.h"
+#include "engine/sim/part_symmetry.h"
+#include "engine/sim/pile_settling.h"
+#include "engine/sim/pose_metrics.h"
 #include "engine/sim/synthetic_bin.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
@@ -48,30 +60,7 @@ using Clock = StageClock;
 
 using testing_parts::AddS;
 
-struct PartCase {
-  std::string name;
-  TriangleMesh mesh;
-  PartSymmetry symmetry;
-};
-
-
-// The search parameters the environment overrides (see the header comment).
-void Tune(DetectionParams& p) {
-  if (const char* e = std::getenv("EVAL_PEAKS")) p.voting.peaks_per_reference = std::atoi(e);
-  if (const char* e = std::getenv("EVAL_RATIO")) p.voting.secondary_peak_ratio = std::atof(e);
-  if (const char* e = std::getenv("EVAL_MINREF")) p.min_cluster_references = std::atoi(e);
-  if (const char* e = std::getenv("EVAL_SPACING")) p.voting.reference_spacing_rel = std::atof(e);
-  if (const char* e = std::getenv("EVAL_VPR")) p.verifications_per_round = std::atoi(e);
-  if (std::getenv("EVAL_NORIVAL")) p.rival_below_inlier_fraction = 0.0;
-  if (const char* e = std::getenv("EVAL_RIVALS")) p.max_rivals = std::atoi(e);
-  if (const char* e = std::getenv("EVAL_RIVAL_MARGIN")) p.rival_quick_margin = std::atof(e);
-  if (std::getenv("EVAL_NODISTINCT")) p.distinct_hypotheses = false;
-  if (const char* e = std::getenv("EVAL_REPLACE")) p.replace_score_ratio = std::atof(e);
-  if (const char* e = std::getenv("EVAL_P2P")) p.icp.point_to_point_weight = std::atof(e);
-  if (const char* e = std::getenv("EVAL_ICP_IT")) p.icp.iterations_per_level = std::atoi(e);
-  if (const char* e = std::getenv("EVAL_COMMON")) p.voting.common_pair_stride = std::atoi(e);
-  if (const char* e = std::getenv("EVAL_BUDGET_S")) p.time_budget_s = std::atof(e);
-}
+bool g_failed = false;  // a scene or a pick failed: exit code 1
 
 // EVAL_POSES=1: every detection of one call, pose X_SO and figures as exact hex floats (for bit-for-bit diffs).
 void PrintPoses(const std::string& what, const DetectionResult& r) {
@@ -89,183 +78,287 @@ void PrintPoses(const std::string& what, const DetectionResult& r) {
   }
 }
 
-void EvalSynthetic(const PartCase& part, int num_scenes, int instances) {
+// One part under evaluation: its mesh (metres), the symmetry its model declares, the voting model PlanPicks uses
+// and the strict yardstick with the symmetries found from the mesh.
+struct EvalPart {
+  std::string name;
+  TriangleMesh mesh_O;
+  PartSymmetry declared;
+  std::shared_ptr<const PartModel> model;
+  std::unique_ptr<SymmetricPoseMetric> metric;
+};
+
+absl::Status PreparePart(EvalPart* part) {
   PartModelParams mp;
-  mp.symmetry = part.symmetry;
-  auto model_or = PartModel::Build(part.mesh, mp);
-  if (!model_or.ok()) {
-    std::printf("%s: model build failed: %s\n", part.name.c_str(), std::string(model_or.status().message()).c_str());
+  mp.symmetry = part->declared;
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(part->mesh_O, mp);
+  if (!model.ok()) return model.status();
+  part->model = std::move(*model);
+  absl::StatusOr<PartSymmetries> symmetries = FindPartSymmetries(part->mesh_O);
+  if (!symmetries.ok()) return symmetries.status();
+  part->metric = std::make_unique<SymmetricPoseMetric>(part->mesh_O, std::move(*symmetries));
+  return absl::OkStatus();
+}
+
+// The detections of one PlanPicks call (X_WO, W) and its times.
+struct Look {
+  std::vector<Eigen::Isometry3d> X_WO;
+  double wall_s = 0.0, cpu_s = 0.0;
+};
+
+// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections.
+absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene& scene, const PointCloud& cloud_S,
+                                   const SyntheticBinParams& bin, int max_detections) {
+  PickRequest request;
+  request.scene.cloud = &cloud_S;
+  request.scene.camera = scene.camera;
+  request.part.name = "parts/" + part.name;
+  request.part.model = part.model.get();
+  request.part.mesh_O = &part.mesh_O;
+  PickCell cell;
+  cell.bin = CellBin(scene.X_WB, bin.bin_inner_size_m, bin.bin_wall_thickness_m);
+  cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
+  request.cell = cell;
+  request.options.max_detections = max_detections;
+  PickStageClock clock(std::chrono::system_clock::time_point::max());
+  const std::clock_t c0 = std::clock();
+  const auto t0 = Clock::now();
+  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+  Look look;
+  look.wall_s = SecondsSince(t0);
+  look.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  if (!result.ok()) return result.status();
+  for (const PickDetection& d : result->detections) look.X_WO.push_back(d.X_WO);
+  return look;
+}
+
+// The scene settled under gravity and rendered again (instances' poses and visibility updated).
+absl::Status SettleScene(const TriangleMesh& mesh_O, const SyntheticBinParams& bin, SyntheticBinScene* scene) {
+  std::vector<Eigen::Isometry3d> X_WO;
+  for (const SyntheticInstance& inst : scene->instances) X_WO.push_back(inst.X_WO);
+  absl::StatusOr<SettleResult> settled = SettleInstances(mesh_O, bin, &X_WO);
+  if (!settled.ok()) return settled.status();
+  if (absl::Status s = RenderBinDepth(mesh_O, scene->bin_mesh_W, X_WO, scene->camera, scene->X_WS, bin,
+                                      bin.seed * 7919u + 17u, &scene->depth_m, &scene->instance_id);
+      !s.ok()) {
+    return s;
+  }
+  absl::StatusOr<std::vector<InstanceVisibility>> vis =
+      MeasureInstanceVisibility(mesh_O, X_WO, scene->instance_id, scene->camera, scene->X_WS);
+  if (!vis.ok()) return vis.status();
+  for (size_t i = 0; i < X_WO.size(); ++i) {
+    SyntheticInstance& inst = scene->instances[i];
+    inst.X_WO = X_WO[i];
+    inst.X_SO = scene->X_WS.inverse() * X_WO[i];
+    inst.visible_pixels = (*vis)[i].visible_pixels;
+    inst.silhouette_pixels = (*vis)[i].silhouette_pixels;
+    inst.visible_fraction = (*vis)[i].visible_fraction;
+  }
+  return absl::OkStatus();
+}
+
+// The figures of one part and one kind of pile, strict and old.
+struct Tally {
+  int scenes = 0, placed = 0, visible = 0, found = 0, found_old = 0, flat_visible = 0, flat_found = 0;
+  int top_returned = 0, top_correct = 0, top_correct_old = 0, all_returned = 0, all_correct = 0, all_correct_old = 0;
+  std::vector<double> rot_deg, trans_mm, flat_rot_deg, flat_trans_mm, adds_rot_deg, top_wall_ms, top_cpu_ms,
+      all_wall_ms;
+};
+
+// ADD over the symmetries of every detection against every instance (pruned at the threshold).
+std::vector<std::vector<double>> AddMatrix(const EvalPart& part, const std::vector<Eigen::Isometry3d>& X_WO_found,
+                                           const SyntheticBinScene& scene, double thr) {
+  std::vector<std::vector<double>> add(X_WO_found.size());
+  for (size_t d = 0; d < X_WO_found.size(); ++d) {
+    for (const SyntheticInstance& inst : scene.instances) add[d].push_back(part.metric->Add(X_WO_found[d], inst.X_WO, thr));
+  }
+  return add;
+}
+
+// The old yardstick: per detection the instance of least ADD-S (-1 when none is below thr).
+std::vector<int> OldMatches(const EvalPart& part, const std::vector<Eigen::Isometry3d>& X_WO_found,
+                            const SyntheticBinScene& scene, double thr) {
+  std::vector<int> out;
+  for (const Eigen::Isometry3d& X : X_WO_found) {
+    double best = thr;
+    int best_i = -1;
+    for (size_t i = 0; i < scene.instances.size(); ++i) {
+      const double a = AddS(*part.model, X, scene.instances[i].X_WO);
+      if (a < best) best = a, best_i = static_cast<int>(i);
+    }
+    out.push_back(best_i);
+  }
+  return out;
+}
+
+void ScoreTop4(const EvalPart& part, const Look& top, const SyntheticBinScene& scene, Tally* t) {
+  const double thr = 0.1 * part.model->diameter_m();
+  const OneToOneMatch m = MatchOneToOne(AddMatrix(part, top.X_WO, scene, thr), scene.instances.size(), thr);
+  const std::vector<int> old = OldMatches(part, top.X_WO, scene, thr);
+  t->top_returned += top.X_WO.size();
+  for (size_t d = 0; d < top.X_WO.size(); ++d) {
+    t->top_correct += m.instance_of_detection[d] >= 0;
+    t->top_correct_old += old[d] >= 0;
+  }
+  t->top_wall_ms.push_back(1e3 * top.wall_s);
+  t->top_cpu_ms.push_back(1e3 * top.cpu_s);
+}
+
+void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& scene, int seed, Tally* t) {
+  const double thr = 0.1 * part.model->diameter_m();
+  const OneToOneMatch m = MatchOneToOne(AddMatrix(part, all.X_WO, scene, thr), scene.instances.size(), thr);
+  const std::vector<int> old = OldMatches(part, all.X_WO, scene, thr);
+  std::vector<uint8_t> old_matched(scene.instances.size(), 0);
+  t->all_returned += all.X_WO.size();
+  for (size_t d = 0; d < all.X_WO.size(); ++d) {
+    t->all_correct += m.instance_of_detection[d] >= 0;
+    t->all_correct_old += old[d] >= 0;
+    if (old[d] >= 0) old_matched[old[d]] = 1;
+    if (m.instance_of_detection[d] < 0 && std::getenv("EVAL_VERBOSE")) {
+      std::printf("  seed %d: false detection %zu (old yardstick: %s)\n", seed, d, old[d] >= 0 ? "correct" : "false");
+    }
+  }
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const SyntheticInstance& inst = scene.instances[i];
+    const bool flat = part.metric->LiesFlat(inst.X_WO);
+    const int d = m.detection_of_instance[i];
+    if (d >= 0) {
+      const PoseError e = part.metric->Error(all.X_WO[d], inst.X_WO);
+      (flat ? t->flat_rot_deg : t->rot_deg).push_back(e.rotation_rad * 180.0 / M_PI);
+      (flat ? t->flat_trans_mm : t->trans_mm).push_back(e.translation_m * 1e3);
+    }
+    if (inst.visible_fraction < 0.6) continue;
+    ++t->visible;
+    t->flat_visible += flat;
+    t->found += d >= 0;
+    t->flat_found += flat && d >= 0;
+    t->found_old += old_matched[i];
+    if (d < 0 && std::getenv("EVAL_VERBOSE")) {
+      std::printf("  seed %d: missed instance %zu (visible %.2f, %s)\n", seed, i, inst.visible_fraction,
+                  flat ? "flat" : "not flat");
+    }
+  }
+  t->all_wall_ms.push_back(1e3 * all.wall_s);
+}
+
+std::string Pct(int a, int b) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%d / %d = %.1f%%", a, b, b ? 100.0 * a / b : 0.0);
+  return buf;
+}
+
+void PrintTally(const EvalPart& part, const char* pile, const Tally& t) {
+  std::printf("%s, %s: %d scenes, %d parts placed (%.1f per scene)\n", part.name.c_str(), pile, t.scenes, t.placed,
+              static_cast<double>(t.placed) / std::max(1, t.scenes));
+  std::printf("  recall (visible >= 60%%):   strict %s   old ADD-S %s\n", Pct(t.found, t.visible).c_str(),
+              Pct(t.found_old, t.visible).c_str());
+  std::printf("  recall of flat parts:      strict %s\n", Pct(t.flat_found, t.flat_visible).c_str());
+  std::printf("  precision top-4:           strict %s   old ADD-S %s\n", Pct(t.top_correct, t.top_returned).c_str(),
+              Pct(t.top_correct_old, t.top_returned).c_str());
+  std::printf("  precision all:             strict %s   old ADD-S %s\n", Pct(t.all_correct, t.all_returned).c_str(),
+              Pct(t.all_correct_old, t.all_returned).c_str());
+  std::printf("  errors, not flat (%zu): rotation p50 %.2f p90 %.2f deg, translation p50 %.2f p90 %.2f mm\n",
+              t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9), Percentile(t.trans_mm, 0.5),
+              Percentile(t.trans_mm, 0.9));
+  std::printf("  errors, flat (%zu):     rotation p50 %.2f p90 %.2f deg, translation p50 %.2f p90 %.2f mm\n",
+              t.flat_rot_deg.size(), Percentile(t.flat_rot_deg, 0.5), Percentile(t.flat_rot_deg, 0.9),
+              Percentile(t.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.9));
+  std::printf("  PlanPicks top-4: wall median %.0f p90 %.0f ms, CPU median %.0f p90 %.0f ms; all: wall median %.0f ms\n",
+              Percentile(t.top_wall_ms, 0.5), Percentile(t.top_wall_ms, 0.9), Percentile(t.top_cpu_ms, 0.5),
+              Percentile(t.top_cpu_ms, 0.9), Percentile(t.all_wall_ms, 0.5));
+  std::printf("| %s | %s | %s | %s | %s | %s | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f |\n",
+              part.name.c_str(), pile, Pct(t.found, t.visible).c_str(), Pct(t.found_old, t.visible).c_str(),
+              Pct(t.top_correct, t.top_returned).c_str(), Pct(t.top_correct_old, t.top_returned).c_str(),
+              Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9), Percentile(t.trans_mm, 0.5),
+              Percentile(t.trans_mm, 0.9), Percentile(t.flat_rot_deg, 0.5), Percentile(t.flat_rot_deg, 0.9),
+              Percentile(t.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.9));
+}
+
+// Both looks of one scene, scored into `t`.
+void EvalScene(const EvalPart& part, const SyntheticBinScene& scene, const SyntheticBinParams& bp, Tally* t) {
+  absl::StatusOr<PointCloud> cloud = SyntheticSceneCloud_S(scene);
+  if (!cloud.ok()) {
+    std::printf("seed %u: %s\n", bp.seed, std::string(cloud.status().message()).c_str());
+    g_failed = true;
     return;
   }
-  const PartModel& model = **model_or;
-  std::printf("\n== %s: diameter %.1f mm, %zu voting points, %lld pairs, model %.1f MB, built in %.3f s\n",
-              part.name.c_str(), model.diameter_m() * 1e3, model.points_O().size(),
-              static_cast<long long>(model.num_pairs()), model.memory_bytes() / 1e6, model.build_seconds());
-  {
-    // Feature table occupancy: how concentrated the pairs are (flat faces put many pairs in few cells).
-    std::vector<int64_t> counts;
-    for (int64_t k = 0; k < model.num_keys(); ++k) {
-      const int64_t c = model.EntriesEnd(k) - model.EntriesBegin(k);
-      if (c > 0) counts.push_back(c);
-    }
-    std::sort(counts.rbegin(), counts.rend());
-    int64_t top = 0;
-    for (size_t i = 0; i < counts.size() / 100; ++i) top += counts[i];
-    std::printf("  feature cells used %zu of %lld, largest %lld pairs, the largest 1%% hold %.1f%% of the pairs\n",
-                counts.size(), static_cast<long long>(model.num_keys()),
-                static_cast<long long>(counts.empty() ? 0 : counts[0]), 100.0 * top / std::max<int64_t>(1, model.num_pairs()));
+  ++t->scenes;
+  t->placed += scene.instances.size();
+  absl::StatusOr<Look> top = PlanPicksLook(part, scene, *cloud, bp, 4);
+  absl::StatusOr<Look> all = PlanPicksLook(part, scene, *cloud, bp, static_cast<int>(scene.instances.size()));
+  if (!top.ok() || !all.ok()) {
+    std::printf("seed %u: PlanPicks: %s\n", bp.seed, std::string((top.ok() ? all : top).status().message()).c_str());
+    g_failed = true;
+    return;
   }
-  const double thr = 0.1 * model.diameter_m();
-  int instances_dropped = 0, instances_placed = 0;
-  std::vector<double> inliers_correct, inliers_false;
-  int gt_visible = 0, found_visible = 0, top_returned = 0, top_correct = 0, all_returned = 0, all_correct = 0;
-  std::vector<double> cpu_top4, t_top4, t_first, t_all, rot_err_deg, trans_err_mm, adds_rel;
+  ScoreTop4(part, *top, scene, t);
+  ScoreAll(part, *all, scene, static_cast<int>(bp.seed), t);
+}
+
+void EvalSynthetic(EvalPart& part, int num_scenes, int instances) {
+  if (absl::Status s = PreparePart(&part); !s.ok()) {
+    std::printf("%s: %s\n", part.name.c_str(), std::string(s.message()).c_str());
+    g_failed = true;
+    return;
+  }
+  std::printf("\n== %s: diameter %.1f mm, %zu voting points, symmetries found: %s (%zu elements)\n",
+              part.name.c_str(), part.model->diameter_m() * 1e3, part.model->points_O().size(),
+              part.metric->symmetries().description.c_str(), part.metric->symmetries().elements.size());
+  const char* pile = std::getenv("EVAL_PILE");
+  const bool random = !pile || std::string(pile) == "random", settled = !pile || std::string(pile) == "settled";
+  const int seed_base = std::getenv("EVAL_SEED_BASE") ? std::atoi(std::getenv("EVAL_SEED_BASE")) : 2000;
+  Tally t_random, t_settled;
   for (int s = 0; s < num_scenes; ++s) {
     SyntheticBinParams bp;
-    bp.seed = 1000 + s;
-    // instances > 0: that many in every scene; 0: 10 to 30, varying with the scene (the range), in a
-    // 600 x 450 mm bin that holds them.
+    bp.seed = static_cast<uint32_t>(seed_base + s);
     bp.num_instances = instances > 0 ? instances : 10 + (s * 7) % 21;
     if (instances <= 0) bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
-    if (std::getenv("EVAL_FLAT")) bp.settle_tilt_max_rad = 0.05;  // resting on a face, as in a settled pile
-    instances_dropped += static_cast<int>(bp.num_instances);
-    auto scene = MakeSyntheticBinScene(part.mesh, bp);
+    absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(part.mesh_O, bp);
     if (!scene.ok()) {
-      std::printf("scene %d: %s\n", s, std::string(scene.status().message()).c_str());
+      std::printf("seed %u: %s\n", bp.seed, std::string(scene.status().message()).c_str());
+      g_failed = true;
       continue;
     }
-    auto cloud = SyntheticSceneCloud_S(*scene);
-    if (!cloud.ok()) continue;
-    instances_placed += static_cast<int>(scene->instances.size());
-    // Top 4 (what a picking cell asks for).
-    // The cell's bin ROI: the search runs inside the bin, 5 mm clear of the walls, floor included.
-    const Eigen::AlignedBox3d roi_S =
-        testing_parts::BinInteriorRoi_S(scene->X_WS, scene->X_WB, bp.bin_inner_size_m, 0.005, -0.005);
-    DetectionParams dp;
-    dp.roi_S = roi_S;
-    dp.bin_planes_S = BinPlanes_S(scene->X_WS.inverse() * scene->X_WB, bp.bin_inner_size_m);
-    dp.max_instances = 4;
-    Tune(dp);
-    const std::clock_t c0 = std::clock();
-    auto top = DetectParts(model, *cloud, dp);
-    cpu_top4.push_back(static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
-    if (!top.ok()) {
-      std::printf("scene %d: %s\n", s, std::string(top.status().message()).c_str());
+    if (random) EvalScene(part, *scene, bp, &t_random);
+    if (!settled) continue;
+    if (absl::Status st = SettleScene(part.mesh_O, bp, &*scene); !st.ok()) {
+      std::printf("seed %u: settling: %s\n", bp.seed, std::string(st.message()).c_str());
+      g_failed = true;
       continue;
     }
-    t_top4.push_back(top->total_s);
-    if (top->first_detection_s >= 0) t_first.push_back(top->first_detection_s);
-    for (const Detection& d : top->detections) {
-      ++top_returned;
-      double best = 1e9;
-      for (const auto& inst : scene->instances) best = std::min(best, AddS(model, d.X_SO, inst.X_SO));
-      top_correct += best < thr;
-      if (std::getenv("EVAL_VERBOSE")) {
-        std::printf("  scene %d det: adds %.3f D inl %.3f vis %.3f expl %d p %.1e votes %.0f score %.3f t %.0f ms\n", s,
-                    best / model.diameter_m(), d.inlier_fraction, d.visible_fraction, d.explained_points, d.p_value,
-                    d.votes, d.score, d.found_after_s * 1e3);
-      }
-    }
-    const auto print_stages = [&](const char* what, const DetectionResult& r) {
-      if (!std::getenv("EVAL_VERBOSE")) return;
-      std::printf("  scene %d %s: %zu found, prepared %lld refs %d/%d hyps %d tested %d rejected test %d overlap %d "
-                  "roi %d replaced %d bin pts %lld budget %d; prep %.0f range %.0f rank %.0f vote %.0f clus %.0f icp %.0f ver %.0f total %.0f ms\n",
-                  s, what, r.detections.size(), static_cast<long long>(r.prepared_points), r.references_voted,
-                  r.references_available, r.hypotheses, r.clusters_tested, r.rejected_by_test, r.rejected_by_overlap,
-                  r.rejected_by_roi, r.replaced, static_cast<long long>(r.bin_points), r.budget_exhausted ? 1 : 0, r.prepare_s * 1e3, r.range_image_s * 1e3, r.ranking_s * 1e3, r.voting_s * 1e3,
-                  r.clustering_s * 1e3, r.refine_s * 1e3, r.verify_s * 1e3, r.total_s * 1e3);
-    };
-    print_stages("top-4", *top);
-    PrintPoses(part.name + " scene " + std::to_string(s) + " top-4", *top);
-    if (std::getenv("EVAL_TOP4_ONLY")) continue;  // profiling the top-4 call
-    // All instances (recall).
-    DetectionParams da;
-    da.time_budget_s = 10.0;
-    Tune(da);
-    da.roi_S = roi_S;
-    da.bin_planes_S = dp.bin_planes_S;
-    da.max_instances = static_cast<int>(scene->instances.size());
-    auto all = DetectParts(model, *cloud, da);
-    if (!all.ok()) continue;
-    print_stages("all", *all);
-    PrintPoses(part.name + " scene " + std::to_string(s) + " all", *all);
-    t_all.push_back(all->total_s);
-    std::vector<uint8_t> matched(scene->instances.size(), 0);
-    std::optional<SceneRangeImage> range;
-    for (const Detection& d : all->detections) {
-      ++all_returned;
-      double best = 1e9;
-      int best_i = -1;
-      for (size_t i = 0; i < scene->instances.size(); ++i) {
-        const double a = AddS(model, d.X_SO, scene->instances[i].X_SO);
-        if (a < best) best = a, best_i = static_cast<int>(i);
-      }
-      if (best >= thr && std::getenv("EVAL_VERBOSE")) {
-        if (!range) range = *SceneRangeImage::Build(*cloud);
-        const VerificationResult v = VerifyPose(model, d.X_SO, *range);
-        const Eigen::Vector3d c = d.X_SO * model.centre_O().cast<double>();
-        // How the false pose relates to the instance it lies on (in O): tells a flip from a slide.
-        const Eigen::Isometry3d rel = scene->instances[best_i].X_SO.inverse() * d.X_SO;
-        const Eigen::AngleAxisd aa(rel.linear());
-        std::printf("  scene %d false pose = instance %d turned %.1f deg about (%.2f %.2f %.2f)_O, moved (%.1f %.1f "
-                    "%.1f) mm in O\n", s, best_i, aa.angle() * 180 / M_PI, aa.axis().x(), aa.axis().y(), aa.axis().z(),
-                    rel.translation().x() * 1e3, rel.translation().y() * 1e3, rel.translation().z() * 1e3);
-        std::printf("  scene %d FALSE detection at (%.0f %.0f %.0f) mm: nearest instance ADD-S %.2f D, inliers %.3f "
-                    "visible %.3f n %d p %.1e boundary %.2f of %d px\n", s, c.x() * 1e3, c.y() * 1e3,
-                    c.z() * 1e3, best / model.diameter_m(), v.inlier_fraction, v.visible_fraction,
-                    v.explained + v.contradicted, v.p_value, v.boundary_continuation, v.boundary_pixels);
-      }
-      (best < thr ? inliers_correct : inliers_false).push_back(d.inlier_fraction);
-      if (best < thr && best_i >= 0) {
-        all_correct++;
-        if (!matched[best_i]) {
-          matched[best_i] = 1;
-          const auto& gt = scene->instances[best_i].X_SO;
-          const PoseDistance pd = SymmetricPoseDistance(d.X_SO, gt, model.symmetry());
-          rot_err_deg.push_back(pd.rotation_rad * 180.0 / M_PI);
-          trans_err_mm.push_back((d.X_SO * model.centre_O().cast<double>() - gt * model.centre_O().cast<double>())
-                                     .norm() * 1e3);
-          adds_rel.push_back(best / model.diameter_m());
-        }
-      }
-    }
-    for (size_t i = 0; i < scene->instances.size(); ++i) {
-      if (scene->instances[i].visible_fraction >= 0.6) {
-        ++gt_visible;
-        found_visible += matched[i];
-        if (!matched[i] && std::getenv("EVAL_VERBOSE")) {
-          // Would the acceptance test take the true pose? Tells a search miss from a test miss.
-          if (!range) range = *SceneRangeImage::Build(*cloud);
-          VerificationParams vp;
-          const VerificationResult v = VerifyPose(model, scene->instances[i].X_SO, *range, vp);
-          const Eigen::Vector3d c = scene->instances[i].X_SO * model.centre_O().cast<double>();
-          std::printf("  scene %d missed instance %zu at (%.0f %.0f %.0f) mm: visible %.2f; true pose under the test: "
-                      "inliers %.3f visible %.3f n %d p %.1e %s\n", s, i, c.x() * 1e3, c.y() * 1e3, c.z() * 1e3,
-                      scene->instances[i].visible_fraction, v.inlier_fraction, v.visible_fraction,
-                      v.explained + v.contradicted, v.p_value, v.accepted ? "accepted" : "REJECTED");
-        }
-      }
-    }
+    EvalScene(part, *scene, bp, &t_settled);
   }
-  std::printf("%s: %d scenes, %d instances asked, %d placed (%.1f per scene)\n", part.name.c_str(), num_scenes,
-              instances_dropped, instances_placed, static_cast<double>(instances_placed) / std::max(1, num_scenes));
-  std::printf("  recall (ADD-S < 10%% D, visible >= 60%%): %d / %d = %.1f%%\n", found_visible, gt_visible,
-              gt_visible ? 100.0 * found_visible / gt_visible : 0.0);
-  std::printf("  precision top-4: %d / %d = %.1f%%   precision all: %d / %d = %.1f%%\n", top_correct, top_returned,
-              top_returned ? 100.0 * top_correct / top_returned : 0.0, all_correct, all_returned,
-              all_returned ? 100.0 * all_correct / all_returned : 0.0);
-  std::printf("  time to top 4: median %.0f ms, p90 %.0f ms; first part: median %.0f ms; all: median %.0f ms\n",
-              1e3 * Percentile(t_top4, 0.5), 1e3 * Percentile(t_top4, 0.9), 1e3 * Percentile(t_first, 0.5),
-              1e3 * Percentile(t_all, 0.5));
-  std::printf("  CPU time to top 4 (this process, robust to a loaded machine): median %.0f ms, p90 %.0f ms\n",
-              1e3 * Percentile(cpu_top4, 0.5), 1e3 * Percentile(cpu_top4, 0.9));
-  std::printf("  inlier fraction of correct detections: p1 %.3f p5 %.3f p10 %.3f median %.3f; of false ones: max %.3f\n",
-              Percentile(inliers_correct, 0.01), Percentile(inliers_correct, 0.05), Percentile(inliers_correct, 0.10),
-              Percentile(inliers_correct, 0.5), inliers_false.empty() ? 0.0 : Percentile(inliers_false, 1.0));
-  std::printf("  matched errors: rotation median %.2f deg (p90 %.2f), translation median %.2f mm (p90 %.2f), "
-              "ADD-S median %.2f%% D\n",
-              Percentile(rot_err_deg, 0.5), Percentile(rot_err_deg, 0.9), Percentile(trans_err_mm, 0.5),
-              Percentile(trans_err_mm, 0.9), 100.0 * Percentile(adds_rel, 0.5));
+  if (random) PrintTally(part, "random drop", t_random);
+  if (settled) PrintTally(part, "settled", t_settled);
+}
+
+// The workshop-tools CAD meshes (mm), sorted by name; none when the folder is missing.
+std::vector<EvalPart> WorkshopTools() {
+  const char* env = std::getenv("BINPICK_WORKSHOP_TOOLS");
+  const std::filesystem::path dir = env ? env : std::string(BINPICK_SOURCE_DIR) + "/../shared/data/workshop-tools";
+  std::vector<std::filesystem::path> meshes;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (std::filesystem::exists(entry.path() / "mesh.ply")) meshes.push_back(entry.path());
+  }
+  std::sort(meshes.begin(), meshes.end());
+  std::vector<EvalPart> parts;
+  for (const auto& m : meshes) {
+    absl::StatusOr<std::string> bytes = ReadFileContents((m / "mesh.ply").string());
+    absl::StatusOr<TriangleMesh> mesh =
+        bytes.ok() ? ImportMesh(*bytes, MeshFileFormat::kPly, 1e-3) : absl::StatusOr<TriangleMesh>(bytes.status());
+    if (!mesh.ok()) {
+      std::printf("%s: %s\n", m.string().c_str(), std::string(mesh.status().message()).c_str());
+      g_failed = true;
+      continue;
+    }
+    EvalPart p;
+    p.name = m.filename().string();
+    p.mesh_O = std::move(*mesh);
+    parts.push_back(std::move(p));
+  }
+  if (meshes.empty()) std::printf("no workshop tools in %s\n", dir.string().c_str());
+  return parts;
 }
 
 void EvalRealScan(const std::string& scan_file) {
@@ -372,15 +465,32 @@ int main(int argc, char** argv) {
   const int instances = argc > 2 ? std::atoi(argv[2]) : 0;
   using namespace binpick;
   const std::string only = argc > 3 ? argv[3] : "";
-  std::vector<PartCase> parts = {{"elbow", testing_parts::Elbow(), {}},
-                                 {"pipe_elbow", testing_parts::PipeElbow(), {}},
-                                 {"bracket", testing_parts::BracketWithHoles(), {}},
-                                 {"shaft", testing_parts::Shaft(), testing_parts::ShaftSymmetry()}};
-  for (const auto& p : parts) {
-    if (only.empty() || only == p.name) EvalSynthetic(p, n, instances);
+  std::vector<EvalPart> parts;
+  const auto add = [&](std::string name, TriangleMesh mesh, PartSymmetry declared) {
+    EvalPart p;
+    p.name = std::move(name);
+    p.mesh_O = std::move(mesh);
+    p.declared = declared;
+    parts.push_back(std::move(p));
+  };
+  add("elbow", testing_parts::Elbow(), {});
+  add("pipe_elbow", testing_parts::PipeElbow(), {});
+  add("bracket", testing_parts::BracketWithHoles(), {});
+  add("shaft", testing_parts::Shaft(), testing_parts::ShaftSymmetry());
+  const size_t procedural = parts.size();
+  if (only.empty() || (only != "procedural" && only != "real" && only != "elbow" && only != "pipe_elbow" &&
+                       only != "bracket" && only != "shaft")) {
+    for (EvalPart& p : WorkshopTools()) parts.push_back(std::move(p));
+  }
+  std::printf("| part | pile | recall strict | recall old ADD-S | top-4 precision strict | top-4 old | rot p50 / p90 deg |"
+              " trans p50 / p90 mm | flat rot p50 / p90 | flat trans p50 / p90 |  (table rows follow each part)\n");
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const bool selected = only.empty() || only == parts[k].name || (only == "procedural" && k < procedural) ||
+                          (only == "tools" && k >= procedural);
+    if (selected) EvalSynthetic(parts[k], n, instances);
   }
   if (only.empty() || only == "real") {
     for (const char* scan : {"rs1_normals.ply", "rs22_proc2.ply"}) EvalRealScan(scan);
   }
-  return 0;
+  return g_failed ? 1 : 0;
 }
