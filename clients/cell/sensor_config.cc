@@ -39,6 +39,31 @@ absl::Status ParseBinGeometry(const Json& sj, const std::vector<double>& inner, 
   return absl::OkStatus();
 }
 
+// "sensor.gripper": the physical grasp rule's gripper (engine/sim/simulated_grasp.h; defaults: the demo grippers).
+absl::StatusOr<SimulatedGripper> ParseSimulatedGripper(const Json& gj) {
+  SimulatedGripper g;
+  std::string kind;
+  const absl::Status read = FirstConfigError(
+      {ReadConfigField(gj, "kind", &kind, "sensor.gripper."),
+       ReadConfigField(gj, "cup_diameter_m", &g.cup_diameter_m, "sensor.gripper."),
+       ReadConfigField(gj, "lip_z_T_m", &g.lip_z_T_m, "sensor.gripper."),
+       ReadConfigField(gj, "seal_tolerance_m", &g.seal_tolerance_m, "sensor.gripper."),
+       ReadConfigField(gj, "half_opening_m", &g.half_opening_m, "sensor.gripper."),
+       ReadConfigField(gj, "finger_half_width_m", &g.finger_half_width_m, "sensor.gripper."),
+       ReadConfigField(gj, "finger_z_min_m", &g.finger_z_min_m, "sensor.gripper."),
+       ReadConfigField(gj, "finger_z_max_m", &g.finger_z_max_m, "sensor.gripper."),
+       ReadConfigField(gj, "finger_thickness_m", &g.finger_thickness_m, "sensor.gripper.")});
+  if (!read.ok()) return read;
+  if (kind == "vacuum") g.kind = SimulatedGripper::Kind::kVacuum;
+  else if (kind == "parallel") g.kind = SimulatedGripper::Kind::kParallel;
+  else return ConfigError("sensor.gripper.kind", "parallel or vacuum");
+  if (!(g.cup_diameter_m > 0 && g.seal_tolerance_m >= 0 && g.half_opening_m > 0 && g.finger_half_width_m >= 0 &&
+        g.finger_z_max_m > g.finger_z_min_m && g.finger_thickness_m > 0)) {
+    return ConfigError("sensor.gripper", "needs sizes > 0 and finger_z_max_m > finger_z_min_m");
+  }
+  return g;
+}
+
 absl::StatusOr<SensorConfig> ParseSyntheticBin(const Json& sj, const std::string& base_dir) {
   SyntheticBinOptions o;
   std::string units = "mm";
@@ -71,6 +96,11 @@ absl::StatusOr<SensorConfig> ParseSyntheticBin(const Json& sj, const std::string
   o.seed = static_cast<uint32_t>(seed);
   if (o.parts < 0) return ConfigError("sensor.parts", "must be >= 0");
   if (!(o.grasp_tolerance_m >= 0)) return ConfigError("sensor.grasp_tolerance_m", "must be >= 0");
+  if (sj.contains("gripper")) {
+    absl::StatusOr<SimulatedGripper> gripper = ParseSimulatedGripper(sj.at("gripper"));
+    if (!gripper.ok()) return gripper.status();
+    o.gripper = *gripper;
+  }
   return o;
 }
 

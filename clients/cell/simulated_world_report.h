@@ -12,8 +12,9 @@ namespace binpick::cell {
 // "synthetic belt: F fed, D delivered, B left on the belt, W not fed\n".
 std::string SimulatedBeltReport(const SyntheticBeltSource& belt);
 
-// One line per gripper close that held nothing (the TCP's distance to the nearest part), then "synthetic bin: N
-// dropped, D delivered, ...; S shakes, R settling moves\n".
+// One line per gripper close that held nothing (with the physical rule its cause and what was measured, else the
+// TCP's distance to the nearest part), then "synthetic bin: N dropped, D delivered, ...; S shakes, R settling
+// moves\n", then with the physical rule "synthetic bin: failed grasps by cause: no_seal 2, ...\n" when any failed.
 std::string SimulatedBinReport(const SyntheticBinSource& bin);
 
 }  // namespace binpick::cell

@@ -58,6 +58,17 @@ MeshFileFormat FormatOf(const std::string& path) {
   return MeshFileFormat::kObj;
 }
 
+// The grasp rule in force, for Describe().
+std::string GraspRuleText(const SyntheticBinOptions& o) {
+  if (!o.gripper) return absl::StrFormat("grasp rule: the TCP within %.1f mm of a part", 1e3 * o.grasp_tolerance_m);
+  if (o.gripper->kind == SimulatedGripper::Kind::kVacuum) {
+    return absl::StrFormat("physical grasp rule: a %.0f mm cup's lip seals on the intended part within %.1f mm",
+                           1e3 * o.gripper->cup_diameter_m, 1e3 * o.gripper->seal_tolerance_m);
+  }
+  return absl::StrFormat("physical grasp rule: fingers %.0f mm apart close on the intended part, nothing between",
+                         2e3 * o.gripper->half_opening_m);
+}
+
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<SyntheticBinSource>> SyntheticBinSource::Create(const SyntheticBinOptions& options) {
@@ -187,11 +198,31 @@ std::string SyntheticBinSource::Describe() const {
   return absl::StrFormat(
       "synthetic bin: %d of %d parts dropped (%s, seed %u) into a %.0f x %.0f x %.0f mm bin; depth %d x %d, "
       "sensor X_WS position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (the cell's "
-      "SENSOR_TO_WORLD calibration must be this pose); grasp tolerance %.1f mm; %s",
+      "SENSOR_TO_WORLD calibration must be this pose); %s; %s",
       dropped(), options_.parts, options_.mesh_path, options_.seed, 1e3 * options_.bin_inner_size_m.x(),
       1e3 * options_.bin_inner_size_m.y(), 1e3 * options_.bin_inner_size_m.z(), scene_.camera.width_px,
-      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), 1e3 * options_.grasp_tolerance_m,
+      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), GraspRuleText(options_),
       options_.resettle ? "the pile resettles under gravity" : "no resettling (resettle: false): parts left float");
+}
+
+bool SyntheticBinSource::TryPhysicalGrasp(const Eigen::Isometry3d& X_WT, BinGraspEvent* event) {
+  std::vector<Eigen::Isometry3d> X_WO;
+  std::vector<bool> present;
+  for (size_t i = 0; i < removed_.size(); ++i) {
+    X_WO.push_back(scene_.instances[i].X_WO);
+    present.push_back(!removed_[i]);
+  }
+  absl::StatusOr<SimulatedGraspResult> r = SimulateGrasp(mesh_O_, X_WO, present, X_WT, *options_.gripper);
+  if (!r.ok()) {
+    event->outcome = GraspOutcome::kOffPart;
+    event->detail = absl::StrCat("the simulation failed: ", r.status().message());
+    return false;
+  }
+  event->outcome = r->outcome;
+  event->intended_instance = r->intended;
+  event->nearest_instance = r->intended >= 0 ? r->intended : event->nearest_instance;
+  event->detail = r->detail;
+  return r->outcome == GraspOutcome::kHeld;
 }
 
 bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
@@ -214,7 +245,11 @@ bool SyntheticBinSource::TryGrasp(const Eigen::Isometry3d& X_WT) {
       event.nearest_instance = static_cast<int>(i);
     }
   }
-  event.taken = event.nearest_instance >= 0 && event.distance_m <= options_.grasp_tolerance_m;
+  if (options_.gripper) {
+    event.taken = TryPhysicalGrasp(X_WT, &event);
+  } else {
+    event.taken = event.nearest_instance >= 0 && event.distance_m <= options_.grasp_tolerance_m;
+  }
   if (event.taken) {
     removed_[event.nearest_instance] = true;
     ++held_;

@@ -1,9 +1,11 @@
 #pragma once
 // The simulated 3D bin cell: a seeded synthetic bin of dropped parts (engine/sim/synthetic_bin.h, the same drop
 // as `binpick-synth bin`) seen by a pinhole depth sensor above it, sent as 16-bit depth PNG + intrinsics. When the
-// simulated robot closes its gripper, the ground-truth instance nearest to the TCP is taken out of the scene if the
-// TCP lies inside it or within grasp_tolerance_m of its surface; otherwise the grasp holds nothing (a real
-// failure). The next scan is rendered without the removed parts. With `resettle` (the default) the pile settles
+// simulated robot closes its gripper: with `gripper` set (config "sensor.gripper"), the physical rule of
+// engine/sim/simulated_grasp.h (the cup's lip seals on the intended part's face, or both fingers close on it with
+// nothing else between them), a failed close reported with its cause; without it, the ground-truth instance
+// nearest to the TCP is taken out of the scene if the TCP lies inside it or within grasp_tolerance_m of its
+// surface; otherwise the grasp holds nothing (a real failure). The next scan is rendered without the removed parts. With `resettle` (the default) the pile settles
 // under gravity (SettleInstances) right after the drop, after every part taken out and after a shake: a part that
 // lost its support is lowered straight down until it touches the floor or another part, and a part resting with
 // its centre of mass beside its support tips over onto a stable pose; without it, the first scan is the drop's own
@@ -24,6 +26,7 @@
 #include "clients/cell/sensor_source.h"
 #include "engine/mesh/embree_scene.h"
 #include "engine/mesh/triangle_mesh.h"
+#include "engine/sim/simulated_grasp.h"
 #include "engine/sim/synthetic_bin.h"
 
 namespace binpick::cell {
@@ -49,6 +52,9 @@ struct SyntheticBinOptions {
   // scan_NNN.json (intrinsics + X_WS, what `binpick pick --intrinsics` reads) and scan_NNN.truth.json (the parts
   // still in the bin: scene index, X_WO, first-hit pixels in this scan), to replay and diagnose a scan.
   std::string record_dir;
+  // The physical grasp rule's gripper (config key "gripper": {"kind": "parallel" | "vacuum", dimensions}); unset =
+  // the TCP-distance rule above.
+  std::optional<SimulatedGripper> gripper;
 };
 
 // What happened at one gripper close.
@@ -57,6 +63,10 @@ struct BinGraspEvent {
   int nearest_instance = -1;      // index into the scene's instances (-1: bin empty)
   double distance_m = 0;          // TCP to that instance (0 = inside)
   bool taken = false;
+  // With the physical rule: its outcome (kHeld when taken), the part the grasp was for and what was measured.
+  std::optional<GraspOutcome> outcome;
+  int intended_instance = -1;
+  std::string detail;
 };
 
 class SyntheticBinSource : public SensorSource {
@@ -97,6 +107,8 @@ class SyntheticBinSource : public SensorSource {
   SyntheticBinSource() = default;
   // SettleInstances on the parts still in the bin (scene_ updated, settled_moves_ counted).
   absl::Status SettleRemaining();
+  // The physical rule (options_.gripper set): fills the event's outcome; true when the intended part is held.
+  bool TryPhysicalGrasp(const Eigen::Isometry3d& X_WT, BinGraspEvent* event);
   absl::Status Record(int scan, const std::string& png, const std::vector<int>& index,
                       const std::vector<int>& seen_px) const;
 

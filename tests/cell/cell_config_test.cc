@@ -142,6 +142,25 @@ TEST(CellConfig, RelativePathsAreResolvedAgainstTheConfigFolder) {
   EXPECT_EQ(folder.intrinsics, "/cfg/k.json");
 }
 
+TEST(CellConfig, SyntheticBinGripperSelectsThePhysicalGraspRule) {
+  Json json = Minimal();
+  json["sensor"] = {{"kind", "synthetic_bin"}, {"mesh", "l.obj"}};
+  absl::StatusOr<CellConfig> plain = ParseCellConfig(json, "/cfg");
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_FALSE(std::get<SyntheticBinOptions>(plain->sensor).gripper.has_value());
+  json["sensor"]["gripper"] = {{"kind", "vacuum"}, {"cup_diameter_m", 0.02}};
+  absl::StatusOr<CellConfig> cup = ParseCellConfig(json, "/cfg");
+  ASSERT_TRUE(cup.ok()) << cup.status();
+  const std::optional<SimulatedGripper>& g = std::get<SyntheticBinOptions>(cup->sensor).gripper;
+  ASSERT_TRUE(g.has_value());
+  EXPECT_EQ(g->kind, SimulatedGripper::Kind::kVacuum);
+  EXPECT_EQ(g->cup_diameter_m, 0.02);
+  json["sensor"]["gripper"] = {{"kind", "magnet"}};
+  EXPECT_EQ(ErrorOf(json), "config: sensor.gripper.kind: parallel or vacuum");
+  json["sensor"]["gripper"] = {{"kind", "parallel"}, {"half_opening_m", 0}};
+  EXPECT_EQ(ErrorOf(json), "config: sensor.gripper: needs sizes > 0 and finger_z_max_m > finger_z_min_m");
+}
+
 TEST(CellConfig, TokenFileGivesItsFirstWordAndAnUnreadableOneIsRefused) {
   TempDir dir;
   std::ofstream(dir.file("token")) << "  s3cret-token\n";

@@ -19,6 +19,7 @@
 #include "clients/cell/proto_convert.h"
 #include "clients/cell/sensor_source.h"
 #include "clients/cell/simulated_robot.h"
+#include "clients/cell/simulated_world_report.h"
 #include "clients/cell/synthetic_bin_source.h"
 #include "clients/cpp/resource_files.h"
 #include "engine/common/file_contents.h"
@@ -117,6 +118,33 @@ TEST(SyntheticBinSource, FirstScanIsTheDropRenderAndAGraspOnlyHoldsAtARealPart) 
   }
   ASSERT_GT(was_visible, 100);
   EXPECT_GT(farther, 0.5 * was_visible);
+}
+
+// The physical rule: the TCP inside the part is not enough; the fingers must close across it. The arm-end grasp
+// turned 90 deg about the approach (closing along the 70 mm arm, fingers 40 mm apart) puts a finger into the arm:
+// the TCP rule held it, the physical one refuses it and says why; the grasp as planned holds.
+TEST(SyntheticBinSource, PhysicalRuleRefusesAGraspWhoseFingerLandsInThePart) {
+  const v1::Part part = binpick::testing::DemoPart();
+  const Eigen::Isometry3d quarter(Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitZ()));
+  for (const bool physical : {false, true}) {
+    SyntheticBinOptions options = BinOptions(1, 7);
+    if (physical) options.gripper = SimulatedGripper{};  // the demo parallel gripper
+    auto source = SyntheticBinSource::Create(options);
+    ASSERT_TRUE(source.ok()) << source.status();
+    SyntheticBinSource& bin = **source;
+    ASSERT_EQ(bin.dropped(), 1);
+    const Eigen::Isometry3d X_WT = TruthTcp(bin.scene().instances[0].X_WO, part, 0);
+    EXPECT_EQ(bin.TryGrasp(X_WT * quarter), !physical);
+    if (!physical) continue;
+    ASSERT_TRUE(bin.grasps().back().outcome.has_value());
+    EXPECT_EQ(*bin.grasps().back().outcome, GraspOutcome::kFingerInPart);
+    EXPECT_EQ(bin.grasps().back().intended_instance, 0);
+    EXPECT_NE(SimulatedBinReport(bin).find("failed grasps by cause: finger_in_part 1"), std::string::npos)
+        << SimulatedBinReport(bin);
+    EXPECT_TRUE(bin.TryGrasp(X_WT));
+    EXPECT_EQ(*bin.grasps().back().outcome, GraspOutcome::kHeld);
+    EXPECT_EQ(bin.in_bin(), 0);
+  }
 }
 
 // Resettling: a part that lay on the one taken out comes down; without `resettle` it stays where it was, floating.
