@@ -1,7 +1,8 @@
 // binpick-eval-3d: accuracy and speed of the 3D pick's recognition on seeded synthetic bins, scored strictly, and on
 // the opencv-doc real scans, side by side with OpenCV's cv::ppf_match_3d::PPF3DDetector when it is linked
 // (BINPICK_HAVE_OPENCV_PPF defined and opencv_surface_matching linked).
-//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a 600 x 450 bin]
+//   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a 600 x 450 bin;
+//                   N > 0: the 400 x 300 bin, 600 x 450 for a part longer than 270 mm]
 //                   [part: elbow | pipe_elbow | bracket | shaft | procedural | tools | <workshop tool> | real]
 // Every scene is run through engine/pick's PlanPicks as binpickd runs it for a cell: the bin cell (ROI, floor and
 // walls from CellBin), the sensor calibration X_WS, the production time budget (2 s, no deadline), no gripper:
@@ -312,7 +313,10 @@ void EvalSynthetic(EvalPart& part, int num_scenes, int instances) {
     SyntheticBinParams bp;
     bp.seed = static_cast<uint32_t>(seed_base + s);
     bp.num_instances = instances > 0 ? instances : 10 + (s * 7) % 21;
-    if (instances <= 0) bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+    // The larger bin also for a part that does not fit the default 400 x 300 mm floor (the longer tools).
+    if (instances <= 0 || part.mesh_O.BoundsDiagonal() >= 0.9 * 0.30) {
+      bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+    }
     absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(part.mesh_O, bp);
     if (!scene.ok()) {
       std::printf("seed %u: %s\n", bp.seed, std::string(scene.status().message()).c_str());
