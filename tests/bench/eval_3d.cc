@@ -465,6 +465,7 @@ void EvalRealScan(const std::string& scan_file) {
 }  // namespace binpick
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line by line: a long run shows each part as it finishes
   const int n = argc > 1 ? std::atoi(argv[1]) : 50;
   const int instances = argc > 2 ? std::atoi(argv[2]) : 0;
   using namespace binpick;
