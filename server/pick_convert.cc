@@ -192,6 +192,9 @@ void PickResultToProto(const PickResult& result, v1::PlanPicksResponse* response
   for (const PickRejection& r : result.rejections) RejectionToProto(r, response->add_rejections());
   if (result.image_quality) ImageQualityToProto(*result.image_quality, response->mutable_image_quality());
   if (result.unexplained_points) response->set_unexplained_points(*result.unexplained_points);
+  response->set_budget_exhausted(result.budget_exhausted);
+  response->set_budget_exhausted_stage(result.budget_exhausted_stage);
+  response->set_estimated_support_planes(result.estimated_support_planes);
   response->set_debug_png(result.debug_png);
 }
 

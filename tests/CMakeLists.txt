@@ -15,6 +15,12 @@ if(BINPICK_CPUINFO MATCHES " avx2 ")
   gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "embree_avx2."
                        PROPERTIES ENVIRONMENT "BINPICK_EMBREE_ISA=avx2")
 endif()
+# And a third time with SSE4.2, Embree's baseline (hit distances are ISA-independent since they are recomputed in
+# double; this run keeps it so).
+if(BINPICK_CPUINFO MATCHES " sse4_2 ")
+  gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "embree_sse42."
+                       PROPERTIES ENVIRONMENT "BINPICK_EMBREE_ISA=sse4.2")
+endif()
 
 add_subdirectory(server)
 add_subdirectory(e2e)

@@ -47,6 +47,8 @@ class CellLoop {
                                                  StageClock::time_point t_scan);
   void ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::string& label, CycleRecord& record,
                         StageClock::time_point t_scan);
+  void SearchCut(CycleRecord& record, const std::string& label, const v1::PlanPicksResponse& reply,
+                 StageClock::time_point t_scan);
   void ShakeBin(int cycle, const std::string& why);
   void PickFromReply(const v1::PlanPicksResponse& reply, const std::string& label, const CycleRecord& scan_record,
                      StageClock::time_point t_scan);
@@ -67,6 +69,7 @@ class CellLoop {
   bool stopped_ = false;
   double vision_ms_sum_ = 0;
   int empty_in_a_row_ = 0, no_parts_in_a_row_ = 0, failed_in_a_row_ = 0, shakes_in_a_row_ = 0;
+  int cut_in_a_row_ = 0;  // scans whose search its time budget cut before it found anything
 };
 
 CellRunSummary CellLoop::Run() {
@@ -126,7 +129,7 @@ void CellLoop::Scan() {
   if (!reply) return;
   if (options_.on_reply) options_.on_reply(record.cycle, *reply);
   if (reply->grasps_size() == 0) return ScanWithoutGrasp(*reply, label, record, t_scan);
-  empty_in_a_row_ = no_parts_in_a_row_ = 0;
+  empty_in_a_row_ = no_parts_in_a_row_ = cut_in_a_row_ = 0;
   PickFromReply(*reply, label, record, t_scan);
 }
 
@@ -152,6 +155,8 @@ std::optional<v1::PlanPicksResponse> CellLoop::Recognise(SensorFrame&& frame, co
 void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::string& label, CycleRecord& record,
                                 StageClock::time_point t_scan) {
   ++summary_.empty_scans;
+  if (reply.budget_exhausted()) return SearchCut(record, label, reply, t_scan);
+  cut_in_a_row_ = 0;
   ++empty_in_a_row_;
   const bool no_parts = reply.status() == v1::PICK_STATUS_NO_PARTS;
   no_parts_in_a_row_ = no_parts ? no_parts_in_a_row_ + 1 : 0;
@@ -173,6 +178,20 @@ void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::s
     return Stop(StopReason::kNothingPickable, options_.max_shakes == 0 ? why : why + after_shakes);
   }
   ShakeBin(record.cycle, why);
+}
+
+// The server's search ran out of its time budget before it was done and the reply has no grasp: not an empty bin
+// and not a reason to shake; the loop looks again, and stops after max_empty_scans such scans in a row (the deadline is too short).
+void CellLoop::SearchCut(CycleRecord& record, const std::string& label, const v1::PlanPicksResponse& reply,
+                         StageClock::time_point t_scan) {
+  record.outcome = "budget_exhausted";
+  record.total_ms = MillisecondsSince(t_scan);
+  summary_.records.push_back(record);
+  report_.ScanWithoutGrasp(record, label, reply);
+  if (++cut_in_a_row_ < options_.max_empty_scans) return;
+  Stop(StopReason::kVisionError, absl::StrCat("the search ran out of its time budget (", reply.budget_exhausted_stage(),
+                                              ") in ", cut_in_a_row_, " scans in a row: give PlanPicks a later ",
+                                              "deadline -- robot left where it was"));
 }
 
 // Parts are there but none can be taken: shake the bin so they come to lie differently, and look again.

@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
@@ -41,6 +42,20 @@ RTCDevice SharedDevice() {
   return device;
 }
 
+// Ray parameter where origin + t * direction meets the plane of triangle (a, b, c), in double with every sum
+// written out in one order (no vectorised reduction whose order the compiler or Eigen may choose); NaN or infinity
+// for a ray in the plane.
+float RayPlaneDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c,
+                       const Eigen::Vector3f& origin, const Eigen::Vector3f& direction) {
+  const double ux = double{b.x()} - a.x(), uy = double{b.y()} - a.y(), uz = double{b.z()} - a.z();
+  const double vx = double{c.x()} - a.x(), vy = double{c.y()} - a.y(), vz = double{c.z()} - a.z();
+  const double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+  const double wx = double{a.x()} - origin.x(), wy = double{a.y()} - origin.y(), wz = double{a.z()} - origin.z();
+  const double n_dot_w = nx * wx + ny * wy + nz * wz;
+  const double n_dot_d = nx * direction.x() + ny * direction.y() + nz * direction.z();
+  return static_cast<float>(n_dot_w / n_dot_d);
+}
+
 void FillRay(const Ray& ray, RTCRayHit* rh) {
   rh->ray.org_x = ray.origin_F.x();
   rh->ray.org_y = ray.origin_F.y();
@@ -66,6 +81,9 @@ struct EmbreeScene::Impl {
   // Indexed by Embree's geomID (= order of the input meshes).
   std::vector<int32_t> geometry_ids;
   std::vector<std::vector<Eigen::Vector3f>> face_normals_F;
+  // The vertices (in F, as Embree has them) and triangles of each geometry, for HitDistance.
+  std::vector<std::vector<Eigen::Vector3f>> vertices_F;
+  std::vector<std::vector<std::array<int32_t, 3>>> triangles;
   int64_t num_triangles = 0;
   Eigen::AlignedBox3d bounds_F;
 
@@ -76,10 +94,22 @@ struct EmbreeScene::Impl {
   // Adds `in` (its vertices placed in F, its face normals) as the next geometry. Internal when Embree fails.
   absl::Status AttachMesh(RTCDevice device, const EmbreeSceneMesh& in);
 
-  RayHit ToHit(unsigned geom_id, unsigned prim_id, float t) const {
+  // The ray parameter of the hit on triangle prim_id of geometry geom_id, computed in double from the triangle's
+  // plane, so it does not depend on Embree's instruction set: its SSE4.2, AVX2 and AVX-512 kernels order (and
+  // fuse) the float operations differently, so the same hit came back a few ulps apart (up to ~6 um at 0.5 m),
+  // and every depth rendered, hence every search on it, differed between CPUs. Embree still decides which
+  // triangle is hit; t_embree is kept where the plane gives no answer (a ray in the triangle's plane).
+  float HitDistance(unsigned geom_id, unsigned prim_id, const Ray& ray, float t_embree) const {
+    const std::array<int32_t, 3>& tri = triangles[geom_id][prim_id];
+    const std::vector<Eigen::Vector3f>& v = vertices_F[geom_id];
+    const float t = RayPlaneDistance(v[tri[0]], v[tri[1]], v[tri[2]], ray.origin_F, ray.direction_F);
+    return std::isfinite(t) ? t : t_embree;
+  }
+
+  RayHit ToHit(unsigned geom_id, unsigned prim_id, float t, const Ray& ray) const {
     RayHit hit;
     if (geom_id == RTC_INVALID_GEOMETRY_ID || geom_id >= geometry_ids.size()) return hit;
-    hit.distance = t;
+    hit.distance = HitDistance(geom_id, prim_id, ray, t);
     hit.geometry_id = geometry_ids[geom_id];
     hit.primitive_id = static_cast<int32_t>(prim_id);
     hit.normal_F = face_normals_F[geom_id][prim_id];
@@ -167,6 +197,8 @@ absl::Status EmbreeScene::Impl::AttachMesh(RTCDevice device, const EmbreeSceneMe
   rtcReleaseGeometry(geom);
   geometry_ids.push_back(in.geometry_id);
   face_normals_F.push_back(std::move(normals_F));
+  this->vertices_F.push_back(std::move(vertices_F));
+  triangles.push_back(mesh.triangles);
   num_triangles += static_cast<int64_t>(mesh.triangles.size());
   return absl::OkStatus();
 }
@@ -204,7 +236,7 @@ RayHit EmbreeScene::CastRay(const Ray& ray) const {
   RTCRayHit rh;
   FillRay(ray, &rh);
   rtcIntersect1(impl_->scene, &context, &rh);
-  return impl_->ToHit(rh.hit.geomID, rh.hit.primID, rh.ray.tfar);
+  return impl_->ToHit(rh.hit.geomID, rh.hit.primID, rh.ray.tfar, ray);
 }
 
 void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hits) const {
@@ -238,7 +270,8 @@ void EmbreeScene::CastRays(const std::vector<Ray>& rays, std::vector<RayHit>* hi
     }
     rtcIntersect16(valid, impl_->scene, &context, &packet);
     for (size_t k = 0; k < count; ++k) {
-      (*hits)[begin + k] = impl_->ToHit(packet.hit.geomID[k], packet.hit.primID[k], packet.ray.tfar[k]);
+      (*hits)[begin + k] =
+          impl_->ToHit(packet.hit.geomID[k], packet.hit.primID[k], packet.ray.tfar[k], rays[begin + k]);
     }
   }
 }
@@ -262,7 +295,8 @@ int EmbreeScene::CountCrossings(const Ray& ray, int32_t geometry_id) const {
     if (!hit.hit()) break;
     if (hit.geometry_id == geometry_id) ++crossings;
     const float step = std::max(1e-7f, 1e-6f * std::abs(hit.distance));
-    walk.t_near = hit.distance + step;
+    // Past the hit and past the last start: the exact distance may lie a few ulps before Embree's.
+    walk.t_near = std::max(hit.distance, walk.t_near) + step;
     if (!(walk.t_near < walk.t_far)) break;
   }
   return crossings;

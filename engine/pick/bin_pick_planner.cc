@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "engine/cloud/support_planes.h"
+#include "engine/common/stopwatch.h"
 #include "engine/geometry/angles.h"
 #include "engine/grasp/grasp_planner.h"
 #include "engine/pick/bin_emptiness.h"
@@ -41,15 +43,36 @@ PickRejectionReason ReasonOf(GraspRejection r) {
   }
 }
 
-DetectionParams BinDetectionParams(const PickRequest& request, int max_detections, double seconds_left) {
+// What the search leaves out as the bin's surfaces: the cell bin's floor and walls, or without a bin the support
+// planes (floor, table) found in the scene, estimated once per pick (`estimated` says so).
+struct SearchSupport {
+  std::vector<Eigen::Hyperplane<double, 3>> planes_S;
+  bool estimated = false;
+};
+
+SearchSupport SupportOf(const PickRequest& request, const PointCloud& cloud_S, PickStageClock* clock) {
+  SearchSupport support;
+  if (request.cell && request.cell->bin) {
+    support.planes_S = request.cell->bin->Planes_S(request.cell->sensor_to_world.X_WS());  // floor and walls
+    return support;
+  }
+  const StageClock::time_point t = StageClock::now();
+  support.planes_S = EstimateSupportPlanes_S(cloud_S, SupportPlaneParamsFor(*request.part.model));
+  support.estimated = true;
+  clock->Add("detect.support_planes", SecondsSince(t));
+  return support;
+}
+
+DetectionParams BinDetectionParams(const PickRequest& request, const SearchSupport& support, int max_detections,
+                                   double seconds_left) {
   DetectionParams params;
   params.max_instances = max_detections;
-  params.time_budget_s = BinDetectionBudgetS(seconds_left);
+  const double budget_s = request.options.detection_budget_s;
+  params.time_budget_s = budget_s > 0 ? std::min(budget_s, seconds_left) : BinDetectionBudgetS(seconds_left);
   if (request.cell && request.cell->bin) {
-    const Eigen::Isometry3d& X_WS = request.cell->sensor_to_world.X_WS();
-    params.roi_S = request.cell->bin->Roi_S(X_WS, request.part.model->diameter_m());
-    params.bin_planes_S = request.cell->bin->Planes_S(X_WS);  // floor and walls: left out of the search
+    params.roi_S = request.cell->bin->Roi_S(request.cell->sensor_to_world.X_WS(), request.part.model->diameter_m());
   }
+  params.bin_planes_S = support.planes_S;  // left out of the search
   return params;
 }
 
@@ -153,9 +176,26 @@ absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S
   return absl::OkStatus();
 }
 
-// Step 4 without grasps to plan: the bin's emptiness, or why nothing can be planned.
-void DecideWithoutPlan(const PickRequest& request, bool have_instances, BinLook* look) {
+// The rejection of a search its budget cut before it found anything: not an empty bin, a retry.
+PickRejection BudgetRejection(const DetectionResult& found, const std::string& part_name) {
+  PickRejection out;
+  out.reason = PickRejectionReason::kBudgetExhausted;
+  out.message = absl::StrCat("the search for ", part_name, " ran out of its time budget (in ",
+                             found.budget_exhausted_stage, ", after ", found.references_voted, " of ",
+                             found.references_available, " reference points) and found none: the bin is not known ",
+                             "to be empty; retry, or give the call a later deadline");
+  return out;
+}
+
+// Step 4 without grasps to plan: the bin's emptiness (unless the budget cut the search), or why nothing can be
+// planned.
+void DecideWithoutPlan(const PickRequest& request, const DetectionResult& found, bool have_instances, BinLook* look) {
   PickResult& result = look->result;
+  if (!have_instances && found.budget_exhausted) {
+    result.status = PickStatus::kNotPickable;
+    result.rejections.push_back(BudgetRejection(found, request.part.name));
+    return;
+  }
   if (!have_instances) {
     std::optional<PickRejection> surface =
         UnrecognizedSurface(*result.unexplained_points, request.cell && request.cell->bin, *request.part.model,
@@ -174,9 +214,9 @@ void DecideWithoutPlan(const PickRequest& request, bool have_instances, BinLook*
 }
 
 // Steps 2-4 with at most max_detections instances.
-absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud& cloud_S, int max_detections,
-                                    PickStageClock* clock) {
-  const DetectionParams params = BinDetectionParams(request, max_detections, clock->SecondsLeft());
+absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud& cloud_S,
+                                    const SearchSupport& support, int max_detections, PickStageClock* clock) {
+  const DetectionParams params = BinDetectionParams(request, support, max_detections, clock->SecondsLeft());
   absl::StatusOr<DetectionResult> found = DetectParts(*request.part.model, cloud_S, params);
   if (!found.ok()) return found.status();
   AddDetectorTimings(*found, clock);
@@ -192,8 +232,11 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
     look.overlay.instances.push_back({static_cast<int>(i), d.X_SO, d.score});
   }
   look.result.unexplained_points = found->unexplained_points;
+  look.result.budget_exhausted = found->budget_exhausted;
+  look.result.budget_exhausted_stage = found->budget_exhausted_stage;
+  if (support.estimated) look.result.estimated_support_planes = static_cast<int>(support.planes_S.size());
   if (instances.empty() || request.gripper.model == nullptr || request.part.grasp_points.empty()) {
-    DecideWithoutPlan(request, !instances.empty(), &look);
+    DecideWithoutPlan(request, *found, !instances.empty(), &look);
   } else if (absl::Status s = PlanBinGrasps(request, cloud_S, instances, clock, &look); !s.ok()) {
     return s;
   }
@@ -215,6 +258,13 @@ absl::StatusOr<std::string> BinDebugPng(const PickRequest& request, const PointC
 
 }  // namespace
 
+SupportPlaneParams SupportPlaneParamsFor(const PartModel& model) {
+  SupportPlaneParams params;
+  params.distance_m = std::max(0.001, 0.015 * model.diameter_m());
+  params.min_extent_m = 1.5 * model.diameter_m();
+  return params;
+}
+
 double BinDetectionBudgetS(double seconds_left) { return std::max(0.05, std::min(2.0, 0.8 * seconds_left)); }
 
 bool ShouldWidenBinSearch(const PickOptions& options, const PickResult& result) {
@@ -235,10 +285,11 @@ absl::StatusOr<PickResult> PlanBinPicks(const PickRequest& request, PickStageClo
   }
   const PointCloud& cloud_S = from_world ? *from_world : *request.scene.cloud;
   const int first = request.options.max_detections > 0 ? request.options.max_detections : kDefaultBinDetections;
-  absl::StatusOr<BinLook> look = LookIntoBin(request, cloud_S, first, clock);
+  const SearchSupport support = SupportOf(request, cloud_S, clock);
+  absl::StatusOr<BinLook> look = LookIntoBin(request, cloud_S, support, first, clock);
   if (!look.ok()) return look.status();
   if (ShouldWidenBinSearch(request.options, look->result) && clock->Done("widen").ok()) {
-    absl::StatusOr<BinLook> wider = LookIntoBin(request, cloud_S, kWidenedBinDetections, clock);
+    absl::StatusOr<BinLook> wider = LookIntoBin(request, cloud_S, support, kWidenedBinDetections, clock);
     if (wider.ok()) look = std::move(wider);  // else (the deadline passed during the second look) the first stands
   }
   if (request.options.debug_png) {

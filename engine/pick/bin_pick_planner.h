@@ -3,7 +3,10 @@
 //   1. The scene in S (a cloud given in W is mapped back with the cell's X_WS).
 //   2. Detection (engine/recognition3d/part_detector.h) of up to max_detections instances (default
 //      kDefaultBinDetections) within a time budget of 80 % of the time left (0.05..2 s); with a cell bin the search
-//      looks inside the bin only (CellBin::Roi_S) and leaves its floor and walls out (CellBin::Planes_S).
+//      looks inside the bin only (CellBin::Roi_S) and leaves its floor and walls out (CellBin::Planes_S); without
+//      one it leaves out the support planes (floor, table) it finds in the scene (EstimateSupportPlanes_S,
+//      reported as PickResult::estimated_support_planes). A search its budget cut says so (budget_exhausted) and,
+//      having found nothing, answers NOT_PICKABLE with BUDGET_EXHAUSTED, never NO_PARTS.
 //   3. Each detection X_SO becomes X_WO through the cell's calibration (SensorToWorldMapping::MapPose).
 //   4. Status: no instance -> NOT_PICKABLE with UNRECOGNIZED_SURFACE when the bin holds unexplained surface
 //      (engine/pick/bin_emptiness.h), else NO_PARTS; no gripper or no grasp points -> NOT_PICKABLE (NO_GRIPPER,
@@ -18,6 +21,7 @@
 // collision/removal), widen, debug_png. Free functions; thread-safe (models shared read-only); deterministic.
 
 #include "absl/status/statusor.h"
+#include "engine/cloud/support_planes.h"
 #include "engine/pick/pick_request.h"
 #include "engine/pick/pick_result.h"
 #include "engine/pick/pick_stage_clock.h"
@@ -27,6 +31,10 @@ namespace binpick {
 // Instances the first look finds at most when the request leaves the number open, and the widened second look.
 inline constexpr int kDefaultBinDetections = 4;
 inline constexpr int kWidenedBinDetections = 3 * kDefaultBinDetections;
+
+// The support-plane search of a pick without a bin, scaled to the part: an inlier band of 1.5 % of its diameter
+// (at least 1 mm), a support larger than 1.5 diameters both ways.
+SupportPlaneParams SupportPlaneParamsFor(const PartModel& model);
 
 // The detector's time budget for `seconds_left` to the deadline: 80 % of it, within [0.05, 2] s.
 double BinDetectionBudgetS(double seconds_left);

@@ -74,6 +74,9 @@ struct PickCell {
 struct PickOptions {
   int max_detections = 0;  // most instances to report, 0..100; 0 = the default (2D: 8; 3D: 4, widened to 12)
   bool debug_png = false;  // render the annotated picture into PickResult::debug_png
+  // 3D: the detector's time budget, seconds; 0 = BinDetectionBudgetS of the time left (engine/pick/
+  // bin_pick_planner.h). Not in the API: for tests and benchmarks that need a given budget.
+  double detection_budget_s = 0.0;
 };
 
 struct PickRequest {

@@ -47,6 +47,7 @@ enum class PickRejectionReason {
   kNoGripper = 14,            // 3D: no gripper, so no grasp can be collision-checked
   kNoSeal = 15,               // 3D vacuum: the surface under the cup's lip is not one flat face of the part
   kUnrecognizedSurface = 16,  // 3D: surface in the bin that no detection explains
+  kBudgetExhausted = 17,      // 3D: the search's time budget ran out before it had looked at the whole scene
 };
 
 // One part instance found.
@@ -98,6 +99,14 @@ struct PickResult {
   std::vector<PickRejection> rejections;
   std::optional<ImageQuality> image_quality;  // 2D: the image's figures and verdict
   std::optional<int64_t> unexplained_points;  // 3D: searched scene points no detection explains
+  // 3D: the detector's time budget ran out before the search was done (fewer parts than asked for may be there
+  // than were found). Then the status is never kNoParts: with no detection it is kNotPickable with a
+  // kBudgetExhausted rejection, so a cell loop retries instead of taking a timeout for an empty bin.
+  bool budget_exhausted = false;
+  std::string budget_exhausted_stage;         // the stage it cut ("detect.search", ...); empty unless exhausted
+  // 3D without a cell bin: support planes (floor, table) estimated from the scene and left out of the search as a
+  // bin floor is (engine/cloud/support_planes.h); 0 = none (a cell bin was known, or no plane large enough).
+  int estimated_support_planes = 0;
   std::string debug_png;                      // PickOptions::debug_png: the annotated picture
 };
 

@@ -30,6 +30,7 @@ void BestFirstSearch::Run(StageClock::time_point t0, StageClock::time_point dead
   while (claims_.active() < params_.max_instances) {
     if (StageClock::now() >= deadline) {
       result->budget_exhausted = true;
+      result->budget_exhausted_stage = "detect.search";
       break;
     }
     StageClock::time_point t = StageClock::now();

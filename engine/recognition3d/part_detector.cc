@@ -11,10 +11,12 @@ namespace binpick {
 namespace {
 
 // The budget is checked between stages too, so a short deadline ends the call after at most one stage: true (and
-// the result marked and timed) when it has passed.
-bool OutOfTime(StageClock::time_point t0, StageClock::time_point deadline, DetectionResult* result) {
+// the result marked with `next_stage`, the stage it cuts, and timed) when it has passed.
+bool OutOfTime(StageClock::time_point t0, StageClock::time_point deadline, const char* next_stage,
+               DetectionResult* result) {
   if (StageClock::now() < deadline) return false;
   result->budget_exhausted = true;
+  result->budget_exhausted_stage = next_stage;
   result->total_s = SecondsSince(t0);
   return true;
 }
@@ -37,7 +39,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   result.prepared_points = static_cast<int64_t>(scene_S->size());
   result.unexplained_points = result.prepared_points;
   result.prepare_s = SecondsSince(t);
-  if (OutOfTime(t0, deadline, &result)) return result;
+  if (OutOfTime(t0, deadline, "detect.range_image", &result)) return result;
 
   // Range image of the whole full-resolution cloud, not cropped: free space seen outside the ROI (the bin floor
   // and walls) still contradicts poses that float in it or hides poses sunk into it.
@@ -45,7 +47,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   absl::StatusOr<SceneRangeImage> range = SceneRangeImage::Build(cloud_S);
   if (!range.ok()) return range.status();
   result.range_image_s = SecondsSince(t);
-  if (OutOfTime(t0, deadline, &result)) return result;
+  if (OutOfTime(t0, deadline, "detect.ranking", &result)) return result;
   if (scene_S->size() < 3) {
     result.total_s = SecondsSince(t0);
     return result;
@@ -56,7 +58,7 @@ absl::StatusOr<DetectionResult> DetectParts(const PartModel& model, const PointC
   BestFirstSearch search(model, *scene_S, *range, params);
   result.references_available = search.references_available();
   result.ranking_s = SecondsSince(t);
-  if (OutOfTime(t0, deadline, &result)) return result;
+  if (OutOfTime(t0, deadline, "detect.search", &result)) return result;
   search.Run(t0, deadline, &result);
   result.total_s = SecondsSince(t0);
   return result;

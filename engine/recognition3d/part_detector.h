@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -113,6 +114,9 @@ struct DetectionResult {
   int hypotheses = 0, clusters_tested = 0, rivals_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
   int replaced = 0;  // accepted instances a better overlapping pose replaced (not in detections)
   bool budget_exhausted = false;      // stopped by time_budget_s
+  // With budget_exhausted: the stage the budget cut ("detect.range_image", "detect.ranking" when the budget ran out
+  // before it, "detect.search" when it ran out during the search's rounds). Empty otherwise.
+  std::string budget_exhausted_stage;
   // Wall-clock seconds per stage (voting, clustering, refine and verify summed over the rounds).
   double prepare_s = 0.0, range_image_s = 0.0, ranking_s = 0.0, voting_s = 0.0, clustering_s = 0.0,
          refine_s = 0.0, verify_s = 0.0, total_s = 0.0;

@@ -89,6 +89,48 @@ TEST(EmbreeScene, BatchedRaysGiveTheSameHitsAsSingleRays) {
   EXPECT_LT(hit_count, 1001);
 }
 
+// Embree's SSE4.2, AVX2 and AVX-512 kernels return the same hit a few ulps apart, so a depth image rendered on one
+// CPU differed from another's and so did every search on it. The distance is the hit triangle's plane, in double:
+// bit for bit the same whatever the instruction set (ctest runs this under each, BINPICK_EMBREE_ISA), single rays
+// and 16-wide packets alike.
+TEST(EmbreeScene, HitDistanceIsTheHitTrianglesPlaneInDoubleBitForBit) {
+  TriangleMesh soup;  // 400 random triangles in front of a pinhole
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> uniform(-0.3f, 0.3f);
+  for (int t = 0; t < 400; ++t) {
+    const Eigen::Vector3d c(uniform(rng), uniform(rng), 0.5 + uniform(rng));
+    for (int k = 0; k < 3; ++k) soup.vertices.push_back(c + 0.3 * Eigen::Vector3d(uniform(rng), uniform(rng), uniform(rng)));
+    soup.triangles.push_back({3 * t, 3 * t + 1, 3 * t + 2});
+  }
+  auto scene = EmbreeScene::Build({{&soup, Eigen::Isometry3d::Identity(), 0}});
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  std::vector<Ray> rays;
+  for (int v = 0; v < 60; ++v) {
+    for (int u = 0; u < 80; ++u) rays.push_back(MakeRay({0, 0, 0}, {(u - 40) / 60.0f, (v - 30) / 60.0f, 1.0f}));
+  }
+  std::vector<RayHit> packed;
+  scene->CastRays(rays, &packed);
+  int hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const RayHit single = scene->CastRay(rays[i]);
+    if (!single.hit()) continue;
+    ++hits;
+    const auto& tri = soup.triangles[single.primitive_id];
+    // The vertices as the scene holds them (float), the plane in double, each sum in one written-out order.
+    const Eigen::Vector3f a = soup.vertices[tri[0]].cast<float>(), b = soup.vertices[tri[1]].cast<float>(),
+                          c = soup.vertices[tri[2]].cast<float>();
+    const double ux = double{b.x()} - a.x(), uy = double{b.y()} - a.y(), uz = double{b.z()} - a.z();
+    const double vx = double{c.x()} - a.x(), vy = double{c.y()} - a.y(), vz = double{c.z()} - a.z();
+    const double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    const Eigen::Vector3f& d = rays[i].direction_F;
+    const float expected = static_cast<float>((nx * a.x() + ny * a.y() + nz * a.z()) /
+                                              (nx * d.x() + ny * d.y() + nz * d.z()));
+    ASSERT_EQ(single.distance, expected) << "ray " << i;
+    ASSERT_EQ(packed[i].distance, expected) << "ray " << i;
+  }
+  EXPECT_GT(hits, 1000);
+}
+
 TEST(EmbreeScene, TellsPointsInsideAClosedMeshFromPointsOutside) {
   const TriangleMesh box = MakeBoxMesh({0.2, 0.1, 0.05});
   Eigen::Isometry3d X_FM(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));

@@ -11,6 +11,7 @@
 #include "engine/pick/bin_emptiness.h"
 #include "engine/pick/independent_detections.h"
 #include "engine/pick/plan_picks.h"
+#include "engine/sim/bin_depth_render.h"
 #include "tests/engine/pick/pick_test_scenes.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
@@ -177,6 +178,95 @@ TEST(BinPickPlanner, PassedDeadlineStopsAfterDetectionWithDeadlineExceeded) {
   absl::StatusOr<PickResult> result = PlanDemoBin(true, &clock);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kDeadlineExceeded);
   EXPECT_NE(result.status().message().find("'detect'"), std::string::npos) << result.status();
+}
+
+// A search its time budget cuts before it has found anything has not looked at the bin: NOT_PICKABLE with
+// BUDGET_EXHAUSTED (a cell retries), never NO_PARTS (a cell would stop, the bin taken for empty). Without a cell
+// nothing else (no unrecognized-surface check) kept the old answer from being NO_PARTS.
+TEST(BinPickPlanner, SearchCutByItsBudgetIsNotPickableNeverNoParts) {
+  const pick_test::DemoBin& bin = DemoBinOf8();
+  for (const bool with_cell : {false, true}) {
+    std::optional<PickCell> cell;
+    if (with_cell) cell = BinCellOf(bin.scene);
+    PickRequest request = BinRequest(bin.cloud_S, cell, true);
+    request.options.detection_budget_s = 1e-6;  // spent before the scene is prepared
+    PickStageClock clock = pick_test::MinuteClock();
+    absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_TRUE(result->detections.empty()) << with_cell;
+    EXPECT_TRUE(result->budget_exhausted) << with_cell;
+    EXPECT_EQ(result->budget_exhausted_stage, "detect.range_image") << with_cell;
+    EXPECT_EQ(result->status, PickStatus::kNotPickable) << with_cell;
+    ASSERT_EQ(CountReason(*result, PickRejectionReason::kBudgetExhausted), 1) << with_cell;
+    EXPECT_EQ(CountReason(*result, PickRejectionReason::kUnrecognizedSurface), 0) << with_cell;
+    EXPECT_NE(result->rejections[0].message.find("retry"), std::string::npos) << result->rejections[0].message;
+  }
+  // With its budget the same pick is not cut and says so.
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> full = PlanDemoBin(true, &clock);
+  ASSERT_TRUE(full.ok()) << full.status();
+  EXPECT_FALSE(full->budget_exhausted);
+  EXPECT_TRUE(full->budget_exhausted_stage.empty());
+  EXPECT_EQ(full->status, PickStatus::kGraspsFound);
+}
+
+// The first thing a new user tries: `binpick pick --part P --cloud scan.ply`, no cell. Parts lying flat on the floor
+// show one face each, which only the coplanar pairs can match, and those vote only with the floor left out of the
+// search; without a cell nobody tells where the floor is. The pick finds it (RANSAC) and says it estimated it.
+TEST(BinPickPlanner, FindsPartsLyingFlatOnTheFloorWithoutACell) {
+  const TriangleMesh elbow_O = testing_parts::Elbow();
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(elbow_O, PartModelParams{});
+  ASSERT_TRUE(model.ok()) << model.status();
+  SyntheticBinParams params;
+  params.seed = 21;
+  params.num_instances = 10;
+  params.settle_tilt_max_rad = 0.05;
+  params.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
+  absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(elbow_O, params);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  // The settled parts re-rendered on a bare floor, 1.2 x 0.9 m, no bin walls: a scan of parts on a table.
+  TriangleMesh floor_W = testing_parts::BoxAt({1.2, 0.9, 0.01}, {0.0, 0.0, -0.005});  // in B
+  floor_W.Transform(scene->X_WB);
+  std::vector<Eigen::Isometry3d> X_WO;
+  for (const SyntheticInstance& truth : scene->instances) X_WO.push_back(truth.X_WO);
+  ASSERT_TRUE(RenderBinDepth(elbow_O, floor_W, X_WO, scene->camera, scene->X_WS, params,
+                             5, &scene->depth_m, &scene->instance_id).ok());
+  absl::StatusOr<PointCloud> cloud_S = SyntheticSceneCloud_S(*scene);
+  ASSERT_TRUE(cloud_S.ok()) << cloud_S.status();
+  PickRequest request;
+  request.scene.cloud = &*cloud_S;
+  request.part.name = "parts/elbow";
+  request.part.model = model->get();
+  request.part.mesh_O = &elbow_O;
+  request.options.max_detections = params.num_instances;
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->frame, PickFrame::kSensor);
+  EXPECT_FALSE(result->budget_exhausted);
+  EXPECT_EQ(result->estimated_support_planes, 1);
+  EXPECT_TRUE(HasStage(clock, "detect.support_planes"));
+  int visible = 0, found = 0, false_detections = 0;
+  std::vector<uint8_t> matched(scene->instances.size(), 0);
+  for (const PickDetection& d : result->detections) {
+    int best = -1;
+    double best_adds = 0.1 * (*model)->diameter_m();
+    for (size_t i = 0; i < scene->instances.size(); ++i) {
+      const double adds = testing_parts::AddS(**model, d.X_WO, scene->instances[i].X_SO);  // X_WO is X_SO here
+      if (adds < best_adds) best = static_cast<int>(i), best_adds = adds;
+    }
+    if (best >= 0 && !matched[best]) {
+      matched[best] = 1;
+    } else {
+      ++false_detections;  // no instance, or one already matched
+    }
+  }
+  for (size_t i = 0; i < matched.size(); ++i) {
+    if (scene->instances[i].visible_fraction >= 0.6) ++visible, found += matched[i];
+  }
+  ASSERT_GE(visible, 8);
+  EXPECT_GE(found, visible - 1) << found << " of " << visible;
+  EXPECT_EQ(false_detections, 0);
 }
 
 }  // namespace

@@ -1,0 +1,79 @@
+#include "engine/cloud/support_planes.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace binpick {
+namespace {
+
+// Points of the rectangle [x0, x1] x [y0, y1] at depth z (S: the sensor at the origin looking along +Z), on a 3 mm
+// grid with 0.3 mm depth noise; `keep(x, y)` false leaves a point out.
+template <typename Keep>
+void AddRectangle(double x0, double x1, double y0, double y1, double z, Keep keep, std::mt19937* rng,
+                  PointCloud* cloud) {
+  std::normal_distribution<float> noise(0.0f, 0.0003f);
+  for (double x = x0; x <= x1; x += 0.003) {
+    for (double y = y0; y <= y1; y += 0.003) {
+      if (keep(x, y)) cloud->points.emplace_back(x, y, z + noise(*rng));
+    }
+  }
+}
+
+// Squares of 60 mm on a 100 mm pitch: tops of flat parts.
+bool OnAPart(double x, double y) {
+  const auto in = [](double c) { return std::abs(c - 0.1 * std::round(c / 0.1)) < 0.03; };
+  return in(x) && in(y);
+}
+
+TEST(SupportPlanes, FindsTheFloorUnderFlatPartsWithItsNormalTowardTheSensor) {
+  std::mt19937 rng(1);
+  PointCloud cloud_S;
+  AddRectangle(-0.3, 0.3, -0.2, 0.2, 1.0, [](double x, double y) { return !OnAPart(x, y); }, &rng, &cloud_S);
+  AddRectangle(-0.3, 0.3, -0.2, 0.2, 0.98, OnAPart, &rng, &cloud_S);  // the parts' tops, 20 mm up
+  cloud_S.points.emplace_back(NAN, NAN, NAN);                            // a dropout
+  const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(cloud_S);
+  ASSERT_GE(planes.size(), 1u);
+  EXPECT_NEAR(planes[0].normal().z(), -1.0, 1e-3);  // toward the sensor
+  EXPECT_NEAR(planes[0].offset(), 1.0, 0.001);      // z = 1 m
+  for (const auto& plane : planes) {
+    EXPECT_GT(plane.signedDistance(Eigen::Vector3d::Zero()), 0.0);  // the sensor is in front of every plane
+    EXPECT_GT(std::abs(plane.signedDistance(Eigen::Vector3d(0.0, 0.0, 0.98))), 0.01) << "the tops taken for a floor";
+  }
+  // The same cloud gives the same planes, bit for bit.
+  const std::vector<Eigen::Hyperplane<double, 3>> again = EstimateSupportPlanes_S(cloud_S);
+  ASSERT_EQ(again.size(), planes.size());
+  for (size_t i = 0; i < planes.size(); ++i) EXPECT_EQ(again[i].coeffs(), planes[i].coeffs());
+}
+
+// The tops of a layer of flat parts are one plane with more points than the floor between them; the floor lies
+// behind it, so it is no support.
+TEST(SupportPlanes, RefusesTheCommonTopOfALayerOfPartsWithTheFloorBehindIt) {
+  std::mt19937 rng(2);
+  PointCloud cloud_S;
+  const auto wide = [](double x, double y) {
+    const auto in = [](double c) { return std::abs(c - 0.1 * std::round(c / 0.1)) < 0.042; };
+    return in(x) && in(y);
+  };
+  AddRectangle(-0.3, 0.3, -0.2, 0.2, 1.0, [&](double x, double y) { return !wide(x, y); }, &rng, &cloud_S);
+  AddRectangle(-0.3, 0.3, -0.2, 0.2, 0.98, wide, &rng, &cloud_S);
+  const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(cloud_S);
+  ASSERT_GE(planes.size(), 1u);
+  EXPECT_NEAR(planes[0].offset(), 1.0, 0.001);
+  for (const auto& plane : planes) EXPECT_GT(std::abs(plane.signedDistance(Eigen::Vector3d(0, 0, 0.98))), 0.01);
+}
+
+// One flat face of a part, seen alone (no floor in view), is smaller than a support must be.
+TEST(SupportPlanes, RefusesAFlatFaceSmallerThanASupport) {
+  std::mt19937 rng(3);
+  PointCloud cloud_S;
+  AddRectangle(-0.04, 0.04, -0.04, 0.04, 0.9, [](double, double) { return true; }, &rng, &cloud_S);
+  SupportPlaneParams params;
+  params.min_extent_m = 0.15;
+  EXPECT_TRUE(EstimateSupportPlanes_S(cloud_S, params).empty());
+  EXPECT_TRUE(EstimateSupportPlanes_S(PointCloud{}, params).empty());
+}
+
+}  // namespace
+}  // namespace binpick
