@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -114,24 +115,33 @@ int Diff(const char* a_path, const char* b_path) {
       std::printf("bin %s differs:%s | %s\n", seed.c_str(), line.c_str(), it == b.bins.end() ? "" : it->second.c_str());
     }
   }
-  std::map<std::string, std::pair<double, double>> worst;  // kind -> (mm, deg)
+  // Each pose is paired with the nearest pose of the same kind and bin in the other run (the order of equal-score
+  // answers may differ); farther than 5 mm is a different answer (another part or grasp), not a moved one.
+  std::map<std::string, std::pair<double, double>> worst;  // kind -> (mm, deg) over the paired poses
+  std::map<std::string, int> different;
   int paired = 0, unpaired = 0;
   for (const auto& [key, p] : a.poses) {
-    const auto it = b.poses.find(key);
-    if (it == b.poses.end()) {
+    const std::string kind_seed = key.substr(0, key.rfind(' ') + 1);
+    double best_mm = std::numeric_limits<double>::infinity(), best_deg = 0.0;
+    for (auto it = b.poses.lower_bound(kind_seed); it != b.poses.end() && it->first.rfind(kind_seed, 0) == 0; ++it) {
+      const std::vector<double>& q = it->second;
+      const double mm = 1e3 * std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                        (p[2] - q[2]) * (p[2] - q[2]));
+      const double dot = std::min(1.0, std::abs(p[3] * q[3] + p[4] * q[4] + p[5] * q[5] + p[6] * q[6]));
+      if (mm < best_mm) best_mm = mm, best_deg = 2.0 * std::acos(dot) * 180.0 / M_PI;
+    }
+    const std::string kind = key.substr(0, key.find(' '));
+    if (best_mm > 5.0) {
       ++unpaired;
+      ++different[kind];
       continue;
     }
     ++paired;
-    const std::vector<double>& q = it->second;
-    const double mm = 1e3 * std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                                      (p[2] - q[2]) * (p[2] - q[2]));
-    const double dot = std::min(1.0, std::abs(p[3] * q[3] + p[4] * q[4] + p[5] * q[5] + p[6] * q[6]));
-    const double deg = 2.0 * std::acos(dot) * 180.0 / M_PI;
-    auto& w = worst[key.substr(0, key.find(' '))];
-    w.first = std::max(w.first, mm);
-    w.second = std::max(w.second, deg);
+    auto& w = worst[kind];
+    w.first = std::max(w.first, best_mm);
+    w.second = std::max(w.second, best_deg);
   }
+  for (const auto& [kind, n] : different) std::printf("%s: %d without a pose within 5 mm in the other run\n", kind.c_str(), n);
   std::printf("%zu bins, %d differ in depth, status or counts; %d poses paired, %d unpaired\n", a.bins.size(),
               bins_differing, paired, unpaired);
   for (const auto& [kind, w] : worst) std::printf("%s: max %.6f mm, %.6f deg\n", kind.c_str(), w.first, w.second);
