@@ -41,8 +41,12 @@ Plane TowardSensor(const pcl::ModelCoefficients& c) {
   return d >= 0.0 ? Plane(n, d) : Plane(-n, -d);
 }
 
-// Smallest extent of the inliers along the plane's two in-plane principal axes (max - min of the projections).
-double InPlaneExtent(const pcl::PointCloud<pcl::PointXYZ>& sample, const std::vector<int>& inliers, const Plane& plane) {
+// Extents of the inliers along the plane's two in-plane principal axes (max - min of the projections).
+struct Extents {
+  double major = 0.0, minor = 0.0;
+};
+
+Extents InPlaneExtents(const pcl::PointCloud<pcl::PointXYZ>& sample, const std::vector<int>& inliers, const Plane& plane) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const int i : inliers) mean += sample[i].getVector3fMap().cast<double>();
   mean /= static_cast<double>(inliers.size());
@@ -52,14 +56,18 @@ double InPlaneExtent(const pcl::PointCloud<pcl::PointXYZ>& sample, const std::ve
     covariance += q * q.transpose();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
-  const Eigen::Vector3d minor = eigen.eigenvectors().col(1);  // col 0: the normal (no spread), col 2: the major axis
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const int i : inliers) {
-    const double s = minor.dot(sample[i].getVector3fMap().cast<double>() - mean);
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
+  Extents out;
+  for (const int axis : {1, 2}) {  // col 0: the normal (no spread), 1: the minor axis, 2: the major axis
+    const Eigen::Vector3d direction = eigen.eigenvectors().col(axis);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const int i : inliers) {
+      const double s = direction.dot(sample[i].getVector3fMap().cast<double>() - mean);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+    (axis == 1 ? out.minor : out.major) = hi - lo;
   }
-  return hi - lo;
+  return out;
 }
 
 // Share of the sample lying farther than `depth` behind the plane (away from the sensor).
@@ -91,6 +99,7 @@ std::vector<Plane> EstimateSupportPlanes_S(const PointCloud& cloud_S, const Supp
   std::vector<Plane> planes;
   const pcl::PointCloud<pcl::PointXYZ>::Ptr all = StridedSample(cloud_S, params.max_sample_points);
   const double min_inliers = params.min_inlier_fraction * static_cast<double>(all->size());
+  const double min_wall_inliers = std::max(3.0, params.min_wall_inlier_fraction * static_cast<double>(all->size()));
   if (all->size() < 3 || params.max_planes <= 0) return planes;
   pcl::SACSegmentation<pcl::PointXYZ> ransac;  // not random: PCL seeds its generator with a constant
   ransac.setModelType(pcl::SACMODEL_PLANE);
@@ -102,20 +111,22 @@ std::vector<Plane> EstimateSupportPlanes_S(const PointCloud& cloud_S, const Supp
   // One more try than planes wanted: the largest plane may be a layer's tops, refused, with the floor next.
   for (int attempt = 0; attempt <= params.max_planes && static_cast<int>(planes.size()) < params.max_planes;
        ++attempt) {
-    if (static_cast<double>(rest->size()) < std::max(3.0, min_inliers)) break;
+    if (static_cast<double>(rest->size()) < min_wall_inliers) break;
     pcl::PointIndices inliers;
     pcl::ModelCoefficients coefficients;
     ransac.setInputCloud(rest);
     ransac.segment(inliers, coefficients);
-    if (static_cast<double>(inliers.indices.size()) < std::max(3.0, min_inliers) ||
-        coefficients.values.size() != 4) {
-      break;
-    }
+    const double count = static_cast<double>(inliers.indices.size());
+    if (count < min_wall_inliers || coefficients.values.size() != 4) break;
     const Plane plane = TowardSensor(coefficients);
-    if (InPlaneExtent(*rest, inliers.indices, plane) > params.min_extent_m &&
-        BehindFraction(*all, plane, 3.0 * params.distance_m) <= params.max_behind_fraction) {
-      planes.push_back(plane);
-    }
+    const Extents extents = InPlaneExtents(*rest, inliers.indices, plane);
+    const bool in_front = BehindFraction(*all, plane, 3.0 * params.distance_m) <= params.max_behind_fraction;
+    // The first support is the floor: large both ways. Later ones may be its walls: upright on it, longer than a
+    // part, fewer points (seen at a grazing angle).
+    const bool floor = planes.empty() && count >= min_inliers && extents.minor > params.min_extent_m;
+    const bool wall = !planes.empty() && std::abs(plane.normal().dot(planes[0].normal())) < params.max_wall_cosine &&
+                      extents.major > params.min_extent_m;
+    if (in_front && (floor || wall)) planes.push_back(plane);
     rest = Without(*rest, inliers.indices);
   }
   return planes;

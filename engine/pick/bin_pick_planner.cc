@@ -187,21 +187,17 @@ PickRejection BudgetRejection(const DetectionResult& found, const std::string& p
   return out;
 }
 
-// Step 4 without grasps to plan: the bin's emptiness (unless the budget cut the search), or why nothing can be
-// planned.
+// Step 4 without grasps to plan: the bin's emptiness (never empty when the budget cut the search), or why nothing
+// can be planned.
 void DecideWithoutPlan(const PickRequest& request, const DetectionResult& found, bool have_instances, BinLook* look) {
   PickResult& result = look->result;
-  if (!have_instances && found.budget_exhausted) {
-    result.status = PickStatus::kNotPickable;
-    result.rejections.push_back(BudgetRejection(found, request.part.name));
-    return;
-  }
   if (!have_instances) {
     std::optional<PickRejection> surface =
         UnrecognizedSurface(*result.unexplained_points, request.cell && request.cell->bin, *request.part.model,
                             request.part.name);
-    result.status = surface ? PickStatus::kNotPickable : PickStatus::kNoParts;
+    result.status = surface || found.budget_exhausted ? PickStatus::kNotPickable : PickStatus::kNoParts;
     if (surface) result.rejections.push_back(std::move(*surface));
+    if (found.budget_exhausted) result.rejections.push_back(BudgetRejection(found, request.part.name));
     return;
   }
   PickRejection none;

@@ -160,8 +160,10 @@ TEST_F(Pick3dE2E, EmptyBinIsNoPartsButUnrecognizedSurfaceIsNot) {
   ASSERT_EQ(reply.detections_size(), 0) << "an L joint was found among shafts";
   EXPECT_EQ(reply.status(), v1::PICK_STATUS_NOT_PICKABLE);
   EXPECT_GE(reply.unexplained_points(), tenth);
-  ASSERT_EQ(reply.rejections_size(), 1);
+  // First the surface; a search its budget cut (nothing found, so it tries every reference) also says so after it.
+  ASSERT_GE(reply.rejections_size(), 1);
   EXPECT_EQ(reply.rejections(0).reason(), v1::REJECTION_REASON_UNRECOGNIZED_SURFACE);
+  if (reply.budget_exhausted()) EXPECT_EQ(reply.rejections(1).reason(), v1::REJECTION_REASON_BUDGET_EXHAUSTED);
   EXPECT_NE(reply.rejections(0).message().find("the bin is not empty"), std::string::npos) << reply.rejections(0).message();
 }
 

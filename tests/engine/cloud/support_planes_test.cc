@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -62,6 +63,34 @@ TEST(SupportPlanes, RefusesTheCommonTopOfALayerOfPartsWithTheFloorBehindIt) {
   ASSERT_GE(planes.size(), 1u);
   EXPECT_NEAR(planes[0].offset(), 1.0, 0.001);
   for (const auto& plane : planes) EXPECT_GT(std::abs(plane.signedDistance(Eigen::Vector3d(0, 0, 0.98))), 0.01);
+}
+
+// A bin scanned without its cell: its floor first, then its walls (upright strips seen at a grazing angle), which
+// match flat faces as the floor does; an upright face of a part is shorter than a wall.
+TEST(SupportPlanes, FindsTheWallsOfABinAfterItsFloor) {
+  std::mt19937 rng(4);
+  PointCloud cloud_S;
+  AddRectangle(-0.2, 0.2, -0.15, 0.15, 1.0, [](double, double) { return true; }, &rng, &cloud_S);  // floor
+  std::normal_distribution<float> noise(0.0f, 0.0003f);
+  for (const float x : {0.2f, -0.2f}) {  // the walls at x = +-0.2 m
+    for (double y = -0.15; y <= 0.15; y += 0.003) {
+      for (double z = 0.8; z <= 1.0; z += 0.006) cloud_S.points.emplace_back(x + noise(rng), y, z);
+    }
+  }
+  for (double y = -0.02; y <= 0.02; y += 0.003) {
+    for (double z = 0.95; z <= 1.0; z += 0.003) cloud_S.points.emplace_back(0.05f + noise(rng), y, z);  // a part's side
+  }
+  const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(cloud_S);
+  std::string found;
+  for (const auto& plane : planes) found += " (" + std::to_string(plane.normal().x()) + ", " +
+                                           std::to_string(plane.normal().y()) + ", " + std::to_string(plane.normal().z()) +
+                                           "; " + std::to_string(plane.offset()) + ")";
+  ASSERT_EQ(planes.size(), 3u) << found;
+  EXPECT_NEAR(planes[0].normal().z(), -1.0, 1e-3);
+  for (size_t i = 1; i < planes.size(); ++i) {
+    EXPECT_NEAR(std::abs(planes[i].normal().x()), 1.0, 1e-2) << i;
+    EXPECT_NEAR(std::abs(planes[i].offset()), 0.2, 0.002) << i;  // not the part's side at 0.05 m
+  }
 }
 
 // One flat face of a part, seen alone (no floor in view), is smaller than a support must be.

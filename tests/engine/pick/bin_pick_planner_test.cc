@@ -198,12 +198,13 @@ TEST(BinPickPlanner, SearchCutByItsBudgetIsNotPickableNeverNoParts) {
     EXPECT_EQ(result->budget_exhausted_stage, "detect.range_image") << with_cell;
     EXPECT_EQ(result->status, PickStatus::kNotPickable) << with_cell;
     ASSERT_EQ(CountReason(*result, PickRejectionReason::kBudgetExhausted), 1) << with_cell;
-    EXPECT_EQ(CountReason(*result, PickRejectionReason::kUnrecognizedSurface), 0) << with_cell;
-    EXPECT_NE(result->rejections[0].message.find("retry"), std::string::npos) << result->rejections[0].message;
+    EXPECT_NE(result->rejections.back().message.find("retry"), std::string::npos) << result->rejections.back().message;
   }
-  // With its budget the same pick is not cut and says so.
+  // With a budget it cannot spend the same pick is not cut and says so.
+  PickRequest request = BinRequest(bin.cloud_S, BinCellOf(bin.scene), true);
+  request.options.detection_budget_s = 20.0;
   PickStageClock clock = pick_test::MinuteClock();
-  absl::StatusOr<PickResult> full = PlanDemoBin(true, &clock);
+  absl::StatusOr<PickResult> full = PlanPicks(request, &clock);
   ASSERT_TRUE(full.ok()) << full.status();
   EXPECT_FALSE(full->budget_exhausted);
   EXPECT_TRUE(full->budget_exhausted_stage.empty());
@@ -239,6 +240,7 @@ TEST(BinPickPlanner, FindsPartsLyingFlatOnTheFloorWithoutACell) {
   request.part.model = model->get();
   request.part.mesh_O = &elbow_O;
   request.options.max_detections = params.num_instances;
+  request.options.detection_budget_s = 20.0;  // as the detector's tests: a loaded machine must not cut it
   PickStageClock clock = pick_test::MinuteClock();
   absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
   ASSERT_TRUE(result.ok()) << result.status();
