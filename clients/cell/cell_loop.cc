@@ -48,6 +48,8 @@ class CellLoop {
                                                  StageClock::time_point t_scan);
   void ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::string& label, CycleRecord& record,
                         StageClock::time_point t_scan);
+  void SearchCut(CycleRecord& record, const std::string& label, const v1::PlanPicksResponse& reply,
+                 StageClock::time_point t_scan);
   void ShakeBin(int cycle, const std::string& why);
   void PickFromReply(const v1::PlanPicksResponse& reply, const std::string& label, const CycleRecord& scan_record,
                      StageClock::time_point t_scan);
@@ -80,6 +82,7 @@ class CellLoop {
   int refused_scans_in_a_row_ = 0;  // scans whose every grasp the move check refused
   int reconnects_at_last_success_ = 0;  // reconnect attempts made before the last successful one (backoff)
   int empty_in_a_row_ = 0, no_parts_in_a_row_ = 0, failed_in_a_row_ = 0, shakes_in_a_row_ = 0;
+  int cut_in_a_row_ = 0;  // scans whose search its time budget cut before it found anything
 };
 
 CellRunSummary CellLoop::Run() {
@@ -139,7 +142,7 @@ void CellLoop::Scan() {
   if (!reply) return;
   if (options_.on_reply) options_.on_reply(record.cycle, *reply);
   if (reply->grasps_size() == 0) return ScanWithoutGrasp(*reply, label, record, t_scan);
-  empty_in_a_row_ = no_parts_in_a_row_ = 0;
+  empty_in_a_row_ = no_parts_in_a_row_ = cut_in_a_row_ = 0;
   PickFromReply(*reply, label, record, t_scan);
 }
 
@@ -165,6 +168,8 @@ std::optional<v1::PlanPicksResponse> CellLoop::Recognise(SensorFrame&& frame, co
 void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::string& label, CycleRecord& record,
                                 StageClock::time_point t_scan) {
   ++summary_.empty_scans;
+  if (reply.budget_exhausted()) return SearchCut(record, label, reply, t_scan);
+  cut_in_a_row_ = 0;
   ++empty_in_a_row_;
   const bool no_parts = reply.status() == v1::PICK_STATUS_NO_PARTS;
   no_parts_in_a_row_ = no_parts ? no_parts_in_a_row_ + 1 : 0;
@@ -186,6 +191,20 @@ void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::s
     return Stop(StopReason::kNothingPickable, options_.max_shakes == 0 ? why : why + after_shakes);
   }
   ShakeBin(record.cycle, why);
+}
+
+// The server's search ran out of its time budget before it was done and the reply has no grasp: not an empty bin
+// and not a reason to shake; the loop looks again, and stops after max_empty_scans such scans in a row (the deadline is too short).
+void CellLoop::SearchCut(CycleRecord& record, const std::string& label, const v1::PlanPicksResponse& reply,
+                         StageClock::time_point t_scan) {
+  record.outcome = "budget_exhausted";
+  record.total_ms = MillisecondsSince(t_scan);
+  summary_.records.push_back(record);
+  report_.ScanWithoutGrasp(record, label, reply);
+  if (++cut_in_a_row_ < options_.max_empty_scans) return;
+  Stop(StopReason::kVisionError, absl::StrCat("the search ran out of its time budget (", reply.budget_exhausted_stage(),
+                                              ") in ", cut_in_a_row_, " scans in a row: give PlanPicks a later ",
+                                              "deadline -- robot left where it was"));
 }
 
 // Parts are there but none can be taken: shake the bin so they come to lie differently, and look again.
