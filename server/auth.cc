@@ -28,19 +28,23 @@ Authenticator::Authenticator(store::Store* store, std::string admin_token, bool 
       insecure_no_auth_(insecure_no_auth) {}
 
 absl::StatusOr<Principal> Authenticator::Authenticate(const grpc::ServerContext& context) const {
-  if (insecure_no_auth_) return Principal{};
   const auto& metadata = context.client_metadata();
   const auto it = metadata.find("authorization");
-  if (it == metadata.end()) {
+  if (it == metadata.end()) return AuthenticateHeader(std::nullopt);
+  return AuthenticateHeader(std::string_view(it->second.data(), it->second.size()));
+}
+
+absl::StatusOr<Principal> Authenticator::AuthenticateHeader(std::optional<std::string_view> authorization) const {
+  if (insecure_no_auth_) return Principal{};
+  if (!authorization.has_value()) {
     return absl::UnauthenticatedError(
         "missing token: send metadata 'authorization: Bearer <token>' (binpick --token, or BINPICK_TOKEN)");
   }
-  const std::string header(it->second.data(), it->second.size());
+  const std::string_view header = *authorization;
   if (header.rfind("Bearer ", 0) != 0 && header.rfind("bearer ", 0) != 0) {
     return absl::UnauthenticatedError("authorization metadata must be 'Bearer <token>'");
   }
-  const std::string value = header.substr(7);
-  const std::string hash = Sha256Hex(value);
+  const std::string hash = Sha256Hex(header.substr(7));
   // Comparing hashes, not tokens: the time taken does not reveal a prefix of the admin token.
   if (!admin_token_sha256_.empty() && hash == admin_token_sha256_) return Principal{};
   absl::StatusOr<std::string> cell = store_->CellOfToken(hash);

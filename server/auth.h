@@ -3,7 +3,9 @@
 // token reads parts/grippers and reads/writes only its own cell and calibrations.
 // Thread-safe (read-only after construction; the store is thread-safe).
 
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <grpcpp/server_context.h>
 
@@ -31,6 +33,11 @@ class Authenticator {
   Authenticator(store::Store* store, std::string admin_token, bool insecure_no_auth);
   // Reads "authorization: Bearer <token>". UNAUTHENTICATED when missing or unknown.
   absl::StatusOr<Principal> Authenticate(const grpc::ServerContext& context) const;
+  // The same check on the value of the "authorization" metadata (nullopt: none sent); used by AuthGate before the
+  // request's body is read (server/auth_gate.h).
+  absl::StatusOr<Principal> AuthenticateHeader(std::optional<std::string_view> authorization) const;
+  // True when every caller is admin (--insecure-no-auth).
+  bool accepts_everyone() const { return insecure_no_auth_; }
 
  private:
   store::Store* store_;

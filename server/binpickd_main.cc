@@ -5,11 +5,14 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
@@ -17,7 +20,10 @@
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
+#include "server/auth_gate.h"
+#include "server/call_limits.h"
 #include "server/rpc_runner.h"
+#include "server/transport_credentials.h"
 #include "server/store/store.h"
 
 namespace {
@@ -31,6 +37,11 @@ struct Flags {
   bool insecure_no_auth = false;
   int max_message_mib = 256;
   int64_t max_mesh_mib = 256;
+  std::string tls_client_ca;
+  int max_threads = 64;
+  int64_t memory_quota_mib = 4096;
+  int max_picks_per_cell = 2;
+  double max_deadline_s = 30;
 };
 
 void AddFlags(CLI::App& app, Flags* f) {
@@ -49,29 +60,53 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_TLS_CERT");
   app.add_option("--tls-key", f->tls_key, "PEM private key for --tls-cert")->envname("BINPICK_TLS_KEY");
   app.add_option("--port-file", f->port_file, "write the bound port to this file once serving");
+  app.add_option("--tls-client-ca", f->tls_client_ca, "PEM CA bundle: mutual TLS, client certificates required and "
+                 "verified against it (needs --tls-cert/--tls-key)")->envname("BINPICK_TLS_CLIENT_CA");
+  app.add_option("--max-threads", f->max_threads, "gRPC resource quota: most threads serving calls")
+      ->envname("BINPICK_MAX_THREADS")->check(CLI::Range(4, 4096))->capture_default_str();
+  app.add_option("--memory-quota-mib", f->memory_quota_mib, "gRPC resource quota: memory for transport buffers and "
+                 "messages in flight, MiB (>= 2 x --max-message-mib)")
+      ->envname("BINPICK_MEMORY_QUOTA_MIB")->check(CLI::Range(int64_t{64}, int64_t{1} << 20))->capture_default_str();
+  app.add_option("--max-picks-per-cell", f->max_picks_per_cell, "concurrent PlanPicks per cell; more are "
+                 "RESOURCE_EXHAUSTED (0 = no limit)")
+      ->envname("BINPICK_MAX_PICKS_PER_CELL")->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--max-deadline-s", f->max_deadline_s, "deadline of a call that sets none or a longer one, s "
+                 "(0 = none)")->envname("BINPICK_MAX_DEADLINE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
 }
 
-// Plaintext, or TLS from the PEM files; an unreadable file is an error naming it (not an empty PEM).
-absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags& f) {
-  if (f.tls_cert.empty()) return grpc::InsecureServerCredentials();
-  absl::StatusOr<std::string> key = binpick::ReadFileContents(f.tls_key);
-  if (!key.ok()) return absl::Status(key.status().code(), absl::StrCat("--tls-key: ", key.status().message()));
-  absl::StatusOr<std::string> cert = binpick::ReadFileContents(f.tls_cert);
-  if (!cert.ok()) return absl::Status(cert.status().code(), absl::StrCat("--tls-cert: ", cert.status().message()));
-  grpc::SslServerCredentialsOptions ssl;
-  ssl.pem_key_cert_pairs.push_back({*std::move(key), *std::move(cert)});
-  return grpc::SslServerCredentials(ssl);
+// Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
+// file is an error naming it (not an empty PEM).
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags& f,
+                                                                    const binpick::server::AuthGate* gate) {
+  binpick::server::TransportSecurity security;
+  const std::pair<const std::string*, std::string*> files[] = {{&f.tls_key, &security.private_key_pem},
+                                                                {&f.tls_cert, &security.cert_chain_pem},
+                                                                {&f.tls_client_ca, &security.client_ca_pem}};
+  const char* names[] = {"--tls-key", "--tls-cert", "--tls-client-ca"};
+  for (int i = 0; i < 3; ++i) {
+    if (files[i].first->empty()) continue;
+    absl::StatusOr<std::string> pem = binpick::ReadFileContents(*files[i].first);
+    if (!pem.ok()) return absl::Status(pem.status().code(), absl::StrCat(names[i], ": ", pem.status().message()));
+    *files[i].second = *std::move(pem);
+  }
+  return binpick::server::MakeServerCredentials(security, gate);
 }
 
 // The five binpick services over one repository, registered with a builder.
 struct Services {
   Services(binpick::store::Store* store, const Flags& f)
-      : auth(store, f.admin_token, f.insecure_no_auth), rpc(&auth), repo(store, MeshLimits(f)), parts(&rpc, &repo),
+      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits), repo(store, MeshLimits(f)), parts(&rpc, &repo),
         grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo), picks(&rpc, &repo) {}
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
     return limits;
+  }
+  static binpick::server::CallLimitsOptions Limits(const Flags& f) {
+    binpick::server::CallLimitsOptions options;
+    options.max_plan_picks_per_cell = f.max_picks_per_cell;
+    options.max_deadline = std::chrono::milliseconds(static_cast<int64_t>(f.max_deadline_s * 1000));
+    return options;
   }
   void RegisterWith(grpc::ServerBuilder* builder) {
     builder->RegisterService(&parts);
@@ -81,6 +116,8 @@ struct Services {
     builder->RegisterService(&picks);
   }
   binpick::server::Authenticator auth;
+  binpick::server::AuthGate gate;
+  binpick::server::CallLimits limits;
   binpick::server::RpcRunner rpc;
   binpick::server::ResourceRepository repo;
   binpick::server::PartServiceImpl parts;
@@ -99,6 +136,10 @@ std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::
   builder.AddListeningPort(f.listen, std::move(credentials), port);
   builder.SetMaxReceiveMessageSize(f.max_message_mib << 20);
   builder.SetMaxSendMessageSize(f.max_message_mib << 20);
+  grpc::ResourceQuota quota("binpickd");
+  quota.SetMaxThreads(f.max_threads);
+  quota.Resize(static_cast<size_t>(f.memory_quota_mib) << 20);
+  builder.SetResourceQuota(quota);
   services->RegisterWith(&builder);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || *port == 0) return nullptr;
@@ -132,13 +173,18 @@ int main(int argc, char** argv) {
   }
   if (flags.insecure_no_auth) spdlog::warn("--insecure-no-auth: every caller is admin; never use this on a network");
   if (flags.tls_cert.empty() != flags.tls_key.empty()) return Fail("--tls-cert and --tls-key go together");
-  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(flags);
-  if (!credentials.ok()) return Fail(std::string(credentials.status().message()));
+  absl::StatusOr<std::vector<std::string>> warnings =
+      binpick::server::CheckListenPolicy(flags.listen, flags.tls_cert.empty(), flags.insecure_no_auth);
+  if (!warnings.ok()) return Fail(std::string(warnings.status().message()));
+  for (const std::string& warning : *warnings) spdlog::warn("{}", warning);
 
   absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open({flags.db_path});
   if (!store.ok()) return Fail(std::string(store.status().message()));
   spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
   Services services(store->get(), flags);
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      Credentials(flags, flags.insecure_no_auth ? nullptr : &services.gate);
+  if (!credentials.ok()) return Fail(std::string(credentials.status().message()));
 
   // Block SIGINT/SIGTERM before gRPC starts its threads, so only sigwait below sees them.
   sigset_t signals;
@@ -150,8 +196,10 @@ int main(int argc, char** argv) {
   int port = 0;
   std::unique_ptr<grpc::Server> server = StartServer(flags, *std::move(credentials), &services, &port);
   if (server == nullptr) return Fail("cannot listen on " + flags.listen + " (address in use or invalid)");
-  spdlog::info("serving listen={} port={} tls={} max_message_mib={}", flags.listen, port, !flags.tls_cert.empty(),
-               flags.max_message_mib);
+  spdlog::info("serving listen={} port={} tls={} mtls={} max_message_mib={} max_threads={} memory_quota_mib={} "
+               "max_picks_per_cell={} max_deadline_s={}", flags.listen, port, !flags.tls_cert.empty(),
+               !flags.tls_client_ca.empty(), flags.max_message_mib, flags.max_threads, flags.memory_quota_mib,
+               flags.max_picks_per_cell, flags.max_deadline_s);
   if (!flags.port_file.empty()) WritePortFile(flags.port_file, port);
 
   int received = 0;

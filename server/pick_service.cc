@@ -69,8 +69,8 @@ absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo
 
 grpc::Status PickServiceImpl::PlanPicks(grpc::ServerContext* context, const v1::PlanPicksRequest* request,
                                         v1::PlanPicksResponse* response) {
-  return rpc_->Run(context, "PlanPicks",
-                   [&](const Principal& who) { return Plan(context, who, *request, response); });
+  return rpc_->RunLimited(context, "PlanPicks", request->cell(),
+                          [&](const Principal& who) { return Plan(context, who, *request, response); });
 }
 
 absl::StatusOr<PickServiceImpl::Resolved> PickServiceImpl::Resolve(const Principal& who,
@@ -161,7 +161,7 @@ absl::Status PickServiceImpl::LoadCloudInputs(const v1::PlanPicksRequest& reques
 
 absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal& who,
                                    const v1::PlanPicksRequest& request, v1::PlanPicksResponse* response) {
-  PickStageClock clock(context->deadline());
+  PickStageClock clock(rpc_->Deadline(*context));
   if (request.input_case() == v1::PlanPicksRequest::INPUT_NOT_SET) {
     return absl::InvalidArgumentError("PlanPicks needs an input: image, cloud or depth_image");
   }

@@ -1,18 +1,21 @@
 #pragma once
 // RpcRunner: the frame around every binpick RPC: authenticate, run the handler, map its status (one place),
 // and log one structured line (method, request id, principal, status, latency); an exception in the handler
-// becomes INTERNAL (exception_boundary.h). Thread-safe.
+// becomes INTERNAL (exception_boundary.h). Calls that name a limit key (PlanPicks: its cell) hold a slot of
+// CallLimits (server/call_limits.h) while they run. Thread-safe.
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <grpcpp/server_context.h>
 #include <spdlog/spdlog.h>
 
 #include "server/auth.h"
+#include "server/call_limits.h"
 #include "server/exception_boundary.h"
 #include "server/status_map.h"
 
@@ -20,16 +23,23 @@ namespace binpick::server {
 
 class RpcRunner {
  public:
-  explicit RpcRunner(const Authenticator* auth) : auth_(auth) {}
+  // `limits` null: no per-cell limit and no server-side deadline. Both borrowed for the runner's lifetime.
+  explicit RpcRunner(const Authenticator* auth, CallLimits* limits = nullptr) : auth_(auth), limits_(limits) {}
 
   // Runs `handler(principal)` and returns its status as a grpc::Status.
   grpc::Status Run(grpc::ServerContext* context, const char* method,
                    const std::function<absl::Status(const Principal&)>& handler) const {
+    return RunLimited(context, method, std::nullopt, handler);
+  }
+
+  // As Run, holding a PlanPicks slot of `limit_cell` (or of the caller, when empty) while the handler runs; a call
+  // over the cell's limit is RESOURCE_EXHAUSTED without running the handler.
+  grpc::Status RunLimited(grpc::ServerContext* context, const char* method, std::optional<std::string> limit_cell,
+                          const std::function<absl::Status(const Principal&)>& handler) const {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t request_id = next_request_id_.fetch_add(1, std::memory_order_relaxed);
     absl::StatusOr<Principal> who = auth_->Authenticate(*context);
-    absl::Status status =
-        who.ok() ? CallCatchingExceptions(method, request_id, [&] { return handler(*who); }) : who.status();
+    absl::Status status = who.ok() ? RunInSlot(method, request_id, *who, limit_cell, handler) : who.status();
     if (status.ok() && context->IsCancelled()) status = absl::CancelledError("the client cancelled the call");
     const grpc::Status out = ToGrpcStatus(status);
     const double latency_ms =
@@ -41,8 +51,28 @@ class RpcRunner {
     return out;
   }
 
+  // The deadline the handler works to: the client's, capped by the server's maximum (CallLimitsOptions).
+  std::chrono::system_clock::time_point Deadline(const grpc::ServerContext& context) const {
+    if (limits_ == nullptr) return context.deadline();
+    return limits_->Deadline(context.deadline(), std::chrono::system_clock::now());
+  }
+
  private:
+  absl::Status RunInSlot(const char* method, uint64_t request_id, const Principal& who,
+                         const std::optional<std::string>& limit_cell,
+                         const std::function<absl::Status(const Principal&)>& handler) const {
+    std::optional<CallLimits::Slot> slot;
+    if (limit_cell.has_value() && limits_ != nullptr) {
+      absl::StatusOr<CallLimits::Slot> acquired =
+          limits_->AcquirePlanPicks(limit_cell->empty() ? who.ToString() : *limit_cell);
+      if (!acquired.ok()) return acquired.status();
+      slot.emplace(*std::move(acquired));
+    }
+    return CallCatchingExceptions(method, request_id, [&] { return handler(who); });
+  }
+
   const Authenticator* auth_;
+  CallLimits* limits_;
   mutable std::atomic<uint64_t> next_request_id_{1};  // ids of the log lines, unique in this process
 };
 
