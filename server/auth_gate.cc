@@ -20,8 +20,8 @@ std::optional<std::string_view> FindMetadata(const grpc_metadata* md, size_t num
   return std::nullopt;
 }
 
-// The auth context's "peer" for the log line (the transport's peer address property when there is one).
-std::string PeerOf(const grpc_auth_context* context) {
+// The transport of the call for the log line ("insecure" or "ssl"; the core auth context has no peer address).
+std::string TransportSecurityOf(const grpc_auth_context* context) {
   grpc_auth_property_iterator it = grpc_auth_context_find_properties_by_name(context, "transport_security_type");
   const grpc_auth_property* type = grpc_auth_property_iterator_next(&it);
   return type != nullptr ? std::string(type->value, type->value_length) : std::string("?");
@@ -40,7 +40,7 @@ void ProcessMetadata(void* state, grpc_auth_context* context, const grpc_metadat
   // The handler never runs for this call, so this is its log line.
   const std::string message(status.message());
   spdlog::warn("rpc refused before its body was read: path={} transport={} status={} message={}", std::string(path),
-               PeerOf(context), absl::StatusCodeToString(status.code()), message);
+               TransportSecurityOf(context), absl::StatusCodeToString(status.code()), message);
   done(user_data, nullptr, 0, nullptr, 0, static_cast<grpc_status_code>(status.code()), message.c_str());
 }
 

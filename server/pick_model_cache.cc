@@ -1,5 +1,9 @@
 #include "server/pick_model_cache.h"
 
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
 #include "absl/strings/str_cat.h"
 #include "server/derived_model_keys.h"
 #include "server/proto_convert.h"
@@ -9,6 +13,18 @@ namespace binpick::server {
 namespace {
 
 namespace v1 = binpick::v1;
+
+// Runs `build` (a cache miss) and logs one line: what was built, for which resource, how long it took. A test
+// counts these lines (single flight: two concurrent first PlanPicks build once).
+template <typename T, typename F>
+absl::StatusOr<std::shared_ptr<const T>> LoggedBuild(const char* what, const std::string& name, F build) {
+  const auto start = std::chrono::steady_clock::now();
+  absl::StatusOr<std::shared_ptr<const T>> built = build();
+  spdlog::info("derived model built: {} of {} in {:.1f} ms{}", what, name,
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
+               built.ok() ? "" : " (failed)");
+  return built;
+}
 
 absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(const v1::Gripper& full) {
   const bool has_collision = full.has_collision_mesh() && !full.collision_mesh().data().empty();
@@ -30,24 +46,26 @@ absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(c
 }  // namespace
 
 absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(const v1::Part& part) {
-  return part_meshes_.Get(MeshContentKey(part.mesh()),
-                          [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
-                            absl::StatusOr<v1::Part> full = repo_->Get<v1::Part>(part.name(), part.revision(), true);
-                            if (!full.ok()) return full.status();
-                            absl::StatusOr<TriangleMesh> mesh = ImportApiMesh(full->mesh(), "part.mesh");
-                            if (!mesh.ok()) return mesh.status();
-                            return std::make_shared<const TriangleMesh>(std::move(*mesh));
-                          });
+  return part_meshes_.Get(MeshContentKey(part.mesh()), [&] {
+    return LoggedBuild<TriangleMesh>("mesh", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
+      absl::StatusOr<v1::Part> full = repo_->Get<v1::Part>(part.name(), part.revision(), true);
+      if (!full.ok()) return full.status();
+      absl::StatusOr<TriangleMesh> mesh = ImportApiMesh(full->mesh(), "part.mesh");
+      if (!mesh.ok()) return mesh.status();
+      return std::make_shared<const TriangleMesh>(std::move(*mesh));
+    });
+  });
 }
 
 absl::StatusOr<std::shared_ptr<const PartModel>> PickModelCache::Model3d(const v1::Part& part,
                                                                        const TriangleMesh& mesh_O) {
-  return part_models_.Get(PartModelContentKey(part),
-                          [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
-                            PartModelParams params;
-                            params.symmetry = PartSymmetryFromProto(part.symmetry());
-                            return PartModel::Build(mesh_O, params);
-                          });
+  return part_models_.Get(PartModelContentKey(part), [&] {
+    return LoggedBuild<PartModel>("3D model", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
+      PartModelParams params;
+      params.symmetry = PartSymmetryFromProto(part.symmetry());
+      return PartModel::Build(mesh_O, params);
+    });
+  });
 }
 
 absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detector2d(
@@ -56,13 +74,14 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detect
 }
 
 absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> PickModelCache::Gripper(const v1::Gripper& gripper) {
-  return gripper_models_.Get(GripperModelContentKey(gripper),
-                             [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
-                               absl::StatusOr<v1::Gripper> full =
-                                   repo_->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);
-                               if (!full.ok()) return full.status();
-                               return BuildGripperModel(*full);
-                             });
+  return gripper_models_.Get(GripperModelContentKey(gripper), [&] {
+    return LoggedBuild<GripperCollisionModel>(
+        "collision model", gripper.name(), [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
+          absl::StatusOr<v1::Gripper> full = repo_->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);
+          if (!full.ok()) return full.status();
+          return BuildGripperModel(*full);
+        });
+  });
 }
 
 }  // namespace binpick::server

@@ -6,19 +6,10 @@
 
 namespace binpick::server {
 
-absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::Get(
-    const binpick::v1::Part& part_basic, const PlanarDetectionParams& params,
-    const std::function<absl::StatusOr<binpick::v1::Part>()>& load_full) {
-  const cv::Rect& roi = params.roi_px;
-  const std::string content = PartTemplateContentKey(part_basic);
-  const std::string key = content.empty() ? "" : absl::StrCat(content, "/", roi.x, ",", roi.y, ",", roi.width, ",",
-                                                              roi.height, "/", params.allow_mirrored, "/",
-                                                              params.max_detections);
-  if (!key.empty()) {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (auto it = entries_.find(key); it != entries_.end()) return it->second;
-  }
-  // Built outside the lock: two concurrent misses build twice, which is harmless.
+namespace {
+
+absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> BuildDetector(
+    const PlanarDetectionParams& params, const std::function<absl::StatusOr<binpick::v1::Part>()>& load_full) {
   absl::StatusOr<binpick::v1::Part> part = load_full();
   if (!part.ok()) return part.status();
   const binpick::v1::Template2D& t = part->template_2d();
@@ -29,7 +20,7 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::G
   } else {
     absl::StatusOr<TriangleMesh> mesh_O = ImportApiMesh(part->mesh(), "part.mesh");
     if (!mesh_O.ok()) return mesh_O.status();
-    part_template = PartTemplate2d::FromMesh(*mesh_O, kTemplateMetresPerPixel);
+    part_template = PartTemplate2d::FromMesh(*mesh_O, PlanarDetectorCache::kTemplateMetresPerPixel);
   }
   if (!part_template.ok()) {
     return absl::FailedPreconditionError(absl::StrCat(part->name(), " has no usable 2D template: ",
@@ -37,12 +28,20 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::G
   }
   absl::StatusOr<PlanarPartDetector> detector = PlanarPartDetector::Create(*part_template, params);
   if (!detector.ok()) return detector.status();
-  auto shared = std::make_shared<const PlanarPartDetector>(std::move(*detector));
-  if (key.empty()) return shared;
-  std::lock_guard<std::mutex> lock(mu_);
-  if (entries_.size() >= max_entries_) entries_.clear();
-  entries_[key] = shared;
-  return shared;
+  return std::make_shared<const PlanarPartDetector>(std::move(*detector));
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PlanarDetectorCache::Get(
+    const binpick::v1::Part& part_basic, const PlanarDetectionParams& params,
+    const std::function<absl::StatusOr<binpick::v1::Part>()>& load_full) {
+  const cv::Rect& roi = params.roi_px;
+  const std::string content = PartTemplateContentKey(part_basic);
+  const std::string key = content.empty() ? "" : absl::StrCat(content, "/", roi.x, ",", roi.y, ",", roi.width, ",",
+                                                              roi.height, "/", params.allow_mirrored, "/",
+                                                              params.max_detections);
+  return entries_.Get(key, [&] { return BuildDetector(params, load_full); });
 }
 
 }  // namespace binpick::server

@@ -1,22 +1,23 @@
 #pragma once
 // Cache of 2D detectors (template + precomputed fields), keyed by the template's content
 // (server/derived_model_keys.h) + detection params.
-// Derived data: may be dropped at any time and rebuilt. Thread-safe; entries are shared read-only.
+// Derived data: may be dropped at any time and rebuilt. Thread-safe; entries are shared read-only; concurrent
+// misses of one key build once (DerivedCache's single flight).
 
-#include <map>
+#include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "absl/status/statusor.h"
 #include "binpick/v1/parts.pb.h"
 #include "engine/recognition2d/planar_part_detector.h"
+#include "server/derived_cache.h"
 
 namespace binpick::server {
 
 class PlanarDetectorCache {
  public:
-  explicit PlanarDetectorCache(size_t max_entries = 64) : max_entries_(max_entries) {}
+  explicit PlanarDetectorCache(size_t max_entries = 64) : entries_(max_entries) {}
 
   // `part` must carry its mesh bytes (view FULL) on a miss; `load_full` fetches them only then.
   absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> Get(
@@ -27,9 +28,7 @@ class PlanarDetectorCache {
   static constexpr double kTemplateMetresPerPixel = 0.00025;
 
  private:
-  size_t max_entries_;
-  std::mutex mu_;
-  std::map<std::string, std::shared_ptr<const PlanarPartDetector>> entries_;
+  DerivedCache<PlanarPartDetector> entries_;
 };
 
 }  // namespace binpick::server

@@ -36,3 +36,15 @@ if(OPENCV_SURFACE_MATCHING_LIB)
   target_link_libraries(binpick-eval-3d PRIVATE ${OPENCV_SURFACE_MATCHING_LIB})
   target_compile_definitions(binpick-eval-3d PRIVATE BINPICK_HAVE_OPENCV_PPF)
 endif()
+
+find_package(ZLIB REQUIRED)
+# binpick-load: simulated cells (2D, 3D picks, catalog reads) and a bomber against a real binpickd (issue #14).
+add_executable(binpick-load load_generator.cc ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
+target_link_libraries(binpick-load PRIVATE binpick_client binpick_server binpick_sim binpick_engine ${OpenCV_LIBS}
+                                           CLI11::CLI11 GTest::gtest ZLIB::ZLIB)
+target_compile_definitions(binpick-load PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                BINPICKD_PATH="$<TARGET_FILE:binpickd>")
+add_dependencies(binpick-load binpickd)
+# The short version for ctest (the 10-minute run is by hand, README: Hardening).
+add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 8 --compare)
+set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)

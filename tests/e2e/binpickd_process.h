@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -44,8 +45,13 @@ class BinpickdProcess {
     port_file_ = db_path + ".port";
     log_file_ = db_path + ".log";
     std::filesystem::remove(port_file_);
-    std::vector<std::string> args = {BINPICKD_PATH, "--listen", "127.0.0.1:0", "--db", db_path, "--admin-token",
-                                     kAdminToken,   "--port-file", port_file_, "--log-level", "warn"};
+    std::vector<std::string> args = {BINPICKD_PATH, "--db", db_path, "--admin-token", kAdminToken, "--port-file",
+                                     port_file_};
+    // --listen and --log-level have defaults here unless the test gives its own (binpickd takes each once).
+    for (const char* flag : {"--listen", "--log-level"}) {
+      if (std::find(extra_flags.begin(), extra_flags.end(), flag) != extra_flags.end()) continue;
+      args.insert(args.end(), {flag, std::string(flag) == "--listen" ? "127.0.0.1:0" : "warn"});
+    }
     args.insert(args.end(), extra_flags.begin(), extra_flags.end());
     pid_ = fork();
     if (pid_ == 0) {
@@ -75,6 +81,7 @@ class BinpickdProcess {
   bool ok() const { return port_ > 0 && pid_ > 0; }
   int exit_code() const { return exit_code_; }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string log() const {
     std::ifstream in(log_file_);

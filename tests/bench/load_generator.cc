@@ -1,0 +1,276 @@
+// binpick-load: N simulated cells against a real binpickd (started here on loopback with a temporary database),
+// each a loop of 2D picks (a synthetic belt image), 3D picks (a synthetic bin depth image) and catalog reads with
+// its own cell token; optionally one hostile client beside them sending bombs and oversize messages.
+// Prints per call kind: count, errors, p50, p99; binpickd's RSS after warm-up and at the end.
+//   build/bin/binpick-load --cells 16 --duration-s 600                 # the plant load, 0 errors expected
+//   build/bin/binpick-load --cells 16 --duration-s 300 --compare       # same load without, then with, the bomber
+// Exit code: 0 when no cell call failed and every bomb was refused (and, with --max-p99-ratio R, no kind's p99
+// with the bomber exceeded R times its p99 without); 1 otherwise.
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+
+#include "engine/common/percentile.h"
+#include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/plant_fixture.h"
+#include "tests/e2e/process_memory.h"
+#include "tests/engine/common/hostile_input.h"
+
+namespace binpick::testing {
+namespace {
+
+namespace v1 = binpick::v1;
+using Clock = std::chrono::steady_clock;
+
+struct LoadOptions {
+  int cells = 16;
+  double duration_s = 600;
+  bool bomber = false;
+  bool compare = false;
+  double max_p99_ratio = 0;  // 0 = report only
+  std::string binpickd_flags;  // extra flags, space separated
+};
+
+// Set-up must work; a failure ends the run (exit 2) with its message.
+void Require(const absl::Status& status) {
+  if (status.ok()) return;
+  std::fprintf(stderr, "binpick-load: set-up failed: %s\n", std::string(status.message()).c_str());
+  std::exit(2);
+}
+template <typename T>
+T Require(absl::StatusOr<T> value) {
+  Require(value.status());
+  return *std::move(value);
+}
+
+// Latencies (ms) and failures per call kind, shared by the cell threads.
+class Recorder {
+ public:
+  void Add(const std::string& kind, double ms, const grpc::Status& status) {
+    std::lock_guard<std::mutex> lock(mu_);
+    Kind& k = kinds_[kind];
+    k.ms.push_back(ms);
+    if (!status.ok()) {
+      ++k.errors;
+      if (k.errors <= 3) std::fprintf(stderr, "%s failed: %d %s\n", kind.c_str(), status.error_code(),
+                                      status.error_message().c_str());
+    }
+  }
+  struct Kind {
+    std::vector<double> ms;
+    int64_t errors = 0;
+  };
+  std::map<std::string, Kind> kinds() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return kinds_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<std::string, Kind> kinds_;
+};
+
+template <typename F>
+void Timed(Recorder* rec, const std::string& kind, F call) {
+  const auto start = Clock::now();
+  const grpc::Status s = call();
+  rec->Add(kind, std::chrono::duration<double, std::milli>(Clock::now() - start).count(), s);
+}
+
+// One simulated cell: 2D pick, catalog read, 3D pick, catalog read, ... until `end`.
+void CellLoop(const BinpickdProcess& server, const PlantInputs& in, int index, const std::string& token, Clock::time_point end,
+              Recorder* rec) {
+  client::Client c = server.NewClient(token);
+  const std::string cell = "cells/cell-" + std::to_string(index);
+  const v1::PlanPicksRequest pick2d = PlantPickRequest(in, cell, false), pick3d = PlantPickRequest(in, cell, true);
+  for (int64_t i = index; Clock::now() < end; ++i) {
+    switch (i % 4) {
+      case 0: Timed(rec, "pick_2d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick2d, &r); }); break;
+      case 2: Timed(rec, "pick_3d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick3d, &r); }); break;
+      case 1: Timed(rec, "catalog", [&] { v1::ListPartsRequest q; q.set_page_size(10); v1::ListPartsResponse r; return c.parts().ListParts(c.NewContext().get(), q, &r); }); break;
+      default: Timed(rec, "catalog", [&] { v1::GetCellRequest q; q.set_name(cell); v1::Cell r; return c.cells().GetCell(c.NewContext().get(), q, &r); }); break;
+    }
+  }
+}
+
+// One unary call of a pre-serialized request (so the bomber does not spend this machine's CPU serializing 300 MiB
+// per call: the cells' latencies then measure the server, not the client).
+grpc::Status CallSerialized(grpc::GenericStub* stub, const std::string& path, const grpc::ByteBuffer& request,
+                            const std::string& token) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
+  grpc::CompletionQueue cq;
+  grpc::ByteBuffer response;
+  grpc::Status status;
+  auto call = stub->PrepareUnaryCall(&context, path, request, &cq);
+  call->StartCall();
+  call->Finish(&response, &status, reinterpret_cast<void*>(1));
+  void* tag = nullptr;
+  bool ok = false;
+  cq.Next(&tag, &ok);
+  return status;
+}
+
+grpc::ByteBuffer Serialized(const v1::PlanPicksRequest& request) {
+  const std::string bytes = request.SerializeAsString();
+  grpc::Slice slice(bytes);
+  return grpc::ByteBuffer(&slice, 1);
+}
+
+// The hostile client: with its own cell token a 2 MB PNG declaring 32768 x 32768 px (camera and depth), a 300 MiB
+// message (over the server's 256 MiB limit), and without a token a 200 MiB one. Every answer must be a refusal.
+void BomberLoop(const BinpickdProcess& server, const std::string& token, Clock::time_point end, Recorder* rec) {
+  grpc::ChannelArguments args;
+  args.SetMaxSendMessageSize(512 << 20);
+  grpc::GenericStub stub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
+  v1::PlanPicksRequest png_bomb, depth_bomb, oversize, unauthenticated;
+  png_bomb.set_cell("cells/bomber");
+  png_bomb.mutable_image()->set_data(ZeroPng(32768, 32768, 8));
+  depth_bomb.set_cell("cells/bomber");
+  depth_bomb.mutable_depth_image()->set_data(ZeroPng(32768, 32768, 16));
+  depth_bomb.mutable_depth_image()->set_fx_px(500);
+  depth_bomb.mutable_depth_image()->set_fy_px(500);
+  depth_bomb.mutable_depth_image()->set_depth_scale_m(1e-4);
+  oversize.set_cell("cells/bomber");
+  oversize.mutable_image()->mutable_data()->assign(size_t{300} << 20, '\0');
+  unauthenticated.set_cell("cells/bomber");
+  unauthenticated.mutable_image()->mutable_data()->assign(size_t{200} << 20, '\0');
+  struct Bomb {
+    const char* kind;
+    grpc::ByteBuffer request;
+    std::string token;
+  };
+  const Bomb bombs[] = {{"bomb_png", Serialized(png_bomb), token},
+                        {"bomb_depth", Serialized(depth_bomb), token},
+                        {"bomb_oversize", Serialized(oversize), token},
+                        {"bomb_unauthenticated", Serialized(unauthenticated), ""}};
+  for (int64_t i = 0; Clock::now() < end; ++i) {
+    const Bomb& bomb = bombs[i % 4];
+    Timed(rec, bomb.kind, [&] {
+      const grpc::Status s = CallSerialized(&stub, "/binpick.v1.PickService/PlanPicks", bomb.request, bomb.token);
+      // A refusal is the expected answer; anything accepted, or a server that stopped answering, is a failure.
+      const bool refused = !s.ok() && s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+                           s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED;
+      return refused ? grpc::Status::OK
+                     : grpc::Status(grpc::StatusCode::INTERNAL,
+                                    "bomb not refused: code " + std::to_string(s.error_code()) + " " +
+                                        s.error_message());
+    });
+  }
+}
+
+std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const PlantInputs& in,
+                                               const std::vector<std::string>& tokens, const std::string& bomber_token,
+                                               double seconds, bool bomber) {
+  Recorder rec;
+  const Clock::time_point end = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < tokens.size(); ++i) {
+    threads.emplace_back([&, i] { CellLoop(server, in, static_cast<int>(i), tokens[i], end, &rec); });
+  }
+  if (bomber) threads.emplace_back([&] { BomberLoop(server, bomber_token, end, &rec); });
+  for (std::thread& t : threads) t.join();
+  return rec.kinds();
+}
+
+void PrintPhase(const char* title, std::map<std::string, Recorder::Kind> kinds) {
+  std::printf("%s\n  %-22s %8s %7s %9s %9s\n", title, "kind", "calls", "errors", "p50 ms", "p99 ms");
+  for (auto& [kind, k] : kinds) {
+    std::printf("  %-22s %8zu %7lld %9.1f %9.1f\n", kind.c_str(), k.ms.size(), static_cast<long long>(k.errors),
+                Percentile(k.ms, 0.5), Percentile(k.ms, 0.99));
+  }
+}
+
+int64_t Errors(const std::map<std::string, Recorder::Kind>& kinds) {
+  int64_t n = 0;
+  for (const auto& [kind, k] : kinds) n += k.errors;
+  return n;
+}
+
+// Largest p99(with bomber) / p99(without) over the cells' call kinds.
+double WorstP99Ratio(std::map<std::string, Recorder::Kind> quiet, std::map<std::string, Recorder::Kind> bombed) {
+  double worst = 0;
+  for (auto& [kind, k] : quiet) {
+    if (kind.rfind("bomb", 0) == 0 || bombed[kind].ms.empty() || k.ms.empty()) continue;
+    const double ratio = Percentile(bombed[kind].ms, 0.99) / std::max(1e-3, Percentile(k.ms, 0.99));
+    std::printf("  p99 %-10s without %8.1f ms, with bomber %8.1f ms: x%.2f\n", kind.c_str(), Percentile(k.ms, 0.99),
+                Percentile(bombed[kind].ms, 0.99), ratio);
+    worst = std::max(worst, ratio);
+  }
+  return worst;
+}
+
+std::vector<std::string> SplitFlags(const std::string& flags) {
+  std::vector<std::string> out;
+  std::istringstream in(flags);
+  for (std::string f; in >> f;) out.push_back(f);
+  return out;
+}
+
+int Main(const LoadOptions& o) {
+  TempDir dir;
+  BinpickdProcess server(dir.file("load.db"), SplitFlags(o.binpickd_flags));
+  if (!server.ok()) {
+    std::fprintf(stderr, "binpickd did not start:\n%s\n", server.log().c_str());
+    return 2;
+  }
+  const PlantInputs in = RenderPlantInputs();
+  client::Client admin = server.NewClient();
+  Require(CreatePlantCatalog(admin));
+  std::vector<std::string> tokens;
+  for (int i = 0; i < o.cells; ++i) tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
+  const std::string bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
+  RunPhase(server, in, {tokens[0]}, "", 0.5, false);  // warm-up: models built, caches filled
+  const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
+  std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after warm-up %lld KiB\n", o.cells,
+              o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
+              server.pid(), static_cast<long long>(rss_start));
+  std::map<std::string, Recorder::Kind> quiet, bombed;
+  if (o.compare || !o.bomber) quiet = RunPhase(server, in, tokens, bomber_token, o.duration_s, false);
+  if (o.compare || o.bomber) bombed = RunPhase(server, in, tokens, bomber_token, o.duration_s, true);
+  if (!quiet.empty()) PrintPhase("cells alone:", quiet);
+  if (!bombed.empty()) PrintPhase("cells + bomber:", bombed);
+  const int64_t rss_end = ProcessStatusKib(server.pid(), "VmRSS:");
+  std::printf("binpickd RSS: %lld KiB after warm-up, %lld KiB at the end (%+.1f %%), peak %lld KiB\n",
+              static_cast<long long>(rss_start), static_cast<long long>(rss_end),
+              100.0 * (rss_end - rss_start) / std::max<int64_t>(1, rss_start),
+              static_cast<long long>(ProcessStatusKib(server.pid(), "VmHWM:")));
+  bool ok = Errors(quiet) == 0 && Errors(bombed) == 0;
+  if (o.compare) {
+    const double worst = WorstP99Ratio(quiet, bombed);
+    if (o.max_p99_ratio > 0 && worst > o.max_p99_ratio) ok = false;
+  }
+  std::printf("%s\n", ok ? "PASS" : "FAIL");
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+}  // namespace binpick::testing
+
+int main(int argc, char** argv) {
+  CLI::App app{"binpick-load: simulated cells against a real binpickd"};
+  binpick::testing::LoadOptions o;
+  app.add_option("--cells", o.cells, "simulated cells, each with its own token")->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--duration-s", o.duration_s, "seconds of load (per phase with --compare)")->capture_default_str();
+  app.add_flag("--bomber", o.bomber, "one more client sending bombs and oversize messages");
+  app.add_flag("--compare", o.compare, "run without, then with, the bomber and compare the cells' p99");
+  app.add_option("--max-p99-ratio", o.max_p99_ratio, "with --compare: fail when a p99 grows more than this");
+  app.add_option("--binpickd-flags", o.binpickd_flags, "extra binpickd flags, space separated");
+  CLI11_PARSE(app, argc, argv);
+  return binpick::testing::Main(o);
+}
