@@ -131,12 +131,16 @@ grpc::ByteBuffer Serialized(const v1::PlanPicksRequest& request) {
   return grpc::ByteBuffer(&slice, 1);
 }
 
-// The hostile client: with its own cell token a 2 MB PNG declaring 32768 x 32768 px (camera and depth), a 300 MiB
-// message (over the server's 256 MiB limit), and without a token a 200 MiB one. Every answer must be a refusal.
-void BomberLoop(const BinpickdProcess& server, const std::string& token, Clock::time_point end, Recorder* rec) {
-  grpc::ChannelArguments args;
-  args.SetMaxSendMessageSize(512 << 20);
-  grpc::GenericStub stub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
+// What the hostile client sends: with its own cell token a 2 MB PNG declaring 32768 x 32768 px (camera and depth)
+// and a 300 MiB message (over the server's 256 MiB limit); without a token a 200 MiB one. Made once, before the
+// timed phases.
+struct Bomb {
+  std::string kind;
+  grpc::ByteBuffer request;
+  std::string token;
+};
+
+std::vector<Bomb> MakeBombs(const std::string& token) {
   v1::PlanPicksRequest png_bomb, depth_bomb, oversize, unauthenticated;
   png_bomb.set_cell("cells/bomber");
   png_bomb.mutable_image()->set_data(ZeroPng(32768, 32768, 8));
@@ -149,17 +153,20 @@ void BomberLoop(const BinpickdProcess& server, const std::string& token, Clock::
   oversize.mutable_image()->mutable_data()->assign(size_t{300} << 20, '\0');
   unauthenticated.set_cell("cells/bomber");
   unauthenticated.mutable_image()->mutable_data()->assign(size_t{200} << 20, '\0');
-  struct Bomb {
-    const char* kind;
-    grpc::ByteBuffer request;
-    std::string token;
-  };
-  const Bomb bombs[] = {{"bomb_png", Serialized(png_bomb), token},
-                        {"bomb_depth", Serialized(depth_bomb), token},
-                        {"bomb_oversize", Serialized(oversize), token},
-                        {"bomb_unauthenticated", Serialized(unauthenticated), ""}};
-  for (int64_t i = 0; Clock::now() < end; ++i) {
-    const Bomb& bomb = bombs[i % 4];
+  return {{"bomb_png", Serialized(png_bomb), token},
+          {"bomb_depth", Serialized(depth_bomb), token},
+          {"bomb_oversize", Serialized(oversize), token},
+          {"bomb_unauthenticated", Serialized(unauthenticated), ""}};
+}
+
+// The hostile client's loop: every answer must be a refusal.
+void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, Clock::time_point end,
+                Recorder* rec) {
+  grpc::ChannelArguments args;
+  args.SetMaxSendMessageSize(512 << 20);
+  grpc::GenericStub stub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
+  for (size_t i = 0; Clock::now() < end; ++i) {
+    const Bomb& bomb = bombs[i % bombs.size()];
     Timed(rec, bomb.kind, [&] {
       const grpc::Status s = CallSerialized(&stub, "/binpick.v1.PickService/PlanPicks", bomb.request, bomb.token);
       // A refusal is the expected answer; anything accepted, or a server that stopped answering, is a failure.
@@ -174,17 +181,27 @@ void BomberLoop(const BinpickdProcess& server, const std::string& token, Clock::
 }
 
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const PlantInputs& in,
-                                               const std::vector<std::string>& tokens, const std::string& bomber_token,
-                                               double seconds, bool bomber) {
+                                               const std::vector<std::string>& tokens,
+                                               const std::vector<Bomb>* bombs, double seconds) {
   Recorder rec;
   const Clock::time_point end = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
   std::vector<std::thread> threads;
   for (size_t i = 0; i < tokens.size(); ++i) {
     threads.emplace_back([&, i] { CellLoop(server, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
-  if (bomber) threads.emplace_back([&] { BomberLoop(server, bomber_token, end, &rec); });
+  if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
   for (std::thread& t : threads) t.join();
   return rec.kinds();
+}
+
+// One call of each kind by the first cell: models built and caches filled before anything is timed.
+void WarmUp(const BinpickdProcess& server, const PlantInputs& in, const std::string& token) {
+  client::Client c = server.NewClient(token);
+  for (bool three_d : {false, true}) {
+    v1::PlanPicksResponse r;
+    Require(FromGrpc(c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(in, "cells/cell-0", three_d), &r),
+                     "warm-up PlanPicks"));
+  }
 }
 
 void PrintPhase(const char* title, std::map<std::string, Recorder::Kind> kinds) {
@@ -234,21 +251,29 @@ int Main(const LoadOptions& o) {
   std::vector<std::string> tokens;
   for (int i = 0; i < o.cells; ++i) tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
   const std::string bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
-  RunPhase(server, in, {tokens[0]}, "", 0.5, false);  // warm-up: models built, caches filled
+  WarmUp(server, in, tokens[0]);
+  const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(bomber_token) : std::vector<Bomb>{};
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
   std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after warm-up %lld KiB\n", o.cells,
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
               server.pid(), static_cast<long long>(rss_start));
   std::map<std::string, Recorder::Kind> quiet, bombed;
-  if (o.compare || !o.bomber) quiet = RunPhase(server, in, tokens, bomber_token, o.duration_s, false);
-  if (o.compare || o.bomber) bombed = RunPhase(server, in, tokens, bomber_token, o.duration_s, true);
-  if (!quiet.empty()) PrintPhase("cells alone:", quiet);
-  if (!bombed.empty()) PrintPhase("cells + bomber:", bombed);
-  const int64_t rss_end = ProcessStatusKib(server.pid(), "VmRSS:");
-  std::printf("binpickd RSS: %lld KiB after warm-up, %lld KiB at the end (%+.1f %%), peak %lld KiB\n",
-              static_cast<long long>(rss_start), static_cast<long long>(rss_end),
-              100.0 * (rss_end - rss_start) / std::max<int64_t>(1, rss_start),
-              static_cast<long long>(ProcessStatusKib(server.pid(), "VmHWM:")));
+  int64_t rss_quiet = rss_start;
+  if (o.compare || !o.bomber) {
+    quiet = RunPhase(server, in, tokens, nullptr, o.duration_s);
+    rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
+    PrintPhase("cells alone:", quiet);
+    std::printf("binpickd RSS after the cells alone: %lld KiB (%+.1f %% since warm-up)\n",
+                static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
+  }
+  if (o.compare || o.bomber) {
+    bombed = RunPhase(server, in, tokens, &bombs, o.duration_s);
+    const int64_t rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
+    PrintPhase("cells + bomber:", bombed);
+    std::printf("binpickd RSS after the phase with the bomber: %lld KiB (%+.1f %% since warm-up)\n",
+                static_cast<long long>(rss_bombed), 100.0 * (rss_bombed - rss_start) / std::max<int64_t>(1, rss_start));
+  }
+  std::printf("binpickd peak RSS: %lld KiB\n", static_cast<long long>(ProcessStatusKib(server.pid(), "VmHWM:")));
   bool ok = Errors(quiet) == 0 && Errors(bombed) == 0;
   if (o.compare) {
     const double worst = WorstP99Ratio(quiet, bombed);
