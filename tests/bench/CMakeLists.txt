@@ -46,5 +46,5 @@ target_compile_definitions(binpick-load PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SO
                                                 BINPICKD_PATH="$<TARGET_FILE:binpickd>")
 add_dependencies(binpick-load binpickd)
 # The short version for ctest (the 10-minute run is by hand, README: Hardening).
-add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --compare)
+add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --warmup-s 2 --rss-every-s 0 --compare)
 set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)

@@ -41,6 +41,8 @@ struct LoadOptions {
   bool bomber = false;
   bool compare = false;
   double max_p99_ratio = 0;  // 0 = report only
+  double warmup_s = 30;       // all cells, not timed: RSS is measured from the end of it
+  double rss_every_s = 60;    // binpickd's RSS printed this often during a phase
   std::string binpickd_flags;  // extra flags, space separated
 };
 
@@ -180,16 +182,31 @@ void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, C
   }
 }
 
+// Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off).
+void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::time_point end, double every_s) {
+  if (every_s <= 0) return;
+  const auto step = std::chrono::milliseconds(static_cast<int64_t>(every_s * 1000));
+  for (auto next = start + step; next < end; next += step) {
+    std::this_thread::sleep_until(next);
+    std::printf("  t=%5.0f s binpickd RSS %lld KiB\n", std::chrono::duration<double>(Clock::now() - start).count(),
+                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")));
+    std::fflush(stdout);
+  }
+}
+
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const PlantInputs& in,
                                                const std::vector<std::string>& tokens,
-                                               const std::vector<Bomb>* bombs, double seconds) {
+                                               const std::vector<Bomb>* bombs, double seconds,
+                                               double rss_every_s = 0) {
   Recorder rec;
-  const Clock::time_point end = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+  const Clock::time_point start = Clock::now();
+  const Clock::time_point end = start + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
   std::vector<std::thread> threads;
   for (size_t i = 0; i < tokens.size(); ++i) {
     threads.emplace_back([&, i] { CellLoop(server, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
   if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
+  threads.emplace_back([&] { SampleRss(server, start, end, rss_every_s); });
   for (std::thread& t : threads) t.join();
   return rec.kinds();
 }
@@ -252,22 +269,23 @@ int Main(const LoadOptions& o) {
   for (int i = 0; i < o.cells; ++i) tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
   const std::string bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
   WarmUp(server, in, tokens[0]);
+  RunPhase(server, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
   const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(bomber_token) : std::vector<Bomb>{};
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
-  std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after warm-up %lld KiB\n", o.cells,
+  std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after %.0f s of warm-up %lld KiB\n", o.cells,
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
-              server.pid(), static_cast<long long>(rss_start));
+              server.pid(), o.warmup_s, static_cast<long long>(rss_start));
   std::map<std::string, Recorder::Kind> quiet, bombed;
   int64_t rss_quiet = rss_start;
   if (o.compare || !o.bomber) {
-    quiet = RunPhase(server, in, tokens, nullptr, o.duration_s);
+    quiet = RunPhase(server, in, tokens, nullptr, o.duration_s, o.rss_every_s);
     rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells alone:", quiet);
     std::printf("binpickd RSS after the cells alone: %lld KiB (%+.1f %% since warm-up)\n",
                 static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
   }
   if (o.compare || o.bomber) {
-    bombed = RunPhase(server, in, tokens, &bombs, o.duration_s);
+    bombed = RunPhase(server, in, tokens, &bombs, o.duration_s, o.rss_every_s);
     const int64_t rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells + bomber:", bombed);
     std::printf("binpickd RSS after the phase with the bomber: %lld KiB (%+.1f %% since warm-up)\n",
@@ -295,7 +313,11 @@ int main(int argc, char** argv) {
   app.add_flag("--bomber", o.bomber, "one more client sending bombs and oversize messages");
   app.add_flag("--compare", o.compare, "run without, then with, the bomber and compare the cells' p99");
   app.add_option("--max-p99-ratio", o.max_p99_ratio, "with --compare: fail when a p99 grows more than this");
+  app.add_option("--warmup-s", o.warmup_s, "seconds of untimed load by all cells before RSS is taken")
+      ->capture_default_str();
+  app.add_option("--rss-every-s", o.rss_every_s, "print binpickd's RSS this often (0 = never)")->capture_default_str();
   app.add_option("--binpickd-flags", o.binpickd_flags, "extra binpickd flags, space separated");
   CLI11_PARSE(app, argc, argv);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
   return binpick::testing::Main(o);
 }
