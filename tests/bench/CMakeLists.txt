@@ -41,3 +41,14 @@ endif()
 # (exit code 1 when a scene or a pick fails). The full evaluation is by hand: binpick-eval-3d (README).
 add_test(NAME Eval3dStrictYardstickShort COMMAND binpick-eval-3d 2 8 elbow)
 set_tests_properties(Eval3dStrictYardstickShort PROPERTIES TIMEOUT 120)
+find_package(ZLIB REQUIRED)
+# binpick-load: simulated cells (2D, 3D picks, catalog reads) and a bomber against a real binpickd (issue #14).
+add_executable(binpick-load load_generator.cc ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
+target_link_libraries(binpick-load PRIVATE binpick_client binpick_server binpick_sim binpick_engine ${OpenCV_LIBS}
+                                           CLI11::CLI11 GTest::gtest ZLIB::ZLIB)
+target_compile_definitions(binpick-load PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                BINPICKD_PATH="$<TARGET_FILE:binpickd>")
+add_dependencies(binpick-load binpickd)
+# The short version for ctest (the 10-minute run is by hand, README: Hardening).
+add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --warmup-s 2 --rss-every-s 0 --compare)
+set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
