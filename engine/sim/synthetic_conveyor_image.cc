@@ -54,12 +54,15 @@ struct Albedos {
   double belt, part, rail;
 };
 
-// Part coverage (0..1) of every image pixel, anti-aliased by supersampling each part's bounding box.
-cv::Mat PartCoverage(const std::vector<PlacedConveyorPart>& parts, const cv::Size& size_px) {
+// Coverage (0..1) of every image pixel by the filled shapes (each a set of rings, px), anti-aliased by
+// supersampling each shape's bounding box; overlapping shapes unite. A shape's rings fill even-odd (a part's
+// holes) or, with `unite`, one by one (a debris piece's overlapping quads).
+cv::Mat ShapeCoverage(const std::vector<const std::vector<std::vector<cv::Point2d>>*>& shapes, bool unite,
+                      const cv::Size& size_px) {
   const cv::Rect image_rect(0, 0, size_px.width, size_px.height);
   cv::Mat coverage = cv::Mat::zeros(size_px, CV_32F);
-  for (const PlacedConveyorPart& part : parts) {
-    const auto& rings_I = part.rings_I;
+  for (const std::vector<std::vector<cv::Point2d>>* shape : shapes) {
+    const auto& rings_I = *shape;
     cv::Point2d lo(1e9, 1e9), hi(-1e9, -1e9);
     for (const auto& ring : rings_I) {
       for (const cv::Point2d& p : ring) {
@@ -71,6 +74,7 @@ cv::Mat PartCoverage(const std::vector<PlacedConveyorPart>& parts, const cv::Siz
                                             static_cast<int>(std::floor(lo.y)) - 2),
                                   cv::Point(static_cast<int>(std::ceil(hi.x)) + 3,
                                             static_cast<int>(std::ceil(hi.y)) + 3)) & image_rect;
+    if (box.area() <= 0) continue;
     cv::Mat ss = cv::Mat::zeros(box.height * kSuper, box.width * kSuper, CV_8UC1);
     std::vector<std::vector<cv::Point>> rings_ss;
     for (const auto& ring : rings_I) {
@@ -82,18 +86,39 @@ cv::Mat PartCoverage(const std::vector<PlacedConveyorPart>& parts, const cv::Siz
       }
       rings_ss.push_back(std::move(r));
     }
-    cv::fillPoly(ss, rings_ss, cv::Scalar(255), cv::LINE_8, kFillShift);
-    cv::Mat small;
+    if (!unite) {
+      cv::fillPoly(ss, rings_ss, cv::Scalar(255), cv::LINE_8, kFillShift);
+    } else {
+      for (const auto& r : rings_ss) cv::fillPoly(ss, std::vector<std::vector<cv::Point>>{r}, cv::Scalar(255), cv::LINE_8, kFillShift);
+    }
+    cv::Mat small, small_f;
     cv::resize(ss, small, box.size(), 0, 0, cv::INTER_AREA);
+    small.convertTo(small_f, CV_32F, 1.0 / 255.0);
     cv::Mat roi = coverage(box);
-    small.convertTo(roi, CV_32F, 1.0 / 255.0);
+    cv::max(roi, small_f, roi);
   }
   return coverage;
 }
 
+cv::Mat PartCoverage(const std::vector<PlacedConveyorPart>& parts, const cv::Size& size_px) {
+  std::vector<const std::vector<std::vector<cv::Point2d>>*> shapes;
+  for (const PlacedConveyorPart& part : parts) shapes.push_back(&part.rings_I);
+  return ShapeCoverage(shapes, false, size_px);
+}
+
+// Coverage of the debris pieces that are dark (dirt) or bright (lint).
+cv::Mat DebrisCoverage(const std::vector<DebrisPiece>& debris, bool dark, const cv::Size& size_px) {
+  std::vector<const std::vector<std::vector<cv::Point2d>>*> shapes;
+  for (const DebrisPiece& piece : debris) {
+    if (piece.dark == dark) shapes.push_back(&piece.polygons_I);
+  }
+  return ShapeCoverage(shapes, true, size_px);
+}
+
 // Scene radiance: belt (dark, faint weave), rails (bright metal), part (white PVC) under the lighting.
-cv::Mat SceneRadiance(const cv::Size& size_px, const cv::Rect& belt, const cv::Mat& coverage, const Lighting& light,
-                      const Albedos& albedo_of) {
+// `dirt` (CV_32F coverage of dark specks, or empty) darkens the part under it to 30 %.
+cv::Mat SceneRadiance(const cv::Size& size_px, const cv::Rect& belt, const cv::Mat& coverage, const cv::Mat& dirt,
+                      const Lighting& light, const Albedos& albedo_of) {
   const double W = size_px.width, Hh = size_px.height;
   cv::Mat radiance(size_px, CV_32F);
   for (int v = 0; v < radiance.rows; ++v) {
@@ -110,6 +135,7 @@ cv::Mat SceneRadiance(const cv::Size& size_px, const cv::Rect& belt, const cv::M
       if (in_belt_rows && u >= belt.x && u < belt.br().x) {
         const double weave = 1.0 + 0.05 * std::sin(0.9 * u + albedo_of.weave_phase) * std::sin(0.7 * v);
         albedo = albedo_of.belt * weave * (1 - cov[u]) + albedo_of.part * cov[u];
+        if (!dirt.empty()) albedo *= 1.0 - 0.7 * dirt.at<float>(v, u);
       } else {
         albedo = albedo_of.rail * (1.0 + 0.1 * std::sin(0.05 * u));
       }
@@ -228,8 +254,20 @@ absl::StatusOr<SyntheticConveyorImage> RenderSyntheticConveyorImage(const Planar
   if (!parts.ok()) return parts.status();
   SyntheticConveyorImage out;
   out.belt_roi_px = belt;
+  std::mt19937 conditions_rng(seed ^ 0x9e3779b9u);
+  if (absl::Status s = PlaceConveyorConditions(shape, params.conditions, params.allow_mirrored, belt, H_WI,
+                                               conditions_rng, &*parts);
+      !s.ok()) {
+    return s;
+  }
   for (const PlacedConveyorPart& part : *parts) out.parts.push_back(part.truth);
-  const cv::Mat coverage = PartCoverage(*parts, params.size_px);
+  out.debris = MakeConveyorDebris(*parts, params.debris, belt, H_WI, conditions_rng);
+  cv::Mat coverage = PartCoverage(*parts, params.size_px);
+  cv::Mat dirt;
+  if (!out.debris.empty()) {
+    cv::max(coverage, DebrisCoverage(out.debris, false, params.size_px), coverage);
+    dirt = DebrisCoverage(out.debris, true, params.size_px);
+  }
 
   const Lighting light = MakeLighting(params.lamps, params.time_of_day, rng);
   Albedos albedos;
@@ -237,7 +275,7 @@ absl::StatusOr<SyntheticConveyorImage> RenderSyntheticConveyorImage(const Planar
   albedos.belt = 0.16 + 0.04 * uni(rng);
   albedos.part = 0.70 + 0.1 * uni(rng);
   albedos.rail = 0.6;
-  cv::Mat radiance = SceneRadiance(params.size_px, belt, coverage, light, albedos);
+  cv::Mat radiance = SceneRadiance(params.size_px, belt, coverage, dirt, light, albedos);
   AddHighlights(*parts, coverage, belt, params.belt_highlights, light, albedos.part, rng, &radiance);
   out.gray = CameraImage(&radiance, light, rng);
   return out;

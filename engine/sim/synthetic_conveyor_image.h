@@ -12,6 +12,7 @@
 
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
+#include "engine/sim/conveyor_debris.h"
 #include "engine/sim/conveyor_part_placement.h"
 #include "engine/sim/planar_part_shapes.h"
 
@@ -32,12 +33,19 @@ struct SyntheticConveyorParams {
   bool allow_mirrored = false;             // parts may lie on their other face (chiral shapes only)
   cv::Rect belt_px{0, 40, 640, 400};       // the belt; outside it are the bright side rails
   int belt_highlights = 3;                 // specular reflections of the lamps on the belt (kept off the parts)
+  // Issue 17's belt conditions, placed after the num_parts parts with a generator of their own (seeded from the
+  // image seed), so an image without conditions is the seed experiment's image bit for bit, and one with them
+  // shows the same lighting and the same parts apart plus the conditions.
+  ConveyorConditions conditions;           // touching / overlapping pairs, parts cut by the border
+  ConveyorDebrisParams debris;             // specks, threads, dirt
 };
 
 // A rendered conveyor image with its ground truth.
 struct SyntheticConveyorImage {
   cv::Mat gray;                            // CV_8UC1, size_px
-  std::vector<SyntheticPartTruth> parts;   // ground truth, one per part
+  std::vector<SyntheticPartTruth> parts;   // ground truth, one per part (the num_parts apart first, then the
+                                           // conditions' parts: pairs next to each other, then cut parts)
+  std::vector<DebrisPiece> debris;         // the debris drawn
   cv::Rect belt_roi_px;                    // the ROI a cell would configure (the belt), px
 };
 

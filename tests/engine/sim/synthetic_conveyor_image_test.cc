@@ -87,3 +87,51 @@ TEST(SyntheticConveyorImage, RejectsBadParameters) {
 
 }  // namespace
 }  // namespace binpick
+
+namespace binpick {
+namespace {
+
+// Debris: bright specks and threads start on a part's outline or lie on the belt; dark dirt lies inside a part
+// and shows darker than the part around it.
+TEST(SyntheticConveyorImage, DebrisTouchesPartsOrLiesBesideAndDirtDarkensThePart) {
+  SyntheticConveyorParams params;
+  params.num_parts = 2;
+  params.debris.specks = 6;
+  params.debris.threads = 4;
+  params.debris.dirt = 3;
+  auto img = RenderSyntheticConveyorImage(MakeLPipeJointShape(), params, 5);
+  ASSERT_TRUE(img.ok()) << img.status();
+  SyntheticConveyorParams plain = params;
+  plain.debris = {};
+  auto clean = RenderSyntheticConveyorImage(MakeLPipeJointShape(), plain, 5);
+  ASSERT_TRUE(clean.ok());
+  int touching = 0, dark = 0;
+  for (const DebrisPiece& piece : img->debris) {
+    touching += piece.touches_part >= 0 && !piece.dark;
+    if (!piece.dark) continue;
+    ++dark;
+    std::vector<cv::Point> poly;
+    for (const cv::Point2d& p : piece.polygons_I[0]) poly.emplace_back(cvRound(p.x), cvRound(p.y));
+    EXPECT_LT(MeanUnder(img->gray, poly), MeanUnder(clean->gray, poly) - 10.0);
+  }
+  EXPECT_GE(touching, 3);
+  EXPECT_GE(dark, 1);
+  // The parts and the lighting are those of the image without debris.
+  ASSERT_EQ(img->parts.size(), clean->parts.size());
+  EXPECT_EQ(img->parts[0].pose_W.x_m, clean->parts[0].pose_W.x_m);
+}
+
+TEST(SyntheticConveyorImage, WithoutConditionsTheImageIsTheSeedExperimentsImage) {
+  SyntheticConveyorParams params;
+  auto a = RenderSyntheticConveyorImage(MakeLPipeJointShape(), params, 3);
+  params.conditions.touching_pairs = 1;
+  auto b = RenderSyntheticConveyorImage(MakeLPipeJointShape(), params, 3);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(b->parts.size(), 3u);
+  EXPECT_EQ(a->parts[0].pose_W.x_m, b->parts[0].pose_W.x_m);
+  EXPECT_EQ(a->parts[0].pose_W.yaw_rad, b->parts[0].pose_W.yaw_rad);
+  EXPECT_GT(cv::norm(a->gray, b->gray, cv::NORM_L1), 0.0);
+}
+
+}  // namespace
+}  // namespace binpick
