@@ -124,6 +124,15 @@ absl::Status PickServiceImpl::LoadImageInputs(const v1::PlanPicksRequest& reques
   if (!detector.ok()) return detector.status();
   inputs->detector = std::move(*detector);
   pick->part.detector = inputs->detector.get();
+  // The gripper's collision model gives its footprint on the belt (grasps beside a touching part); a gripper
+  // whose model cannot be built leaves it unknown, and grasps on touching parts are then refused by the engine.
+  if (resolved.gripper) {
+    absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> gripper = models_.Gripper(*resolved.gripper);
+    if (gripper.ok()) {
+      inputs->gripper = std::move(*gripper);
+      pick->gripper.model = inputs->gripper.get();
+    }
+  }
   // Grasps this cell just reported as failed, at the same place, are not offered again (the scene is the same).
   pick->now_us = NowMicros();
   absl::StatusOr<std::vector<store::PickOutcome>> failures =

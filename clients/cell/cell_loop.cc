@@ -21,6 +21,16 @@ namespace {
 
 namespace v1 = binpick::v1;
 
+// The 2D path's part-like rejections (issue 17) say what a loop should do: an unknown object on the belt needs an
+// operator (no shake moves it away for good); touching or overlapping parts and partial views are shaken apart or
+// into view like any other unpickable parts. The first UNKNOWN_OBJECT message, or empty.
+std::string UnknownObjectMessage(const v1::PlanPicksResponse& reply) {
+  for (const v1::Rejection& r : reply.rejections()) {
+    if (r.reason() == v1::REJECTION_REASON_UNKNOWN_OBJECT) return r.message();
+  }
+  return "";
+}
+
 // One run of the loop: the state that decides what comes next (the counts of scans without a grasp, of failed
 // grasps and of shakes in a row), the summary it fills and the report it writes. Each scan goes acquire ->
 // recognise -> choose -> move -> report (Scan); Stop ends the run.
@@ -167,6 +177,9 @@ void CellLoop::ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::s
                 absl::StrCat("no parts in ", empty_in_a_row_, " scans in a row: belt/bin empty"));
   }
   const std::string why = absl::StrCat("no grasp in ", empty_in_a_row_, " scans in a row (last: ", record.outcome, ")");
+  if (const std::string unknown = UnknownObjectMessage(reply); !unknown.empty()) {
+    return Stop(StopReason::kNothingPickable, absl::StrCat(why, "; call for help: ", unknown));
+  }
   if (shakes_in_a_row_ >= options_.max_shakes) {
     const std::string after_shakes =
         absl::StrCat(" after ", shakes_in_a_row_, " shakes in a row (max_shakes ", options_.max_shakes, ")");

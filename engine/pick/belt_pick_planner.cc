@@ -6,7 +6,9 @@
 
 #include "absl/strings/str_cat.h"
 #include "engine/grasp/grasp_candidates.h"
+#include "engine/pick/belt_gripper_footprint.h"
 #include "engine/pick/belt_grasp_filter.h"
+#include "engine/pick/belt_neighbour_filter.h"
 #include "engine/pick/independent_detections.h"
 #include "engine/pick/planar_pose.h"
 #include "engine/render/debug_overlay_2d.h"
@@ -42,12 +44,25 @@ PickRejectionReason ReasonOf(BlobRejectionReason r) {
     case BlobRejectionReason::kShapeMismatch: return PickRejectionReason::kShapeMismatch;
     case BlobRejectionReason::kLowAgreement: return PickRejectionReason::kLowAgreement;
     case BlobRejectionReason::kOverLimit: return PickRejectionReason::kOverLimit;
+    case BlobRejectionReason::kTouchingParts: return PickRejectionReason::kTouchingParts;
+    case BlobRejectionReason::kOverlappingParts: return PickRejectionReason::kOverlappingParts;
+    case BlobRejectionReason::kUnknownObject: return PickRejectionReason::kUnknownObject;
     default: return PickRejectionReason::kUnspecified;
   }
 }
 
+// The detections that stay valid after `picked` is taken: every other part, but those in its blob (touching).
+std::vector<int> IndependentOf(const PlanarDetectionResult& found, int picked) {
+  std::vector<int> out;
+  for (int i : IndependentDetectionsOnBelt(static_cast<int>(found.detections.size()), picked)) {
+    const int blob = found.detections[picked].blob_id;
+    if (blob < 0 || found.detections[i].blob_id != blob) out.push_back(i);
+  }
+  return out;
+}
+
 void AddBeltGrasps(const std::vector<GraspCandidate>& kept, const std::vector<GraspPointModel>& grasp_points,
-                   int detections, PickResult* result) {
+                   const PlanarDetectionResult& found, PickResult* result) {
   for (const GraspCandidate& c : kept) {
     PickGrasp g;
     g.detection_id = c.instance;
@@ -56,7 +71,7 @@ void AddBeltGrasps(const std::vector<GraspCandidate>& kept, const std::vector<Gr
     g.score = c.score;
     g.wrist_yaw_rad = c.wrist_yaw_rad;
     g.tilt_rad = ApproachTiltRad(c.X_WT);
-    g.independent_of_detections = IndependentDetectionsOnBelt(detections, c.instance);
+    g.independent_of_detections = IndependentOf(found, c.instance);
     result->grasps.push_back(std::move(g));
   }
 }
@@ -108,7 +123,8 @@ PlanarDetectionParams PlanarDetectionParamsForPick(const cv::Rect& roi_px, bool 
 
 PickStatus BeltPickStatus(bool has_grasps, bool has_parts, ImageVerdict verdict) {
   if (has_grasps) return PickStatus::kGraspsFound;
-  if (has_parts) return PickStatus::kNotPickable;  // rejected blobs alone are not parts
+  // Parts, or part-like foreground (a cut part, touching or overlapping parts, an unknown object): not empty.
+  if (has_parts || verdict == ImageVerdict::kForegroundNotParts) return PickStatus::kNotPickable;
   if (verdict == ImageVerdict::kTooDark || verdict == ImageVerdict::kLowContrast) return PickStatus::kPoorImage;
   return PickStatus::kNoParts;
 }
@@ -135,7 +151,14 @@ absl::StatusOr<PickResult> PlanBeltPicks(const PickRequest& request, PickStageCl
       FilterBeltGrasps(ranked, part.grasp_points, cell.max_tilt_rad.value_or(kDefaultMaxTiltRad), part.name,
                        request.recent_failures, request.now_us);
   result.rejections = std::move(filtered.rejections);
-  AddBeltGrasps(filtered.kept, part.grasp_points, static_cast<int>(instances.size()), &result);
+  const std::vector<cv::Point2d> footprint_T =
+      request.gripper.model != nullptr
+          ? BeltGripperFootprintT(request.gripper.model->collision_mesh_B(), kBeltFootprintSlabM)
+          : std::vector<cv::Point2d>{};
+  BeltNeighbourFilterResult clear = FilterBeltNeighbours(filtered.kept, part.grasp_points, *found,
+                                                         part.detector->outline_O(), footprint_T, cell.H_WI);
+  for (PickRejection& r : clear.rejections) result.rejections.push_back(std::move(r));
+  AddBeltGrasps(clear.kept, part.grasp_points, *found, &result);
   AddBlobRejections(found->rejections, &result);
   if (!instances.empty() && part.grasp_points.empty()) {
     PickRejection none;

@@ -3,8 +3,10 @@
 // image and, through the cell's homography H_WI, on the belt plane), each becomes X_WO on the plane
 // (PlanarPose), every grasp point of every part gives a ranked candidate X_WT = X_WO * X_OG * X_GT, and the belt
 // filter refuses tilted and recently failed grasps (engine/pick/belt_grasp_filter.h). Every grasp is independent of
-// the other parts (they lie apart). Status: GRASPS_FOUND with a grasp; NOT_PICKABLE with parts but no grasp (blobs
-// that did not fit are not parts); POOR_IMAGE when the image is too dark or flat to tell; else NO_PARTS.
+// the other parts (they lie apart). Status: GRASPS_FOUND with a grasp; NOT_PICKABLE with parts but no grasp, or
+// with part-like foreground that is not a pickable part (a part cut by the border, touching or overlapping parts,
+// a part-sized unknown object: each such blob is a rejection with its reason); POOR_IMAGE when the image is too
+// dark or flat to tell; else NO_PARTS (nothing part-like: glare and small debris only).
 // Stages marked on the clock: detect (with detect.normalise/threshold/contours/match), grasps, debug_png.
 // Free functions; thread-safe (the detector is shared read-only); deterministic.
 

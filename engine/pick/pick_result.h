@@ -47,6 +47,10 @@ enum class PickRejectionReason {
   kNoGripper = 14,            // 3D: no gripper, so no grasp can be collision-checked
   kNoSeal = 15,               // 3D vacuum: the surface under the cup's lip is not one flat face of the part
   kUnrecognizedSurface = 16,  // 3D: surface in the bin that no detection explains
+  kTouchingParts = 17,        // 2D: parts lying against each other whose outline does not support a pose
+  kOverlappingParts = 18,     // 2D: a part lying on or under another: reported, never offered
+  kUnknownObject = 19,        // 2D: part-sized foreground that is not the part
+  kFootprintCollision = 20,   // 2D: the gripper's footprint on the belt would hit a neighbouring part or object
 };
 
 // One part instance found.

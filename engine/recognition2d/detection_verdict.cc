@@ -72,8 +72,21 @@ void RankAndLimitDetections(int max_detections, PlanarDetectionResult* result) {
   }
 }
 
+bool ClassifyAreaMismatch(double area_ratio, const PlanarDetectionParams& params, BlobRejection* rejection) {
+  const bool part_like = area_ratio > params.max_area_ratio || area_ratio >= params.part_like_area_ratio;
+  if (!part_like) return false;
+  rejection->reason = BlobRejectionReason::kUnknownObject;
+  rejection->message = absl::StrCat(area_ratio > params.max_area_ratio ? "larger than one part: " : "part-sized object that is not the part: ",
+                                    rejection->message);
+  return true;
+}
+
 ImageVerdict DetectionVerdict(const PlanarDetectionResult& result) {
-  return result.detections.empty() ? ImageVerdict::kNoPart : ImageVerdict::kPartsFound;
+  if (!result.detections.empty()) return ImageVerdict::kPartsFound;
+  for (const BlobRejection& r : result.rejections) {
+    if (r.part_like) return ImageVerdict::kForegroundNotParts;
+  }
+  return ImageVerdict::kNoPart;
 }
 
 }  // namespace binpick

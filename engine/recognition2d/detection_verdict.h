@@ -37,7 +37,13 @@ bool PassesAgreementRule(double iou, const PlanarDetectionParams& params, BlobRe
 // Sorts the detections best score first and moves those beyond max_detections to the rejections (kOverLimit).
 void RankAndLimitDetections(int max_detections, PlanarDetectionResult* result);
 
-// kPartsFound when there is a detection, kNoPart otherwise.
+// A blob outside the accepted area range: above it, several parts or a larger object (part-like, kUnknownObject
+// until the blob is searched for several parts); below it, a part-sized unknown object (part-like, kUnknownObject)
+// from part_like_area_ratio up, else glare or debris (kAreaMismatch, not part-like). Returns part_like; sets
+// rejection->reason (and keeps the area message).
+bool ClassifyAreaMismatch(double area_ratio, const PlanarDetectionParams& params, BlobRejection* rejection);
+
+// kPartsFound when there is a detection, kForegroundNotParts when a rejected blob is part-like, kNoPart otherwise.
 ImageVerdict DetectionVerdict(const PlanarDetectionResult& result);
 
 }  // namespace binpick

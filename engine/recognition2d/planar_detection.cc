@@ -9,6 +9,9 @@ const char* BlobRejectionReasonName(BlobRejectionReason reason) {
     case BlobRejectionReason::kShapeMismatch: return "SHAPE_MISMATCH";
     case BlobRejectionReason::kLowAgreement: return "LOW_AGREEMENT";
     case BlobRejectionReason::kOverLimit: return "OVER_LIMIT";
+    case BlobRejectionReason::kTouchingParts: return "TOUCHING_PARTS";
+    case BlobRejectionReason::kOverlappingParts: return "OVERLAPPING_PARTS";
+    case BlobRejectionReason::kUnknownObject: return "UNKNOWN_OBJECT";
     default: return "UNSPECIFIED";
   }
 }
@@ -19,6 +22,7 @@ const char* ImageVerdictName(ImageVerdict verdict) {
     case ImageVerdict::kTooDark: return "TOO_DARK";
     case ImageVerdict::kLowContrast: return "LOW_CONTRAST";
     case ImageVerdict::kNoPart: return "NO_PART";
+    case ImageVerdict::kForegroundNotParts: return "FOREGROUND_NOT_PARTS";
     default: return "UNSPECIFIED";
   }
 }

@@ -9,6 +9,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "engine/common/stopwatch.h"
+#include "engine/recognition2d/blob_attachment_removal.h"
+#include "engine/recognition2d/blob_plateau.h"
 #include "engine/recognition2d/contrast_normalisation.h"
 #include "engine/recognition2d/detection_verdict.h"
 #include "engine/recognition2d/foreground_threshold.h"
@@ -17,13 +19,27 @@
 namespace binpick {
 namespace {
 
-// Where the blobs of one image live: the ROI (px of the full image), the image -> plane homography and the
-// template's area in ROI px (at the ROI centre's scale).
+// Where the blobs of one image live: the ROI (px of the full image), the image -> plane homography, the
+// template's area in ROI px (at the ROI centre's scale), the foreground mask (ROI px) and the radius of the
+// opening that cuts attachments off a blob (px).
 struct BlobFrame {
   cv::Rect roi;
   cv::Matx33d H_WI;
   double template_area_px = 0.0;
+  const cv::Mat* binary = nullptr;
+  int attachment_radius_px = 0;
+  const MultiPartSearch* search = nullptr;
+  const cv::Mat* gray = nullptr;        // the raw ROI image
+  bool part_brighter = true;
 };
+
+// Outline support below which a part found among several is not looked for any further.
+constexpr double kMinFoundSupport = 0.35;
+// Unexplained blob area (of one part's) beside the parts found in it that counts as an unknown object.
+constexpr double kUnknownLeftover = 0.15;
+// A blob this much larger than one part is searched for several even when one part fits it (a part lying mostly
+// on another passes the area and agreement rules alone).
+constexpr double kSearchAboveAreaRatio = 1.12;
 
 // InvalidArgument for an empty or non-gray8 image or a non-finite or singular H_WI.
 absl::Status ValidateDetectInput(const cv::Mat& gray, const cv::Matx33d& H_WI) {
@@ -53,10 +69,10 @@ absl::StatusOr<cv::Rect> DetectionRoi(const cv::Rect& roi_px, const cv::Size& im
   return roi;
 }
 
-// The accepted fit `best` of the blob with outer contour `contour` (ROI px) as a detection; an error when the
-// part origin maps beyond the horizon (cannot happen for a real camera).
+// The accepted fit `best` of the blob with outer contour `contour` (px of a crop at `offset` in the ROI) as a
+// detection; an error when the part origin maps beyond the horizon (cannot happen for a real camera).
 absl::StatusOr<PlanarDetection> MakeDetection(const TemplateHypothesis2d& best, const std::vector<cv::Point>& contour,
-                                              double area_ratio, const BlobFrame& frame) {
+                                              const cv::Point& offset, double area_ratio, const BlobFrame& frame) {
   PlanarDetection det;
   det.pose_W = PlanePose2d{best.t_W.x, best.t_W.y, WrapAngle(best.yaw)};
   absl::StatusOr<ImagePose2d> pose_I = MapPlanePoseToImage(frame.H_WI, det.pose_W);
@@ -66,14 +82,119 @@ absl::StatusOr<PlanarDetection> MakeDetection(const TemplateHypothesis2d& best, 
   det.score = best.iou;
   det.area_ratio = area_ratio;
   det.fit_rms_m = best.rms_m;
-  det.rect_I = cv::minAreaRect(contour);
-  det.rect_I.center += cv::Point2f(static_cast<float>(frame.roi.x), static_cast<float>(frame.roi.y));
   det.contour_I = contour;
-  for (cv::Point& p : det.contour_I) p += frame.roi.tl();
+  for (cv::Point& p : det.contour_I) p += frame.roi.tl() + offset;
+  det.rect_I = cv::minAreaRect(det.contour_I);
   return det;
 }
 
-// One outer contour: a speck (counted), a rejection by the first rule it fails, or a detection.
+// A blob without a brightness plateau is glare (engine/recognition2d/blob_plateau.h): not part-like; says so in
+// the rejection's message.
+bool IsGlare(const std::vector<cv::Point>& contour, const cv::Point& offset, const BlobFrame& frame,
+             BlobRejection* rej) {
+  const double plateau = BlobPlateauFraction(*frame.gray, contour, offset, frame.part_brighter);
+  if (plateau >= kMinPlateauFraction) {
+    rej->message = absl::StrCat(rej->message, " (plateau ", plateau, ")");
+    return false;
+  }
+  rej->message = absl::StrCat(rej->message, " (glare: only ", plateau, " of it on a plateau)");
+  return true;
+}
+
+// The centre of a found part's posed template (its O mapped back into the image), px.
+cv::Point2d PartCentreI(const TemplateHypothesis2d& h, const cv::Matx33d& H_WI) {
+  absl::StatusOr<ImagePose2d> pose_I = MapPlanePoseToImage(H_WI, PlanePose2d{h.t_W.x, h.t_W.y, h.yaw});
+  return pose_I.ok() ? pose_I->p_I : cv::Point2d(0, 0);
+}
+
+// A blob larger than one part: the parts found in it (engine/recognition2d/multi_part_search.h) become detections
+// sharing its blob id (touching, or overlapped) when their outline supports them; a part whose outline does not
+// is a TOUCHING_PARTS rejection; what the parts leave unexplained, an UNKNOWN_OBJECT rejection (and the parts
+// beside it are marked beside_unknown); nothing found: UNKNOWN_OBJECT. All part-like.
+// With only_if_several, a blob holding one part and nothing else is left to the single-part rules (false).
+bool ReportSeveralParts(const PlanarBlob& blob, const std::vector<cv::Point>& contour, const cv::Point& offset,
+                        const BlobFrame& frame, const TemplateFit2d& fit, const PlanarDetectionParams& params,
+                        BlobRejection rej, bool only_if_several, PlanarDetectionResult* result) {
+  if (!only_if_several && IsGlare(contour, offset, frame, &rej)) {
+    rej.reason = BlobRejectionReason::kAreaMismatch;
+    result->rejections.push_back(rej);
+    return true;
+  }
+  rej.part_like = true;
+  const MultiPartResult found = frame.search->Search(blob, fit, params, kMinFoundSupport);
+  const double part_area_m2 = fit.part_template().area_m2();
+  const bool leftover = found.unexplained_area_m2 >= kUnknownLeftover * part_area_m2;
+  if (only_if_several && found.parts.size() < 2 && !leftover) return false;
+  const int blob_id = static_cast<int>(result->rejections.size() + result->detections.size());
+  for (const FoundPart2d& p : found.parts) {
+    if (p.support < params.min_outline_support && !p.overlapped) {
+      BlobRejection weak = rej;
+      weak.reason = BlobRejectionReason::kTouchingParts;
+      weak.centre_I = PartCentreI(p.h, frame.H_WI);
+      weak.message = absl::StrCat("a part lying against another: only ", p.support,
+                                  " of its outline is visible (", params.min_outline_support, " needed for a pose)");
+      result->rejections.push_back(weak);
+      continue;
+    }
+    absl::StatusOr<PlanarDetection> det = MakeDetection(p.h, contour, offset, rej.area_ratio, frame);
+    if (!det.ok()) continue;
+    det->score = p.support;
+    det->blob_id = blob_id;
+    det->overlapped = p.overlapped;
+    det->beside_unknown = leftover;
+    det->outline_support = p.support;
+    result->detections.push_back(*std::move(det));
+  }
+  if (!leftover) return true;
+  rej.reason = BlobRejectionReason::kUnknownObject;
+  rej.message = absl::StrCat(found.unexplained_area_m2 * 1e6, " mm^2 of a blob ", rej.area_ratio,
+                             " times the part's area is not explained by the ", found.parts.size(),
+                             " part(s) found in it: an unknown object");
+  result->rejections.push_back(rej);
+  return true;
+}
+
+// One blob (outer contour i of `blobs`, px of a crop at `offset` in the ROI): a speck (counted), a rejection by the
+// first rule it fails (part-like unless it is small), or a detection.
+void JudgeBlob(const BlobContours& blobs, int i, const cv::Point& offset, const BlobFrame& frame,
+               const TemplateFit2d& fit, const PlanarDetectionParams& params, PlanarDetectionResult* result) {
+  const std::vector<cv::Point>& contour = blobs.contours[i];
+  if (cv::contourArea(contour) < params.speck_area_ratio * frame.template_area_px) {
+    ++result->specks;
+    return;
+  }
+  const PartTemplate2d& part = fit.part_template();
+  const cv::Point2d crop_offset(frame.roi.x + offset.x, frame.roi.y + offset.y);
+  BlobRejection rej;
+  const cv::Rect box = cv::boundingRect(contour) + offset;
+  rej.centre_I = cv::Point2d(box.x + 0.5 * box.width + frame.roi.x, box.y + 0.5 * box.height + frame.roi.y);
+  const auto reject = [&](bool part_like) {
+    rej.part_like = part_like && !IsGlare(contour, offset, frame, &rej);
+    result->rejections.push_back(rej);
+  };
+  if (!PassesBorderRule(box, frame.roi.size(), &rej)) return reject(true);
+  const PlanarBlob blob = BlobInPlane(blobs, i, crop_offset, frame.H_WI, 0.02 * frame.template_area_px);
+  if (!PassesAreaRule(blob.area_m2, part.area_m2(), params, &rej)) {
+    if (rej.area_ratio > params.max_area_ratio) {
+      ReportSeveralParts(blob, contour, offset, frame, fit, params, rej, false, result);
+      return;
+    }
+    return reject(ClassifyAreaMismatch(rej.area_ratio, params, &rej));
+  }
+  if (rej.area_ratio > kSearchAboveAreaRatio &&
+      ReportSeveralParts(blob, contour, offset, frame, fit, params, rej, true, result)) {
+    return;
+  }
+  const cv::RotatedRect rect_W = cv::minAreaRect(blob.rings_Wf[0]);
+  if (!PassesShapeRule(rect_W, part.min_area_rect_O(), params, &rej)) return reject(true);
+  const TemplateHypothesis2d best = fit.Fit(blob, rect_W, params);
+  result->quality.best_agreement = std::max(result->quality.best_agreement, best.iou);
+  if (!PassesAgreementRule(best.iou, params, &rej)) return reject(true);
+  absl::StatusOr<PlanarDetection> detection = MakeDetection(best, contour, offset, rej.area_ratio, frame);
+  if (detection.ok()) result->detections.push_back(*std::move(detection));
+}
+
+// One outer contour of the image's mask: a speck, or its attachments cut off (debris) and each piece left judged.
 void MatchBlob(const BlobContours& blobs, int i, const BlobFrame& frame, const TemplateFit2d& fit,
                const PlanarDetectionParams& params, PlanarDetectionResult* result) {
   const std::vector<cv::Point>& contour = blobs.contours[i];
@@ -81,22 +202,15 @@ void MatchBlob(const BlobContours& blobs, int i, const BlobFrame& frame, const T
     ++result->specks;
     return;
   }
-  const PartTemplate2d& part = fit.part_template();
-  const cv::Point2d roi_offset(frame.roi.x, frame.roi.y);
-  BlobRejection rej;
-  const cv::Rect box = cv::boundingRect(contour);
-  rej.centre_I = cv::Point2d(box.x + 0.5 * box.width, box.y + 0.5 * box.height) + roi_offset;
-  const auto reject = [&] { result->rejections.push_back(rej); };
-  if (!PassesBorderRule(box, frame.roi.size(), &rej)) return reject();
-  const PlanarBlob blob = BlobInPlane(blobs, i, roi_offset, frame.H_WI, 0.02 * frame.template_area_px);
-  if (!PassesAreaRule(blob.area_m2, part.area_m2(), params, &rej)) return reject();
-  const cv::RotatedRect rect_W = cv::minAreaRect(blob.rings_Wf[0]);
-  if (!PassesShapeRule(rect_W, part.min_area_rect_O(), params, &rej)) return reject();
-  const TemplateHypothesis2d best = fit.Fit(blob, rect_W, params);
-  result->quality.best_agreement = std::max(result->quality.best_agreement, best.iou);
-  if (!PassesAgreementRule(best.iou, params, &rej)) return reject();
-  absl::StatusOr<PlanarDetection> detection = MakeDetection(best, contour, rej.area_ratio, frame);
-  if (detection.ok()) result->detections.push_back(*std::move(detection));
+  const int radius = frame.attachment_radius_px;
+  const CleanedBlob cleaned = RemoveBlobAttachments(*frame.binary, contour, radius, AttachmentReachPx(radius));
+  if (!cleaned.changed) return JudgeBlob(blobs, i, cv::Point(0, 0), frame, fit, params, result);
+  result->debris_px += cleaned.removed_px;
+  for (size_t j = 0; j < cleaned.contours.contours.size(); ++j) {
+    if (!cleaned.contours.is_hole(j)) {
+      JudgeBlob(cleaned.contours, static_cast<int>(j), cleaned.offset, frame, fit, params, result);
+    }
+  }
 }
 
 }  // namespace
@@ -105,8 +219,17 @@ cv::Matx33d ScaleHomography(double m_per_px) {
   return cv::Matx33d(m_per_px, 0, 0, 0, m_per_px, 0, 0, 0, 1);
 }
 
-PlanarPartDetector::PlanarPartDetector(TemplateFit2d fit, const PlanarDetectionParams& params)
-    : fit_(std::move(fit)), params_(params) {}
+PlanarPartDetector::PlanarPartDetector(TemplateFit2d fit, MultiPartSearch search, const PlanarDetectionParams& params)
+    : fit_(std::move(fit)), search_(std::move(search)), params_(params) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(fit_.part_template().mask().clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  size_t largest = 0;
+  for (size_t i = 1; i < contours.size(); ++i) {
+    if (contours[i].size() > contours[largest].size()) largest = i;
+  }
+  if (contours.empty()) return;
+  for (const cv::Point& p : contours[largest]) outline_O_.push_back(fit_.part_template().MaskToO(cv::Point2d(p)));
+}
 
 absl::StatusOr<PlanarPartDetector> PlanarPartDetector::Create(const PartTemplate2d& part_template,
                                                               const PlanarDetectionParams& params) {
@@ -118,7 +241,7 @@ absl::StatusOr<PlanarPartDetector> PlanarPartDetector::Create(const PartTemplate
         "detection params out of range: need 0 < min_area_ratio < 1 < max_area_ratio, 0 < min_iou <= 1, "
         "max_detections >= 1, refine_iterations >= 0, dense_candidate_step_deg > 0, blur_sigma_px >= 0");
   }
-  return PlanarPartDetector(TemplateFit2d::Build(part_template), params);
+  return PlanarPartDetector(TemplateFit2d::Build(part_template), MultiPartSearch::Build(part_template), params);
 }
 
 // The stages in order: normalise (statistics, contrast verdict, stretch), threshold, contours, per blob the rules
@@ -169,11 +292,16 @@ absl::StatusOr<PlanarDetectionResult> PlanarPartDetector::Detect(const cv::Mat& 
   result.timings.contours_s = SecondsSince(stage);
 
   stage = StageClock::now();
-  const BlobFrame frame{*roi, H_WI, part.area_m2() / (*m_per_px * *m_per_px)};
+  const int attachment_radius_px =
+      static_cast<int>(std::floor(params_.attachment_radius_rel * fit_.half_thickness_m() / *m_per_px));
+  const BlobFrame frame{*roi, H_WI, part.area_m2() / (*m_per_px * *m_per_px), &mask.binary, attachment_radius_px,
+                        &search_, &image, params_.part_brighter_than_background};
   for (size_t i = 0; i < blobs.contours.size(); ++i) {
     if (!blobs.is_hole(i)) MatchBlob(blobs, static_cast<int>(i), frame, fit_, params_, &result);
   }
   RankAndLimitDetections(params_.max_detections, &result);
+  result.foreground_roi = mask.binary;
+  result.roi_px = *roi;
   q.verdict = DetectionVerdict(result);
   result.timings.match_s = SecondsSince(stage);
   result.timings.total_s = SecondsSince(start);

@@ -14,6 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
+#include "engine/recognition2d/multi_part_search.h"
 #include "engine/recognition2d/planar_detection.h"
 #include "engine/recognition2d/part_template_2d.h"
 #include "engine/recognition2d/template_fit_2d.h"
@@ -35,10 +36,15 @@ class PlanarPartDetector {
   const PartTemplate2d& part_template() const { return fit_.part_template(); }
   const PlanarDetectionParams& params() const { return params_; }
 
+  // The part's outer outline in O (metres, counter-clockwise), from the template mask.
+  const std::vector<cv::Point2d>& outline_O() const { return outline_O_; }
+
  private:
-  PlanarPartDetector(TemplateFit2d fit, const PlanarDetectionParams& params);
+  PlanarPartDetector(TemplateFit2d fit, MultiPartSearch search, const PlanarDetectionParams& params);
 
   TemplateFit2d fit_;  // the template and its fit data (IoU grid, signed distance field, candidate mode)
+  MultiPartSearch search_;  // several parts in one blob
+  std::vector<cv::Point2d> outline_O_;
   PlanarDetectionParams params_;
 };
 

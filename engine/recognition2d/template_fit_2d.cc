@@ -103,6 +103,9 @@ TemplateFit2d TemplateFit2d::Build(const PartTemplate2d& part_template) {
   fit.iou_p_O_ = (part_template.p_mask_O() + cv::Point2d(0.5, 0.5)) * (1.0 / k) - cv::Point2d(0.5, 0.5);
   fit.iou_area_px_ = cv::countNonZero(fit.iou_mask_);
   fit.sdf_ = SignedDistanceField(mask);
+  double sdf_min = 0.0;
+  cv::minMaxLoc(fit.sdf_, &sdf_min);
+  fit.half_thickness_m_ = (0.5 - sdf_min) * s;
   fit.dense_candidates_ = RectangleOrientationIllDefined(part_template.boundary_O());
   const cv::Moments m = cv::moments(mask, true);
   fit.centroid_T_ = part_template.MaskToO(cv::Point2d(m.m10 / m.m00, m.m01 / m.m00));
@@ -172,6 +175,13 @@ TemplateHypothesis2d TemplateFit2d::Refine(const std::vector<cv::Point2d>& pts_W
   }
   h.rms_m = std::sqrt(sum2 / std::max<size_t>(1, pts_W.size())) * s_T;
   return h;
+}
+
+double TemplateFit2d::SignedDistanceM(const TemplateHypothesis2d& h, const cv::Point2d& p_W) const {
+  const cv::Point2d m = template_.OToMask(ToO(h, p_W));
+  double val, gx, gy;
+  SampleField(sdf_, m.x, m.y, &val, &gx, &gy);
+  return val * template_.m_per_px();
 }
 
 std::vector<TemplateHypothesis2d> TemplateFit2d::Candidates(const PlanarBlob& blob, const cv::RotatedRect& rect_W,

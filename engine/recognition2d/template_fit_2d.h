@@ -47,9 +47,14 @@ class TemplateFit2d {
   // h after up to `iterations` Gauss-Newton steps on the boundary points pts_W, with its rms_m.
   TemplateHypothesis2d Refine(const std::vector<cv::Point2d>& pts_W, TemplateHypothesis2d h, int iterations) const;
 
+  // Signed distance (metres, negative inside) of p_W to the boundary of the template posed by h.
+  double SignedDistanceM(const TemplateHypothesis2d& h, const cv::Point2d& p_W) const;
+
   // True when the template's rectangle orientation is ill-defined (its area rises by < 3 % within 10 deg of the
   // minimum): dense candidates are used.
   bool dense_candidates() const { return dense_candidates_; }
+  // Half the part's thickness: the largest distance of a silhouette point to its boundary, metres.
+  double half_thickness_m() const { return half_thickness_m_; }
   // The template the fit was built from (a copy, owned).
   const PartTemplate2d& part_template() const { return template_; }
 
@@ -64,6 +69,7 @@ class TemplateFit2d {
   cv::Mat sdf_;             // signed distance to the template boundary, CV_32F, template px, negative inside
   bool dense_candidates_ = false;
   cv::Point2d centroid_T_;  // silhouette centroid in O, metres
+  double half_thickness_m_ = 0.0;
 };
 
 }  // namespace binpick

@@ -1,44 +1,211 @@
-// The seed 001 experiment redone on synthetic images: 4 lamp levels x day/noon/night x N images (default 100,
-// i.e. 1200), L-shaped pipe joint at random position and angle, the seed's calibration. Success = top detection
-// within 1 mm and 1 deg of the ground truth in robot coordinates. Prints a Table IV-like table and the engine
-// time per image (median, p99; one core). Usage: binpick-eval-2d [images_per_cell] [first_seed]
-// EVAL_VERBOSE=1 also prints every detection, rejection and quality figure of every image (all digits, no
-// timings), so two builds can be diffed detection by detection.
+// The seed 001 experiment redone on synthetic images, with issue 17's belt conditions: 4 lamp levels x day/noon/
+// night x N images (default 100, i.e. 1200); in every cell every third image also shows a touching pair (0..2 mm
+// apart or in contact), an overlapping pair, debris, a part cut by the border or a touching pair with debris
+// (engine/sim/belt_eval_images.h); the other images are the seed experiment's, bit for bit. The L-shaped pipe
+// joint at random position and angle, the seed's calibration, the demo part's grasp points.
+//
+// Every image goes through the engine's 2D pick (PlanBeltPicks). Figures:
+// - Table IV: the seed experiment's part (the one placed apart, in every image) found within 1 mm and 1 deg.
+// - Pickable parts (in full view, on and under nothing, and with at least one grasp within the tilt limit whose
+//   footprint, the demo gripper's, is clear of the other parts at their true poses) picked: a grasp offered on a
+//   detection within 1 mm / 1 deg of it; per condition.
+// - Bad grasps: offered on a part that is overlapped or cut, on a detection that matches no part within
+//   1 mm / 1 deg, or whose footprint covers another part at its true pose; and NO_PARTS replies (every image has
+//   a part in view).
+// - The seed's method side by side on the same images: Otsu threshold, blobs of the part's area, minAreaRect
+//   and the corner rule (the one empty corner of the L's bounding square gives the quadrant).
+// - Engine time per 640x480 image (the detector's total, one core): median, p99, max; also for the condition
+//   images alone.
+// Usage: binpick-eval-2d [images_per_cell] [first_seed]. EVAL_VERBOSE=1 prints every reply (no timings).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "engine/grasp/grasp_candidates.h"
+#include "engine/pick/belt_grasp_filter.h"
+#include "engine/pick/belt_gripper_footprint.h"
+#include "engine/pick/belt_pick_planner.h"
+#include "engine/pick/plan_picks.h"
+#include "engine/pick/planar_pose.h"
 #include "engine/recognition2d/planar_part_detector.h"
+#include "engine/sim/belt_eval_images.h"
 #include "engine/sim/synthetic_conveyor_image.h"
+#include "tests/bench/grasp_bench_scene.h"
 
 using namespace binpick;
 
 namespace {
 
-// One image's full result, every number with 17 significant digits (timings left out).
-void PrintResult(int lamps, const char* time_of_day, uint32_t seed, const PlanarDetectionResult& res) {
-  const ImageQuality& q = res.quality;
-  std::printf("image %d lamp(s) %s seed %u: %s mean %.17g contrast %.17g noise %.17g uneven %.17g flattened %d "
-              "threshold %.17g noise_aware %d foreground %.17g best %.17g specks %d\n",
-              lamps, time_of_day, seed, ImageVerdictName(q.verdict), q.mean_level, q.contrast_levels, q.noise_levels,
-              q.illumination_unevenness, q.background_flattened, q.threshold_level, q.noise_aware_threshold,
-              q.foreground_fraction, q.best_agreement, res.specks);
-  for (const PlanarDetection& d : res.detections) {
-    std::printf("  detection W %.17g %.17g %.17g I %.17g %.17g %.17g mirrored %d score %.17g area %.17g rms %.17g "
-                "rect %.9g %.9g %.9g %.9g %.9g contour %zu\n",
-                d.pose_W.x_m, d.pose_W.y_m, d.pose_W.yaw_rad, d.pose_I.p_I.x, d.pose_I.p_I.y, d.pose_I.angle_rad,
-                d.mirrored, d.score, d.area_ratio, d.fit_rms_m, d.rect_I.center.x, d.rect_I.center.y,
-                d.rect_I.size.width, d.rect_I.size.height, d.rect_I.angle, d.contour_I.size());
+constexpr double kRad2Deg = 180.0 / M_PI;
+
+double PosErrMm(const PlanePose2d& a, const PlanePose2d& b) { return 1e3 * std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
+double YawErrDeg(const PlanePose2d& a, const PlanePose2d& b) {
+  return std::abs(WrapAngle(a.yaw_rad - b.yaw_rad)) * kRad2Deg;
+}
+bool Within(const PlanePose2d& a, const PlanePose2d& b, double mm, double deg) {
+  return PosErrMm(a, b) <= mm && YawErrDeg(a, b) <= deg;
+}
+
+PlanePose2d PoseOf(const PickDetection& d) {
+  return PlanePose2d{d.X_WO.translation().x(), d.X_WO.translation().y(), d.yaw_rad};
+}
+
+// The seed's method on one image: Otsu on the ROI, outer contours, blobs of 0.8..1.25 of the part's area,
+// minAreaRect in W, the yaw's quadrant from the one empty corner of the bounding square (the L fills three of its
+// corners: O + R(yaw) (+d, +d) is the empty one). Poses in W.
+std::vector<PlanePose2d> SeedMethodPoses(const cv::Mat& gray, const cv::Rect& roi, const cv::Matx33d& H_WI,
+                                         double part_area_m2) {
+  cv::Mat binary;
+  cv::threshold(gray(roi), binary, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(binary, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  const cv::Matx33d H_IW = H_WI.inv();
+  std::vector<PlanePose2d> poses;
+  for (const auto& contour : contours) {
+    std::vector<cv::Point2f> src, ring_W;
+    for (const cv::Point& p : contour) src.emplace_back(p.x + roi.x, p.y + roi.y);
+    cv::perspectiveTransform(src, ring_W, H_WI);
+    const double ratio = std::abs(cv::contourArea(ring_W)) / part_area_m2;
+    if (ratio < 0.8 || ratio > 1.25) continue;
+    const cv::RotatedRect rect = cv::minAreaRect(ring_W);
+    const double half = 0.25 * (rect.size.width + rect.size.height);
+    int empty = -1, empties = 0;
+    for (int k = 0; k < 4; ++k) {
+      const double a = rect.angle * M_PI / 180.0 + k * M_PI / 2 + M_PI / 4;
+      const cv::Point2d c_W(rect.center.x + 0.85 * half * std::sqrt(2.0) * std::cos(a),
+                            rect.center.y + 0.85 * half * std::sqrt(2.0) * std::sin(a));
+      std::vector<cv::Point2d> in{c_W}, out;
+      cv::perspectiveTransform(in, out, H_IW);
+      const cv::Point q(cvRound(out[0].x) - roi.x, cvRound(out[0].y) - roi.y);
+      if (q.x < 0 || q.y < 0 || q.x >= binary.cols || q.y >= binary.rows || binary.at<uchar>(q) == 0) {
+        empty = k;
+        ++empties;
+      }
+    }
+    if (empties != 1) continue;  // the table has no row for it: no pick point
+    poses.push_back({rect.center.x, rect.center.y, WrapAngle(rect.angle * M_PI / 180.0 + empty * M_PI / 2)});
   }
-  for (const BlobRejection& r : res.rejections) {
-    std::printf("  rejection %s at %.17g %.17g area %.17g iou %.17g: %s\n", BlobRejectionReasonName(r.reason),
-                r.centre_I.x, r.centre_I.y, r.area_ratio, r.iou, r.message.c_str());
+  return poses;
+}
+
+// The true parts' silhouettes in the ROI (px), for the footprint checks of the ground truth.
+cv::Mat TruthMask(const SyntheticConveyorImage& img, const cv::Rect& roi, const cv::Matx33d& H_WI) {
+  cv::Mat mask = cv::Mat::zeros(roi.size(), CV_8UC1);
+  const cv::Matx33d H_IW = H_WI.inv();
+  for (const SyntheticPartTruth& t : img.parts) {
+    std::vector<cv::Point2d> ring_I;
+    cv::perspectiveTransform(t.outline_W, ring_I, H_IW);
+    std::vector<cv::Point> ring;
+    for (const cv::Point2d& p : ring_I) ring.emplace_back(cvRound(p.x) - roi.x, cvRound(p.y) - roi.y);
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{ring}, cv::Scalar(255));
   }
+  return mask;
+}
+
+// What the ground truth says about grasps: the footprint at X_WT on truth part t covers another true part.
+struct TruthCheck {
+  const SyntheticConveyorImage* img;
+  cv::Mat mask;
+  cv::Rect roi;
+  cv::Matx33d H_WI;
+  const std::vector<cv::Point2d>* footprint_T;
+  bool FootprintHits(int t, const Eigen::Isometry3d& X_WT) const {
+    return FootprintForeground(*footprint_T, X_WT, img->parts[t].outline_W, mask, roi, H_WI, 2, 0).foreground_px != 0;
+  }
+};
+
+// Pickable by the truth: in full view, on and under nothing, and one grasp within the tilt limit is clear.
+bool TruthPickable(const TruthCheck& check, int t, const std::vector<GraspPointModel>& grasp_points) {
+  const SyntheticPartTruth& truth = check.img->parts[t];
+  if (!truth.pickable()) return false;
+  const Eigen::Isometry3d X_WO = PlanarPose(truth.pose_W, 0.0, truth.mirrored);
+  for (const GraspCandidate& c : RankGraspCandidates({{X_WO, 1.0}}, grasp_points, bench::DemoX_GT())) {
+    if (ApproachTiltRad(c.X_WT) <= kDefaultMaxTiltRad + 1e-9 && !check.FootprintHits(t, c.X_WT)) return true;
+  }
+  return false;
+}
+
+struct Tally {
+  int pickable = 0, picked = 0, seed_picked = 0;
+  int images = 0, no_parts = 0, bad_grasps = 0, seed_on_unpickable = 0;
+  std::vector<double> times_s, cpu_s;
+};
+
+// CPU time of this thread, seconds (the engine's own work, whatever else runs on the machine).
+double ThreadCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// Index of the truth part a pose matches (within 5 mm / 5 deg), or -1.
+int MatchTruth(const std::vector<SyntheticPartTruth>& truth, const PlanePose2d& pose) {
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (Within(pose, truth[i].pose_W, 5.0, 5.0)) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void PrintReply(uint32_t seed, const char* condition, const PickResult& r) {
+  std::printf("image seed %u %s: %s\n", seed, condition, PickStatusName(r.status));
+  for (const PickDetection& d : r.detections) {
+    std::printf("  detection %.17g %.17g %.17g score %.17g\n", d.X_WO.translation().x(), d.X_WO.translation().y(),
+                d.yaw_rad, d.score);
+  }
+  for (const PickGrasp& g : r.grasps) std::printf("  grasp %d %s\n", g.detection_id, g.grasp_point.c_str());
+  for (const PickRejection& j : r.rejections) {
+    if (j.detection_id < 0) std::printf("  rejection %d %s\n", static_cast<int>(j.reason), j.message.c_str());
+  }
+}
+
+// Scores one image's reply and the seed method's poses against the truth.
+void ScoreImage(const SyntheticConveyorImage& img, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
+                const TruthCheck& check, const std::vector<GraspPointModel>& grasp_points, Tally* tally) {
+  ++tally->images;
+  tally->no_parts += reply.status == PickStatus::kNoParts;
+  for (const PickGrasp& g : reply.grasps) {
+    const int t = MatchTruth(img.parts, PoseOf(reply.detections[g.detection_id]));
+    const bool good = t >= 0 && img.parts[t].pickable() &&
+                      Within(PoseOf(reply.detections[g.detection_id]), img.parts[t].pose_W, 1.0, 1.0) &&
+                      !check.FootprintHits(t, g.X_WT);
+    if (!good) {
+      ++tally->bad_grasps;
+      const PlanePose2d p = PoseOf(reply.detections[g.detection_id]);
+      std::printf("bad grasp: %s on detection %d (truth %d%s%s, %.2f mm %.2f deg%s)\n", g.grasp_point.c_str(),
+                  g.detection_id, t, t >= 0 && img.parts[t].overlapped ? " overlapped" : "",
+                  t >= 0 && img.parts[t].cut_by_border ? " cut" : "", t >= 0 ? PosErrMm(p, img.parts[t].pose_W) : -1.0,
+                  t >= 0 ? YawErrDeg(p, img.parts[t].pose_W) : -1.0,
+                  t >= 0 && check.FootprintHits(t, g.X_WT) ? ", footprint hits a neighbour" : "");
+    }
+  }
+  for (const PlanePose2d& p : seed_poses) {
+    const int t = MatchTruth(img.parts, p);
+    tally->seed_on_unpickable += t >= 0 && !img.parts[t].pickable();
+  }
+  for (size_t i = 0; i < img.parts.size(); ++i) {
+    const SyntheticPartTruth& truth = img.parts[i];
+    if (!TruthPickable(check, static_cast<int>(i), grasp_points)) continue;
+    ++tally->pickable;
+    bool picked = false, seed = false;
+    for (const PickGrasp& g : reply.grasps) picked |= Within(PoseOf(reply.detections[g.detection_id]), truth.pose_W, 1.0, 1.0);
+    for (const PlanePose2d& p : seed_poses) seed |= Within(p, truth.pose_W, 1.0, 1.0);
+    tally->picked += picked;
+    tally->seed_picked += seed;
+  }
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
 }  // namespace
@@ -52,66 +219,93 @@ int main(int argc, char** argv) {
   const PlanarShape shape = MakeLPipeJointShape();
   auto tmpl = PartTemplate2d::FromMesh(shape.mesh_O, 0.00025);
   if (!tmpl.ok()) { std::fprintf(stderr, "%s\n", tmpl.status().ToString().c_str()); return 1; }
-  PlanarDetectionParams params;
-  params.roi_px = SyntheticConveyorParams{}.belt_px;
-  auto detector = PlanarPartDetector::Create(*tmpl, params);
+  PickCell cell;
+  cell.roi_px = SyntheticConveyorParams{}.belt_px;
+  cell.H_WI = SeedConveyorHomography();
+  auto detector = PlanarPartDetector::Create(*tmpl, PlanarDetectionParamsForPick(cell.roi_px, false, 0));
   if (!detector.ok()) { std::fprintf(stderr, "%s\n", detector.status().ToString().c_str()); return 1; }
-  const cv::Matx33d H_WI = SeedConveyorHomography();
+  const std::vector<GraspPointModel> grasp_points = bench::DemoGraspPoints();
+  const std::unique_ptr<GripperCollisionModel> gripper = bench::DemoGripper_T();
+  const std::vector<cv::Point2d> footprint_T = BeltGripperFootprintT(gripper->collision_mesh_B(), kBeltFootprintSlabM);
   const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
   int success[5][3] = {};
-  std::vector<double> times_s, pos_err_mm, yaw_err_deg;
-  int total_ok = 0, total = 0;
+  std::map<BeltEvalCondition, Tally> by_condition;
+  Tally all;
+  std::vector<double> pos_err_mm, yaw_err_deg;
   uint32_t seed = first_seed;
   for (int lamps = 4; lamps >= 1; --lamps) {
     for (int t = 0; t < 3; ++t) {
       for (int k = 0; k < per_cell; ++k, ++seed) {
-        SyntheticConveyorParams sp;
-        sp.lamps = lamps;
-        sp.time_of_day = times[t];
-        auto img = RenderSyntheticConveyorImage(shape, sp, seed);
+        const BeltEvalCondition condition = BeltEvalConditionOf(k);
+        auto img = RenderSyntheticConveyorImage(shape, BeltEvalImageParams(lamps, times[t], k), seed);
         if (!img.ok()) { std::fprintf(stderr, "%s\n", img.status().ToString().c_str()); return 1; }
-        auto res = detector->Detect(img->gray, H_WI);
-        if (!res.ok()) { std::fprintf(stderr, "%s\n", res.status().ToString().c_str()); return 1; }
-        if (verbose) PrintResult(lamps, TimeOfDayName(times[t]), seed, *res);
-        times_s.push_back(res->timings.total_s);
-        ++total;
-        bool ok = false;
-        if (!res->detections.empty()) {
-          const PlanarDetection& d = res->detections[0];
-          const SyntheticPartTruth& g = img->parts[0];
-          const double e_mm = 1e3 * std::hypot(d.pose_W.x_m - g.pose_W.x_m, d.pose_W.y_m - g.pose_W.y_m);
-          const double e_deg = std::abs(WrapAngle(d.pose_W.yaw_rad - g.pose_W.yaw_rad)) * 180.0 / M_PI;
-          pos_err_mm.push_back(e_mm);
-          yaw_err_deg.push_back(e_deg);
-          ok = e_mm <= 1.0 && e_deg <= 1.0;
-          if (!ok) std::printf("miss: %d lamp(s) %s seed %u: %.3f mm %.3f deg\n", lamps, TimeOfDayName(times[t]), seed, e_mm, e_deg);
-        } else {
-          std::printf("miss: %d lamp(s) %s seed %u: no detection (%s)\n", lamps, TimeOfDayName(times[t]), seed,
-                      ImageVerdictName(res->quality.verdict));
+        PickRequest request;
+        request.scene.gray = &img->gray;
+        request.part.name = "parts/demo-l-joint";
+        request.part.grasp_points = grasp_points;
+        request.part.detector = &*detector;
+        request.gripper.X_GT = bench::DemoX_GT();
+        request.gripper.model = gripper.get();
+        request.cell = cell;
+        PickStageClock clock(std::chrono::system_clock::time_point::max());
+        const double cpu0 = ThreadCpuS();
+        absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+        const double cpu_s = ThreadCpuS() - cpu0;
+        if (!reply.ok()) { std::fprintf(stderr, "%s\n", reply.status().ToString().c_str()); return 1; }
+        if (verbose) PrintReply(seed, BeltEvalConditionName(condition), *reply);
+        double detect_s = 0;
+        for (const PickStageTiming& st : clock.timings()) detect_s += st.stage == "detect" ? st.seconds : 0.0;
+        const std::vector<PlanePose2d> seed_poses = SeedMethodPoses(img->gray, cell.roi_px, cell.H_WI, tmpl->area_m2());
+        Tally& tally = by_condition[condition];
+        tally.times_s.push_back(detect_s);
+        all.times_s.push_back(detect_s);
+        tally.cpu_s.push_back(cpu_s);
+        all.cpu_s.push_back(cpu_s);
+        const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &footprint_T};
+        ScoreImage(*img, *reply, seed_poses, check, grasp_points, &tally);
+        // Table IV: the seed experiment's part (placed apart, index 0) found within 1 mm / 1 deg.
+        const SyntheticPartTruth& g = img->parts[0];
+        double best_mm = 1e9, best_deg = 1e9;
+        for (const PickDetection& d : reply->detections) {
+          if (PosErrMm(PoseOf(d), g.pose_W) < best_mm) { best_mm = PosErrMm(PoseOf(d), g.pose_W); best_deg = YawErrDeg(PoseOf(d), g.pose_W); }
         }
+        const bool ok = best_mm <= 1.0 && best_deg <= 1.0;
+        if (best_mm < 1e9) { pos_err_mm.push_back(best_mm); yaw_err_deg.push_back(best_deg); }
+        if (!ok) std::printf("miss: %d lamp(s) %s seed %u (%s): %.3f mm %.3f deg, %s\n", lamps, TimeOfDayName(times[t]),
+                             seed, BeltEvalConditionName(condition), best_mm, best_deg, PickStatusName(reply->status));
         success[lamps][t] += ok;
-        total_ok += ok;
       }
     }
   }
-  const auto pct = [&](int n) { return 100.0 * n / per_cell; };
-  std::printf("\nTABLE IV (synthetic): success rate, %d images per cell, success = within 1 mm and 1 deg\n", per_cell);
+  int total_ok = 0;
+  std::printf("\nTABLE IV (synthetic): the seed experiment's part within 1 mm and 1 deg, %d images per cell\n", per_cell);
   std::printf("lamps     day      noon     night    average\n");
   for (int lamps = 4; lamps >= 1; --lamps) {
     const int sum = success[lamps][0] + success[lamps][1] + success[lamps][2];
-    std::printf("%d       %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%\n", lamps, pct(success[lamps][0]), pct(success[lamps][1]),
-                pct(success[lamps][2]), 100.0 * sum / (3 * per_cell));
+    total_ok += sum;
+    std::printf("%d       %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%\n", lamps, 100.0 * success[lamps][0] / per_cell,
+                100.0 * success[lamps][1] / per_cell, 100.0 * success[lamps][2] / per_cell, 100.0 * sum / (3 * per_cell));
   }
-  std::printf("overall %d / %d = %.2f%%\n", total_ok, total, 100.0 * total_ok / total);
-  const auto quantile = [](std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-  };
-  std::printf("engine time per 640x480 image (one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
-              1e3 * quantile(times_s, 0.5), 1e3 * quantile(times_s, 0.99), 1e3 * quantile(times_s, 1.0));
-  std::printf("pose error of the top detection: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
-              quantile(pos_err_mm, 0.5), quantile(yaw_err_deg, 0.5), quantile(pos_err_mm, 0.99),
-              quantile(yaw_err_deg, 0.99));
+  std::printf("overall %d / %d = %.2f%%\n", total_ok, 12 * per_cell, 100.0 * total_ok / (12 * per_cell));
+  std::printf("\ncondition        images  pickable  picked (engine)   picked (seed method)  NO_PARTS  bad grasps  "
+              "seed poses on unpickable  detect median ms  pick CPU median ms\n");
+  for (auto& [condition, t] : by_condition) {
+    std::printf("%-16s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)      %8d  %10d  %24d  %16.3f  %18.3f\n",
+                BeltEvalConditionName(condition), t.images, t.pickable, t.picked, 100.0 * t.picked / std::max(1, t.pickable),
+                t.seed_picked, 100.0 * t.seed_picked / std::max(1, t.pickable), t.no_parts, t.bad_grasps,
+                t.seed_on_unpickable, 1e3 * Quantile(t.times_s, 0.5), 1e3 * Quantile(t.cpu_s, 0.5));
+    all.images += t.images; all.pickable += t.pickable; all.picked += t.picked; all.seed_picked += t.seed_picked;
+    all.no_parts += t.no_parts; all.bad_grasps += t.bad_grasps; all.seed_on_unpickable += t.seed_on_unpickable;
+  }
+  std::printf("%-16s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)      %8d  %10d  %24d  %16.3f  %18.3f\n", "all",
+              all.images, all.pickable, all.picked, 100.0 * all.picked / std::max(1, all.pickable), all.seed_picked,
+              100.0 * all.seed_picked / std::max(1, all.pickable), all.no_parts, all.bad_grasps, all.seed_on_unpickable,
+              1e3 * Quantile(all.times_s, 0.5), 1e3 * Quantile(all.cpu_s, 0.5));
+  std::printf("engine time per 640x480 image (detector, one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+              1e3 * Quantile(all.times_s, 0.5), 1e3 * Quantile(all.times_s, 0.99), 1e3 * Quantile(all.times_s, 1.0));
+  std::printf("CPU time of the whole 2D pick per image (this thread): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+              1e3 * Quantile(all.cpu_s, 0.5), 1e3 * Quantile(all.cpu_s, 0.99), 1e3 * Quantile(all.cpu_s, 1.0));
+  std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
+              Quantile(pos_err_mm, 0.5), Quantile(yaw_err_deg, 0.5), Quantile(pos_err_mm, 0.99), Quantile(yaw_err_deg, 0.99));
   return 0;
 }

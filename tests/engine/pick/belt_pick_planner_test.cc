@@ -134,7 +134,9 @@ TEST(BeltPickPlanner, EmptyBeltIsNoParts) {
   ASSERT_TRUE(empty.ok()) << empty.status();
   absl::StatusOr<PickResult> result = Plan(BeltRequest(empty->gray, ThreeParts().detector));
   ASSERT_TRUE(result.ok()) << result.status();
-  EXPECT_EQ(result->status, PickStatus::kNoParts);
+  std::string why;
+  for (const PickRejection& r : result->rejections) why += " | " + r.message;
+  EXPECT_EQ(result->status, PickStatus::kNoParts) << why;
   EXPECT_TRUE(result->detections.empty());
 }
 

@@ -142,17 +142,19 @@ TEST(PlanarPartDetector, FindsSeveralPartsAndRejectsOtherShapesWithAReason) {
   ASSERT_TRUE(res.ok());
   EXPECT_EQ(res->detections.size(), 3u);
   EXPECT_EQ(res->quality.verdict, ImageVerdict::kPartsFound);
-  // Washers are not L joints: rejected (area or shape), with a message, and the verdict is "no part".
+  // Washers are not L joints: rejected (area or shape), with a message; they are part-sized objects on the belt, so
+  // the verdict is not "no part" but "foreground that is not the part" (issue 17: NO_PARTS would stop the belt).
   auto washers = RenderSyntheticConveyorImage(MakeNotchedWasherShape(), sp, 5);
   ASSERT_TRUE(washers.ok());
   res = l_detector.Detect(washers->gray, H_WI);
   ASSERT_TRUE(res.ok());
   EXPECT_TRUE(res->detections.empty());
-  EXPECT_EQ(res->quality.verdict, ImageVerdict::kNoPart);
+  EXPECT_EQ(res->quality.verdict, ImageVerdict::kForegroundNotParts);
   int shape_rejections = 0;
   for (const BlobRejection& r : res->rejections) {
     EXPECT_FALSE(r.message.empty());
     shape_rejections += r.reason == BlobRejectionReason::kAreaMismatch ||
+                        r.reason == BlobRejectionReason::kUnknownObject ||
                         r.reason == BlobRejectionReason::kShapeMismatch ||
                         r.reason == BlobRejectionReason::kLowAgreement;
   }

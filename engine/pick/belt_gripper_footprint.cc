@@ -1,0 +1,88 @@
+#include "engine/pick/belt_gripper_footprint.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include <opencv2/imgproc.hpp>
+
+namespace binpick {
+namespace {
+
+// Polygon (W, metres) into ROI px through H_IW; false if a point maps to infinity.
+bool ToRoiPx(const std::vector<cv::Point2d>& poly_W, const cv::Matx33d& H_IW, const cv::Rect& roi,
+             std::vector<cv::Point>* out) {
+  out->clear();
+  for (const cv::Point2d& p : poly_W) {
+    const cv::Vec3d q = H_IW * cv::Vec3d(p.x, p.y, 1.0);
+    if (!(std::abs(q[2]) > 1e-12)) return false;
+    out->emplace_back(cvRound(q[0] / q[2]) - roi.x, cvRound(q[1] / q[2]) - roi.y);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<cv::Point2d> BeltGripperFootprintT(const TriangleMesh& mesh_T, double slab_m) {
+  std::vector<cv::Point2f> pts;
+  const double z_min = -slab_m;
+  for (const std::array<int32_t, 3>& f : mesh_T.triangles) {
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3d a = mesh_T.vertices[f[e]];
+      const Eigen::Vector3d b = mesh_T.vertices[f[(e + 1) % 3]];
+      if (a.z() >= z_min) pts.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()));
+      if ((a.z() - z_min) * (b.z() - z_min) < 0) {
+        const Eigen::Vector3d c = a + (z_min - a.z()) / (b.z() - a.z()) * (b - a);
+        pts.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
+      }
+    }
+  }
+  std::vector<cv::Point2d> hull_T;
+  if (pts.size() < 3) return hull_T;
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(pts, hull);
+  for (const cv::Point2f& p : hull) hull_T.emplace_back(p.x, p.y);
+  return hull_T;
+}
+
+FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT,
+                                 const std::vector<cv::Point2d>& own_outline_W, const cv::Mat& foreground_roi,
+                                 const cv::Rect& roi, const cv::Matx33d& H_WI, int margin_px, int grow_px) {
+  FootprintHit hit;
+  const cv::Matx33d H_IW = H_WI.inv();
+  std::vector<cv::Point2d> footprint_W;
+  for (const cv::Point2d& p_T : footprint_T) {
+    const Eigen::Vector3d p_W = X_WT * Eigen::Vector3d(p_T.x, p_T.y, 0.0);
+    footprint_W.emplace_back(p_W.x(), p_W.y());
+  }
+  std::vector<cv::Point> foot_px, own_px;
+  if (footprint_W.size() < 3 || !ToRoiPx(footprint_W, H_IW, roi, &foot_px) ||
+      !ToRoiPx(own_outline_W, H_IW, roi, &own_px)) {
+    hit.foreground_px = -1;  // cannot be checked: counts as a hit
+    return hit;
+  }
+  const cv::Rect tight = cv::boundingRect(foot_px);
+  const cv::Rect box = cv::Rect(tight.x - grow_px, tight.y - grow_px, tight.width + 2 * grow_px,
+                                tight.height + 2 * grow_px) &
+                       cv::Rect(0, 0, foreground_roi.cols, foreground_roi.rows);
+  const cv::Moments m = cv::moments(foot_px);
+  hit.centre_I = m.m00 != 0 ? cv::Point2d(m.m10 / m.m00 + roi.x, m.m01 / m.m00 + roi.y) : cv::Point2d(roi.x, roi.y);
+  if (box.area() <= 0) return hit;
+  cv::Mat foot = cv::Mat::zeros(box.size(), CV_8UC1), own = cv::Mat::zeros(box.size(), CV_8UC1);
+  cv::fillPoly(foot, std::vector<std::vector<cv::Point>>{foot_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
+  cv::fillPoly(own, std::vector<std::vector<cv::Point>>{own_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
+  if (margin_px > 0) {
+    cv::dilate(own, own, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin_px + 1, 2 * margin_px + 1}));
+  }
+  if (grow_px > 0) {
+    cv::dilate(foot, foot, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow_px + 1, 2 * grow_px + 1}));
+  }
+  cv::Mat under;
+  cv::bitwise_and(foot, foreground_roi(box), under);
+  cv::bitwise_and(under, ~own, under);
+  hit.foreground_px = cv::countNonZero(under);
+  return hit;
+}
+
+}  // namespace binpick

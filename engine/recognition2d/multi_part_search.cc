@@ -1,0 +1,238 @@
+#include "engine/recognition2d/multi_part_search.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "engine/geometry/angles.h"
+
+namespace binpick {
+
+namespace {
+
+constexpr double kMinInside = 0.93;      // of a candidate's interior samples inside the blob
+constexpr double kMinNew = 0.5;          // of them not explained by parts found before
+constexpr double kSupportTolM = 0.0015;  // a boundary sample within this of a blob edge is supported
+constexpr double kRefineBandM[2] = {0.004, 0.002};  // blob boundary points used to refine a part: this near its
+                                                   // boundary (first pass, second pass)
+constexpr double kOverlapShare = 0.006;  // of a part's area shared with another: overlapping
+constexpr double kLeftoverShare = 0.3;   // unexplained area (of a part's) worth another search
+constexpr int kMaxParts = 4;
+constexpr double kYawStepRad = 5.0 * kDegToRad;
+constexpr int kPositionStride = 2;       // grid cells between candidate positions
+constexpr int kScreenSamples = 24;       // interior samples checked first; more than 1 outside rejects at once
+
+// A hypothesis with its rotation evaluated once: p_W = t_W + R(yaw) * diag(1, +-1) * p_O.
+struct PosedTemplate {
+  explicit PosedTemplate(const TemplateHypothesis2d& h)
+      : t(h.t_W), c(std::cos(h.yaw)), s(std::sin(h.yaw)), my(h.mirrored ? -1.0 : 1.0) {}
+  cv::Point2d operator()(const cv::Point2d& p_O) const {
+    const double y = my * p_O.y;
+    return {t.x + c * p_O.x - s * y, t.y + s * p_O.x + c * y};
+  }
+  cv::Point2d t;
+  double c, s, my;
+};
+
+// p_W of a template point under hypothesis h.
+cv::Point2d ToW(const TemplateHypothesis2d& h, const cv::Point2d& p_O) { return PosedTemplate(h)(p_O); }
+
+}  // namespace
+
+// The blob on a grid in W: cell (u, v) covers origin_W + (u, v) * spacing.
+struct MultiPartSearch::Grid {
+  cv::Point2d origin_W;
+  double spacing = 0.0;
+  cv::Mat inside;     // CV_8UC1, 255 = blob
+  cv::Mat depth_m;    // CV_32F, inside distance to the background, metres (0 outside)
+  cv::Mat edge_m;     // CV_32F, distance to the blob's edge, metres
+  cv::Mat explained;  // CV_8UC1, bit k = covered by found part k
+  bool Cell(const cv::Point2d& p_W, cv::Point* cell) const {
+    const cv::Point2d q = (p_W - origin_W) * (1.0 / spacing);
+    *cell = cv::Point(cvRound(q.x), cvRound(q.y));
+    return cell->x >= 0 && cell->y >= 0 && cell->x < inside.cols && cell->y < inside.rows;
+  }
+};
+
+MultiPartSearch MultiPartSearch::Build(const PartTemplate2d& part_template) {
+  MultiPartSearch s;
+  s.template_ = part_template;
+  const cv::Mat& mask = part_template.mask();
+  // The silhouette with its holes filled: what a part covers of a blob (a washer's hole is its own, not a leftover).
+  std::vector<std::vector<cv::Point>> outer;
+  cv::findContours(mask.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  s.filled_mask_ = cv::Mat::zeros(mask.size(), CV_8UC1);
+  cv::drawContours(s.filled_mask_, outer, -1, cv::Scalar(255), cv::FILLED);
+  const double m_per_px = part_template.m_per_px();
+  const cv::Size2f rect = part_template.min_area_rect_O().size;
+  s.grid_m_ = std::hypot(rect.width, rect.height) / 100.0;
+  s.area_m2_ = part_template.area_m2();
+  cv::Mat dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  double max_dist = 0;
+  cv::Point deepest;
+  cv::minMaxLoc(dist, nullptr, &max_dist, nullptr, &deepest);
+  s.deep_O_ = part_template.MaskToO(cv::Point2d(deepest));
+  s.depth_m_ = max_dist * m_per_px;
+  const int pixels = cv::countNonZero(mask);
+  const int step = std::max(1, static_cast<int>(std::sqrt(pixels / 150.0)));
+  for (int v = step / 2; v < mask.rows; v += step) {
+    for (int u = step / 2; u < mask.cols; u += step) {
+      if (mask.at<uchar>(v, u)) s.interior_O_.push_back(part_template.MaskToO(cv::Point2d(u, v)));
+    }
+  }
+  const std::vector<cv::Point2d>& boundary = part_template.boundary_O();
+  const size_t bstep = std::max<size_t>(1, boundary.size() / 120);
+  for (size_t i = 0; i < boundary.size(); i += bstep) s.boundary_O_.push_back(boundary[i]);
+  return s;
+}
+
+double MultiPartSearch::Inside(const Grid& grid, const TemplateHypothesis2d& h, bool need_new,
+                               double* new_fraction) const {
+  const int n = static_cast<int>(interior_O_.size());
+  const int max_out = static_cast<int>((1.0 - kMinInside) * n);
+  int out = 0, fresh = 0;
+  const PosedTemplate to_W(h);
+  if (need_new) {  // quick screen on every k-th sample
+    const size_t k = std::max<size_t>(1, interior_O_.size() / kScreenSamples);
+    int screen_out = 0;
+    for (size_t i = 0; i < interior_O_.size(); i += k) {
+      cv::Point c;
+      screen_out += !(grid.Cell(to_W(interior_O_[i]), &c) && grid.inside.at<uchar>(c) != 0);
+      if (screen_out > 1) return 0.0;
+    }
+  }
+  for (const cv::Point2d& p_O : interior_O_) {
+    cv::Point c;
+    const bool in = grid.Cell(to_W(p_O), &c) && grid.inside.at<uchar>(c) != 0;
+    if (!in && ++out > max_out && need_new) return 0.0;  // early exit: it leaves the blob
+    fresh += in && grid.explained.at<uchar>(c) == 0;
+  }
+  *new_fraction = static_cast<double>(fresh) / n;
+  return 1.0 - static_cast<double>(out) / n;
+}
+
+double MultiPartSearch::Support(const Grid& grid, const TemplateHypothesis2d& h) const {
+  int supported = 0;
+  const PosedTemplate to_W(h);
+  for (const cv::Point2d& p_O : boundary_O_) {
+    cv::Point c;
+    supported += grid.Cell(to_W(p_O), &c) && grid.edge_m.at<float>(c) <= kSupportTolM;
+  }
+  return static_cast<double>(supported) / std::max<size_t>(1, boundary_O_.size());
+}
+
+FoundPart2d MultiPartSearch::BestCandidate(const Grid& grid, const PlanarDetectionParams& params) const {
+  FoundPart2d best;
+  best.support = -1.0;
+  const float min_depth = static_cast<float>(depth_m_ - 1.5 * grid.spacing);
+  const int yaws = static_cast<int>(std::round(2 * kPi / kYawStepRad));
+  for (int v = 0; v < grid.inside.rows; v += kPositionStride) {
+    for (int u = 0; u < grid.inside.cols; u += kPositionStride) {
+      if (grid.depth_m.at<float>(v, u) < min_depth) continue;
+      const cv::Point2d anchor_W = grid.origin_W + cv::Point2d(u, v) * grid.spacing;
+      for (int mirrored = 0; mirrored <= (params.allow_mirrored ? 1 : 0); ++mirrored) {
+        for (int k = 0; k < yaws; ++k) {
+          TemplateHypothesis2d h;
+          h.mirrored = mirrored != 0;
+          h.yaw = WrapAngle(k * kYawStepRad);
+          h.t_W = cv::Point2d(0, 0);
+          h.t_W = anchor_W - ToW(h, deep_O_);
+          double fresh = 0;
+          if (Inside(grid, h, true, &fresh) < kMinInside || fresh < kMinNew) continue;
+          const double support = Support(grid, h);
+          if (support > best.support) best = FoundPart2d{h, 0.0, support, false};
+        }
+      }
+    }
+  }
+  return best;
+}
+
+void MultiPartSearch::MarkExplained(const TemplateHypothesis2d& h, int label, Grid* grid) const {
+  const cv::Mat& mask = filled_mask_;
+  const double c = std::cos(h.yaw), s = std::sin(h.yaw);
+  for (int v = 0; v < grid->inside.rows; ++v) {
+    for (int u = 0; u < grid->inside.cols; ++u) {
+      const cv::Point2d d = grid->origin_W + cv::Point2d(u, v) * grid->spacing - h.t_W;
+      const double y = -s * d.x + c * d.y;
+      const cv::Point2d m = template_.OToMask(cv::Point2d(c * d.x + s * d.y, h.mirrored ? -y : y));
+      const int mu = cvRound(m.x), mv = cvRound(m.y);
+      if (mu >= 0 && mv >= 0 && mu < mask.cols && mv < mask.rows && mask.at<uchar>(mv, mu)) {
+        grid->explained.at<uchar>(v, u) |= static_cast<uchar>(1 << label);
+      }
+    }
+  }
+}
+
+MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFit2d& fit,
+                                        const PlanarDetectionParams& params, double min_support) const {
+  MultiPartResult result;
+  if (blob.rings_W.empty() || interior_O_.empty()) return result;
+  // The grid over the blob's bounding box, 3 cells of margin.
+  cv::Point2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (const cv::Point2d& p : blob.rings_W[0]) {
+    lo = cv::Point2d(std::min(lo.x, p.x), std::min(lo.y, p.y));
+    hi = cv::Point2d(std::max(hi.x, p.x), std::max(hi.y, p.y));
+  }
+  const cv::Rect2d box(lo, hi);  // metres (cv::boundingRect would round to whole metres)
+  Grid grid;
+  grid.spacing = grid_m_;
+  grid.origin_W = cv::Point2d(box.x, box.y) - cv::Point2d(3, 3) * grid_m_;
+  const cv::Size size(static_cast<int>(std::ceil(box.width / grid_m_)) + 7, static_cast<int>(std::ceil(box.height / grid_m_)) + 7);
+  grid.inside = cv::Mat::zeros(size, CV_8UC1);
+  std::vector<std::vector<cv::Point>> rings_cells;
+  for (const auto& ring : blob.rings_W) {
+    std::vector<cv::Point> r;
+    for (const cv::Point2d& p : ring) {
+      const cv::Point2d q = (p - grid.origin_W) * (16.0 / grid_m_);
+      r.emplace_back(cvRound(q.x), cvRound(q.y));
+    }
+    rings_cells.push_back(std::move(r));
+  }
+  cv::fillPoly(grid.inside, rings_cells, cv::Scalar(255), cv::LINE_8, 4);
+  cv::Mat outside_m;
+  cv::distanceTransform(grid.inside, grid.depth_m, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::distanceTransform(255 - grid.inside, outside_m, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  grid.depth_m *= grid_m_;
+  outside_m *= grid_m_;
+  grid.edge_m = cv::max(grid.depth_m, outside_m) - 0.5 * grid_m_;
+  grid.explained = cv::Mat::zeros(size, CV_8UC1);
+
+  std::vector<cv::Point2d> boundary_W;
+  for (const auto& ring : blob.rings_W) boundary_W.insert(boundary_W.end(), ring.begin(), ring.end());
+  for (int k = 0; k < kMaxParts; ++k) {
+    FoundPart2d found = BestCandidate(grid, params);
+    if (found.support < 0) break;
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<cv::Point2d> near;
+      for (const cv::Point2d& p : boundary_W) {
+        if (std::abs(fit.SignedDistanceM(found.h, p)) <= kRefineBandM[pass]) near.push_back(p);
+      }
+      if (near.size() < 10) break;
+      found.h = fit.Refine(near, found.h, params.refine_iterations);
+    }
+    double fresh = 0;
+    found.inside = Inside(grid, found.h, false, &fresh);
+    found.support = Support(grid, found.h);
+    found.h.iou = -1;
+    if (found.inside < kMinInside || found.support < min_support) break;
+    MarkExplained(found.h, k, &grid);
+    result.parts.push_back(found);
+    const double unexplained = cv::countNonZero(grid.inside & (grid.explained == 0)) * grid_m_ * grid_m_;
+    result.unexplained_area_m2 = unexplained;
+    if (unexplained < kLeftoverShare * area_m2_) break;
+  }
+  if (result.parts.empty()) result.unexplained_area_m2 = blob.area_m2;
+  for (size_t i = 0; i < result.parts.size(); ++i) {
+    for (size_t j = i + 1; j < result.parts.size(); ++j) {
+      const uchar both = static_cast<uchar>((1 << i) | (1 << j));
+      const double shared = cv::countNonZero((grid.explained & both) == both) * grid_m_ * grid_m_;
+      if (shared > kOverlapShare * area_m2_) result.parts[i].overlapped = result.parts[j].overlapped = true;
+    }
+  }
+  return result;
+}
+
+}  // namespace binpick
