@@ -15,6 +15,8 @@ void BM_DetectLJoint(benchmark::State& state) {
   SyntheticConveyorParams sp;
   sp.lamps = static_cast<int>(state.range(0));
   sp.time_of_day = static_cast<TimeOfDay>(state.range(1));
+  sp.conditions.touching_pairs = static_cast<int>(state.range(2));  // issue 17: one blob of two parts in contact
+  sp.conditions.contact = true;
   auto img = RenderSyntheticConveyorImage(shape, sp, 42);
   auto tmpl = PartTemplate2d::FromMesh(shape.mesh_O, 0.00025);
   PlanarDetectionParams params;
@@ -33,7 +35,14 @@ void BM_DetectLJoint(benchmark::State& state) {
   }
   state.counters["detections_per_image"] = static_cast<double>(found) / state.iterations();
 }
-BENCHMARK(BM_DetectLJoint)->Args({4, 1})->Args({1, 2})->Args({2, 0})->Unit(benchmark::kMicrosecond);
+// Args: lamps, time of day, touching pairs (in contact) besides the part placed apart.
+BENCHMARK(BM_DetectLJoint)
+    ->Args({4, 1, 0})
+    ->Args({1, 2, 0})
+    ->Args({2, 0, 0})
+    ->Args({4, 1, 1})
+    ->Args({1, 2, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace binpick
