@@ -7,7 +7,7 @@
 namespace binpick {
 
 double BlobPlateauFraction(const cv::Mat& gray, const std::vector<cv::Point>& contour, const cv::Point& offset,
-                           bool part_brighter) {
+                           bool part_brighter, int* p75_level) {
   const cv::Rect box = (cv::boundingRect(contour) + offset) & cv::Rect(0, 0, gray.cols, gray.rows);
   if (box.area() <= 0) return 0.0;
   cv::Mat inside = cv::Mat::zeros(box.size(), CV_8UC1);
@@ -31,6 +31,7 @@ double BlobPlateauFraction(const cv::Mat& gray, const std::vector<cv::Point>& co
     if (!have_p5 && acc >= 0.05 * n) { p5 = i; have_p5 = true; }
     if (acc >= 0.75 * n) { p75 = i; break; }
   }
+  if (p75_level != nullptr) *p75_level = p75;
   const double mid = 0.5 * (p5 + p75);
   int above = 0;
   for (int i = 0; i < 256; ++i) above += i > mid ? hist[i] : 0;

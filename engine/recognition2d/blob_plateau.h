@@ -21,7 +21,8 @@ inline constexpr double kMinPlateauFraction = 0.62;
 // The fraction of the blob's pixels (outer contour `contour`, px of `gray` after adding `offset`) whose level lies
 // above the midpoint of the blob's 5th and 75th percentile levels. gray: CV_8UC1, the part bright when
 // part_brighter (else inverted here).
+// *p75_level (optional): the blob's 75th percentile level (part bright), for its contrast against the belt.
 double BlobPlateauFraction(const cv::Mat& gray, const std::vector<cv::Point>& contour, const cv::Point& offset,
-                           bool part_brighter);
+                           bool part_brighter, int* p75_level = nullptr);
 
 }  // namespace binpick

@@ -31,7 +31,13 @@ struct BlobFrame {
   const MultiPartSearch* search = nullptr;
   const cv::Mat* gray = nullptr;        // the raw ROI image
   bool part_brighter = true;
+  double belt_level = 0.0;              // median raw level of the ROI (part bright) and the pixel noise sigma
+  double noise_levels = 0.0;
 };
+
+// A part-like blob stands out of the belt by at least this many noise sigmas (its 75th percentile level): a blob
+// of thresholded noise on an empty, low-contrast belt does not.
+constexpr double kMinBlobSnr = 3.0;
 
 // Outline support below which a part found among several is not looked for any further.
 constexpr double kMinFoundSupport = 0.35;
@@ -92,7 +98,12 @@ absl::StatusOr<PlanarDetection> MakeDetection(const TemplateHypothesis2d& best, 
 // the rejection's message.
 bool IsGlare(const std::vector<cv::Point>& contour, const cv::Point& offset, const BlobFrame& frame,
              BlobRejection* rej) {
-  const double plateau = BlobPlateauFraction(*frame.gray, contour, offset, frame.part_brighter);
+  int p75 = 0;
+  const double plateau = BlobPlateauFraction(*frame.gray, contour, offset, frame.part_brighter, &p75);
+  if (p75 - frame.belt_level < kMinBlobSnr * std::max(1.0, frame.noise_levels)) {
+    rej->message = absl::StrCat(rej->message, " (noise: ", p75 - frame.belt_level, " levels above the belt)");
+    return true;
+  }
   if (plateau >= kMinPlateauFraction) {
     rej->message = absl::StrCat(rej->message, " (plateau ", plateau, ")");
     return false;
@@ -292,10 +303,12 @@ absl::StatusOr<PlanarDetectionResult> PlanarPartDetector::Detect(const cv::Mat& 
   result.timings.contours_s = SecondsSince(stage);
 
   stage = StageClock::now();
+  const int median_level = HistogramPercentile(stats.histogram, stats.samples, 0.5);
+  const double belt_level = params_.part_brighter_than_background ? median_level : 255 - median_level;
   const int attachment_radius_px =
       static_cast<int>(std::floor(params_.attachment_radius_rel * fit_.half_thickness_m() / *m_per_px));
   const BlobFrame frame{*roi, H_WI, part.area_m2() / (*m_per_px * *m_per_px), &mask.binary, attachment_radius_px,
-                        &search_, &image, params_.part_brighter_than_background};
+                        &search_, &image, params_.part_brighter_than_background, belt_level, stats.noise_levels};
   for (size_t i = 0; i < blobs.contours.size(); ++i) {
     if (!blobs.is_hole(i)) MatchBlob(blobs, static_cast<int>(i), frame, fit_, params_, &result);
   }
