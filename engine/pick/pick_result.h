@@ -48,6 +48,10 @@ enum class PickRejectionReason {
   kNoSeal = 15,               // 3D vacuum: the surface under the cup's lip is not one flat face of the part
   kUnrecognizedSurface = 16,  // 3D: surface in the bin that no detection explains
   kBudgetExhausted = 17,      // 3D: the search's time budget ran out before it had looked at the whole scene
+  kTouchingParts = 18,        // 2D: parts lying against each other whose outline does not support a pose
+  kOverlappingParts = 19,     // 2D: a part lying on or under another: reported, never offered
+  kUnknownObject = 20,        // 2D: part-sized foreground that is not the part
+  kFootprintCollision = 21,   // 2D: the gripper's footprint on the belt would hit a neighbouring part or object
 };
 
 // One part instance found.
