@@ -8,11 +8,11 @@ add_custom_command(
   DEPENDS ${MIGRATION_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "embedding migrations")
 
-add_library(binpick_store STATIC store/sqlite_db.cc store/store.cc ${MIGRATIONS_CC})
+add_library(binpick_store STATIC store/reader_pool.cc store/sqlite_db.cc store/store.cc ${MIGRATIONS_CC})
 target_include_directories(binpick_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(binpick_store PUBLIC absl::status absl::statusor absl::strings SQLite::SQLite3)
 
-add_library(binpick_server STATIC auth.cc calibration_solvers.cc derived_model_keys.cc exception_boundary.cc pick_convert.cc pick_model_cache.cc
+add_library(binpick_server STATIC admin_service.cc auth.cc calibration_solvers.cc derived_model_keys.cc exception_boundary.cc pick_convert.cc pick_model_cache.cc
                                   pick_service.cc planar_detector_cache.cc proto_convert.cc
                                   resource_repository.cc resource_services.cc resource_validation.cc sensor_to_world_mapping.cc status_map.cc)
 target_link_libraries(binpick_server PUBLIC binpick_store binpick_engine binpick_proto gRPC::grpc++

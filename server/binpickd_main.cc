@@ -14,6 +14,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "engine/common/file_contents.h"
+#include "server/admin_service.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
@@ -31,6 +32,8 @@ struct Flags {
   bool insecure_no_auth = false;
   int max_message_mib = 256;
   int64_t max_mesh_mib = 256;
+  int retain_days = 90;
+  int retain_per_cell = 100000;
 };
 
 void AddFlags(CLI::App& app, Flags* f) {
@@ -49,6 +52,11 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_TLS_CERT");
   app.add_option("--tls-key", f->tls_key, "PEM private key for --tls-cert")->envname("BINPICK_TLS_KEY");
   app.add_option("--port-file", f->port_file, "write the bound port to this file once serving");
+  app.add_option("--retain-days", f->retain_days,
+                 "delete pick outcomes and superseded revisions older than this many days (0 = keep)")
+      ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
+      ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
 }
 
 // Plaintext, or TLS from the PEM files; an unreadable file is an error naming it (not an empty PEM).
@@ -67,7 +75,8 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 struct Services {
   Services(binpick::store::Store* store, const Flags& f)
       : auth(store, f.admin_token, f.insecure_no_auth), rpc(&auth), repo(store, MeshLimits(f)), parts(&rpc, &repo),
-        grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo), picks(&rpc, &repo) {}
+        grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo), picks(&rpc, &repo),
+        admin(&rpc, store, f.db_path) {}
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
@@ -79,6 +88,7 @@ struct Services {
     builder->RegisterService(&cells);
     builder->RegisterService(&calibrations);
     builder->RegisterService(&picks);
+    builder->RegisterService(&admin);
   }
   binpick::server::Authenticator auth;
   binpick::server::RpcRunner rpc;
@@ -88,6 +98,7 @@ struct Services {
   binpick::server::CellServiceImpl cells;
   binpick::server::CalibrationServiceImpl calibrations;
   binpick::server::PickServiceImpl picks;
+  binpick::server::AdminServiceImpl admin;
 };
 
 // Builds and starts the server (health and reflection on); null when it cannot listen. *port: the bound port.
@@ -135,9 +146,19 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(flags);
   if (!credentials.ok()) return Fail(std::string(credentials.status().message()));
 
-  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open({flags.db_path});
+  binpick::store::StoreOptions store_options;
+  store_options.path = flags.db_path;
+  store_options.retain_days = flags.retain_days;
+  store_options.retain_per_cell = flags.retain_per_cell;
+  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open(store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
   spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
+  if (absl::StatusOr<binpick::store::PruneCounts> pruned = (*store)->Prune(); pruned.ok()) {
+    spdlog::info("retention days={} per_cell={}: deleted outcomes={} history={}", flags.retain_days,
+                 flags.retain_per_cell, pruned->outcomes, pruned->history);
+  } else {
+    spdlog::warn("retention not applied at start: {}", pruned.status().message());
+  }
   Services services(store->get(), flags);
 
   // Block SIGINT/SIGTERM before gRPC starts its threads, so only sigwait below sees them.

@@ -18,6 +18,7 @@ Client::Client(const ClientOptions& options) : options_(options) {
   cells_ = binpick::v1::CellService::NewStub(channel_);
   calibrations_ = binpick::v1::CalibrationService::NewStub(channel_);
   picks_ = binpick::v1::PickService::NewStub(channel_);
+  admin_ = binpick::v1::AdminService::NewStub(channel_);
 }
 
 std::unique_ptr<grpc::ClientContext> Client::NewContext() const {

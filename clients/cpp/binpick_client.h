@@ -8,6 +8,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "binpick/v1/admin.grpc.pb.h"
 #include "binpick/v1/calibrations.grpc.pb.h"
 #include "binpick/v1/cells.grpc.pb.h"
 #include "binpick/v1/grippers.grpc.pb.h"
@@ -37,6 +38,7 @@ class Client {
   binpick::v1::CellService::Stub& cells() { return *cells_; }
   binpick::v1::CalibrationService::Stub& calibrations() { return *calibrations_; }
   binpick::v1::PickService::Stub& picks() { return *picks_; }
+  binpick::v1::AdminService::Stub& admin() { return *admin_; }
   const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
 
  private:
@@ -47,6 +49,7 @@ class Client {
   std::unique_ptr<binpick::v1::CellService::Stub> cells_;
   std::unique_ptr<binpick::v1::CalibrationService::Stub> calibrations_;
   std::unique_ptr<binpick::v1::PickService::Stub> picks_;
+  std::unique_ptr<binpick::v1::AdminService::Stub> admin_;
 };
 
 }  // namespace binpick::client

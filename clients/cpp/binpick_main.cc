@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "clients/cpp/admin_commands.h"
 #include "clients/cpp/binpick_client.h"
 #include "clients/cpp/calibrate_commands.h"
 #include "clients/cpp/json_format.h"
@@ -345,6 +346,7 @@ int main(int argc, char** argv) {
   app.fallthrough();
   binpick::client::AddPickCommands(app, &client, &out.json, &exit_code);
   binpick::client::AddCalibrateCommands(app.get_subcommand("calibrate"), &client, &out.json, &exit_code);
+  binpick::client::AddAdminCommands(app, &client, &exit_code);
 
   static const auto parts = BINPICK_RESOURCE_COMMANDS(Part, Parts, part, parts, "parts", parts);
   static const auto grippers = BINPICK_RESOURCE_COMMANDS(Gripper, Grippers, gripper, grippers, "grippers", grippers);

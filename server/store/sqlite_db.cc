@@ -71,10 +71,10 @@ int64_t Statement::ColumnInt(int column) const { return sqlite3_column_int64(stm
 double Statement::ColumnDouble(int column) const { return sqlite3_column_double(stmt_, column); }
 bool Statement::ColumnIsNull(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
 
-absl::StatusOr<std::unique_ptr<SqliteDb>> SqliteDb::Open(const std::string& path) {
+absl::StatusOr<std::unique_ptr<SqliteDb>> SqliteDb::Open(const std::string& path, const std::string& vfs) {
   sqlite3* db = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                                 nullptr);
+                                 vfs.empty() ? nullptr : vfs.c_str());
   if (rc != SQLITE_OK) {
     std::string message = db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
     sqlite3_close(db);
@@ -121,17 +121,34 @@ absl::Status SqliteDb::InTransaction(const std::function<absl::Status()>& body) 
 
 absl::Status SqliteDb::Error(int rc, std::string_view what) const {
   const std::string message = absl::StrCat("database: ", sqlite3_errmsg(db_), " (", std::string(what), ")");
-  switch (rc) {
+  switch (rc) {  // extended codes first: constraints differ only there
     case SQLITE_CONSTRAINT_PRIMARYKEY:
     case SQLITE_CONSTRAINT_UNIQUE:
       return absl::AlreadyExistsError(message);
     case SQLITE_CONSTRAINT_FOREIGNKEY:
       return absl::FailedPreconditionError(message);
+    default:
+      break;
+  }
+  switch (rc & 0xff) {  // extended result codes are on: BUSY_TIMEOUT, IOERR_WRITE, CORRUPT_INDEX, ...
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
-      return absl::UnavailableError(message);
+      return absl::UnavailableError(absl::StrCat(message, ": the database is busy; nothing was written, retry"));
+    case SQLITE_IOERR:
+      return absl::UnavailableError(
+          absl::StrCat(message, ": disk I/O error; nothing was written; check the disk and retry"));
     case SQLITE_FULL:
-      return absl::ResourceExhaustedError(message);
+      return absl::ResourceExhaustedError(
+          absl::StrCat(message, ": the disk is full; nothing was written; free space and retry (reads still work)"));
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return absl::DataLossError(absl::StrCat(
+          message, ": the database file is damaged; stop binpickd and restore it from a backup (README, Backup)"));
+    case SQLITE_READONLY:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+      return absl::FailedPreconditionError(
+          absl::StrCat(message, ": the database file cannot be written; check its permissions and disk"));
     default:
       return absl::InternalError(message);
   }

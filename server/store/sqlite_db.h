@@ -49,14 +49,17 @@ class Statement {
 
 class SqliteDb {
  public:
-  // Opens (creating if missing) the database file at `path`.
-  static absl::StatusOr<std::unique_ptr<SqliteDb>> Open(const std::string& path);
+  // Opens (creating if missing) the database file at `path` through the SQLite VFS named `vfs` ("" = the
+  // default one; tests name a fault-injecting one).
+  static absl::StatusOr<std::unique_ptr<SqliteDb>> Open(const std::string& path, const std::string& vfs = "");
   ~SqliteDb();
   absl::StatusOr<Statement> Prepare(std::string_view sql);
   // Runs one or more statements without results.
   absl::Status Exec(const std::string& sql);
-  // Maps the last SQLite error to a status: constraint violations -> AlreadyExists/FailedPrecondition,
-  // busy -> Unavailable, everything else -> Internal. `what` says which operation failed.
+  // Maps an SQLite result code (extended or primary) to a status: constraint violations ->
+  // AlreadyExists/FailedPrecondition; BUSY/LOCKED and I/O errors -> Unavailable (nothing was written, retry);
+  // FULL -> ResourceExhausted; CORRUPT/NOTADB -> DataLoss; READONLY/CANTOPEN -> FailedPrecondition;
+  // everything else -> Internal. `what` says which operation failed.
   absl::Status Error(int rc, std::string_view what) const;
   sqlite3* raw() { return db_; }
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT. Rolled back on every other exit: a failed status, a failed

@@ -1,12 +1,14 @@
 #include "server/store/store.h"
 
 #include <chrono>
+#include <filesystem>
 
 #include <sqlite3.h>
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "server/store/reader_pool.h"
 #include "server/store/sqlite_db.h"
 
 namespace binpick::store {
@@ -141,38 +143,61 @@ absl::Status WriteRefs(SqliteDb& db, const std::string& from, const std::vector<
   return absl::OkStatus();
 }
 
-}  // namespace
+absl::Status NotUsable(const std::string& path, const absl::Status& s) {
+  return absl::FailedPreconditionError(absl::StrCat("database '", path, "' is not usable: ", s.message()));
+}
 
-Store::Store(std::unique_ptr<SqliteDb> db, int schema_version)
-    : db_(std::move(db)), schema_version_(schema_version) {}
-Store::~Store() = default;
+// journal_mode=WAL answers the mode it set: anything else (a file system without shared memory, a read-only
+// directory) is refused, since readers on their own connections and crash safety rest on WAL.
+absl::Status SetWalMode(SqliteDb& db, const std::string& path) {
+  absl::StatusOr<Statement> q = db.Prepare("PRAGMA journal_mode=WAL");
+  if (!q.ok()) return NotUsable(path, q.status());
+  absl::StatusOr<bool> row = q->Step();
+  if (!row.ok()) return NotUsable(path, row.status());
+  const std::string mode = *row ? q->ColumnText(0) : std::string();
+  if (mode == "wal") return absl::OkStatus();
+  return absl::FailedPreconditionError(absl::StrCat(
+      "database '", path, "': journal_mode=WAL could not be set (the file is in mode '", mode,
+      "'); binpickd needs WAL: put --db on a local disk (not a network file system) in a writable directory"));
+}
 
-absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) {
-  absl::StatusOr<std::unique_ptr<SqliteDb>> db = SqliteDb::Open(options.path);
-  if (!db.ok()) return db.status();
-  SqliteDb& sql = **db;
-  sqlite3_busy_timeout(sql.raw(), options.busy_timeout_ms);
-  for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA foreign_keys=ON", "PRAGMA synchronous=NORMAL"}) {
-    if (absl::Status s = sql.Exec(pragma); !s.ok()) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("database '", options.path, "' is not usable: ", s.message()));
+// PRAGMA quick_check: a damaged file is refused before anything is served from it or written to it.
+absl::Status QuickCheck(SqliteDb& db, const std::string& path) {
+  std::string problems;
+  absl::StatusOr<Statement> q = db.Prepare("PRAGMA quick_check(5)");
+  if (!q.ok()) return NotUsable(path, q.status());
+  for (;;) {
+    absl::StatusOr<bool> row = q->Step();
+    if (!row.ok()) {
+      if (!absl::IsDataLoss(row.status())) return NotUsable(path, row.status());
+      absl::StrAppend(&problems, row.status().message());
+      break;
     }
+    if (!*row) break;
+    const std::string line = q->ColumnText(0);
+    if (line != "ok") absl::StrAppend(&problems, problems.empty() ? "" : "; ", line);
   }
-  absl::StatusOr<int> applied = AppliedVersion(sql);
-  if (!applied.ok()) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("database '", options.path, "' is not a binpick database: ", applied.status().message()));
+  if (problems.empty()) return absl::OkStatus();
+  return absl::DataLossError(absl::StrCat(
+      "database '", path, "' is damaged (PRAGMA quick_check: ", problems,
+      "). binpickd will not use it: stop every binpickd on it, move the file (with its -wal and -shm files) "
+      "aside, then restore the latest backup to that path (README, Backup and restore) or start on a new file"));
+}
+
+// WAL, foreign keys, synchronous, integrity. Every failure names the file.
+absl::Status ConfigureWriter(SqliteDb& db, const StoreOptions& options) {
+  sqlite3_busy_timeout(db.raw(), options.busy_timeout_ms);
+  if (absl::Status s = SetWalMode(db, options.path); !s.ok()) return s;
+  for (const char* pragma : {"PRAGMA foreign_keys=ON", "PRAGMA synchronous=NORMAL"}) {
+    if (absl::Status s = db.Exec(pragma); !s.ok()) return NotUsable(options.path, s);
   }
-  const std::vector<Migration>& migrations = BuiltInMigrations();
-  const int known = migrations.empty() ? 0 : migrations.back().version;
-  if (*applied > known) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "database '", options.path, "' has schema version ", *applied, " but this binpickd knows only up to ", known,
-        ": it was written by a newer binpickd. Run that version, or point --db at another file"));
-  }
-  const int target = options.migrate_up_to > 0 ? options.migrate_up_to : known;
-  int version = *applied;
-  for (const Migration& m : migrations) {
+  return QuickCheck(db, options.path);
+}
+
+// Applies the built-in migrations above the applied version up to `target`; returns the version reached.
+absl::StatusOr<int> ApplyMigrations(SqliteDb& sql, int applied, int target) {
+  int version = applied;
+  for (const Migration& m : BuiltInMigrations()) {
     if (m.version <= version || m.version > target) continue;
     absl::Status s = sql.InTransaction([&]() -> absl::Status {
       if (absl::Status e = sql.Exec(m.sql); !e.ok()) return e;
@@ -186,12 +211,47 @@ absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) 
     }
     version = m.version;
   }
-  return std::unique_ptr<Store>(new Store(std::move(*db), version));
+  return version;
+}
+
+}  // namespace
+
+Store::Store(std::unique_ptr<SqliteDb> db, const StoreOptions& options, int schema_version)
+    : db_(std::move(db)),
+      readers_(std::make_unique<ReaderPool>(options.path, options.vfs, options.busy_timeout_ms)),
+      schema_version_(schema_version),
+      retain_days_(options.retain_days),
+      retain_per_cell_(options.retain_per_cell) {}
+Store::~Store() = default;
+
+absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) {
+  absl::StatusOr<std::unique_ptr<SqliteDb>> db = SqliteDb::Open(options.path, options.vfs);
+  if (!db.ok()) return db.status();
+  SqliteDb& sql = **db;
+  if (absl::Status s = ConfigureWriter(sql, options); !s.ok()) return s;
+  absl::StatusOr<int> applied = AppliedVersion(sql);
+  if (!applied.ok()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("database '", options.path, "' is not a binpick database: ", applied.status().message()));
+  }
+  const std::vector<Migration>& migrations = BuiltInMigrations();
+  const int known = migrations.empty() ? 0 : migrations.back().version;
+  if (*applied > known) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "database '", options.path, "' has schema version ", *applied, " but this binpickd knows only up to ", known,
+        ": it was written by a newer binpickd. Run that version, or point --db at another file"));
+  }
+  absl::StatusOr<int> version =
+      ApplyMigrations(sql, *applied, options.migrate_up_to > 0 ? options.migrate_up_to : known);
+  if (!version.ok()) return version.status();
+  return std::unique_ptr<Store>(new Store(std::move(*db), options, *version));
 }
 
 absl::StatusOr<StoredResource> Store::Get(const std::string& name, int64_t revision) {
-  std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<Statement> q = db_->Prepare(absl::StrCat(kSelectResource, " WHERE name = ?"));
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare(absl::StrCat(kSelectResource, " WHERE name = ?"));
   if (!q.ok()) return q.status();
   q->Bind(1, name);
   absl::StatusOr<bool> row = q->Step();
@@ -199,7 +259,7 @@ absl::StatusOr<StoredResource> Store::Get(const std::string& name, int64_t revis
   if (!*row) return absl::NotFoundError(absl::StrCat(name, " does not exist"));
   StoredResource current = ReadResource(*q);
   if (revision == 0 || revision == current.revision) return current;
-  absl::StatusOr<Statement> h = db_->Prepare(
+  absl::StatusOr<Statement> h = db.Prepare(
       "SELECT body, create_time_us, update_time_us FROM resource_history WHERE name = ? AND revision = ?");
   if (!h.ok()) return h.status();
   h->Bind(1, name).Bind(2, revision);
@@ -228,8 +288,10 @@ absl::StatusOr<ListPage> Store::List(const std::string& collection, const std::s
     }
     after = parts[2];
   }
-  std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<Statement> q = db_->Prepare(absl::StrCat(
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare(absl::StrCat(
       kSelectResource, " WHERE collection = ? AND COALESCE(parent, '') = ? AND name > ? ORDER BY name LIMIT ?"));
   if (!q.ok()) return q.status();
   q->Bind(1, collection).Bind(2, parent).Bind(3, after).Bind(4, int64_t{page_size} + 1);
@@ -249,8 +311,10 @@ absl::StatusOr<ListPage> Store::List(const std::string& collection, const std::s
 }
 
 absl::StatusOr<std::string> Store::GetMesh(const std::string& sha256) {
-  std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<Statement> q = db_->Prepare("SELECT data FROM meshes WHERE sha256 = ?");
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare("SELECT data FROM meshes WHERE sha256 = ?");
   if (!q.ok()) return q.status();
   q->Bind(1, sha256);
   absl::StatusOr<bool> row = q->Step();
@@ -277,27 +341,41 @@ absl::Status Store::WriteOne(ResourceWrite& write, int64_t now_us, StoredResourc
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::vector<StoredResource>> Store::Write(std::vector<ResourceWrite> writes, bool durable) {
-  std::lock_guard<std::mutex> lock(mu_);
+absl::Status Store::WriteTransaction(bool durable, const std::function<absl::Status()>& body) {
   if (durable) {
     if (absl::Status s = db_->Exec("PRAGMA synchronous=FULL"); !s.ok()) return s;
   }
+  absl::Status status = db_->InTransaction(body);
+  if (durable) db_->Exec("PRAGMA synchronous=NORMAL").IgnoreError();
+  return status;
+}
+
+absl::StatusOr<std::vector<StoredResource>> Store::Write(std::vector<ResourceWrite> writes, bool durable) {
+  bool grants_access = false;  // a cell or its token: synchronous=FULL like calibrations
+  for (const ResourceWrite& w : writes) {
+    grants_access = grants_access || w.token_sha256.has_value() || w.resource.collection == "cells";
+  }
+  std::lock_guard<std::mutex> lock(mu_);
   std::vector<StoredResource> stored(writes.size());
   const int64_t now_us = NowMicros();
-  absl::Status status = db_->InTransaction([&]() -> absl::Status {
+  // The token cache is dropped before and after: no lookup in between can keep a replaced token.
+  if (grants_access) ForgetTokens();
+  absl::Status status = WriteTransaction(durable || grants_access, [&]() -> absl::Status {
     for (size_t i = 0; i < writes.size(); ++i) {
       if (absl::Status s = WriteOne(writes[i], now_us, &stored[i]); !s.ok()) return s;
     }
     return absl::OkStatus();
   });
-  if (durable) db_->Exec("PRAGMA synchronous=NORMAL").IgnoreError();
+  if (grants_access) ForgetTokens();
   if (!status.ok()) return status;
+  CountWriteAndMaybePrune();
   return stored;
 }
 
 absl::Status Store::Delete(const std::string& name) {
   std::lock_guard<std::mutex> lock(mu_);
-  return db_->InTransaction([&]() -> absl::Status {
+  ForgetTokens();  // a deleted cell takes its token with it (before and after, as in Write)
+  absl::Status status = WriteTransaction(/*durable=*/true, [&]() -> absl::Status {
     absl::StatusOr<Statement> refs = db_->Prepare(
         "SELECT from_name FROM resource_refs WHERE to_name = ? AND from_name <> ? ORDER BY from_name LIMIT 1");
     if (!refs.ok()) return refs.status();
@@ -314,6 +392,8 @@ absl::Status Store::Delete(const std::string& name) {
     if (sqlite3_changes(db_->raw()) == 0) return absl::NotFoundError(absl::StrCat(name, " does not exist"));
     return absl::OkStatus();
   });
+  ForgetTokens();
+  return status;
 }
 
 absl::Status Store::RecordPickOutcome(const PickOutcome& o) {
@@ -326,12 +406,15 @@ absl::Status Store::RecordPickOutcome(const PickOutcome& o) {
   ins->BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, NowMicros());
   absl::Status s = ins->Run();
   if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(o.cell, " does not exist"));
+  if (s.ok()) CountWriteAndMaybePrune();
   return s;
 }
 
 absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std::string& cell) {
-  std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<Statement> q = db_->Prepare(
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare(
       "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? "
       "GROUP BY part, grasp_point ORDER BY part, grasp_point");
   if (!q.ok()) return q.status();
@@ -347,8 +430,10 @@ absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std
 }
 
 absl::StatusOr<std::vector<PickOutcome>> Store::RecentFailures(const std::string& cell, int64_t since_us) {
-  std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<Statement> q = db_->Prepare(
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare(
       "SELECT part, grasp_point, reason, x_m, y_m, z_m, time_us FROM pick_outcomes "
       "WHERE cell = ? AND success = 0 AND time_us >= ? ORDER BY time_us DESC LIMIT 100");
   if (!q.ok()) return q.status();
@@ -373,15 +458,101 @@ absl::StatusOr<std::vector<PickOutcome>> Store::RecentFailures(const std::string
 }
 
 absl::StatusOr<std::string> Store::CellOfToken(const std::string& token_sha256) {
-  std::lock_guard<std::mutex> lock(mu_);
   if (schema_version_ < 2) return absl::NotFoundError("no cell tokens in this schema");
-  absl::StatusOr<Statement> q = db_->Prepare("SELECT cell FROM cell_tokens WHERE token_sha256 = ?");
+  uint64_t generation = 0;  // a lookup that overlaps a ForgetTokens must not fill the cache with what it read
+  {
+    std::lock_guard<std::mutex> lock(token_mu_);
+    const auto it = token_cells_.find(token_sha256);
+    if (it != token_cells_.end()) return it->second;
+    generation = token_generation_;
+  }
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  SqliteDb& db = reader->db();
+  absl::StatusOr<Statement> q = db.Prepare("SELECT cell FROM cell_tokens WHERE token_sha256 = ?");
   if (!q.ok()) return q.status();
   q->Bind(1, token_sha256);
   absl::StatusOr<bool> row = q->Step();
   if (!row.ok()) return row.status();
   if (!*row) return absl::NotFoundError("unknown token");
-  return q->ColumnText(0);
+  std::string cell = q->ColumnText(0);
+  std::lock_guard<std::mutex> lock(token_mu_);
+  if (generation == token_generation_) token_cells_.emplace(token_sha256, cell);
+  return cell;
+}
+
+absl::Status Store::Backup(const std::string& out_path) {
+  if (std::filesystem::exists(out_path)) return absl::AlreadyExistsError(absl::StrCat(out_path, " exists"));
+  absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  absl::StatusOr<std::unique_ptr<SqliteDb>> copy = SqliteDb::Open(out_path);
+  if (!copy.ok()) return copy.status();
+  sqlite3_backup* backup = sqlite3_backup_init((*copy)->raw(), "main", reader->db().raw(), "main");
+  if (backup == nullptr) return (*copy)->Error(sqlite3_errcode((*copy)->raw()), "backup");
+  const int stepped = sqlite3_backup_step(backup, -1);  // all pages in one read transaction: one snapshot
+  const int finished = sqlite3_backup_finish(backup);
+  absl::Status status = absl::OkStatus();
+  if (stepped != SQLITE_DONE) {
+    status = (*copy)->Error(stepped, "backup");
+  } else if (finished != SQLITE_OK) {
+    status = (*copy)->Error(finished, "backup");
+  } else {
+    status = QuickCheck(**copy, out_path);
+  }
+  copy->reset();
+  if (!status.ok()) {
+    std::error_code ignored;
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(out_path + suffix, ignored);
+  }
+  return status;
+}
+
+absl::StatusOr<PruneCounts> Store::Prune() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return PruneLocked();
+}
+
+absl::StatusOr<PruneCounts> Store::PruneLocked() {
+  writes_since_prune_ = 0;
+  PruneCounts counts;
+  if ((retain_days_ <= 0 && retain_per_cell_ <= 0) || schema_version_ < 3) return counts;
+  const int64_t cutoff_us = NowMicros() - int64_t{retain_days_} * 86400 * 1000000;
+  // A history row is the revision before another; it was superseded when that next revision was written.
+  constexpr char kOldHistory[] =
+      "DELETE FROM resource_history AS h WHERE COALESCE("
+      "(SELECT n.update_time_us FROM resource_history n WHERE n.name = h.name AND n.revision = h.revision + 1), "
+      "(SELECT r.update_time_us FROM resources r WHERE r.name = h.name AND r.revision = h.revision + 1)) < ?";
+  constexpr char kBeyondPerCell[] =
+      "DELETE FROM pick_outcomes WHERE id IN (SELECT id FROM (SELECT id, ROW_NUMBER() OVER "
+      "(PARTITION BY cell ORDER BY id DESC) AS newer FROM pick_outcomes) WHERE newer > ?)";
+  absl::Status status = db_->InTransaction([&]() -> absl::Status {
+    auto run = [&](const char* sql, int64_t value, int64_t* deleted) -> absl::Status {
+      absl::StatusOr<Statement> q = db_->Prepare(sql);
+      if (!q.ok()) return q.status();
+      if (absl::Status s = q->Bind(1, value).Run(); !s.ok()) return s;
+      *deleted += sqlite3_changes(db_->raw());
+      return absl::OkStatus();
+    };
+    absl::Status s = absl::OkStatus();
+    if (retain_days_ > 0) s = run("DELETE FROM pick_outcomes WHERE time_us < ?", cutoff_us, &counts.outcomes);
+    if (s.ok() && retain_days_ > 0) s = run(kOldHistory, cutoff_us, &counts.history);
+    if (s.ok() && retain_per_cell_ > 0) s = run(kBeyondPerCell, retain_per_cell_, &counts.outcomes);
+    return s;
+  });
+  if (!status.ok()) return status;
+  return counts;
+}
+
+void Store::CountWriteAndMaybePrune() {
+  if (++writes_since_prune_ < kPruneEveryWrites) return;
+  // A failed prune leaves the rows for the next one; the write it follows has committed already.
+  PruneLocked().IgnoreError();
+}
+
+void Store::ForgetTokens() {
+  std::lock_guard<std::mutex> lock(token_mu_);
+  token_cells_.clear();
+  ++token_generation_;
 }
 
 }  // namespace binpick::store

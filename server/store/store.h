@@ -2,13 +2,17 @@
 // Store: the only code that touches SQLite. Holds resources (parts, grippers, cells, calibrations) as opaque
 // serialized messages with their revision history, content-addressed mesh bytes, references between
 // resources and cell tokens. Applies migrations/ at Open.
-// Thread-safe: one connection guarded by a mutex (writes are short; SQLite serialises writers anyway).
+// Thread-safe: one writer connection guarded by a mutex (SQLite serialises writers anyway) and a pool of reader
+// connections (WAL), so reads never wait behind a write, however big. Cell and token writes and every delete
+// are committed with synchronous=FULL (they grant or revoke access), as calibrations are.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -17,6 +21,7 @@
 namespace binpick::store {
 
 class SqliteDb;
+class ReaderPool;
 
 // One migration: version N from migrations/000N_name.sql.
 struct Migration {
@@ -31,6 +36,18 @@ struct StoreOptions {
   std::string path;              // SQLite file; created when missing
   int busy_timeout_ms = 5000;
   int migrate_up_to = 0;         // 0 = all built-in migrations (tests use lower values to make old databases)
+  std::string vfs{};             // SQLite VFS name; "" = the default (tests name a fault-injecting one)
+  // Retention (0 = keep): pick outcomes older than retain_days and revision history superseded more than
+  // retain_days ago are deleted; of each cell's outcomes only the newest retain_per_cell are kept. Applied by Prune
+  // (binpickd calls it at start) and after every kPruneEveryWrites writes.
+  int retain_days = 0;
+  int retain_per_cell = 0;
+};
+
+// Rows deleted by one Store::Prune.
+struct PruneCounts {
+  int64_t outcomes = 0;
+  int64_t history = 0;
 };
 
 struct StoredResource {
@@ -78,8 +95,10 @@ struct PickOutcomeCount {
 
 class Store {
  public:
-  // Opens the database, sets WAL/busy timeout/foreign keys and applies missing migrations, each in its own
-  // transaction. FailedPrecondition when the database is newer than this binary.
+  // Opens the database, sets WAL (refused with FailedPrecondition when the file system cannot do WAL), busy
+  // timeout and foreign keys, runs PRAGMA quick_check (DataLoss naming the file and what to do when it is
+  // damaged) and applies missing migrations, each in its own transaction. FailedPrecondition when the database
+  // is newer than this binary.
   static absl::StatusOr<std::unique_ptr<Store>> Open(const StoreOptions& options);
   ~Store();
 
@@ -109,16 +128,37 @@ class Store {
   // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
   absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us);
 
-  // The cell name whose token hashes to `token_sha256`, or NotFound.
+  // Applies the retention of StoreOptions now, in one transaction.
+  absl::StatusOr<PruneCounts> Prune();
+  static constexpr int kPruneEveryWrites = 100;
+
+  // A consistent copy of the whole database written to the new file `out_path` (sqlite3 backup API on a
+  // connection of its own, in one step: writes go on meanwhile and are not in the copy), checked with
+  // PRAGMA quick_check before it is reported done. AlreadyExists when `out_path` exists.
+  absl::Status Backup(const std::string& out_path);
+
+  // The cell name whose token hashes to `token_sha256`, or NotFound. Cached; the cache is dropped whenever a
+  // token is written or anything is deleted.
   absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256);
 
  private:
-  Store(std::unique_ptr<SqliteDb> db, int schema_version);
+  Store(std::unique_ptr<SqliteDb> db, const StoreOptions& options, int schema_version);
   absl::Status WriteOne(ResourceWrite& write, int64_t now_us, StoredResource* out);
+  // Runs `body` in one transaction on the writer connection, with synchronous=FULL when `durable`.
+  absl::Status WriteTransaction(bool durable, const std::function<absl::Status()>& body);
+  void ForgetTokens();
+  absl::StatusOr<PruneCounts> PruneLocked();  // mu_ held
+  void CountWriteAndMaybePrune();             // mu_ held
 
-  std::mutex mu_;
+  std::mutex mu_;                   // guards db_ (the writer connection)
   std::unique_ptr<SqliteDb> db_;
+  std::unique_ptr<ReaderPool> readers_;
   int schema_version_;
+  const int retain_days_, retain_per_cell_;
+  int writes_since_prune_ = 0;      // guarded by mu_
+  std::mutex token_mu_;             // guards token_cells_ and token_generation_
+  uint64_t token_generation_ = 0;   // bumped by ForgetTokens
+  std::unordered_map<std::string, std::string> token_cells_;  // token sha256 -> cell name
 };
 
 }  // namespace binpick::store

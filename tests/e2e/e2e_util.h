@@ -3,6 +3,9 @@
 
 #include <sqlite3.h>
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -28,6 +31,21 @@ inline binpick::v1::Gripper DemoGripper() {
   gripper.set_kind(binpick::v1::GRIPPER_KIND_PARALLEL);
   *gripper.mutable_mesh() = *client::LoadMeshFile(DemoFile("parallel_gripper.obj"), "mm");
   return gripper;
+}
+
+struct CommandResult {
+  int exit_code;
+  std::string out;  // stdout and stderr
+};
+
+// Runs a shell command and collects its output and exit code.
+inline CommandResult RunCommand(const std::string& command) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  std::string out;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 // Every row of every table (but schema_migrations), as text: equal fingerprints = unchanged database.

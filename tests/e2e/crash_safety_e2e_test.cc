@@ -1,0 +1,256 @@
+// Crash safety: a real binpickd is killed with SIGKILL at random moments while a client writes parts, grippers,
+// cells, calibrations, part updates and pick outcomes and records every write the server acknowledged. After
+// every restart PRAGMA integrity_check must be ok and every acknowledged write must be there.
+// ctest runs 50 kills; by hand: BINPICK_CRASH_KILLS=1000 [BINPICK_CRASH_SEED=S] build/bin/e2e_tests
+// --gtest_filter='CrashSafetyE2E.*' (figures in README, Crash safety).
+
+#include <signal.h>
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "absl/strings/str_cat.h"
+
+#include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/e2e_util.h"
+
+namespace binpick::testing {
+namespace {
+
+namespace v1 = binpick::v1;
+
+int EnvInt(const char* name, int fallback) {
+  const char* value = std::getenv(name);
+  return value != nullptr && *value != '\0' ? std::atoi(value) : fallback;
+}
+
+// What the server acknowledged: resource name -> revision, cell -> outcomes.
+struct Acknowledged {
+  std::map<std::string, int64_t> revisions;
+  std::map<std::string, int64_t> outcomes;
+  std::vector<std::string> cells, parts;
+  int64_t next_id = 0;
+  int64_t writes = 0;
+};
+
+// One random write at a time through the real client; an OK reply is recorded as acknowledged.
+class MixedWriter {
+ public:
+  MixedWriter(client::Client* c, Acknowledged* acked, std::mt19937* rng) : c_(c), acked_(acked), rng_(rng) {
+    part_template_ = DemoPart();
+    gripper_template_ = DemoGripper();
+  }
+
+  grpc::Status WriteOne() {
+    const int kind = std::uniform_int_distribution<int>(0, 9)(*rng_);
+    if (kind == 0 || acked_->parts.empty()) return CreatePart();
+    if (kind == 1) return CreateGripper();
+    if (kind == 2 || acked_->cells.empty()) return CreateCell();
+    if (kind <= 4) return CreateCalibration();
+    if (kind == 5) return UpdatePart();
+    return ReportOutcome();
+  }
+
+ private:
+  std::string NextId(const char* prefix) { return prefix + std::to_string(acked_->next_id++); }
+  template <typename T>
+  const T& Pick(const std::vector<T>& from) {
+    return from[std::uniform_int_distribution<size_t>(0, from.size() - 1)(*rng_)];
+  }
+  void Acknowledge(const std::string& name, int64_t revision) {
+    acked_->revisions[name] = revision;
+    ++acked_->writes;
+  }
+
+  grpc::Status CreatePart() {
+    v1::CreatePartRequest req;
+    req.set_part_id(NextId("p"));
+    *req.mutable_part() = part_template_;
+    v1::Part out;
+    grpc::Status s = c_->parts().CreatePart(c_->NewContext().get(), req, &out);
+    if (s.ok()) {
+      Acknowledge(out.name(), out.revision());
+      acked_->parts.push_back(out.name());
+    }
+    return s;
+  }
+  grpc::Status CreateGripper() {
+    v1::CreateGripperRequest req;
+    req.set_gripper_id(NextId("g"));
+    *req.mutable_gripper() = gripper_template_;
+    v1::Gripper out;
+    grpc::Status s = c_->grippers().CreateGripper(c_->NewContext().get(), req, &out);
+    if (s.ok()) Acknowledge(out.name(), out.revision());
+    return s;
+  }
+  grpc::Status CreateCell() {
+    v1::CreateCellRequest req;
+    req.set_cell_id(NextId("c"));
+    v1::Cell out;
+    grpc::Status s = c_->cells().CreateCell(c_->NewContext().get(), req, &out);
+    if (s.ok()) {
+      Acknowledge(out.name(), out.revision());
+      acked_->cells.push_back(out.name());
+    }
+    return s;
+  }
+  grpc::Status CreateCalibration() {
+    v1::CreateCalibrationRequest req;
+    req.set_parent(Pick(acked_->cells));
+    req.set_calibration_id(NextId("k"));
+    req.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
+    req.mutable_calibration()->set_active(true);
+    for (double p : {0.5, 0.0, 1.2}) req.mutable_calibration()->mutable_x_ws()->add_position_m(p);
+    for (double q : {0.0, 1.0, 0.0, 0.0}) req.mutable_calibration()->mutable_x_ws()->add_quaternion_wxyz(q);
+    v1::Calibration out;
+    grpc::Status s = c_->calibrations().CreateCalibration(c_->NewContext().get(), req, &out);
+    if (s.ok()) Acknowledge(out.name(), out.revision());
+    return s;
+  }
+  grpc::Status UpdatePart() {
+    v1::UpdatePartRequest req;
+    req.mutable_part()->set_name(Pick(acked_->parts));
+    req.mutable_part()->set_display_name(NextId("renamed "));
+    req.mutable_update_mask()->add_paths("display_name");
+    v1::Part out;
+    grpc::Status s = c_->parts().UpdatePart(c_->NewContext().get(), req, &out);
+    if (s.ok()) Acknowledge(out.name(), out.revision());
+    return s;
+  }
+  grpc::Status ReportOutcome() {
+    v1::ReportPickOutcomeRequest req;
+    req.set_cell(Pick(acked_->cells));
+    req.set_part(Pick(acked_->parts));
+    req.set_grasp_point("arm_x_end");
+    req.set_success(std::bernoulli_distribution(0.8)(*rng_));
+    for (double p : {0.4, -0.1, 0.02}) req.mutable_x_wt()->add_position_m(p);
+    for (double q : {1.0, 0.0, 0.0, 0.0}) req.mutable_x_wt()->add_quaternion_wxyz(q);
+    v1::ReportPickOutcomeResponse out;
+    grpc::Status s = c_->picks().ReportPickOutcome(c_->NewContext().get(), req, &out);
+    if (s.ok()) {
+      ++acked_->outcomes[req.cell()];
+      ++acked_->writes;
+    }
+    return s;
+  }
+
+  client::Client* c_;
+  Acknowledged* acked_;
+  std::mt19937* rng_;
+  v1::Part part_template_;
+  v1::Gripper gripper_template_;
+};
+
+// The rows of one query as key -> integer (read-only connection of its own).
+std::map<std::string, int64_t> QueryCounts(const std::string& path, const char* sql) {
+  std::map<std::string, int64_t> out;
+  sqlite3* db = nullptr;
+  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db, sql, -1, &stmt, nullptr) == SQLITE_OK) {
+    while (sqlite3_step(stmt) == SQLITE_ROW) {
+      out[reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))] = sqlite3_column_int64(stmt, 1);
+    }
+  }
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return out;
+}
+
+std::string IntegrityCheck(const std::string& path) {
+  std::map<std::string, int64_t> rows = QueryCounts(path, "SELECT integrity_check, 0 FROM pragma_integrity_check");
+  return rows.size() == 1 ? rows.begin()->first : absl::StrCat(rows.size(), " problem lines");
+}
+
+// Acknowledged writes missing from the database at `path` (names, or "outcomes of <cell>").
+std::vector<std::string> MissingWrites(const std::string& path, const Acknowledged& acked) {
+  std::vector<std::string> missing;
+  const auto revisions = QueryCounts(path, "SELECT name, revision FROM resources");
+  for (const auto& [name, revision] : acked.revisions) {
+    const auto it = revisions.find(name);
+    if (it == revisions.end() || it->second < revision) missing.push_back(name);
+  }
+  const auto outcomes = QueryCounts(path, "SELECT cell, COUNT(*) FROM pick_outcomes GROUP BY cell");
+  for (const auto& [cell, count] : acked.outcomes) {
+    const auto it = outcomes.find(cell);
+    if (it == outcomes.end() || it->second < count) missing.push_back("outcomes of " + cell);
+  }
+  return missing;
+}
+
+struct CycleFigures {
+  int kills = 0, failed_while_alive = 0, integrity_failures = 0, missing = 0;
+  double max_restart_ms = 0, total_restart_ms = 0;
+};
+
+// Starts binpickd, writes until a random moment SIGKILLs it, checks the file and the acknowledged writes.
+void RunCycle(const std::string& db, std::mt19937* rng, Acknowledged* acked, CycleFigures* figures) {
+  const auto start = std::chrono::steady_clock::now();
+  BinpickdProcess server(db);
+  ASSERT_TRUE(server.ok()) << "restart " << figures->kills << " failed: " << server.log();
+  const double restart_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  figures->max_restart_ms = std::max(figures->max_restart_ms, restart_ms);
+  figures->total_restart_ms += restart_ms;
+  const std::vector<std::string> missing = MissingWrites(db, *acked);  // the server's view after the restart
+  figures->missing += static_cast<int>(missing.size());
+  EXPECT_TRUE(missing.empty()) << "after kill " << figures->kills << ": " << missing.size()
+                               << " acknowledged writes missing, first " << missing.front();
+  client::Client c = server.NewClient();
+  MixedWriter writer(&c, acked, rng);
+  std::atomic<bool> killed{false};
+  const int delay_ms = std::uniform_int_distribution<int>(0, 250)(*rng);
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    killed = true;
+    server.Stop(/*hard=*/true);
+  });
+  for (;;) {
+    grpc::Status s = writer.WriteOne();
+    if (s.ok()) continue;
+    if (!killed) {
+      ++figures->failed_while_alive;
+      ADD_FAILURE() << "a write failed while the server was up: " << s.error_code() << " " << s.error_message();
+    }
+    break;
+  }
+  killer.join();
+  ++figures->kills;
+  const std::string integrity = IntegrityCheck(db);
+  if (integrity != "ok") ++figures->integrity_failures;
+  EXPECT_EQ(integrity, "ok") << "after kill " << figures->kills;
+}
+
+TEST(CrashSafetyE2E, EveryAcknowledgedWriteSurvivesRepeatedKillMinus9) {
+  const int kills = EnvInt("BINPICK_CRASH_KILLS", 50);
+  std::mt19937 rng(EnvInt("BINPICK_CRASH_SEED", 14));
+  TempDir dir;
+  const std::string db = dir.file("crash.db");
+  Acknowledged acked;
+  CycleFigures figures;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < kills && !::testing::Test::HasFatalFailure(); ++i) RunCycle(db, &rng, &acked, &figures);
+  BinpickdProcess last(db);  // the final restart, checked like the others
+  ASSERT_TRUE(last.ok()) << last.log();
+  EXPECT_EQ(IntegrityCheck(db), "ok");
+  EXPECT_TRUE(MissingWrites(db, acked).empty());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("crash safety: %d kills, %lld acknowledged writes (%zu resources, %zu cells with outcomes), "
+              "%d integrity failures, %d acknowledged writes missing, %d writes failed while up; restart mean %.0f "
+              "ms, max %.0f ms; %.1f s\n",
+              figures.kills, static_cast<long long>(acked.writes), acked.revisions.size(), acked.outcomes.size(),
+              figures.integrity_failures, figures.missing, figures.failed_while_alive,
+              figures.total_restart_ms / std::max(1, figures.kills), figures.max_restart_ms, seconds);
+  EXPECT_EQ(figures.kills, kills);
+  EXPECT_GT(acked.writes, kills) << "too few writes between the kills to test anything";
+}
+
+}  // namespace
+}  // namespace binpick::testing
