@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
     spdlog::info("retention days={} per_cell={}: deleted outcomes={} history={}", flags.retain_days,
                  flags.retain_per_cell, pruned->outcomes, pruned->history);
   } else {
-    spdlog::warn("retention not applied at start: {}", pruned.status().message());
+    spdlog::warn("retention not applied at start: {}", std::string(pruned.status().message()));
   }
   Services services(store->get(), flags);
 

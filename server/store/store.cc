@@ -170,7 +170,7 @@ absl::Status QuickCheck(SqliteDb& db, const std::string& path) {
     absl::StatusOr<bool> row = q->Step();
     if (!row.ok()) {
       if (!absl::IsDataLoss(row.status())) return NotUsable(path, row.status());
-      absl::StrAppend(&problems, row.status().message());
+      absl::StrAppend(&problems, problems.empty() ? "" : "; ", "the check itself stopped on a malformed page");
       break;
     }
     if (!*row) break;
