@@ -36,3 +36,7 @@ if(OPENCV_SURFACE_MATCHING_LIB)
   target_link_libraries(binpick-eval-3d PRIVATE ${OPENCV_SURFACE_MATCHING_LIB})
   target_compile_definitions(binpick-eval-3d PRIVATE BINPICK_HAVE_OPENCV_PPF)
 endif()
+
+# Store read latency during a big mesh write (readers on their own connections), by hand.
+add_executable(binpick-store-reads-during-write store_reads_during_write.cc)
+target_link_libraries(binpick-store-reads-during-write PRIVATE binpick_store)
