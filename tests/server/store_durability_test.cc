@@ -236,6 +236,8 @@ struct FaultCase {
   const char* name;
 };
 
+void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
+
 class StoreWriteFaultTest : public StoreDurabilityTest, public ::testing::WithParamInterface<FaultCase> {};
 
 // The n-th disk write of a part + cell write fails, for every n until the write gets through: the caller gets the
