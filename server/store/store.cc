@@ -221,7 +221,8 @@ Store::Store(std::unique_ptr<SqliteDb> db, const StoreOptions& options, int sche
       readers_(std::make_unique<ReaderPool>(options.path, options.vfs, options.busy_timeout_ms)),
       schema_version_(schema_version),
       retain_days_(options.retain_days),
-      retain_per_cell_(options.retain_per_cell) {}
+      retain_per_cell_(options.retain_per_cell),
+      token_cache_ttl_(options.token_cache_ttl_ms) {}
 Store::~Store() = default;
 
 absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) {
@@ -463,7 +464,7 @@ absl::StatusOr<std::string> Store::CellOfToken(const std::string& token_sha256) 
   {
     std::lock_guard<std::mutex> lock(token_mu_);
     const auto it = token_cells_.find(token_sha256);
-    if (it != token_cells_.end()) return it->second;
+    if (it != token_cells_.end() && std::chrono::steady_clock::now() < it->second.expires) return it->second.cell;
     generation = token_generation_;
   }
   absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
@@ -477,7 +478,9 @@ absl::StatusOr<std::string> Store::CellOfToken(const std::string& token_sha256) 
   if (!*row) return absl::NotFoundError("unknown token");
   std::string cell = q->ColumnText(0);
   std::lock_guard<std::mutex> lock(token_mu_);
-  if (generation == token_generation_) token_cells_.emplace(token_sha256, cell);
+  if (generation == token_generation_) {
+    token_cells_[token_sha256] = {cell, std::chrono::steady_clock::now() + token_cache_ttl_};
+  }
   return cell;
 }
 

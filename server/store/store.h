@@ -6,6 +6,7 @@
 // connections (WAL), so reads never wait behind a write, however big. Cell and token writes and every delete
 // are committed with synchronous=FULL (they grant or revoke access), as calibrations are.
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -42,6 +43,9 @@ struct StoreOptions {
   // (binpickd calls it at start) and after every kPruneEveryWrites writes.
   int retain_days = 0;
   int retain_per_cell = 0;
+  // How long a token -> cell lookup is served from the cache. This process drops the cache on every token write
+  // and delete; another binpickd on the same file deleting a cell is seen within this time.
+  int token_cache_ttl_ms = 2000;
 };
 
 // Rows deleted by one Store::Prune.
@@ -137,8 +141,8 @@ class Store {
   // PRAGMA quick_check before it is reported done. AlreadyExists when `out_path` exists.
   absl::Status Backup(const std::string& out_path);
 
-  // The cell name whose token hashes to `token_sha256`, or NotFound. Cached; the cache is dropped whenever a
-  // token is written or anything is deleted.
+  // The cell name whose token hashes to `token_sha256`, or NotFound. Cached for token_cache_ttl_ms; the cache
+  // is dropped whenever a token is written or anything is deleted.
   absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256);
 
  private:
@@ -158,7 +162,12 @@ class Store {
   int writes_since_prune_ = 0;      // guarded by mu_
   std::mutex token_mu_;             // guards token_cells_ and token_generation_
   uint64_t token_generation_ = 0;   // bumped by ForgetTokens
-  std::unordered_map<std::string, std::string> token_cells_;  // token sha256 -> cell name
+  struct CachedCell {
+    std::string cell;
+    std::chrono::steady_clock::time_point expires;
+  };
+  const std::chrono::milliseconds token_cache_ttl_;
+  std::unordered_map<std::string, CachedCell> token_cells_;  // token sha256 -> cell name
 };
 
 }  // namespace binpick::store

@@ -230,6 +230,23 @@ TEST_F(StoreDurabilityTest, TokenLookupsForgetDeletedAndRecreatedCells) {
   EXPECT_TRUE(absl::IsNotFound(store->CellOfToken("token-1").status()));
 }
 
+// Two binpickd processes on one file: the one that did not delete the cell stops accepting its token once the
+// cached lookup expires (its own cache is dropped at once, above).
+TEST_F(StoreDurabilityTest, AnotherServersDeleteIsSeenWhenTheCachedTokenExpires) {
+  StoreOptions options;
+  options.path = path_;
+  options.token_cache_ttl_ms = 300;
+  absl::StatusOr<std::unique_ptr<Store>> replica = Store::Open(options);
+  absl::StatusOr<std::unique_ptr<Store>> deleter = Store::Open(options);
+  ASSERT_TRUE(replica.ok() && deleter.ok());
+  ASSERT_TRUE((*deleter)->Write({Cell("cells/c", "token-1")}, false).ok());
+  EXPECT_EQ(*(*replica)->CellOfToken("token-1"), "cells/c");
+  ASSERT_TRUE((*deleter)->Delete("cells/c").ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  EXPECT_TRUE(absl::IsNotFound((*replica)->CellOfToken("token-1").status()))
+      << "a token deleted by another server is accepted past the cache time";
+}
+
 struct FaultCase {
   WriteFault fault;
   absl::StatusCode code;
