@@ -1,6 +1,6 @@
 // Crash safety: a real binpickd is killed with SIGKILL at random moments while a client writes parts, grippers,
-// cells, calibrations, part updates and pick outcomes and records every write the server acknowledged. After
-// every restart PRAGMA integrity_check must be ok and every acknowledged write must be there.
+// cells, calibrations, part updates and pick outcomes and records every write the server acknowledged (the kill
+// comes after 0-4 acknowledged writes + 0-40 ms, so at any point of a write). After every restart PRAGMA integrity_check must be ok and every acknowledged write must be there.
 // ctest runs 50 kills; by hand: BINPICK_CRASH_KILLS=1000 [BINPICK_CRASH_SEED=S] build/bin/e2e_tests
 // --gtest_filter='CrashSafetyE2E.*' (figures in README, Crash safety).
 
@@ -186,6 +186,26 @@ std::vector<std::string> MissingWrites(const std::string& path, const Acknowledg
   return missing;
 }
 
+// The revision binpickd serves for `name` (0 when it cannot).
+int64_t ServedRevision(client::Client& c, const std::string& name) {
+  auto get = [&](auto call, auto request, auto response) -> int64_t {
+    request.set_name(name);
+    return call(c.NewContext().get(), request, &response).ok() ? response.revision() : 0;
+  };
+  if (name.rfind("parts/", 0) == 0) {
+    return get([&](auto* x, auto& r, auto* o) { return c.parts().GetPart(x, r, o); }, v1::GetPartRequest(), v1::Part());
+  }
+  if (name.rfind("grippers/", 0) == 0) {
+    return get([&](auto* x, auto& r, auto* o) { return c.grippers().GetGripper(x, r, o); }, v1::GetGripperRequest(),
+               v1::Gripper());
+  }
+  if (name.find("/calibrations/") != std::string::npos) {
+    return get([&](auto* x, auto& r, auto* o) { return c.calibrations().GetCalibration(x, r, o); },
+               v1::GetCalibrationRequest(), v1::Calibration());
+  }
+  return get([&](auto* x, auto& r, auto* o) { return c.cells().GetCell(x, r, o); }, v1::GetCellRequest(), v1::Cell());
+}
+
 struct CycleFigures {
   int kills = 0, failed_while_alive = 0, integrity_failures = 0, missing = 0;
   double max_restart_ms = 0, total_restart_ms = 0;
@@ -195,7 +215,8 @@ struct CycleFigures {
 void RunCycle(const std::string& db, std::mt19937* rng, Acknowledged* acked, CycleFigures* figures) {
   const auto start = std::chrono::steady_clock::now();
   BinpickdProcess server(db);
-  ASSERT_TRUE(server.ok()) << "restart " << figures->kills << " failed: " << server.log();
+  ASSERT_TRUE(server.ok()) << "restart " << figures->kills << " failed (exit code " << server.exit_code()
+                           << "): " << server.log();
   const double restart_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   figures->max_restart_ms = std::max(figures->max_restart_ms, restart_ms);
   figures->total_restart_ms += restart_ms;
@@ -205,19 +226,29 @@ void RunCycle(const std::string& db, std::mt19937* rng, Acknowledged* acked, Cyc
                                << " acknowledged writes missing, first " << missing.front();
   client::Client c = server.NewClient();
   MixedWriter writer(&c, acked, rng);
+  // The kill comes after a random number of acknowledged writes and a random delay on top, so it lands at a
+  // random point of a write (or between two) however slow the machine is.
   std::atomic<bool> killed{false};
-  const int delay_ms = std::uniform_int_distribution<int>(0, 250)(*rng);
+  std::atomic<int> done{0};
+  const int after_writes = std::uniform_int_distribution<int>(0, 4)(*rng);
+  const int delay_us = std::uniform_int_distribution<int>(0, 40000)(*rng);
   std::thread killer([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    while (done < after_writes) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
     killed = true;
     server.Stop(/*hard=*/true);
   });
   for (;;) {
     grpc::Status s = writer.WriteOne();
-    if (s.ok()) continue;
+    if (s.ok()) {
+      ++done;
+      continue;
+    }
     if (!killed) {
       ++figures->failed_while_alive;
       ADD_FAILURE() << "a write failed while the server was up: " << s.error_code() << " " << s.error_message();
+      killed = true;
+      done = after_writes;  // let the killer go
     }
     break;
   }
@@ -237,10 +268,6 @@ TEST(CrashSafetyE2E, EveryAcknowledgedWriteSurvivesRepeatedKillMinus9) {
   CycleFigures figures;
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < kills && !::testing::Test::HasFatalFailure(); ++i) RunCycle(db, &rng, &acked, &figures);
-  BinpickdProcess last(db);  // the final restart, checked like the others
-  ASSERT_TRUE(last.ok()) << last.log();
-  EXPECT_EQ(IntegrityCheck(db), "ok");
-  EXPECT_TRUE(MissingWrites(db, acked).empty());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("crash safety: %d kills, %lld acknowledged writes (%zu resources, %zu cells with outcomes), "
               "%d integrity failures, %d acknowledged writes missing, %d writes failed while up; restart mean %.0f "
@@ -248,6 +275,15 @@ TEST(CrashSafetyE2E, EveryAcknowledgedWriteSurvivesRepeatedKillMinus9) {
               figures.kills, static_cast<long long>(acked.writes), acked.revisions.size(), acked.outcomes.size(),
               figures.integrity_failures, figures.missing, figures.failed_while_alive,
               figures.total_restart_ms / std::max(1, figures.kills), figures.max_restart_ms, seconds);
+  std::fflush(stdout);  // before the next fork, or the child's freopen prints the buffer again
+  BinpickdProcess last(db);  // the final restart, checked like the others
+  ASSERT_TRUE(last.ok()) << last.log();
+  EXPECT_EQ(IntegrityCheck(db), "ok");
+  EXPECT_TRUE(MissingWrites(db, acked).empty());
+  client::Client c = last.NewClient();  // and binpickd serves every acknowledged resource
+  int not_served = 0;
+  for (const auto& [name, revision] : acked.revisions) not_served += ServedRevision(c, name) < revision ? 1 : 0;
+  EXPECT_EQ(not_served, 0) << "acknowledged resources binpickd does not serve after the last restart";
   EXPECT_EQ(figures.kills, kills);
   EXPECT_GT(acked.writes, kills) << "too few writes between the kills to test anything";
 }
