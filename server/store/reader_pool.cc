@@ -20,7 +20,8 @@ absl::StatusOr<ReaderPool::Lease> ReaderPool::Acquire() {
       return Lease(this, std::move(db));
     }
   }
-  absl::StatusOr<std::unique_ptr<SqliteDb>> db = SqliteDb::Open(path_, vfs_);
+  // Never creates: a database moved away must not be replaced by an empty one under the readers.
+  absl::StatusOr<std::unique_ptr<SqliteDb>> db = SqliteDb::Open(path_, vfs_, /*create=*/false);
   if (!db.ok()) return db.status();
   sqlite3_busy_timeout((*db)->raw(), busy_timeout_ms_);
   if (absl::Status s = (*db)->Exec("PRAGMA query_only=ON"); !s.ok()) return s;

@@ -50,8 +50,9 @@ class Statement {
 class SqliteDb {
  public:
   // Opens (creating if missing) the database file at `path` through the SQLite VFS named `vfs` ("" = the
-  // default one; tests name a fault-injecting one).
-  static absl::StatusOr<std::unique_ptr<SqliteDb>> Open(const std::string& path, const std::string& vfs = "");
+  // default one; tests name a fault-injecting one). `create` = false: only an existing file (readers).
+  static absl::StatusOr<std::unique_ptr<SqliteDb>> Open(const std::string& path, const std::string& vfs = "",
+                                                        bool create = true);
   ~SqliteDb();
   absl::StatusOr<Statement> Prepare(std::string_view sql);
   // Runs one or more statements without results.

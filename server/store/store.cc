@@ -245,7 +245,18 @@ absl::StatusOr<std::unique_ptr<Store>> Store::Open(const StoreOptions& options) 
   absl::StatusOr<int> version =
       ApplyMigrations(sql, *applied, options.migrate_up_to > 0 ? options.migrate_up_to : known);
   if (!version.ok()) return version.status();
-  return std::unique_ptr<Store>(new Store(std::move(*db), options, *version));
+  std::unique_ptr<Store> store(new Store(std::move(*db), options, *version));
+  // One reader opened and used now (then kept idle): readers can open and read the file, and single-threaded use
+  // needs no other connection.
+  absl::StatusOr<ReaderPool::Lease> reader = store->readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  {
+    absl::StatusOr<Statement> q = reader->db().Prepare("SELECT COUNT(*) FROM schema_migrations");
+    if (!q.ok()) return q.status();
+    if (absl::StatusOr<bool> row = q->Step(); !row.ok()) return row.status();
+  }
+  reader = absl::UnavailableError("released");
+  return store;
 }
 
 absl::StatusOr<StoredResource> Store::Get(const std::string& name, int64_t revision) {
