@@ -17,6 +17,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "engine/common/file_contents.h"
+#include "server/admin_service.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
@@ -42,6 +43,8 @@ struct Flags {
   int64_t memory_quota_mib = 4096;
   int max_picks_per_cell = 2;
   double max_deadline_s = 30;
+  int retain_days = 90;
+  int retain_per_cell = 100000;
 };
 
 void AddFlags(CLI::App& app, Flags* f) {
@@ -72,6 +75,11 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_MAX_PICKS_PER_CELL")->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--max-deadline-s", f->max_deadline_s, "deadline of a call that sets none or a longer one, s "
                  "(0 = none)")->envname("BINPICK_MAX_DEADLINE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--retain-days", f->retain_days,
+                 "delete pick outcomes and superseded revisions older than this many days (0 = keep)")
+      ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
+      ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -95,8 +103,9 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 // The five binpick services over one repository, registered with a builder.
 struct Services {
   Services(binpick::store::Store* store, const Flags& f)
-      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits), repo(store, MeshLimits(f)), parts(&rpc, &repo),
-        grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo), picks(&rpc, &repo) {}
+      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits),
+        repo(store, MeshLimits(f)), parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo),
+        calibrations(&rpc, &repo), picks(&rpc, &repo), admin(&rpc, store, f.db_path) {}
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
@@ -114,6 +123,7 @@ struct Services {
     builder->RegisterService(&cells);
     builder->RegisterService(&calibrations);
     builder->RegisterService(&picks);
+    builder->RegisterService(&admin);
   }
   binpick::server::Authenticator auth;
   binpick::server::AuthGate gate;
@@ -125,6 +135,7 @@ struct Services {
   binpick::server::CellServiceImpl cells;
   binpick::server::CalibrationServiceImpl calibrations;
   binpick::server::PickServiceImpl picks;
+  binpick::server::AdminServiceImpl admin;
 };
 
 // Builds and starts the server (health and reflection on); null when it cannot listen. *port: the bound port.
@@ -178,9 +189,19 @@ int main(int argc, char** argv) {
   if (!warnings.ok()) return Fail(std::string(warnings.status().message()));
   for (const std::string& warning : *warnings) spdlog::warn("{}", warning);
 
-  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open({flags.db_path});
+  binpick::store::StoreOptions store_options;
+  store_options.path = flags.db_path;
+  store_options.retain_days = flags.retain_days;
+  store_options.retain_per_cell = flags.retain_per_cell;
+  absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open(store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
   spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
+  if (absl::StatusOr<binpick::store::PruneCounts> pruned = (*store)->Prune(); pruned.ok()) {
+    spdlog::info("retention days={} per_cell={}: deleted outcomes={} history={}", flags.retain_days,
+                 flags.retain_per_cell, pruned->outcomes, pruned->history);
+  } else {
+    spdlog::warn("retention not applied at start: {}", std::string(pruned.status().message()));
+  }
   Services services(store->get(), flags);
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       Credentials(flags, flags.insecure_no_auth ? nullptr : &services.gate);

@@ -52,3 +52,6 @@ add_dependencies(binpick-load binpickd)
 # The short version for ctest (the 10-minute run is by hand, README: Hardening).
 add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --warmup-s 2 --rss-every-s 0 --compare)
 set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
+# Store read latency during a big mesh write (readers on their own connections), by hand.
+add_executable(binpick-store-reads-during-write store_reads_during_write.cc)
+target_link_libraries(binpick-store-reads-during-write PRIVATE binpick_store)

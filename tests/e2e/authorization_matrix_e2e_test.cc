@@ -79,6 +79,8 @@ const std::map<std::string, Row>& ExpectedMatrix() {
        {R"(cell: "cells/own" image { data: "x" })", UNAUTH, INVALID, INVALID, DENIED}},
       {"binpick.v1.PickService.ReportPickOutcome", {R"(cell: "cells/own")", UNAUTH, INVALID, INVALID, DENIED}},
       {"binpick.v1.PickService.GetPickStats", {R"(cell: "cells/own")", UNAUTH, OK, OK, DENIED}},
+      // Server streaming; the test database is one chunk, so a unary call sees the whole reply.
+      {"binpick.v1.AdminService.BackupDatabase", {"", UNAUTH, OK, DENIED, DENIED}},
   };
   return *rows;
 }
