@@ -1,10 +1,8 @@
 // Transport hardening on a real binpickd: tokens checked before a request's body is read (server/auth_gate.h),
-// mutual TLS with certificates made at test time by the openssl CLI, the listen-address policy, and the per-call
-// limits (per-cell PlanPicks, server-side maximum deadline).
+// mutual TLS with certificates made at test time (tests/e2e/tls_test_certs.h), the listen-address policy, and the
+// per-call limits (per-cell PlanPicks, server-side maximum deadline).
 
 #include <chrono>
-#include <cstdlib>
-#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -16,6 +14,7 @@
 #include "binpick/v1/picks.grpc.pb.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/process_memory.h"
+#include "tests/e2e/tls_test_certs.h"
 
 namespace binpick::testing {
 namespace {
@@ -85,45 +84,16 @@ TEST(AuthBeforeBodyE2E, UnauthenticatedBigMessageIsRefusedBeforeTheServerReadsIt
 
 // Health and reflection without a token behind the gate: ServerLifecycleE2E.ReflectionListsTheServices...
 
-// --- mutual TLS, certificates made by the openssl CLI ------------------------------------------------------------
+// --- mutual TLS, certificates made at test time (tests/e2e/tls_test_certs.h) ---------------------------------------
 
-int Run(const std::string& command) { return std::system((command + " >/dev/null 2>&1").c_str()); }
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-// In `dir`: ca.pem/key, server.pem/key (localhost, 127.0.0.1) and client.pem/key signed by the CA; rogue.pem/key
-// signed by another CA (rogue-ca).
-bool MakeCertificates(const std::string& dir) {
-  const std::string d = dir + "/";
-  auto ca = [&](const std::string& name) {
-    return Run("openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=" + name + " -keyout " + d + name +
-               ".key -out " + d + name + ".pem");
-  };
-  auto signed_by = [&](const std::string& name, const std::string& issuer, const std::string& ext) {
-    std::ofstream(d + name + ".ext") << ext << "\n";
-    return Run("openssl req -newkey rsa:2048 -nodes -subj /CN=" + name + " -keyout " + d + name + ".key -out " + d +
-               name + ".csr") == 0 &&
-           Run("openssl x509 -req -days 2 -in " + d + name + ".csr -CA " + d + issuer + ".pem -CAkey " + d + issuer +
-               ".key -CAcreateserial -extfile " + d + name + ".ext -out " + d + name + ".pem") == 0;
-  };
-  return ca("ca") == 0 && ca("rogue-ca") == 0 &&
-         signed_by("server", "ca", "subjectAltName=DNS:localhost,IP:127.0.0.1") &&
-         signed_by("client", "ca", "extendedKeyUsage=clientAuth") &&
-         signed_by("rogue", "rogue-ca", "extendedKeyUsage=clientAuth");
-}
-
-// ListParts over TLS trusting ca.pem, presenting `client` (none when empty).
-grpc::Status ListPartsOverTls(const BinpickdProcess& server, const std::string& dir, const std::string& client,
-                              const std::string& token = kAdminToken) {
+// ListParts over TLS trusting the test CA, presenting the client certificate `cert_pem` / `key_pem` (none when
+// empty).
+grpc::Status ListPartsOverTls(const BinpickdProcess& server, const TestCertificates& certs, const std::string& cert_pem,
+                              const std::string& key_pem, const std::string& token = kAdminToken) {
   grpc::SslCredentialsOptions tls;
-  tls.pem_root_certs = ReadAll(dir + "/ca.pem");
-  if (!client.empty()) {
-    tls.pem_private_key = ReadAll(dir + "/" + client + ".key");
-    tls.pem_cert_chain = ReadAll(dir + "/" + client + ".pem");
-  }
+  tls.pem_root_certs = certs.ca_pem;
+  tls.pem_private_key = key_pem;
+  tls.pem_cert_chain = cert_pem;
   auto stub = v1::PartService::NewStub(BigMessageChannel(server.address(), grpc::SslCredentials(tls), "localhost"));
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
@@ -135,15 +105,18 @@ grpc::Status ListPartsOverTls(const BinpickdProcess& server, const std::string& 
 
 TEST(TransportE2E, MutualTlsRequiresAClientCertificateSignedByTheClientCa) {
   TempDir dir;
-  ASSERT_TRUE(MakeCertificates(dir.path())) << "openssl CLI failed (docker/install-deps.sh installs openssl)";
-  BinpickdProcess server(dir.file("b.db"), {"--tls-cert", dir.file("server.pem"), "--tls-key", dir.file("server.key"),
-                                            "--tls-client-ca", dir.file("ca.pem")});
+  const TestCertificates certs = MakeTestCertificates(dir.path());
+  ASSERT_TRUE(certs.ok) << ReadFileContents(dir.file("openssl.log")).value_or("");
+  BinpickdProcess server(dir.file("b.db"), {"--tls-cert", certs.server_cert_path, "--tls-key", certs.server_key_path,
+                                            "--tls-client-ca", certs.ca_pem_path});
   ASSERT_TRUE(server.ok()) << server.log();
-  EXPECT_TRUE(ListPartsOverTls(server, dir.path(), "client").ok());
-  EXPECT_EQ(ListPartsOverTls(server, dir.path(), "client", "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
-  EXPECT_EQ(ListPartsOverTls(server, dir.path(), "").error_code(), grpc::StatusCode::UNAVAILABLE)
+  EXPECT_TRUE(ListPartsOverTls(server, certs, certs.client_cert_pem, certs.client_key_pem).ok());
+  EXPECT_EQ(ListPartsOverTls(server, certs, certs.client_cert_pem, certs.client_key_pem, "").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(ListPartsOverTls(server, certs, "", "").error_code(), grpc::StatusCode::UNAVAILABLE)
       << "a client without a certificate got through";
-  EXPECT_EQ(ListPartsOverTls(server, dir.path(), "rogue").error_code(), grpc::StatusCode::UNAVAILABLE)
+  EXPECT_EQ(ListPartsOverTls(server, certs, certs.other_client_cert_pem, certs.other_client_key_pem).error_code(),
+            grpc::StatusCode::UNAVAILABLE)
       << "a certificate of another CA got through";
   auto plaintext = v1::PartService::NewStub(BigMessageChannel(server.address()));
   grpc::ClientContext context;
@@ -155,17 +128,19 @@ TEST(TransportE2E, MutualTlsRequiresAClientCertificateSignedByTheClientCa) {
 
 TEST(TransportE2E, TlsWithoutClientCaAcceptsClientsWithoutCertificates) {
   TempDir dir;
-  ASSERT_TRUE(MakeCertificates(dir.path()));
-  BinpickdProcess server(dir.file("b.db"), {"--tls-cert", dir.file("server.pem"), "--tls-key", dir.file("server.key")});
+  const TestCertificates certs = MakeTestCertificates(dir.path());
+  ASSERT_TRUE(certs.ok) << ReadFileContents(dir.file("openssl.log")).value_or("");
+  BinpickdProcess server(dir.file("b.db"), {"--tls-cert", certs.server_cert_path, "--tls-key", certs.server_key_path});
   ASSERT_TRUE(server.ok()) << server.log();
-  EXPECT_TRUE(ListPartsOverTls(server, dir.path(), "").ok());
-  EXPECT_EQ(ListPartsOverTls(server, dir.path(), "", "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(ListPartsOverTls(server, certs, "", "").ok());
+  EXPECT_EQ(ListPartsOverTls(server, certs, "", "", "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
 }
 
 TEST(TransportE2E, ClientCaWithoutTlsCertificateIsAStartupError) {
   TempDir dir;
-  ASSERT_TRUE(MakeCertificates(dir.path()));
-  BinpickdProcess server(dir.file("b.db"), {"--tls-client-ca", dir.file("ca.pem")});
+  const TestCertificates certs = MakeTestCertificates(dir.path());
+  ASSERT_TRUE(certs.ok) << ReadFileContents(dir.file("openssl.log")).value_or("");
+  BinpickdProcess server(dir.file("b.db"), {"--tls-client-ca", certs.ca_pem_path});
   EXPECT_FALSE(server.ok());
   EXPECT_EQ(server.exit_code(), 2);
   EXPECT_NE(server.log().find("--tls-client-ca needs --tls-cert"), std::string::npos) << server.log();
