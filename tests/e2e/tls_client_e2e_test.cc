@@ -1,21 +1,21 @@
 // The clients over TLS: the C++ client and the binpick CLI against the real binpickd serving TLS (--tls-cert,
-// --tls-key) on loopback with certificates made at test time, and the client side of mTLS (a client certificate)
-// against a gRPC server on loopback that requires one. Plaintext to a non-loopback address is warned about.
+// --tls-key) on loopback with certificates made at test time, and mutual TLS against the real binpickd with
+// --tls-client-ca (a client certificate of that CA or nothing). Plaintext to a non-loopback address is warned about.
 
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
-#include <memory>
 #include <string>
+#include <utility>
 
 #include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
 #include <gtest/gtest.h>
 
 #include "clients/cpp/binpick_client.h"
 #include "engine/common/file_contents.h"
-#include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/e2e_util.h"
 #include "tests/e2e/tls_test_certs.h"
 
 namespace binpick::testing {
@@ -83,37 +83,61 @@ TEST_F(TlsClientE2E, CliConnectsWithTlsFlagsAndRefusesAClientCertificateWithoutT
   EXPECT_NE(run("--tls --ca-cert " + certs_.ca_pem_path + " --client-cert " + certs_.client_cert_path), 0);
 }
 
-// A gRPC server on loopback that requires and verifies a client certificate signed by the test CA (what binpickd
-// --tls-client-ca does): the client's certificate gets through, a client without one does not.
-TEST_F(TlsClientE2E, ClientPresentsItsCertificateToAServerThatRequiresOne) {
-  grpc::SslServerCredentialsOptions ssl(GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
-  ssl.pem_root_certs = certs_.ca_pem;
-  ssl.pem_key_cert_pairs.push_back({ReadFileContents(certs_.server_key_path).value_or(""),
-                                    ReadFileContents(certs_.server_cert_path).value_or("")});
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::ServerBuilder builder;
-  v1::PartService::Service parts;  // any synchronous service, so the server polls; the health service answers
-  builder.RegisterService(&parts);
-  int port = 0;
-  builder.AddListeningPort("127.0.0.1:0", grpc::SslServerCredentials(ssl), &port);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  ASSERT_NE(server, nullptr);
-  ASSERT_GT(port, 0);
-  const auto check = [&](const client::ClientOptions& options) {
-    client::Client c(options);
-    auto health = grpc::health::v1::Health::NewStub(c.channel());
-    grpc::health::v1::HealthCheckRequest request;
-    grpc::health::v1::HealthCheckResponse reply;
-    return health->Check(c.NewContext().get(), request, &reply);
-  };
-  client::ClientOptions mtls = TlsOptions("127.0.0.1:" + std::to_string(port), certs_.ca_pem);
+// Mutual TLS end to end: the real binpickd with --tls-client-ca (the test CA). The C++ client and the binpick CLI
+// presenting the client certificate that CA signed get through (a part created over mTLS is listed); without a
+// client certificate, or with one signed by another CA, the TLS handshake is refused: UNAVAILABLE, before any
+// token is looked at.
+TEST_F(TlsClientE2E, ClientAndCliNeedACertificateOfTheClientCaWhenBinpickdRequiresOne) {
+  BinpickdProcess server(dir_.file("db"), {"--tls-cert", certs_.server_cert_path, "--tls-key", certs_.server_key_path,
+                                           "--tls-client-ca", certs_.ca_pem_path});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::ClientOptions mtls = TlsOptions(server.address(), certs_.ca_pem);
   mtls.client_cert_pem = certs_.client_cert_pem;
   mtls.client_key_pem = certs_.client_key_pem;
-  const grpc::Status with_cert = check(mtls);
+  {
+    client::Client c(mtls);
+    v1::CreatePartRequest request;
+    *request.mutable_part() = DemoPart();
+    request.set_part_id("bracket");
+    v1::Part part;
+    const grpc::Status created = c.parts().CreatePart(c.NewContext().get(), request, &part);
+    ASSERT_TRUE(created.ok()) << created.error_message();
+  }
+  const grpc::Status with_cert = ListParts(mtls);
   EXPECT_TRUE(with_cert.ok()) << with_cert.error_message();
-  const grpc::Status without_cert = check(TlsOptions("127.0.0.1:" + std::to_string(port), certs_.ca_pem));
+  const grpc::Status without_cert = ListParts(TlsOptions(server.address(), certs_.ca_pem));
   EXPECT_EQ(without_cert.error_code(), grpc::StatusCode::UNAVAILABLE) << without_cert.error_message();
-  server->Shutdown();
+  client::ClientOptions other_ca = mtls;
+  other_ca.client_cert_pem = certs_.other_client_cert_pem;
+  other_ca.client_key_pem = certs_.other_client_key_pem;
+  const grpc::Status other_ca_cert = ListParts(other_ca);
+  EXPECT_EQ(other_ca_cert.error_code(), grpc::StatusCode::UNAVAILABLE) << other_ca_cert.error_message();
+
+  const std::string cli = std::string(BINPICK_CLI_PATH) + " --server " + server.address() + " --token " + kAdminToken +
+                          " --timeout-s 5 --tls --ca-cert " + certs_.ca_pem_path;
+  const std::string out = dir_.file("cli.out");
+  const auto run = [&](const std::string& flags) {
+    const int rc = std::system((cli + " " + flags + " --json parts list > " + out + " 2>&1").c_str());
+    return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileContents(out).value_or(""));
+  };
+  // (a) the client certificate of the client CA: the part is listed.
+  const auto [ok_rc, ok_out] = run("--client-cert " + certs_.client_cert_path + " --client-key " +
+                                   certs_.client_key_path);
+  EXPECT_EQ(ok_rc, 0) << ok_out;
+  EXPECT_NE(ok_out.find("\"parts/bracket\""), std::string::npos) << ok_out;
+  // (b) no client certificate: the gRPC code as exit code (14) and the reason on stderr.
+  const auto [none_rc, none_out] = run("");
+  EXPECT_EQ(none_rc, 14) << none_out;
+  EXPECT_NE(none_out.find("binpick: UNAVAILABLE: "), std::string::npos) << none_out;
+  EXPECT_EQ(none_out.find("parts/bracket"), std::string::npos) << none_out;
+  // (c) a client certificate signed by another CA: refused the same way.
+  const auto [other_rc, other_out] = run("--client-cert " + certs_.other_client_cert_path + " --client-key " +
+                                         certs_.other_client_key_path);
+  EXPECT_EQ(other_rc, 14) << other_out;
+  EXPECT_NE(other_out.find("binpick: UNAVAILABLE: "), std::string::npos) << other_out;
+  EXPECT_EQ(other_out.find("parts/bracket"), std::string::npos) << other_out;
+  std::printf("CLI without a client certificate: %sCLI with another CA's certificate: %s", none_out.c_str(),
+              other_out.c_str());
 }
 
 TEST(PlaintextWarning, WarnsForANetworkAddressWithoutTlsOnly) {
