@@ -585,6 +585,21 @@ TEST_F(CellLoopE2E, TheBinpickCellBinaryRunsFromAJsonConfig) {
   EXPECT_NE(bad_output.find("config: cell: must be \"cells/{cell}\""), std::string::npos) << bad_output;
 }
 
+// binpick-cell against the TLS server at `address` with its config's TLS keys `tls_keys` (a JSON fragment ending in
+// a comma, or empty for plaintext): exit code and output. The belt of 3 parts, the simulated robot.
+std::pair<int, std::string> RunCellBinary(const TempDir& dir, const std::string& address, const std::string& token,
+                                          const std::string& tls_keys) {
+  const std::string config = dir.file("cell.json");
+  std::ofstream(config) << "{\"server\":\"" << address << "\",\"token\":\"" << token << "\"," << tls_keys
+                        << "\"cell\":\"cells/belt\",\"rpc_timeout_s\":3,"
+                        << "\"place_X_WT\":{\"position_m\":[0.3,0.25,0.05],\"quaternion_wxyz\":[0,1,0,0]},"
+                        << "\"sensor\":{\"kind\":\"synthetic_belt\",\"parts\":3,\"seed\":5},"
+                        << "\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":20}";
+  const std::string out = dir.file("cell.out");
+  const int rc = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out + " 2>&1").c_str());
+  return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileContents(out).value_or(""));
+}
+
 // binpick-cell over TLS: the real binpickd serving TLS with certificates made at test time, the config's tls and
 // ca_cert; the same config without TLS cannot talk to it (the loop stops on the vision call, the robot unmoved).
 TEST(CellLoopTlsE2E, TheBinpickCellBinaryPicksOverTlsAndNotInClear) {
@@ -602,24 +617,51 @@ TEST(CellLoopTlsE2E, TheBinpickCellBinaryPicksOverTlsAndNotInClear) {
   std::string token;
   CreateBeltCell(c, &token);
   ASSERT_FALSE(::testing::Test::HasFatalFailure());
-  const auto run = [&](bool tls) {
-    const std::string config = dir.file("cell.json");
-    std::ofstream(config) << "{\"server\":\"" << server.address() << "\",\"token\":\"" << token << "\","
-                          << (tls ? "\"tls\":true,\"ca_cert\":\"" + certs.ca_pem_path + "\"," : "")
-                          << "\"cell\":\"cells/belt\",\"rpc_timeout_s\":3,"
-                          << "\"place_X_WT\":{\"position_m\":[0.3,0.25,0.05],\"quaternion_wxyz\":[0,1,0,0]},"
-                          << "\"sensor\":{\"kind\":\"synthetic_belt\",\"parts\":3,\"seed\":5},"
-                          << "\"robot\":{\"kind\":\"simulated\"},\"max_cycles\":20}";
-    const std::string out = dir.file("cell.out");
-    const int rc = std::system((std::string(BINPICK_CELL_PATH) + " --config " + config + " > " + out + " 2>&1").c_str());
-    return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ReadFileContents(out).value_or(""));
-  };
-  const auto [tls_rc, tls_output] = run(true);
+  const auto [tls_rc, tls_output] =
+      RunCellBinary(dir, server.address(), token, "\"tls\":true,\"ca_cert\":\"" + certs.ca_pem_path + "\",");
   EXPECT_EQ(tls_rc, 0) << tls_output;
   EXPECT_NE(tls_output.find("3 picks"), std::string::npos) << tls_output;
-  const auto [plain_rc, plain_output] = run(false);
+  const auto [plain_rc, plain_output] = RunCellBinary(dir, server.address(), token, "");
   EXPECT_EQ(plain_rc, 1) << plain_output;
   EXPECT_NE(plain_output.find("stopped: vision_error"), std::string::npos) << plain_output;
+}
+
+// binpick-cell over mutual TLS: binpickd with --tls-client-ca; the config's client_cert + client_key (signed by that
+// CA) get the loop through, the same config without them (or with a certificate of another CA) stops on the
+// vision call.
+TEST(CellLoopTlsE2E, TheBinpickCellBinaryPicksOverMutualTlsWithTheClientCasCertificateOnly) {
+  TempDir dir;
+  const binpick::testing::TestCertificates certs = binpick::testing::MakeTestCertificates(dir.path());
+  ASSERT_TRUE(certs.ok) << ReadFileContents(dir.file("openssl.log")).value_or("");
+  BinpickdProcess server(dir.file("db"), {"--tls-cert", certs.server_cert_path, "--tls-key", certs.server_key_path,
+                                          "--tls-client-ca", certs.ca_pem_path});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::ClientOptions admin;
+  admin.address = server.address();
+  admin.token = binpick::testing::kAdminToken;
+  admin.tls = true;
+  admin.ca_cert_pem = certs.ca_pem;
+  admin.client_cert_pem = certs.client_cert_pem;
+  admin.client_key_pem = certs.client_key_pem;
+  client::Client c(admin);
+  std::string token;
+  CreateBeltCell(c, &token);
+  ASSERT_FALSE(::testing::Test::HasFatalFailure());
+  const std::string tls = "\"tls\":true,\"ca_cert\":\"" + certs.ca_pem_path + "\",";
+  const auto [mtls_rc, mtls_output] = RunCellBinary(dir, server.address(), token,
+                                                    tls + "\"client_cert\":\"" + certs.client_cert_path +
+                                                        "\",\"client_key\":\"" + certs.client_key_path + "\",");
+  EXPECT_EQ(mtls_rc, 0) << mtls_output;
+  EXPECT_NE(mtls_output.find("3 picks"), std::string::npos) << mtls_output;
+  const auto [no_cert_rc, no_cert_output] = RunCellBinary(dir, server.address(), token, tls);
+  EXPECT_EQ(no_cert_rc, 1) << no_cert_output;
+  EXPECT_NE(no_cert_output.find("stopped: vision_error"), std::string::npos) << no_cert_output;
+  const auto [other_rc, other_output] =
+      RunCellBinary(dir, server.address(), token,
+                    tls + "\"client_cert\":\"" + certs.other_client_cert_path + "\",\"client_key\":\"" +
+                        certs.other_client_key_path + "\",");
+  EXPECT_EQ(other_rc, 1) << other_output;
+  EXPECT_NE(other_output.find("stopped: vision_error"), std::string::npos) << other_output;
 }
 
 }  // namespace
