@@ -377,5 +377,13 @@ int main(int argc, char** argv) {
   AddResourceCommands(app, "calibrations of a cell", calibrations, &client, &out, &exit_code, true);
 
   CLI11_PARSE(app, argc, argv);
+  // gRPC reports a TLS handshake the server refused as "failed to connect ... Socket closed": say what to check.
+  if (exit_code == static_cast<int>(grpc::StatusCode::UNAVAILABLE) && client.tls) {
+    std::cerr << "binpick: over TLS this is also a refused handshake: --ca-cert must be the CA of binpickd's "
+                 "certificate"
+              << (client.client_cert_pem.empty()
+                      ? ", and a binpickd started with --tls-client-ca needs --client-cert and --client-key\n"
+                      : ", and --client-cert must be signed by the CA of binpickd's --tls-client-ca\n");
+  }
   return exit_code;
 }

@@ -125,16 +125,20 @@ TEST_F(TlsClientE2E, ClientAndCliNeedACertificateOfTheClientCaWhenBinpickdRequir
                                    certs_.client_key_path);
   EXPECT_EQ(ok_rc, 0) << ok_out;
   EXPECT_NE(ok_out.find("\"parts/bracket\""), std::string::npos) << ok_out;
-  // (b) no client certificate: the gRPC code as exit code (14) and the reason on stderr.
+  // (b) no client certificate: the gRPC code as exit code (14), gRPC's message and the CLI's hint on stderr.
   const auto [none_rc, none_out] = run("");
   EXPECT_EQ(none_rc, 14) << none_out;
   EXPECT_NE(none_out.find("binpick: UNAVAILABLE: "), std::string::npos) << none_out;
+  EXPECT_NE(none_out.find("binpickd started with --tls-client-ca needs --client-cert and --client-key"),
+            std::string::npos) << none_out;
   EXPECT_EQ(none_out.find("parts/bracket"), std::string::npos) << none_out;
-  // (c) a client certificate signed by another CA: refused the same way.
+  // (c) a client certificate signed by another CA: refused the same way, the hint about the certificate's CA.
   const auto [other_rc, other_out] = run("--client-cert " + certs_.other_client_cert_path + " --client-key " +
                                          certs_.other_client_key_path);
   EXPECT_EQ(other_rc, 14) << other_out;
   EXPECT_NE(other_out.find("binpick: UNAVAILABLE: "), std::string::npos) << other_out;
+  EXPECT_NE(other_out.find("--client-cert must be signed by the CA of binpickd's --tls-client-ca"), std::string::npos)
+      << other_out;
   EXPECT_EQ(other_out.find("parts/bracket"), std::string::npos) << other_out;
   std::printf("CLI without a client certificate: %sCLI with another CA's certificate: %s", none_out.c_str(),
               other_out.c_str());
