@@ -8,10 +8,11 @@ target_link_libraries(engine_tests PRIVATE binpick_sim binpick_engine ${OpenCV_L
                                            GTest::gtest_main)
 target_compile_definitions(engine_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60)
-# Embree picks its instruction set at run time and near-equal ray hits differ between them, so the engine tests run
-# a second time with Embree forced to AVX2, as on a CI machine without AVX-512 (engine/mesh/embree_scene.cc).
+# Embree picks its instruction set at run time (engine/mesh/embree_scene.cc), so the engine tests run again with
+# Embree forced to each instruction set below the machine's own: AVX2 where the CPU has AVX-512 (on a CPU without
+# AVX-512 the default run already is the AVX2 run), and SSE4.2 everywhere.
 file(READ /proc/cpuinfo BINPICK_CPUINFO LIMIT 20000)
-if(BINPICK_CPUINFO MATCHES " avx2 ")
+if(BINPICK_CPUINFO MATCHES " avx2 " AND BINPICK_CPUINFO MATCHES " avx512f ")
   gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "embree_avx2."
                        PROPERTIES ENVIRONMENT "BINPICK_EMBREE_ISA=avx2")
 endif()
