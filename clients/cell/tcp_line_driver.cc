@@ -18,12 +18,23 @@ absl::StatusOr<std::string> FormatNumber(double value, const std::string& fmt) {
   if (conv != 'f' && conv != 'd' && conv != 'e' && conv != 'g') {
     return absl::InvalidArgumentError("number format '" + fmt + "' must end in f, d, e or g");
   }
-  for (size_t i = 0; i + 1 < spec.size(); ++i) {
-    const char c = spec[i];
-    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '+' || c == '-' || c == ' ' || c == '0')) {
-      return absl::InvalidArgumentError("bad number format '" + fmt + "'");
-    }
+  // [flags][width][.precision]: flags among "+- 0", width and precision of at most 2 digits each. A longer one
+  // could not fit the 64-character field anyway, and printf would first allocate it (".1430254117f": 5.7 GB).
+  const auto bad = [&fmt] { return absl::InvalidArgumentError("bad number format '" + fmt + "'"); };
+  const size_t body = spec.size() - 1;
+  size_t at = 0;
+  while (at < body && (spec[at] == '+' || spec[at] == '-' || spec[at] == ' ' || spec[at] == '0')) ++at;
+  const auto digits = [&] {
+    size_t n = 0;
+    while (at < body && std::isdigit(static_cast<unsigned char>(spec[at]))) ++at, ++n;
+    return n;
+  };
+  if (digits() > 2) return bad();
+  if (at < body && spec[at] == '.') {
+    ++at;
+    if (digits() > 2) return bad();
   }
+  if (at != body) return bad();
   if (conv == 'd' && std::abs(value) > 9e18) return absl::InvalidArgumentError("is too large for an integer field");
   char buf[64];
   int written = 0;

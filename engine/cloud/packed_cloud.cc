@@ -56,9 +56,11 @@ absl::StatusOr<PointCloud> UnpackXyzCloud(const std::string& points_xyz_f32, con
     if (!finite && !organized) continue;
     cloud.points.push_back(finite ? Eigen::Vector3f(scale * point) : Eigen::Vector3f(nan, nan, nan));
     if (has_normals) {
-      const Eigen::Vector3f normal = Record(normals_xyz_f32, i);
-      const float norm = normal.norm();
-      cloud.normals.push_back(std::isfinite(norm) && norm > 0 ? Eigen::Vector3f(normal / norm)
+      // In double: in float, the squares of tiny components lose their precision (or vanish) and those of huge
+      // ones overflow, so normal / norm was not of unit length.
+      const Eigen::Vector3d normal = Record(normals_xyz_f32, i).cast<double>();
+      const double norm = normal.norm();
+      cloud.normals.push_back(std::isfinite(norm) && norm > 0 ? Eigen::Vector3f((normal / norm).cast<float>())
                                                              : Eigen::Vector3f(nan, nan, nan));
     }
   }
