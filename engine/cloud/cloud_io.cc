@@ -106,7 +106,16 @@ absl::Status CheckPlyDeclaredSize(absl::string_view head, int64_t file_bytes, co
   int64_t points = 0, point_bytes = 0;
   if (vertex != nullptr) {
     points = vertex->count;
-    for (const PlyProperty& property : vertex->properties) point_bytes += property.value_bytes;
+    for (const PlyProperty& property : vertex->properties) {
+      // PCL's PLYReader stores a vertex list as a field of fixed length and asserts (aborts the process) on a
+      // list entry it has no room for; a point cloud's vertices have no lists.
+      if (property.list_count_bytes > 0) {
+        return absl::InvalidArgumentError(absl::StrCat(what, " has a list property '", property.name,
+                                                       "' in its vertex element; a PLY point cloud's vertices hold "
+                                                       "scalars only"));
+      }
+      point_bytes += property.value_bytes;
+    }
   }
   if (points > limits.max_points || SaturatingMul(points, point_bytes) > limits.max_bytes) {
     return absl::ResourceExhaustedError(absl::StrCat(what, " declares ", points, " points (", point_bytes,
