@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const size_t n = points.size() / 12;
   Require(n <= kMaxPoints && cloud->points.size() <= n);
   Require(cloud->normals.empty() || cloud->normals.size() == cloud->points.size());
-  if (organized) Require(cloud->points.size() == static_cast<size_t>(width) * height);
+  // Width and height 0 is how PlanPicks says unorganized, even with the organized flag.
+  if (organized && (width > 0 || height > 0)) Require(cloud->points.size() == static_cast<size_t>(width) * height);
   for (const auto& normal : cloud->normals) Require(!normal.allFinite() || std::abs(normal.norm() - 1.0f) < 1e-3f);
   return 0;
 }
