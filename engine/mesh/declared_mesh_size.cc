@@ -137,7 +137,23 @@ absl::StatusOr<DeclaredMeshSize> PlySize(absl::string_view data) {
 }
 
 // glTF JSON or GLB: the largest accessor "count" bounds what the importer allocates for vertices and indices.
+// Also: assimp's glTF base64 decoder allocates the buffer, then throws on a byte >= 0x80 and leaks it; so every
+// "...;base64," data URI must hold base64 characters only (and "\/", JSON's escaped slash) up to its closing quote.
 absl::StatusOr<DeclaredMeshSize> GltfSize(absl::string_view data) {
+  constexpr absl::string_view kBase64 = ";base64,";
+  for (size_t at = data.find(kBase64); at != absl::string_view::npos; at = data.find(kBase64, at + 1)) {
+    for (size_t i = at + kBase64.size(); i < data.size() && data[i] != '"'; ++i) {
+      const unsigned char c = static_cast<unsigned char>(data[i]);
+      if (c == '\\' && i + 1 < data.size() && data[i + 1] == '/') {
+        ++i;
+        continue;
+      }
+      if (!(absl::ascii_isalnum(c) || c == '+' || c == '/' || c == '=')) {
+        return absl::InvalidArgumentError(absl::StrCat("a base64 data URI holds the byte ", static_cast<int>(c),
+                                                       ", not base64"));
+      }
+    }
+  }
   int64_t largest = 0;
   constexpr absl::string_view kKey = "\"count\"";
   for (size_t at = data.find(kKey); at != absl::string_view::npos; at = data.find(kKey, at + kKey.size())) {

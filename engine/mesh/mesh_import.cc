@@ -127,9 +127,24 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
   auto* io = new UploadOnlyIOSystem(data, absl::StrCat("upload.", ext));  // the importer owns it
   importer.SetIOHandler(io);
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(io->name(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
-                                                           aiProcess_JoinIdenticalVertices |
-                                                           aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  const aiScene* scene = importer.ReadFile(io->name(), aiProcess_ValidateDataStructure);
+  if (scene == nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat("mesh is not a readable ", ext, " file: ",
+                                                   importer.GetErrorString()));
+  }
+  // Read first, post-processed after this check: assimp's scene preprocessor calls a face of 0 vertices a polygon
+  // and its triangulation then asserts (aborts the process) on a mesh whose faces all have 3 or fewer (a PLY face
+  // list of length 0 does that).
+  for (unsigned int m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh& read = *scene->mMeshes[m];
+    for (unsigned int f = 0; f < read.mNumFaces; ++f) {
+      if (read.mFaces[f].mNumIndices == 0) {
+        return absl::InvalidArgumentError(absl::StrCat("mesh (", ext, ") face ", f, " has no vertices"));
+      }
+    }
+  }
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                       aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr) {
     return absl::InvalidArgumentError(absl::StrCat("mesh is not a readable ", ext, " file: ",
                                                    importer.GetErrorString()));
