@@ -7,7 +7,8 @@
 // A move whose target fails CheckMove (options.workspace) is InvalidArgument and nothing is sent.
 //
 // Templates: literal text with {name} or {name:FMT} fields, FMT a printf-style precision for numbers (".2f",
-// ".0f", "d"); "{{" and "}}" are literal braces. Fields:
+// ".0f", "d"; [flags "+- 0"][width][.precision] then f, d, e or g, width and precision of at most 2 digits);
+// "{{" and "}}" are literal braces. Fields:
 //   move frames:    x_mm y_mm z_mm x_m y_m z_m, the rotation of the configured convention (a_deg b_deg c_deg for
 //                   kuka / fanuc (= w, p, r) / mitsubishi; also w_deg p_deg r_deg; rx ry rz for ur; q1..q4 for abb),
 //                   speed_mm_s, speed_pct (of max_speed_mm_s), seq
