@@ -139,7 +139,24 @@ absl::StatusOr<DeclaredMeshSize> PlySize(absl::string_view data) {
 // glTF JSON or GLB: the largest accessor "count" bounds what the importer allocates for vertices and indices.
 // Also: assimp's glTF base64 decoder allocates the buffer, then throws on a byte >= 0x80 and leaks it; so every
 // "...;base64," data URI must hold base64 characters only (and "\/", JSON's escaped slash) up to its closing quote.
+// And a GLB's JSON and BIN chunks must fit in the file: assimp allocates the length they state.
 absl::StatusOr<DeclaredMeshSize> GltfSize(absl::string_view data) {
+  if (data.size() >= 12 && data.substr(0, 4) == "glTF") {
+    const auto u32 = [&data](size_t at) {
+      uint32_t v = 0;
+      for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(data[at + i]);
+      return uint64_t{v};
+    };
+    uint64_t at = 12;
+    for (int chunk = 0; chunk < 2 && at + 8 <= data.size(); ++chunk) {
+      const uint64_t length = u32(at);
+      if (length > data.size() - at - 8) {
+        return absl::InvalidArgumentError(absl::StrCat("GLB chunk ", chunk, " declares ", length,
+                                                       " bytes; the file has ", data.size() - at - 8, " after it"));
+      }
+      at += 8 + ((length + 3) & ~uint64_t{3});
+    }
+  }
   constexpr absl::string_view kBase64 = ";base64,";
   for (size_t at = data.find(kBase64); at != absl::string_view::npos; at = data.find(kBase64, at + 1)) {
     for (size_t i = at + kBase64.size(); i < data.size() && data[i] != '"'; ++i) {
