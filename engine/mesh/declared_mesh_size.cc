@@ -13,6 +13,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
 #include "engine/common/ply_header.h"
+#include "engine/common/real_number_syntax.h"
 #include "engine/mesh/ascii_stl_scan.h"
 
 namespace binpick {
@@ -68,6 +69,13 @@ absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
     if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
     if (line[0] == 'v') {
       ++size.vertices;
+      // assimp's OBJ loader throws on a malformed number ("3.5-59") and leaks what it built.
+      for (absl::string_view token : absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"), absl::SkipEmpty())) {
+        if (!IsRealNumber(token)) {
+          return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", size.vertices, " has '", token,
+                                                         "', not a number"));
+        }
+      }
     } else if (line[0] == 'f') {  // a polygon of n corners becomes n - 2 triangles
       const std::vector<absl::string_view> corners = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
                                                                    absl::SkipEmpty());
