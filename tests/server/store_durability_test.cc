@@ -13,12 +13,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/server/sqlite_probe.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/store.h"
 #include "tests/server/fault_vfs.h"
 
 namespace binpick::store {
 namespace {
+
+using binpick::testing::IntegrityCheck;
 
 using binpick::testing::FaultVfs;
 using binpick::testing::WriteFault;
@@ -36,21 +39,6 @@ ResourceWrite Cell(const std::string& name, const std::string& token_sha256) {
   ResourceWrite w = Resource(name, "cells");
   w.token_sha256 = token_sha256;
   return w;
-}
-
-// PRAGMA integrity_check of the file through a connection of its own (default VFS).
-std::string IntegrityCheck(const std::string& path) {
-  sqlite3* db = nullptr;
-  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
-  sqlite3_stmt* stmt = nullptr;
-  std::string result = "<no answer>";
-  if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK &&
-      sqlite3_step(stmt) == SQLITE_ROW) {
-    result = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
-  }
-  sqlite3_finalize(stmt);
-  sqlite3_close(db);
-  return result;
 }
 
 class StoreDurabilityTest : public ::testing::Test {

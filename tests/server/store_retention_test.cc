@@ -8,23 +8,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/server/sqlite_probe.h"
 #include "server/store/store.h"
 
 namespace binpick::store {
 namespace {
 
-int64_t Count(const std::string& path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
-  sqlite3_stmt* stmt = nullptr;
-  int64_t n = -1;
-  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) == SQLITE_OK && sqlite3_step(stmt) == SQLITE_ROW) {
-    n = sqlite3_column_int64(stmt, 0);
-  }
-  sqlite3_finalize(stmt);
-  sqlite3_close(db);
-  return n;
-}
+using binpick::testing::CountRows;
 
 void Exec(const std::string& path, const std::string& sql) {
   sqlite3* db = nullptr;
@@ -106,12 +96,12 @@ TEST_F(StoreRetentionTest, DeletesOutcomesAndSupersededRevisionsOlderThanTheRete
   ASSERT_TRUE(pruned.ok()) << pruned.status();
   EXPECT_EQ(pruned->outcomes, 4);
   EXPECT_EQ(pruned->history, 1);
-  EXPECT_EQ(Count(path_, "SELECT COUNT(*) FROM pick_outcomes"), 6);
-  EXPECT_EQ(Count(path_, "SELECT COUNT(*) FROM resource_history WHERE revision = 1"), 0);
+  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes"), 6);
+  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM resource_history WHERE revision = 1"), 0);
   EXPECT_TRUE(store->Get("parts/p", 2).ok()) << "revision 2 was superseded only now: it stays";
   EXPECT_TRUE(absl::IsNotFound(store->Get("parts/p", 1).status()));
   EXPECT_EQ(store->Get("parts/p")->revision, 3);
-  EXPECT_EQ(Count(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE time_us < "
+  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE time_us < "
                         "(SELECT MAX(time_us) FROM pick_outcomes) - 90 * 86400000000"),
             0);
 }
@@ -124,14 +114,14 @@ TEST_F(StoreRetentionTest, KeepsTheNewestOutcomesOfEachCellAlsoWhileWritesGoOn) 
   Report(*store, "cells/quiet", 5);
   Report(*store, "cells/busy", 3 * Store::kPruneEveryWrites);
   const std::string busy = "SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/busy'";
-  EXPECT_LE(Count(path_, busy), 10 + Store::kPruneEveryWrites) << "not pruned as writes went on";
+  EXPECT_LE(CountRows(path_, busy), 10 + Store::kPruneEveryWrites) << "not pruned as writes went on";
   ASSERT_TRUE(store->Prune().ok());
-  EXPECT_EQ(Count(path_, busy), 10);
-  EXPECT_EQ(Count(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/quiet'"), 5);
+  EXPECT_EQ(CountRows(path_, busy), 10);
+  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/quiet'"), 5);
   // The kept ones are the newest: the last 10 grasp points reported.
   const int last = 3 * Store::kPruneEveryWrites - 1;
-  EXPECT_EQ(Count(path_, busy + " AND grasp_point = 'g" + std::to_string(last) + "'"), 1);
-  EXPECT_EQ(Count(path_, busy + " AND grasp_point = 'g" + std::to_string(last - 10) + "'"), 0);
+  EXPECT_EQ(CountRows(path_, busy + " AND grasp_point = 'g" + std::to_string(last) + "'"), 1);
+  EXPECT_EQ(CountRows(path_, busy + " AND grasp_point = 'g" + std::to_string(last - 10) + "'"), 0);
 }
 
 }  // namespace
