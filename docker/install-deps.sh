@@ -26,7 +26,7 @@ BUILD_PKGS=(
   libembree-dev libassimp-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
   libfcl-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libcli11-dev
-  libssl-dev openssl opencv-doc
+  libssl-dev openssl zlib1g-dev opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
   clang-14 llvm-14 libclang-rt-14-dev
 )
