@@ -145,67 +145,34 @@ struct ResourceCommands {
   std::function<grpc::Status(Client&, const std::string& name)> remove;
 };
 
+// The flags that fill a resource (create and update) for one collection.
+void AddSpecFlags(CLI::App* cmd, const std::string& collection, SpecOptions* opts) {
+  cmd->add_option("--spec", opts->spec, "JSON file of the resource (README: formats)");
+  cmd->add_option("--display-name", opts->display_name, "human-readable name");
+  if (collection == "parts" || collection == "grippers") {
+    cmd->add_option("--mesh", opts->mesh, "mesh file (.stl .obj .ply .off .gltf .glb)");
+    cmd->add_option("--units", opts->units, "mesh units: mm|m|cm|in")->capture_default_str();
+  }
+  if (collection == "parts") cmd->add_option("--grasps", opts->grasps, "grasp points JSON file");
+  if (collection == "grippers") {
+    cmd->add_option("--kind", opts->kind, "parallel|vacuum");
+    cmd->add_option("--collision-mesh", opts->collision_mesh, "simplified mesh for collision tests");
+  }
+  if (collection == "cells") {
+    cmd->add_option("--default-part", opts->default_part, "part id used when a request names none");
+    cmd->add_option("--default-gripper", opts->default_gripper, "gripper id used when a request names none");
+    cmd->add_option("--robot", opts->robot, "universal_robots|abb|kuka|fanuc|mitsubishi|generic");
+  }
+}
+
+// `<collection> list`: one page, or every page with --all.
 template <typename Msg>
-void AddResourceCommands(CLI::App& app, const char* help, const ResourceCommands<Msg>& rc, ClientOptions* client,
-                         Output* out, int* exit_code, bool has_parent) {
-  CLI::App* group = app.add_subcommand(rc.collection, help)->require_subcommand(1);
-  auto opts = std::make_shared<SpecOptions>();
-  auto name = std::make_shared<std::string>();
-  auto revision = std::make_shared<int64_t>(0);
+void AddListCommand(CLI::App* group, const ResourceCommands<Msg>& rc, ClientOptions* client, Output* out,
+                    int* exit_code, bool has_parent, const std::shared_ptr<SpecOptions>& opts) {
   auto page_size = std::make_shared<int>(0);
   auto page_token = std::make_shared<std::string>();
   auto all = std::make_shared<bool>(false);
   const std::string collection = rc.collection;
-  auto full_name = [collection, opts](const std::string& n) {
-    if (collection == "calibrations") {
-      return n.find('/') != std::string::npos ? n : FullName("cells", opts->cell) + "/calibrations/" + n;
-    }
-    return FullName(collection, n);
-  };
-  auto add_spec_flags = [&](CLI::App* cmd) {
-    cmd->add_option("--spec", opts->spec, "JSON file of the resource (README: formats)");
-    cmd->add_option("--display-name", opts->display_name, "human-readable name");
-    if (collection == "parts" || collection == "grippers") {
-      cmd->add_option("--mesh", opts->mesh, "mesh file (.stl .obj .ply .off .gltf .glb)");
-      cmd->add_option("--units", opts->units, "mesh units: mm|m|cm|in")->capture_default_str();
-    }
-    if (collection == "parts") cmd->add_option("--grasps", opts->grasps, "grasp points JSON file");
-    if (collection == "grippers") {
-      cmd->add_option("--kind", opts->kind, "parallel|vacuum");
-      cmd->add_option("--collision-mesh", opts->collision_mesh, "simplified mesh for collision tests");
-    }
-    if (collection == "cells") {
-      cmd->add_option("--default-part", opts->default_part, "part id used when a request names none");
-      cmd->add_option("--default-gripper", opts->default_gripper, "gripper id used when a request names none");
-      cmd->add_option("--robot", opts->robot, "universal_robots|abb|kuka|fanuc|mitsubishi|generic");
-    }
-  };
-  CLI::App* create = group->add_subcommand("create", std::string("create one of ") + collection);
-  create->add_option("--id", opts->id, "id: 1-63 of [a-z0-9._-]")->required();
-  if (has_parent) create->add_option("--cell", opts->cell, "cell id")->required();
-  add_spec_flags(create);
-  create->callback([=, &rc]() {
-    Msg msg, reply;
-    FieldMask unused;
-    if (absl::Status s = BuildPatch(*opts, &msg, &unused); !s.ok()) { *exit_code = FailLocal(s); return; }
-    Client c(*client);
-    const grpc::Status status = rc.create(c, FullName("cells", opts->cell), opts->id, msg, &reply);
-    if (!status.ok()) { *exit_code = Fail(status); return; }
-    out->Print(reply);
-  });
-
-  CLI::App* get = group->add_subcommand("get", std::string("show one of ") + collection);
-  get->add_option("name", *name, "id or full name")->required();
-  get->add_option("--revision", *revision, "an earlier revision (default: current)");
-  if (has_parent) get->add_option("--cell", opts->cell, "cell id (when name is a bare id)");
-  get->callback([=, &rc]() {
-    Msg reply;
-    Client c(*client);
-    const grpc::Status status = rc.get(c, full_name(*name), *revision, &reply);
-    if (!status.ok()) { *exit_code = Fail(status); return; }
-    out->Print(reply);
-  });
-
   CLI::App* list = group->add_subcommand("list", std::string("list ") + collection);
   list->add_option("--page-size", *page_size, "resources per page (0 = server default)");
   list->add_option("--page-token", *page_token, "token of the next page");
@@ -233,6 +200,50 @@ void AddResourceCommands(CLI::App& app, const char* help, const ResourceCommands
       std::cout << "next page: --page-token " << next << "\n";
     }
   });
+}
+
+template <typename Msg>
+void AddResourceCommands(CLI::App& app, const char* help, const ResourceCommands<Msg>& rc, ClientOptions* client,
+                         Output* out, int* exit_code, bool has_parent) {
+  CLI::App* group = app.add_subcommand(rc.collection, help)->require_subcommand(1);
+  auto opts = std::make_shared<SpecOptions>();
+  auto name = std::make_shared<std::string>();
+  auto revision = std::make_shared<int64_t>(0);
+  const std::string collection = rc.collection;
+  auto full_name = [collection, opts](const std::string& n) {
+    if (collection == "calibrations") {
+      return n.find('/') != std::string::npos ? n : FullName("cells", opts->cell) + "/calibrations/" + n;
+    }
+    return FullName(collection, n);
+  };
+  auto add_spec_flags = [&](CLI::App* cmd) { AddSpecFlags(cmd, collection, opts.get()); };
+  CLI::App* create = group->add_subcommand("create", std::string("create one of ") + collection);
+  create->add_option("--id", opts->id, "id: 1-63 of [a-z0-9._-]")->required();
+  if (has_parent) create->add_option("--cell", opts->cell, "cell id")->required();
+  add_spec_flags(create);
+  create->callback([=, &rc]() {
+    Msg msg, reply;
+    FieldMask unused;
+    if (absl::Status s = BuildPatch(*opts, &msg, &unused); !s.ok()) { *exit_code = FailLocal(s); return; }
+    Client c(*client);
+    const grpc::Status status = rc.create(c, FullName("cells", opts->cell), opts->id, msg, &reply);
+    if (!status.ok()) { *exit_code = Fail(status); return; }
+    out->Print(reply);
+  });
+
+  CLI::App* get = group->add_subcommand("get", std::string("show one of ") + collection);
+  get->add_option("name", *name, "id or full name")->required();
+  get->add_option("--revision", *revision, "an earlier revision (default: current)");
+  if (has_parent) get->add_option("--cell", opts->cell, "cell id (when name is a bare id)");
+  get->callback([=, &rc]() {
+    Msg reply;
+    Client c(*client);
+    const grpc::Status status = rc.get(c, full_name(*name), *revision, &reply);
+    if (!status.ok()) { *exit_code = Fail(status); return; }
+    out->Print(reply);
+  });
+
+  AddListCommand(group, rc, client, out, exit_code, has_parent, opts);
 
   CLI::App* update = group->add_subcommand("update", std::string("change one of ") + collection);
   update->add_option("name", *name, "id or full name")->required();
