@@ -5,6 +5,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "server/auth_gate.h"
 #include "server/call_limits.h"
 #include "server/rpc_runner.h"
+#include "server/serving_health.h"
 #include "server/transport_credentials.h"
 #include "server/store/store.h"
 
@@ -45,7 +47,27 @@ struct Flags {
   double max_deadline_s = 30;
   int retain_days = 90;
   int retain_per_cell = 100000;
+  double drain_grace_s = 10;
+  double max_connection_age_s = 300;
+  double keepalive_s = 20;
+  double health_probe_s = 1;
 };
+
+// Flags for running as one of several replicas behind a balancer (issue #18).
+void AddReplicaFlags(CLI::App& app, Flags* f) {
+  app.add_option("--drain-grace-s", f->drain_grace_s, "on SIGTERM/SIGINT: health NOT_SERVING, no new calls, calls "
+                 "in flight get this long to finish, then exit 0")
+      ->envname("BINPICK_DRAIN_GRACE_S")->check(CLI::Range(0.0, 3600.0))->capture_default_str();
+  app.add_option("--max-connection-age-s", f->max_connection_age_s, "a client connection is closed (GOAWAY) after "
+                 "this long, calls in flight get --max-deadline-s more, so clients rebalance (0 = never)")
+      ->envname("BINPICK_MAX_CONNECTION_AGE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--keepalive-s", f->keepalive_s, "HTTP/2 ping to each client after this long idle; clients may "
+                 "ping every 10 s (0 = no server pings)")
+      ->envname("BINPICK_KEEPALIVE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--health-probe-s", f->health_probe_s, "read the database this often; health is NOT_SERVING "
+                 "while it fails or hangs (2.5 probe periods without an answer)")
+      ->envname("BINPICK_HEALTH_PROBE_S")->check(CLI::Range(0.05, 60.0))->capture_default_str();
+}
 
 void AddFlags(CLI::App& app, Flags* f) {
   app.add_option("--listen", f->listen, "address:port to listen on (port 0 = any free port)")
@@ -80,6 +102,7 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
       ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
+  AddReplicaFlags(app, f);
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -138,6 +161,23 @@ struct Services {
   binpick::server::AdminServiceImpl admin;
 };
 
+// Keepalive both ways (a dead client or balancer is noticed; clients' own pings every >= 10 s are allowed) and
+// the maximum connection age, after which a client reconnects and its balancer may pick another replica.
+void SetConnectionArgs(const Flags& f, grpc::ServerBuilder* builder) {
+  const auto ms = [](double s) { return static_cast<int>(s * 1000); };
+  if (f.keepalive_s > 0) {
+    builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, ms(f.keepalive_s));
+    builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  }
+  builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder->AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+  builder->AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
+  if (f.max_connection_age_s > 0) {
+    builder->AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, ms(f.max_connection_age_s));
+    builder->AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, ms(f.max_deadline_s > 0 ? f.max_deadline_s : 30));
+  }
+}
+
 // Builds and starts the server (health and reflection on); null when it cannot listen. *port: the bound port.
 std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::ServerCredentials> credentials,
                                           Services* services, int* port) {
@@ -151,6 +191,7 @@ std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::
   quota.SetMaxThreads(f.max_threads);
   quota.Resize(static_cast<size_t>(f.memory_quota_mib) << 20);
   builder.SetResourceQuota(quota);
+  SetConnectionArgs(f, &builder);
   services->RegisterWith(&builder);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || *port == 0) return nullptr;
@@ -162,6 +203,26 @@ std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::
 void WritePortFile(const std::string& path, int port) {
   std::ofstream(path + ".tmp") << port << "\n";
   std::rename((path + ".tmp").c_str(), path.c_str());
+}
+
+// SIGTERM/SIGINT: NOT_SERVING at once (balancers and health-checking clients stop sending), new binpick calls are
+// refused UNAVAILABLE (clients retry them elsewhere), the calls in flight run until they end or `grace_s` has
+// passed; then gRPC's shutdown closes the port and cancels what is left (health Watch streams, which would
+// otherwise hold the shutdown for the whole grace, and calls over the grace).
+void Drain(grpc::Server* server, binpick::server::ServingHealth* health, binpick::server::RpcRunner* rpc, int signal,
+           double grace_s) {
+  const auto t_signal = std::chrono::steady_clock::now();
+  const auto deadline = t_signal + std::chrono::milliseconds(static_cast<int64_t>(grace_s * 1000));
+  spdlog::info("signal={} draining: health NOT_SERVING, no new calls, calls in flight get {} s", signal, grace_s);
+  health->Drain();
+  rpc->StartDrain();
+  while (rpc->in_flight() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const int cut = rpc->in_flight();
+  server->Shutdown(std::chrono::system_clock::now());
+  spdlog::info("drained in {:.3f} s ({} calls cut at the grace), exiting",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_signal).count(), cut);
 }
 
 int Fail(const std::string& message) {
@@ -223,10 +284,14 @@ int main(int argc, char** argv) {
                flags.max_picks_per_cell, flags.max_deadline_s);
   if (!flags.port_file.empty()) WritePortFile(flags.port_file, port);
 
+  binpick::server::ServingHealthOptions health_options;
+  health_options.period = std::chrono::milliseconds(static_cast<int64_t>(flags.health_probe_s * 1000));
+  health_options.stale_after = health_options.period * 5 / 2;
+  binpick::server::ServingHealth health(server->GetHealthCheckService(), [&store] {
+    return (*store)->List("parts", "", 1, "").status();
+  }, health_options);
   int received = 0;
   sigwait(&signals, &received);
-  spdlog::info("signal={} shutting down", received);
-  server->GetHealthCheckService()->SetServingStatus(false);
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  Drain(server.get(), &health, &services.rpc, received, flags.drain_grace_s);
   return 0;
 }

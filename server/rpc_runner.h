@@ -2,7 +2,9 @@
 // RpcRunner: the frame around every binpick RPC: authenticate, run the handler, map its status (one place),
 // and log one structured line (method, request id, principal, status, latency); an exception in the handler
 // becomes INTERNAL (exception_boundary.h). Calls that name a limit key (PlanPicks: its cell) hold a slot of
-// CallLimits (server/call_limits.h) while they run. Thread-safe.
+// CallLimits (server/call_limits.h) while they run. After StartDrain (SIGTERM) a new call is refused UNAVAILABLE
+// before it does anything (a client's retry policy sends it to another replica) and in_flight() counts the calls
+// still running. Thread-safe.
 
 #include <atomic>
 #include <chrono>
@@ -38,6 +40,8 @@ class RpcRunner {
                           const std::function<absl::Status(const Principal&)>& handler) const {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t request_id = next_request_id_.fetch_add(1, std::memory_order_relaxed);
+    const InFlight counted(&in_flight_);
+    if (draining_.load()) return ToGrpcStatus(absl::UnavailableError(kDrainingMessage));
     absl::StatusOr<Principal> who = auth_->Authenticate(*context);
     absl::Status status = who.ok() ? RunInSlot(method, request_id, *who, limit_cell, handler) : who.status();
     if (status.ok() && context->IsCancelled()) status = absl::CancelledError("the client cancelled the call");
@@ -45,11 +49,16 @@ class RpcRunner {
     const double latency_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     const auto level = out.ok() ? spdlog::level::info : spdlog::level::warn;
-    spdlog::log(level, "rpc method={} request_id={} principal={} peer={} status={} latency_ms={:.3f}{}{}", method,
+    spdlog::log(level, "rpc method={} request_id={} principal={} peer={} status={} latency_ms={:.3f}{}{}{}", method,
                 request_id, who.ok() ? who->ToString() : "-", context->peer(), absl::StatusCodeToString(status.code()),
-                latency_ms, out.ok() ? "" : " message=", out.ok() ? "" : out.error_message());
+                latency_ms, RetryText(*context), out.ok() ? "" : " message=", out.ok() ? "" : out.error_message());
     return out;
   }
+
+  // From now on new calls are refused (UNAVAILABLE, nothing done); calls already running go on.
+  void StartDrain() { draining_.store(true); }
+  // Calls running now (after StartDrain: those that came before it).
+  int in_flight() const { return in_flight_.load(); }
 
   // The deadline the handler works to: the client's, capped by the server's maximum (CallLimitsOptions).
   std::chrono::system_clock::time_point Deadline(const grpc::ServerContext& context) const {
@@ -58,6 +67,31 @@ class RpcRunner {
   }
 
  private:
+  static constexpr char kDrainingMessage[] =
+      "binpickd is shutting down (draining): nothing was done; retry the call on another replica";
+
+  // Counts a call while it is in RunLimited. The count goes up before the draining check, so a drain that has
+  // seen in_flight() == 0 after StartDrain has no call left that could still start work.
+  class InFlight {
+   public:
+    explicit InFlight(std::atomic<int>* count) : count_(count) { count_->fetch_add(1); }
+    ~InFlight() { count_->fetch_sub(1); }
+    InFlight(const InFlight&) = delete;
+    InFlight& operator=(const InFlight&) = delete;
+
+   private:
+    std::atomic<int>* count_;
+  };
+
+  // " retry_attempt=N" when the client's retry policy sent this call again (gRPC's grpc-previous-rpc-attempts
+  // header: N earlier attempts, on this replica or another), else "".
+  static std::string RetryText(const grpc::ServerContext& context) {
+    const auto& metadata = context.client_metadata();
+    const auto found = metadata.find("grpc-previous-rpc-attempts");
+    if (found == metadata.end()) return "";
+    return " retry_attempt=" + std::string(found->second.data(), found->second.size());
+  }
+
   absl::Status RunInSlot(const char* method, uint64_t request_id, const Principal& who,
                          const std::optional<std::string>& limit_cell,
                          const std::function<absl::Status(const Principal&)>& handler) const {
@@ -74,6 +108,8 @@ class RpcRunner {
   const Authenticator* auth_;
   CallLimits* limits_;
   mutable std::atomic<uint64_t> next_request_id_{1};  // ids of the log lines, unique in this process
+  mutable std::atomic<int> in_flight_{0};
+  std::atomic<bool> draining_{false};
 };
 
 }  // namespace binpick::server

@@ -208,6 +208,9 @@ absl::StatusOr<CellConfig> ParseCellConfig(const Json& j, const std::string& bas
     c.server.token = *std::move(token);
   }
   if (absl::Status s = ReadTls(keys, base_dir, &c.server); !s.ok()) return s;
+  if (const absl::StatusOr<std::string> target = client::ChannelTarget(c.server.address); !target.ok()) {
+    return ConfigError("server", std::string(target.status().message()));
+  }
   if (absl::Status s = CheckLoopLimits(c.loop); !s.ok()) return s;
   if (!(keys.rpc_timeout_s > 0)) return ConfigError("rpc_timeout_s", "must be > 0");
   if (c.loop.max_reconnects < 0) return ConfigError("max_reconnects", "must be >= 0 (0 = stop at a dropped link)");

@@ -8,6 +8,8 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "absl/status/statusor.h"
+
 #include "binpick/v1/admin.grpc.pb.h"
 #include "binpick/v1/calibrations.grpc.pb.h"
 #include "binpick/v1/cells.grpc.pb.h"
@@ -18,6 +20,10 @@
 namespace binpick::client {
 
 struct ClientOptions {
+  // One binpickd ("host:port"), a gRPC target ("dns:///name:port": every address the name resolves to;
+  // "ipv4:a:p,b:p", "ipv6:[::1]:p,[::2]:p") or a comma list of IP addresses ("10.0.0.1:50051,10.0.0.2:50051").
+  // Calls are spread over every address that is up and whose health says SERVING (round_robin); see
+  // ChannelArgumentsFor.
   std::string address = "127.0.0.1:50051";
   std::string token;                 // sent as "authorization: Bearer <token>" when not empty
   bool tls = false;
@@ -34,8 +40,30 @@ struct ClientOptions {
 // is not loopback (127.0.0.0/8, [::1], localhost, unix:); "" otherwise.
 std::string PlaintextWarning(const ClientOptions& options);
 
+// The gRPC target for `address`: a comma list of IPv4 (IPv6) addresses becomes "ipv4:" ("ipv6:") + the list; a
+// target with a scheme and a single address pass unchanged. InvalidArgument for a list with a host name in it
+// (gRPC cannot resolve a list of names: use one dns:/// name that resolves to every replica).
+absl::StatusOr<std::string> ChannelTarget(const std::string& address);
+
+// The service config of every binpick channel: round_robin over the resolved addresses, client-side health
+// checking (grpc.health.v1, the empty service name: a replica that reports NOT_SERVING, e.g. draining or without
+// its database, gets no calls), and a retry policy (up to 5 attempts, 0.1 s backoff doubling to 1 s, on
+// UNAVAILABLE) for the calls that change nothing: Get/List of every resource, GetPickStats,
+// VerifySensorToWorld and PlanPicks (it moves no robot and writes nothing). Writes, Solve* (they store a
+// calibration) and ReportPickOutcome are never retried by the policy (gRPC still retries a call transparently when
+// it provably never reached a server).
+const std::string& ServiceConfigJson();
+
+// The channel arguments of every binpick channel (the CLI, binpick-cell, tests): message limits, the service
+// config above, keepalive (a ping after 20 s idle, 10 s to answer, also without calls: a replica that died without
+// closing its connections is noticed) and a retry buffer large enough for a whole PlanPicks request (a request
+// larger than the buffer could not be retried).
+grpc::ChannelArguments ChannelArgumentsFor(const ClientOptions& options);
+
 class Client {
  public:
+  // An address ChannelTarget refuses goes to gRPC as it is (its calls fail UNAVAILABLE, the name does not resolve);
+  // the CLI and binpick-cell check ChannelTarget first and stop with its message.
   explicit Client(const ClientOptions& options);
 
   // A context for one call: token metadata and deadline set.

@@ -338,7 +338,9 @@ int main(int argc, char** argv) {
   ClientOptions client;
   Output out;
   int exit_code = 0;
-  app.add_option("--server", client.address, "binpickd address")->envname("BINPICK_SERVER")->capture_default_str();
+  app.add_option("--server", client.address,
+                 "binpickd address, dns:///name:port or a list a:p,b:p (round robin over the healthy ones)")
+      ->envname("BINPICK_SERVER")->capture_default_str();
   app.add_option("--token", client.token, "bearer token (admin or cell)")->envname("BINPICK_TOKEN");
   app.add_option_function<int>(
          "--timeout-s", [&](int seconds) { client.timeout = std::chrono::seconds(seconds); },
@@ -369,6 +371,9 @@ int main(int argc, char** argv) {
   client_cert->needs(tls_flag)->needs(client_key);
   client_key->needs(client_cert);
   app.parse_complete_callback([&client] {
+    if (const absl::StatusOr<std::string> target = binpick::client::ChannelTarget(client.address); !target.ok()) {
+      throw CLI::ValidationError("--server", std::string(target.status().message()));
+    }
     if (const std::string warning = binpick::client::PlaintextWarning(client); !warning.empty()) {
       std::cerr << "binpick: " << warning << "\n";
     }

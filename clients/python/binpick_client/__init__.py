@@ -9,6 +9,8 @@ The generated stubs (binpick/v1/*_pb2*.py) must be importable: the build writes 
 (cmake target binpick_python_stubs); add that folder and clients/python to PYTHONPATH.
 """
 
+import ipaddress
+import json
 import sys
 
 import grpc
@@ -16,7 +18,7 @@ import grpc
 from binpick.v1 import calibrations_pb2, calibrations_pb2_grpc, cells_pb2, cells_pb2_grpc
 from binpick.v1 import common_pb2, grippers_pb2_grpc, parts_pb2, parts_pb2_grpc, picks_pb2, picks_pb2_grpc
 
-__all__ = ["Client", "plaintext_warning", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
+__all__ = ["Client", "plaintext_warning", "channel_target", "channel_options", "SERVICE_CONFIG", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
 
 
 def _target_host(address):
@@ -31,12 +33,79 @@ def _target_host(address):
     return address
 
 
+# The calls that change nothing, retried on UNAVAILABLE on another replica (the C++ client's ServiceConfigJson,
+# clients/cpp/binpick_client.h): reads, GetPickStats, VerifySensorToWorld and PlanPicks (it moves no robot and
+# writes nothing). Writes, Solve* and ReportPickOutcome are not retried.
+_RETRIED = (("PartService", ("GetPart", "ListParts")), ("GripperService", ("GetGripper", "ListGrippers")),
+            ("CellService", ("GetCell", "ListCells")),
+            ("CalibrationService", ("GetCalibration", "ListCalibrations", "VerifySensorToWorld")),
+            ("PickService", ("PlanPicks", "GetPickStats")))
+
+SERVICE_CONFIG = json.dumps({
+    "loadBalancingConfig": [{"round_robin": {}}],
+    "healthCheckConfig": {"serviceName": ""},
+    "methodConfig": [{
+        "name": [{"service": "binpick.v1." + service, "method": m} for service, methods in _RETRIED for m in methods],
+        "retryPolicy": {"maxAttempts": 5, "initialBackoff": "0.1s", "maxBackoff": "1s", "backoffMultiplier": 2,
+                        "retryableStatusCodes": ["UNAVAILABLE"]},
+    }],
+})
+
+
+def _ip_family(host_port):
+    host = _target_host(host_port)
+    if ":" not in host_port:
+        return 0
+    try:
+        version = ipaddress.ip_address(host).version
+    except ValueError:
+        return 0
+    return version if version == 4 or host_port.startswith("[") else 0
+
+
+def channel_target(address):
+    """The gRPC target for `address`: one "host:port", a target with a scheme ("dns:///name:port",
+    "ipv4:a:p,b:p") as it is, or a comma list of IP addresses -> "ipv4:" / "ipv6:" + the list. ValueError for a
+    list with a host name in it (use one dns:/// name that resolves to every replica)."""
+    if "," not in address or address.split(":")[0] in ("dns", "ipv4", "ipv6", "unix", "unix-abstract", "vsock"):
+        return address
+    addresses = address.split(",")
+    family = _ip_family(addresses[0])
+    for a in addresses:
+        if _ip_family(a) == 0 or _ip_family(a) != family:
+            raise ValueError('server list "%s": "%s" is not an IP address with a port of the same family as the '
+                             'first; for names use one dns:///name:port that resolves to every replica' % (address, a))
+    return ("ipv4:" if family == 4 else "ipv6:") + address
+
+
+def channel_options(max_message_mib=256):
+    """Channel options of every binpick channel: message limits, the service config (round robin over the healthy
+    replicas, retries of the calls that change nothing), keepalive, a retry buffer that holds a whole request."""
+    return [("grpc.max_send_message_length", max_message_mib << 20),
+            ("grpc.max_receive_message_length", max_message_mib << 20),
+            ("grpc.service_config", SERVICE_CONFIG),
+            ("grpc.keepalive_time_ms", 20000), ("grpc.keepalive_timeout_ms", 10000),
+            ("grpc.keepalive_permit_without_calls", 1), ("grpc.http2.max_pings_without_data", 0),
+            ("grpc.per_rpc_retry_buffer_size", max_message_mib << 20)]
+
+
+def _addresses(target):
+    for scheme in ("ipv4:", "ipv6:"):
+        if target.startswith(scheme):
+            return target[len(scheme):].split(",")
+    return [target]
+
+
 def plaintext_warning(address):
     """A warning text when connecting to `address` without TLS would cross a network (not loopback), else ""."""
     if address.startswith("unix:"):
         return ""
-    host = _target_host(address)
-    if host in ("localhost", "::1") or host.startswith("127."):
+    try:
+        addresses = _addresses(channel_target(address))
+    except ValueError:
+        addresses = [address]
+    hosts = [_target_host(a) for a in addresses]
+    if all(host in ("localhost", "::1") or host.startswith("127.") for host in hosts):
         return ""
     return ("WARNING: connecting to " + address + " WITHOUT TLS: the token and every grasp cross the network in "
             "clear and anyone on it can read or forge them; pass tls=True (and root_certificates)")
@@ -52,20 +121,20 @@ class Client:
         client's key and certificate (mTLS, for a server started with --tls-client-ca), both or neither.
         Without TLS to an address that is not loopback a loud warning goes to stderr (tokens cross in clear)."""
         self.address = address
-        options = [("grpc.max_send_message_length", max_message_mib << 20),
-                   ("grpc.max_receive_message_length", max_message_mib << 20)]
+        target = channel_target(address)
+        options = channel_options(max_message_mib)
         if (private_key is None) != (certificate_chain is None):
             raise ValueError("private_key and certificate_chain go together (mTLS)")
         tls = tls or root_certificates is not None or certificate_chain is not None
         if tls:
             credentials = grpc.ssl_channel_credentials(root_certificates=root_certificates, private_key=private_key,
                                                        certificate_chain=certificate_chain)
-            self.channel = grpc.secure_channel(address, credentials, options)
+            self.channel = grpc.secure_channel(target, credentials, options)
         else:
             warning = plaintext_warning(address)
             if warning:
                 sys.stderr.write("binpick_client: " + warning + "\n")
-            self.channel = grpc.insecure_channel(address, options)
+            self.channel = grpc.insecure_channel(target, options)
         self.metadata = [("authorization", "Bearer " + token)] if token else []
         self.timeout_s = timeout_s
         self.parts = parts_pb2_grpc.PartServiceStub(self.channel)

@@ -1,0 +1,293 @@
+// Replicas (issue #18): several real binpickd processes on one shared database (SQLite in WAL on this machine; a
+// PostgreSQL URL is the only change for replicas on several machines), the client's replica list with round_robin,
+// health checking and retries, the drain on SIGTERM, and the maximum connection age.
+
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <future>
+#include <regex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/plant_fixture.h"
+
+namespace binpick::testing {
+namespace {
+
+namespace v1 = binpick::v1;
+using Clock = std::chrono::steady_clock;
+
+client::Client ClientFor(const std::string& address, std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+  client::ClientOptions options;
+  options.address = address;
+  options.token = kAdminToken;
+  options.timeout = timeout;
+  return client::Client(options);
+}
+
+// utime + stime of a process, in clock ticks.
+long CpuTicks(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string field;
+  long utime = 0, stime = 0;
+  for (int i = 1; in >> field; ++i) {
+    if (i == 14) utime = std::stol(field);
+    if (i == 15) stime = std::stol(field);
+  }
+  return utime + stime;
+}
+
+int CountMatches(const std::string& text, const std::string& pattern) {
+  const std::regex re(pattern);
+  return static_cast<int>(std::distance(std::sregex_iterator(text.begin(), text.end(), re), std::sregex_iterator()));
+}
+
+v1::PlanPicksResponse Pick(client::Client& c, const v1::PlanPicksRequest& request, grpc::Status* status) {
+  v1::PlanPicksResponse reply;
+  *status = c.picks().PlanPicks(c.NewContext().get(), request, &reply);
+  return reply;
+}
+
+TEST(ClientTarget, CommaListsBecomeIpTargetsAndNamesInAListAreRefused) {
+  EXPECT_EQ(*client::ChannelTarget("127.0.0.1:1,127.0.0.1:2"), "ipv4:127.0.0.1:1,127.0.0.1:2");
+  EXPECT_EQ(*client::ChannelTarget("[::1]:1,[::1]:2"), "ipv6:[::1]:1,[::1]:2");
+  EXPECT_EQ(*client::ChannelTarget("dns:///binpickd:50051"), "dns:///binpickd:50051");
+  EXPECT_EQ(*client::ChannelTarget("ipv4:10.0.0.1:1,10.0.0.2:1"), "ipv4:10.0.0.1:1,10.0.0.2:1");
+  EXPECT_EQ(*client::ChannelTarget("binpickd:50051"), "binpickd:50051");
+  const absl::StatusOr<std::string> names = client::ChannelTarget("a:1,b:2");
+  ASSERT_FALSE(names.ok());
+  EXPECT_NE(names.status().message().find("use one dns:///name:port"), std::string::npos) << names.status();
+  EXPECT_FALSE(client::ChannelTarget("127.0.0.1:1,[::1]:2").ok());
+  EXPECT_FALSE(client::ChannelTarget("127.0.0.1:1,127.0.0.1").ok());  // no port
+  client::ClientOptions options;
+  options.address = "127.0.0.1:1,127.0.0.2:1";
+  EXPECT_EQ(client::PlaintextWarning(options), "");
+  options.address = "127.0.0.1:1,10.0.0.2:1";
+  EXPECT_NE(client::PlaintextWarning(options), "");
+}
+
+class ReplicasE2E : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(a_.ok()) << a_.log();
+    ASSERT_TRUE(b_.ok()) << b_.log();
+    client::Client admin = a_.NewClient();
+    ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+    ASSERT_TRUE(CreatePlantCell(admin, inputs_, "c1").ok());
+  }
+
+  TempDir dir_;
+  // Two replicas on one database file: a creates and migrates it, then b opens it.
+  BinpickdProcess a_{dir_.file("shared.db")};
+  BinpickdProcess b_{dir_.file("shared.db"), {"--log-level", "info"}};
+  PlantInputs inputs_ = RenderPlantInputs();
+};
+
+// DESIGN.md: any replica gives the same answer from the same database. A gripper's TCP offset and a new active
+// homography (another belt height) written through replica a are used by the very next PlanPicks on replica b
+// (nothing cached by name or revision there).
+TEST_F(ReplicasE2E, AGripperAndACalibrationChangedThroughOneReplicaAreUsedByTheNextPickOnAnother) {
+  client::Client on_a = a_.NewClient(), on_b = b_.NewClient();
+  const v1::PlanPicksRequest request = PlantPickRequest(inputs_, "cells/c1", false);
+  grpc::Status status;
+  const v1::PlanPicksResponse before = Pick(on_b, request, &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_GT(before.grasps_size(), 0);
+  EXPECT_EQ(before.gripper_revision(), 1);
+
+  v1::UpdateGripperRequest ug;
+  ug.mutable_gripper()->set_name("grippers/pg");
+  *ug.mutable_gripper()->mutable_x_gt() = server::PoseToProto(Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.03)));
+  ug.mutable_update_mask()->add_paths("x_gt");
+  v1::Gripper updated;
+  ASSERT_TRUE(on_a.grippers().UpdateGripper(on_a.NewContext().get(), ug, &updated).ok());
+  const v1::PlanPicksResponse after_gripper = Pick(on_b, request, &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(after_gripper.gripper_revision(), updated.revision());
+  ASSERT_GT(after_gripper.grasps_size(), 0);
+  const auto z = [](const v1::PlanPicksResponse& r) { return r.grasps(0).x_wt().position_m(2); };
+  EXPECT_GT(std::abs(z(after_gripper) - z(before)), 0.005) << "replica b still uses the old X_GT";
+
+  v1::SolveHomographyRequest sh;
+  sh.set_parent("cells/c1");
+  sh.set_calibration_id("raised");
+  sh.set_plane_z_m(0.05);
+  for (const auto& p : *client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"))) *sh.add_pairs() = p;
+  v1::Calibration raised;
+  ASSERT_TRUE(on_a.calibrations().SolveHomography(on_a.NewContext().get(), sh, &raised).ok());
+  const v1::PlanPicksResponse after_calibration = Pick(on_b, request, &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(after_calibration.calibration(), "cells/c1/calibrations/raised");
+  ASSERT_GT(after_calibration.grasps_size(), 0);
+  EXPECT_NEAR(z(after_calibration) - z(after_gripper), 0.05, 1e-6) << "replica b still uses the old homography";
+}
+
+// The replica list: calls go to both replicas; replica a killed with SIGKILL while it computes a 3D PlanPicks: the
+// call is retried on b (b logs it with retry_attempt=1) and answers; every later call is served by b.
+TEST_F(ReplicasE2E, APlanPicksInFlightOnAKilledReplicaIsRetriedOnTheOtherAndAnswered) {
+  client::Client both = ClientFor(a_.address() + "," + b_.address());
+  ASSERT_TRUE(both.channel()->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // both subchannels connected and health-checked
+  for (int i = 0; i < 6; ++i) {
+    v1::ListPartsRequest req;
+    v1::ListPartsResponse resp;
+    ASSERT_TRUE(both.parts().ListParts(both.NewContext().get(), req, &resp).ok());
+  }
+  EXPECT_GE(CountMatches(b_.log(), "rpc method=ListParts"), 2) << "round robin sent nothing to b";
+  // A 3D pick takes a second or more here: look which replica spends CPU on it, kill that one mid-call. Several
+  // tries, since the other replica may be the one round robin chose (then nothing is killed and we try again).
+  const v1::PlanPicksRequest request = PlantPickRequest(inputs_, "cells/c1", true);
+  bool killed = false;
+  for (int attempt = 0; attempt < 4 && !killed; ++attempt) {
+    const long a0 = CpuTicks(a_.pid()), b0 = CpuTicks(b_.pid());
+    std::future<grpc::Status> call = std::async(std::launch::async, [&] {
+      grpc::Status status;
+      Pick(both, request, &status);
+      return status;
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    const long da = CpuTicks(a_.pid()) - a0, db = CpuTicks(b_.pid()) - b0;
+    if (da > 2 * db + 2) {
+      a_.Stop(/*hard=*/true);
+      killed = true;
+    }
+    const grpc::Status status = call.get();
+    EXPECT_TRUE(status.ok()) << "attempt " << attempt << ": " << status.error_message();
+  }
+  ASSERT_TRUE(killed) << "replica a never computed one of four PlanPicks";
+  EXPECT_EQ(CountMatches(b_.log(), "rpc method=PlanPicks .*status=OK.* retry_attempt=[0-9]"), 1) << b_.log();
+  for (int i = 0; i < 6; ++i) {
+    v1::ListPartsRequest req;
+    v1::ListPartsResponse resp;
+    const grpc::Status s = both.parts().ListParts(both.NewContext().get(), req, &resp);
+    EXPECT_TRUE(s.ok()) << i << ": " << s.error_message();
+  }
+}
+
+// (These tests reap binpickd themselves to read its exit code; BinpickdProcess's own Stop afterwards finds no child
+// and returns at once.)
+
+// SIGTERM: health turns NOT_SERVING at once (a Watch opened before sees it), a new call is refused UNAVAILABLE
+// (retried elsewhere by the client's policy; here there is no elsewhere), the 3D PlanPicks in flight finishes with
+// its answer, and binpickd exits 0 as soon as it has, well within --drain-grace-s (the open Watch does not hold
+// it).
+TEST(ServerDrainE2E, SigtermTurnsHealthNotServingAtOnceLetsTheCallInFlightFinishAndExitsZero) {
+  TempDir dir;
+  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "20", "--log-level", "info"});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::Client admin = server.NewClient();
+  const PlantInputs inputs = RenderPlantInputs();
+  ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+  ASSERT_TRUE(CreatePlantCell(admin, inputs, "c1").ok());
+  auto health = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext watch_context;
+  grpc::health::v1::HealthCheckRequest watch_request;
+  auto watch = health->Watch(&watch_context, watch_request);
+  grpc::health::v1::HealthCheckResponse seen;
+  ASSERT_TRUE(watch->Read(&seen));
+  EXPECT_EQ(seen.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+
+  std::future<grpc::Status> in_flight = std::async(std::launch::async, [&] {
+    grpc::Status status;
+    const v1::PlanPicksResponse reply = Pick(admin, PlantPickRequest(inputs, "cells/c1", true), &status);
+    return status.ok() && reply.detections_size() == 0 ? grpc::Status(grpc::StatusCode::INTERNAL, "no detection")
+                                                       : status;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const Clock::time_point t_term = Clock::now();
+  ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
+  ASSERT_TRUE(watch->Read(&seen)) << "the Watch ended before it said NOT_SERVING";
+  EXPECT_EQ(seen.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  EXPECT_LT(Clock::now() - t_term, std::chrono::milliseconds(500));
+  v1::ListPartsRequest list;
+  v1::ListPartsResponse parts;
+  const grpc::Status refused = admin.parts().ListParts(admin.NewContext().get(), list, &parts);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::UNAVAILABLE) << refused.error_message();
+  const grpc::Status finished = in_flight.get();
+  EXPECT_TRUE(finished.ok()) << finished.error_message();
+  int wstatus = 0;
+  ASSERT_EQ(waitpid(server.pid(), &wstatus, 0), server.pid());
+  const double drain_s = std::chrono::duration<double>(Clock::now() - t_term).count();
+  EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << server.log();
+  EXPECT_LT(drain_s, 15.0) << "the drain waited for the grace period instead of the call";
+  std::printf("drain: health NOT_SERVING and exit 0 %.2f s after SIGTERM (PlanPicks in flight answered)\n", drain_s);
+  EXPECT_NE(server.log().find("health NOT_SERVING: draining"), std::string::npos) << server.log();
+  // It waited for the pick (which was still running at SIGTERM) and cut nothing.
+  std::smatch drained;
+  const std::string log = server.log();
+  ASSERT_TRUE(std::regex_search(log, drained, std::regex("drained in ([0-9.]+) s \\(0 calls cut"))) << log;
+  EXPECT_GT(std::stod(drained[1]), 0.1) << log;
+}
+
+// A call longer than the grace is cut: binpickd still exits 0 about --drain-grace-s after SIGTERM.
+TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInTime) {
+  TempDir dir;
+  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "0.2"});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::Client admin = server.NewClient();
+  const PlantInputs inputs = RenderPlantInputs();
+  ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+  ASSERT_TRUE(CreatePlantCell(admin, inputs, "c1").ok());
+  std::future<grpc::Status> in_flight = std::async(std::launch::async, [&] {
+    grpc::Status status;
+    Pick(admin, PlantPickRequest(inputs, "cells/c1", true), &status);
+    return status;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const Clock::time_point t_term = Clock::now();
+  ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
+  int wstatus = 0;
+  ASSERT_EQ(waitpid(server.pid(), &wstatus, 0), server.pid());
+  const double exit_s = std::chrono::duration<double>(Clock::now() - t_term).count();
+  EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
+  EXPECT_LT(exit_s, 5.0);
+  EXPECT_FALSE(in_flight.get().ok()) << "a 3D pick finished within 0.2 s: the test shows nothing";
+}
+
+// The peer (client address:port) of each ListParts in binpickd's log, in order.
+std::vector<std::string> Peers(const std::string& log) {
+  std::vector<std::string> peers;
+  const std::regex re("rpc method=ListParts .* peer=(\\S+) ");
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), re); it != std::sregex_iterator(); ++it) {
+    peers.push_back((*it)[1]);
+  }
+  return peers;
+}
+
+// --max-connection-age-s: the server closes a client's connection after that long (a graceful GOAWAY: a ping, then
+// the last stream it takes), the client goes on over a new one (another source port), so a balancer can move it;
+// without it the connection stays. An idle client may take one more call on the old connection before it reads
+// the GOAWAY, so three calls 3 s apart.
+TEST(ServerConnectionE2E, MaxConnectionAgeMovesTheClientToANewConnection) {
+  for (const bool aged : {false, true}) {
+    TempDir dir;
+    std::vector<std::string> flags = {"--log-level", "info"};
+    if (aged) flags.insert(flags.end(), {"--max-connection-age-s", "1"});
+    BinpickdProcess server(dir.file("db.sqlite"), flags);
+    ASSERT_TRUE(server.ok()) << server.log();
+    client::Client c = server.NewClient();
+    for (int i = 0; i < 3; ++i) {
+      if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+      v1::ListPartsRequest req;
+      v1::ListPartsResponse resp;
+      ASSERT_TRUE(c.parts().ListParts(c.NewContext().get(), req, &resp).ok());
+    }
+    const std::vector<std::string> peers = Peers(server.log());
+    ASSERT_EQ(peers.size(), 3u) << server.log();
+    const std::set<std::string> distinct(peers.begin(), peers.end());
+    EXPECT_EQ(distinct.size() > 1, aged) << peers[0] << ", " << peers[1] << ", " << peers[2];
+  }
+}
+
+}  // namespace
+}  // namespace binpick::testing
