@@ -43,3 +43,16 @@ add_test(NAME IncludeLayeringCheckReportsPlantedViolationsWithFileAndLine
 
 # Every parser's fuzz target, replayed over its corpus (the libFuzzer campaigns: the fuzz preset, by hand).
 add_subdirectory(fuzz)
+
+# Issue #18: the deployment files checked without a cluster, and replicas on one database that fail over while
+# one after the other is killed with SIGKILL (3 binpickd + HAProxy + 2 simulated cells; tools/ha_soak.py --short).
+add_test(NAME DeploymentFilesAreConsistent
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/deploy_files_test.py $<TARGET_FILE:binpickd>
+                 ${PROJECT_SOURCE_DIR})
+add_test(NAME DeploymentFilesCheckFindsPlantedFaults
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/deploy/deploy_files_test.py $<TARGET_FILE:binpickd>
+                 ${PROJECT_SOURCE_DIR} --self-test)
+add_test(NAME HaFailoverE2E
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/ha_soak.py --short --bin-dir $<TARGET_FILE_DIR:binpickd>)
+set_tests_properties(DeploymentFilesAreConsistent DeploymentFilesCheckFindsPlantedFaults PROPERTIES LABELS "ha")
+set_tests_properties(HaFailoverE2E PROPERTIES LABELS "ha;e2e" TIMEOUT 300)

@@ -1,0 +1,350 @@
+#!/usr/bin/python3
+"""Replicas that fail over, end to end (issue #18): N binpickd replicas on one shared database, HAProxy 2.6 in front
+of them (docker/haproxy.cfg with loopback ports), simulated cells (binpick-cell: synthetic belt or bin, simulated
+robot), half of them balancing themselves over the replica list (gRPC round_robin + health checks + retry policy),
+half through HAProxy, while one replica after the other is killed with SIGKILL and restarted on its port.
+
+Checks: every cell loop ends normally (belt/bin empty), every part is delivered, no grasp is executed twice (picks
+== parts delivered; on the belt no grasp failed) and no outcome was recorded twice (the database holds at most one
+outcome row per executed grasp); prints the retried calls (binpickd logs retry_attempt= for a call the client's
+retry policy sent again), the PlanPicks that failed, and the worst added latency (the slowest PlanPicks minus the
+median of its cell).
+
+ctest (HaFailoverE2E) runs --short: 3 replicas, one belt cell through the replica list and one bin cell through
+HAProxy, a kill every 6 s. By hand (the figures in docs/scale-out-replicas.md), e.g.:
+    python3 tools/ha_soak.py --bin-dir build/bin --cells 4 --belt-parts 60 --bin-parts 12 --kill-every-s 20
+--db postgresql://... uses that database instead of a fresh SQLite file (WAL; the replicas share it on this machine).
+Exit code 0 when every check passed, 1 otherwise.
+"""
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import sqlite3
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEMO = os.path.join(SOURCE, "data", "demo")
+TOKEN = "ha-soak-admin-token"
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Replica:
+    """One binpickd on a fixed loopback port (restarted on the same one), its log appended across restarts."""
+
+    def __init__(self, bin_dir, db, folder, index):
+        self.bin_dir, self.db, self.index = bin_dir, db, index
+        self.port = free_port()
+        self.port_file = os.path.join(folder, "replica-%d.port" % index)
+        self.log_path = os.path.join(folder, "replica-%d.log" % index)
+        self.process = None
+
+    @property
+    def address(self):
+        return "127.0.0.1:%d" % self.port
+
+    def start(self):
+        if os.path.exists(self.port_file):
+            os.remove(self.port_file)
+        log = open(self.log_path, "a")
+        self.process = subprocess.Popen(
+            [os.path.join(self.bin_dir, "binpickd"), "--listen", self.address, "--db", self.db, "--admin-token", TOKEN,
+             "--port-file", self.port_file, "--log-level", "info", "--drain-grace-s", "5",
+             "--max-connection-age-s", "30", "--health-probe-s", "0.5"], stdout=log, stderr=log)
+        deadline = time.time() + 30
+        while time.time() < deadline:
+            if os.path.exists(self.port_file) and open(self.port_file).read().strip():
+                return
+            if self.process.poll() is not None:
+                raise RuntimeError("replica %d exited with %d: see %s" % (self.index, self.process.returncode,
+                                                                          self.log_path))
+            time.sleep(0.02)
+        raise RuntimeError("replica %d did not serve within 30 s" % self.index)
+
+    def kill(self):
+        self.process.send_signal(signal.SIGKILL)
+        self.process.wait()
+
+    def stop(self):
+        if self.process is not None and self.process.poll() is None:
+            self.process.terminate()
+            self.process.wait(30)
+
+
+def haproxy_config(port, replicas):
+    """docker/haproxy.cfg with the frontend on `port` and one server line per replica (loopback, no DNS)."""
+    text = open(os.path.join(SOURCE, "docker", "haproxy.cfg")).read()
+    text = text.replace("bind :50051", "bind 127.0.0.1:%d" % port)
+    text = text.replace(" resolvers docker init-addr last,libc,none", "")
+    text = re.sub(r"(?ms)^resolvers docker\n(  .*?\n)+", "", text)
+    text = re.sub(r"(?m)^  server binpickd-\d .*\n", "", text)
+    return text + "".join("  server binpickd-%d %s\n" % (r.index, r.address) for r in replicas)
+
+
+def cli(args, bin_dir, server):
+    out = subprocess.run([os.path.join(bin_dir, "binpick"), "--server", server, "--token", TOKEN] + args,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if out.returncode != 0:
+        raise RuntimeError("binpick %s: %s" % (" ".join(args), out.stdout))
+    return out.stdout
+
+
+def create_catalog(bin_dir, server, cells, folder):
+    """The demo part and gripper; belt cells (homography of the seed) and bin cells (sensor pose of the synthetic
+    bin as their SENSOR_TO_WORLD calibration). Returns {cell id: token}."""
+    cli(["parts", "create", "--id", "l-joint", "--mesh", os.path.join(DEMO, "l_pipe_joint.obj"), "--units", "mm",
+         "--grasps", os.path.join(DEMO, "l_pipe_joint.grasps.json")], bin_dir, server)
+    cli(["grippers", "create", "--id", "pg", "--mesh", os.path.join(DEMO, "parallel_gripper.obj"), "--units", "mm",
+         "--kind", "parallel", "--spec", os.path.join(DEMO, "parallel_gripper.spec.json")], bin_dir, server)
+    synth = os.path.join(folder, "sensor.png")
+    subprocess.run([os.path.join(bin_dir, "binpick-synth"), "bin", "--mesh", os.path.join(DEMO, "l_pipe_joint.obj"),
+                    "--units", "mm", "--instances", "1", "--seed", "1", "--out", synth], check=True,
+                   stdout=subprocess.DEVNULL)
+    calibration = os.path.join(folder, "s2w.json")
+    json.dump({"kind": "sensor_to_world", "active": True, "X_WS": json.load(open(synth[:-4] + ".json"))["X_WS"]},
+              open(calibration, "w"))
+    tokens = {}
+    for cell, kind in cells:
+        spec = os.path.join(DEMO, "belt_cell.json" if kind == "belt" else "bin_cell.json")
+        created = json.loads(cli(["--json", "cells", "create", "--id", cell, "--default-part", "l-joint",
+                                  "--default-gripper", "pg", "--spec", spec], bin_dir, server))
+        tokens[cell] = created["token"]
+        if kind == "belt":
+            cli(["calibrate", "homography", "--cell", cell, "--pairs", os.path.join(DEMO, "seed_table3_pairs.csv")],
+                bin_dir, server)
+        else:
+            cli(["calibrations", "create", "--cell", cell, "--id", "s2w", "--spec", calibration], bin_dir, server)
+    return tokens
+
+
+def cell_config(cell, kind, server, token, args, seed):
+    config = {"server": server, "token": token, "cell": "cells/" + cell, "part": "parts/l-joint",
+              "gripper": "grippers/pg", "rpc_timeout_s": 30, "max_cycles": 400, "max_empty_scans": 2,
+              "robot": {"kind": "simulated"}}
+    if kind == "belt":
+        config["place_X_WT"] = {"position_m": [0.3, 0.25, 0.05], "quaternion_wxyz": [0, 1, 0, 0]}
+        config["sensor"] = {"kind": "synthetic_belt", "shape": "l_pipe_joint", "parts": args.belt_parts,
+                            "seed": seed}
+    else:
+        config["place_X_WT"] = {"position_m": [0.45, 0.0, 0.10], "quaternion_wxyz": [0, 1, 0, 0]}
+        config["max_shakes"] = 5
+        config["max_failed_grasps_in_a_row"] = 5
+        config["sensor"] = {"kind": "synthetic_bin", "mesh": os.path.join(DEMO, "l_pipe_joint.obj"), "units": "mm",
+                            "parts": args.bin_parts, "seed": seed, "grasp_tolerance_m": 0.005}
+    return config
+
+
+def cpu_ticks(pid):
+    try:
+        fields = open("/proc/%d/stat" % pid).read().rsplit(")", 1)[1].split()
+        return int(fields[11]) + int(fields[12])
+    except (OSError, IndexError):
+        return 0
+
+
+class Killer(threading.Thread):
+    """Every `every_s` kills one replica with SIGKILL and restarts it on its port after `down_s`: the busiest one
+    (most CPU over 0.3 s: the one computing a PlanPicks, so the kill cuts a call in flight), or with `in_turn` one
+    after the other."""
+
+    def __init__(self, replicas, every_s, down_s, in_turn):
+        super().__init__(daemon=True)
+        self.replicas, self.every_s, self.down_s, self.in_turn = replicas, every_s, down_s, in_turn
+        self.done = threading.Event()
+        self.kills, self.restart_s, self.errors = 0, [], []
+
+    def victim(self, turn):
+        if self.in_turn:
+            return self.replicas[turn % len(self.replicas)]
+        before = [cpu_ticks(r.process.pid) for r in self.replicas]
+        time.sleep(0.3)
+        busy = [cpu_ticks(r.process.pid) - b for r, b in zip(self.replicas, before)]
+        return self.replicas[busy.index(max(busy))]
+
+    def run(self):
+        turn = 0
+        while not self.done.wait(self.every_s):
+            replica = self.victim(turn)
+            turn += 1
+            replica.kill()
+            self.kills += 1
+            if self.done.wait(self.down_s):
+                break
+            t = time.time()
+            try:
+                replica.start()
+            except RuntimeError as e:
+                self.errors.append(str(e))
+            self.restart_s.append(time.time() - t)
+
+
+def parse_cell_output(text):
+    summary = re.search(r"summary: stopped: (\w+) .*?; (\d+) scans, (\d+) picks, (\d+) failed grasps", text)
+    delivered = re.search(r"synthetic (?:belt|bin): (?:\d+ fed, |\d+ dropped, )(\d+) delivered", text)
+    total = re.search(r"synthetic (belt|bin): (\d+) (?:fed|dropped)", text)
+    vision_ms = [float(v) for v in re.findall(r"vision ([0-9.]+) ms", text)]
+    failed_reports = re.search(r"(\d+) outcome reports failed", text)
+    return {"stop": summary.group(1) if summary else "none", "picks": int(summary.group(3)) if summary else -1,
+            "failed": int(summary.group(4)) if summary else -1, "delivered": int(delivered.group(1)) if delivered else -1,
+            "total": int(total.group(2)) if total else -1, "vision_ms": vision_ms,
+            "failed_reports": int(failed_reports.group(1)) if failed_reports else 0}
+
+
+def outcome_rows(db):
+    """Pick outcome rows per cell, read from the SQLite file (the replicas write them)."""
+    if db.startswith("postgresql:"):
+        return None
+    with sqlite3.connect("file:%s?mode=ro" % db, uri=True) as connection:
+        return dict(connection.execute("SELECT cell, COUNT(*) FROM pick_outcomes GROUP BY cell").fetchall())
+
+
+def retried_calls(replicas):
+    counts = {}
+    for r in replicas:
+        for line in open(r.log_path, errors="replace"):
+            m = re.search(r"rpc method=(\S+) .* retry_attempt=(\d+)", line)
+            if m:
+                counts[m.group(1)] = counts.get(m.group(1), 0) + 1
+    return counts
+
+
+def check_cells(results, outcomes):
+    """Every check on the cells' runs; a list of failures (empty: passed)."""
+    failures = []
+    for cell, kind, r in results:
+        name = "%s (%s)" % (cell, kind)
+        if r["stop"] != "belt_empty":
+            failures.append("%s: the loop stopped with %s, not belt_empty" % (name, r["stop"]))
+        if r["delivered"] != r["total"]:
+            failures.append("%s: %d of %d parts delivered" % (name, r["delivered"], r["total"]))
+        if r["picks"] != r["delivered"]:
+            failures.append("%s: %d picks but %d parts delivered (a pick executed twice?)" %
+                            (name, r["picks"], r["delivered"]))
+        if kind == "belt" and r["failed"] != 0:
+            failures.append("%s: %d grasps held nothing (a grasp executed on a part already taken?)" %
+                            (name, r["failed"]))
+        executed = r["picks"] + r["failed"]
+        if outcomes is not None and outcomes.get("cells/" + cell, 0) > executed:
+            failures.append("%s: %d outcomes recorded for %d executed grasps (an outcome doubled)" %
+                            (name, outcomes.get("cells/" + cell, 0), executed))
+    return failures
+
+
+def report(results, outcomes, killer, replicas, wall_s):
+    worst = 0.0
+    for cell, kind, r in results:
+        added = max(r["vision_ms"]) - statistics.median(r["vision_ms"]) if r["vision_ms"] else 0.0
+        worst = max(worst, added)
+        recorded = outcomes.get("cells/" + cell, 0) if outcomes is not None else "?"
+        print("ha_soak: %s (%s) via %s: stop %s, %d/%d delivered, %d picks, %d failed grasps, %d PlanPicks, "
+              "vision median %.0f ms max %.0f ms, outcomes recorded %s (%d reports failed)" %
+              (cell, kind, r["via"], r["stop"], r["delivered"], r["total"], r["picks"], r["failed"],
+               len(r["vision_ms"]), statistics.median(r["vision_ms"]) if r["vision_ms"] else 0,
+               max(r["vision_ms"]) if r["vision_ms"] else 0, recorded, r["failed_reports"]))
+    retried = retried_calls(replicas)
+    print("ha_soak: %d kills (SIGKILL), restart mean %.2f s; retried calls %d %s; worst added PlanPicks latency "
+          "%.0f ms; %.0f s" % (killer.kills, statistics.mean(killer.restart_s) if killer.restart_s else 0,
+                               sum(retried.values()), retried, worst, wall_s))
+
+
+def run_cells(args, bin_dir, folder, cells, tokens, list_target, haproxy_target):
+    processes = []
+    for i, (cell, kind) in enumerate(cells):
+        via = "replica list" if i % 2 == 0 else "HAProxy"
+        config = cell_config(cell, kind, list_target if i % 2 == 0 else haproxy_target, tokens[cell], args, 7 + i)
+        path = os.path.join(folder, cell + ".json")
+        json.dump(config, open(path, "w"))
+        out = open(os.path.join(folder, cell + ".out"), "w")
+        processes.append((cell, kind, via, subprocess.Popen([os.path.join(bin_dir, "binpick-cell"), "--config", path],
+                                                            stdout=out, stderr=subprocess.STDOUT), out))
+    results = []
+    for cell, kind, via, process, out in processes:
+        process.wait(args.timeout_s)
+        out.close()
+        r = parse_cell_output(open(os.path.join(folder, cell + ".out")).read())
+        r["via"] = via
+        results.append((cell, kind, r))
+    return results
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--bin-dir", default=os.path.join(SOURCE, "build", "bin"))
+    parser.add_argument("--replicas", type=int, default=3)
+    parser.add_argument("--cells", type=int, default=4, help="cells, alternately belt and bin")
+    parser.add_argument("--belt-parts", type=int, default=40)
+    parser.add_argument("--bin-parts", type=int, default=10)
+    parser.add_argument("--kill-every-s", type=float, default=20)
+    parser.add_argument("--down-s", type=float, default=1.0, help="a killed replica is restarted after this long")
+    parser.add_argument("--kill-in-turn", action="store_true", help="kill the replicas one after the other "
+                        "(default: the busiest one, which is computing a PlanPicks)")
+    parser.add_argument("--db", default="", help="shared database (default: a fresh SQLite file)")
+    parser.add_argument("--timeout-s", type=float, default=3600)
+    parser.add_argument("--keep", action="store_true", help="keep the run folder (logs, configs)")
+    parser.add_argument("--short", action="store_true", help="the ctest run: 2 cells, 12 belt / 4 bin parts, "
+                        "a kill every 4 s, at least one call retried")
+    args = parser.parse_args()
+    if args.short:
+        args.cells, args.belt_parts, args.bin_parts, args.kill_every_s, args.timeout_s = 2, 12, 4, 4, 240
+    bin_dir = os.path.abspath(args.bin_dir)
+    folder = tempfile.mkdtemp(prefix="binpick-ha-")
+    db = args.db or os.path.join(folder, "shared.db")
+    replicas = [Replica(bin_dir, db, folder, i + 1) for i in range(args.replicas)]
+    haproxy = None
+    passed = False
+    try:
+        replicas[0].start()  # creates and migrates the database alone, then the others open it
+        for r in replicas[1:]:
+            r.start()
+        cells = [("%s-%d" % ("belt" if i % 2 == 0 else "bin", i + 1), "belt" if i % 2 == 0 else "bin")
+                 for i in range(args.cells)]
+        tokens = create_catalog(bin_dir, replicas[0].address, cells, folder)
+        haproxy_port = free_port()
+        open(os.path.join(folder, "haproxy.cfg"), "w").write(haproxy_config(haproxy_port, replicas))
+        haproxy = subprocess.Popen(["haproxy", "-db", "-f", os.path.join(folder, "haproxy.cfg")],
+                                   stdout=open(os.path.join(folder, "haproxy.log"), "w"), stderr=subprocess.STDOUT)
+        time.sleep(1.0)  # the first health checks
+        killer = Killer(replicas, args.kill_every_s, args.down_s, args.kill_in_turn)
+        t0 = time.time()
+        killer.start()
+        results = run_cells(args, bin_dir, folder, cells, tokens, ",".join(r.address for r in replicas),
+                            "127.0.0.1:%d" % haproxy_port)
+        killer.done.set()
+        killer.join()
+        outcomes = outcome_rows(db)
+        report(results, outcomes, killer, replicas, time.time() - t0)
+        failures = check_cells(results, outcomes) + killer.errors
+        if killer.kills == 0:
+            failures.append("no replica was killed: the run was shorter than --kill-every-s")
+        if args.short and not retried_calls(replicas):
+            failures.append("no call was retried: no kill cut a call in flight, the run shows no failover")
+        for f in failures:
+            print("ha_soak: FAILED: " + f)
+        passed = not failures
+        print("ha_soak: run folder " + folder + (" (removed)" if passed and not args.keep else ""))
+        return 0 if passed else 1
+    finally:
+        if haproxy is not None:
+            haproxy.terminate()
+            haproxy.wait(10)
+        for r in replicas:
+            r.stop()
+        if passed and not args.keep:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
