@@ -132,7 +132,8 @@ def create_catalog(bin_dir, server, cells, folder):
 
 def cell_config(cell, kind, server, token, args, seed):
     config = {"server": server, "token": token, "cell": "cells/" + cell, "part": "parts/l-joint",
-              "gripper": "grippers/pg", "rpc_timeout_s": 30, "max_cycles": 400, "max_empty_scans": 2,
+              "gripper": "grippers/pg", "rpc_timeout_s": 30, "max_cycles": max(400, 3 * args.belt_parts),
+              "max_empty_scans": 2,
               "robot": {"kind": "simulated"}}
     if kind == "belt":
         config["place_X_WT"] = {"position_m": [0.3, 0.25, 0.05], "quaternion_wxyz": [0, 1, 0, 0]}
@@ -141,6 +142,9 @@ def cell_config(cell, kind, server, token, args, seed):
     else:
         config["place_X_WT"] = {"position_m": [0.45, 0.0, 0.10], "quaternion_wxyz": [0, 1, 0, 0]}
         config["max_shakes"] = 5
+        # On a loaded machine a 3D search can run out of its 2 s budget (budget_exhausted, no grasp): look again
+        # up to 4 times before the loop calls it a too-short deadline.
+        config["max_empty_scans"] = 4
         config["max_failed_grasps_in_a_row"] = 5
         config["sensor"] = {"kind": "synthetic_bin", "mesh": os.path.join(DEMO, "l_pipe_joint.obj"), "units": "mm",
                             "parts": args.bin_parts, "seed": seed, "grasp_tolerance_m": 0.005}

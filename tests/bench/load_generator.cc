@@ -4,6 +4,8 @@
 // Prints per call kind: count, errors, p50, p99; binpickd's RSS after warm-up and at the end.
 //   build/bin/binpick-load --cells 16 --duration-s 600                 # the plant load, 0 errors expected
 //   build/bin/binpick-load --cells 16 --duration-s 300 --compare       # same load without, then with, the bomber
+//   build/bin/binpick-load --replicas 3 --only 3d --cells 6 --duration-s 60   # 3 binpickd on one database, the
+//       cells balancing over them (round robin); prints picks/s and the replicas' CPU-s per pick
 // Exit code: 0 when no cell call failed and every bomb was refused (and, with --max-p99-ratio R, no kind's p99
 // with the bomber exceeded R times its p99 without); 1 otherwise.
 
@@ -13,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -44,6 +47,8 @@ struct LoadOptions {
   double warmup_s = 30;       // all cells, not timed: RSS is measured from the end of it
   double rss_every_s = 60;    // binpickd's RSS printed this often during a phase
   std::string binpickd_flags;  // extra flags, space separated
+  int replicas = 1;            // binpickd processes on the one database; cells use the list of all of them
+  std::string only;            // "2d" or "3d": cells send only that pick (no catalog reads); "" = the mix
 };
 
 // Set-up must work; a failure ends the run (exit 2) with its message.
@@ -92,14 +97,19 @@ void Timed(Recorder* rec, const std::string& kind, F call) {
   rec->Add(kind, std::chrono::duration<double, std::milli>(Clock::now() - start).count(), s);
 }
 
-// One simulated cell: 2D pick, catalog read, 3D pick, catalog read, ... until `end`.
-void CellLoop(const BinpickdProcess& server, const PlantInputs& in, int index, const std::string& token, Clock::time_point end,
-              Recorder* rec) {
-  client::Client c = server.NewClient(token);
+// One simulated cell: 2D pick, catalog read, 3D pick, catalog read, ... until `end` (with `only`: that pick alone),
+// against `address` (one replica or the list of all).
+void CellLoop(const std::string& address, const std::string& only, const PlantInputs& in, int index,
+              const std::string& token, Clock::time_point end, Recorder* rec) {
+  client::ClientOptions options;
+  options.address = address;
+  options.token = token;
+  options.timeout = std::chrono::seconds(20);
+  client::Client c(options);
   const std::string cell = "cells/cell-" + std::to_string(index);
   const v1::PlanPicksRequest pick2d = PlantPickRequest(in, cell, false), pick3d = PlantPickRequest(in, cell, true);
   for (int64_t i = index; Clock::now() < end; ++i) {
-    switch (i % 4) {
+    switch (only == "2d" ? 0 : only == "3d" ? 2 : i % 4) {
       case 0: Timed(rec, "pick_2d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick2d, &r); }); break;
       case 2: Timed(rec, "pick_3d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick3d, &r); }); break;
       case 1: Timed(rec, "catalog", [&] { v1::ListPartsRequest q; q.set_page_size(10); v1::ListPartsResponse r; return c.parts().ListParts(c.NewContext().get(), q, &r); }); break;
@@ -194,8 +204,14 @@ void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::ti
   }
 }
 
-std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const PlantInputs& in,
-                                               const std::vector<std::string>& tokens,
+// The cells' target: the first replica, or the comma list of every replica.
+struct Front {
+  std::string address;
+  std::string only;
+};
+
+std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const Front& front,
+                                               const PlantInputs& in, const std::vector<std::string>& tokens,
                                                const std::vector<Bomb>* bombs, double seconds,
                                                double rss_every_s = 0) {
   Recorder rec;
@@ -203,7 +219,7 @@ std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, co
   const Clock::time_point end = start + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
   std::vector<std::thread> threads;
   for (size_t i = 0; i < tokens.size(); ++i) {
-    threads.emplace_back([&, i] { CellLoop(server, in, static_cast<int>(i), tokens[i], end, &rec); });
+    threads.emplace_back([&, i] { CellLoop(front.address, front.only, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
   if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
   threads.emplace_back([&] { SampleRss(server, start, end, rss_every_s); });
@@ -255,6 +271,31 @@ std::vector<std::string> SplitFlags(const std::string& flags) {
   return out;
 }
 
+// utime + stime of a process, seconds.
+double CpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  std::getline(in, line);
+  std::istringstream fields(line.substr(line.rfind(')') + 2));
+  std::string field;
+  double ticks = 0;
+  for (int i = 3; fields >> field && i <= 15; ++i) {
+    if (i >= 14) ticks += std::stod(field);
+  }
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// Picks per second and the replicas' CPU seconds per pick of a phase (--replicas): what sizes a cluster.
+void PrintThroughput(const std::map<std::string, Recorder::Kind>& kinds, double seconds, double cpu_s, int replicas) {
+  int64_t picks = 0;
+  for (const auto& [kind, k] : kinds) {
+    if (kind.rfind("pick_", 0) == 0) picks += static_cast<int64_t>(k.ms.size()) - k.errors;
+  }
+  std::printf("throughput: %d replicas, %lld picks in %.0f s = %.2f picks/s; replicas' CPU %.1f s = %.3f CPU-s per "
+              "pick\n", replicas, static_cast<long long>(picks), seconds, picks / seconds, cpu_s,
+              cpu_s / std::max<int64_t>(1, picks));
+}
+
 int Main(const LoadOptions& o) {
   TempDir dir;
   BinpickdProcess server(dir.file("load.db"), SplitFlags(o.binpickd_flags));
@@ -262,6 +303,18 @@ int Main(const LoadOptions& o) {
     std::fprintf(stderr, "binpickd did not start:\n%s\n", server.log().c_str());
     return 2;
   }
+  std::vector<std::unique_ptr<BinpickdProcess>> more;  // the other replicas, on the same database file
+  Front front{server.address(), o.only};
+  for (int r = 1; r < o.replicas; ++r) {
+    more.push_back(std::make_unique<BinpickdProcess>(dir.file("load.db"), SplitFlags(o.binpickd_flags)));
+    if (!more.back()->ok()) return 2;
+    front.address += "," + more.back()->address();
+  }
+  const auto replicas_cpu_s = [&] {
+    double s = CpuSeconds(server.pid());
+    for (const auto& r : more) s += CpuSeconds(r->pid());
+    return s;
+  };
   const PlantInputs in = RenderPlantInputs();
   client::Client admin = server.NewClient();
   Require(CreatePlantCatalog(admin));
@@ -269,7 +322,7 @@ int Main(const LoadOptions& o) {
   for (int i = 0; i < o.cells; ++i) tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
   const std::string bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
   WarmUp(server, in, tokens[0]);
-  RunPhase(server, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
+  RunPhase(server, front, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
   const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(bomber_token) : std::vector<Bomb>{};
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
   std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after %.0f s of warm-up %lld KiB\n", o.cells,
@@ -278,14 +331,17 @@ int Main(const LoadOptions& o) {
   std::map<std::string, Recorder::Kind> quiet, bombed;
   int64_t rss_quiet = rss_start;
   if (o.compare || !o.bomber) {
-    quiet = RunPhase(server, in, tokens, nullptr, o.duration_s, o.rss_every_s);
+    const double cpu_before = replicas_cpu_s();
+    quiet = RunPhase(server, front, in, tokens, nullptr, o.duration_s, o.rss_every_s);
+    const double cpu_s = replicas_cpu_s() - cpu_before;
     rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells alone:", quiet);
+    PrintThroughput(quiet, o.duration_s, cpu_s, o.replicas);
     std::printf("binpickd RSS after the cells alone: %lld KiB (%+.1f %% since warm-up)\n",
                 static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
   }
   if (o.compare || o.bomber) {
-    bombed = RunPhase(server, in, tokens, &bombs, o.duration_s, o.rss_every_s);
+    bombed = RunPhase(server, front, in, tokens, &bombs, o.duration_s, o.rss_every_s);
     const int64_t rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells + bomber:", bombed);
     std::printf("binpickd RSS after the phase with the bomber: %lld KiB (%+.1f %% since warm-up)\n",
@@ -317,6 +373,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rss-every-s", o.rss_every_s, "print binpickd's RSS this often (0 = never)")->capture_default_str();
   app.add_option("--binpickd-flags", o.binpickd_flags, "extra binpickd flags, space separated");
+  app.add_option("--replicas", o.replicas, "binpickd processes on one database; the cells balance over all of them")
+      ->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--only", o.only, "cells send only this pick: 2d or 3d (default: 2D, catalog, 3D, catalog)")
+      ->check(CLI::IsMember({"2d", "3d"}));
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
   return binpick::testing::Main(o);

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The Python client against a real binpickd on a free loopback port with a temporary database.
 Run by ctest: client_e2e_test.py BINPICKD BINPICK_SYNTH SOURCE_DIR STUBS_DIR"""
+import json
 import os
 import shutil
 import subprocess
@@ -14,7 +15,7 @@ sys.path[:0] = [STUBS, os.path.join(SOURCE, "clients", "python")]
 
 import grpc  # noqa: E402
 
-from binpick_client import Client, plaintext_warning, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
+from binpick_client import Client, SERVICE_CONFIG, channel_target, plaintext_warning, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
 
 TOKEN = "python-test-token"
 
@@ -143,6 +144,55 @@ class PythonClientTlsE2E(unittest.TestCase):
         self.assertIn("WITHOUT TLS", plaintext_warning("vision.plant:50051"))
         for address in ("127.0.0.1:50051", "localhost:1", "[::1]:1", "unix:/run/b.sock"):
             self.assertEqual(plaintext_warning(address), "", address)
+
+
+def start_binpickd(folder, name, db):
+    """A binpickd on a free loopback port with the database `db`; (process, address)."""
+    port_file = os.path.join(folder, name + ".port")
+    process = subprocess.Popen([BINPICKD, "--listen", "127.0.0.1:0", "--db", db, "--admin-token", TOKEN,
+                                "--port-file", port_file, "--log-level", "warn"])
+    for _ in range(400):
+        if os.path.exists(port_file) and open(port_file).read().strip():
+            break
+        time.sleep(0.05)
+    return process, "127.0.0.1:" + open(port_file).read().strip()
+
+
+class PythonClientFailoverE2E(unittest.TestCase):
+    """Two binpickd on one database: the client given both addresses balances over them and keeps answering when
+    one is killed with SIGKILL (round robin + health checks + the retry policy in the service config)."""
+
+    def test_a_replica_list_keeps_answering_while_one_replica_is_killed(self):
+        folder = tempfile.mkdtemp(prefix="binpick-py-ha-")
+        db = os.path.join(folder, "db")
+        a, a_address = start_binpickd(folder, "a", db)
+        b, b_address = start_binpickd(folder, "b", db)
+        try:
+            client = Client(a_address + "," + b_address, token=TOKEN, timeout_s=10)
+            self.assertEqual(client.list_parts(), [])
+            a.kill()
+            a.wait(10)
+            for _ in range(20):
+                self.assertEqual(client.list_parts(), [])
+        finally:
+            for p in (a, b):
+                if p.poll() is None:
+                    p.terminate()
+                    p.wait(10)
+            shutil.rmtree(folder)
+
+    def test_channel_target_and_the_service_config(self):
+        self.assertEqual(channel_target("127.0.0.1:1,127.0.0.1:2"), "ipv4:127.0.0.1:1,127.0.0.1:2")
+        self.assertEqual(channel_target("[::1]:1,[::1]:2"), "ipv6:[::1]:1,[::1]:2")
+        self.assertEqual(channel_target("dns:///binpickd:50051"), "dns:///binpickd:50051")
+        with self.assertRaises(ValueError):
+            channel_target("a:1,b:2")
+        config = json.loads(SERVICE_CONFIG)
+        self.assertEqual(config["loadBalancingConfig"], [{"round_robin": {}}])
+        retried = {(n["service"], n["method"]) for n in config["methodConfig"][0]["name"]}
+        self.assertIn(("binpick.v1.PickService", "PlanPicks"), retried)
+        self.assertNotIn(("binpick.v1.PickService", "ReportPickOutcome"), retried)
+
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0]])
