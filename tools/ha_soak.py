@@ -201,8 +201,11 @@ def parse_cell_output(text):
     total = re.search(r"synthetic (belt|bin): (\d+) (?:fed|dropped)", text)
     vision_ms = [float(v) for v in re.findall(r"vision ([0-9.]+) ms", text)]
     failed_reports = re.search(r"(\d+) outcome reports failed", text)
-    return {"stop": summary.group(1) if summary else "none", "picks": int(summary.group(3)) if summary else -1,
-            "failed": int(summary.group(4)) if summary else -1, "delivered": int(delivered.group(1)) if delivered else -1,
+    failed_calls = re.findall(r"PlanPicks failed: code (\d+)", text)
+    return {"failed_calls": len(failed_calls), "stop": summary.group(1) if summary else "none",
+            "picks": int(summary.group(3)) if summary else -1,
+            "failed": int(summary.group(4)) if summary else -1,
+            "delivered": int(delivered.group(1)) if delivered else -1,
             "total": int(total.group(2)) if total else -1, "vision_ms": vision_ms,
             "failed_reports": int(failed_reports.group(1)) if failed_reports else 0}
 
@@ -230,8 +233,13 @@ def check_cells(results, outcomes):
     failures = []
     for cell, kind, r in results:
         name = "%s (%s)" % (cell, kind)
+        if r["failed_calls"]:
+            failures.append("%s: %d PlanPicks failed (the failover did not hide a replica's loss)" %
+                            (name, r["failed_calls"]))
         if r["stop"] != "belt_empty":
-            failures.append("%s: the loop stopped with %s, not belt_empty" % (name, r["stop"]))
+            failures.append("%s: the loop stopped with %s, not belt_empty%s" %
+                            (name, r["stop"], "" if r["failed_calls"] else " (no call failed: the engine's stop, "
+                             "see the cell's output)"))
         if r["delivered"] != r["total"]:
             failures.append("%s: %d of %d parts delivered" % (name, r["delivered"], r["total"]))
         if r["picks"] != r["delivered"]:
@@ -253,10 +261,10 @@ def report(results, outcomes, killer, replicas, wall_s):
         added = max(r["vision_ms"]) - statistics.median(r["vision_ms"]) if r["vision_ms"] else 0.0
         worst = max(worst, added)
         recorded = outcomes.get("cells/" + cell, 0) if outcomes is not None else "?"
-        print("ha_soak: %s (%s) via %s: stop %s, %d/%d delivered, %d picks, %d failed grasps, %d PlanPicks, "
-              "vision median %.0f ms max %.0f ms, outcomes recorded %s (%d reports failed)" %
+        print("ha_soak: %s (%s) via %s: stop %s, %d/%d delivered, %d picks, %d failed grasps, %d PlanPicks (%d "
+              "failed), vision median %.0f ms max %.0f ms, outcomes recorded %s (%d reports failed)" %
               (cell, kind, r["via"], r["stop"], r["delivered"], r["total"], r["picks"], r["failed"],
-               len(r["vision_ms"]), statistics.median(r["vision_ms"]) if r["vision_ms"] else 0,
+               len(r["vision_ms"]), r["failed_calls"], statistics.median(r["vision_ms"]) if r["vision_ms"] else 0,
                max(r["vision_ms"]) if r["vision_ms"] else 0, recorded, r["failed_reports"]))
     retried = retried_calls(replicas)
     print("ha_soak: %d kills (SIGKILL), restart mean %.2f s; retried calls %d %s; worst added PlanPicks latency "
@@ -268,7 +276,8 @@ def run_cells(args, bin_dir, folder, cells, tokens, list_target, haproxy_target)
     processes = []
     for i, (cell, kind) in enumerate(cells):
         via = "replica list" if i % 2 == 0 else "HAProxy"
-        config = cell_config(cell, kind, list_target if i % 2 == 0 else haproxy_target, tokens[cell], args, 7 + i)
+        config = cell_config(cell, kind, list_target if i % 2 == 0 else haproxy_target, tokens[cell], args,
+                             args.seed + i)
         path = os.path.join(folder, cell + ".json")
         json.dump(config, open(path, "w"))
         out = open(os.path.join(folder, cell + ".out"), "w")
@@ -297,6 +306,7 @@ def main():
                         "(default: the busiest one, which is computing a PlanPicks)")
     parser.add_argument("--db", default="", help="shared database (default: a fresh SQLite file)")
     parser.add_argument("--timeout-s", type=float, default=3600)
+    parser.add_argument("--seed", type=int, default=7, help="cell i's synthetic belt/bin has seed SEED + i")
     parser.add_argument("--keep", action="store_true", help="keep the run folder (logs, configs)")
     parser.add_argument("--short", action="store_true", help="the ctest run: 2 cells, 12 belt / 4 bin parts, "
                         "a kill every 4 s, at least one call retried")

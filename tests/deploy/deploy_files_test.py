@@ -233,7 +233,8 @@ def main():
     external_checks(SOURCE, errors)
     for e in errors:
         print("deploy_files_test: " + e)
-    print("deploy_files_test: %d documents, %s" % (len(docs), "consistent" if not errors else "%d errors" % len(errors)))
+    verdict = "consistent" if not errors else "%d errors" % len(errors)
+    print("deploy_files_test: %d documents, %s" % (len(docs), verdict))
     return 1 if errors else 0
 
 
