@@ -29,6 +29,7 @@ BUILD_PKGS=(
   libssl-dev openssl zlib1g-dev opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
   clang-14 llvm-14 libclang-rt-14-dev
+  haproxy python3-yaml
 )
 
 if [ "${1:-}" = "--runtime" ]; then
