@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
   std::string config_path;
   app.add_option("--config", config_path, "JSON configuration file")->required();
   app.footer(
-      "Config keys: server, token | token_file, tls (default false), ca_cert, client_cert + client_key (PEM files;\n"
+      "Config keys: server (host:port, dns:///name:port or a list ip:port,ip:port: round robin over the healthy\n"
+      "  replicas, PlanPicks retried on another when one fails), token | token_file, tls (default false), ca_cert,\n"
+      "  client_cert + client_key (PEM files;\n"
       "  mTLS), cell, part, gripper, gripper_kind (parallel|vacuum;\n"
       "  default: the kind of the gripper on the server),\n"
       "  place_X_WT {position_m, quaternion_wxyz}, pre_grasp_offset_m, retreat_height_m, max_cycles (scans),\n"
