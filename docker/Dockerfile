@@ -5,7 +5,9 @@ COPY docker/install-deps.sh /src/docker/install-deps.sh
 RUN bash /src/docker/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . /src
 WORKDIR /src
-RUN rm -rf build && cmake --preset release && cmake --build --preset release --target binpickd binpick
+# Parallel compile jobs (docker build --build-arg BUILD_JOBS=N); 2 by default, a small machine's cores.
+ARG BUILD_JOBS=2
+RUN rm -rf build && cmake --preset release && cmake --build --preset release -j "$BUILD_JOBS" --target binpickd binpick
 
 FROM debian:12
 COPY docker/install-deps.sh /tmp/install-deps.sh
