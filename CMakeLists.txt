@@ -46,3 +46,8 @@ add_subdirectory(clients/cell)
 add_subdirectory(clients/python)
 add_subdirectory(tools)
 add_subdirectory(tests)
+
+# lint (not part of all): clang-tidy-14 (.clang-tidy) on every project .cc file of compile_commands.json and
+# clang-format-14 --dry-run --Werror on tools/clang_format_files.txt (tools/lint.sh; docs/testing.md, "Lint").
+add_custom_target(lint COMMAND bash ${PROJECT_SOURCE_DIR}/tools/lint.sh ${CMAKE_BINARY_DIR}
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL VERBATIM)

@@ -3,6 +3,7 @@
 # Used by README, .ci/run and docker/Dockerfile alike. Run as root (or with sudo).
 #   docker/install-deps.sh            build + test dependencies
 #   docker/install-deps.sh --runtime  only the shared libraries binpickd needs at run time
+#   docker/install-deps.sh --docker   what building and running the image here needs (docs/operations.md, Docker)
 set -euo pipefail
 
 if [ "$(id -u)" -ne 0 ]; then
@@ -28,11 +29,16 @@ BUILD_PKGS=(
   libfcl-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libcli11-dev
   libssl-dev openssl zlib1g-dev opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
-  clang-14 llvm-14 libclang-rt-14-dev
+  clang-14 llvm-14 libclang-rt-14-dev clang-tidy-14 clang-format-14
 )
+
+# Not needed to build or test: dockerd, compose and debootstrap for tools/make_base_image.sh and docker/compose.yaml.
+DOCKER_PKGS=(docker.io docker-compose debootstrap)
 
 if [ "${1:-}" = "--runtime" ]; then
   PKGS=("${RUNTIME_PKGS[@]}")
+elif [ "${1:-}" = "--docker" ]; then
+  PKGS=("${DOCKER_PKGS[@]}")
 else
   PKGS=("${BUILD_PKGS[@]}")
 fi

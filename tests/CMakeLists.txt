@@ -43,3 +43,29 @@ add_test(NAME IncludeLayeringCheckReportsPlantedViolationsWithFileAndLine
 
 # Every parser's fuzz target, replayed over its corpus (the libFuzzer campaigns: the fuzz preset, by hand).
 add_subdirectory(fuzz)
+
+# The documentation: every relative link and anchor resolves (pages other branches still write may dangle), and
+# README's quick start is what .ci/run and tools/demo.sh run (tools/check_docs.py).
+add_test(NAME DocsLinksResolve
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py links ${PROJECT_SOURCE_DIR} --pending
+                 docs/operations-web.md,docs/scale-out.md,docs/scale-out-replicas.md,docs/teach.md,docs/eye-in-hand.md,docs/replay.md)
+add_test(NAME ReadmeQuickStartIsWhatCiAndDemoRun
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py quickstart ${PROJECT_SOURCE_DIR})
+add_test(NAME DocsCheckReportsPlantedBrokenLinksAndCommands
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py --self-test)
+set_tests_properties(DocsLinksResolve ReadmeQuickStartIsWhatCiAndDemoRun DocsCheckReportsPlantedBrokenLinksAndCommands
+                     PROPERTIES LABELS docs TIMEOUT 30)
+
+# The fast tests CI runs under AddressSanitizer + UBSan (tools/test.sh: cmake --build --preset asan --target
+# asan_tests && ctest --preset asan -L asan; the choice and its cost: docs/testing.md, "Sanitizers").
+add_custom_target(asan_tests DEPENDS server_tests cell_tests e2e_tests engine_tests packed_cloud_replay
+                  depth_image_replay gray_image_replay cloud_file_replay mesh_import_replay json_spec_replay
+                  page_token_replay line_frame_replay robot_reply_replay)
+
+# clang-format-14 --dry-run --Werror on the files that already pass (tools/clang_format_files.txt; the whole lint,
+# clang-tidy included, is the `lint` target, by hand).
+find_program(CLANG_FORMAT_14 clang-format-14)
+if(CLANG_FORMAT_14)
+  add_test(NAME LintFormatListedFilesPass COMMAND bash ${PROJECT_SOURCE_DIR}/tools/lint.sh ${PROJECT_BINARY_DIR} --format-only)
+  set_tests_properties(LintFormatListedFilesPass PROPERTIES LABELS lint TIMEOUT 60)
+endif()
