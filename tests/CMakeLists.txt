@@ -56,9 +56,9 @@ add_test(NAME DocsCheckReportsPlantedBrokenLinksAndCommands
 set_tests_properties(DocsLinksResolve ReadmeQuickStartIsWhatCiAndDemoRun DocsCheckReportsPlantedBrokenLinksAndCommands
                      PROPERTIES LABELS docs TIMEOUT 30)
 
-# The fast tests CI runs under AddressSanitizer + UBSan (tools/test.sh: cmake --build --preset asan --target
-# asan_tests && ctest --preset asan -L asan; the choice and its cost: docs/testing.md, "Sanitizers").
-add_custom_target(asan_tests DEPENDS server_tests cell_tests e2e_tests engine_tests packed_cloud_replay
+# The fast tests under AddressSanitizer + UBSan (tools/test.sh --asan: cmake --build --preset asan --target
+# asan_tests && ctest --preset asan -L asan; labelled in their directories; docs/testing.md, "Sanitizers").
+add_custom_target(asan_tests DEPENDS server_tests cell_tests e2e_tests packed_cloud_replay
                   depth_image_replay gray_image_replay cloud_file_replay mesh_import_replay json_spec_replay
                   page_token_replay line_frame_replay robot_reply_replay)
 

@@ -9,3 +9,8 @@ target_compile_definitions(cell_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOUR
                                               BINPICK_CELL_PATH="$<TARGET_FILE:binpick-cell>")
 add_dependencies(cell_tests binpickd binpick-cell)
 gtest_discover_tests(cell_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
+
+# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh --asan).
+if(BINPICK_ASAN)
+  set_property(DIRECTORY PROPERTY LABELS asan)
+endif()

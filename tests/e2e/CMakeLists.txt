@@ -22,3 +22,8 @@ target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURC
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")
 add_dependencies(e2e_tests binpickd binpick)
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh --asan).
+if(BINPICK_ASAN)
+  set_property(DIRECTORY PROPERTY LABELS asan)
+endif()

@@ -72,3 +72,8 @@ binpick_fuzz_target(line_frame SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl
                     absl::strings absl::str_format)
 binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
+
+# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh --asan).
+if(BINPICK_ASAN)
+  set_property(DIRECTORY PROPERTY LABELS asan)
+endif()
