@@ -7,10 +7,11 @@
       them may dangle until it is merged (it is reported, not failed).
   check_docs.py quickstart SOURCE_DIR
       README's "Two commands" section holds exactly two shell blocks of one command each: the demo (tools/demo.sh)
-      and the test command, which .ci/run runs verbatim; both scripts exist and parse (bash -n).
+      and the test command, which .ci/run runs verbatim; both scripts exist and parse (bash -n); every data/ file the
+      section says the demo writes or reads is named in tools/demo.sh.
   check_docs.py --self-test
-      Plants a broken link, a broken anchor, a missing image and a CI command that differs from README's in a
-      temporary tree and checks each one is reported.
+      Plants a broken link, a broken anchor, a missing image, a CI command that differs from README's and a demo
+      output the demo does not write in a temporary tree and checks each one is reported.
 """
 import os
 import re
@@ -97,10 +98,23 @@ def quick_start_blocks(readme_text):
     return re.findall(r'^```sh\n(.*?)^```', section.group(1), re.M | re.S)
 
 
+def check_demo_files(root, readme_text):
+    """Every data/ file the quick start says the demo writes or reads is one tools/demo.sh names."""
+    section = re.search(r'^## Two commands.*?$(.*?)^## ', readme_text, re.M | re.S).group(1)
+    demo_path = os.path.join(root, 'tools', 'demo.sh')
+    if not os.path.isfile(demo_path):
+        return []
+    with open(demo_path, encoding='utf-8') as f:
+        demo = f.read()
+    return ['README.md: the quick start names %s, which tools/demo.sh never mentions' % p
+            for p in sorted(set(re.findall(r'data/[\w./-]*\w', section))) if p not in demo]
+
+
 def check_quickstart(root):
     errors = []
     with open(os.path.join(root, 'README.md'), encoding='utf-8') as f:
-        blocks = quick_start_blocks(f.read())
+        readme_text = f.read()
+    blocks = quick_start_blocks(readme_text)
     if blocks is None:
         return ['README.md: no "## Two commands" section']
     commands = [[line for line in b.split('\n') if line.strip() and not line.startswith('#')] for b in blocks]
@@ -113,6 +127,7 @@ def check_quickstart(root):
         ci_lines = [line.strip() for line in f if line.strip() and not line.startswith('#')]
     if test not in ci_lines:
         errors.append('.ci/run does not run README\'s test command %r verbatim (its commands: %r)' % (test, ci_lines))
+    errors += check_demo_files(root, readme_text)
     for command in (demo, test):
         for script in re.findall(r'bash (\S+\.sh)', command):
             path = os.path.join(root, script)
@@ -147,7 +162,12 @@ def self_test():
         ok = ok and len(q) == 1 and 'does not run README' in q[0]
         write(root, '.ci/run', '#!/usr/bin/env bash\nbash tools/test.sh\n')
         ok = ok and check_quickstart(root) == []
-        print('self-test:', 'ok' if ok else 'FAILED', errors, notes, q)
+        write(root, 'tools/demo.sh', 'echo demo > data/out.png\n')
+        readme = open(os.path.join(root, 'README.md')).read()
+        write(root, 'README.md', readme.replace('```sh\nbash tools/test.sh', 'It writes data/out.png and data/gone.png.\n\n```sh\nbash tools/test.sh'))
+        q2 = check_quickstart(root)
+        ok = ok and len(q2) == 1 and 'data/gone.png' in q2[0]
+        print('self-test:', 'ok' if ok else 'FAILED', errors, notes, q, q2)
         return 0 if ok else 1
 
 
