@@ -69,3 +69,10 @@ if(CLANG_FORMAT_14)
   add_test(NAME LintFormatListedFilesPass COMMAND bash ${PROJECT_SOURCE_DIR}/tools/lint.sh ${PROJECT_BINARY_DIR} --format-only)
   set_tests_properties(LintFormatListedFilesPass PROPERTIES LABELS lint TIMEOUT 60)
 endif()
+
+# The Docker image's runtime stage installs RUNTIME_PKGS only: they must carry every library binpickd and binpick
+# load (the image built without libpcl-segmentation1.13 could not start binpickd; docs/operations.md, Docker).
+add_test(NAME RuntimePackagesCoverBinpickdLibraries
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docker/runtime_packages_test.py ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:binpickd> $<TARGET_FILE:binpick>)
+set_tests_properties(RuntimePackagesCoverBinpickdLibraries PROPERTIES LABELS docker TIMEOUT 120)
