@@ -22,3 +22,8 @@ add_executable(binpickd binpickd_main.cc)
 target_link_libraries(binpickd PRIVATE binpick_server binpick_health_proto gRPC::grpc++_reflection CLI11::CLI11)
 # Transport, early authentication and per-cell call limits (issue #14 part 2 and 5).
 target_sources(binpick_server PRIVATE auth_gate.cc call_limits.cc transport_credentials.cc)
+# Metrics, the pick recorder and the read-only HTTP console (issue #19 parts 1-2; civetweb from Debian).
+find_package(civetweb CONFIG REQUIRED)
+target_sources(binpick_server PRIVATE metrics_registry.cc pick_recorder.cc server_metrics.cc web_console.cc
+                                      web_console_assets.cc web_console_views.cc)
+target_link_libraries(binpick_server PUBLIC civetweb::civetweb nlohmann_json::nlohmann_json)

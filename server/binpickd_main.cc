@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +17,7 @@
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "engine/common/file_contents.h"
 #include "server/admin_service.h"
 #include "server/pick_service.h"
@@ -26,6 +28,9 @@
 #include "server/rpc_runner.h"
 #include "server/transport_credentials.h"
 #include "server/store/store.h"
+#include "server/pick_recorder.h"
+#include "server/server_metrics.h"
+#include "server/web_console.h"
 
 namespace {
 
@@ -45,7 +50,25 @@ struct Flags {
   double max_deadline_s = 30;
   int retain_days = 90;
   int retain_per_cell = 100000;
+  std::string http_listen, http_port_file;
+  int http_threads = 4;
+  int record_picks_per_cell = 0;
+  std::vector<std::string> record_cells;
 };
+
+// The read-only HTTP console (live cell page, /metrics) and the pick recorder behind it (docs/operations-web.md).
+void AddHttpFlags(CLI::App& app, Flags* f) {
+  app.add_option("--http-listen", f->http_listen, "host:port of the read-only HTTP console (cell pages, /metrics); "
+                 "off when empty")->envname("BINPICK_HTTP_LISTEN");
+  app.add_option("--http-port-file", f->http_port_file, "write the bound HTTP port to this file once serving");
+  app.add_option("--http-threads", f->http_threads, "HTTP worker threads")->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--record-picks-per-cell", f->record_picks_per_cell, "keep the last N PlanPicks replies (with "
+                 "debug pictures) per cell in memory for the cell page (0 = none)")
+      ->envname("BINPICK_RECORD_PICKS_PER_CELL")->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--record-cells", f->record_cells, "record only these cells (cells/x,...; default: every cell)")
+      ->delimiter(',')->envname("BINPICK_RECORD_CELLS");
+}
 
 void AddFlags(CLI::App& app, Flags* f) {
   app.add_option("--listen", f->listen, "address:port to listen on (port 0 = any free port)")
@@ -80,6 +103,7 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
       ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
+  AddHttpFlags(app, f);
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -103,9 +127,16 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 // The five binpick services over one repository, registered with a builder.
 struct Services {
   Services(binpick::store::Store* store, const Flags& f)
-      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits),
-        repo(store, MeshLimits(f)), parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo),
-        calibrations(&rpc, &repo), picks(&rpc, &repo), admin(&rpc, store, f.db_path) {}
+      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)),
+        rpc(&auth, &limits, &metrics), repo(store, MeshLimits(f)),
+        recorder(f.record_picks_per_cell, std::set<std::string>(f.record_cells.begin(), f.record_cells.end())),
+        parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo),
+        picks(&rpc, &repo, &recorder), admin(&rpc, store, f.db_path) {
+    repo.set_metrics(&metrics);
+    metrics.registry().AddCollector([this] {
+      for (const auto& c : picks.models().counts()) metrics.SetCacheCounts(c.cache, c.lookups - c.builds, c.builds);
+    });
+  }
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
@@ -128,8 +159,10 @@ struct Services {
   binpick::server::Authenticator auth;
   binpick::server::AuthGate gate;
   binpick::server::CallLimits limits;
+  binpick::server::ServerMetrics metrics;
   binpick::server::RpcRunner rpc;
   binpick::server::ResourceRepository repo;
+  binpick::server::PickRecorder recorder;
   binpick::server::PartServiceImpl parts;
   binpick::server::GripperServiceImpl grippers;
   binpick::server::CellServiceImpl cells;
@@ -162,6 +195,25 @@ std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::
 void WritePortFile(const std::string& path, int port) {
   std::ofstream(path + ".tmp") << port << "\n";
   std::rename((path + ".tmp").c_str(), path.c_str());
+}
+
+// The HTTP console over the services' repository, recorder and metrics; writes --http-port-file.
+absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> StartWebConsole(const Flags& f, Services* services) {
+  binpick::server::WebConsoleOptions options;
+  options.listen = f.http_listen;
+  options.threads = f.http_threads;
+  binpick::server::WebConsoleSources sources;
+  sources.repo = &services->repo;
+  sources.recorder = &services->recorder;
+  sources.metrics = &services->metrics;
+  absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> console =
+      binpick::server::WebConsole::Start(options, &services->auth, sources, &services->metrics.registry());
+  if (!console.ok()) return console.status();
+  spdlog::info("http console listen={} port={} threads={} record_picks_per_cell={} record_cells={}", f.http_listen,
+               (*console)->port(), f.http_threads, f.record_picks_per_cell,
+               f.record_cells.empty() ? std::string("all") : absl::StrJoin(f.record_cells, ","));
+  if (!f.http_port_file.empty()) WritePortFile(f.http_port_file, (*console)->port());
+  return console;
 }
 
 int Fail(const std::string& message) {
@@ -221,6 +273,15 @@ int main(int argc, char** argv) {
                "max_picks_per_cell={} max_deadline_s={}", flags.listen, port, !flags.tls_cert.empty(),
                !flags.tls_client_ca.empty(), flags.max_message_mib, flags.max_threads, flags.memory_quota_mib,
                flags.max_picks_per_cell, flags.max_deadline_s);
+  std::unique_ptr<binpick::server::WebConsole> console;
+  if (!flags.http_listen.empty()) {
+    absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> started = StartWebConsole(flags, &services);
+    if (!started.ok()) {
+      server->Shutdown();
+      return Fail(std::string(started.status().message()));
+    }
+    console = *std::move(started);
+  }
   if (!flags.port_file.empty()) WritePortFile(flags.port_file, port);
 
   int received = 0;

@@ -30,6 +30,7 @@ class DerivedCache {
     bool lead = false;
     {
       std::lock_guard<std::mutex> lock(mu_);
+      ++lookups_;
       if (auto it = entries_.find(key); it != entries_.end()) return it->second;
       auto [it, inserted] = in_flight_.try_emplace(key, nullptr);
       if (inserted) {
@@ -47,6 +48,11 @@ class DerivedCache {
   int64_t builds() const {
     std::lock_guard<std::mutex> lock(mu_);
     return builds_;
+  }
+  // Keyed lookups since construction (hits = lookups - builds; a caller waiting on another's build is a hit).
+  int64_t lookups() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return lookups_;
   }
 
  private:
@@ -83,6 +89,7 @@ class DerivedCache {
   std::map<std::string, std::shared_ptr<const T>> entries_;
   std::map<std::string, std::shared_ptr<Flight>> in_flight_;
   int64_t builds_ = 0;
+  int64_t lookups_ = 0;
 };
 
 }  // namespace binpick::server

@@ -4,7 +4,9 @@
 // gripper's collision model. Keyed by content (server/derived_model_keys.h: mesh SHA-256 + what the model is built
 // with, + the detector's params), never by name + revision; entries may be dropped at any time. Thread-safe.
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "binpick/v1/grippers.pb.h"
@@ -35,6 +37,19 @@ class PickModelCache {
                                                                        const PlanarDetectionParams& params);
   // The gripper's collision model: its collision mesh (or its mesh when it has none) at X_TM, contact zones.
   absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> Gripper(const binpick::v1::Gripper& gripper);
+
+  // Lookups and builds (misses) of each cache since start, for the metrics: "part_model", "part_mesh",
+  // "gripper_model", "detector_2d".
+  struct Counts {
+    const char* cache;
+    int64_t lookups, builds;
+  };
+  std::vector<Counts> counts() const {
+    return {{"part_model", part_models_.lookups(), part_models_.builds()},
+            {"part_mesh", part_meshes_.lookups(), part_meshes_.builds()},
+            {"gripper_model", gripper_models_.lookups(), gripper_models_.builds()},
+            {"detector_2d", detectors_.entries().lookups(), detectors_.entries().builds()}};
+  }
 
  private:
   const ResourceRepository* repo_;

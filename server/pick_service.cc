@@ -69,8 +69,49 @@ absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo
 
 grpc::Status PickServiceImpl::PlanPicks(grpc::ServerContext* context, const v1::PlanPicksRequest* request,
                                         v1::PlanPicksResponse* response) {
-  return rpc_->RunLimited(context, "PlanPicks", request->cell(),
-                          [&](const Principal& who) { return Plan(context, who, *request, response); });
+  return rpc_->RunLimited(context, "PlanPicks", request->cell(), [&](const Principal& who) {
+    const auto start = std::chrono::steady_clock::now();
+    absl::Status status = Plan(context, who, *request, response);
+    if (status.ok()) {
+      NoteAnswered(*request, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+                   response);
+    }
+    return status;
+  });
+}
+
+void PickServiceImpl::NoteAnswered(const v1::PlanPicksRequest& request, double latency_s,
+                                   v1::PlanPicksResponse* response) const {
+  if (ServerMetrics* metrics = rpc_->metrics(); metrics != nullptr) {
+    PlanPicksFigures figures;
+    figures.cell = request.cell();
+    figures.status = v1::PickStatus_Name(response->status());
+    figures.detections = response->detections_size();
+    figures.grasps = response->grasps_size();
+    for (const v1::Rejection& r : response->rejections()) {
+      figures.rejection_reasons.push_back(v1::RejectionReason_Name(r.reason()));
+    }
+    for (const v1::StageTiming& t : response->timings()) {
+      figures.stages.emplace_back(t.stage(), t.duration().seconds() + 1e-9 * t.duration().nanos());
+    }
+    metrics->ObservePlanPicks(figures);
+  }
+  if (recorder_ == nullptr) return;
+  RecordedPick pick;
+  pick.time_us = NowMicros();
+  pick.cell = request.cell();
+  pick.input = request.input_case() == v1::PlanPicksRequest::kImage         ? "image"
+               : request.input_case() == v1::PlanPicksRequest::kDepthImage ? "depth_image"
+                                                                           : "cloud";
+  pick.latency_s = latency_s;
+  if (recorder_->Records(request.cell())) {
+    pick.reply = *response;
+    pick.debug_png = request.debug_png() ? response->debug_png() : std::move(*response->mutable_debug_png());
+    if (!request.debug_png()) response->clear_debug_png();
+  } else {
+    pick.reply.set_status(response->status());
+  }
+  recorder_->Record(std::move(pick));
 }
 
 absl::StatusOr<PickServiceImpl::Resolved> PickServiceImpl::Resolve(const Principal& who,
@@ -136,7 +177,9 @@ absl::Status PickServiceImpl::LoadImageInputs(const v1::PlanPicksRequest& reques
   // Grasps this cell just reported as failed, at the same place, are not offered again (the scene is the same).
   pick->now_us = NowMicros();
   absl::StatusOr<std::vector<store::PickOutcome>> failures =
-      repo_->store()->RecentFailures(resolved.cell->name(), pick->now_us - kFailureMemoryUs);
+      TimedDatabaseCall(rpc_->metrics(), "recent_failures", [&] {
+        return repo_->store()->RecentFailures(resolved.cell->name(), pick->now_us - kFailureMemoryUs);
+      });
   if (!failures.ok()) return failures.status();
   pick->recent_failures = RecentFailuresFromStore(*failures);
   return clock->Done("model");
@@ -181,7 +224,8 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   }
   PickRequest pick;
   pick.options.max_detections = request.max_detections();
-  pick.options.debug_png = request.debug_png();
+  // A recorded cell's page shows the debug picture of every pick, so the engine draws it for the recorder too.
+  pick.options.debug_png = request.debug_png() || (recorder_ != nullptr && recorder_->Records(request.cell()));
   if (absl::Status s = ValidatePickOptions(pick.options); !s.ok()) return s;
   absl::StatusOr<Resolved> resolved = Resolve(who, request);
   if (!resolved.ok()) return resolved.status();
@@ -234,7 +278,15 @@ grpc::Status PickServiceImpl::ReportPickOutcome(grpc::ServerContext* context,
     outcome.x_m = X_WT->translation().x();
     outcome.y_m = X_WT->translation().y();
     outcome.z_m = X_WT->translation().z();
-    return repo_->store()->RecordPickOutcome(outcome);
+    absl::Status recorded = TimedDatabaseCall(rpc_->metrics(), "record_outcome",
+                                              [&] { return repo_->store()->RecordPickOutcome(outcome); });
+    if (!recorded.ok()) return recorded;
+    if (rpc_->metrics() != nullptr) rpc_->metrics()->ObservePickOutcome(outcome.cell, outcome.success);
+    if (recorder_ != nullptr) {
+      recorder_->JoinOutcome(outcome.cell, X_WT->translation(),
+                             RecordedOutcome{outcome.grasp_point, 0, outcome.success, outcome.reason, NowMicros()});
+    }
+    return absl::OkStatus();
   });
 }
 
@@ -246,7 +298,8 @@ grpc::Status PickServiceImpl::GetPickStats(grpc::ServerContext* context, const v
     if (absl::StatusOr<v1::Cell> cell = repo_->Get<v1::Cell>(request->cell(), 0, false); !cell.ok()) {
       return cell.status();
     }
-    absl::StatusOr<std::vector<store::PickOutcomeCount>> counts = repo_->store()->CountPickOutcomes(request->cell());
+    absl::StatusOr<std::vector<store::PickOutcomeCount>> counts = TimedDatabaseCall(
+        rpc_->metrics(), "count_outcomes", [&] { return repo_->store()->CountPickOutcomes(request->cell()); });
     if (!counts.ok()) return counts.status();
     response->set_cell(request->cell());
     int64_t attempts = 0, successes = 0;

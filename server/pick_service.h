@@ -2,7 +2,9 @@
 // PickService: PlanPicks as a thin adapter: authorize, resolve the cell, part, gripper and calibration, decode the
 // input, load the cached models, hand everything to the engine's PlanPicks (engine/pick/plan_picks.h, which
 // makes every pick decision) and convert its answer back. ReportPickOutcome records what the robot saw (the
-// engine's failure memory reads it back); GetPickStats counts. Thread-safe; stateless but for caches.
+// engine's failure memory reads it back); GetPickStats counts. Every answered PlanPicks and outcome is counted in
+// the runner's ServerMetrics and noted in the PickRecorder (the live cell page), when there are ones.
+// Thread-safe; stateless but for caches.
 
 #include <optional>
 #include <string>
@@ -11,6 +13,7 @@
 #include "engine/pick/pick_request.h"
 #include "engine/pick/pick_stage_clock.h"
 #include "server/pick_model_cache.h"
+#include "server/pick_recorder.h"
 #include "server/resource_repository.h"
 #include "server/rpc_runner.h"
 
@@ -20,13 +23,17 @@ struct PickInputs;  // the decoded input and cached models a PickRequest borrows
 
 class PickServiceImpl final : public binpick::v1::PickService::Service {
  public:
-  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo) : rpc_(rpc), repo_(repo), models_(repo) {}
+  // `recorder` (null: none) is borrowed for the service's lifetime.
+  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo, PickRecorder* recorder = nullptr)
+      : rpc_(rpc), repo_(repo), recorder_(recorder), models_(repo) {}
   grpc::Status PlanPicks(grpc::ServerContext* context, const binpick::v1::PlanPicksRequest* request,
                          binpick::v1::PlanPicksResponse* response) override;
   grpc::Status ReportPickOutcome(grpc::ServerContext* context, const binpick::v1::ReportPickOutcomeRequest* request,
                                  binpick::v1::ReportPickOutcomeResponse* response) override;
   grpc::Status GetPickStats(grpc::ServerContext* context, const binpick::v1::GetPickStatsRequest* request,
                             binpick::v1::PickStats* response) override;
+  // The derived-model caches (their counters feed the metrics).
+  const PickModelCache& models() const { return models_; }
 
  private:
   // The resources one PlanPicks names (or the cell's defaults), as stored.
@@ -39,6 +46,10 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
 
   absl::Status Plan(grpc::ServerContext* context, const Principal& who, const binpick::v1::PlanPicksRequest& request,
                     binpick::v1::PlanPicksResponse* response);
+  // Counts an answered PlanPicks (metrics) and keeps it for the cell page (recorder); the debug picture leaves
+  // the reply when only the recorder asked for it.
+  void NoteAnswered(const binpick::v1::PlanPicksRequest& request, double latency_s,
+                    binpick::v1::PlanPicksResponse* response) const;
   absl::StatusOr<Resolved> Resolve(const Principal& who, const binpick::v1::PlanPicksRequest& request) const;
   // Decode the image or cloud into `inputs`, load the models of the path and point `pick` at them; marks the
   // "decode" and "model" stages.
@@ -49,6 +60,7 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
 
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;
+  PickRecorder* recorder_;
   PickModelCache models_;
 };
 

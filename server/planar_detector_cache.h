@@ -26,6 +26,8 @@ class PlanarDetectorCache {
 
   // Template resolution for meshes: 0.25 mm per template pixel.
   static constexpr double kTemplateMetresPerPixel = 0.00025;
+  // The underlying cache's counters (metrics).
+  const DerivedCache<PlanarPartDetector>& entries() const { return entries_; }
 
  private:
   DerivedCache<PlanarPartDetector> entries_;

@@ -115,7 +115,8 @@ absl::StatusOr<Msg> ResourceRepository::Decode(const store::StoredResource& stor
   if (full) {
     for (auto& [mesh, field] : Kind<Msg>::Meshes(msg)) {
       if (mesh->info().sha256().empty()) continue;
-      absl::StatusOr<std::string> data = store_->GetMesh(mesh->info().sha256());
+      absl::StatusOr<std::string> data =
+          TimedDatabaseCall(metrics_, "get_mesh", [&] { return store_->GetMesh(mesh->info().sha256()); });
       if (!data.ok()) return data.status();
       mesh->set_data(std::move(*data));
     }
@@ -129,7 +130,8 @@ template <typename Msg>
 absl::StatusOr<Msg> ResourceRepository::Get(const std::string& name, int64_t revision, bool full) const {
   if (absl::StatusOr<std::string> id = IdOf(name, Kind<Msg>::kCollection); !id.ok()) return id.status();
   if (revision < 0) return absl::InvalidArgumentError("revision must be >= 0 (0 = current)");
-  absl::StatusOr<store::StoredResource> stored = store_->Get(name, revision);
+  absl::StatusOr<store::StoredResource> stored =
+      TimedDatabaseCall(metrics_, "get", [&] { return store_->Get(name, revision); });
   if (!stored.ok()) return stored.status();
   return Decode<Msg>(*stored, full);
 }
@@ -141,7 +143,9 @@ absl::StatusOr<Page<Msg>> ResourceRepository::List(const std::string& parent, in
     return absl::InvalidArgumentError(absl::StrCat("page_size must be 0..1000 (0 = 50), got ", page_size));
   }
   absl::StatusOr<store::ListPage> page =
-      store_->List(Kind<Msg>::kCollection, parent, page_size == 0 ? 50 : page_size, page_token);
+      TimedDatabaseCall(metrics_, "list", [&] {
+        return store_->List(Kind<Msg>::kCollection, parent, page_size == 0 ? 50 : page_size, page_token);
+      });
   if (!page.ok()) return page.status();
   Page<Msg> out;
   out.next_page_token = page->next_page_token;
@@ -161,7 +165,8 @@ absl::StatusOr<std::vector<store::ResourceWrite>> ResourceRepository::Deactivati
   if (!cell.ok()) return cell.status();
   std::string token;
   do {
-    absl::StatusOr<store::ListPage> page = store_->List("calibrations", *cell, 1000, token);
+    absl::StatusOr<store::ListPage> page = TimedDatabaseCall(
+        metrics_, "list", [&] { return store_->List("calibrations", *cell, 1000, token); });
     if (!page.ok()) return page.status();
     for (const store::StoredResource& stored : page->resources) {
       v1::Calibration other;
@@ -204,7 +209,8 @@ absl::StatusOr<Msg> ResourceRepository::Store(Msg msg, store::ResourceWrite writ
   std::vector<store::ResourceWrite> writes;
   writes.push_back(std::move(write));
   for (auto& w : extra) writes.push_back(std::move(w));
-  absl::StatusOr<std::vector<store::StoredResource>> stored = store_->Write(std::move(writes), durable);
+  absl::StatusOr<std::vector<store::StoredResource>> stored = TimedDatabaseCall(
+      metrics_, "write", [&] { return store_->Write(std::move(writes), durable); });
   if (!stored.ok()) return stored.status();
   SetMeta(msg, stored->front());
   return msg;
@@ -231,7 +237,8 @@ absl::StatusOr<Msg> ResourceRepository::Create(Msg msg, const std::string& name,
 template <typename Msg>
 absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask& mask) const {
   if (absl::StatusOr<std::string> id = IdOf(patch.name(), Kind<Msg>::kCollection); !id.ok()) return id.status();
-  absl::StatusOr<store::StoredResource> stored = store_->Get(patch.name());
+  absl::StatusOr<store::StoredResource> stored =
+      TimedDatabaseCall(metrics_, "get", [&] { return store_->Get(patch.name()); });
   if (!stored.ok()) return stored.status();
   if (patch.revision() != 0 && patch.revision() != stored->revision) {
     return absl::AbortedError(absl::StrCat(patch.name(), " is at revision ", stored->revision, ", not ",

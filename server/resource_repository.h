@@ -16,6 +16,7 @@
 #include "binpick/v1/grippers.pb.h"
 #include "binpick/v1/parts.pb.h"
 #include "engine/mesh/mesh_import.h"
+#include "server/server_metrics.h"
 #include "server/store/store.h"
 
 namespace binpick::server {
@@ -47,9 +48,14 @@ class ResourceRepository {
   // revision + 1. patch.revision() != 0 must equal the stored revision (Aborted otherwise).
   template <typename Msg>
   absl::StatusOr<Msg> Update(const Msg& patch, const google::protobuf::FieldMask& mask) const;
-  absl::Status Delete(const std::string& name) const { return store_->Delete(name); }
+  absl::Status Delete(const std::string& name) const {
+    return TimedDatabaseCall(metrics_, "delete", [&] { return store_->Delete(name); });
+  }
 
   store::Store* store() const { return store_; }
+  // Store accesses made through the repository are timed into `metrics` (null: not timed). Set before serving.
+  void set_metrics(ServerMetrics* metrics) { metrics_ = metrics; }
+  ServerMetrics* metrics() const { return metrics_; }
 
  private:
   template <typename Msg>
@@ -62,6 +68,7 @@ class ResourceRepository {
 
   store::Store* store_;
   MeshImportLimits mesh_limits_;
+  ServerMetrics* metrics_ = nullptr;
 };
 
 }  // namespace binpick::server

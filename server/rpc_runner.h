@@ -2,7 +2,8 @@
 // RpcRunner: the frame around every binpick RPC: authenticate, run the handler, map its status (one place),
 // and log one structured line (method, request id, principal, status, latency); an exception in the handler
 // becomes INTERNAL (exception_boundary.h). Calls that name a limit key (PlanPicks: its cell) hold a slot of
-// CallLimits (server/call_limits.h) while they run. Thread-safe.
+// CallLimits (server/call_limits.h) while they run. With ServerMetrics, every call is counted by method and code,
+// timed by method and cell, and held in the in-flight gauge while it runs. Thread-safe.
 
 #include <atomic>
 #include <chrono>
@@ -17,14 +18,17 @@
 #include "server/auth.h"
 #include "server/call_limits.h"
 #include "server/exception_boundary.h"
+#include "server/server_metrics.h"
 #include "server/status_map.h"
 
 namespace binpick::server {
 
 class RpcRunner {
  public:
-  // `limits` null: no per-cell limit and no server-side deadline. Both borrowed for the runner's lifetime.
-  explicit RpcRunner(const Authenticator* auth, CallLimits* limits = nullptr) : auth_(auth), limits_(limits) {}
+  // `limits` null: no per-cell limit and no server-side deadline; `metrics` null: none kept. All borrowed for the
+  // runner's lifetime.
+  explicit RpcRunner(const Authenticator* auth, CallLimits* limits = nullptr, ServerMetrics* metrics = nullptr)
+      : auth_(auth), limits_(limits), metrics_(metrics) {}
 
   // Runs `handler(principal)` and returns its status as a grpc::Status.
   grpc::Status Run(grpc::ServerContext* context, const char* method,
@@ -38,12 +42,20 @@ class RpcRunner {
                           const std::function<absl::Status(const Principal&)>& handler) const {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t request_id = next_request_id_.fetch_add(1, std::memory_order_relaxed);
+    if (metrics_ != nullptr) metrics_->AddInFlight(method, 1);
     absl::StatusOr<Principal> who = auth_->Authenticate(*context);
     absl::Status status = who.ok() ? RunInSlot(method, request_id, *who, limit_cell, handler) : who.status();
     if (status.ok() && context->IsCancelled()) status = absl::CancelledError("the client cancelled the call");
     const grpc::Status out = ToGrpcStatus(status);
     const double latency_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (metrics_ != nullptr) {
+      metrics_->AddInFlight(method, -1);
+      const std::string cell = limit_cell.has_value() && !limit_cell->empty() ? *limit_cell
+                               : who.ok() && who->kind == Principal::Kind::kCell ? who->cell
+                                                                                 : std::string();
+      metrics_->ObserveRpc(method, status, cell, latency_ms / 1000.0);
+    }
     const auto level = out.ok() ? spdlog::level::info : spdlog::level::warn;
     spdlog::log(level, "rpc method={} request_id={} principal={} peer={} status={} latency_ms={:.3f}{}{}", method,
                 request_id, who.ok() ? who->ToString() : "-", context->peer(), absl::StatusCodeToString(status.code()),
@@ -56,6 +68,9 @@ class RpcRunner {
     if (limits_ == nullptr) return context.deadline();
     return limits_->Deadline(context.deadline(), std::chrono::system_clock::now());
   }
+
+  // The metrics the runner feeds (null: none), for handlers that count more (PickService).
+  ServerMetrics* metrics() const { return metrics_; }
 
  private:
   absl::Status RunInSlot(const char* method, uint64_t request_id, const Principal& who,
@@ -73,6 +88,7 @@ class RpcRunner {
 
   const Authenticator* auth_;
   CallLimits* limits_;
+  ServerMetrics* metrics_;
   mutable std::atomic<uint64_t> next_request_id_{1};  // ids of the log lines, unique in this process
 };
 

@@ -240,10 +240,27 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
   return look;
 }
 
+// The corners of the cell's bin (walls included, floor to rim) in S: the debug picture is zoomed onto them.
+std::vector<Eigen::Vector3d> BinCorners_S(const PickCell& cell) {
+  const CellBin& bin = *cell.bin;
+  const Eigen::Isometry3d X_SB = cell.sensor_to_world.X_WS().inverse() * bin.X_WB();
+  const Eigen::Vector2d half = 0.5 * bin.inner_size_m().head<2>() + Eigen::Vector2d::Constant(bin.wall_thickness_m());
+  std::vector<Eigen::Vector3d> corners_S;
+  for (double sx : {-1.0, 1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      for (double z : {0.0, bin.inner_size_m().z()}) {
+        corners_S.push_back(X_SB * Eigen::Vector3d(sx * half.x(), sy * half.y(), z));
+      }
+    }
+  }
+  return corners_S;
+}
+
 absl::StatusOr<std::string> BinDebugPng(const PickRequest& request, const PointCloud& cloud_S, BinLook* look) {
   const std::optional<PinholeCamera>& camera = request.scene.camera;
   absl::StatusOr<DebugView3d> view = ChooseDebugView3d(cloud_S, camera ? &*camera : nullptr);
   if (!view.ok()) return view.status();
+  if (request.cell && request.cell->bin) *view = ZoomDebugView3d(*view, BinCorners_S(*request.cell));
   DebugOverlay3d& overlay = look->overlay;
   overlay.part_mesh_O = request.part.mesh_O;
   overlay.caption = absl::StrCat(request.part.name, "  ", overlay.instances.size(), " found, ",

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <array>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -71,23 +73,28 @@ void Outline(cv::Mat& canvas, const std::vector<std::vector<cv::Point>>& contour
 cv::Mat DepthPicture(const PointCloud& cloud_S, const DebugView3d& view) {
   cv::Mat z(view.height_px, view.width_px, CV_32FC1, cv::Scalar(0));
   const bool grid = cloud_S.organized() && view.kind == DebugView3d::Kind::kPinhole &&
-                    cloud_S.width == view.width_px && cloud_S.height == view.height_px;
+                    cloud_S.width == view.grid_width_px && cloud_S.height == view.grid_height_px;
   if (grid) {
+    // Each picture pixel shows the grid pixel under its centre (nearest neighbour when zoomed in).
     for (int v = 0; v < view.height_px; ++v) {
+      const int v_grid = static_cast<int>(std::floor(view.grid_v0_px + (v + 0.5) / view.grid_zoom));
+      if (v_grid < 0 || v_grid >= cloud_S.height) continue;
       float* row = z.ptr<float>(v);
       for (int u = 0; u < view.width_px; ++u) {
-        const Eigen::Vector3f& p = cloud_S.points[static_cast<size_t>(v) * view.width_px + u];
+        const int u_grid = static_cast<int>(std::floor(view.grid_u0_px + (u + 0.5) / view.grid_zoom));
+        if (u_grid < 0 || u_grid >= cloud_S.width) continue;
+        const Eigen::Vector3f& p = cloud_S.points[static_cast<size_t>(v_grid) * cloud_S.width + u_grid];
         if (Finite(p) && p.z() > 0) row[u] = p.z();
       }
     }
     return z;
   }
   // Splat every point (nearest wins); the splat radius follows the point spacing in the picture.
-  int radius = 0;
+  int radius = std::clamp(static_cast<int>(std::floor(0.5 * view.grid_zoom)), 0, 4);
   if (view.kind == DebugView3d::Kind::kOrthographicTop && !cloud_S.empty()) {
     const double spacing_px =
         std::sqrt(static_cast<double>(view.width_px) * view.height_px / static_cast<double>(cloud_S.size()));
-    radius = std::clamp(static_cast<int>(std::ceil(0.5 * spacing_px)), 0, 4);
+    radius = std::max(radius, std::clamp(static_cast<int>(std::ceil(0.5 * spacing_px)), 0, 4));
   }
   for (const Eigen::Vector3f& p : cloud_S.points) {
     if (!Finite(p)) continue;
@@ -117,16 +124,6 @@ int TurboOrJet() {
 #else
   return cv::COLORMAP_JET;
 #endif
-}
-
-std::string ShortReason(const std::string& reason) {
-  std::string r = reason;
-  std::transform(r.begin(), r.end(), r.begin(), [](unsigned char c) { return std::tolower(c); });
-  static const std::map<std::string, std::string> kShort = {
-      {"cloud_collision", "cloud"}, {"bin_collision", "bin"}, {"approach_path", "approach"},
-      {"retreat_path", "retreat"},  {"low_confidence", "low conf"}, {"not_planned", "not planned"}};
-  const auto it = kShort.find(r);
-  return it == kShort.end() ? r : it->second;
 }
 
 // The depth picture of cloud_S colour-mapped, linear between the 1st and 99th percentile of the seen depths
@@ -169,71 +166,133 @@ cv::Mat DepthColourCanvas(const PointCloud& cloud_S, const DebugView3d& view, do
   return canvas;
 }
 
-// Rejected candidates: faint crosses, one short label per cluster of nearby ones ("tilt 3, cloud 1").
+// A label to place: its text, what it names (the anchor) and how it is drawn; earlier labels get the better spots.
+struct LabelRequest {
+  std::string text;
+  cv::Point anchor;
+  cv::Scalar colour;
+  double scale = 0.4;
+  int thickness = 1;
+};
+
+// Places label boxes on the picture greedily: for each, the first free spot on rings of growing radius around
+// its anchor (8 directions each); free = inside the picture, clear of the reserved bands, of the boxes placed
+// before and of the anchors (the markers a label must not hide).
+class LabelPlacer {
+ public:
+  LabelPlacer(cv::Size picture, std::vector<cv::Rect> reserved, std::vector<cv::Point> anchors)
+      : picture_(picture), reserved_(std::move(reserved)), anchors_(std::move(anchors)) {}
+
+  // The box for a label of `size` near `anchor`, and whether it is away from it (a leader line is then drawn).
+  std::optional<std::pair<cv::Rect, bool>> Place(cv::Point anchor, cv::Size size) {
+    static constexpr int kRadii[] = {6, 16, 30, 48, 70, 100, 140};
+    static constexpr int kDirs[8][2] = {{1, -1}, {1, 1}, {-1, -1}, {-1, 1}, {1, 0}, {-1, 0}, {0, -1}, {0, 1}};
+    for (int radius : kRadii) {
+      for (const auto& d : kDirs) {
+        // The box sits on the side of the direction: its near corner or edge `radius` from the anchor.
+        const int x = d[0] > 0   ? anchor.x + radius
+                      : d[0] < 0 ? anchor.x - radius - size.width
+                                 : anchor.x - size.width / 2;
+        const int y = d[1] > 0 ? anchor.y + radius : d[1] < 0 ? anchor.y - radius - size.height
+                                                              : anchor.y - size.height / 2;
+        const cv::Rect box(x, y, size.width, size.height);
+        if (!Free(box)) continue;
+        placed_.push_back(box);
+        return std::make_pair(box, radius > kRadii[0]);
+      }
+    }
+    return std::nullopt;
+  }
+  const std::vector<cv::Rect>& placed() const { return placed_; }
+
+ private:
+  bool Free(const cv::Rect& box) const {
+    if ((box & cv::Rect(0, 0, picture_.width, picture_.height)) != box) return false;
+    for (const cv::Rect& r : reserved_) {
+      if ((box & r).area() > 0) return false;
+    }
+    for (const cv::Rect& r : placed_) {
+      if ((box & (r + cv::Size(2, 2) - cv::Point(1, 1))).area() > 0) return false;  // a pixel apart at least
+    }
+    for (const cv::Point& a : anchors_) {
+      if (box.contains(a)) return false;
+    }
+    return true;
+  }
+
+  cv::Size picture_;
+  std::vector<cv::Rect> reserved_;
+  std::vector<cv::Point> anchors_;
+  std::vector<cv::Rect> placed_;
+};
+
+// Places and draws the labels (shaded box, text, a leader line from the anchor when the label moved away).
+void DrawLabels(const std::vector<LabelRequest>& labels, const std::vector<cv::Rect>& reserved, cv::Mat& canvas,
+                DebugOverlay3dLayout* layout) {
+  std::vector<cv::Point> anchors;
+  for (const LabelRequest& l : labels) anchors.push_back(l.anchor);
+  LabelPlacer placer(canvas.size(), reserved, anchors);
+  for (const LabelRequest& l : labels) {
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(l.text, cv::FONT_HERSHEY_SIMPLEX, l.scale, l.thickness + 2, &baseline);
+    const std::optional<std::pair<cv::Rect, bool>> spot = placer.Place(l.anchor, text + cv::Size(4, baseline + 4));
+    if (!spot) {
+      if (layout != nullptr) ++layout->labels_dropped;
+      continue;
+    }
+    const cv::Rect& box = spot->first;
+    if (spot->second) {
+      const cv::Point end(std::clamp(l.anchor.x, box.x, box.x + box.width - 1),
+                          std::clamp(l.anchor.y, box.y, box.y + box.height - 1));
+      cv::line(canvas, l.anchor, end, kShadow, 3, cv::LINE_AA);
+      cv::line(canvas, l.anchor, end, l.colour, 1, cv::LINE_AA);
+    }
+    cv::Mat shade = canvas(box);
+    shade.convertTo(shade, -1, 0.3);
+    Text(canvas, l.text, cv::Point(box.x + 2, box.y + 2 + text.height), l.colour, l.scale, l.thickness);
+  }
+  if (layout != nullptr) layout->label_boxes = placer.placed();
+}
+
+// Rejected candidates: faint crosses only (the reasons are in the reply and the cell page's table).
 void DrawRejected(const DebugView3d& view, const std::vector<DebugOverlay3d::Rejected>& rejected, cv::Mat& canvas) {
-  struct Cluster {
-    cv::Point at;
-    std::map<std::string, int> reasons;
-  };
-  std::vector<Cluster> clusters;
   for (const DebugOverlay3d::Rejected& r : rejected) {
     const Eigen::Vector3d p_S = r.X_ST.translation();
     if (!view.Visible(p_S)) continue;
     const Eigen::Vector2d uv = view.Project(p_S);
-    if (!Sane(uv)) continue;
-    cv::drawMarker(canvas, Px(uv), kRejected, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
-    Cluster* home = nullptr;
-    for (Cluster& c : clusters) {
-      if (cv::norm(c.at - Px(uv)) < 16.0) home = &c;
-    }
-    if (home == nullptr) {
-      clusters.push_back({Px(uv), {}});
-      home = &clusters.back();
-    }
-    ++home->reasons[ShortReason(r.reason)];
-  }
-  for (const Cluster& c : clusters) {
-    std::string label;
-    for (const auto& [reason, count] : c.reasons) {
-      absl::StrAppend(&label, label.empty() ? "" : ", ", reason, count > 1 ? absl::StrCat(" ", count) : "");
-    }
-    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(40, 40, 40), 2,
-                cv::LINE_AA);
-    cv::putText(canvas, label, c.at + cv::Point(6, 12), cv::FONT_HERSHEY_SIMPLEX, 0.33, kRejected, 1, cv::LINE_AA);
+    if (Sane(uv)) cv::drawMarker(canvas, Px(uv), kRejected, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
   }
 }
 
-// Instances: silhouette of the posed part mesh (a circle at O without a mesh), "#id score" above it.
-void DrawInstances(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas) {
+// Instances: silhouette of the posed part mesh (a circle at O without a mesh); their "#id score" labels, anchored
+// at the top of the outline, are appended to `labels`.
+void DrawInstances(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas,
+                   std::vector<LabelRequest>* labels) {
   for (const DebugOverlay3d::Instance& inst : overlay.instances) {
-    cv::Point label_at;
+    cv::Point anchor;
     if (overlay.part_mesh_O != nullptr && !overlay.part_mesh_O->triangles.empty()) {
       const auto contours = SilhouetteContours(*overlay.part_mesh_O, inst.X_SO, view);
       if (contours.empty()) continue;
       Outline(canvas, contours, kDebugOverlay3dOutlineBgr, 2);
       cv::Rect bounds = cv::boundingRect(contours[0]);
       for (const auto& c : contours) bounds |= cv::boundingRect(c);
-      label_at = cv::Point(bounds.x, std::max(12, bounds.y - 5));
+      anchor = cv::Point(bounds.x + bounds.width / 2, bounds.y);
     } else {
       const Eigen::Vector3d p_S = inst.X_SO.translation();
       if (!view.Visible(p_S)) continue;
-      const cv::Point at = Px(view.Project(p_S));
-      cv::circle(canvas, at, 6, kDebugOverlay3dOutlineBgr, 2, cv::LINE_AA);
-      label_at = at + cv::Point(8, -8);
+      anchor = Px(view.Project(p_S));
+      cv::circle(canvas, anchor, 6, kDebugOverlay3dOutlineBgr, 2, cv::LINE_AA);
     }
-    const std::string label = absl::StrFormat("#%d %.2f", inst.id, inst.score);
-    int baseline = 0;
-    const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline);
-    cv::Mat box = canvas(cv::Rect(label_at.x - 2, label_at.y - size.height - 3, size.width + 4, size.height + 6) &
-                         cv::Rect(0, 0, canvas.cols, canvas.rows));
-    box.convertTo(box, -1, 0.3);
-    Text(canvas, label, label_at, kDebugOverlay3dOutlineBgr, 0.42);
+    labels->push_back({absl::StrFormat("#%d %.2f", inst.id, inst.score), anchor, kDebugOverlay3dOutlineBgr, 0.42, 1});
   }
 }
 
-// Grasps, best drawn last (on top): gripper footprint, approach arrow pre-grasp -> grasp, rank and name.
-void DrawGrasps(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas) {
+// Grasps, best drawn last (on top): gripper footprint, approach arrow pre-grasp -> grasp; their "rank name" labels
+// (best first) are appended to `labels`.
+void DrawGrasps(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat& canvas,
+                std::vector<LabelRequest>* labels) {
   const int shown = std::min<int>(overlay.max_grasps, static_cast<int>(overlay.grasps.size()));
+  std::vector<LabelRequest> grasp_labels(shown);
   for (int i = shown - 1; i >= 0; --i) {
     const DebugOverlay3d::Grasp& g = overlay.grasps[i];
     const bool best = g.rank == 1;
@@ -260,8 +319,10 @@ void DrawGrasps(const DebugView3d& view, const DebugOverlay3d& overlay, cv::Mat&
       cv::drawMarker(canvas, Px(at), kGrasp, cv::MARKER_TILTED_CROSS, 10, 1, cv::LINE_AA);
     }
     cv::circle(canvas, Px(at), best ? 3 : 2, kGrasp, cv::FILLED, cv::LINE_AA);
-    Text(canvas, absl::StrCat(g.rank, " ", g.label), Px(at) + cv::Point(9, -9), kGrasp, best ? 0.5 : 0.4,
-         best ? 2 : 1);
+    grasp_labels[i] = {absl::StrCat(g.rank, " ", g.label), Px(at), kGrasp, best ? 0.5 : 0.4, best ? 2 : 1};
+  }
+  for (LabelRequest& l : grasp_labels) {
+    if (!l.text.empty()) labels->push_back(std::move(l));
   }
 }
 
@@ -295,7 +356,55 @@ void DrawCaptionAndLegend(const DebugView3d& view, const std::string& caption, d
   }
 }
 
+// The caption band on top and the legend band at the bottom (as DrawCaptionAndLegend draws them): no label there.
+std::vector<cv::Rect> ReservedBands(const std::string& caption, cv::Size picture) {
+  std::vector<cv::Rect> bands;
+  if (!caption.empty()) bands.emplace_back(0, 0, picture.width, 22);
+  if (picture.height > 60 && picture.width > 200) bands.emplace_back(0, picture.height - 24, picture.width, 24);
+  return bands;
+}
+
+// The zoom (>= 1, <= max_zoom) that fits a span of `extent` into `size` - 2 margins, 1 when it does not fit.
+double FitZoom(const Eigen::Vector2d& extent, cv::Size size, int margin_px, double max_zoom) {
+  const double zx = (size.width - 2.0 * margin_px) / std::max(extent.x(), 1e-9);
+  const double zy = (size.height - 2.0 * margin_px) / std::max(extent.y(), 1e-9);
+  return std::clamp(std::min(zx, zy), 1.0, std::max(1.0, max_zoom));
+}
+
 }  // namespace
+
+DebugView3d ZoomDebugView3d(const DebugView3d& view, const std::vector<Eigen::Vector3d>& region_S, int margin_px,
+                            double max_zoom) {
+  Eigen::AlignedBox2d box;  // the region in picture pixels (pinhole) or in S x, y metres (top view)
+  for (const Eigen::Vector3d& p_S : region_S) {
+    if (!view.Visible(p_S)) return view;
+    const Eigen::Vector2d at = view.kind == DebugView3d::Kind::kPinhole ? view.Project(p_S) : p_S.head<2>();
+    if (!Sane(at)) return view;
+    box.extend(at);
+  }
+  if (box.isEmpty()) return view;
+  const cv::Size size(view.width_px, view.height_px);
+  DebugView3d out = view;
+  if (view.kind == DebugView3d::Kind::kOrthographicTop) {
+    const double zoom = FitZoom(box.sizes() / view.metres_per_px, size, margin_px, max_zoom);
+    out.metres_per_px = view.metres_per_px / zoom;
+    out.x0_m = box.center().x() - 0.5 * view.width_px * out.metres_per_px;
+    out.y0_m = box.center().y() - 0.5 * view.height_px * out.metres_per_px;
+    return out;
+  }
+  const double zoom = FitZoom(box.sizes(), size, margin_px, max_zoom);
+  // Picture pixel q shows old picture pixel c + (q - size / 2) / zoom, c the region's centre.
+  const double u0 = box.center().x() - 0.5 * view.width_px / zoom;
+  const double v0 = box.center().y() - 0.5 * view.height_px / zoom;
+  out.camera.fx_px = view.camera.fx_px * zoom;
+  out.camera.fy_px = view.camera.fy_px * zoom;
+  out.camera.cx_px = (view.camera.cx_px - u0) * zoom;
+  out.camera.cy_px = (view.camera.cy_px - v0) * zoom;
+  out.grid_u0_px = view.grid_u0_px + u0 / view.grid_zoom;
+  out.grid_v0_px = view.grid_v0_px + v0 / view.grid_zoom;
+  out.grid_zoom = view.grid_zoom * zoom;
+  return out;
+}
 
 Eigen::Vector2d DebugView3d::Project(const Eigen::Vector3d& p_S) const {
   if (kind == Kind::kPinhole) return camera.Project(p_S);
@@ -310,8 +419,8 @@ absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const P
   if (camera != nullptr) {
     view.kind = DebugView3d::Kind::kPinhole;
     view.camera = *camera;
-    view.width_px = camera->width_px;
-    view.height_px = camera->height_px;
+    view.width_px = view.grid_width_px = camera->width_px;
+    view.height_px = view.grid_height_px = camera->height_px;
     return view;
   }
   if (cloud_S.organized()) {
@@ -346,8 +455,8 @@ absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const P
       if (c.fx_px > 0 && c.fy_px > 0 && std::sqrt(sq / n) < 2.0) {
         view.kind = DebugView3d::Kind::kPinhole;
         view.camera = c;
-        view.width_px = c.width_px;
-        view.height_px = c.height_px;
+        view.width_px = view.grid_width_px = c.width_px;
+        view.height_px = view.grid_height_px = c.height_px;
         view.fitted = true;
         return view;
       }
@@ -370,16 +479,21 @@ absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const P
 }
 
 absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const DebugView3d& view,
-                                            const DebugOverlay3d& overlay) {
+                                            const DebugOverlay3d& overlay, DebugOverlay3dLayout* layout) {
   if (view.width_px <= 0 || view.height_px <= 0 || view.width_px > 8192 || view.height_px > 8192) {
     return absl::InvalidArgumentError("debug picture: the view must be 1..8192 px on each side");
   }
   double z_near = 0, z_far = 1;
   cv::Mat canvas = DepthColourCanvas(cloud_S, view, &z_near, &z_far);
   DrawRejected(view, overlay.rejected, canvas);
-  DrawInstances(view, overlay, canvas);
-  DrawGrasps(view, overlay, canvas);
+  std::vector<LabelRequest> labels, instance_labels;  // grasps' labels first: they get the nearest spots
+  DrawInstances(view, overlay, canvas, &instance_labels);
+  DrawGrasps(view, overlay, canvas, &labels);
+  labels.insert(labels.end(), instance_labels.begin(), instance_labels.end());
   DrawCaptionAndLegend(view, overlay.caption, z_near, z_far, canvas);
+  const std::vector<cv::Rect> reserved = ReservedBands(overlay.caption, canvas.size());
+  DrawLabels(labels, reserved, canvas, layout);
+  if (layout != nullptr) layout->reserved = reserved;
   return canvas;
 }
 absl::StatusOr<std::string> RenderDebugOverlay3dPng(const PointCloud& cloud_S, const DebugView3d& view,

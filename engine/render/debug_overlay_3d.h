@@ -3,11 +3,15 @@
 // return = black), every detected instance outlined by the silhouette of its posed part mesh, the top grasps with
 // their rank, the approach (projected arrow from the pre-grasp pose to the grasp; a crossed circle where the
 // approach points straight into the picture) and the gripper's footprint (silhouette of the posed gripper mesh),
-// and the rejected candidates faint with a short reason. Everything is drawn in the sensor frame S. Free functions; thread-safe.
+// and the rejected candidates as faint crosses (their reasons are in the reply, and on the cell page, not on the
+// picture). Labels are placed where they overlap neither each other nor the caption and legend, with a leader line
+// when they had to move away from what they name. Everything is drawn in the sensor frame S. Free functions;
+// thread-safe.
 //
 // The view: a depth image's own pinhole (organized cloud of the camera's size); for another organized cloud the
 // pinhole fitted to its points (least squares of u = fx x/z + cx, v = fy y/z + cy over the grid); otherwise (an
-// unorganized cloud, or a fit worse than 2 px RMS) an orthographic top view along S +Z.
+// unorganized cloud, or a fit worse than 2 px RMS) an orthographic top view along S +Z. ZoomDebugView3d then
+// crops either view to a region (the cell's bin), so the picture is spent on the bin, not the floor around it.
 
 #include <string>
 #include <vector>
@@ -31,6 +35,10 @@ struct DebugView3d {
   double metres_per_px = 1e-3;          // kOrthographicTop
   int width_px = 0, height_px = 0;      // picture size (both kinds)
   bool fitted = false;                  // kPinhole fitted to an organized cloud (no intrinsics were given)
+  // kPinhole over an organized cloud of grid_width_px x grid_height_px (the sensor's own pixels): picture pixel
+  // (u, v) shows grid pixel (grid_u0_px + u / grid_zoom, grid_v0_px + v / grid_zoom). 0 x 0: no such grid.
+  double grid_u0_px = 0, grid_v0_px = 0, grid_zoom = 1;
+  int grid_width_px = 0, grid_height_px = 0;
 
   // False for points behind or too close to the pinhole.
   bool Visible(const Eigen::Vector3d& p_S) const { return kind == Kind::kOrthographicTop || p_S.z() > 1e-3; }
@@ -40,6 +48,12 @@ struct DebugView3d {
 // Chooses the view for cloud_S (see the header comment). `camera` may be null (no intrinsics known).
 // InvalidArgument for a cloud without a finite point.
 absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const PinholeCamera* camera);
+
+// `view` zoomed, at the same picture size and aspect, onto the region spanned by the points `region_S` (e.g. the
+// corners of the cell's bin) plus `margin_px` on each side; the zoom is at most `max_zoom` and never below 1 (a
+// region larger than the picture leaves the view as it is, as do points behind the pinhole).
+DebugView3d ZoomDebugView3d(const DebugView3d& view, const std::vector<Eigen::Vector3d>& region_S,
+                            int margin_px = 10, double max_zoom = 4.0);
 
 struct DebugOverlay3d {
   struct Instance {
@@ -71,9 +85,16 @@ struct DebugOverlay3d {
 // Outline colour of the instances (BGR): magenta does not occur in the TURBO colour map.
 inline const cv::Scalar kDebugOverlay3dOutlineBgr(255, 0, 255);
 
-// The annotated picture (CV_8UC3, view.height_px x view.width_px).
+// Where RenderDebugOverlay3d put things (for tests of the layout).
+struct DebugOverlay3dLayout {
+  std::vector<cv::Rect> label_boxes;  // every label drawn, text and its padding (they never intersect)
+  std::vector<cv::Rect> reserved;     // caption and legend bands, which no label covers
+  int labels_dropped = 0;             // labels with no free place left (their text is in the reply)
+};
+
+// The annotated picture (CV_8UC3, view.height_px x view.width_px). `layout` (may be null) receives the layout.
 absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const DebugView3d& view,
-                                            const DebugOverlay3d& overlay);
+                                            const DebugOverlay3d& overlay, DebugOverlay3dLayout* layout = nullptr);
 // The same as PNG bytes.
 absl::StatusOr<std::string> RenderDebugOverlay3dPng(const PointCloud& cloud_S, const DebugView3d& view,
                                                    const DebugOverlay3d& overlay);

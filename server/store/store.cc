@@ -422,15 +422,16 @@ absl::Status Store::RecordPickOutcome(const PickOutcome& o) {
   return s;
 }
 
-absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std::string& cell) {
+absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std::string& cell, int64_t since_us) {
   absl::StatusOr<ReaderPool::Lease> reader = readers_->Acquire();
   if (!reader.ok()) return reader.status();
   SqliteDb& db = reader->db();
   absl::StatusOr<Statement> q = db.Prepare(
-      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? "
+      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? AND time_us >= ? "
       "GROUP BY part, grasp_point ORDER BY part, grasp_point");
   if (!q.ok()) return q.status();
   q->Bind(1, cell);
+  q->Bind(2, since_us);
   std::vector<PickOutcomeCount> counts;
   for (;;) {
     absl::StatusOr<bool> row = q->Step();

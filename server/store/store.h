@@ -127,8 +127,9 @@ class Store {
 
   // Appends an outcome (NotFound when the cell does not exist).
   absl::Status RecordPickOutcome(const PickOutcome& outcome);
-  // Attempts and successes per (part, grasp point) of a cell, ordered by part and grasp point.
-  absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell);
+  // Attempts and successes per (part, grasp point) of a cell reported since `since_us` (Unix epoch microseconds;
+  // 0 = all), ordered by part and grasp point.
+  absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell, int64_t since_us = 0);
   // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
   absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us);
 

@@ -22,3 +22,12 @@ target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURC
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")
 add_dependencies(e2e_tests binpickd binpick)
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The HTTP console (issue #19): real binpickd, real HTTP, headless Chromium (Debian's chromium); label "web".
+add_executable(web_e2e_tests web_console_e2e.cc ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
+target_link_libraries(web_e2e_tests PRIVATE binpick_client binpick_server binpick_sim binpick_engine ${OpenCV_LIBS}
+                                            CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(web_e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                 BINPICKD_PATH="$<TARGET_FILE:binpickd>")
+add_dependencies(web_e2e_tests binpickd)
+gtest_discover_tests(web_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90 LABELS "web;e2e")
