@@ -23,7 +23,11 @@ target_link_libraries(binpickd PRIVATE binpick_server binpick_health_proto gRPC:
 # Transport, early authentication and per-cell call limits (issue #14 part 2 and 5).
 target_sources(binpick_server PRIVATE auth_gate.cc call_limits.cc transport_credentials.cc)
 # Metrics, the pick recorder and the read-only HTTP console (issue #19 parts 1-2; civetweb from Debian).
-find_package(civetweb CONFIG REQUIRED)
+# Not find_package(civetweb): Debian's civetweb-config.cmake also imports /usr/bin/civetweb (package civetweb),
+# which libcivetweb-dev does not install, and then fails.
+find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
+find_library(CIVETWEB_LIBRARY NAMES civetweb REQUIRED)
 target_sources(binpick_server PRIVATE metrics_registry.cc pick_recorder.cc server_metrics.cc web_console.cc
                                       web_console_assets.cc web_console_views.cc)
-target_link_libraries(binpick_server PUBLIC civetweb::civetweb nlohmann_json::nlohmann_json)
+target_include_directories(binpick_server SYSTEM PRIVATE ${CIVETWEB_INCLUDE_DIR})
+target_link_libraries(binpick_server PUBLIC ${CIVETWEB_LIBRARY} nlohmann_json::nlohmann_json)

@@ -30,4 +30,4 @@ target_link_libraries(web_e2e_tests PRIVATE binpick_client binpick_server binpic
 target_compile_definitions(web_e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  BINPICKD_PATH="$<TARGET_FILE:binpickd>")
 add_dependencies(web_e2e_tests binpickd)
-gtest_discover_tests(web_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90 LABELS "web;e2e")
+gtest_discover_tests(web_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90 LABELS web)

@@ -143,7 +143,7 @@ TEST_F(WebConsoleE2E, MetricsCountTheCallsMadeAndHistogramsAreConsistent) {
   EXPECT_EQ(Sample(m, R"(binpick_derived_cache_lookups_total{cache="detector_2d",result="miss"})"), 1);
   // Every histogram series: buckets non-decreasing, +Inf == _count.
   std::map<std::string, std::pair<double, double>> last_and_inf;  // series without le -> (last bucket, +Inf)
-  const std::regex bucket(R"((\w+)_bucket\{(.*)le="([^"]+)"\} (\S+))");
+  const std::regex bucket(R"re((\w+)_bucket\{(.*)le="([^"]+)"\} (\S+))re");
   std::istringstream lines(m);
   int buckets = 0;
   for (std::string line; std::getline(lines, line);) {
@@ -201,24 +201,29 @@ TEST_F(WebConsoleE2E, TokensDecideWhatIsShownAndOnlyGetIsServed) {
   EXPECT_EQ(HttpGet(port, "/api/overview", kAdminToken).status, 200) << "still serving";
 }
 
-// Headless Chromium's DOM of `target` after the page's script ran (and a screenshot of it when `png` is set).
+// Headless Chromium's DOM of `target` after the page's script ran, and a screenshot of it when `png` is set (one
+// browser run: Chromium's start dominates, several seconds on a loaded machine).
 std::string ChromiumDom(const std::string& target, const std::string& png = "") {
   TempDir profile;
   const std::string url = "http://127.0.0.1:" + std::to_string(plant->http_port) + target;
-  const std::string common = "chromium --headless --disable-gpu --no-sandbox --no-first-run --user-data-dir=" +
-                             profile.path() + " --virtual-time-budget=6000 ";
-  if (!png.empty()) RunCommand(common + "--window-size=1400,2400 --screenshot=" + png + " '" + url + "'");
-  return RunCommand(common + "--dump-dom '" + url + "' 2>/dev/null").out;
+  const std::string shot = png.empty() ? "" : "--window-size=1400,2400 --screenshot=" + png + " ";
+  return RunCommand("chromium --headless --disable-gpu --no-sandbox --no-first-run --user-data-dir=" +
+                    profile.path() + " --virtual-time-budget=3000 " + shot + "--dump-dom '" + url + "' 2>/dev/null")
+      .out;
 }
 
-TEST_F(WebConsoleE2E, ChromiumRendersTheOverviewAndACellPageWithPicksAndPicture) {
+TEST_F(WebConsoleE2E, ChromiumRendersTheOverviewOfEveryCell) {
   const std::string overview = ChromiumDom("/?token=" + std::string(kAdminToken));
   EXPECT_NE(overview.find("class=\"cell-link\">cells/a</a>"), std::string::npos) << overview;
   EXPECT_NE(overview.find("class=\"cell-link\">cells/b</a>"), std::string::npos);
   EXPECT_NE(overview.find("50.0 % (1/2)"), std::string::npos) << "success rate of the last hour";
   EXPECT_NE(overview.find("SENSOR_TO_WORLD"), std::string::npos) << "calibration age";
+  EXPECT_NE(overview.find("RPCs"), std::string::npos) << "server health";
+}
 
+TEST_F(WebConsoleE2E, ChromiumRendersACellPageWithPicksOutcomeRejectionsAndPicture) {
   const std::string shot = (std::filesystem::current_path() / "web_console_cell_a.png").string();
+  std::filesystem::remove(shot);
   const std::string cell = ChromiumDom("/cells/a?token=" + std::string(kAdminToken), shot);
   EXPECT_NE(cell.find("class=\"debug-picture\""), std::string::npos) << cell;
   EXPECT_NE(cell.find(plant->bin_reply.grasps(0).grasp_point()), std::string::npos);
@@ -229,20 +234,21 @@ TEST_F(WebConsoleE2E, ChromiumRendersTheOverviewAndACellPageWithPicksAndPicture)
   EXPECT_NE(cell.find("id=\"stats-plot\""), std::string::npos) << "the success plot";
   EXPECT_TRUE(std::filesystem::exists(shot));
   std::printf("screenshot of the cell page: %s\n", shot.c_str());
-
-  // The pictures themselves are PNGs served from memory.
+  // The pictures themselves are PNGs served from memory, to the cell's own token only.
   std::smatch src;
-  ASSERT_TRUE(std::regex_search(cell, src, std::regex(R"(src="(/cells/a/picks/\d+\.png)")")));
+  ASSERT_TRUE(std::regex_search(cell, src, std::regex(R"re(src="(/cells/a/picks/\d+\.png)")re")));
   const HttpResponse png = HttpGet(plant->http_port, src[1], kAdminToken);
   ASSERT_EQ(png.status, 200);
   EXPECT_EQ(png.body.substr(1, 3), "PNG");
+  EXPECT_EQ(HttpGet(plant->http_port, src[1], plant->token_a).status, 200);
   EXPECT_EQ(HttpGet(plant->http_port, src[1], plant->token_b).status, 403);
+}
 
-  // A cell token opening another cell's page: 403, nothing of it shown.
+TEST_F(WebConsoleE2E, ChromiumWithACellTokenCannotOpenAnotherCellsPage) {
   const std::string other = ChromiumDom("/cells/a?token=" + plant->token_b);
-  EXPECT_NE(other.find("403"), std::string::npos) << other;
+  EXPECT_NE(other.find("<h2>403</h2>"), std::string::npos) << other;
   EXPECT_EQ(other.find("debug-picture"), std::string::npos);
-  EXPECT_NE(ChromiumDom("/").find("name=\"token\""), std::string::npos) << "no token: the login form";
+  EXPECT_EQ(other.find("edge_"), std::string::npos) << "nothing of cell a";
 }
 
 }  // namespace

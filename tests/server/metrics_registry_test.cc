@@ -37,7 +37,9 @@ TEST(MetricsRegistry, HistogramBucketsAreCumulativeWithInfSumAndCount) {
   EXPECT_TRUE(Contains(text, "x_seconds_bucket{m=\"a\",le=\"1\"} 4")) << text;
   EXPECT_TRUE(Contains(text, "x_seconds_bucket{m=\"a\",le=\"+Inf\"} 5")) << text;
   EXPECT_TRUE(Contains(text, "x_seconds_count{m=\"a\"} 5")) << text;
-  EXPECT_TRUE(Contains(text, "x_seconds_sum{m=\"a\"} 7.565")) << text;
+  const size_t sum_at = text.find("x_seconds_sum{m=\"a\"} ");
+  ASSERT_NE(sum_at, std::string::npos) << text;
+  EXPECT_NEAR(std::stod(text.substr(sum_at + 21)), 7.565, 1e-12);
   EXPECT_EQ(h->Value({"a"}), 5);
 }
 
