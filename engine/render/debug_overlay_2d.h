@@ -1,7 +1,8 @@
 #pragma once
 // Debug picture of a 2D pick: the camera image with the found parts (outline, the seed's minimum-area rectangle,
 // origin and +X axis with the angle), the ranked grasps (rank, closing direction) and the rejected blobs
-// (faint, with their reason). Free function; thread-safe.
+// (faint, with their reason). Labels never overlap (engine/render/label_layout.h: placed around what they name,
+// with a leader line when moved away; grasps first, then parts, then rejected blobs). Free function; thread-safe.
 
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 
 #include "absl/status/statusor.h"
 #include "engine/calibration/homography.h"
+#include "engine/render/label_layout.h"
 
 namespace binpick {
 
@@ -37,7 +39,9 @@ struct DebugOverlay2d {
   std::string caption;        // first line, top left
 };
 
-// The annotated image as PNG bytes. InvalidArgument for an empty or non-8-bit image.
-absl::StatusOr<std::string> RenderDebugOverlay2dPng(const cv::Mat& image, const DebugOverlay2d& overlay);
+// The annotated image as PNG bytes. InvalidArgument for an empty or non-8-bit image. `layout` (may be null)
+// receives where the labels went.
+absl::StatusOr<std::string> RenderDebugOverlay2dPng(const cv::Mat& image, const DebugOverlay2d& overlay,
+                                                   DebugLabelLayout* layout = nullptr);
 
 }  // namespace binpick

@@ -166,94 +166,6 @@ cv::Mat DepthColourCanvas(const PointCloud& cloud_S, const DebugView3d& view, do
   return canvas;
 }
 
-// A label to place: its text, what it names (the anchor) and how it is drawn; earlier labels get the better spots.
-struct LabelRequest {
-  std::string text;
-  cv::Point anchor;
-  cv::Scalar colour;
-  double scale = 0.4;
-  int thickness = 1;
-};
-
-// Places label boxes on the picture greedily: for each, the first free spot on rings of growing radius around
-// its anchor (8 directions each); free = inside the picture, clear of the reserved bands, of the boxes placed
-// before and of the anchors (the markers a label must not hide).
-class LabelPlacer {
- public:
-  LabelPlacer(cv::Size picture, std::vector<cv::Rect> reserved, std::vector<cv::Point> anchors)
-      : picture_(picture), reserved_(std::move(reserved)), anchors_(std::move(anchors)) {}
-
-  // The box for a label of `size` near `anchor`, and whether it is away from it (a leader line is then drawn).
-  std::optional<std::pair<cv::Rect, bool>> Place(cv::Point anchor, cv::Size size) {
-    static constexpr int kRadii[] = {6, 16, 30, 48, 70, 100, 140};
-    static constexpr int kDirs[8][2] = {{1, -1}, {1, 1}, {-1, -1}, {-1, 1}, {1, 0}, {-1, 0}, {0, -1}, {0, 1}};
-    for (int radius : kRadii) {
-      for (const auto& d : kDirs) {
-        // The box sits on the side of the direction: its near corner or edge `radius` from the anchor.
-        const int x = d[0] > 0   ? anchor.x + radius
-                      : d[0] < 0 ? anchor.x - radius - size.width
-                                 : anchor.x - size.width / 2;
-        const int y = d[1] > 0 ? anchor.y + radius : d[1] < 0 ? anchor.y - radius - size.height
-                                                              : anchor.y - size.height / 2;
-        const cv::Rect box(x, y, size.width, size.height);
-        if (!Free(box)) continue;
-        placed_.push_back(box);
-        return std::make_pair(box, radius > kRadii[0]);
-      }
-    }
-    return std::nullopt;
-  }
-  const std::vector<cv::Rect>& placed() const { return placed_; }
-
- private:
-  bool Free(const cv::Rect& box) const {
-    if ((box & cv::Rect(0, 0, picture_.width, picture_.height)) != box) return false;
-    for (const cv::Rect& r : reserved_) {
-      if ((box & r).area() > 0) return false;
-    }
-    for (const cv::Rect& r : placed_) {
-      if ((box & (r + cv::Size(2, 2) - cv::Point(1, 1))).area() > 0) return false;  // a pixel apart at least
-    }
-    for (const cv::Point& a : anchors_) {
-      if (box.contains(a)) return false;
-    }
-    return true;
-  }
-
-  cv::Size picture_;
-  std::vector<cv::Rect> reserved_;
-  std::vector<cv::Point> anchors_;
-  std::vector<cv::Rect> placed_;
-};
-
-// Places and draws the labels (shaded box, text, a leader line from the anchor when the label moved away).
-void DrawLabels(const std::vector<LabelRequest>& labels, const std::vector<cv::Rect>& reserved, cv::Mat& canvas,
-                DebugOverlay3dLayout* layout) {
-  std::vector<cv::Point> anchors;
-  for (const LabelRequest& l : labels) anchors.push_back(l.anchor);
-  LabelPlacer placer(canvas.size(), reserved, anchors);
-  for (const LabelRequest& l : labels) {
-    int baseline = 0;
-    const cv::Size text = cv::getTextSize(l.text, cv::FONT_HERSHEY_SIMPLEX, l.scale, l.thickness + 2, &baseline);
-    const std::optional<std::pair<cv::Rect, bool>> spot = placer.Place(l.anchor, text + cv::Size(4, baseline + 4));
-    if (!spot) {
-      if (layout != nullptr) ++layout->labels_dropped;
-      continue;
-    }
-    const cv::Rect& box = spot->first;
-    if (spot->second) {
-      const cv::Point end(std::clamp(l.anchor.x, box.x, box.x + box.width - 1),
-                          std::clamp(l.anchor.y, box.y, box.y + box.height - 1));
-      cv::line(canvas, l.anchor, end, kShadow, 3, cv::LINE_AA);
-      cv::line(canvas, l.anchor, end, l.colour, 1, cv::LINE_AA);
-    }
-    cv::Mat shade = canvas(box);
-    shade.convertTo(shade, -1, 0.3);
-    Text(canvas, l.text, cv::Point(box.x + 2, box.y + 2 + text.height), l.colour, l.scale, l.thickness);
-  }
-  if (layout != nullptr) layout->label_boxes = placer.placed();
-}
-
 // Rejected candidates: faint crosses only (the reasons are in the reply and the cell page's table).
 void DrawRejected(const DebugView3d& view, const std::vector<DebugOverlay3d::Rejected>& rejected, cv::Mat& canvas) {
   for (const DebugOverlay3d::Rejected& r : rejected) {
@@ -479,7 +391,7 @@ absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const P
 }
 
 absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const DebugView3d& view,
-                                            const DebugOverlay3d& overlay, DebugOverlay3dLayout* layout) {
+                                            const DebugOverlay3d& overlay, DebugLabelLayout* layout) {
   if (view.width_px <= 0 || view.height_px <= 0 || view.width_px > 8192 || view.height_px > 8192) {
     return absl::InvalidArgumentError("debug picture: the view must be 1..8192 px on each side");
   }
@@ -491,9 +403,8 @@ absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const De
   DrawGrasps(view, overlay, canvas, &labels);
   labels.insert(labels.end(), instance_labels.begin(), instance_labels.end());
   DrawCaptionAndLegend(view, overlay.caption, z_near, z_far, canvas);
-  const std::vector<cv::Rect> reserved = ReservedBands(overlay.caption, canvas.size());
-  DrawLabels(labels, reserved, canvas, layout);
-  if (layout != nullptr) layout->reserved = reserved;
+  const DebugLabelLayout placed = DrawLabels(labels, ReservedBands(overlay.caption, canvas.size()), canvas);
+  if (layout != nullptr) *layout = placed;
   return canvas;
 }
 absl::StatusOr<std::string> RenderDebugOverlay3dPng(const PointCloud& cloud_S, const DebugView3d& view,

@@ -23,6 +23,7 @@
 #include "engine/cloud/pinhole_camera.h"
 #include "engine/cloud/point_cloud.h"
 #include "engine/mesh/triangle_mesh.h"
+#include "engine/render/label_layout.h"
 
 namespace binpick {
 
@@ -85,16 +86,9 @@ struct DebugOverlay3d {
 // Outline colour of the instances (BGR): magenta does not occur in the TURBO colour map.
 inline const cv::Scalar kDebugOverlay3dOutlineBgr(255, 0, 255);
 
-// Where RenderDebugOverlay3d put things (for tests of the layout).
-struct DebugOverlay3dLayout {
-  std::vector<cv::Rect> label_boxes;  // every label drawn, text and its padding (they never intersect)
-  std::vector<cv::Rect> reserved;     // caption and legend bands, which no label covers
-  int labels_dropped = 0;             // labels with no free place left (their text is in the reply)
-};
-
 // The annotated picture (CV_8UC3, view.height_px x view.width_px). `layout` (may be null) receives the layout.
 absl::StatusOr<cv::Mat> RenderDebugOverlay3d(const PointCloud& cloud_S, const DebugView3d& view,
-                                            const DebugOverlay3d& overlay, DebugOverlay3dLayout* layout = nullptr);
+                                            const DebugOverlay3d& overlay, DebugLabelLayout* layout = nullptr);
 // The same as PNG bytes.
 absl::StatusOr<std::string> RenderDebugOverlay3dPng(const PointCloud& cloud_S, const DebugView3d& view,
                                                    const DebugOverlay3d& overlay);

@@ -97,6 +97,8 @@ TEST_F(DebugOverlay3dLayoutTest, ZoomedViewSpendsAtLeast60PercentOfThePictureOnT
   EXPECT_EQ(zoomed.width_px, 640);
   EXPECT_EQ(zoomed.height_px, 480);
   EXPECT_GE(BinCoverage(zoomed), 0.60) << "unzoomed: " << before;
+  std::printf("bin covers %.1f %% of the picture unzoomed, %.1f %% zoomed (zoom %.2f)\n", 100 * before,
+              100 * BinCoverage(zoomed), zoomed.grid_zoom);
   EXPECT_LT(before, 0.40) << "the demo bin from 1 m fills little of the sensor's own picture";
   // The zoomed depth picture shows the cloud's own pixels: the bin rim (the nearest surface) is seen, no holes.
   absl::StatusOr<cv::Mat> picture = RenderDebugOverlay3d(cloud_S_, zoomed, DebugOverlay3d{});
@@ -111,7 +113,7 @@ TEST_F(DebugOverlay3dLayoutTest, LabelsOfACrowdedBinNeverOverlapNorCoverCaptionO
   absl::StatusOr<DebugView3d> view = ChooseDebugView3d(cloud_S_, &scene_.camera);
   ASSERT_TRUE(view.ok());
   for (const DebugView3d& v : {*view, ZoomDebugView3d(*view, BinCorners_S())}) {
-    DebugOverlay3dLayout layout;
+    DebugLabelLayout layout;
     absl::StatusOr<cv::Mat> picture = RenderDebugOverlay3d(cloud_S_, v, CrowdedOverlay(), &layout);
     ASSERT_TRUE(picture.ok()) << picture.status();
     ASSERT_EQ(layout.label_boxes.size() + layout.labels_dropped, 8u + 5u);
