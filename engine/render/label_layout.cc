@@ -86,7 +86,7 @@ DebugLabelLayout DrawLabels(const std::vector<LabelRequest>& labels, const std::
       cv::line(canvas, l.anchor, end, kShadow, 3, cv::LINE_AA);
       cv::line(canvas, l.anchor, end, l.colour, 1, cv::LINE_AA);
     }
-    cv::Mat shade = canvas(box);
+    cv::Mat shade = canvas(box & cv::Rect(0, 0, canvas.cols, canvas.rows));  // Free() keeps it inside; clipped anyway
     shade.convertTo(shade, -1, 0.3);
     const cv::Point at(box.x + 2, box.y + 2 + text.height);
     cv::putText(canvas, l.text, at, cv::FONT_HERSHEY_SIMPLEX, l.scale, kShadow, l.thickness + 2, cv::LINE_AA);
