@@ -18,6 +18,7 @@ RUNTIME_PKGS=(
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 libopencv-features2d406
   libopencv-flann406 libembree3-3 libpcl-common1.13 libpcl-features1.13 libpcl-filters1.13 libpcl-kdtree1.13
   libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-io1.13 libpcl-segmentation1.13
+  libcivetweb1
 )
 
 BUILD_PKGS=(
@@ -30,7 +31,7 @@ BUILD_PKGS=(
   libssl-dev openssl zlib1g-dev opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
   clang-14 llvm-14 libclang-rt-14-dev clang-tidy-14 clang-format-14
-  haproxy python3-yaml
+  haproxy python3-yaml libcivetweb-dev chromium
 )
 
 # Not needed to build or test: dockerd, compose and debootstrap for tools/make_base_image.sh and docker/compose.yaml.
