@@ -144,7 +144,7 @@ absl::StatusOr<std::optional<CellBin>> CellBinFromProto(const v1::Cell& cell) {
 }
 
 absl::StatusOr<PickCell> PickCellFromProto(const v1::Cell& cell, const v1::Calibration& calibration,
-                                           bool image_input) {
+                                           bool image_input, const v1::Pose* x_we) {
   PickCell out;
   absl::StatusOr<std::optional<CellBin>> bin = CellBinFromProto(cell);
   if (!bin.ok()) return bin.status();
@@ -157,7 +157,7 @@ absl::StatusOr<PickCell> PickCellFromProto(const v1::Cell& cell, const v1::Calib
     out.plane_z_m = calibration.plane_z_m();
     return out;
   }
-  absl::StatusOr<SensorToWorldMapping> s2w = SensorToWorldMappingFromCalibration(calibration);
+  absl::StatusOr<SensorToWorldMapping> s2w = SensorToWorldMappingForScan(calibration, x_we);
   if (!s2w.ok()) return s2w.status();
   out.sensor_to_world = std::move(*s2w);
   return out;

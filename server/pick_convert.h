@@ -37,9 +37,10 @@ absl::StatusOr<cv::Mat> DecodeRequestImage(const binpick::v1::Image& image);
 absl::StatusOr<std::optional<CellBin>> CellBinFromProto(const binpick::v1::Cell& cell);
 
 // The cell as the engine's pick sees it, with its calibration: the HOMOGRAPHY one for images (`image_input`),
-// else the sensor-to-world one. Errors of malformed poses or calibrations.
+// else the sensor-to-world one of this scan (SensorToWorldMappingForScan: `x_we` is the request's flange pose at
+// capture, nullptr when it has none). Errors of malformed poses or calibrations, a missing or unexpected x_we.
 absl::StatusOr<PickCell> PickCellFromProto(const binpick::v1::Cell& cell, const binpick::v1::Calibration& calibration,
-                                           bool image_input);
+                                           bool image_input, const binpick::v1::Pose* x_we = nullptr);
 
 // X_GT and the suction cup of a gripper (the collision model is the caller's, from its cache).
 absl::StatusOr<PickGripper> PickGripperFromProto(const binpick::v1::Gripper& gripper);

@@ -179,6 +179,11 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
     return absl::InvalidArgumentError(
         "cell is required for an image: its HOMOGRAPHY calibration maps pixels to robot coordinates");
   }
+  if (request.has_x_we() && (image_input || request.cell().empty())) {
+    return absl::InvalidArgumentError(
+        "x_we (the flange pose at capture) is for a cloud or depth image of a cell whose active calibration is "
+        "eye-in-hand; this request has no cell or sends an image");
+  }
   PickRequest pick;
   pick.options.max_detections = request.max_detections();
   pick.options.debug_png = request.debug_png();
@@ -195,9 +200,11 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   if (absl::Status s = clock.Done("resolve"); !s.ok()) return s;
 
   if (resolved->cell) {
-    absl::StatusOr<PickCell> cell = PickCellFromProto(*resolved->cell, *resolved->calibration, image_input);
+    absl::StatusOr<PickCell> cell = PickCellFromProto(*resolved->cell, *resolved->calibration, image_input,
+                                                      request.has_x_we() ? &request.x_we() : nullptr);
     if (!cell.ok()) return cell.status();
     pick.cell = std::move(*cell);
+    if (!image_input) *response->mutable_x_ws() = PoseToProto(pick.cell->sensor_to_world.X_WS());
   }
   pick.part.name = resolved->part.name();
   absl::StatusOr<std::vector<GraspPointModel>> grasp_points = GraspPointsFromPart(resolved->part);

@@ -1,5 +1,7 @@
 #include "server/sensor_to_world_mapping.h"
 
+#include <optional>
+
 #include "absl/strings/str_cat.h"
 #include "server/pick_service.h"
 #include "server/proto_convert.h"
@@ -49,7 +51,21 @@ absl::StatusOr<PerAreaCalibration> PerAreaFromProto(const v1::Calibration& c) {
   return out;
 }
 
+SensorMount SensorMountOf(const v1::Calibration& c) {
+  if (c.kind() != v1::CALIBRATION_KIND_HAND_EYE) return SensorMount::kFixed;
+  switch (c.hand_eye().mode()) {
+    case v1::HAND_EYE_MODE_EYE_IN_HAND: return SensorMount::kOnFlange;
+    case v1::HAND_EYE_MODE_EYE_TO_HAND: return SensorMount::kFixed;
+    default: return c.has_x_es() && !c.has_x_ws() ? SensorMount::kOnFlange : SensorMount::kFixed;
+  }
+}
+
 absl::StatusOr<SensorToWorldMapping> SensorToWorldMappingFromCalibration(const v1::Calibration& c) {
+  if (SensorMountOf(c) == SensorMount::kOnFlange) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        c.name(), " is an eye-in-hand HAND_EYE calibration (sensor on the robot flange, X_ES): the sensor's pose in "
+                  "world changes with every scan (X_WS = X_WE * X_ES), so it needs the flange pose X_WE of a scan"));
+  }
   if (c.kind() == v1::CALIBRATION_KIND_PER_AREA) {
     absl::StatusOr<PerAreaCalibration> per_area = PerAreaFromProto(c);
     if (!per_area.ok()) return per_area.status();
@@ -60,18 +76,51 @@ absl::StatusOr<SensorToWorldMapping> SensorToWorldMappingFromCalibration(const v
   return SensorToWorldMapping(*X_WS);
 }
 
+absl::StatusOr<SensorToWorldMapping> SensorToWorldMappingForScan(const v1::Calibration& c, const v1::Pose* x_we) {
+  const bool on_flange = SensorMountOf(c) == SensorMount::kOnFlange;
+  if (!on_flange && x_we != nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "x_we (the flange pose at capture) was sent, but the cell's calibration ", c.name(), " (",
+        v1::CalibrationKind_Name(c.kind()), ") is for a fixed sensor: either the camera is on the wrist and the cell "
+        "needs an eye-in-hand calibration ('binpick calibrate hand-eye --mode eye-in-hand'), or the camera is fixed "
+        "and the request must not carry x_we"));
+  }
+  if (!on_flange) return SensorToWorldMappingFromCalibration(c);
+  if (x_we == nullptr) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the cell's calibration ", c.name(), " is eye-in-hand (sensor on the robot flange, X_ES): send x_we, the pose "
+        "of the robot flange E in world at the moment of the capture (robot standing still), so the cloud can be put "
+        "in world as X_WS = X_WE * X_ES"));
+  }
+  if (x_we->position_m_size() != 3 || x_we->quaternion_wxyz_size() != 4) {
+    return absl::InvalidArgumentError(absl::StrCat("x_we needs position_m (3 values, metres) and quaternion_wxyz (4 "
+                                                   "values), got ", x_we->position_m_size(), " and ",
+                                                   x_we->quaternion_wxyz_size()));
+  }
+  absl::StatusOr<Eigen::Isometry3d> X_WE = PoseFromProto(*x_we, "x_we");
+  if (!X_WE.ok()) return X_WE.status();
+  absl::StatusOr<Eigen::Isometry3d> X_ES = PoseFromProto(c.x_es(), "calibration.X_ES");
+  if (!X_ES.ok()) return X_ES.status();
+  return SensorToWorldMapping(Eigen::Isometry3d(*X_WE * *X_ES));
+}
+
 absl::StatusOr<v1::Calibration> ActiveSensorToWorldCalibration(const ResourceRepository& repo,
                                                                 const std::string& cell) {
-  absl::StatusOr<v1::Calibration> rigid = ActiveCalibration(repo, cell, v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
-  absl::StatusOr<v1::Calibration> per_area = ActiveCalibration(repo, cell, v1::CALIBRATION_KIND_PER_AREA);
-  if (!rigid.ok() && rigid.status().code() != absl::StatusCode::kFailedPrecondition) return rigid.status();
-  if (!per_area.ok() && per_area.status().code() != absl::StatusCode::kFailedPrecondition) return per_area.status();
-  if (per_area.ok() && (!rigid.ok() || NewerOrSame(per_area->update_time(), rigid->update_time()))) return per_area;
-  if (rigid.ok()) return rigid;
+  std::optional<v1::Calibration> newest;
+  // Tie order: PER_AREA, SENSOR_TO_WORLD, HAND_EYE (an earlier kind keeps the place on an equal update_time).
+  for (v1::CalibrationKind kind : {v1::CALIBRATION_KIND_PER_AREA, v1::CALIBRATION_KIND_SENSOR_TO_WORLD,
+                                   v1::CALIBRATION_KIND_HAND_EYE}) {
+    absl::StatusOr<v1::Calibration> active = ActiveCalibration(repo, cell, kind);
+    if (!active.ok() && active.status().code() != absl::StatusCode::kFailedPrecondition) return active.status();
+    if (!active.ok()) continue;
+    if (!newest || !NewerOrSame(newest->update_time(), active->update_time())) newest = std::move(*active);
+  }
+  if (newest) return *std::move(newest);
   return absl::FailedPreconditionError(absl::StrCat(
-      cell, " has no active SENSOR_TO_WORLD (or PER_AREA) calibration: run 'binpick calibrate points --cell ... "
-            "--pairs pairs.csv', 'binpick calibrate pattern --cell ... --cloud pattern.ply --x-wp ...' or "
-            "'binpick calibrate areas --cell ... --pairs pairs.csv --grid 3x3'"));
+      cell, " has no active SENSOR_TO_WORLD (or PER_AREA or HAND_EYE) calibration: run 'binpick calibrate points "
+            "--cell ... --pairs pairs.csv', 'binpick calibrate pattern --cell ... --cloud pattern.ply --x-wp ...', "
+            "'binpick calibrate areas --cell ... --pairs pairs.csv --grid 3x3' or 'binpick calibrate hand-eye --cell "
+            "... --samples stations.csv --mode eye-in-hand|eye-to-hand'"));
 }
 
 }  // namespace binpick::server

@@ -8,6 +8,7 @@
 #include <variant>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "clients/cell/config_fields.h"
 #include "engine/common/file_contents.h"
 
@@ -126,12 +127,34 @@ absl::Status ReadSpeed(const Json& j, const std::string& key, MotionSpeed* speed
   return absl::OkStatus();
 }
 
-// The place pose and the speeds.
+// Eye-in-hand: "scan_stations": [pose, ...] (flange poses X_WE the robot scans from, in turn) and "X_ET" (the TCP in
+// the flange; default identity).
+absl::Status ReadScanStations(const Json& j, CellLoopOptions* loop) {
+  if (j.contains("X_ET")) {
+    absl::StatusOr<Eigen::Isometry3d> X_ET = ConfigPose(j.at("X_ET"), "X_ET");
+    if (!X_ET.ok()) return X_ET.status();
+    loop->X_ET = *X_ET;
+  }
+  if (!j.contains("scan_stations")) return absl::OkStatus();
+  const Json& stations = j.at("scan_stations");
+  if (!stations.is_array() || stations.empty()) {
+    return ConfigError("scan_stations", "must be a non-empty list of flange poses X_WE");
+  }
+  for (size_t i = 0; i < stations.size(); ++i) {
+    absl::StatusOr<Eigen::Isometry3d> X_WE = ConfigPose(stations[i], absl::StrCat("scan_stations[", i, "]"));
+    if (!X_WE.ok()) return X_WE.status();
+    loop->scan_stations.push_back(*X_WE);
+  }
+  return absl::OkStatus();
+}
+
+// The place pose, the scan stations and the speeds.
 absl::Status ReadMotion(const Json& j, CellLoopOptions* loop) {
   if (!j.contains("place_X_WT")) return ConfigError("place_X_WT", "is required (TCP pose where parts are released)");
   absl::StatusOr<Eigen::Isometry3d> X_W_place = ConfigPose(j.at("place_X_WT"), "place_X_WT");
   if (!X_W_place.ok()) return X_W_place.status();
   loop->X_W_place = *X_W_place;
+  if (absl::Status s = ReadScanStations(j, loop); !s.ok()) return s;
   if (absl::Status s = ReadSpeed(j, "approach_speed", &loop->approach_speed); !s.ok()) return s;
   return ReadSpeed(j, "contact_speed", &loop->contact_speed);
 }
@@ -190,6 +213,12 @@ absl::Status ApplyWorkspace(const MoveLimits& limits, CellConfig* c) {
     const absl::Status s = CheckMove(X, limits, name);
     if (!s.ok()) return ConfigError("place_X_WT", std::string(s.message()));
   }
+  // A station the TCP may not reach would stop the loop at its first scan.
+  for (size_t i = 0; i < c->loop.scan_stations.size(); ++i) {
+    const absl::Status s = CheckMove(c->loop.scan_stations[i] * c->loop.X_ET, limits, "scan station (X_WE * X_ET)");
+    if (!s.ok()) return ConfigError(absl::StrCat("scan_stations[", i, "]"), std::string(s.message()));
+  }
+  if (auto* simulated = std::get_if<SimulatedRobotOptions>(&c->robot)) simulated->X_ET = c->loop.X_ET;
   return absl::OkStatus();
 }
 

@@ -53,8 +53,13 @@ class CellLoop {
   void LearnGripperKind();
   void PrepareRobot();
   void Scan();
-  // PlanPicks for the acquired frame; nullopt (and the loop stopped) when the call failed.
-  std::optional<v1::PlanPicksResponse> Recognise(SensorFrame&& frame, const std::string& label, CycleRecord& record,
+  // Eye-in-hand: moves the robot to the scan's station and returns the flange pose the driver measures there;
+  // nullopt with a fixed sensor (no station) or when the loop stopped (a refused or failed move, no pose).
+  std::optional<Eigen::Isometry3d> GoToScanStation(int scan);
+  // PlanPicks for the acquired frame (with the flange pose at capture when the sensor rides on the flange);
+  // nullopt (and the loop stopped) when the call failed.
+  std::optional<v1::PlanPicksResponse> Recognise(SensorFrame&& frame, const std::optional<Eigen::Isometry3d>& X_WE,
+                                                 const std::string& label, CycleRecord& record,
                                                  StageClock::time_point t_scan);
   void ScanWithoutGrasp(const v1::PlanPicksResponse& reply, const std::string& label, CycleRecord& record,
                         StageClock::time_point t_scan);
@@ -142,13 +147,18 @@ void CellLoop::Scan() {
     return Stop(StopReason::kMaxCycles, absl::StrCat("reached max_cycles = ", options_.max_cycles));
   }
   const StageClock::time_point t_scan = StageClock::now();
+  const std::optional<Eigen::Isometry3d> X_WE = GoToScanStation(summary_.cycles + 1);
+  if (stopped_) return;
   absl::StatusOr<std::optional<SensorFrame>> frame = sensor_.Next();
   if (!frame.ok()) return Stop(StopReason::kSensorError, "sensor error: " + frame.status().ToString());
   if (!frame->has_value()) return Stop(StopReason::kReplayFinished, "no more recorded images");
   CycleRecord record;
   record.cycle = ++summary_.cycles;
-  const std::string label = (*frame)->label;
-  const std::optional<v1::PlanPicksResponse> reply = Recognise(std::move(**frame), label, record, t_scan);
+  const std::string label =
+      X_WE ? absl::StrCat((*frame)->label, " from station ",
+                          (record.cycle - 1) % static_cast<int>(options_.scan_stations.size()) + 1)
+           : (*frame)->label;
+  const std::optional<v1::PlanPicksResponse> reply = Recognise(std::move(**frame), X_WE, label, record, t_scan);
   if (!reply) return;
   if (options_.on_reply) options_.on_reply(record.cycle, *reply);
   if (reply->grasps_size() == 0) return ScanWithoutGrasp(*reply, label, record, t_scan);
@@ -156,9 +166,38 @@ void CellLoop::Scan() {
   PickFromReply(*reply, label, record, t_scan);
 }
 
-std::optional<v1::PlanPicksResponse> CellLoop::Recognise(SensorFrame&& frame, const std::string& label,
-                                                         CycleRecord& record, StageClock::time_point t_scan) {
-  const v1::PlanPicksRequest request = PlanPicksRequestFor(options_, std::move(frame));
+std::optional<Eigen::Isometry3d> CellLoop::GoToScanStation(int scan) {
+  if (options_.scan_stations.empty()) return std::nullopt;
+  const size_t station = static_cast<size_t>(scan - 1) % options_.scan_stations.size();
+  const Eigen::Isometry3d X_WT = options_.scan_stations[station] * options_.X_ET;
+  const std::string step = absl::StrCat("move to scan station ", station + 1);
+  if (absl::Status s = CheckMove(X_WT, options_.workspace, "scan station"); !s.ok()) {
+    Stop(StopReason::kRobotError, absl::StrCat(step, ": ", s.message(), " -- check the config's scan_stations, X_ET "
+                                               "and workspace"));
+    return std::nullopt;
+  }
+  absl::Status moved = robot_.MoveJ(X_WT, options_.approach_speed);
+  while (absl::IsUnavailable(moved) && Relink()) moved = robot_.MoveJ(X_WT, options_.approach_speed);
+  if (!moved.ok()) {
+    StopOnRobotError(step, moved);
+    return std::nullopt;
+  }
+  // The move was confirmed, so the robot stands at the station: the pose it measures now is the pose at capture.
+  absl::StatusOr<Eigen::Isometry3d> X_WE = robot_.FlangePoseAtCapture();
+  while (absl::IsUnavailable(X_WE.status()) && Relink()) X_WE = robot_.FlangePoseAtCapture();
+  if (!X_WE.ok()) {
+    StopOnRobotError(absl::StrCat("flange pose at scan station ", station + 1), X_WE.status());
+    return std::nullopt;
+  }
+  return *X_WE;
+}
+
+std::optional<v1::PlanPicksResponse> CellLoop::Recognise(SensorFrame&& frame,
+                                                         const std::optional<Eigen::Isometry3d>& X_WE,
+                                                         const std::string& label, CycleRecord& record,
+                                                         StageClock::time_point t_scan) {
+  v1::PlanPicksRequest request = PlanPicksRequestFor(options_, std::move(frame));
+  if (X_WE) *request.mutable_x_we() = PoseToProto(*X_WE);
   v1::PlanPicksResponse reply;
   const StageClock::time_point t_vision = StageClock::now();
   const grpc::Status rpc = vision_.picks().PlanPicks(CallContext().get(), request, &reply);

@@ -16,6 +16,12 @@
 // those parts leaves it valid). The first such grasp in rank order is taken; the loop scans again when none
 // qualifies, when a grasp held nothing, or after picks_per_scan grasps. Every executed grasp is reported to the
 // server (ReportPickOutcome) unless report_outcomes is off.
+//
+// Eye-in-hand (scan_stations set: the sensor rides on the robot flange): each scan starts with a MoveJ of the
+// flange to the next station in turn (checked like every move), then asks the driver for the flange pose it
+// measures there (RobotDriver::FlangePoseAtCapture; the robot stands still once the move is confirmed), captures,
+// and sends that pose as PlanPicksRequest.x_we. A refused or failed station move, or no flange pose, stops the loop
+// as a robot error before anything is captured.
 
 #include <ostream>
 

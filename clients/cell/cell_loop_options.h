@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -48,6 +49,14 @@ struct CellLoopOptions {
   // failed command (absolute targets and gripper outputs: resending is safe), so no pick is repeated or lost.
   int max_reconnects = 0;
   std::chrono::milliseconds reconnect_backoff{500};
+  // Eye-in-hand (the sensor rides on the robot flange; config "scan_stations"): before each scan the robot moves
+  // (MoveJ, checked like every move) to the next of these flange poses X_WE in turn, the driver reports the flange
+  // pose it measures there, standing still (RobotDriver::FlangePoseAtCapture), the sensor captures, and the scan
+  // goes to PlanPicks with that pose (PlanPicksRequest.x_we). Empty = a fixed sensor (no x_we sent).
+  std::vector<Eigen::Isometry3d> scan_stations;
+  // The TCP T in the flange E (the tool offset set on the robot; config "X_ET"): the TCP target of a station is
+  // X_WE * X_ET.
+  Eigen::Isometry3d X_ET = Eigen::Isometry3d::Identity();
   // Optional observer: called with every PlanPicks reply (scan number from 1) before any grasp of it is executed.
   std::function<void(int scan, const binpick::v1::PlanPicksResponse& reply)> on_reply;
 };

@@ -52,6 +52,9 @@ std::unique_ptr<SimulatedRobot> MakeSimulatedRobot(const SimulatedRobotOptions& 
   } else if (SyntheticBinSource* bin = rig.bin; bin != nullptr) {
     robot->SetWorld([bin](const Eigen::Isometry3d& X_WT) { return bin->TryGrasp(X_WT); },
                     [bin](const Eigen::Isometry3d& X_WT) { bin->Release(X_WT); });
+    // Eye-in-hand: the bin's sensor rides on this robot's flange.
+    SimulatedRobot* flange = robot.get();
+    bin->SetFlange([flange] { return flange->FlangePoseAtCapture(); });
   }
   return robot;
 }

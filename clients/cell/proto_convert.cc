@@ -64,6 +64,14 @@ v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorF
   return request;
 }
 
+v1::Pose PoseToProto(const Eigen::Isometry3d& X_AB) {
+  v1::Pose pose;
+  for (int i = 0; i < 3; ++i) pose.add_position_m(X_AB.translation()(i));
+  const Eigen::Quaterniond q(X_AB.linear());
+  for (double v : {q.w(), q.x(), q.y(), q.z()}) pose.add_quaternion_wxyz(v);
+  return pose;
+}
+
 v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,
                                                const v1::Grasp& grasp, bool held) {
   v1::ReportPickOutcomeRequest report;

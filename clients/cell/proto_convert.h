@@ -22,6 +22,9 @@ absl::StatusOr<Eigen::Isometry3d> IsometryFromProto(const binpick::v1::Pose& X_A
 // Takes the frame's bytes.
 binpick::v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorFrame&& frame);
 
+// The message of a pose X_AB (position in metres, quaternion w, x, y, z).
+binpick::v1::Pose PoseToProto(const Eigen::Isometry3d& X_AB);
+
 // The outcome of executing `grasp` of `reply`: success when the gripper held the part. The part is the reply's
 // (the cell's default resolved by the server), else the options'.
 binpick::v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options,

@@ -18,6 +18,10 @@ absl::Status RobotDriver::Reconnect() {
   return absl::UnimplementedError("the " + Name() + " driver has no connection to re-open");
 }
 
+absl::StatusOr<Eigen::Isometry3d> RobotDriver::FlangePoseAtCapture() {
+  return absl::UnimplementedError("the " + Name() + " driver cannot read the robot's flange pose (eye-in-hand needs it)");
+}
+
 absl::Status ReconnectLostLink(RobotStatus* status, bool open, const std::function<absl::Status()>& connect) {
   if (status->failed && status->connected) {
     return absl::FailedPreconditionError("not a lost connection, the robot driver failed: " + status->error);

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 
 namespace binpick::cell {
 
@@ -59,6 +60,11 @@ class RobotDriver {
   // otherwise (a robot error or a missing confirmation: a person must check the cell); Unavailable when the robot
   // cannot be reached; OK when connected. The default (a driver without a link) is Unimplemented.
   virtual absl::Status Reconnect();
+  // The pose X_WE of the robot flange E in world W as the robot measures it now (not the last target), for a sensor
+  // on the flange (eye-in-hand): the loop asks it right after the move to a scan station was confirmed, with the
+  // robot standing still, and sends it with the scan. The default (a driver that cannot read it) is Unimplemented;
+  // other errors as for a command (a bad answer fails the driver: no scan is mapped with a pose it cannot vouch for).
+  virtual absl::StatusOr<Eigen::Isometry3d> FlangePoseAtCapture();
   virtual RobotStatus Status() const = 0;
   // Short name for logs ("ur", "tcp_line", "simulated").
   virtual std::string Name() const = 0;

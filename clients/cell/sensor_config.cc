@@ -85,6 +85,11 @@ absl::StatusOr<SensorConfig> ParseSyntheticBin(const Json& sj, const std::string
   o.mesh_path = ResolveConfigPath(base_dir, o.mesh_path);
   o.record_dir = ResolveConfigPath(base_dir, o.record_dir);
   if (o.mesh_path.empty()) return ConfigError("sensor.mesh", "is required (the part mesh the bin is filled with)");
+  if (sj.contains("X_ES")) {  // eye-in-hand: the sensor on the simulated robot's flange
+    absl::StatusOr<Eigen::Isometry3d> X_ES = ConfigPose(sj.at("X_ES"), "sensor.X_ES");
+    if (!X_ES.ok()) return X_ES.status();
+    o.X_ES = *X_ES;
+  }
   if (!(settle_tilt_deg <= 90.0)) {
     return ConfigError("sensor.settle_tilt_deg", "<= 90 (negative: unsettled, random drops)");
   }

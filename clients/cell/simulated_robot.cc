@@ -76,4 +76,10 @@ absl::Status SimulatedRobot::Wait(std::chrono::milliseconds duration) {
   return absl::OkStatus();
 }
 
+absl::StatusOr<Eigen::Isometry3d> SimulatedRobot::FlangePoseAtCapture() {
+  if (status_.failed) return absl::FailedPreconditionError("robot driver failed earlier: " + status_.error);
+  if (!status_.connected) return absl::FailedPreconditionError("simulated robot is not connected");
+  return Eigen::Isometry3d(X_WT_ * options_.X_ET.inverse());
+}
+
 }  // namespace binpick::cell

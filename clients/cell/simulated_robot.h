@@ -18,6 +18,8 @@ struct SimulatedRobotOptions {
   std::set<int> fail_grasps;    // 1-based numbers of gripper closes that take nothing (the part stays put)
   int fault_at_command = 0;     // 1-based command number that fails with Aborted ("simulated fault"); 0 = never
   MoveLimits workspace;         // every move target must pass CheckMove (move_check.h); refused ones are not recorded
+  // The TCP T in the flange E: FlangePoseAtCapture() is the exact X_WE = X_WT * X_ET^-1 of the last move target.
+  Eigen::Isometry3d X_ET = Eigen::Isometry3d::Identity();
 };
 
 // One recorded command.
@@ -45,6 +47,7 @@ class SimulatedRobot : public RobotDriver {
   absl::Status MoveJ(const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) override;
   absl::Status Gripper(GripperCommand command) override;
   absl::Status Wait(std::chrono::milliseconds duration) override;
+  absl::StatusOr<Eigen::Isometry3d> FlangePoseAtCapture() override;
   RobotStatus Status() const override { return status_; }
   std::string Name() const override { return "simulated"; }
 

@@ -114,6 +114,14 @@ int SyntheticBinSource::in_bin() const {
 
 absl::StatusOr<std::optional<SensorFrame>> SyntheticBinSource::Next() {
   if (!settle_error_.ok()) return settle_error_;
+  if (options_.X_ES) {
+    if (!flange_) return absl::FailedPreconditionError("synthetic bin: the sensor rides on the flange (X_ES) but no "
+                                                       "robot tells where the flange is");
+    absl::StatusOr<Eigen::Isometry3d> X_WE = flange_();
+    if (!X_WE.ok()) return X_WE.status();
+    scene_.X_WS = *X_WE * *options_.X_ES;
+    drop_render_is_current_ = false;  // the drop was rendered from elsewhere
+  }
   cv::Mat depth, labels;
   const bool untouched = std::find(removed_.begin(), removed_.end(), true) == removed_.end();
   std::vector<int> index;  // rendered instance -> scene instance
@@ -193,15 +201,19 @@ absl::Status SyntheticBinSource::Record(int scan, const std::string& png, const 
 }
 
 std::string SyntheticBinSource::Describe() const {
-  const Eigen::Vector3d p = scene_.X_WS.translation();
-  const Eigen::Quaterniond q(scene_.X_WS.linear());
+  const Eigen::Isometry3d& X = options_.X_ES ? *options_.X_ES : scene_.X_WS;
+  const Eigen::Vector3d p = X.translation();
+  const Eigen::Quaterniond q(X.linear());
   return absl::StrFormat(
       "synthetic bin: %d of %d parts dropped (%s, seed %u) into a %.0f x %.0f x %.0f mm bin; depth %d x %d, "
-      "sensor X_WS position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (the cell's "
-      "SENSOR_TO_WORLD calibration must be this pose); %s; %s",
+      "sensor %s position_m [%.4f, %.4f, %.4f] quaternion_wxyz [%.6f, %.6f, %.6f, %.6f] (%s); %s; %s",
       dropped(), options_.parts, options_.mesh_path, options_.seed, 1e3 * options_.bin_inner_size_m.x(),
       1e3 * options_.bin_inner_size_m.y(), 1e3 * options_.bin_inner_size_m.z(), scene_.camera.width_px,
-      scene_.camera.height_px, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), GraspRuleText(options_),
+      scene_.camera.height_px, options_.X_ES ? "on the flange, X_ES" : "X_WS", p.x(), p.y(), p.z(), q.w(), q.x(),
+      q.y(), q.z(),
+      options_.X_ES ? "the true pose; the cell's eye-in-hand HAND_EYE calibration estimates it"
+                    : "the cell's SENSOR_TO_WORLD calibration must be this pose",
+      GraspRuleText(options_),
       options_.resettle ? "the pile resettles under gravity" : "no resettling (resettle: false): parts left float");
 }
 

@@ -14,6 +14,7 @@
 // when nothing is pickable. Not thread-safe; one loop owns it.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,6 +56,10 @@ struct SyntheticBinOptions {
   // The physical grasp rule's gripper (config key "gripper": {"kind": "parallel" | "vacuum", dimensions}); unset =
   // the TCP-distance rule above.
   std::optional<SimulatedGripper> gripper;
+  // Eye-in-hand (config key "X_ES"): the sensor rides on the robot flange at X_ES, and every scan is rendered from
+  // X_WS = X_WE * X_ES with X_WE the flange pose SetFlange gives at that moment (the simulated robot's); the first
+  // scan is then rendered too, not the drop's own image. Unset = the fixed sensor above the bin.
+  std::optional<Eigen::Isometry3d> X_ES;
 };
 
 // What happened at one gripper close.
@@ -73,7 +78,10 @@ class SyntheticBinSource : public SensorSource {
  public:
   // InvalidArgument for a bad mesh, counts or sizes; NotFound for a missing mesh file.
   static absl::StatusOr<std::unique_ptr<SyntheticBinSource>> Create(const SyntheticBinOptions& options);
-  // Never nullopt: an empty bin is a depth image too.
+  // Eye-in-hand: where the flange is when a scan is taken (the simulated robot's FlangePoseAtCapture).
+  using FlangePose = std::function<absl::StatusOr<Eigen::Isometry3d>()>;
+  void SetFlange(FlangePose flange) { flange_ = std::move(flange); }
+  // Never nullopt: an empty bin is a depth image too. Eye-in-hand without SetFlange: FailedPrecondition.
   absl::StatusOr<std::optional<SensorFrame>> Next() override;
   std::string Describe() const override;
 
@@ -124,6 +132,7 @@ class SyntheticBinSource : public SensorSource {
   absl::Status settle_error_;
   bool drop_render_is_current_ = true;  // scene_.depth_m shows the instances as they are (nothing settled since)
   std::string last_shake_;
+  FlangePose flange_;
 };
 
 }  // namespace binpick::cell

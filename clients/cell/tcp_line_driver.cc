@@ -6,6 +6,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
+#include "clients/cell/line_pose_reply.h"
 
 namespace binpick::cell {
 namespace {
@@ -159,6 +160,7 @@ absl::Status TcpLineDriver::Connect() {
   }
   if (auto s = FormatFrame(options_.gripper_frame, {{"seq", 0}}, {{"gripper", "X"}}); !s.ok()) return s.status();
   if (auto s = FormatFrame(options_.wait_frame, {{"seq", 0}, {"ms", 0}}, {}); !s.ok()) return s.status();
+  if (auto s = FormatFrame(options_.pose_query_frame, {{"seq", 0}}, {}); !s.ok()) return s.status();
   absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout);
   if (!c.ok()) return c.status();
   connection_ = std::move(*c);
@@ -173,7 +175,7 @@ absl::Status TcpLineDriver::Reconnect() {
   });
 }
 
-absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* reply_rest) {
+absl::StatusOr<std::string> TcpLineDriver::SendAndReadLine(const std::string& frame, std::string* shown) {
   if (status_.failed) return absl::FailedPreconditionError("robot driver failed earlier: " + status_.error);
   if (!connection_.is_open()) return absl::FailedPreconditionError("TCP-line driver is not connected");
   // Anything the robot said unasked before this frame (e.g. it closed the connection) counts now.
@@ -192,24 +194,32 @@ absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* repl
   }
   const auto deadline = std::chrono::steady_clock::now() + options_.ack_timeout;
   absl::StatusOr<std::string> line = connection_.ReadLine(deadline);
-  std::string shown = frame;
-  while (!shown.empty() && (shown.back() == '\n' || shown.back() == '\r')) shown.pop_back();
+  *shown = frame;
+  while (!shown->empty() && (shown->back() == '\n' || shown->back() == '\r')) shown->pop_back();
   if (absl::IsDeadlineExceeded(line.status())) {
-    return Fail(absl::DeadlineExceededError(absl::StrCat("robot did not answer '", shown, "' within ",
+    return Fail(absl::DeadlineExceededError(absl::StrCat("robot did not answer '", *shown, "' within ",
                                                          options_.ack_timeout.count(), " ms")));
   }
   if (absl::IsResourceExhausted(line.status())) {
     return Fail(
-        absl::AbortedError(absl::StrCat("robot answered '", shown, "' with garbage: ", line.status().message())));
+        absl::AbortedError(absl::StrCat("robot answered '", *shown, "' with garbage: ", line.status().message())));
   }
   if (!line.ok()) {
     return Fail(absl::UnavailableError(absl::StrCat("robot ", options_.host, ":", options_.port,
-                                                    " closed the connection while executing '", shown, "'")));
+                                                    " closed the connection while executing '", *shown, "'")));
   }
   absl::string_view reply = absl::StripAsciiWhitespace(*line);
   if (absl::ConsumePrefix(&reply, options_.error_prefix)) {
-    return Fail(absl::AbortedError(absl::StrCat("robot refused '", shown, "': ", absl::StripAsciiWhitespace(reply))));
+    return Fail(absl::AbortedError(absl::StrCat("robot refused '", *shown, "': ", absl::StripAsciiWhitespace(reply))));
   }
+  return std::string(absl::StripAsciiWhitespace(*line));
+}
+
+absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* reply_rest) {
+  std::string shown;
+  absl::StatusOr<std::string> line = SendAndReadLine(frame, &shown);
+  if (!line.ok()) return line.status();
+  absl::string_view reply = *line;
   if (!absl::ConsumePrefix(&reply, options_.ok_reply) || (!reply.empty() && reply.front() != ' ')) {
     return Fail(absl::AbortedError(absl::StrCat("robot answered '", *line, "' to '", shown, "' (expected ",
                                                 options_.ok_reply, " or ", options_.error_prefix, " <text>)")));
@@ -218,6 +228,22 @@ absl::Status TcpLineDriver::Exchange(const std::string& frame, std::string* repl
   ++status_.commands_done;
   ++seq_;
   return absl::OkStatus();
+}
+
+absl::StatusOr<Eigen::Isometry3d> TcpLineDriver::FlangePoseAtCapture() {
+  absl::StatusOr<std::string> frame = FormatFrame(options_.pose_query_frame, {{"seq", seq_ + 1}}, {});
+  if (!frame.ok()) return frame.status();
+  std::string shown;
+  absl::StatusOr<std::string> line = SendAndReadLine(*frame, &shown);
+  if (!line.ok()) return line.status();
+  absl::StatusOr<Eigen::Isometry3d> X_WE = ParseLinePoseReply(*line, options_.pose_reply, options_.convention);
+  if (!X_WE.ok()) {
+    return Fail(absl::AbortedError(absl::StrCat("robot answered '", line->substr(0, 120), "' to '", shown,
+                                                "': ", X_WE.status().message())));
+  }
+  ++status_.commands_done;
+  ++seq_;
+  return X_WE;
 }
 
 absl::Status TcpLineDriver::Move(const std::string& templ, const Eigen::Isometry3d& X_WT, const MotionSpeed& speed) {

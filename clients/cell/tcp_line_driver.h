@@ -14,6 +14,10 @@
 //                   speed_mm_s, speed_pct (of max_speed_mm_s), seq
 //   gripper frames: gripper (the configured word for open/close/suction on/off), seq
 //   wait frames:    ms, seq
+//   pose query:     seq (FlangePoseAtCapture, eye-in-hand cells: the robot answers
+//                   "<pose_reply> x_mm,y_mm,z_mm,<rotation of the convention>", its flange pose X_WE, parsed strictly
+//                   by line_pose_reply.h; "ERR <text>" is Aborted, a reply that does not parse is Aborted and fails
+//                   the driver)
 // Not thread-safe.
 
 #include <chrono>
@@ -38,6 +42,8 @@ struct TcpLineDriverOptions {
   std::string move_j_frame = "{x_mm:.2f},{y_mm:.2f},{z_mm:.2f},{a_deg:.2f},{b_deg:.2f},{c_deg:.2f}\n";
   std::string gripper_frame = "GRIP,{gripper}\n";
   std::string wait_frame = "WAIT,{ms}\n";
+  std::string pose_query_frame = "POSE?\n";
+  std::string pose_reply = "POSE";
   std::string open_word = "OPEN", close_word = "CLOSE", suction_on_word = "ON", suction_off_word = "OFF";
   std::string ok_reply = "OK";
   std::string error_prefix = "ERR";
@@ -55,6 +61,7 @@ class TcpLineDriver : public RobotDriver {
   absl::Status Gripper(GripperCommand command) override;
   absl::Status Wait(std::chrono::milliseconds duration) override;
   absl::Status Reconnect() override;
+  absl::StatusOr<Eigen::Isometry3d> FlangePoseAtCapture() override;
   RobotStatus Status() const override { return status_; }
   std::string Name() const override { return "tcp_line"; }
 
@@ -69,6 +76,9 @@ class TcpLineDriver : public RobotDriver {
   absl::Status Move(const std::string& templ, const Eigen::Isometry3d& X_WT, const MotionSpeed& speed);
   // Sends one frame and waits for its answer; *reply_rest gets what follows "OK".
   absl::Status Exchange(const std::string& frame, std::string* reply_rest);
+  // Sends one frame and returns the answer line, stripped ("ERR ..." already Aborted); `shown` gets the frame as
+  // logged.
+  absl::StatusOr<std::string> SendAndReadLine(const std::string& frame, std::string* shown);
   absl::Status Fail(absl::Status status);
 
   TcpLineDriverOptions options_;

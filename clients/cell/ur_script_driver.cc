@@ -3,7 +3,9 @@
 #include <cmath>
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -23,6 +25,33 @@ constexpr std::chrono::milliseconds kCallbackIdleLimit{2000};
 uint32_t BigEndian32(const std::string& s, size_t at) {
   return (uint32_t(uint8_t(s[at])) << 24) | (uint32_t(uint8_t(s[at + 1])) << 16) |
          (uint32_t(uint8_t(s[at + 2])) << 8) | uint32_t(uint8_t(s[at + 3]));
+}
+
+constexpr uint8_t kRobotStatePackage = 16;
+constexpr uint8_t kCartesianInfo = 4;           // robot state sub-package: TCP pose, then the TCP offset
+constexpr uint32_t kCartesianInfoBytes = 5 + 12 * 8;
+constexpr std::chrono::milliseconds kFreshStateWait{1000};  // the secondary interface streams state at 10 Hz
+
+double BigEndianDouble(const std::string& s, size_t at) {
+  const uint64_t bits = (uint64_t(BigEndian32(s, at)) << 32) | uint64_t(BigEndian32(s, at + 4));
+  double value;
+  std::memcpy(&value, &bits, sizeof(value));
+  return value;
+}
+
+// p[x, y, z, rx, ry, rz] (metres, rotation vector) at `at` as a pose; nullopt for a non-finite value or a rotation
+// vector longer than two turns (not what a controller sends).
+std::optional<Eigen::Isometry3d> UrPoseAt(const std::string& s, size_t at) {
+  double v[6];
+  for (int i = 0; i < 6; ++i) {
+    v[i] = BigEndianDouble(s, at + 8 * i);
+    if (!std::isfinite(v[i]) || std::abs(v[i]) > 100.0) return std::nullopt;
+  }
+  if (Eigen::Vector3d(v[3], v[4], v[5]).norm() > 4 * M_PI) return std::nullopt;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  X.linear() = FromUrRotationVector({v[3], v[4], v[5]});
+  return X;
 }
 
 // Package types of the secondary interface (UR's client interface documentation): modbus info 5, robot state 16,
@@ -120,9 +149,45 @@ absl::Status UrScriptDriver::Drain(std::chrono::milliseconds wait) {
       stream_.erase(0, length);
       return absl::AbortedError(absl::StrCat("UR runtime exception at script line ", line, ":", column, ": ", text));
     }
+    if (type == kRobotStatePackage) ReadCartesianInfo(length);
     stream_.erase(0, length);
   }
   return absl::OkStatus();
+}
+
+void UrScriptDriver::ReadCartesianInfo(uint32_t length) {
+  // Sub-packages: int32 length (including these 5 bytes), uint8 type, payload; Cartesian info = the TCP pose
+  // p[x..rz] (actual, base frame) and the TCP offset p[x..rz] (TCP in the flange), 12 big-endian doubles.
+  for (size_t at = 5; at + 5 <= length;) {
+    const uint32_t sub = BigEndian32(stream_, at);
+    if (sub < 5 || at + sub > length) return;  // a cut state package: keep the last good pose
+    if (uint8_t(stream_[at + 4]) == kCartesianInfo && sub >= kCartesianInfoBytes) {
+      const std::optional<Eigen::Isometry3d> X_WT = UrPoseAt(stream_, at + 5);
+      const std::optional<Eigen::Isometry3d> X_ET = UrPoseAt(stream_, at + 5 + 48);
+      if (X_WT && X_ET) {
+        X_WE_streamed_ = *X_WT * X_ET->inverse();
+        ++cartesian_updates_;
+      }
+    }
+    at += sub;
+  }
+}
+
+absl::StatusOr<Eigen::Isometry3d> UrScriptDriver::FlangePoseAtCapture() {
+  if (status_.failed) return absl::FailedPreconditionError("robot driver failed earlier: " + status_.error);
+  if (!connection_.is_open()) return absl::FailedPreconditionError("UR driver is not connected");
+  // A state package that arrives after the question: the robot has stood still since its last move was confirmed.
+  const int before = cartesian_updates_;
+  const auto deadline = std::chrono::steady_clock::now() + kFreshStateWait;
+  while (cartesian_updates_ == before) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      return Fail(absl::DeadlineExceededError(absl::StrCat(
+          "UR controller ", options_.host, " streamed no Cartesian info (robot state) within ",
+          kFreshStateWait.count(), " ms: no flange pose for the scan")));
+    }
+    if (absl::Status s = Drain(std::chrono::milliseconds(20)); !s.ok()) return Fail(s);
+  }
+  return X_WE_streamed_;
 }
 
 absl::Status UrScriptDriver::Run(const std::string& body, std::chrono::milliseconds estimate) {

@@ -22,9 +22,13 @@
 // Aborted with the controller's text. Other state packages are discarded. A byte sequence that is not a package
 // header (length 5..64 KiB and a known package type) is skipped byte by byte until the next header
 // (resynchronisation; counted in RobotStatus), so a corrupt package cannot hide a runtime exception behind it.
+// Robot state packages (type 16) are read for their Cartesian info sub-package (type 4: the actual TCP pose and
+// the TCP offset set on the robot): FlangePoseAtCapture waits for the next one after the question (up to 1 s) and
+// returns X_WE = X_WT * X_ET^-1 from it; a sub-package with a non-finite value is ignored.
 // Not thread-safe.
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,6 +66,7 @@ class UrScriptDriver : public RobotDriver {
   absl::Status Gripper(GripperCommand command) override;
   absl::Status Wait(std::chrono::milliseconds duration) override;
   absl::Status Reconnect() override;
+  absl::StatusOr<Eigen::Isometry3d> FlangePoseAtCapture() override;
   RobotStatus Status() const override { return status_; }
   std::string Name() const override { return "ur"; }
 
@@ -74,6 +79,8 @@ class UrScriptDriver : public RobotDriver {
   // Reads the controller's stream; error on a dropped connection or a runtime exception.
   absl::Status Drain(std::chrono::milliseconds wait);
   absl::Status Fail(absl::Status status);
+  // The Cartesian info of the robot state package of `length` bytes at the start of stream_ (see the file comment).
+  void ReadCartesianInfo(uint32_t length);
   // Waits for "binpick_done <nonce> <seq>" from the robot until the deadline while watching the stream.
   absl::Status AwaitConfirmation(int seq, std::chrono::steady_clock::time_point deadline);
   // Accepts a callback connection arriving before `until` (a peer other than the robot is closed); false when the
@@ -100,6 +107,8 @@ class UrScriptDriver : public RobotDriver {
   int seq_ = 0;
   bool have_last_ = false;
   Eigen::Isometry3d X_WT_last_ = Eigen::Isometry3d::Identity();  // last commanded pose (kTimed estimates)
+  Eigen::Isometry3d X_WE_streamed_ = Eigen::Isometry3d::Identity();  // flange pose of the last Cartesian info
+  int cartesian_updates_ = 0;                                       // Cartesian info sub-packages read
 };
 
 }  // namespace binpick::cell

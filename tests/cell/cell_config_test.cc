@@ -253,5 +253,39 @@ TEST(CellConfig, LoadRefusesAFileThatIsMissingOrNotOneJsonValue) {
   EXPECT_TRUE(LoadCellConfig(dir.file("good.json")).ok());
 }
 
+// Eye-in-hand: the scan stations (flange poses) and the TCP in the flange; the simulated robot gets the same X_ET,
+// the synthetic bin its sensor on the flange; a station the TCP may not reach is refused before the run.
+TEST(CellConfig, ScanStationsAndTheFlangeTcpAreReadAndCheckedAgainstTheWorkspace) {
+  Json json = Minimal();
+  json["X_ET"] = Json::parse(R"({"position_m": [0, 0, 0.2], "quaternion_wxyz": [1, 0, 0, 0]})");
+  json["scan_stations"] = Json::parse(R"([{"position_m": [0.1, 0, 0.9], "quaternion_wxyz": [0, 1, 0, 0]},
+                                          {"position_m": [-0.1, 0, 0.9], "quaternion_wxyz": [0, 1, 0, 0]}])");
+  absl::StatusOr<CellConfig> config = ParseCellConfig(json, "");
+  ASSERT_TRUE(config.ok()) << config.status();
+  ASSERT_EQ(config->loop.scan_stations.size(), 2u);
+  EXPECT_TRUE(config->loop.scan_stations[1].translation().isApprox(Eigen::Vector3d(-0.1, 0, 0.9)));
+  EXPECT_TRUE(config->loop.X_ET.translation().isApprox(Eigen::Vector3d(0, 0, 0.2)));
+  EXPECT_TRUE(std::get<SimulatedRobotOptions>(config->robot).X_ET.isApprox(config->loop.X_ET));
+
+  Json empty = Minimal();
+  empty["scan_stations"] = Json::array();
+  EXPECT_NE(ErrorOf(empty).find("scan_stations: must be a non-empty list"), std::string::npos) << ErrorOf(empty);
+  Json bad_pose = json;
+  bad_pose["scan_stations"][1]["quaternion_wxyz"] = Json::parse("[0, 0, 0, 0]");
+  EXPECT_NE(ErrorOf(bad_pose).find("scan_stations[1]"), std::string::npos) << ErrorOf(bad_pose);
+  Json unreachable = json;
+  unreachable["workspace"] = Json::parse(R"({"min_m": [-1, -1, 0], "max_m": [1, 1, 0.5], "max_tilt_deg": 60})");
+  EXPECT_NE(ErrorOf(unreachable).find("scan_stations[0]"), std::string::npos) << ErrorOf(unreachable);
+
+  Json wrist = Minimal();
+  wrist["sensor"] = Json::parse(R"({"kind": "synthetic_bin", "mesh": "part.obj",
+                                   "X_ES": {"position_m": [0.08, 0, 0.04], "quaternion_wxyz": [1, 0, 0, 0]}})");
+  absl::StatusOr<CellConfig> bin = ParseCellConfig(wrist, "/data");
+  ASSERT_TRUE(bin.ok()) << bin.status();
+  const auto& bin_options = std::get<SyntheticBinOptions>(bin->sensor);
+  ASSERT_TRUE(bin_options.X_ES.has_value());
+  EXPECT_TRUE(bin_options.X_ES->translation().isApprox(Eigen::Vector3d(0.08, 0, 0.04)));
+}
+
 }  // namespace
 }  // namespace binpick::cell

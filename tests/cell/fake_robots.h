@@ -5,7 +5,7 @@
 //   answers like a controller would: connects back with the line, or stays silent, drops the connection, or
 //   streams a runtime-exception robot message.
 // - FakeLineRobot: a PLC/robot that reads one text frame a line, splits it at commas and answers "OK", "ERR ..",
-//   nothing, or closes the connection.
+//   nothing, or closes the connection; a "POSE?" query gets the pose reply line it was given (SetPoseReply).
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -13,6 +13,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
+#include <limits>
 #include <functional>
 #include <set>
 #include <mutex>
@@ -69,6 +71,38 @@ class FakeUrController {
     std::lock_guard<std::mutex> lock(mu_);
     return programs_;
   }
+  // From now on, stream a robot state package (type 16) with a Cartesian info sub-package (type 4: the TCP pose
+  // X_WT and the TCP offset X_ET, each p[x, y, z, rx, ry, rz] as big-endian doubles) every 50 ms, as a controller
+  // streams its state; ``nan_at` >= 0 replaces that double (0..11) by NaN (a corrupt package).
+  void StreamCartesianInfo(const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_ET, int nan_at = -1) {
+    std::string sub;
+    const auto put32 = [](std::string* out, uint32_t v) {
+      for (int s = 24; s >= 0; s -= 8) *out += char((v >> s) & 0xff);
+    };
+    put32(&sub, 5 + 12 * 8);
+    sub += char(4);
+    int k = 0;
+    for (const Eigen::Isometry3d* X : {&X_WT, &X_ET}) {
+      const UrRotationVector r = ToUrRotationVector(X->linear());
+      for (double v : {X->translation().x(), X->translation().y(), X->translation().z(), r.rx, r.ry, r.rz}) {
+        if (k++ == nan_at) v = std::numeric_limits<double>::quiet_NaN();
+        uint64_t bits;
+        std::memcpy(&bits, &v, 8);
+        for (int s = 56; s >= 0; s -= 8) sub += char((bits >> s) & 0xff);
+      }
+    }
+    // A robot-mode sub-package (type 0) first, as real state packages start with it.
+    std::string mode;
+    put32(&mode, 5 + 4);
+    mode += char(0);
+    mode += std::string(4, '\0');
+    std::string pkg;
+    put32(&pkg, 5 + mode.size() + sub.size());
+    pkg += char(16);
+    pkg += mode + sub;
+    std::lock_guard<std::mutex> lock(mu_);
+    state_package_ = pkg;
+  }
 
  private:
   void Serve() {
@@ -83,7 +117,11 @@ class FakeUrController {
     int n = 0;
     while (!stop_) {
       absl::StatusOr<std::string> line = c->ReadLine(far());
-      if (absl::IsDeadlineExceeded(line.status())) continue;
+      if (absl::IsDeadlineExceeded(line.status())) {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (!state_package_.empty()) (void)c->SendAll(state_package_);
+        continue;
+      }
       if (!line.ok()) return;
       program += *line + "\n";
       if (*line != "end") continue;
@@ -163,6 +201,7 @@ class FakeUrController {
   std::mutex mu_;
   std::vector<ParsedUrCommand> commands_;
   std::vector<std::string> programs_;
+  std::string state_package_;
 };
 
 class FakeLineRobot {
@@ -184,6 +223,11 @@ class FakeLineRobot {
   std::vector<std::vector<std::string>> frames() {
     std::lock_guard<std::mutex> lock(mu_);
     return frames_;
+  }
+  // The whole line answered to "POSE?" (without the line end); the default "ERR no pose" is a robot refusing.
+  void SetPoseReply(std::string line) {
+    std::lock_guard<std::mutex> lock(mu_);
+    pose_reply_ = std::move(line);
   }
 
  private:
@@ -215,6 +259,11 @@ class FakeLineRobot {
         (void)c->SendAll("ERR position out of reach\n");
         continue;
       }
+      if (*line == "POSE?") {
+        std::lock_guard<std::mutex> lock(mu_);
+        (void)c->SendAll(pose_reply_ + "\n");
+        continue;
+      }
       const bool close = fields.size() == 2 && fields[0] == "GRIP" && fields[1] == "CLOSE";
       (void)c->SendAll(close && hold_reply_ ? "OK HOLDING\n" : "OK\n");
     }
@@ -228,6 +277,7 @@ class FakeLineRobot {
   std::atomic<bool> stop_{false};
   std::mutex mu_;
   std::vector<std::vector<std::string>> frames_;
+  std::string pose_reply_ = "ERR no pose";
 };
 
 // A line robot (the TCP-line driver's default Mitsubishi frames) that acts on a world: move frames set its TCP pose

@@ -21,7 +21,8 @@ set(PARSER_SOURCES
 set(DRIVER_SOURCES
   ${PROJECT_SOURCE_DIR}/clients/cell/tcp_line_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/ur_script_driver.cc
   ${PROJECT_SOURCE_DIR}/clients/cell/rotation_conventions.cc ${PROJECT_SOURCE_DIR}/clients/cell/tcp_connection.cc
-  ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/move_check.cc)
+  ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/move_check.cc
+  ${PROJECT_SOURCE_DIR}/clients/cell/line_pose_reply.cc)
 # The CLI's JSON files (binpick_client would add its gRPC stubs; binpick_proto still links gRPC, see README).
 set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOURCE_DIR}/clients/cpp/resource_files.cc)
 
@@ -71,4 +72,6 @@ binpick_fuzz_target(page_token LIBS binpick_store)
 binpick_fuzz_target(line_frame SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
 binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
+                    absl::strings absl::str_format)
+binpick_fuzz_target(pose_reply SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
