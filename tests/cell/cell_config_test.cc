@@ -274,7 +274,7 @@ TEST(CellConfig, ScanStationsAndTheFlangeTcpAreReadAndCheckedAgainstTheWorkspace
   bad_pose["scan_stations"][1]["quaternion_wxyz"] = Json::parse("[0, 0, 0, 0]");
   EXPECT_NE(ErrorOf(bad_pose).find("scan_stations[1]"), std::string::npos) << ErrorOf(bad_pose);
   Json unreachable = json;
-  unreachable["workspace"] = Json::parse(R"({"min_m": [-1, -1, 0], "max_m": [1, 1, 0.5], "max_tilt_deg": 60})");
+  unreachable["workspace"] = Json::parse(R"({"min_m": [-1, -1, 0], "max_m": [1, 1, 0.5], "max_tilt_deg": 180})");
   EXPECT_NE(ErrorOf(unreachable).find("scan_stations[0]"), std::string::npos) << ErrorOf(unreachable);
 
   Json wrist = Minimal();

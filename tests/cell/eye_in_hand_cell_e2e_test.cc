@@ -144,6 +144,10 @@ class EyeInHandCellE2E : public ::testing::Test {
     v1::Cell cell;
     ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
     token_ = cell.token();
+    // The TCP pose of every grasp point in O: X_OT = X_OG * X_GT (the demo gripper's X_GT).
+    const Eigen::Isometry3d X_GT = *IsometryFromProto(gripper.x_gt());
+    for (const v1::GraspPoint& g : part.grasp_points()) true_tcps_O_.push_back(*IsometryFromProto(g.x_og()) * X_GT);
+    ASSERT_FALSE(true_tcps_O_.empty());
   }
 
   // `binpick calibrate hand-eye --mode eye-in-hand` on the simulated stations; the stored calibration.
@@ -168,6 +172,7 @@ class EyeInHandCellE2E : public ::testing::Test {
   TempDir dir_;
   BinpickdProcess server_{dir_.file("binpick.db")};
   std::string token_;
+  std::vector<Eigen::Isometry3d> true_tcps_O_;
 };
 
 // What the world held at each gripper close: the instance taken (if any) at its true pose.
@@ -235,15 +240,17 @@ TEST_F(EyeInHandCellE2E, AWristCameraCellWithASolvedHandEyeCalibrationEmptiesThe
     EXPECT_EQ(replies[i].calibration(), "cells/wrist/calibrations/hand-eye");
   }
 
-  // TCP error of every executed grasp against the truth: the commanded TCP re-expressed in the part frame the
-  // reply estimated, then put on the true instance (over the part's symmetries). Also the part of it that is the
-  // hand-eye calibration's: where that TCP point really lies when the solved X_ES maps it and the true one is right.
+  // TCP error of every executed grasp against the truth: the distance from the commanded TCP to the nearest TCP
+  // position of a true grasp (any grasp point of the part on the true instance, over the part's symmetries: the
+  // L-joint is nearly symmetric under a flip, and a flipped detection whose grasp lands on the flipped grasp
+  // point is a correct pick). Also the error for the same grasp point only, and the part that is the hand-eye
+  // calibration's: where that TCP point really lies when the solved X_ES maps it and the true one is right.
   absl::StatusOr<std::string> obj = ReadFileContents(DemoFile("l_pipe_joint.obj"));
   ASSERT_TRUE(obj.ok());
   const TriangleMesh mesh_O = *ImportMesh(*obj, MeshFileFormat::kObj, 1e-3);
   const absl::StatusOr<PartSymmetries> symmetries = FindPartSymmetries(mesh_O);
   ASSERT_TRUE(symmetries.ok()) << symmetries.status();
-  std::vector<double> tcp_mm, calibration_mm;
+  std::vector<double> tcp_mm, same_point_mm, calibration_mm;
   size_t close = 0;
   for (const CycleRecord& r : summary.records) {
     if (r.outcome != "picked" && r.outcome != "grasp_failed") continue;
@@ -255,21 +262,29 @@ TEST_F(EyeInHandCellE2E, AWristCameraCellWithASolvedHandEyeCalibrationEmptiesThe
     const Eigen::Isometry3d X_WO_est = *IsometryFromProto(reply.detections(r.detection_id).x_wo());
     const Eigen::Vector3d p_WT = r.X_WT.translation();
     const Eigen::Vector3d p_OT = X_WO_est.inverse() * p_WT;
-    double best = 1e9;
+    double same_point = 1e9, nearest = 1e9;
     for (const Eigen::Isometry3d& X_OO : symmetries->elements) {
-      best = std::min(best, (truth.X_WO_true * X_OO * p_OT - p_WT).norm());
+      same_point = std::min(same_point, (truth.X_WO_true * X_OO * p_OT - p_WT).norm());
+      for (const Eigen::Isometry3d& X_OT : true_tcps_O_) {
+        nearest = std::min(nearest, (truth.X_WO_true * X_OO * X_OT.translation() - p_WT).norm());
+      }
     }
-    tcp_mm.push_back(1e3 * best);
+    same_point_mm.push_back(1e3 * same_point);
+    tcp_mm.push_back(1e3 * nearest);
     const Eigen::Isometry3d X_WE = options.scan_stations[(r.cycle - 1) % 2];
     const Eigen::Vector3d p_S = (X_WE * X_ES_solved).inverse() * p_WT;
     calibration_mm.push_back(1e3 * (X_WE * TrueX_ES() * p_S - p_WT).norm());
   }
   std::printf("[ figures  ] eye-in-hand: X_ES solved %.3f mm / %.4f deg from the truth; %d of %d parts picked in %d "
-              "scans (%d shakes, %d failed grasps); TCP error vs truth over %zu picks: median %.2f, p90 %.2f, max "
-              "%.2f mm; of it the hand-eye calibration's: max %.3f mm\n",
+              "scans (%d shakes, %d failed grasps); TCP to the nearest true grasp over %zu picks: median %.2f, p90 "
+              "%.2f, max %.2f mm (same grasp point: median %.2f, max %.2f mm); of it the hand-eye calibration's: "
+              "median %.3f, max %.3f mm\n",
               x_es_mm, x_es_deg, bin->delivered(), bin->dropped(), summary.cycles, summary.shakes,
               summary.failed_grasps, tcp_mm.size(), Percentile(tcp_mm, 0.5), Percentile(tcp_mm, 0.9),
-              Percentile(tcp_mm, 1.0), Percentile(calibration_mm, 1.0));
+              Percentile(tcp_mm, 1.0), Percentile(same_point_mm, 0.5), Percentile(same_point_mm, 1.0),
+              Percentile(calibration_mm, 0.5), Percentile(calibration_mm, 1.0));
+  for (double e : tcp_mm) std::printf("%.2f ", e);
+  std::printf("mm (TCP error per pick)\n");
   EXPECT_EQ(summary.stop, StopReason::kBeltEmpty) << StopReasonName(summary.stop) << ": " << summary.message;
   EXPECT_EQ(bin->in_bin(), 0);
   EXPECT_EQ(summary.picks, bin->dropped());
