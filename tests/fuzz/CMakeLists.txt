@@ -71,7 +71,7 @@ binpick_fuzz_target(json_spec SOURCES ${JSON_SOURCES} LIBS binpick_proto nlohman
 binpick_fuzz_target(page_token LIBS binpick_store)
 binpick_fuzz_target(line_frame SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
-binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
-                    absl::strings absl::str_format)
 binpick_fuzz_target(pose_reply SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
+                    absl::strings absl::str_format)
+binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
