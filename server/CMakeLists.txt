@@ -8,9 +8,13 @@ add_custom_command(
   DEPENDS ${MIGRATION_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "embedding migrations")
 
-add_library(binpick_store STATIC store/reader_pool.cc store/sqlite_db.cc store/store.cc ${MIGRATIONS_CC})
+add_library(binpick_store STATIC store/sqlite_db.cc store/store.cc ${MIGRATIONS_CC})
 target_include_directories(binpick_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(binpick_store PUBLIC absl::status absl::statusor absl::strings SQLite::SQLite3)
+# PostgreSQL backend (issue #18 part 1): the SQL of the store written once for both databases (sql_store.cc).
+find_package(PostgreSQL REQUIRED)
+target_sources(binpick_store PRIVATE store/pg_db.cc store/postgres_store.cc store/sql_store.cc store/sqlite_store.cc)
+target_link_libraries(binpick_store PUBLIC PostgreSQL::PostgreSQL)
 
 add_library(binpick_server STATIC admin_service.cc auth.cc calibration_solvers.cc derived_model_keys.cc exception_boundary.cc pick_convert.cc pick_model_cache.cc
                                   pick_service.cc planar_detector_cache.cc proto_convert.cc

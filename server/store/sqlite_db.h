@@ -49,6 +49,7 @@ class Statement {
 
 class SqliteDb {
  public:
+  using Stmt = Statement;
   // Opens (creating if missing) the database file at `path` through the SQLite VFS named `vfs` ("" = the
   // default one; tests name a fault-injecting one). `create` = false: only an existing file (readers).
   static absl::StatusOr<std::unique_ptr<SqliteDb>> Open(const std::string& path, const std::string& vfs = "",

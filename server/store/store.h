@@ -1,19 +1,20 @@
 #pragma once
-// Store: the only code that touches SQLite. Holds resources (parts, grippers, cells, calibrations) as opaque
-// serialized messages with their revision history, content-addressed mesh bytes, references between
-// resources and cell tokens. Applies migrations/ at Open.
-// Thread-safe: one writer connection guarded by a mutex (SQLite serialises writers anyway) and a pool of reader
-// connections (WAL), so reads never wait behind a write, however big. Cell and token writes and every delete
-// are committed with synchronous=FULL (they grant or revoke access), as calibrations are.
+// Store: the only code that touches the database. Holds resources (parts, grippers, cells, calibrations) as
+// opaque serialized messages with their revision history, content-addressed mesh bytes, references between
+// resources and cell tokens. Applies migrations/ at Open. Two backends behind this one interface, chosen by
+// StoreOptions::path: a file path = SQLite (embedded, one server), postgresql://... = PostgreSQL (several
+// servers sharing one catalog); both run the same SQL (server/store/sql_store.h).
+// Thread-safe: one writer connection guarded by a mutex and a pool of reader connections, so reads never wait
+// behind a write, however big. SQLite: WAL; cell and token writes and every delete are committed with
+// synchronous=FULL (they grant or revoke access), as calibrations are. PostgreSQL: every commit is durable
+// (synchronous_commit=on); an update locks the resource's row (SELECT ... FOR UPDATE), so of several writers on
+// one revision exactly one wins and the others get Aborted, in this process or in another server.
 
-#include <chrono>
 #include <cstdint>
-#include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -21,8 +22,6 @@
 
 namespace binpick::store {
 
-class SqliteDb;
-class ReaderPool;
 
 // One migration: version N from migrations/000N_name.sql.
 struct Migration {
@@ -34,10 +33,13 @@ struct Migration {
 const std::vector<Migration>& BuiltInMigrations();
 
 struct StoreOptions {
-  std::string path;              // SQLite file; created when missing
+  // SQLite file (created when missing), or a PostgreSQL URI "postgresql://user:password@host:port/database"
+  // (libpq syntax; "postgres://" too; the database must exist, its tables are created).
+  std::string path;
   int busy_timeout_ms = 5000;
   int migrate_up_to = 0;         // 0 = all built-in migrations (tests use lower values to make old databases)
   std::string vfs{};             // SQLite VFS name; "" = the default (tests name a fault-injecting one)
+  int postgres_readers = 8;      // PostgreSQL: reader connections kept open (more are opened while busy)
   // Retention (0 = keep): pick outcomes older than retain_days and revision history superseded more than
   // retain_days ago are deleted; of each cell's outcomes only the newest retain_per_cell are kept. Applied by Prune
   // (binpickd calls it at start) and after every kPruneEveryWrites writes.
@@ -97,77 +99,80 @@ struct PickOutcomeCount {
   int64_t attempts = 0, successes = 0;
 };
 
+// A cell's token hash as stored (the token itself is never stored).
+struct CellToken {
+  std::string cell, token_sha256;
+  int64_t create_time_us = 0;
+};
+
+// The whole catalog of a database, for moving it to another one (binpick admin export/import).
+struct Catalog {
+  std::vector<StoredResource> resources;  // current revisions, parents before their children
+  std::vector<StoredResource> history;    // every earlier revision (collection and parent as the current one)
+  std::vector<MeshBlob> meshes;
+  std::vector<std::pair<std::string, std::string>> refs;  // (from, to) as in ResourceWrite::refs
+  std::vector<CellToken> tokens;
+  std::vector<PickOutcome> outcomes;      // oldest first, with their time_us
+};
+
+// Opened by Store::Open; the backend is named by StoreOptions::path.
 class Store {
  public:
-  // Opens the database, sets WAL (refused with FailedPrecondition when the file system cannot do WAL), busy
-  // timeout and foreign keys, runs PRAGMA quick_check (DataLoss naming the file and what to do when it is
-  // damaged) and applies missing migrations, each in its own transaction. FailedPrecondition when the database
-  // is newer than this binary.
+  // SQLite: opens the database, sets WAL (refused with FailedPrecondition when the file system cannot do WAL),
+  // busy timeout and foreign keys, runs PRAGMA quick_check (DataLoss naming the file and what to do when it is
+  // damaged). PostgreSQL: connects (Unavailable when the server cannot be reached) and takes an advisory lock
+  // while it migrates, so servers starting together on an empty database apply each migration once. Both then
+  // apply the missing migrations, each in its own transaction. FailedPrecondition when the database is newer
+  // than this binary.
   static absl::StatusOr<std::unique_ptr<Store>> Open(const StoreOptions& options);
-  ~Store();
+  virtual ~Store() = default;
 
   // Highest applied migration.
-  int schema_version() const { return schema_version_; }
+  virtual int schema_version() const = 0;
 
   // revision 0 = current. NotFound when the name or that revision does not exist.
-  absl::StatusOr<StoredResource> Get(const std::string& name, int64_t revision = 0);
+  virtual absl::StatusOr<StoredResource> Get(const std::string& name, int64_t revision = 0) = 0;
   // Resources of `collection` under `parent` ("" = top level), by name. page_size in 1..1000.
-  absl::StatusOr<ListPage> List(const std::string& collection, const std::string& parent, int page_size,
-                                const std::string& page_token);
-  absl::StatusOr<std::string> GetMesh(const std::string& sha256);
+  virtual absl::StatusOr<ListPage> List(const std::string& collection, const std::string& parent, int page_size,
+                                        const std::string& page_token) = 0;
+  virtual absl::StatusOr<std::string> GetMesh(const std::string& sha256) = 0;
 
   // Applies all writes in one transaction: each either creates (expected_revision == 0; AlreadyExists when taken,
   // NotFound when the parent is missing) or updates (Aborted on a revision mismatch, NotFound when missing) a
-  // resource. Returns the resources as stored (revision, times). `durable` = synchronous=FULL for this commit.
-  absl::StatusOr<std::vector<StoredResource>> Write(std::vector<ResourceWrite> writes, bool durable);
+  // resource. Returns the resources as stored (revision, times). `durable` = synchronous=FULL for this commit
+  // (SQLite; PostgreSQL commits are always durable).
+  virtual absl::StatusOr<std::vector<StoredResource>> Write(std::vector<ResourceWrite> writes, bool durable) = 0;
 
   // Deletes a resource and (cascading) its children, history and token. NotFound when missing;
   // FailedPrecondition (naming the referrer) when another resource refers to it.
-  absl::Status Delete(const std::string& name);
+  virtual absl::Status Delete(const std::string& name) = 0;
 
   // Appends an outcome (NotFound when the cell does not exist).
-  absl::Status RecordPickOutcome(const PickOutcome& outcome);
+  virtual absl::Status RecordPickOutcome(const PickOutcome& outcome) = 0;
   // Attempts and successes per (part, grasp point) of a cell, ordered by part and grasp point.
-  absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell);
+  virtual absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell) = 0;
   // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
-  absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us);
+  virtual absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) = 0;
 
   // Applies the retention of StoreOptions now, in one transaction.
-  absl::StatusOr<PruneCounts> Prune();
+  virtual absl::StatusOr<PruneCounts> Prune() = 0;
   static constexpr int kPruneEveryWrites = 100;
 
-  // A consistent copy of the whole database written to the new file `out_path` (sqlite3 backup API on a
+  // SQLite: a consistent copy of the whole database written to the new file `out_path` (sqlite3 backup API on a
   // connection of its own, in one step: writes go on meanwhile and are not in the copy), checked with
   // PRAGMA quick_check before it is reported done. AlreadyExists when `out_path` exists.
-  absl::Status Backup(const std::string& out_path);
+  // PostgreSQL: Unimplemented, saying to use pg_dump.
+  virtual absl::Status Backup(const std::string& out_path) = 0;
 
   // The cell name whose token hashes to `token_sha256`, or NotFound. Cached for token_cache_ttl_ms; the cache
   // is dropped whenever a token is written or anything is deleted.
-  absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256);
+  virtual absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256) = 0;
 
- private:
-  Store(std::unique_ptr<SqliteDb> db, const StoreOptions& options, int schema_version);
-  absl::Status WriteOne(ResourceWrite& write, int64_t now_us, StoredResource* out);
-  // Runs `body` in one transaction on the writer connection, with synchronous=FULL when `durable`.
-  absl::Status WriteTransaction(bool durable, const std::function<absl::Status()>& body);
-  void ForgetTokens();
-  absl::StatusOr<PruneCounts> PruneLocked();  // mu_ held
-  void CountWriteAndMaybePrune();             // mu_ held
-
-  std::mutex mu_;                   // guards db_ (the writer connection)
-  std::unique_ptr<SqliteDb> db_;
-  std::unique_ptr<ReaderPool> readers_;
-  int schema_version_;
-  const int retain_days_, retain_per_cell_;
-  int writes_since_prune_ = 0;      // guarded by mu_
-  std::mutex token_mu_;             // guards token_cells_ and token_generation_
-  uint64_t token_generation_ = 0;   // bumped by ForgetTokens
-  struct CachedCell {
-    std::string cell;
-    std::chrono::steady_clock::time_point expires;
-  };
-  const std::chrono::milliseconds token_cache_ttl_;
-  std::unordered_map<std::string, CachedCell> token_cells_;  // token sha256 -> cell name
+  // Everything in the database, read in one snapshot (writes go on meanwhile and are not in it).
+  virtual absl::StatusOr<Catalog> Export() = 0;
+  // Writes `catalog` into this database with its revisions, times, token hashes and outcomes unchanged, in one
+  // transaction. FailedPrecondition when the database holds any resource, mesh or outcome already.
+  virtual absl::Status Import(const Catalog& catalog) = 0;
 };
 
 }  // namespace binpick::store

@@ -1,4 +1,8 @@
+# A throw-away PostgreSQL server for tests (initdb + pg_ctl), shared by the store, e2e and replica tests.
+add_library(binpick_test_postgres STATIC postgres_fixture.cc)
+target_link_libraries(binpick_test_postgres PUBLIC binpick_store)
+
 file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 add_executable(server_tests ${SERVER_TEST_SOURCES} fault_vfs.cc)
-target_link_libraries(server_tests PRIVATE binpick_server GTest::gtest_main)
+target_link_libraries(server_tests PRIVATE binpick_server binpick_test_postgres GTest::gtest_main)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

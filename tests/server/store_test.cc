@@ -1,25 +1,23 @@
-// Store on a real SQLite file: migrations, history, references, transactions.
+// Store on both backends (a real SQLite file, a real PostgreSQL server started by the test): migrations, history,
+// references, transactions, concurrent writers.
 
 #include "server/store/store.h"
 
-#include <sqlite3.h>
-
-#include <filesystem>
+#include <atomic>
+#include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
+
+#include "tests/server/store_backend_test_base.h"
 
 namespace binpick::store {
 namespace {
 
-class StoreTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "binpick-store-XXXXXX").string();
-    dir_ = mkdtemp(tmpl.data());
-    path_ = dir_ + "/store.db";
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
+using binpick::testing::StoreBackend;
 
+class StoreTest : public binpick::testing::StoreBackendTest {
+ protected:
   static ResourceWrite NewResource(const std::string& name, const std::string& collection,
                                    const std::string& parent = "") {
     ResourceWrite w;
@@ -29,19 +27,18 @@ class StoreTest : public ::testing::Test {
     w.resource.body = "body of " + name;
     return w;
   }
-  std::string dir_, path_;
 };
 
-TEST_F(StoreTest, MigratesAnEmptyDatabaseToTheLatestSchema) {
-  auto store = Store::Open({path_});
+TEST_P(StoreTest, MigratesAnEmptyDatabaseToTheLatestSchema) {
+  auto store = Store::Open({db_});
   ASSERT_TRUE(store.ok()) << store.status();
   EXPECT_EQ((*store)->schema_version(), BuiltInMigrations().back().version);
   EXPECT_GE(BuiltInMigrations().size(), 2u);
 }
 
-TEST_F(StoreTest, UpgradesAnOlderDatabaseAndKeepsItsData) {
+TEST_P(StoreTest, UpgradesAnOlderDatabaseAndKeepsItsData) {
   {
-    StoreOptions old_binary{path_};
+    StoreOptions old_binary{db_};
     old_binary.migrate_up_to = 1;
     auto store = Store::Open(old_binary);
     ASSERT_TRUE(store.ok());
@@ -49,7 +46,7 @@ TEST_F(StoreTest, UpgradesAnOlderDatabaseAndKeepsItsData) {
     ASSERT_TRUE((*store)->Write({NewResource("cells/old", "cells")}, false).ok());
     EXPECT_FALSE((*store)->CellOfToken("x").ok());
   }
-  auto store = Store::Open({path_});
+  auto store = Store::Open({db_});
   ASSERT_TRUE(store.ok()) << store.status();
   EXPECT_EQ((*store)->schema_version(), BuiltInMigrations().back().version);
   auto old = (*store)->Get("cells/old");
@@ -62,20 +59,17 @@ TEST_F(StoreTest, UpgradesAnOlderDatabaseAndKeepsItsData) {
   EXPECT_EQ(*(*store)->CellOfToken("abc"), "cells/new");
 }
 
-TEST_F(StoreTest, RefusesADatabaseNewerThanTheBinary) {
-  { ASSERT_TRUE(Store::Open({path_}).ok()); }
-  sqlite3* db = nullptr;
-  sqlite3_open(path_.c_str(), &db);
-  sqlite3_exec(db, "INSERT INTO schema_migrations VALUES (42, 'future', 0)", nullptr, nullptr, nullptr);
-  sqlite3_close(db);
-  auto store = Store::Open({path_});
+TEST_P(StoreTest, RefusesADatabaseNewerThanTheBinary) {
+  { ASSERT_TRUE(Store::Open({db_}).ok()); }
+  ExecSql("INSERT INTO schema_migrations VALUES (42, 'future', 0)");
+  auto store = Store::Open({db_});
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(store.status().message().find("schema version 42"), std::string::npos);
 }
 
-TEST_F(StoreTest, UpdateKeepsHistoryAndChecksTheRevision) {
-  auto store = *Store::Open({path_});
+TEST_P(StoreTest, UpdateKeepsHistoryAndChecksTheRevision) {
+  auto store = *Store::Open({db_});
   ASSERT_TRUE(store->Write({NewResource("parts/p", "parts")}, false).ok());
   ResourceWrite update = NewResource("parts/p", "parts");
   update.resource.body = "second";
@@ -88,15 +82,15 @@ TEST_F(StoreTest, UpdateKeepsHistoryAndChecksTheRevision) {
   EXPECT_EQ(store->Write({update}, false).status().code(), absl::StatusCode::kAborted);
 }
 
-TEST_F(StoreTest, AFailedWriteInABatchWritesNothing) {
-  auto store = *Store::Open({path_});
+TEST_P(StoreTest, AFailedWriteInABatchWritesNothing) {
+  auto store = *Store::Open({db_});
   auto result = store->Write({NewResource("parts/a", "parts"), NewResource("parts/a", "parts")}, false);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kAlreadyExists);
   EXPECT_EQ(store->Get("parts/a").status().code(), absl::StatusCode::kNotFound);
 }
 
-TEST_F(StoreTest, ReferencedResourcesCannotBeDeletedAndChildrenCascade) {
-  auto store = *Store::Open({path_});
+TEST_P(StoreTest, ReferencedResourcesCannotBeDeletedAndChildrenCascade) {
+  auto store = *Store::Open({db_});
   ASSERT_TRUE(store->Write({NewResource("parts/p", "parts")}, false).ok());
   ResourceWrite cell = NewResource("cells/c", "cells");
   cell.refs = {"parts/p"};
@@ -111,8 +105,8 @@ TEST_F(StoreTest, ReferencedResourcesCannotBeDeletedAndChildrenCascade) {
             absl::StatusCode::kNotFound);
 }
 
-TEST_F(StoreTest, ListPagesAreOrderedAndTokensAreBoundToTheListing) {
-  auto store = *Store::Open({path_});
+TEST_P(StoreTest, ListPagesAreOrderedAndTokensAreBoundToTheListing) {
+  auto store = *Store::Open({db_});
   for (const char* n : {"parts/c", "parts/a", "parts/b"}) ASSERT_TRUE(store->Write({NewResource(n, "parts")}, false).ok());
   auto first = store->List("parts", "", 2, "");
   ASSERT_TRUE(first.ok());
@@ -126,6 +120,174 @@ TEST_F(StoreTest, ListPagesAreOrderedAndTokensAreBoundToTheListing) {
   EXPECT_EQ(store->List("grippers", "", 2, first->next_page_token).status().code(),
             absl::StatusCode::kInvalidArgument);
 }
+
+// Several writers, each on a Store (and so connections) of its own, update one resource from the revision each
+// read: every revision is won by exactly one of them, the others get Aborted, and no update is lost.
+TEST_P(StoreTest, ConcurrentWritersOnOneResourceOneWinsEachRevisionNoUpdateIsLost) {
+  constexpr int kWriters = 4, kRounds = 25;
+  {
+    auto first = Store::Open({db_});
+    ASSERT_TRUE(first.ok()) << first.status();
+    ASSERT_TRUE((*first)->Write({NewResource("parts/p", "parts")}, false).ok());
+  }
+  std::vector<std::vector<std::string>> won(kWriters);  // bodies each writer got stored
+  std::atomic<int> aborted{0}, failed{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kWriters; ++i) {
+    threads.emplace_back([&, i] {
+      auto store = Store::Open({db_});
+      if (!store.ok()) return void(++failed);
+      for (int round = 0; round < kRounds; ++round) {
+        auto current = (*store)->Get("parts/p");
+        if (!current.ok()) return void(++failed);
+        ResourceWrite update = NewResource("parts/p", "parts");
+        update.resource.body = "writer " + std::to_string(i) + " round " + std::to_string(round);
+        update.expected_revision = current->revision;
+        auto stored = (*store)->Write({update}, false);
+        if (stored.ok()) {
+          won[i].push_back(update.resource.body);
+        } else if (stored.status().code() == absl::StatusCode::kAborted) {
+          ++aborted;
+        } else {
+          ADD_FAILURE() << stored.status();
+          ++failed;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  ASSERT_EQ(failed, 0);
+  auto store = *Store::Open({db_});
+  const int64_t last = store->Get("parts/p")->revision;
+  std::multiset<std::string> stored_bodies;  // revisions 2..last, each written by one winner
+  for (int64_t revision = 2; revision <= last; ++revision) stored_bodies.insert(store->Get("parts/p", revision)->body);
+  std::multiset<std::string> won_bodies;
+  for (const auto& bodies : won) won_bodies.insert(bodies.begin(), bodies.end());
+  EXPECT_EQ(stored_bodies, won_bodies);
+  EXPECT_EQ(static_cast<int>(won_bodies.size()) + aborted, kWriters * kRounds);
+  EXPECT_EQ(last, 1 + static_cast<int64_t>(won_bodies.size()));
+  EXPECT_GT(aborted, 0) << "the writers never overlapped: the test proved nothing";
+}
+
+// Two servers starting at once on an empty database: both open, the schema is applied once.
+TEST_P(StoreTest, TwoOpensAtOnceOnAnEmptyDatabaseBothSucceed) {
+  constexpr int kOpens = 4;
+  std::vector<absl::Status> opened(kOpens);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kOpens; ++i) {
+    threads.emplace_back([&, i] {
+      auto store = Store::Open({db_});
+      opened[i] = store.status();
+      if (store.ok() && (*store)->schema_version() != BuiltInMigrations().back().version) {
+        opened[i] = absl::InternalError("wrong schema version");
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const absl::Status& s : opened) EXPECT_TRUE(s.ok()) << s;
+  auto store = Store::Open({db_});
+  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_TRUE((*store)->Write({NewResource("parts/p", "parts")}, false).ok());
+}
+
+TEST_P(StoreTest, MeshesOutcomesAndFailuresRoundTrip) {
+  auto store = *Store::Open({db_});
+  ResourceWrite part = NewResource("parts/p", "parts");
+  std::string bytes(3 << 20, '\0');
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7919 % 256);  // every byte value
+  part.meshes.push_back({"sha-of-p", bytes});
+  ASSERT_TRUE(store->Write({part}, false).ok());
+  EXPECT_EQ(*store->GetMesh("sha-of-p"), bytes);
+  EXPECT_EQ(store->GetMesh("nope").status().code(), absl::StatusCode::kDataLoss);
+  ASSERT_TRUE(store->Write({NewResource("cells/c", "cells")}, false).ok());
+  PickOutcome failure{"cells/c", "parts/p", "g1", false, "slipped", 0.1, -0.2, 0.30000000000000004, 0};
+  ASSERT_TRUE(store->RecordPickOutcome(failure).ok());
+  PickOutcome success = failure;
+  success.success = true;
+  ASSERT_TRUE(store->RecordPickOutcome(success).ok());
+  failure.cell = "cells/none";
+  EXPECT_EQ(store->RecordPickOutcome(failure).code(), absl::StatusCode::kNotFound);
+  auto counts = store->CountPickOutcomes("cells/c");
+  ASSERT_TRUE(counts.ok()) << counts.status();
+  ASSERT_EQ(counts->size(), 1u);
+  EXPECT_EQ((*counts)[0].attempts, 2);
+  EXPECT_EQ((*counts)[0].successes, 1);
+  auto failures = store->RecentFailures("cells/c", 0);
+  ASSERT_TRUE(failures.ok()) << failures.status();
+  ASSERT_EQ(failures->size(), 1u);
+  EXPECT_EQ((*failures)[0].reason, "slipped");
+  EXPECT_EQ((*failures)[0].z_m, 0.30000000000000004);  // doubles exact
+  EXPECT_GT((*failures)[0].time_us, 0);
+}
+
+// The whole catalog exported from one database and imported into a new one compares equal, revision by revision.
+TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
+  auto source = *Store::Open({db_});
+  ResourceWrite part = NewResource("parts/p", "parts");
+  part.meshes.push_back({"sha", std::string("mesh\0bytes", 10)});
+  ResourceWrite cell = NewResource("cells/c", "cells");
+  cell.refs = {"parts/p"};
+  cell.token_sha256 = "token-hash";
+  ASSERT_TRUE(source->Write({part, cell}, false).ok());
+  ResourceWrite calibration = NewResource("cells/c/calibrations/k", "calibrations", "cells/c");
+  ASSERT_TRUE(source->Write({calibration}, true).ok());
+  calibration.expected_revision = 1;
+  calibration.resource.body = "second";
+  ASSERT_TRUE(source->Write({calibration}, true).ok());
+  ASSERT_TRUE(source->RecordPickOutcome({"cells/c", "parts/p", "g", true, "", 1, 2, 3, 0}).ok());
+  auto exported = source->Export();
+  ASSERT_TRUE(exported.ok()) << exported.status();
+  ASSERT_EQ(exported->resources.size(), 3u);
+  EXPECT_EQ(exported->resources.back().name, "cells/c/calibrations/k");  // children after parents
+  ASSERT_EQ(exported->history.size(), 1u);
+  EXPECT_EQ(source->Import(*exported).code(), absl::StatusCode::kFailedPrecondition);  // not empty
+
+  for (const StoreBackend target : binpick::testing::kStoreBackends) {
+    std::string target_db = dir_ + "/target.db";
+    if (target == StoreBackend::kPostgres) {
+      if (pg_ == nullptr && (pg_ = binpick::testing::SharedPostgres(nullptr)) == nullptr) continue;
+      target_db = *pg_->CreateDatabase();
+    }
+    auto copy = Store::Open({target_db});
+    ASSERT_TRUE(copy.ok()) << copy.status();
+    ASSERT_TRUE((*copy)->Import(*exported).ok());
+    auto again = (*copy)->Export();
+    ASSERT_TRUE(again.ok());
+    for (size_t i = 0; i < exported->resources.size(); ++i) {
+      const StoredResource& a = exported->resources[i];
+      const StoredResource& b = again->resources[i];
+      EXPECT_EQ(std::tie(a.name, a.collection, a.parent, a.revision, a.body, a.create_time_us, a.update_time_us),
+                std::tie(b.name, b.collection, b.parent, b.revision, b.body, b.create_time_us, b.update_time_us));
+    }
+    EXPECT_EQ((*copy)->Get("cells/c/calibrations/k", 1)->body, "body of cells/c/calibrations/k");
+    EXPECT_EQ((*copy)->Get("cells/c/calibrations/k", 1)->update_time_us, exported->history[0].update_time_us);
+    EXPECT_EQ(*(*copy)->GetMesh("sha"), std::string("mesh\0bytes", 10));
+    EXPECT_EQ(*(*copy)->CellOfToken("token-hash"), "cells/c");
+    EXPECT_EQ(again->outcomes.size(), 1u);
+    EXPECT_EQ(again->outcomes[0].time_us, exported->outcomes[0].time_us);
+    EXPECT_EQ((*copy)->Delete("parts/p").code(), absl::StatusCode::kFailedPrecondition);  // the ref came along
+    if (target == StoreBackend::kSqlite) std::filesystem::remove(target_db);
+  }
+}
+
+// A connection the server drops (pg_terminate_backend) fails the call with Unavailable, and the next call works
+// on a new connection.
+TEST_P(StoreTest, LostConnectionIsUnavailableAndTheNextCallReconnects) {
+  if (GetParam() != StoreBackend::kPostgres) GTEST_SKIP() << "PostgreSQL only (SQLite has no connection to lose)";
+  auto store = *Store::Open({db_});
+  ASSERT_TRUE(store->Write({NewResource("parts/p", "parts")}, false).ok());
+  ASSERT_TRUE(store->Get("parts/p").ok());
+  const std::string name = db_.substr(std::string("postgresql:///").size(), db_.find('?') - 14);
+  ExecSql("SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE datname = '" + name +
+          "' AND pid <> pg_backend_pid()");
+  EXPECT_EQ(store->Get("parts/p").status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(store->Write({NewResource("parts/q", "parts")}, false).status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_TRUE(store->Get("parts/p").ok());
+  EXPECT_TRUE(store->Write({NewResource("parts/q", "parts")}, false).ok());
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreTest, ::testing::ValuesIn(binpick::testing::kStoreBackends),
+                         binpick::testing::StoreBackendName);
 
 }  // namespace
 }  // namespace binpick::store
