@@ -26,3 +26,5 @@ add_executable(binpickd binpickd_main.cc)
 target_link_libraries(binpickd PRIVATE binpick_server binpick_health_proto gRPC::grpc++_reflection CLI11::CLI11)
 # Transport, early authentication and per-cell call limits (issue #14 part 2 and 5).
 target_sources(binpick_server PRIVATE auth_gate.cc call_limits.cc transport_credentials.cc)
+# Catalog export/import for moving a database (issue #18: SQLite -> PostgreSQL).
+target_sources(binpick_server PRIVATE catalog_transfer.cc)

@@ -10,6 +10,7 @@
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "server/catalog_transfer.h"
 
 namespace binpick::server {
 namespace {
@@ -64,6 +65,20 @@ absl::Status StreamFile(const std::string& path, grpc::ServerContext* context,
   return absl::OkStatus();
 }
 
+// Sends `document` in chunks of kChunkBytes.
+absl::Status StreamDocument(const std::string& document, grpc::ServerContext* context,
+                            grpc::ServerWriter<binpick::v1::CatalogChunk>* writer) {
+  size_t sent = 0;
+  do {
+    binpick::v1::CatalogChunk chunk;
+    const size_t n = std::min(kChunkBytes, document.size() - sent);
+    chunk.set_data(document.data() + sent, n);
+    sent += n;
+    if (context->IsCancelled() || !writer->Write(chunk)) return absl::CancelledError("the client stopped reading");
+  } while (sent < document.size());
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 grpc::Status AdminServiceImpl::BackupDatabase(grpc::ServerContext* context, const binpick::v1::BackupDatabaseRequest*,
@@ -73,6 +88,40 @@ grpc::Status AdminServiceImpl::BackupDatabase(grpc::ServerContext* context, cons
     StagingFile staging(db_path_);
     if (absl::Status s = store_->Backup(staging.path()); !s.ok()) return s;
     return StreamFile(staging.path(), context, writer);
+  });
+}
+
+grpc::Status AdminServiceImpl::ExportCatalog(grpc::ServerContext* context, const binpick::v1::ExportCatalogRequest*,
+                                             grpc::ServerWriter<binpick::v1::CatalogChunk>* writer) {
+  return rpc_->Run(context, "ExportCatalog", [&](const Principal& who) -> absl::Status {
+    if (absl::Status s = RequireAdmin(who, "export the catalog"); !s.ok()) return s;
+    absl::StatusOr<store::Catalog> catalog = store_->Export();
+    if (!catalog.ok()) return catalog.status();
+    absl::StatusOr<std::string> json = CatalogToJson(*catalog, store_->schema_version());
+    if (!json.ok()) return json.status();
+    return StreamDocument(*json, context, writer);
+  });
+}
+
+grpc::Status AdminServiceImpl::ImportCatalog(grpc::ServerContext* context,
+                                             grpc::ServerReader<binpick::v1::CatalogChunk>* reader,
+                                             binpick::v1::ImportCatalogResponse* response) {
+  return rpc_->Run(context, "ImportCatalog", [&](const Principal& who) -> absl::Status {
+    if (absl::Status s = RequireAdmin(who, "import a catalog"); !s.ok()) return s;
+    std::string document;
+    binpick::v1::CatalogChunk chunk;
+    while (reader->Read(&chunk)) document += chunk.data();
+    if (context->IsCancelled()) return absl::CancelledError("the client stopped sending the catalog");
+    absl::StatusOr<store::Catalog> catalog = CatalogFromJson(document, store_->schema_version());
+    if (!catalog.ok()) return catalog.status();
+    document.clear();
+    if (absl::Status s = store_->Import(*catalog); !s.ok()) return s;
+    response->set_resources(static_cast<int64_t>(catalog->resources.size()));
+    response->set_history(static_cast<int64_t>(catalog->history.size()));
+    response->set_meshes(static_cast<int64_t>(catalog->meshes.size()));
+    response->set_tokens(static_cast<int64_t>(catalog->tokens.size()));
+    response->set_outcomes(static_cast<int64_t>(catalog->outcomes.size()));
+    return absl::OkStatus();
   });
 }
 

@@ -1,5 +1,6 @@
 #pragma once
-// AdminService: operations on binpickd itself (online database backup). Admin token only. Thread-safe.
+// AdminService: operations on binpickd itself (online database backup, catalog export/import). Admin token only.
+// Thread-safe.
 
 #include <string>
 
@@ -17,6 +18,10 @@ class AdminServiceImpl final : public binpick::v1::AdminService::Service {
 
   grpc::Status BackupDatabase(grpc::ServerContext* context, const binpick::v1::BackupDatabaseRequest* request,
                               grpc::ServerWriter<binpick::v1::BackupDatabaseResponse>* writer) override;
+  grpc::Status ExportCatalog(grpc::ServerContext* context, const binpick::v1::ExportCatalogRequest* request,
+                             grpc::ServerWriter<binpick::v1::CatalogChunk>* writer) override;
+  grpc::Status ImportCatalog(grpc::ServerContext* context, grpc::ServerReader<binpick::v1::CatalogChunk>* reader,
+                             binpick::v1::ImportCatalogResponse* response) override;
 
  private:
   const RpcRunner* rpc_;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
 #include <memory>
 
 #include "absl/strings/escaping.h"
@@ -49,7 +50,71 @@ absl::Status FromGrpc(const grpc::Status& s) {
   return absl::Status(static_cast<absl::StatusCode>(s.error_code()), s.error_message());
 }
 
+constexpr size_t kChunkBytes = 1 << 20;
+// Export and import carry every mesh: longer than the --timeout of ordinary calls (a catalog of a few GB).
+constexpr std::chrono::minutes kCatalogDeadline{30};
+
+// Prints a failed command's status and sets its exit code (2 for local errors, else the gRPC code).
+void ReportFailure(const absl::Status& status, bool local_error, int* exit_code) {
+  std::fprintf(stderr, "binpick: %s: %s\n", absl::StatusCodeToString(status.code()).c_str(),
+               std::string(status.message()).c_str());
+  *exit_code = local_error ? 2 : static_cast<int>(status.code());
+}
+
 }  // namespace
+
+absl::StatusOr<int64_t> ExportCatalog(Client& client, const std::string& out_path, bool* local_error) {
+  *local_error = true;
+  PartFile part(out_path + ".part");
+  if (!part.ok()) return absl::FailedPreconditionError(absl::StrCat("cannot write ", out_path, ".part"));
+  std::unique_ptr<grpc::ClientContext> context = client.NewContext();
+  context->set_deadline(std::chrono::system_clock::now() + kCatalogDeadline);
+  auto reader = client.admin().ExportCatalog(context.get(), binpick::v1::ExportCatalogRequest());
+  binpick::v1::CatalogChunk chunk;
+  int64_t size = 0;
+  while (reader->Read(&chunk)) {
+    if (!part.Write(chunk.data())) {
+      context->TryCancel();
+      (void)reader->Finish();
+      return absl::FailedPreconditionError(absl::StrCat("cannot write ", out_path, ".part"));
+    }
+    size += static_cast<int64_t>(chunk.data().size());
+  }
+  if (grpc::Status s = reader->Finish(); !s.ok()) {
+    *local_error = false;
+    return FromGrpc(s);
+  }
+  if (!part.Commit(out_path)) return absl::FailedPreconditionError(absl::StrCat("cannot sync or rename to ", out_path));
+  *local_error = false;
+  return size;
+}
+
+absl::StatusOr<binpick::v1::ImportCatalogResponse> ImportCatalog(Client& client, const std::string& in_path,
+                                                                 bool* local_error) {
+  *local_error = true;
+  std::ifstream in(in_path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot read ", in_path));
+  std::unique_ptr<grpc::ClientContext> context = client.NewContext();
+  context->set_deadline(std::chrono::system_clock::now() + kCatalogDeadline);
+  binpick::v1::ImportCatalogResponse response;
+  auto writer = client.admin().ImportCatalog(context.get(), &response);
+  std::string buffer(kChunkBytes, '\0');
+  binpick::v1::CatalogChunk chunk;
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    chunk.set_data(buffer.data(), static_cast<size_t>(in.gcount()));
+    if (!writer->Write(chunk)) break;  // the server ended the call: Finish says why
+  }
+  if (in.bad()) {
+    context->TryCancel();
+    (void)writer->Finish();
+    return absl::DataLossError(absl::StrCat("reading ", in_path, " failed; nothing was imported"));
+  }
+  writer->WritesDone();
+  *local_error = false;
+  if (grpc::Status s = writer->Finish(); !s.ok()) return FromGrpc(s);
+  return response;
+}
 
 absl::StatusOr<BackupResult> BackupDatabase(Client& client, const std::string& out_path, bool* local_error) {
   *local_error = true;
@@ -90,6 +155,39 @@ absl::StatusOr<BackupResult> BackupDatabase(Client& client, const std::string& o
   return result;
 }
 
+namespace {
+
+// `admin export --out FILE` and `admin import --in FILE`.
+void AddCatalogCommands(CLI::App& admin, const ClientOptions* options, int* exit_code) {
+  CLI::App* exporter = admin.add_subcommand("export", "write the whole catalog (all revisions, meshes, token hashes, "
+                                                      "outcomes) to a JSON file, to import it into another database");
+  auto out = std::make_shared<std::string>();
+  exporter->add_option("--out", *out, "file to write (replaced atomically once complete)")->required();
+  exporter->callback([=]() {
+    Client client(*options);
+    bool local_error = false;
+    absl::StatusOr<int64_t> size = ExportCatalog(client, *out, &local_error);
+    if (!size.ok()) return ReportFailure(size.status(), local_error, exit_code);
+    std::printf("exported %s: %lld bytes\n", out->c_str(), static_cast<long long>(*size));
+  });
+  CLI::App* importer = admin.add_subcommand("import", "write a catalog from binpick admin export into this server's "
+                                                      "database, which must be empty (one transaction)");
+  auto in = std::make_shared<std::string>();
+  importer->add_option("--in", *in, "file written by binpick admin export")->required();
+  importer->callback([=]() {
+    Client client(*options);
+    bool local_error = false;
+    absl::StatusOr<binpick::v1::ImportCatalogResponse> done = ImportCatalog(client, *in, &local_error);
+    if (!done.ok()) return ReportFailure(done.status(), local_error, exit_code);
+    std::printf("imported %s: %lld resources, %lld earlier revisions, %lld meshes, %lld cell tokens, %lld outcomes\n",
+                in->c_str(), static_cast<long long>(done->resources()), static_cast<long long>(done->history()),
+                static_cast<long long>(done->meshes()), static_cast<long long>(done->tokens()),
+                static_cast<long long>(done->outcomes()));
+  });
+}
+
+}  // namespace
+
 void AddAdminCommands(CLI::App& app, const ClientOptions* options, int* exit_code) {
   CLI::App* admin = app.add_subcommand("admin", "administration of binpickd (admin token)")->require_subcommand(1);
   CLI::App* backup = admin->add_subcommand("backup", "copy the database while binpickd runs (README: restore)");
@@ -99,15 +197,11 @@ void AddAdminCommands(CLI::App& app, const ClientOptions* options, int* exit_cod
     Client client(*options);
     bool local_error = false;
     absl::StatusOr<BackupResult> result = BackupDatabase(client, *out, &local_error);
-    if (!result.ok()) {
-      std::fprintf(stderr, "binpick: %s: %s\n", absl::StatusCodeToString(result.status().code()).c_str(),
-                   std::string(result.status().message()).c_str());
-      *exit_code = local_error ? 2 : static_cast<int>(result.status().code());
-      return;
-    }
+    if (!result.ok()) return ReportFailure(result.status(), local_error, exit_code);
     std::printf("backup %s: %lld bytes, sha256 %s\n", out->c_str(), static_cast<long long>(result->size_bytes),
                 result->sha256.c_str());
   });
+  AddCatalogCommands(*admin, options, exit_code);
 }
 
 }  // namespace binpick::client

@@ -1,6 +1,7 @@
 #pragma once
 // `binpick admin backup --out FILE`: an online copy of binpickd's database (admin token). README, "Backup and
-// restore".
+// restore". `binpick admin export --out FILE` / `import --in FILE`: the whole catalog moved between databases
+// (SQLite -> PostgreSQL; docs/scale-out.md).
 
 #include <string>
 
@@ -24,5 +25,12 @@ struct BackupResult {
 // and renamed, so `out_path` is either the whole checked copy or untouched. The server's status on refusal;
 // DataLoss when the bytes do not match the server's SHA-256; *local_error set when the local file failed.
 absl::StatusOr<BackupResult> BackupDatabase(Client& client, const std::string& out_path, bool* local_error);
+
+// Streams AdminService.ExportCatalog into `out_path` (through `out_path`.part, synced and renamed); returns the
+// bytes written. Errors as BackupDatabase.
+absl::StatusOr<int64_t> ExportCatalog(Client& client, const std::string& out_path, bool* local_error);
+// Streams the file `in_path` to AdminService.ImportCatalog; the server's counts of what it wrote.
+absl::StatusOr<binpick::v1::ImportCatalogResponse> ImportCatalog(Client& client, const std::string& in_path,
+                                                                 bool* local_error);
 
 }  // namespace binpick::client

@@ -22,3 +22,5 @@ target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURC
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")
 add_dependencies(e2e_tests binpickd binpick)
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+# PostgreSQL-backed binpickd (issue #18): the test starts its own PostgreSQL server.
+target_link_libraries(e2e_tests PRIVATE binpick_test_postgres)

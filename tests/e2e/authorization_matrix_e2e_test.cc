@@ -81,6 +81,9 @@ const std::map<std::string, Row>& ExpectedMatrix() {
       {"binpick.v1.PickService.GetPickStats", {R"(cell: "cells/own")", UNAUTH, OK, OK, DENIED}},
       // Server streaming; the test database is one chunk, so a unary call sees the whole reply.
       {"binpick.v1.AdminService.BackupDatabase", {"", UNAUTH, OK, DENIED, DENIED}},
+      {"binpick.v1.AdminService.ExportCatalog", {"", UNAUTH, OK, DENIED, DENIED}},
+      // Client streaming; one chunk that is not a catalog.
+      {"binpick.v1.AdminService.ImportCatalog", {R"(data: "x")", UNAUTH, INVALID, DENIED, DENIED}},
   };
   return *rows;
 }

@@ -41,9 +41,17 @@ class TempDir {
 class BinpickdProcess {
  public:
   // Starts binpickd with --db `db_path` and the extra flags; waits until it serves. Check ok() / exit_code().
+  // `db_path` may be a postgresql:// URI: the port and log files then go to the temporary directory.
   BinpickdProcess(const std::string& db_path, std::vector<std::string> extra_flags = {}) : db_path_(db_path) {
-    port_file_ = db_path + ".port";
-    log_file_ = db_path + ".log";
+    std::string files = db_path;
+    if (db_path.rfind("postgres", 0) == 0) {
+      static int counter = 0;
+      files = (std::filesystem::temp_directory_path() /
+               ("binpickd-" + std::to_string(getpid()) + "-" + std::to_string(counter++))).string();
+      remove_files_ = true;
+    }
+    port_file_ = files + ".port";
+    log_file_ = files + ".log";
     std::filesystem::remove(port_file_);
     std::vector<std::string> args = {BINPICKD_PATH, "--db", db_path, "--admin-token", kAdminToken, "--port-file",
                                      port_file_};
@@ -76,7 +84,13 @@ class BinpickdProcess {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
-  ~BinpickdProcess() { Stop(); }
+  ~BinpickdProcess() {
+    Stop();
+    if (remove_files_) {
+      std::filesystem::remove(port_file_);
+      std::filesystem::remove(log_file_);
+    }
+  }
 
   bool ok() const { return port_ > 0 && pid_ > 0; }
   int exit_code() const { return exit_code_; }
@@ -108,6 +122,7 @@ class BinpickdProcess {
 
  private:
   std::string db_path_, port_file_, log_file_;
+  bool remove_files_ = false;  // they are not beside a database file
   pid_t pid_ = -1;
   int port_ = 0;
   int exit_code_ = -1;
