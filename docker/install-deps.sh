@@ -17,6 +17,7 @@ RUNTIME_PKGS=(
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 libopencv-features2d406
   libopencv-flann406 libembree3-3 libpcl-common1.13 libpcl-features1.13 libpcl-filters1.13 libpcl-kdtree1.13
   libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-io1.13
+  libpq5
 )
 
 BUILD_PKGS=(
@@ -29,6 +30,7 @@ BUILD_PKGS=(
   libssl-dev openssl zlib1g-dev opencv-doc
   python3 python3-grpcio python3-grpc-tools python3-numpy python3-opencv
   clang-14 llvm-14 libclang-rt-14-dev
+  libpq-dev postgresql-15
 )
 
 if [ "${1:-}" = "--runtime" ]; then

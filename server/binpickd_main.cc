@@ -50,7 +50,8 @@ struct Flags {
 void AddFlags(CLI::App& app, Flags* f) {
   app.add_option("--listen", f->listen, "address:port to listen on (port 0 = any free port)")
       ->envname("BINPICK_LISTEN")->capture_default_str();
-  app.add_option("--db", f->db_path, "SQLite database file (created and migrated when missing)")
+  app.add_option("--db", f->db_path, "SQLite database file (created and migrated when missing), or "
+                 "postgresql://user:password@host:port/database (PostgreSQL: several binpickd share one catalog)")
       ->envname("BINPICK_DB")->capture_default_str();
   app.add_option("--admin-token", f->admin_token, "bearer token with full access")->envname("BINPICK_ADMIN_TOKEN");
   app.add_flag("--insecure-no-auth", f->insecure_no_auth, "accept every call as admin (local debugging only)");
@@ -195,7 +196,8 @@ int main(int argc, char** argv) {
   store_options.retain_per_cell = flags.retain_per_cell;
   absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open(store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
-  spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
+  spdlog::info("database path={} schema_version={}", binpick::store::DatabaseForLog(flags.db_path),
+               (*store)->schema_version());
   if (absl::StatusOr<binpick::store::PruneCounts> pruned = (*store)->Prune(); pruned.ok()) {
     spdlog::info("retention days={} per_cell={}: deleted outcomes={} history={}", flags.retain_days,
                  flags.retain_per_cell, pruned->outcomes, pruned->history);

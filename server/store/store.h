@@ -115,6 +115,9 @@ struct Catalog {
   std::vector<PickOutcome> outcomes;      // oldest first, with their time_us
 };
 
+// `path` (StoreOptions::path) fit for a log: a PostgreSQL URI's password (user:PASSWORD@ or password=) as "***".
+std::string DatabaseForLog(const std::string& path);
+
 // Opened by Store::Open; the backend is named by StoreOptions::path.
 class Store {
  public:

@@ -55,3 +55,6 @@ set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
 # Store read latency during a big mesh write (readers on their own connections), by hand.
 add_executable(binpick-store-reads-during-write store_reads_during_write.cc)
 target_link_libraries(binpick-store-reads-during-write PRIVATE binpick_store)
+# Store latency on SQLite and PostgreSQL side by side (issue #18), by hand.
+add_executable(binpick-store-backend-latency store_backend_latency.cc)
+target_link_libraries(binpick-store-backend-latency PRIVATE binpick_test_postgres)

@@ -1,5 +1,6 @@
 // Timed CLI (by hand): read latency of the Store while one 256 MiB mesh write is under way, on a real SQLite file.
-//   build/bin/binpick-store-reads-during-write [MESH_MIB] [DIR]
+//   build/bin/binpick-store-reads-during-write [MESH_MIB] [DIR | POSTGRES_URI]
+// (a postgresql:// URI of an empty database measures the PostgreSQL backend instead of a SQLite file in DIR)
 // Prints the write's duration and the latency of Get / CellOfToken calls made during it (p50, p99, max). With
 // readers on their own connections the reads do not wait for the write; before (one connection, one mutex) every
 // read issued during the write waited for its end.
@@ -37,10 +38,14 @@ binpick::store::ResourceWrite Resource(const std::string& name, const std::strin
 int main(int argc, char** argv) {
   const size_t mesh_mib = argc > 1 ? std::strtoul(argv[1], nullptr, 10) : 256;
   std::string dir = argc > 2 ? argv[2] : std::filesystem::temp_directory_path().string();
-  std::string tmpl = dir + "/binpick-store-bench-XXXXXX";
-  dir = mkdtemp(tmpl.data());
+  const bool postgres = dir.rfind("postgres", 0) == 0;
   binpick::store::StoreOptions options;
-  options.path = dir + "/bench.db";
+  options.path = dir;
+  if (!postgres) {
+    std::string tmpl = dir + "/binpick-store-bench-XXXXXX";
+    dir = mkdtemp(tmpl.data());
+    options.path = dir + "/bench.db";
+  }
   auto store = binpick::store::Store::Open(options);
   if (!store.ok()) return std::fprintf(stderr, "%s\n", std::string(store.status().message()).c_str()), 1;
   binpick::store::ResourceWrite cell = Resource("cells/c", "cells");
@@ -73,6 +78,6 @@ int main(int argc, char** argv) {
               "max %.3f ms\n",
               mesh_mib, Ms(write_time), latencies_ms.size(), at(0.5), at(0.99), at(1.0));
   store->reset();
-  std::filesystem::remove_all(dir);
+  if (!postgres) std::filesystem::remove_all(dir);
   return 0;
 }

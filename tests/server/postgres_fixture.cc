@@ -68,7 +68,7 @@ bool PostgresServer::Installed() {
   return std::filesystem::exists(BinDir() + "/initdb") && std::filesystem::exists(BinDir() + "/pg_ctl");
 }
 
-absl::StatusOr<std::unique_ptr<PostgresServer>> PostgresServer::Start() {
+absl::StatusOr<std::unique_ptr<PostgresServer>> PostgresServer::Start(bool fsync) {
   if (!Installed()) {
     return absl::FailedPreconditionError(absl::StrCat("PostgreSQL is not installed (no initdb/pg_ctl in ", BinDir(),
                                                       "): docker/install-deps.sh installs postgresql-15"));
@@ -85,10 +85,11 @@ absl::StatusOr<std::unique_ptr<PostgresServer>> PostgresServer::Start() {
   const std::string initdb = absl::StrCat(*as, BinDir(), "/initdb -D '", tmpl, "/data' -U binpick --auth=trust ",
                                           "-E UTF8 --no-sync >> '", log, "' 2>&1");
   if (std::system(initdb.c_str()) != 0) return absl::InternalError(absl::StrCat("initdb failed: ", Tail(log)));
-  // fsync off: a test server, thrown away at the end; nothing here measures durability.
+  // fsync off for tests: a server thrown away at the end; nothing there measures durability.
   const std::string start = absl::StrCat(
       *as, BinDir(), "/pg_ctl -D '", tmpl, "/data' -l '", server_log, "' -w -t 60 -o \"-p ", port, " -k '", tmpl,
-      "' -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=200\" start >> '", log, "' 2>&1");
+      "' -c listen_addresses=127.0.0.1 -c fsync=", fsync ? "on" : "off",
+      " -c max_connections=200\" start >> '", log, "' 2>&1");
   if (std::system(start.c_str()) != 0) return absl::InternalError(absl::StrCat("pg_ctl start failed: ", Tail(log), Tail(server_log)));
   return server;
 }

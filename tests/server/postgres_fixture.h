@@ -21,8 +21,8 @@ class PostgresServer {
   // True when initdb and pg_ctl are installed there.
   static bool Installed();
   // Starts a new server (~1-2 s). FailedPrecondition when PostgreSQL is not installed; Internal (with the end
-  // of the server log) when it does not start.
-  static absl::StatusOr<std::unique_ptr<PostgresServer>> Start();
+  // of the server log) when it does not start. `fsync` off (the default) for tests; on for benchmarks.
+  static absl::StatusOr<std::unique_ptr<PostgresServer>> Start(bool fsync = false);
   ~PostgresServer();
 
   // A new, empty database on this server; returns its URI (postgresql:///name?host=DIR&port=N&user=binpick).

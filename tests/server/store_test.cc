@@ -291,3 +291,17 @@ INSTANTIATE_TEST_SUITE_P(Backends, StoreTest, ::testing::ValuesIn(binpick::testi
 
 }  // namespace
 }  // namespace binpick::store
+
+namespace binpick::store {
+namespace {
+
+TEST(DatabaseForLog, HidesThePasswordOfAPostgresUriAndKeepsFilePaths) {
+  EXPECT_EQ(DatabaseForLog("data/binpick.db"), "data/binpick.db");
+  EXPECT_EQ(DatabaseForLog("postgresql://binpick:s3cret@db:5432/binpick"), "postgresql://binpick:***@db:5432/binpick");
+  EXPECT_EQ(DatabaseForLog("postgresql://db/binpick?user=u&password=s3cret&sslmode=require"),
+            "postgresql://db/binpick?user=u&password=***&sslmode=require");
+  EXPECT_EQ(DatabaseForLog("postgresql:///binpick?host=/tmp&port=5432"), "postgresql:///binpick?host=/tmp&port=5432");
+}
+
+}  // namespace
+}  // namespace binpick::store
