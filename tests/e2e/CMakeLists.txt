@@ -21,6 +21,7 @@ target_compile_definitions(e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURC
                                              BINPICKD_PATH="$<TARGET_FILE:binpickd>"
                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")
 add_dependencies(e2e_tests binpickd binpick)
-gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-PostgresE2E.*" PROPERTIES TIMEOUT 120)
 # PostgreSQL-backed binpickd (issue #18): the test starts its own PostgreSQL server.
 target_link_libraries(e2e_tests PRIVATE binpick_test_postgres)
+gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "PostgresE2E.*" PROPERTIES TIMEOUT 120 LABELS postgres)
