@@ -12,8 +12,10 @@
 
 #include <gtest/gtest.h>
 
+#include "server/store/pg_db.h"
 #include "server/store/store.h"
 #include "tests/server/postgres_fixture.h"
+#include "tests/server/sqlite_probe.h"
 
 namespace binpick::testing {
 
@@ -62,6 +64,17 @@ class StoreBackendTest : public ::testing::TestWithParam<StoreBackend> {
     std::string error = sqlite3_errmsg(db);
     sqlite3_close(db);
     ASSERT_EQ(rc, SQLITE_OK) << error;
+  }
+
+  // The first column of the first row of `sql` as an integer (a connection of its own); -1 when it fails.
+  int64_t CountRows(const std::string& sql) {
+    if (GetParam() == StoreBackend::kSqlite) return binpick::testing::CountRows(db_, sql);
+    absl::StatusOr<std::unique_ptr<store::PgDb>> db = store::PgDb::Open(db_);
+    if (!db.ok()) return -1;
+    absl::StatusOr<store::PgStatement> q = (*db)->Prepare(sql);
+    if (!q.ok()) return -1;
+    absl::StatusOr<bool> row = q->Step();
+    return row.ok() && *row ? q->ColumnInt(0) : -1;
   }
 
   std::string dir_;  // temporary directory of the test

@@ -1,40 +1,18 @@
-// Store retention on a real SQLite file: old outcomes and superseded revisions are deleted by policy, the newest N
+// Store retention on both backends (a real SQLite file, a real PostgreSQL server): old outcomes and superseded revisions are deleted by policy, the newest N
 // outcomes of each cell are kept, and pruning also happens as writes go on.
-
-#include <sqlite3.h>
-#include <unistd.h>
-
-#include <filesystem>
 
 #include <gtest/gtest.h>
 
-#include "tests/server/sqlite_probe.h"
 #include "server/store/store.h"
+#include "tests/server/store_backend_test_base.h"
 
 namespace binpick::store {
 namespace {
 
-using binpick::testing::CountRows;
-
-void Exec(const std::string& path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
-  sqlite3_close(db);
-}
-
-class StoreRetentionTest : public ::testing::Test {
+class StoreRetentionTest : public binpick::testing::StoreBackendTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "binpick-retention-XXXXXX").string();
-    dir_ = mkdtemp(tmpl.data());
-    path_ = dir_ + "/store.db";
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
   std::unique_ptr<Store> OpenStore(int retain_days, int retain_per_cell) {
-    StoreOptions options;
-    options.path = path_;
+    StoreOptions options = Options();
     options.retain_days = retain_days;
     options.retain_per_cell = retain_per_cell;
     absl::StatusOr<std::unique_ptr<Store>> store = Store::Open(options);
@@ -69,10 +47,9 @@ class StoreRetentionTest : public ::testing::Test {
       ASSERT_TRUE(store.Write({w}, false).ok());
     }
   }
-  std::string dir_, path_;
 };
 
-TEST_F(StoreRetentionTest, DeletesOutcomesAndSupersededRevisionsOlderThanTheRetention) {
+TEST_P(StoreRetentionTest, DeletesOutcomesAndSupersededRevisionsOlderThanTheRetention) {
   {
     std::unique_ptr<Store> store = OpenStore(0, 0);
     ASSERT_NE(store, nullptr);
@@ -81,8 +58,8 @@ TEST_F(StoreRetentionTest, DeletesOutcomesAndSupersededRevisionsOlderThanTheRete
     WriteThreeRevisions(*store);
   }
   // 4 outcomes 100 days old; revision 1 was superseded (by revision 2) 100 days ago, revision 2 only now.
-  Exec(path_, "UPDATE pick_outcomes SET time_us = time_us - 100 * 86400000000 WHERE id <= 4");
-  Exec(path_, "UPDATE resource_history SET update_time_us = update_time_us - 100 * 86400000000 WHERE revision = 2");
+  ExecSql("UPDATE pick_outcomes SET time_us = time_us - 100 * 86400000000 WHERE id <= 4");
+  ExecSql("UPDATE resource_history SET update_time_us = update_time_us - 100 * 86400000000 WHERE revision = 2");
   {
     std::unique_ptr<Store> keep_all = OpenStore(0, 0);
     ASSERT_NE(keep_all, nullptr);
@@ -96,17 +73,17 @@ TEST_F(StoreRetentionTest, DeletesOutcomesAndSupersededRevisionsOlderThanTheRete
   ASSERT_TRUE(pruned.ok()) << pruned.status();
   EXPECT_EQ(pruned->outcomes, 4);
   EXPECT_EQ(pruned->history, 1);
-  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes"), 6);
-  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM resource_history WHERE revision = 1"), 0);
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes"), 6);
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM resource_history WHERE revision = 1"), 0);
   EXPECT_TRUE(store->Get("parts/p", 2).ok()) << "revision 2 was superseded only now: it stays";
   EXPECT_TRUE(absl::IsNotFound(store->Get("parts/p", 1).status()));
   EXPECT_EQ(store->Get("parts/p")->revision, 3);
-  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE time_us < "
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes WHERE time_us < "
                         "(SELECT MAX(time_us) FROM pick_outcomes) - 90 * 86400000000"),
             0);
 }
 
-TEST_F(StoreRetentionTest, KeepsTheNewestOutcomesOfEachCellAlsoWhileWritesGoOn) {
+TEST_P(StoreRetentionTest, KeepsTheNewestOutcomesOfEachCellAlsoWhileWritesGoOn) {
   std::unique_ptr<Store> store = OpenStore(0, 10);
   ASSERT_NE(store, nullptr);
   CreateCell(*store, "cells/busy");
@@ -114,15 +91,18 @@ TEST_F(StoreRetentionTest, KeepsTheNewestOutcomesOfEachCellAlsoWhileWritesGoOn) 
   Report(*store, "cells/quiet", 5);
   Report(*store, "cells/busy", 3 * Store::kPruneEveryWrites);
   const std::string busy = "SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/busy'";
-  EXPECT_LE(CountRows(path_, busy), 10 + Store::kPruneEveryWrites) << "not pruned as writes went on";
+  EXPECT_LE(CountRows(busy), 10 + Store::kPruneEveryWrites) << "not pruned as writes went on";
   ASSERT_TRUE(store->Prune().ok());
-  EXPECT_EQ(CountRows(path_, busy), 10);
-  EXPECT_EQ(CountRows(path_, "SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/quiet'"), 5);
+  EXPECT_EQ(CountRows(busy), 10);
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes WHERE cell = 'cells/quiet'"), 5);
   // The kept ones are the newest: the last 10 grasp points reported.
   const int last = 3 * Store::kPruneEveryWrites - 1;
-  EXPECT_EQ(CountRows(path_, busy + " AND grasp_point = 'g" + std::to_string(last) + "'"), 1);
-  EXPECT_EQ(CountRows(path_, busy + " AND grasp_point = 'g" + std::to_string(last - 10) + "'"), 0);
+  EXPECT_EQ(CountRows(busy + " AND grasp_point = 'g" + std::to_string(last) + "'"), 1);
+  EXPECT_EQ(CountRows(busy + " AND grasp_point = 'g" + std::to_string(last - 10) + "'"), 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreRetentionTest, ::testing::ValuesIn(binpick::testing::kStoreBackends),
+                         binpick::testing::StoreBackendName);
 
 }  // namespace
 }  // namespace binpick::store
