@@ -50,8 +50,8 @@ std::string PostgresDialect(std::string_view sql) {
 }
 
 PgStatement::PgStatement(PgStatement&& other) noexcept
-    : db_(other.db_), sql_(std::move(other.sql_)), params_(std::move(other.params_)), result_(other.result_),
-      row_(other.row_) {
+    : db_(other.db_), sql_(std::move(other.sql_)), params_(std::move(other.params_)),
+      bind_status_(std::move(other.bind_status_)), result_(other.result_), row_(other.row_) {
   other.result_ = nullptr;
 }
 PgStatement::~PgStatement() {
@@ -65,7 +65,12 @@ PgStatement& PgStatement::Set(int index, Param param) {
   }
   return *this;
 }
-PgStatement& PgStatement::Bind(int index, std::string_view text) { return Set(index, {std::string(text), false}); }
+PgStatement& PgStatement::Bind(int index, std::string_view text) {
+  if (text.find('\0') != std::string_view::npos && bind_status_.ok()) {
+    bind_status_ = absl::InvalidArgumentError("a text with a NUL character cannot be stored in PostgreSQL");
+  }
+  return Set(index, {std::string(text), false});
+}
 PgStatement& PgStatement::BindBlob(int index, std::string_view bytes) {
   return Set(index, {std::string(bytes), true});
 }
@@ -78,6 +83,7 @@ PgStatement& PgStatement::BindDouble(int index, double value) {
 PgStatement& PgStatement::BindNull(int index) { return Set(index, {std::nullopt, false}); }
 
 absl::StatusOr<bool> PgStatement::Step() {
+  if (!bind_status_.ok()) return bind_status_;
   if (result_ == nullptr) {
     if (absl::Status s = db_->EnsureConnected(); !s.ok()) return s;
     std::vector<const char*> values(params_.size());

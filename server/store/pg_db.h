@@ -27,7 +27,7 @@ class PgStatement {
  public:
   PgStatement(PgStatement&&) noexcept;
   ~PgStatement();
-  PgStatement& Bind(int index, std::string_view text);
+  PgStatement& Bind(int index, std::string_view text);      // Step fails InvalidArgument for a NUL in it
   PgStatement& BindBlob(int index, std::string_view bytes);  // sent in binary format (bytea)
   PgStatement& Bind(int index, int64_t value);
   PgStatement& BindDouble(int index, double value);
@@ -54,6 +54,7 @@ class PgStatement {
   PgDb* db_;
   std::string sql_;
   std::vector<Param> params_;
+  absl::Status bind_status_;  // InvalidArgument for a text PostgreSQL cannot hold (a NUL character)
   pg_result* result_ = nullptr;
   int row_ = -1;
 };

@@ -192,12 +192,21 @@ absl::Status InsertOutcome(Db& db, const PickOutcome& o) {
 }
 
 // Applies the built-in migrations above the applied version up to `target`; returns the version reached.
+// Each transaction reads the applied version again first: another server opening the same new database at the
+// same time may have applied this migration since (SQLite's BEGIN IMMEDIATE, PostgreSQL's advisory lock
+// serialise them; without the second look the later one failed with "table ... already exists").
 template <class Db>
 absl::StatusOr<int> ApplyMigrations(Db& sql, int applied, int target) {
   int version = applied;
   for (const Migration& m : BuiltInMigrations()) {
     if (m.version <= version || m.version > target) continue;
     absl::Status s = sql.InTransaction([&]() -> absl::Status {
+      absl::StatusOr<typename Db::Stmt> done =
+          sql.Prepare("SELECT COUNT(*) FROM schema_migrations WHERE version = ?");
+      if (!done.ok()) return done.status();
+      done->Bind(1, int64_t{m.version});
+      if (absl::StatusOr<bool> row = done->Step(); !row.ok()) return row.status();
+      if (done->ColumnInt(0) > 0) return absl::OkStatus();  // applied by the other server meanwhile
       if (absl::Status e = sql.Exec(Dialect(sql, m.sql)); !e.ok()) return e;
       absl::StatusOr<typename Db::Stmt> ins =
           sql.Prepare("INSERT INTO schema_migrations (version, name, applied_time_us) VALUES (?, ?, ?)");

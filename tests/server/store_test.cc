@@ -220,6 +220,22 @@ TEST_P(StoreTest, MeshesOutcomesAndFailuresRoundTrip) {
   EXPECT_GT((*failures)[0].time_us, 0);
 }
 
+// A text with a NUL character (valid UTF-8 in a proto string) is stored whole (SQLite) or refused
+// (PostgreSQL, whose text type cannot hold it), never cut at the NUL.
+TEST_P(StoreTest, ATextWithANulIsKeptWholeOrRefusedNeverCut) {
+  auto store = *Store::Open({db_});
+  ASSERT_TRUE(store->Write({NewResource("cells/c", "cells")}, false).ok());
+  PickOutcome outcome{"cells/c", "parts/p", "g1", false, std::string("cut\0here", 8), 0, 0, 0, 0};
+  const absl::Status recorded = store->RecordPickOutcome(outcome);
+  if (GetParam() == StoreBackend::kPostgres) {
+    EXPECT_EQ(recorded.code(), absl::StatusCode::kInvalidArgument) << recorded;
+    EXPECT_TRUE(store->RecentFailures("cells/c", 0)->empty());
+  } else {
+    ASSERT_TRUE(recorded.ok()) << recorded;
+    EXPECT_EQ(store->RecentFailures("cells/c", 0)->front().reason, outcome.reason);
+  }
+}
+
 // The whole catalog exported from one database and imported into a new one compares equal, revision by revision.
 TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
   auto source = *Store::Open({db_});
