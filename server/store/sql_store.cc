@@ -413,14 +413,15 @@ absl::Status SqlStore<Db>::RecordPickOutcome(const PickOutcome& outcome) {
 }
 
 template <class Db>
-absl::StatusOr<std::vector<PickOutcomeCount>> SqlStore<Db>::CountPickOutcomes(const std::string& cell) {
+absl::StatusOr<std::vector<PickOutcomeCount>> SqlStore<Db>::CountPickOutcomes(const std::string& cell,
+                                                                              int64_t since_us) {
   absl::StatusOr<typename ReaderPool<Db>::Lease> reader = readers_->Acquire();
   if (!reader.ok()) return reader.status();
   absl::StatusOr<typename Db::Stmt> q = reader->db().Prepare(
-      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? "
+      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? AND time_us >= ? "
       "GROUP BY part, grasp_point ORDER BY part, grasp_point");
   if (!q.ok()) return q.status();
-  q->Bind(1, cell);
+  q->Bind(1, cell).Bind(2, since_us);
   std::vector<PickOutcomeCount> counts;
   if (absl::Status s = ForEachRow(*q, [&](const auto& row) {
         counts.push_back({row.ColumnText(0), row.ColumnText(1), row.ColumnInt(2), row.ColumnInt(3)});

@@ -35,7 +35,7 @@ class SqlStore final : public Store {
   absl::StatusOr<std::vector<StoredResource>> Write(std::vector<ResourceWrite> writes, bool durable) override;
   absl::Status Delete(const std::string& name) override;
   absl::Status RecordPickOutcome(const PickOutcome& outcome) override;
-  absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell) override;
+  absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell, int64_t since_us) override;
   absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) override;
   absl::StatusOr<PruneCounts> Prune() override;
   absl::Status Backup(const std::string& out_path) override;

@@ -152,8 +152,10 @@ class Store {
 
   // Appends an outcome (NotFound when the cell does not exist).
   virtual absl::Status RecordPickOutcome(const PickOutcome& outcome) = 0;
-  // Attempts and successes per (part, grasp point) of a cell, ordered by part and grasp point.
-  virtual absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell) = 0;
+  // Attempts and successes per (part, grasp point) of a cell reported since `since_us` (Unix epoch microseconds;
+  // 0 = all), ordered by part and grasp point. (Same signature as main's 606004b, for the merge.)
+  virtual absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell,
+                                                                          int64_t since_us = 0) = 0;
   // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
   virtual absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) = 0;
 
