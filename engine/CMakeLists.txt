@@ -1,7 +1,7 @@
 # The stateless vision engine: no gRPC, no protobuf, no SQLite.
 # Each subfolder holds one algorithm per .h/.cc pair; all of them but sim/ make up binpick_engine.
 # PCL and Embree are private: their headers are included only in .cc files (PCL compiles slowly).
-find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration sample_consensus segmentation)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration sample_consensus segmentation surface)
 find_package(embree 3 REQUIRED)
 
 file(GLOB BINPICK_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)

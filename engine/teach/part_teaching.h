@@ -1,0 +1,77 @@
+#pragma once
+// PartTeaching: a part model taught from 1-4 scans of the real part, for parts without CAD (issue 21). Each scan
+// shows the part alone on a flat support; its points are segmented (ScanSegmentation: support planes removed,
+// the largest Euclidean cluster), the scans are put into one frame O (ScanAlignment: with sensor poses X_WS given,
+// those, refined by ICP; else the PPF match of each scan against the scans before it, refined by ICP), merged,
+// cleared of outliers (PCL StatisticalOutlierRemoval), resampled evenly (PCL VoxelGrid), and closed into a surface
+// (SurfaceReconstruction: Poisson) whose fidelity to the points is measured; TeachCoverage says which sides were
+// never seen and the symmetry the seen surface suggests.
+// Frame O: with sensor poses, the first scan's world frame W (O = W); without, the first scan's sensor frame S1.
+// Units: metres inside. Stateless free function; thread-safe; deterministic (the same scans give the same part).
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "engine/cloud/point_cloud.h"
+#include "engine/mesh/triangle_mesh.h"
+#include "engine/teach/scan_alignment.h"
+#include "engine/teach/scan_segmentation.h"
+#include "engine/teach/surface_reconstruction.h"
+#include "engine/teach/teach_coverage.h"
+
+namespace binpick {
+
+// One scan: its points in its sensor frame S (metres; normals optional, toward the sensor), the sensor's pose in
+// the world when known, and a name for messages (the file).
+struct TeachScan {
+  PointCloud cloud_S;
+  std::optional<Eigen::Isometry3d> X_WS;
+  std::string name;
+};
+
+struct TeachParams {
+  int max_scans = 4;
+  ScanSegmentationParams segmentation;
+  ScanAlignmentParams alignment;
+  double resample_m = 0.0015;      // voxel edge of the merged cloud
+  int outlier_neighbours = 12;     // statistical outlier removal: mean distance to this many neighbours ...
+  double outlier_stddev = 2.5;     // ... more than this many standard deviations above the mean = an outlier
+  SurfaceReconstructionParams surface;
+  double seen_distance_m = 0.003;  // coverage and symmetry: a surface point this near a scan point was seen
+  double min_coverage = 0.8;       // below this share of the surface seen, the reply warns
+};
+
+// One scan's figures.
+struct TaughtScan {
+  std::string name;
+  int64_t input_points = 0, prepared_points = 0, support_points = 0, part_points = 0;
+  int support_planes = 0, clusters = 0;
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor in O
+  double overlap = 1.0;   // alignment fitness against the scans before it (1 for the first)
+  double icp_rms_m = 0.0;
+  bool by_sensor_pose = false;
+};
+
+struct TaughtPart {
+  TriangleMesh mesh_O;        // closed surface, O, metres, outward triangles
+  PointCloud merged_O;        // the merged, resampled scan points with outward normals (O, metres)
+  std::string frame_O;        // what O is, in words
+  std::vector<TaughtScan> scans;
+  int64_t merged_points_before_cleaning = 0, outliers_removed = 0;
+  SurfaceFidelity fidelity;   // of merged_O to mesh_O
+  TeachCoverage coverage;
+  EstimatedSymmetry symmetry;
+  std::vector<std::string> warnings;  // honest limits: unseen sides, low coverage, weak alignment
+  double seconds = 0.0;
+};
+
+// Teaches the part. InvalidArgument for no scans or more than max_scans, sensor poses for some scans only, an empty
+// scan, a scan without a part or with two objects; FailedPrecondition when a scan does not overlap the others
+// (alignment fitness below alignment.min_overlap). Each message names the scan.
+absl::StatusOr<TaughtPart> TeachPartFromScans(const std::vector<TeachScan>& scans, const TeachParams& params = {});
+
+}  // namespace binpick

@@ -1,0 +1,55 @@
+#pragma once
+// ScanAlignment: the pose of one teach scan's part points in the taught part frame O, against a reference cloud
+// (the scans merged so far, in O). Coarse: the reference becomes a PPF voting model (PartModel built from one
+// small triangle "splat" per reference point, oriented by its normal), the scan votes with its best reference
+// points (PpfVoting, as recognition does), and the best-voted hypotheses are refined by the engine's
+// point-to-plane ICP (RefinePointToPlane); the pose whose scan points overlap the reference most wins. With a
+// known initial pose (sensor poses given) only the ICP runs. The overlap (share of the scan's points within
+// inlier_distance_m of a reference point) is the alignment's fitness: below min_overlap the scans do not overlap
+// enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
+// deterministic.
+
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "engine/cloud/point_cloud.h"
+#include "engine/recognition3d/icp_refine.h"
+
+namespace binpick {
+
+struct ScanAlignmentParams {
+  int references = 60;               // scan reference points that vote (best first by PpfVoting's heuristic)
+  int peaks_per_reference = 3;       // hypotheses kept per reference
+  int hypotheses = 40;               // best-voted hypotheses refined by ICP
+  double inlier_distance_m = 0.003;  // a scan point this close to a reference point overlaps it
+  double min_overlap = 0.25;         // share of the scan's points that must overlap the reference
+  double splat_radius_m = 0.0018;    // circumradius of the reference splats (about the point spacing)
+  IcpParams icp;
+};
+
+struct ScanAlignment {
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor S in the part frame O
+  double overlap = 0.0;       // share of the scan's points within inlier_distance_m of the reference
+  double rms_m = 0.0;         // ICP point-to-plane RMS
+  int hypotheses_tried = 0;
+};
+
+// Coarse-to-fine alignment of scan_S (part points, S, normals toward the sensor) onto reference_O (O, normals
+// outward). FailedPrecondition naming `what` when no pose reaches min_overlap (the scans do not overlap);
+// InvalidArgument when the reference cannot make a model.
+absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const PointCloud& scan_S,
+                                             const ScanAlignmentParams& params, const std::string& what);
+
+// ICP only, from X_OS_init (a known sensor pose). The result keeps X_OS_init when ICP does not improve the
+// overlap; its overlap says how well the scans agree.
+absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const PointCloud& scan_S,
+                                                  const Eigen::Isometry3d& X_OS_init,
+                                                  const ScanAlignmentParams& params);
+
+// Share of cloud_S's points that lie, at X_OS, within distance_m of a point of reference_O.
+double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, const Eigen::Isometry3d& X_OS,
+                    double distance_m);
+
+}  // namespace binpick

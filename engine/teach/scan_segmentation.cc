@@ -1,0 +1,104 @@
+#include "engine/teach/scan_segmentation.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "engine/cloud/scene_preparation.h"
+#include "engine/recognition3d/point_grid.h"
+
+namespace binpick {
+namespace {
+
+// The prepared points off every support plane (farther than clearance in front of it).
+PointCloud WithoutSupport(const PointCloud& cloud_S, const std::vector<Eigen::Hyperplane<double, 3>>& planes,
+                          const ScanSegmentationParams& params) {
+  PointCloud out;
+  for (size_t i = 0; i < cloud_S.size(); ++i) {
+    const Eigen::Vector3d p = cloud_S.points[i].cast<double>();
+    bool support = false;
+    for (const auto& plane : planes) support = support || plane.signedDistance(p) < params.plane_clearance_m;
+    if (support || (params.box_S && !params.box_S->contains(p))) continue;
+    out.points.push_back(cloud_S.points[i]);
+    out.normals.push_back(cloud_S.normals[i]);
+  }
+  return out;
+}
+
+// Euclidean clusters of `cloud` (point indices), largest first (ties: the one with the lowest first index).
+std::vector<std::vector<int32_t>> EuclideanClusters(const PointCloud& cloud, double gap_m) {
+  const PointGrid grid(&cloud.points, static_cast<float>(gap_m));
+  std::vector<uint8_t> seen(cloud.size(), 0);
+  std::vector<std::vector<int32_t>> clusters;
+  std::vector<int32_t> neighbours;
+  for (size_t seed = 0; seed < cloud.size(); ++seed) {
+    if (seen[seed]) continue;
+    std::vector<int32_t> cluster{static_cast<int32_t>(seed)};
+    seen[seed] = 1;
+    for (size_t k = 0; k < cluster.size(); ++k) {
+      neighbours.clear();
+      grid.RadiusSearch(cloud.points[cluster[k]], static_cast<float>(gap_m), &neighbours);
+      for (const int32_t j : neighbours) {
+        if (!seen[j]) seen[j] = 1, cluster.push_back(j);
+      }
+    }
+    clusters.push_back(std::move(cluster));
+  }
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return clusters;
+}
+
+absl::StatusOr<PointCloud> PreparedWithNormals(const PointCloud& cloud_S, const ScanSegmentationParams& params,
+                                               const std::string& what, SegmentedScan* out) {
+  for (const Eigen::Vector3f& p : cloud_S.points) out->input_points += p.allFinite() ? 1 : 0;
+  if (out->input_points == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(what, " is empty: it has no finite point. Scan the part again."));
+  }
+  ScenePreparationParams prep;
+  prep.voxel_size_m = params.voxel_m;
+  absl::StatusOr<PreparedScene> prepared = PrepareScene(cloud_S, prep);
+  if (!prepared.ok()) return absl::InvalidArgumentError(absl::StrCat(what, ": ", prepared.status().message()));
+  out->prepared_points = static_cast<int64_t>(prepared->cloud_S.size());
+  return std::move(prepared->cloud_S);
+}
+
+}  // namespace
+
+absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const ScanSegmentationParams& params,
+                                                const std::string& what) {
+  if (!(params.voxel_m > 0.0) || !(params.cluster_gap_m > 0.0) || params.min_part_points < 1) {
+    return absl::InvalidArgumentError("scan segmentation: voxel_m, cluster_gap_m and min_part_points must be > 0");
+  }
+  SegmentedScan out;
+  absl::StatusOr<PointCloud> prepared = PreparedWithNormals(cloud_S, params, what, &out);
+  if (!prepared.ok()) return prepared.status();
+  const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(*prepared, params.support);
+  out.support_planes = static_cast<int>(planes.size());
+  const PointCloud off_support = WithoutSupport(*prepared, planes, params);
+  out.support_points = out.prepared_points - static_cast<int64_t>(off_support.size());
+  const std::vector<std::vector<int32_t>> clusters = EuclideanClusters(off_support, params.cluster_gap_m);
+  for (const auto& c : clusters) out.clusters += static_cast<int>(c.size()) >= params.min_part_points ? 1 : 0;
+  if (clusters.empty() || static_cast<int>(clusters[0].size()) < params.min_part_points) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, " shows no part: ", out.prepared_points, " points, ", out.support_points, " of them on ",
+        out.support_planes, " support plane(s), largest object left ", clusters.empty() ? 0 : clusters[0].size(),
+        " points (at least ", params.min_part_points, " needed). Check the units and that the part is in view."));
+  }
+  if (clusters.size() > 1) out.second_cluster_points = static_cast<int64_t>(clusters[1].size());
+  if (out.second_cluster_points >= params.min_part_points &&
+      out.second_cluster_points >= params.second_object_share * static_cast<double>(clusters[0].size())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, " shows two objects (", clusters[0].size(), " and ", out.second_cluster_points,
+        " points, more than ", params.cluster_gap_m * 1e3, " mm apart): put the part alone on the support, or give "
+        "a box around it."));
+  }
+  for (const int32_t i : clusters[0]) {
+    out.part_S.points.push_back(off_support.points[i]);
+    out.part_S.normals.push_back(off_support.normals[i]);
+  }
+  return out;
+}
+
+}  // namespace binpick
