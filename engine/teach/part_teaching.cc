@@ -156,6 +156,14 @@ absl::StatusOr<TaughtPart> TeachPartFromScans(const std::vector<TeachScan>& scan
   out.coverage = MeasureTeachCoverage(out.mesh_O, out.merged_O, params.seen_distance_m);
   out.symmetry = EstimateSymmetry(out.merged_O, params.seen_distance_m);
   AddCoverageWarnings(params, &out);
+  if (params.surface.trim_distance_m > 0.0) {
+    out.mesh_O = TrimToSeenSurface(out.mesh_O, out.merged_O, params.surface.trim_distance_m, &out.trimmed_area_share);
+  }
+  if (out.trimmed_area_share > 0.0) {
+    out.warnings.push_back(absl::StrCat(
+        "the stored surface is open where the part was never seen (", std::round(out.trimmed_area_share * 100.0),
+        " % of the closed reconstruction removed): gripper collision with those sides is not checked"));
+  }
   out.seconds = SecondsSince(t0);
   return out;
 }

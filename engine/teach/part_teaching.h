@@ -57,7 +57,9 @@ struct TaughtScan {
 };
 
 struct TaughtPart {
-  TriangleMesh mesh_O;        // closed surface, O, metres, outward triangles
+  TriangleMesh mesh_O;        // the surface, O, metres, outward triangles: closed, or open where never seen
+                              // (surface.trim_distance_m > 0 and trimmed_area_share > 0)
+  double trimmed_area_share = 0.0;  // of the closed Poisson surface, removed as never seen
   PointCloud merged_O;        // the merged, resampled scan points with outward normals (O, metres)
   std::string frame_O;        // what O is, in words
   std::vector<TaughtScan> scans;

@@ -2,10 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "engine/common/percentile.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/recognition3d/part_model.h"
 #include "engine/recognition3d/point_grid.h"
@@ -32,6 +36,53 @@ TriangleMesh SplatMesh(const PointCloud& cloud, double radius_m) {
   return mesh;
 }
 
+// The scan's nearest depth per direction cell (x/z, y/z) of its sensor: what the sensor saw along each ray.
+class DirectionDepthMap {
+ public:
+  DirectionDepthMap(const PointCloud& scan_S, double cell_m) {
+    std::vector<double> z;
+    for (const Eigen::Vector3f& p : scan_S.points) z.push_back(p.z());
+    cell_ = cell_m / std::max(1e-3, Percentile(z, 0.5));
+    for (const Eigen::Vector3f& p : scan_S.points) {
+      if (!(p.z() > 0.0f)) continue;
+      auto [it, added] = nearest_z_.emplace(Key(p), p.z());
+      if (!added) it->second = std::min(it->second, p.z());
+    }
+  }
+  // The nearest depth seen along q_S's ray; infinity where the scan has no point.
+  float NearestZ(const Eigen::Vector3f& q_S) const {
+    const auto it = nearest_z_.find(Key(q_S));
+    return it == nearest_z_.end() ? std::numeric_limits<float>::infinity() : it->second;
+  }
+
+ private:
+  int64_t Key(const Eigen::Vector3f& p) const {
+    const int64_t u = static_cast<int64_t>(std::floor(p.x() / p.z() / cell_)) + (1 << 20);
+    const int64_t v = static_cast<int64_t>(std::floor(p.y() / p.z() / cell_)) + (1 << 20);
+    return (u << 21) | v;
+  }
+  double cell_ = 1.0;
+  std::unordered_map<int64_t, float> nearest_z_;
+};
+
+// Share of the reference's sensor-facing points that, at X_OS, would float in front of what the scan saw along
+// their ray (by more than tolerance_m): free space the scan saw through. A wrong pose that slides flat faces onto
+// each other overlaps well but puts the rest of the reference into that free space.
+double FreeSpaceViolation(const PointCloud& reference_O, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_OS,
+                          double tolerance_m) {
+  const Eigen::Isometry3f X_SO = X_OS.inverse().cast<float>();
+  int64_t considered = 0, violations = 0;
+  for (size_t i = 0; i < reference_O.size(); ++i) {
+    const Eigen::Vector3f q = X_SO * reference_O.points[i], n = X_SO.linear() * reference_O.normals[i];
+    if (!(q.z() > 0.0f) || n.dot(-q) <= 0.0f) continue;
+    const float seen_z = depth.NearestZ(q);
+    if (!std::isfinite(seen_z)) continue;
+    ++considered;
+    violations += q.z() < seen_z - tolerance_m ? 1 : 0;
+  }
+  return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
+}
+
 // The best-voted hypotheses X_SO (O = the reference's frame) of scan_S against `model`.
 std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCloud& scan_S,
                                            const ScanAlignmentParams& params) {
@@ -50,13 +101,14 @@ std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCl
 
 // ICP of the reference model onto the scan from X_SO_init; the scan's pose in O and its overlap.
 ScanAlignment RefineOne(const PartModel& model, const PointCloud& reference_O, const PointCloud& scan_S,
-                        const PointGrid& grid_S, const Eigen::Isometry3d& X_SO_init,
+                        const PointGrid& grid_S, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_SO_init,
                         const ScanAlignmentParams& params) {
   const IcpResult icp = RefinePointToPlane(model, X_SO_init, scan_S, grid_S, Eigen::Vector3f::Zero(), params.icp);
   ScanAlignment out;
   out.X_OS = (icp.ok ? icp.X_SO : X_SO_init).inverse();
   out.rms_m = icp.rms_m;
   out.overlap = OverlapShare(reference_O, scan_S, out.X_OS, params.inlier_distance_m);
+  out.free_space_violation = FreeSpaceViolation(reference_O, depth, out.X_OS, params.free_space_tolerance_m);
   return out;
 }
 
@@ -64,6 +116,7 @@ ScanAlignment RefineOne(const PartModel& model, const PointCloud& reference_O, c
 struct AlignmentSetup {
   std::shared_ptr<const PartModel> model;
   PointGrid grid_S;
+  std::unique_ptr<DirectionDepthMap> depth;
 };
 
 absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const PointCloud& scan_S,
@@ -77,7 +130,24 @@ absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const PointC
   setup.model = std::move(*model);
   const double max_rel = *std::max_element(params.icp.max_distance_rel.begin(), params.icp.max_distance_rel.end());
   setup.grid_S = PointGrid(&scan_S.points, static_cast<float>(max_rel * setup.model->diameter_m()));
+  setup.depth = std::make_unique<DirectionDepthMap>(scan_S, params.depth_cell_m);
   return setup;
+}
+
+// The winner refined again at the finest level only, with more iterations (sliding flat faces converge slowly);
+// kept when the overlap does not drop and free space still agrees.
+ScanAlignment PolishWinner(const AlignmentSetup& setup, const PointCloud& reference_O, const PointCloud& scan_S,
+                           const ScanAlignment& winner, const ScanAlignmentParams& params) {
+  ScanAlignmentParams fine = params;
+  fine.icp.max_distance_rel = {params.icp.max_distance_rel.back() * 2.0, params.icp.max_distance_rel.back()};
+  fine.icp.iterations_per_level = 30;
+  fine.icp.point_to_point_weight = 0.3;
+  ScanAlignment polished =
+      RefineOne(*setup.model, reference_O, scan_S, setup.grid_S, *setup.depth, winner.X_OS.inverse(), fine);
+  polished.hypotheses_tried = winner.hypotheses_tried;
+  const bool better = polished.overlap >= winner.overlap - 0.01 &&
+                      polished.free_space_violation <= params.max_free_space_violation;
+  return better ? polished : winner;
 }
 
 }  // namespace
@@ -99,16 +169,19 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
   const std::vector<PoseHypothesis> hypotheses = BestHypotheses(*setup->model, scan_S, params);
   ScanAlignment best;
   for (const PoseHypothesis& h : hypotheses) {
-    const ScanAlignment a = RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, h.X_SO, params);
+    const ScanAlignment a = RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, h.X_SO, params);
+    if (a.free_space_violation > params.max_free_space_violation) continue;
     if (a.overlap > best.overlap || (a.overlap == best.overlap && a.rms_m < best.rms_m)) best = a;
   }
   best.hypotheses_tried = static_cast<int>(hypotheses.size());
+  if (best.overlap > 0.0) best = PolishWinner(*setup, reference_O, scan_S, best, params);
   if (best.overlap < params.min_overlap) {
     return absl::FailedPreconditionError(absl::StrCat(
         what, " does not overlap the scans before it: at best ", std::round(best.overlap * 1000.0) / 10.0,
         " % of its points lie within ", params.inlier_distance_m * 1e3, " mm of them after alignment (", 
         params.min_overlap * 100.0, " % needed, ", best.hypotheses_tried,
-        " poses tried). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
+        " poses tried, those putting more than ", params.max_free_space_violation * 100.0,
+        " % of the earlier scans' points into space this scan saw through left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
         "or give the sensor poses."));
   }
   return best;
@@ -122,9 +195,11 @@ absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O,
   ScanAlignment given;
   given.X_OS = X_OS_init;
   given.overlap = OverlapShare(reference_O, scan_S, X_OS_init, params.inlier_distance_m);
+  given.free_space_violation = FreeSpaceViolation(reference_O, *setup->depth, X_OS_init, params.free_space_tolerance_m);
   const ScanAlignment refined =
-      RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, X_OS_init.inverse(), params);
-  return refined.overlap > given.overlap ? refined : given;
+      RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, X_OS_init.inverse(), params);
+  return refined.overlap > given.overlap && refined.free_space_violation <= params.max_free_space_violation ? refined
+                                                                                                          : given;
 }
 
 }  // namespace binpick

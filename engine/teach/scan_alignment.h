@@ -3,7 +3,8 @@
 // (the scans merged so far, in O). Coarse: the reference becomes a PPF voting model (PartModel built from one
 // small triangle "splat" per reference point, oriented by its normal), the scan votes with its best reference
 // points (PpfVoting, as recognition does), and the best-voted hypotheses are refined by the engine's
-// point-to-plane ICP (RefinePointToPlane); the pose whose scan points overlap the reference most wins. With a
+// point-to-plane ICP (RefinePointToPlane); of the poses that keep the reference out of the space the scan saw
+// through (free-space check), the one whose scan points overlap the reference most wins. With a
 // known initial pose (sensor poses given) only the ICP runs. The overlap (share of the scan's points within
 // inlier_distance_m of a reference point) is the alignment's fitness: below min_overlap the scans do not overlap
 // enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
@@ -23,9 +24,15 @@ struct ScanAlignmentParams {
   int references = 60;               // scan reference points that vote (best first by PpfVoting's heuristic)
   int peaks_per_reference = 3;       // hypotheses kept per reference
   int hypotheses = 40;               // best-voted hypotheses refined by ICP
-  double inlier_distance_m = 0.003;  // a scan point this close to a reference point overlaps it
-  double min_overlap = 0.25;         // share of the scan's points that must overlap the reference
+  double inlier_distance_m = 0.002;  // a scan point this close to a reference point overlaps it
+  double min_overlap = 0.4;          // share of the scan's points that must overlap the reference
   double splat_radius_m = 0.0018;    // circumradius of the reference splats (about the point spacing)
+  // Free space: a pose may put at most this share of the reference's sensor-facing points more than
+  // free_space_tolerance_m in front of what the scan saw along their ray (cells of depth_cell_m at the scan's
+  // median depth).
+  double max_free_space_violation = 0.05;
+  double free_space_tolerance_m = 0.004;
+  double depth_cell_m = 0.003;
   IcpParams icp;
 };
 
@@ -33,6 +40,7 @@ struct ScanAlignment {
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor S in the part frame O
   double overlap = 0.0;       // share of the scan's points within inlier_distance_m of the reference
   double rms_m = 0.0;         // ICP point-to-plane RMS
+  double free_space_violation = 0.0;  // share of the reference's sensor-facing points in the scan's free space
   int hypotheses_tried = 0;
 };
 

@@ -1,11 +1,13 @@
 #include "engine/teach/scan_segmentation.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "engine/cloud/scene_preparation.h"
+#include "engine/common/percentile.h"
 #include "engine/recognition3d/point_grid.h"
 
 namespace binpick {
@@ -50,6 +52,26 @@ std::vector<std::vector<int32_t>> EuclideanClusters(const PointCloud& cloud, dou
   return clusters;
 }
 
+// Median distance from a point to its nearest neighbour (over an even stride of at most 2000 points), capped at
+// 20 mm.
+double MedianSpacing(const PointCloud& cloud) {
+  constexpr float kCap = 0.02f;
+  const PointGrid grid(&cloud.points, kCap);
+  const size_t stride = std::max<size_t>(1, cloud.size() / 2000);
+  std::vector<double> spacing;
+  std::vector<int32_t> near;
+  for (size_t i = 0; i < cloud.size(); i += stride) {
+    near.clear();
+    grid.RadiusSearch(cloud.points[i], kCap, &near);
+    float best = kCap;
+    for (const int32_t j : near) {
+      if (static_cast<size_t>(j) != i) best = std::min(best, (cloud.points[j] - cloud.points[i]).norm());
+    }
+    spacing.push_back(best);
+  }
+  return Percentile(spacing, 0.5);
+}
+
 absl::StatusOr<PointCloud> PreparedWithNormals(const PointCloud& cloud_S, const ScanSegmentationParams& params,
                                                const std::string& what, SegmentedScan* out) {
   for (const Eigen::Vector3f& p : cloud_S.points) out->input_points += p.allFinite() ? 1 : 0;
@@ -78,7 +100,8 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
   out.support_planes = static_cast<int>(planes.size());
   const PointCloud off_support = WithoutSupport(*prepared, planes, params);
   out.support_points = out.prepared_points - static_cast<int64_t>(off_support.size());
-  const std::vector<std::vector<int32_t>> clusters = EuclideanClusters(off_support, params.cluster_gap_m);
+  const double gap_m = std::max(params.cluster_gap_m, params.gap_per_spacing * MedianSpacing(off_support));
+  const std::vector<std::vector<int32_t>> clusters = EuclideanClusters(off_support, gap_m);
   for (const auto& c : clusters) out.clusters += static_cast<int>(c.size()) >= params.min_part_points ? 1 : 0;
   if (clusters.empty() || static_cast<int>(clusters[0].size()) < params.min_part_points) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -91,7 +114,7 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
       out.second_cluster_points >= params.second_object_share * static_cast<double>(clusters[0].size())) {
     return absl::InvalidArgumentError(absl::StrCat(
         what, " shows two objects (", clusters[0].size(), " and ", out.second_cluster_points,
-        " points, more than ", params.cluster_gap_m * 1e3, " mm apart): put the part alone on the support, or give "
+        " points, more than ", std::round(gap_m * 1e4) / 10.0, " mm apart): put the part alone on the support, or give "
         "a box around it."));
   }
   for (const int32_t i : clusters[0]) {

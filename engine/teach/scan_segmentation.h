@@ -21,7 +21,10 @@ namespace binpick {
 struct ScanSegmentationParams {
   double voxel_m = 0.0015;            // subsampling of the scan (and the spacing of the taught model's points)
   double plane_clearance_m = 0.002;   // points this close to a support plane (or behind it) are the support
-  double cluster_gap_m = 0.005;       // points closer than this belong to one cluster
+  // Points closer than the gap belong to one cluster: cluster_gap_m, or gap_per_spacing times the median spacing
+  // of the prepared points when that is larger (a sparse scan).
+  double cluster_gap_m = 0.005;
+  double gap_per_spacing = 3.0;
   int min_part_points = 150;          // the part's cluster must have at least this many points
   // A second cluster with at least this share of the largest one's points (and min_part_points) is a second
   // object: the scan is refused.

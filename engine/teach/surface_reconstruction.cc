@@ -5,12 +5,15 @@
 #include <pcl/surface/poisson.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cmath>
 #include <memory>
 #include <vector>
 
 #include "engine/common/percentile.h"
 #include "engine/mesh/embree_scene.h"
+#include "engine/recognition3d/point_grid.h"
 
 namespace binpick {
 namespace {
@@ -26,13 +29,20 @@ pcl::PointCloud<pcl::PointNormal>::Ptr ToPcl(const PointCloud& cloud) {
   return out;
 }
 
-// Signed volume of a closed mesh (> 0 when its triangles are counter-clockwise seen from outside).
-double SignedVolume(const TriangleMesh& mesh) {
-  double v = 0.0;
+// Share of the triangles near a cloud point whose face normal agrees with that point's normal (Poisson's winding
+// is not documented; the points' outward normals decide).
+double AgreeingShare(const TriangleMesh& mesh, const PointCloud& cloud) {
+  constexpr float kNear = 0.003f;
+  const PointGrid grid(&cloud.points, kNear);
+  int64_t near = 0, agree = 0;
   for (const auto& t : mesh.triangles) {
-    v += mesh.vertices[t[0]].dot(mesh.vertices[t[1]].cross(mesh.vertices[t[2]])) / 6.0;
+    const Eigen::Vector3d a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
+    const int32_t i = grid.Nearest(((a + b + c) / 3.0).cast<float>(), kNear);
+    if (i < 0) continue;
+    ++near;
+    agree += (b - a).cross(c - a).dot(cloud.normals[i].cast<double>()) > 0.0 ? 1 : 0;
   }
-  return v;
+  return near == 0 ? 1.0 : static_cast<double>(agree) / static_cast<double>(near);
 }
 
 // Distance from p to the surface along +-direction (unit), capped at max_m.
@@ -76,10 +86,36 @@ absl::StatusOr<TriangleMesh> ReconstructSurface(const PointCloud& cloud_O, const
     }
   }
   if (mesh.triangles.empty()) return absl::InternalError("Poisson reconstruction gave no triangles");
-  if (SignedVolume(mesh) < 0.0) {
+  if (AgreeingShare(mesh, cloud_O) < 0.5) {
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   }
   return mesh;
+}
+
+TriangleMesh TrimToSeenSurface(const TriangleMesh& mesh_O, const PointCloud& cloud_O, double max_distance_m,
+                               double* trimmed_area_share) {
+  const PointGrid grid(&cloud_O.points, static_cast<float>(max_distance_m));
+  TriangleMesh out;
+  std::vector<int32_t> remap(mesh_O.vertices.size(), -1);
+  double total = 0.0, kept = 0.0;
+  for (const auto& t : mesh_O.triangles) {
+    const Eigen::Vector3d a = mesh_O.vertices[t[0]], b = mesh_O.vertices[t[1]], c = mesh_O.vertices[t[2]];
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    total += area;
+    if (grid.Nearest(((a + b + c) / 3.0).cast<float>(), static_cast<float>(max_distance_m)) < 0) continue;
+    kept += area;
+    std::array<int32_t, 3> u;
+    for (int k = 0; k < 3; ++k) {
+      if (remap[t[k]] < 0) {
+        remap[t[k]] = static_cast<int32_t>(out.vertices.size());
+        out.vertices.push_back(mesh_O.vertices[t[k]]);
+      }
+      u[k] = remap[t[k]];
+    }
+    out.triangles.push_back(u);
+  }
+  *trimmed_area_share = total > 0.0 ? 1.0 - kept / total : 0.0;
+  return out;
 }
 
 absl::StatusOr<SurfaceFidelity> MeasureSurfaceFidelity(const PointCloud& cloud_O, const TriangleMesh& mesh_O,

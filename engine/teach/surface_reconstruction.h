@@ -17,6 +17,9 @@ struct SurfaceReconstructionParams {
   float samples_per_node = 1.5f;
   float point_weight = 4.0f;  // screening: pull of the points against the smooth fill
   double max_probe_m = 0.01;  // fidelity probes along the normal reach this far (farther counts as this)
+  // Poisson closes unseen sides with a smooth balloon larger than the part; triangles farther than this from every
+  // scan point are removed (0 = keep the closed surface).
+  double trim_distance_m = 0.004;
 };
 
 struct SurfaceFidelity {
@@ -28,6 +31,12 @@ struct SurfaceFidelity {
 // The surface of cloud_O (O, metres, unit outward normals), outward counter-clockwise triangles, in O.
 // InvalidArgument for fewer than 100 points or no normals; Internal when the reconstruction gives no triangles.
 absl::StatusOr<TriangleMesh> ReconstructSurface(const PointCloud& cloud_O, const SurfaceReconstructionParams& params);
+
+// The triangles of mesh_O whose centre lies within max_distance_m of a point of cloud_O (vertices compacted): the
+// surface where the scans saw the part, open where they did not. *trimmed_area_share gets the share of the surface
+// area removed.
+TriangleMesh TrimToSeenSurface(const TriangleMesh& mesh_O, const PointCloud& cloud_O, double max_distance_m,
+                               double* trimmed_area_share);
 
 // Distances of cloud_O's points to mesh_O along their normals.
 absl::StatusOr<SurfaceFidelity> MeasureSurfaceFidelity(const PointCloud& cloud_O, const TriangleMesh& mesh_O,

@@ -73,11 +73,15 @@ TeachCoverage MeasureTeachCoverage(const TriangleMesh& mesh_O, const PointCloud&
     }
   }
   out.seen_share = total > 0.0 ? seen / total : 0.0;
+  // Every direction faces some of a closed part's surface: a side with (almost) no surface facing it was never
+  // reconstructed, i.e. never seen.
   for (int side = 0; side < 6; ++side) {
-    out.side_seen_share[side] = side_total[side] > 0.0 ? side_seen[side] / side_total[side] : 1.0;
+    const bool no_surface = side_total[side] < 0.02 * total;
+    out.side_seen_share[side] = no_surface ? 0.0 : side_seen[side] / side_total[side];
     if (out.side_seen_share[side] >= 0.5) continue;
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%s (%.0f %% seen)", kSideNames[side], 100.0 * out.side_seen_share[side]);
+    std::snprintf(buf, sizeof buf, no_surface ? "%s (no surface faces it)" : "%s (%.0f %% seen)", kSideNames[side],
+                  100.0 * out.side_seen_share[side]);
     out.unseen_sides.push_back(buf);
   }
   return out;

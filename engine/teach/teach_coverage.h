@@ -2,7 +2,8 @@
 // TeachCoverage: how much of a taught part's reconstructed surface the scans saw, and the symmetry the seen surface
 // suggests. A triangle of the surface is seen when a merged scan point lies within seen_distance_m of its centre;
 // the rest is Poisson's closure of sides no scan saw. Coverage is the seen share of the surface area, overall and per
-// face direction of O (+X, -X, +Y, -Y, +Z, -Z: the triangles whose outward normal is within 45 deg of the axis).
+// face direction of O (+X, -X, +Y, -Y, +Z, -Z: the triangles whose outward normal is within 45 deg of the axis); a
+// direction that (almost) no surface faces counts as unseen (Poisson may leave a side open rather than close it).
 // Symmetry: for each principal axis of the seen points (through their centroid), the N-fold turns (N = 2, 3, 4, 6)
 // and a continuous one (turns of 20, 45 and 90 deg all) that map the seen points onto themselves (at least
 // symmetric_share of them within seen_distance_m of another); the strongest wins (continuous, then the highest N).

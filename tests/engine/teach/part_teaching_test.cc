@@ -1,0 +1,165 @@
+// Teaching a part from synthetic scans of its CAD (the CAD hidden from the teach step), and the bad inputs.
+#include "engine/teach/part_teaching.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "engine/recognition3d/part_detector.h"
+#include "engine/cloud/support_planes.h"
+#include "engine/sim/teach_scan_render.h"
+#include "tests/engine/recognition3d/test_parts.h"
+
+namespace binpick {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_poses) {
+  std::vector<TeachScan> scans;
+  for (size_t k = 0; k < rendered.clouds_S.size(); ++k) {
+    TeachScan s;
+    s.cloud_S = rendered.clouds_S[k];
+    if (with_poses) s.X_WS = rendered.X_WS[k];
+    s.name = "s" + std::to_string(k + 1);
+    scans.push_back(std::move(s));
+  }
+  return scans;
+}
+
+// The part turned on the table by turn_deg about the vertical between scans (a turntable), seen from 50 deg
+// elevation by a fixed sensor: neighbouring scans share the top and a side.
+std::vector<TeachScanView> TurntableViews(int n, double turn_deg = 90.0) {
+  std::vector<TeachScanView> views;
+  for (int k = 0; k < n; ++k) {
+    TeachScanView v;
+    v.R_WO = Eigen::AngleAxisd(k * turn_deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    v.elevation_rad = 50.0 * kDeg;
+    v.azimuth_rad = 30.0 * kDeg;
+    views.push_back(v);
+  }
+  return views;
+}
+
+TEST(PartTeaching, TeachesTheElbowFromTwoScansWithoutPosesAndFindsItOnATable) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered = RenderTeachScans(cad_O, TurntableViews(2), PinholeCamera{}, {}, 7);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, false));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_GT(taught->scans[1].overlap, 0.25);
+  EXPECT_LT(taught->fidelity.median_m, 0.0005);
+  EXPECT_LT(taught->fidelity.p95_m, 0.002);
+  // O is the first scan's sensor frame: the CAD frame C sits at X_OC = X_S1C = X_WS1^-1 X_WC.
+  const Eigen::Isometry3d X_OC = rendered->X_WS[0].inverse() * rendered->X_WO[0];
+  // Scan 2's sensor, found by the PPF match + ICP, against the truth X_OS2 = X_OC X_CW X_WS2.
+  const Eigen::Isometry3d X_OS2 = X_OC * rendered->X_WO[1].inverse() * rendered->X_WS[1];
+  // At the part (its CAD centre seen from S2), the found and the true alignment agree within 2 mm.
+  const Eigen::Vector3d p_S2 = (rendered->X_WS[1].inverse() * rendered->X_WO[1]) * cad_O.Bounds().center();
+  EXPECT_LT((taught->scans[1].X_OS * p_S2 - X_OS2 * p_S2).norm(), 0.002);
+  EXPECT_LT(Eigen::AngleAxisd(taught->scans[1].X_OS.linear().transpose() * X_OS2.linear()).angle(), 1.0 * kDeg);
+
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(taught->mesh_O);
+  ASSERT_TRUE(model.ok()) << model.status();
+  absl::StatusOr<std::shared_ptr<const PartModel>> cad_model = PartModel::Build(cad_O);
+  ASSERT_TRUE(cad_model.ok());
+  // Three elbows lying as taught (top up: the scans never saw the bottom), turned about the vertical, on the table.
+  std::vector<Eigen::Isometry3d> X_WC;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Isometry3d X = RestOnTable(cad_O, Eigen::AngleAxisd((20.0 + 110.0 * k) * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+    X.translation().x() += 0.11 * (k - 1);
+    X_WC.push_back(X);
+  }
+  const Eigen::Isometry3d X_WS = LookAtOrigin(0.6, 70 * kDeg, 10 * kDeg);
+  absl::StatusOr<PointCloud> scene_S = RenderTeachScan(cad_O, X_WC, X_WS, PinholeCamera{}, {}, 21);
+  ASSERT_TRUE(scene_S.ok());
+  DetectionParams dp;
+  dp.max_instances = 3;
+  dp.time_budget_s = 10.0;
+  dp.bin_planes_S = EstimateSupportPlanes_S(*scene_S);
+  absl::StatusOr<DetectionResult> found = DetectParts(**model, *scene_S, dp);
+  ASSERT_TRUE(found.ok()) << found.status();
+  // Strictly right (CAD centre within 3 mm, rotation within 3 deg of an instance; ADD-S would forgive the elbow's
+  // near-symmetric flips): at least one, as the best-scored detection.
+  int correct = 0;
+  for (size_t k = 0; k < found->detections.size(); ++k) {
+    const Eigen::Isometry3d X_SC = found->detections[k].X_SO * X_OC;
+    for (const Eigen::Isometry3d& X : X_WC) {
+      const Eigen::Isometry3d X_SC_true = X_WS.inverse() * X;
+      const bool right = (X_SC * cad_O.Bounds().center() - X_SC_true * cad_O.Bounds().center()).norm() < 0.003 &&
+                         Eigen::AngleAxisd(X_SC.linear().transpose() * X_SC_true.linear()).angle() < 3.0 * kDeg;
+      correct += right ? 1 : 0;
+    }
+  }
+  EXPECT_GE(correct, 1) << found->detections.size() << " detections";
+}
+
+TEST(PartTeaching, SaysWhichSidesWereNeverSeenFromOneScan) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered = RenderTeachScans(cad_O, TurntableViews(1), PinholeCamera{}, {}, 7);
+  ASSERT_TRUE(rendered.ok());
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, true));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  // O = W: the table's side (-Z) was never seen, and the warning says the acceptance test is not meaningful.
+  bool bottom_unseen = false;
+  for (const std::string& side : taught->coverage.unseen_sides) bottom_unseen = bottom_unseen || side.rfind("-Z", 0) == 0;
+  EXPECT_TRUE(bottom_unseen);
+  EXPECT_LT(taught->coverage.seen_share, 0.8);
+  bool warned = false;
+  for (const std::string& w : taught->warnings) warned = warned || w.find("acceptance test") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(PartTeaching, RefusesAnEmptyScanAndAScanOfTheTableAlone) {
+  TeachScan empty;
+  empty.name = "empty.ply";
+  absl::StatusOr<TaughtPart> r = TeachPartFromScans({empty});
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("empty.ply) is empty"), std::string::npos) << r.status();
+  absl::StatusOr<PointCloud> table =
+      RenderTeachScan(TriangleMesh{}, {}, LookAtOrigin(0.5, 1.0, 0.0), PinholeCamera{}, {}, 1);
+  ASSERT_TRUE(table.ok());
+  TeachScan t;
+  t.cloud_S = *table;
+  t.name = "table.ply";
+  r = TeachPartFromScans({t});
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("shows no part"), std::string::npos) << r.status();
+}
+
+TEST(PartTeaching, RefusesAScanWithTwoObjects) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  Eigen::Isometry3d X_WO1 = RestOnTable(cad_O, Eigen::Matrix3d::Identity()), X_WO2 = X_WO1;
+  X_WO1.translation().x() -= 0.06;
+  X_WO2.translation().x() += 0.06;
+  absl::StatusOr<PointCloud> cloud =
+      RenderTeachScan(cad_O, {X_WO1, X_WO2}, LookAtOrigin(0.5, 1.2, 0.3), PinholeCamera{}, {}, 1);
+  ASSERT_TRUE(cloud.ok());
+  TeachScan s;
+  s.cloud_S = *cloud;
+  s.name = "two.ply";
+  absl::StatusOr<TaughtPart> r = TeachPartFromScans({s});
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("two objects"), std::string::npos) << r.status();
+}
+
+TEST(PartTeaching, RefusesScansThatDoNotOverlap) {
+  // Scan 1 the elbow, scan 2 a plate larger than any face of it: no pose puts enough of the plate on the elbow.
+  const TriangleMesh elbow = testing_parts::Elbow(), box = MakeBoxMesh(Eigen::Vector3d(0.12, 0.08, 0.005));
+  const Eigen::Isometry3d X_WS = LookAtOrigin(0.5, 1.0, 0.2);
+  absl::StatusOr<PointCloud> a = RenderTeachScan(elbow, {RestOnTable(elbow, Eigen::Matrix3d::Identity())}, X_WS,
+                                                 PinholeCamera{}, {}, 1);
+  absl::StatusOr<PointCloud> b = RenderTeachScan(box, {RestOnTable(box, Eigen::Matrix3d::Identity())}, X_WS,
+                                                 PinholeCamera{}, {}, 2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  std::vector<TeachScan> scans(2);
+  scans[0].cloud_S = *a, scans[0].name = "a.ply";
+  scans[1].cloud_S = *b, scans[1].name = "b.ply";
+  absl::StatusOr<TaughtPart> r = TeachPartFromScans(scans);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition) << (r.ok() ? r->scans[1].overlap : -1.0);
+  EXPECT_NE(r.status().message().find("scan 2 (b.ply) does not overlap"), std::string::npos) << r.status();
+}
+
+}  // namespace
+}  // namespace binpick
