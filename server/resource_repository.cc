@@ -30,6 +30,10 @@ struct Kind<v1::Part> {
   static void StripBytes(v1::Part& p) {
     p.mutable_mesh()->clear_data();
     p.mutable_template_2d()->clear_mask_png();
+    if (p.has_teach()) {
+      p.mutable_teach()->clear_merged_points_xyz_f32();
+      p.mutable_teach()->clear_merged_normals_xyz_f32();
+    }
   }
 };
 

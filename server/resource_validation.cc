@@ -189,6 +189,12 @@ absl::Status ValidatePart(const binpick::v1::Part& part) {
   if (!t.origin_px().empty()) {
     if (absl::Status s = CheckVector(t.origin_px(), 2, false, "part.template_2d.origin_px"); !s.ok()) return s;
   }
+  const binpick::v1::PartTeachRecord& teach = part.teach();
+  if (teach.merged_points_xyz_f32().size() % 12 != 0 ||
+      teach.merged_normals_xyz_f32().size() != teach.merged_points_xyz_f32().size()) {
+    return absl::InvalidArgumentError(
+        "part.teach.merged_points_xyz_f32 must hold 12 bytes a point, and merged_normals_xyz_f32 as many bytes");
+  }
   return absl::OkStatus();
 }
 

@@ -15,6 +15,7 @@
 #include "clients/cpp/json_format.h"
 #include "clients/cpp/pick_commands.h"
 #include "clients/cpp/resource_files.h"
+#include "clients/cpp/teach_command.h"
 
 namespace {
 
@@ -388,6 +389,7 @@ int main(int argc, char** argv) {
   AddResourceCommands(app, "gripper models", grippers, &client, &out, &exit_code, false);
   AddResourceCommands(app, "robot cells", cells, &client, &out, &exit_code, false);
   AddResourceCommands(app, "calibrations of a cell", calibrations, &client, &out, &exit_code, true);
+  binpick::client::AddTeachCommand(app.get_subcommand("parts"), &client, &out.json, &exit_code);
 
   CLI11_PARSE(app, argc, argv);
   // gRPC reports a TLS handshake the server refused as "failed to connect ... Socket closed": say what to check.
