@@ -55,3 +55,6 @@ set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
 # Store read latency during a big mesh write (readers on their own connections), by hand.
 add_executable(binpick-store-reads-during-write store_reads_during_write.cc)
 target_link_libraries(binpick-store-reads-during-write PRIVATE binpick_store)
+# The strict 3D yardstick (strict_3d_scoring.cc) is shared by the 3D evaluation and the teach evaluation (issue 21).
+target_sources(binpick-eval-3d PRIVATE strict_3d_scoring.cc)
+target_sources(binpick-eval-teach PRIVATE strict_3d_scoring.cc)

@@ -47,6 +47,7 @@
 #include "engine/sim/pile_settling.h"
 #include "engine/sim/pose_metrics.h"
 #include "engine/sim/synthetic_bin.h"
+#include "tests/bench/strict_3d_scoring.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 #if defined(BINPICK_HAVE_OPENCV_PPF)
@@ -79,225 +80,11 @@ void PrintPoses(const std::string& what, const DetectionResult& r) {
   }
 }
 
-// One part under evaluation: its mesh (metres), the symmetry its model declares, the voting model PlanPicks uses
-// and the strict yardstick with the symmetries found from the mesh.
-struct EvalPart {
-  std::string name;
-  TriangleMesh mesh_O;
-  PartSymmetry declared;
-  std::shared_ptr<const PartModel> model;
-  std::unique_ptr<SymmetricPoseMetric> metric;
-};
-
-absl::Status PreparePart(EvalPart* part) {
-  PartModelParams mp;
-  mp.symmetry = part->declared;
-  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(part->mesh_O, mp);
-  if (!model.ok()) return model.status();
-  part->model = std::move(*model);
-  absl::StatusOr<PartSymmetries> symmetries = FindPartSymmetries(part->mesh_O);
-  if (!symmetries.ok()) return symmetries.status();
-  part->metric = std::make_unique<SymmetricPoseMetric>(part->mesh_O, std::move(*symmetries));
-  return absl::OkStatus();
-}
-
-// The detections of one PlanPicks call (X_WO, W) and its times.
-struct Look {
-  std::vector<Eigen::Isometry3d> X_WO;
-  double wall_s = 0.0, cpu_s = 0.0;
-};
-
-// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections.
-absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene& scene, const PointCloud& cloud_S,
-                                   const SyntheticBinParams& bin, int max_detections) {
-  PickRequest request;
-  request.scene.cloud = &cloud_S;
-  request.scene.camera = scene.camera;
-  request.part.name = "parts/" + part.name;
-  request.part.model = part.model.get();
-  request.part.mesh_O = &part.mesh_O;
-  PickCell cell;
-  cell.bin = CellBin(scene.X_WB, bin.bin_inner_size_m, bin.bin_wall_thickness_m);
-  cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
-  request.cell = cell;
-  request.options.max_detections = max_detections;
-  PickStageClock clock(std::chrono::system_clock::time_point::max());
-  const std::clock_t c0 = std::clock();
-  const auto t0 = Clock::now();
-  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
-  Look look;
-  look.wall_s = SecondsSince(t0);
-  look.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-  if (!result.ok()) return result.status();
-  for (const PickDetection& d : result->detections) look.X_WO.push_back(d.X_WO);
-  return look;
-}
-
-// The scene settled under gravity and rendered again (instances' poses and visibility updated).
-absl::Status SettleScene(const TriangleMesh& mesh_O, const SyntheticBinParams& bin, SyntheticBinScene* scene) {
-  std::vector<Eigen::Isometry3d> X_WO;
-  for (const SyntheticInstance& inst : scene->instances) X_WO.push_back(inst.X_WO);
-  absl::StatusOr<SettleResult> settled = SettleInstances(mesh_O, bin, &X_WO);
-  if (!settled.ok()) return settled.status();
-  if (absl::Status s = RenderBinDepth(mesh_O, scene->bin_mesh_W, X_WO, scene->camera, scene->X_WS, bin,
-                                      bin.seed * 7919u + 17u, &scene->depth_m, &scene->instance_id);
-      !s.ok()) {
-    return s;
-  }
-  absl::StatusOr<std::vector<InstanceVisibility>> vis =
-      MeasureInstanceVisibility(mesh_O, X_WO, scene->instance_id, scene->camera, scene->X_WS);
-  if (!vis.ok()) return vis.status();
-  for (size_t i = 0; i < X_WO.size(); ++i) {
-    SyntheticInstance& inst = scene->instances[i];
-    inst.X_WO = X_WO[i];
-    inst.X_SO = scene->X_WS.inverse() * X_WO[i];
-    inst.visible_pixels = (*vis)[i].visible_pixels;
-    inst.silhouette_pixels = (*vis)[i].silhouette_pixels;
-    inst.visible_fraction = (*vis)[i].visible_fraction;
-  }
-  return absl::OkStatus();
-}
-
-// The figures of one part and one kind of pile, strict and old.
-struct Tally {
-  int scenes = 0, placed = 0, visible = 0, found = 0, found_old = 0, flat_visible = 0, flat_found = 0;
-  int top_returned = 0, top_correct = 0, top_correct_old = 0, all_returned = 0, all_correct = 0, all_correct_old = 0;
-  std::vector<double> rot_deg, trans_mm, flat_rot_deg, flat_trans_mm, adds_rot_deg, top_wall_ms, top_cpu_ms,
-      all_wall_ms;
-};
-
-// ADD over the symmetries of every detection against every instance (pruned at the threshold).
-std::vector<std::vector<double>> AddMatrix(const EvalPart& part, const std::vector<Eigen::Isometry3d>& X_WO_found,
-                                           const SyntheticBinScene& scene, double thr) {
-  std::vector<std::vector<double>> add(X_WO_found.size());
-  for (size_t d = 0; d < X_WO_found.size(); ++d) {
-    for (const SyntheticInstance& inst : scene.instances) add[d].push_back(part.metric->Add(X_WO_found[d], inst.X_WO, thr));
-  }
-  return add;
-}
-
-// The old yardstick: per detection the instance of least ADD-S (-1 when none is below thr).
-std::vector<int> OldMatches(const EvalPart& part, const std::vector<Eigen::Isometry3d>& X_WO_found,
-                            const SyntheticBinScene& scene, double thr) {
-  std::vector<int> out;
-  for (const Eigen::Isometry3d& X : X_WO_found) {
-    double best = thr;
-    int best_i = -1;
-    for (size_t i = 0; i < scene.instances.size(); ++i) {
-      const double a = AddS(*part.model, X, scene.instances[i].X_WO);
-      if (a < best) best = a, best_i = static_cast<int>(i);
-    }
-    out.push_back(best_i);
-  }
-  return out;
-}
-
-void ScoreTop4(const EvalPart& part, const Look& top, const SyntheticBinScene& scene, Tally* t) {
-  const double thr = 0.1 * part.model->diameter_m();
-  const OneToOneMatch m = MatchOneToOne(AddMatrix(part, top.X_WO, scene, thr), scene.instances.size(), thr);
-  const std::vector<int> old = OldMatches(part, top.X_WO, scene, thr);
-  t->top_returned += top.X_WO.size();
-  for (size_t d = 0; d < top.X_WO.size(); ++d) {
-    t->top_correct += m.instance_of_detection[d] >= 0;
-    t->top_correct_old += old[d] >= 0;
-  }
-  t->top_wall_ms.push_back(1e3 * top.wall_s);
-  t->top_cpu_ms.push_back(1e3 * top.cpu_s);
-}
-
-void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& scene, int seed, Tally* t) {
-  const double thr = 0.1 * part.model->diameter_m();
-  const OneToOneMatch m = MatchOneToOne(AddMatrix(part, all.X_WO, scene, thr), scene.instances.size(), thr);
-  const std::vector<int> old = OldMatches(part, all.X_WO, scene, thr);
-  std::vector<uint8_t> old_matched(scene.instances.size(), 0);
-  t->all_returned += all.X_WO.size();
-  for (size_t d = 0; d < all.X_WO.size(); ++d) {
-    t->all_correct += m.instance_of_detection[d] >= 0;
-    t->all_correct_old += old[d] >= 0;
-    if (old[d] >= 0) old_matched[old[d]] = 1;
-    if (m.instance_of_detection[d] < 0 && std::getenv("EVAL_VERBOSE")) {
-      std::printf("  seed %d: false detection %zu (old yardstick: %s)\n", seed, d, old[d] >= 0 ? "correct" : "false");
-    }
-  }
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const SyntheticInstance& inst = scene.instances[i];
-    const bool flat = part.metric->LiesFlat(inst.X_WO);
-    const int d = m.detection_of_instance[i];
-    if (d >= 0) {
-      const PoseError e = part.metric->Error(all.X_WO[d], inst.X_WO);
-      (flat ? t->flat_rot_deg : t->rot_deg).push_back(e.rotation_rad * 180.0 / M_PI);
-      (flat ? t->flat_trans_mm : t->trans_mm).push_back(e.translation_m * 1e3);
-    }
-    if (inst.visible_fraction < 0.6) continue;
-    ++t->visible;
-    t->flat_visible += flat;
-    t->found += d >= 0;
-    t->flat_found += flat && d >= 0;
-    t->found_old += old_matched[i];
-    if (d < 0 && std::getenv("EVAL_VERBOSE")) {
-      std::printf("  seed %d: missed instance %zu (visible %.2f, %s)\n", seed, i, inst.visible_fraction,
-                  flat ? "flat" : "not flat");
-    }
-  }
-  t->all_wall_ms.push_back(1e3 * all.wall_s);
-}
-
-std::string Pct(int a, int b) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%d / %d = %.1f%%", a, b, b ? 100.0 * a / b : 0.0);
-  return buf;
-}
-
-void PrintTally(const EvalPart& part, const char* pile, const Tally& t) {
-  std::printf("%s, %s: %d scenes, %d parts placed (%.1f per scene)\n", part.name.c_str(), pile, t.scenes, t.placed,
-              static_cast<double>(t.placed) / std::max(1, t.scenes));
-  std::printf("  recall (visible >= 60%%):   strict %s   old ADD-S %s\n", Pct(t.found, t.visible).c_str(),
-              Pct(t.found_old, t.visible).c_str());
-  std::printf("  recall of flat parts:      strict %s\n", Pct(t.flat_found, t.flat_visible).c_str());
-  std::printf("  precision top-4:           strict %s   old ADD-S %s\n", Pct(t.top_correct, t.top_returned).c_str(),
-              Pct(t.top_correct_old, t.top_returned).c_str());
-  std::printf("  precision all:             strict %s   old ADD-S %s\n", Pct(t.all_correct, t.all_returned).c_str(),
-              Pct(t.all_correct_old, t.all_returned).c_str());
-  std::printf("  errors, not flat (%zu): rotation p50 %.2f p90 %.2f deg, translation p50 %.2f p90 %.2f mm\n",
-              t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9), Percentile(t.trans_mm, 0.5),
-              Percentile(t.trans_mm, 0.9));
-  std::printf("  errors, flat (%zu):     rotation p50 %.2f p90 %.2f deg, translation p50 %.2f p90 %.2f mm\n",
-              t.flat_rot_deg.size(), Percentile(t.flat_rot_deg, 0.5), Percentile(t.flat_rot_deg, 0.9),
-              Percentile(t.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.9));
-  std::printf("  PlanPicks top-4: wall median %.0f p90 %.0f ms, CPU median %.0f p90 %.0f ms; all: wall median %.0f ms\n",
-              Percentile(t.top_wall_ms, 0.5), Percentile(t.top_wall_ms, 0.9), Percentile(t.top_cpu_ms, 0.5),
-              Percentile(t.top_cpu_ms, 0.9), Percentile(t.all_wall_ms, 0.5));
-  std::printf("| %s | %s | %s | %s | %s | %s | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f |\n",
-              part.name.c_str(), pile, Pct(t.found, t.visible).c_str(), Pct(t.found_old, t.visible).c_str(),
-              Pct(t.top_correct, t.top_returned).c_str(), Pct(t.top_correct_old, t.top_returned).c_str(),
-              Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9), Percentile(t.trans_mm, 0.5),
-              Percentile(t.trans_mm, 0.9), Percentile(t.flat_rot_deg, 0.5), Percentile(t.flat_rot_deg, 0.9),
-              Percentile(t.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.9));
-}
-
-// Both looks of one scene, scored into `t`.
-void EvalScene(const EvalPart& part, const SyntheticBinScene& scene, const SyntheticBinParams& bp, Tally* t) {
-  absl::StatusOr<PointCloud> cloud = SyntheticSceneCloud_S(scene);
-  if (!cloud.ok()) {
-    std::printf("seed %u: %s\n", bp.seed, std::string(cloud.status().message()).c_str());
-    g_failed = true;
-    return;
-  }
-  ++t->scenes;
-  t->placed += scene.instances.size();
-  absl::StatusOr<Look> top = PlanPicksLook(part, scene, *cloud, bp, 4);
-  absl::StatusOr<Look> all = PlanPicksLook(part, scene, *cloud, bp, static_cast<int>(scene.instances.size()));
-  if (!top.ok() || !all.ok()) {
-    std::printf("seed %u: PlanPicks: %s\n", bp.seed, std::string((top.ok() ? all : top).status().message()).c_str());
-    g_failed = true;
-    return;
-  }
-  ScoreTop4(part, *top, scene, t);
-  ScoreAll(part, *all, scene, static_cast<int>(bp.seed), t);
-}
+using eval3d::EvalPart;
+using eval3d::Tally;
 
 void EvalSynthetic(EvalPart& part, int num_scenes, int instances) {
-  if (absl::Status s = PreparePart(&part); !s.ok()) {
+  if (absl::Status s = eval3d::PreparePart(&part); !s.ok()) {
     std::printf("%s: %s\n", part.name.c_str(), std::string(s.message()).c_str());
     g_failed = true;
     return;
@@ -307,63 +94,13 @@ void EvalSynthetic(EvalPart& part, int num_scenes, int instances) {
               part.metric->symmetries().description.c_str(), part.metric->symmetries().elements.size());
   const char* pile = std::getenv("EVAL_PILE");
   const bool random = !pile || std::string(pile) == "random", settled = !pile || std::string(pile) == "settled";
-  const int seed_base = std::getenv("EVAL_SEED_BASE") ? std::atoi(std::getenv("EVAL_SEED_BASE")) : 2000;
   Tally t_random, t_settled;
-  for (int s = 0; s < num_scenes; ++s) {
-    SyntheticBinParams bp;
-    bp.seed = static_cast<uint32_t>(seed_base + s);
-    bp.num_instances = instances > 0 ? instances : 10 + (s * 7) % 21;
-    // The larger bin also for a part that does not fit the default 400 x 300 mm floor (the longer tools).
-    if (instances <= 0 || part.mesh_O.BoundsDiagonal() >= 0.9 * 0.30) {
-      bp.bin_inner_size_m = Eigen::Vector3d(0.60, 0.45, 0.25);
-    }
-    absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(part.mesh_O, bp);
-    if (!scene.ok()) {
-      std::printf("seed %u: %s\n", bp.seed, std::string(scene.status().message()).c_str());
-      g_failed = true;
-      continue;
-    }
-    if (random) EvalScene(part, *scene, bp, &t_random);
-    if (!settled) continue;
-    if (absl::Status st = SettleScene(part.mesh_O, bp, &*scene); !st.ok()) {
-      std::printf("seed %u: settling: %s\n", bp.seed, std::string(st.message()).c_str());
-      g_failed = true;
-      continue;
-    }
-    EvalScene(part, *scene, bp, &t_settled);
-  }
-  if (random) PrintTally(part, "random drop", t_random);
-  if (settled) PrintTally(part, "settled", t_settled);
+  g_failed |= eval3d::EvalPiles(part, part, Eigen::Isometry3d::Identity(), num_scenes, instances,
+                                random ? &t_random : nullptr, settled ? &t_settled : nullptr) > 0;
+  if (random) eval3d::PrintTally(part, "random drop", t_random);
+  if (settled) eval3d::PrintTally(part, "settled", t_settled);
 }
 
-// The workshop-tools CAD meshes (mm), sorted by name; none when the folder is missing.
-std::vector<EvalPart> WorkshopTools() {
-  const char* env = std::getenv("BINPICK_WORKSHOP_TOOLS");
-  const std::filesystem::path dir = env ? env : std::string(BINPICK_SOURCE_DIR) + "/../shared/data/workshop-tools";
-  std::vector<std::filesystem::path> meshes;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-    if (std::filesystem::exists(entry.path() / "mesh.ply")) meshes.push_back(entry.path());
-  }
-  std::sort(meshes.begin(), meshes.end());
-  std::vector<EvalPart> parts;
-  for (const auto& m : meshes) {
-    absl::StatusOr<std::string> bytes = ReadFileContents((m / "mesh.ply").string());
-    absl::StatusOr<TriangleMesh> mesh =
-        bytes.ok() ? ImportMesh(*bytes, MeshFileFormat::kPly, 1e-3) : absl::StatusOr<TriangleMesh>(bytes.status());
-    if (!mesh.ok()) {
-      std::printf("%s: %s\n", m.string().c_str(), std::string(mesh.status().message()).c_str());
-      g_failed = true;
-      continue;
-    }
-    EvalPart p;
-    p.name = m.filename().string();
-    p.mesh_O = std::move(*mesh);
-    parts.push_back(std::move(p));
-  }
-  if (meshes.empty()) std::printf("no workshop tools in %s\n", dir.string().c_str());
-  return parts;
-}
 
 void EvalRealScan(const std::string& scan_file) {
   const std::string dir = "/usr/share/doc/opencv-doc/examples/surface_matching/data/";
@@ -485,7 +222,9 @@ int main(int argc, char** argv) {
   const size_t procedural = parts.size();
   if (only.empty() || (only != "procedural" && only != "real" && only != "elbow" && only != "pipe_elbow" &&
                        only != "bracket" && only != "shaft")) {
-    for (EvalPart& p : WorkshopTools()) parts.push_back(std::move(p));
+    int failures = 0;
+    for (EvalPart& p : eval3d::WorkshopTools(&failures)) parts.push_back(std::move(p));
+    g_failed |= failures > 0;
   }
   std::printf("| part | pile | recall strict | recall old ADD-S | top-4 precision strict | top-4 old | rot p50 / p90 deg |"
               " trans p50 / p90 mm | flat rot p50 / p90 | flat trans p50 / p90 |  (table rows follow each part)\n");

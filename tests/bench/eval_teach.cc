@@ -1,0 +1,207 @@
+// binpick-eval-teach: parts taught from scans (issue 21, docs/teach.md) against the same parts taught from their
+// CAD, side by side on the strict 3D yardstick of binpick-eval-3d (strict_3d_scoring.h: the same seeded piles,
+// PlanPicks for a bin cell, ADD over the CAD's symmetries, one to one), and on the opencv-doc real scans.
+//   binpick-eval-teach [N scenes per part, default 20] [instances per scene, default 0 = 10 to 30 in a 600 x 450 bin]
+//                      [part: elbow | pipe_elbow | bracket | <workshop tool> | synthetic | real; default: all]
+// Synthetic teaching: 4 scans rendered from the CAD with the bin renderer's noise (engine/sim/teach_scan_render.h),
+// the part resting on a table seen from 50 deg elevation, turned 120 deg about the vertical between the first three
+// scans and turned over for the fourth (EVAL_TEACH_VIEWS=turntable: four turns of 90 deg, never turned over); no
+// sensor poses (the scans are aligned by PPF matching + ICP). The teach step sees only the clouds.
+// Its frame O is the first scan's sensor frame S1, so X_OC = X_S1C (known from the render) relates it to the CAD
+// frame C: used for scoring only. EVAL_TEACH_SCANS=2..4 sets the scan count. The synthetic parts: the elbow, the
+// pipe elbow and the first workshop tool (BINPICK_WORKSHOP_TOOLS, EVAL_TEACH_TOOL picks another).
+// Real: parasaurolophus_6700.ply (opencv-doc) treated as one scan; the taught model and the model of the file's own
+// mesh each look for it in rs1_normals.ply and rs22_proc2.ply (DetectParts, max_instances 1); the two poses are
+// compared. Exit code 1 when a teach, a scene or a pick failed.
+#include <cstdio>
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "engine/cloud/cloud_io.h"
+#include "engine/common/file_contents.h"
+#include "engine/common/percentile.h"
+#include "engine/mesh/mesh_import.h"
+#include "engine/recognition3d/part_detector.h"
+#include "engine/sim/teach_scan_render.h"
+#include "engine/teach/part_teaching.h"
+#include "tests/bench/strict_3d_scoring.h"
+#include "tests/engine/recognition3d/test_parts.h"
+
+namespace binpick {
+namespace {
+
+using eval3d::EvalPart;
+using eval3d::Tally;
+
+constexpr double kDeg = M_PI / 180.0;
+bool g_failed = false;
+
+// n scans: the part turned on the table by 360/n deg about the vertical between scans (a turntable), seen from
+// 50 deg elevation; with `flip`, the last of them shows it turned over (180 deg about the table's X axis).
+std::vector<TeachScanView> TeachViews(int n, bool flip) {
+  std::vector<TeachScanView> views;
+  const int turns = flip ? n - 1 : n;
+  for (int k = 0; k < n; ++k) {
+    TeachScanView v;
+    v.R_WO = Eigen::AngleAxisd(k * 360.0 / std::max(1, turns) * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (flip && k == n - 1) v.R_WO = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    v.elevation_rad = 50.0 * kDeg;
+    v.azimuth_rad = 30.0 * kDeg;
+    views.push_back(v);
+  }
+  return views;
+}
+
+void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Eigen::Isometry3d& X_OC) {
+  for (size_t k = 0; k < t.scans.size(); ++k) {
+    const Eigen::Isometry3d X_OS = X_OC * truth.X_WO[k].inverse() * truth.X_WS[k];
+    const double mm = (t.scans[k].X_OS.translation() - X_OS.translation()).norm() * 1e3;
+    const double deg = Eigen::AngleAxisd(t.scans[k].X_OS.linear().transpose() * X_OS.linear()).angle() / kDeg;
+    std::printf("  scan %zu: %lld part points, overlap %.0f %%, sensor pose error %.2f mm %.2f deg\n", k + 1,
+                static_cast<long long>(t.scans[k].part_points), 100.0 * t.scans[k].overlap, mm, deg);
+  }
+  std::printf("  merged %zu points, %zu triangles; surface distance median %.3f p95 %.3f mm; seen %.1f %%; "
+              "symmetry %s; teach %.2f s\n", t.merged_O.size(), t.mesh_O.triangles.size(), t.fidelity.median_m * 1e3,
+              t.fidelity.p95_m * 1e3, 100.0 * t.coverage.seen_share, t.symmetry.description.c_str(), t.seconds);
+  for (const std::string& w : t.warnings) std::printf("  warning: %s\n", w.c_str());
+}
+
+// The taught model of `cad` (its frame O, and X_OC); the CAD stays hidden from TeachPartFromScans.
+absl::StatusOr<EvalPart> TaughtFromScans(const EvalPart& cad, Eigen::Isometry3d* X_OC) {
+  const int n = std::getenv("EVAL_TEACH_SCANS") ? std::atoi(std::getenv("EVAL_TEACH_SCANS")) : 4;
+  const bool flip = !std::getenv("EVAL_TEACH_VIEWS") || std::string(std::getenv("EVAL_TEACH_VIEWS")) != "turntable";
+  absl::StatusOr<SyntheticTeachScans> rendered = RenderTeachScans(cad.mesh_O, TeachViews(n, flip), PinholeCamera{}, {}, 11);
+  if (!rendered.ok()) return rendered.status();
+  std::vector<TeachScan> scans;
+  for (size_t k = 0; k < rendered->clouds_S.size(); ++k) {
+    scans.push_back({rendered->clouds_S[k], std::nullopt, "s" + std::to_string(k + 1)});
+  }
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
+  if (!taught.ok()) return taught.status();
+  *X_OC = rendered->X_WS[0].inverse() * rendered->X_WO[0];
+  PrintTaught(*taught, *rendered, *X_OC);
+  EvalPart part;
+  part.name = cad.name + " (taught)";
+  part.mesh_O = std::move(taught->mesh_O);
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(part.mesh_O);
+  if (!model.ok()) return model.status();
+  part.model = std::move(*model);
+  return part;
+}
+
+void PrintComparison(const EvalPart& cad, const Tally& c, const Tally& t, const char* pile) {
+  const auto pct = [](int a, int b) { return b ? 100.0 * a / b : 0.0; };
+  std::printf("| %s | %s | %.1f %% | %.1f %% | %.1f %% | %.1f %% | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f |\n",
+              cad.name.c_str(), pile, pct(c.found, c.visible), pct(t.found, t.visible),
+              pct(c.top_correct, c.top_returned), pct(t.top_correct, t.top_returned),
+              Percentile(c.rot_deg, 0.5), Percentile(t.rot_deg, 0.5), Percentile(c.trans_mm, 0.5),
+              Percentile(t.trans_mm, 0.5), Percentile(c.flat_rot_deg, 0.5), Percentile(t.flat_rot_deg, 0.5),
+              Percentile(c.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.5));
+}
+
+void EvalPart3d(EvalPart& cad, int num_scenes, int instances) {
+  std::printf("\n== %s\n", cad.name.c_str());
+  Eigen::Isometry3d X_OC;
+  absl::StatusOr<EvalPart> taught = TaughtFromScans(cad, &X_OC);
+  if (absl::Status s = eval3d::PreparePart(&cad); !s.ok() || !taught.ok()) {
+    std::printf("%s: %s\n", cad.name.c_str(), std::string((s.ok() ? taught.status() : s).message()).c_str());
+    g_failed = true;
+    return;
+  }
+  Tally cad_random, cad_settled, taught_random, taught_settled;
+  g_failed |= eval3d::EvalPiles(cad, cad, Eigen::Isometry3d::Identity(), num_scenes, instances, &cad_random,
+                                &cad_settled) > 0;
+  g_failed |= eval3d::EvalPiles(*taught, cad, X_OC, num_scenes, instances, &taught_random, &taught_settled) > 0;
+  eval3d::PrintTally(cad, "random drop, CAD", cad_random);
+  eval3d::PrintTally(cad, "random drop, taught", taught_random);
+  eval3d::PrintTally(cad, "settled, CAD", cad_settled);
+  eval3d::PrintTally(cad, "settled, taught", taught_settled);
+  std::printf("| part | pile | recall CAD | recall taught | top-4 precision CAD | taught | rot p50 deg CAD / taught |"
+              " trans p50 mm CAD / taught | flat rot p50 | flat trans p50 |\n");
+  PrintComparison(cad, cad_random, taught_random, "random drop");
+  PrintComparison(cad, cad_settled, taught_settled, "settled");
+}
+
+absl::StatusOr<DetectionResult> FindOnce(const PartModel& model, const PointCloud& scene_S) {
+  DetectionParams dp;
+  dp.max_instances = 1;
+  return DetectParts(model, scene_S, dp);
+}
+
+void EvalRealScans() {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/surface_matching/data/";
+  absl::StatusOr<std::string> bytes = ReadFileContents(dir + "parasaurolophus_6700.ply");
+  if (!bytes.ok()) {
+    std::printf("\nopencv-doc scans not installed: skipping the real scans\n");
+    return;
+  }
+  absl::StatusOr<TriangleMesh> mesh = ImportMesh(*bytes, MeshFileFormat::kPly, 1e-3);
+  absl::StatusOr<LoadedCloud> as_scan = LoadCloudFile(dir + "parasaurolophus_6700.ply", 1e-3);
+  if (!mesh.ok() || !as_scan.ok()) {
+    std::printf("real: load failed\n");
+    g_failed = true;
+    return;
+  }
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans({{as_scan->cloud, std::nullopt, "parasaurolophus_6700.ply"}});
+  absl::StatusOr<std::shared_ptr<const PartModel>> cad = PartModel::Build(*mesh);
+  absl::StatusOr<std::shared_ptr<const PartModel>> model =
+      taught.ok() ? PartModel::Build(taught->mesh_O) : absl::StatusOr<std::shared_ptr<const PartModel>>(taught.status());
+  if (!cad.ok() || !model.ok()) {
+    std::printf("real: teach failed: %s\n", std::string((cad.ok() ? model : cad).status().message()).c_str());
+    g_failed = true;
+    return;
+  }
+  std::printf("\n== opencv-doc parasaurolophus taught from its model file as one scan: %zu points -> %zu triangles, "
+              "surface distance median %.3f p95 %.3f mm, seen %.1f %%, %.2f s\n", as_scan->cloud.size(),
+              taught->mesh_O.triangles.size(), taught->fidelity.median_m * 1e3, taught->fidelity.p95_m * 1e3,
+              100.0 * taught->coverage.seen_share, taught->seconds);
+  for (const char* file : {"rs1_normals.ply", "rs22_proc2.ply"}) {
+    absl::StatusOr<LoadedCloud> scene = LoadCloudFile(dir + file, 1e-3);
+    if (!scene.ok()) continue;
+    absl::StatusOr<DetectionResult> a = FindOnce(**cad, scene->cloud), b = FindOnce(**model, scene->cloud);
+    if (!a.ok() || !b.ok() || a->detections.empty() || b->detections.empty()) {
+      std::printf("  %s: mesh model %zu found, taught model %zu found\n", file, a.ok() ? a->detections.size() : 0,
+                  b.ok() ? b->detections.size() : 0);
+      g_failed = true;
+      continue;
+    }
+    // O of the taught part = the file's frame = the mesh's frame: the poses compare directly.
+    const PoseDistance d = SymmetricPoseDistance(a->detections[0].X_SO, b->detections[0].X_SO, PartSymmetry{});
+    std::printf("  %s: found by both; taught vs mesh model pose: %.2f mm, %.2f deg; inliers %.3f vs %.3f, "
+                "p %.1e vs %.1e\n", file, d.translation_m * 1e3, d.rotation_rad / kDeg, b->detections[0].inlier_fraction,
+                a->detections[0].inlier_fraction, b->detections[0].p_value, a->detections[0].p_value);
+  }
+}
+
+}  // namespace
+}  // namespace binpick
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  using namespace binpick;
+  const int n = argc > 1 ? std::atoi(argv[1]) : 20;
+  const int instances = argc > 2 ? std::atoi(argv[2]) : 0;
+  const std::string only = argc > 3 ? argv[3] : "";
+  std::vector<EvalPart> parts(2);
+  parts[0].name = "elbow", parts[0].mesh_O = testing_parts::Elbow();
+  parts[1].name = "pipe_elbow", parts[1].mesh_O = testing_parts::PipeElbow();
+  if (only == "bracket") parts.push_back({"bracket", testing_parts::BracketWithHoles(), {}, nullptr, nullptr});
+  int failures = 0;
+  std::vector<EvalPart> tools = eval3d::WorkshopTools(&failures);
+  g_failed |= failures > 0;
+  const char* tool = std::getenv("EVAL_TEACH_TOOL");
+  bool tool_added = false;
+  for (EvalPart& t : tools) {
+    const bool wanted = tool ? t.name == tool : (t.name == only || (!tool_added && (only.empty() || only == "synthetic")));
+    if (!wanted) continue;
+    parts.push_back(std::move(t));
+    tool_added = true;
+  }
+  for (EvalPart& p : parts) {
+    if (only.empty() || only == "synthetic" || only == p.name) EvalPart3d(p, n, instances);
+  }
+  if (only.empty() || only == "real") EvalRealScans();
+  return g_failed ? 1 : 0;
+}
