@@ -1,0 +1,205 @@
+#include "engine/teach/scan_alignment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "engine/common/percentile.h"
+#include "engine/mesh/triangle_mesh.h"
+#include "engine/recognition3d/part_model.h"
+#include "engine/recognition3d/point_grid.h"
+#include "engine/recognition3d/ppf_voting.h"
+
+namespace binpick {
+namespace {
+
+// One equilateral triangle per point, centred on it, in its tangent plane, counter-clockwise about its normal
+// (so the face normal is the point's normal): a surface PartModel can sample, with no surface where no point is.
+TriangleMesh SplatMesh(const PointCloud& cloud, double radius_m) {
+  TriangleMesh mesh;
+  mesh.vertices.reserve(3 * cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d p = cloud.points[i].cast<double>(), n = cloud.normals[i].cast<double>().normalized();
+    const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
+    const int32_t base = static_cast<int32_t>(mesh.vertices.size());
+    for (int k = 0; k < 3; ++k) {
+      const double a = 2.0 * M_PI * k / 3.0;
+      mesh.vertices.push_back(p + radius_m * (std::cos(a) * u + std::sin(a) * v));
+    }
+    mesh.triangles.push_back({base, base + 1, base + 2});
+  }
+  return mesh;
+}
+
+// The scan's nearest depth per direction cell (x/z, y/z) of its sensor: what the sensor saw along each ray.
+class DirectionDepthMap {
+ public:
+  DirectionDepthMap(const PointCloud& scan_S, double cell_m) {
+    std::vector<double> z;
+    for (const Eigen::Vector3f& p : scan_S.points) z.push_back(p.z());
+    cell_ = cell_m / std::max(1e-3, Percentile(z, 0.5));
+    for (const Eigen::Vector3f& p : scan_S.points) {
+      if (!(p.z() > 0.0f)) continue;
+      auto [it, added] = nearest_z_.emplace(Key(p), p.z());
+      if (!added) it->second = std::min(it->second, p.z());
+    }
+  }
+  // The nearest depth seen along q_S's ray; infinity where the scan has no point.
+  float NearestZ(const Eigen::Vector3f& q_S) const {
+    const auto it = nearest_z_.find(Key(q_S));
+    return it == nearest_z_.end() ? std::numeric_limits<float>::infinity() : it->second;
+  }
+
+ private:
+  int64_t Key(const Eigen::Vector3f& p) const {
+    const int64_t u = static_cast<int64_t>(std::floor(p.x() / p.z() / cell_)) + (1 << 20);
+    const int64_t v = static_cast<int64_t>(std::floor(p.y() / p.z() / cell_)) + (1 << 20);
+    return (u << 21) | v;
+  }
+  double cell_ = 1.0;
+  std::unordered_map<int64_t, float> nearest_z_;
+};
+
+// Share of the reference's sensor-facing points that, at X_OS, would float in front of what the scan saw along
+// their ray (by more than tolerance_m): free space the scan saw through. A wrong pose that slides flat faces onto
+// each other overlaps well but puts the rest of the reference into that free space.
+double FreeSpaceViolation(const PointCloud& reference_O, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_OS,
+                          double tolerance_m) {
+  const Eigen::Isometry3f X_SO = X_OS.inverse().cast<float>();
+  int64_t considered = 0, violations = 0;
+  for (size_t i = 0; i < reference_O.size(); ++i) {
+    const Eigen::Vector3f q = X_SO * reference_O.points[i], n = X_SO.linear() * reference_O.normals[i];
+    if (!(q.z() > 0.0f) || n.dot(-q) <= 0.0f) continue;
+    const float seen_z = depth.NearestZ(q);
+    if (!std::isfinite(seen_z)) continue;
+    ++considered;
+    violations += q.z() < seen_z - tolerance_m ? 1 : 0;
+  }
+  return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
+}
+
+// The best-voted hypotheses X_SO (O = the reference's frame) of scan_S against `model`.
+std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCloud& scan_S,
+                                           const ScanAlignmentParams& params) {
+  VotingParams vp;
+  vp.peaks_per_reference = params.peaks_per_reference;
+  const PpfVoting voting(model, scan_S, Eigen::Vector3f::Zero(), vp);
+  VotingScratch scratch;
+  std::vector<PoseHypothesis> hypotheses;
+  const size_t references = std::min<size_t>(params.references, voting.reference_order().size());
+  for (size_t r = 0; r < references; ++r) voting.Vote(voting.reference_order()[r], &scratch, &hypotheses);
+  std::stable_sort(hypotheses.begin(), hypotheses.end(),
+                   [](const PoseHypothesis& a, const PoseHypothesis& b) { return a.votes > b.votes; });
+  if (static_cast<int>(hypotheses.size()) > params.hypotheses) hypotheses.resize(params.hypotheses);
+  return hypotheses;
+}
+
+// ICP of the reference model onto the scan from X_SO_init; the scan's pose in O and its overlap.
+ScanAlignment RefineOne(const PartModel& model, const PointCloud& reference_O, const PointCloud& scan_S,
+                        const PointGrid& grid_S, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_SO_init,
+                        const ScanAlignmentParams& params) {
+  const IcpResult icp = RefinePointToPlane(model, X_SO_init, scan_S, grid_S, Eigen::Vector3f::Zero(), params.icp);
+  ScanAlignment out;
+  out.X_OS = (icp.ok ? icp.X_SO : X_SO_init).inverse();
+  out.rms_m = icp.rms_m;
+  out.overlap = OverlapShare(reference_O, scan_S, out.X_OS, params.inlier_distance_m);
+  out.free_space_violation = FreeSpaceViolation(reference_O, depth, out.X_OS, params.free_space_tolerance_m);
+  return out;
+}
+
+// The reference's voting model and a grid over the scan for ICP.
+struct AlignmentSetup {
+  std::shared_ptr<const PartModel> model;
+  PointGrid grid_S;
+  std::unique_ptr<DirectionDepthMap> depth;
+};
+
+absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const PointCloud& scan_S,
+                                     const ScanAlignmentParams& params) {
+  if (!reference_O.has_normals() || !scan_S.has_normals() || scan_S.empty()) {
+    return absl::InvalidArgumentError("scan alignment needs non-empty clouds with normals");
+  }
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(SplatMesh(reference_O, params.splat_radius_m));
+  if (!model.ok()) return model.status();
+  AlignmentSetup setup;
+  setup.model = std::move(*model);
+  const double max_rel = *std::max_element(params.icp.max_distance_rel.begin(), params.icp.max_distance_rel.end());
+  setup.grid_S = PointGrid(&scan_S.points, static_cast<float>(max_rel * setup.model->diameter_m()));
+  setup.depth = std::make_unique<DirectionDepthMap>(scan_S, params.depth_cell_m);
+  return setup;
+}
+
+// The winner refined again at the finest level only, with more iterations (sliding flat faces converge slowly);
+// kept when the overlap does not drop and free space still agrees.
+ScanAlignment PolishWinner(const AlignmentSetup& setup, const PointCloud& reference_O, const PointCloud& scan_S,
+                           const ScanAlignment& winner, const ScanAlignmentParams& params) {
+  ScanAlignmentParams fine = params;
+  fine.icp.max_distance_rel = {params.icp.max_distance_rel.back() * 2.0, params.icp.max_distance_rel.back()};
+  fine.icp.iterations_per_level = 30;
+  fine.icp.point_to_point_weight = 0.3;
+  ScanAlignment polished =
+      RefineOne(*setup.model, reference_O, scan_S, setup.grid_S, *setup.depth, winner.X_OS.inverse(), fine);
+  polished.hypotheses_tried = winner.hypotheses_tried;
+  const bool better = polished.overlap >= winner.overlap - 0.01 &&
+                      polished.free_space_violation <= params.max_free_space_violation;
+  return better ? polished : winner;
+}
+
+}  // namespace
+
+double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, const Eigen::Isometry3d& X_OS,
+                    double distance_m) {
+  if (cloud_S.empty() || reference_O.empty()) return 0.0;
+  const PointGrid grid(&reference_O.points, static_cast<float>(distance_m));
+  const Eigen::Isometry3f X = X_OS.cast<float>();
+  int64_t near = 0;
+  for (const Eigen::Vector3f& p_S : cloud_S.points) near += grid.Nearest(X * p_S, static_cast<float>(distance_m)) >= 0;
+  return static_cast<double>(near) / static_cast<double>(cloud_S.size());
+}
+
+absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const PointCloud& scan_S,
+                                             const ScanAlignmentParams& params, const std::string& what) {
+  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan_S, params);
+  if (!setup.ok()) return setup.status();
+  const std::vector<PoseHypothesis> hypotheses = BestHypotheses(*setup->model, scan_S, params);
+  ScanAlignment best;
+  for (const PoseHypothesis& h : hypotheses) {
+    const ScanAlignment a = RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, h.X_SO, params);
+    if (a.free_space_violation > params.max_free_space_violation) continue;
+    if (a.overlap > best.overlap || (a.overlap == best.overlap && a.rms_m < best.rms_m)) best = a;
+  }
+  best.hypotheses_tried = static_cast<int>(hypotheses.size());
+  if (best.overlap > 0.0) best = PolishWinner(*setup, reference_O, scan_S, best, params);
+  if (best.overlap < params.min_overlap) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        what, " does not overlap the scans before it: at best ", std::round(best.overlap * 1000.0) / 10.0,
+        " % of its points lie within ", params.inlier_distance_m * 1e3, " mm of them after alignment (", 
+        params.min_overlap * 100.0, " % needed, ", best.hypotheses_tried,
+        " poses tried, those putting more than ", params.max_free_space_violation * 100.0,
+        " % of the earlier scans' points into space this scan saw through left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
+        "or give the sensor poses."));
+  }
+  return best;
+}
+
+absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const PointCloud& scan_S,
+                                                  const Eigen::Isometry3d& X_OS_init,
+                                                  const ScanAlignmentParams& params) {
+  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan_S, params);
+  if (!setup.ok()) return setup.status();
+  ScanAlignment given;
+  given.X_OS = X_OS_init;
+  given.overlap = OverlapShare(reference_O, scan_S, X_OS_init, params.inlier_distance_m);
+  given.free_space_violation = FreeSpaceViolation(reference_O, *setup->depth, X_OS_init, params.free_space_tolerance_m);
+  const ScanAlignment refined =
+      RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, X_OS_init.inverse(), params);
+  return refined.overlap > given.overlap && refined.free_space_violation <= params.max_free_space_violation ? refined
+                                                                                                          : given;
+}
+
+}  // namespace binpick
