@@ -48,6 +48,32 @@ void SetReplyHeader(const v1::Part& part, const v1::Gripper* gripper, const v1::
   response->set_part_revision(part.revision());
 }
 
+// The outcome a report states: `outcome` when set (and `success` agreeing with it), else `success`.
+absl::StatusOr<store::PickOutcome> OutcomeOf(const v1::ReportPickOutcomeRequest& request) {
+  store::PickOutcome outcome;
+  switch (request.outcome()) {
+    case v1::PICK_OUTCOME_UNSPECIFIED:
+      outcome.success = request.success();
+      return outcome;
+    case v1::PICK_OUTCOME_SUCCEEDED:
+      outcome.success = true;
+      return outcome;
+    case v1::PICK_OUTCOME_FAILED:
+    case v1::PICK_OUTCOME_NOT_ATTEMPTED:
+      if (request.success()) {
+        return absl::InvalidArgumentError(absl::StrCat("success is set but outcome is ",
+                                                       v1::PickOutcome_Name(request.outcome()), ": give one of them"));
+      }
+      outcome.attempted = request.outcome() == v1::PICK_OUTCOME_FAILED;
+      if (!outcome.attempted && request.reason().empty()) {
+        return absl::InvalidArgumentError("a NOT_ATTEMPTED outcome needs its reason (why the move was refused)");
+      }
+      return outcome;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat("outcome ", request.outcome(), " is not a PickOutcome"));
+  }
+}
+
 }  // namespace
 
 absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo, const std::string& cell,
@@ -69,8 +95,11 @@ absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo
 
 grpc::Status PickServiceImpl::PlanPicks(grpc::ServerContext* context, const v1::PlanPicksRequest* request,
                                         v1::PlanPicksResponse* response) {
-  return rpc_->RunLimited(context, "PlanPicks", request->cell(),
-                          [&](const Principal& who) { return Plan(context, who, *request, response); });
+  const std::chrono::steady_clock::time_point t_start = std::chrono::steady_clock::now();
+  const grpc::Status status = rpc_->RunLimited(
+      context, "PlanPicks", request->cell(), [&](const Principal& who) { return Plan(context, who, *request, response); });
+  if (recorder_ != nullptr) recorder_->Record(*request, status, *response, std::chrono::steady_clock::now() - t_start);
+  return status;
 }
 
 absl::StatusOr<PickServiceImpl::Resolved> PickServiceImpl::Resolve(const Principal& who,
@@ -222,15 +251,21 @@ grpc::Status PickServiceImpl::ReportPickOutcome(grpc::ServerContext* context,
     if (absl::Status s = RequireCell(who, request->cell()); !s.ok()) return s;
     if (absl::StatusOr<std::string> id = IdOf(request->part(), "parts"); !id.ok()) return id.status();
     if (request->grasp_point().empty()) return absl::InvalidArgumentError("grasp_point is required");
-    if (request->x_wt().position_m_size() == 0) return absl::InvalidArgumentError("X_WT of the executed grasp is required");
-    absl::StatusOr<Eigen::Isometry3d> X_WT = PoseFromProto(request->x_wt(), "X_WT");
-    if (!X_WT.ok()) return X_WT.status();
-    store::PickOutcome outcome;
+    absl::StatusOr<store::PickOutcome> outcome_or = OutcomeOf(*request);
+    if (!outcome_or.ok()) return outcome_or.status();
+    store::PickOutcome& outcome = *outcome_or;
     outcome.cell = request->cell();
     outcome.part = request->part();
     outcome.grasp_point = request->grasp_point();
-    outcome.success = request->success();
     outcome.reason = request->reason();
+    // A grasp not attempted may have been refused for its very pose (NaN, outside the workspace): its X_WT is kept
+    // when it is a valid pose and otherwise left out (0, 0, 0); an executed grasp must say where the TCP went.
+    absl::StatusOr<Eigen::Isometry3d> X_WT = PoseFromProto(request->x_wt(), "X_WT");
+    if (!outcome.attempted && (request->x_wt().position_m_size() == 0 || !X_WT.ok())) {
+      return repo_->store()->RecordPickOutcome(outcome);
+    }
+    if (request->x_wt().position_m_size() == 0) return absl::InvalidArgumentError("X_WT of the executed grasp is required");
+    if (!X_WT.ok()) return X_WT.status();
     outcome.x_m = X_WT->translation().x();
     outcome.y_m = X_WT->translation().y();
     outcome.z_m = X_WT->translation().z();
@@ -249,7 +284,7 @@ grpc::Status PickServiceImpl::GetPickStats(grpc::ServerContext* context, const v
     absl::StatusOr<std::vector<store::PickOutcomeCount>> counts = repo_->store()->CountPickOutcomes(request->cell());
     if (!counts.ok()) return counts.status();
     response->set_cell(request->cell());
-    int64_t attempts = 0, successes = 0;
+    int64_t attempts = 0, successes = 0, not_attempted = 0;
     for (const store::PickOutcomeCount& c : *counts) {
       v1::GraspPointStats* g = response->add_grasp_points();
       g->set_part(c.part);
@@ -257,9 +292,12 @@ grpc::Status PickServiceImpl::GetPickStats(grpc::ServerContext* context, const v
       g->set_attempts(c.attempts);
       g->set_successes(c.successes);
       g->set_success_rate(c.attempts > 0 ? static_cast<double>(c.successes) / c.attempts : 0.0);
+      g->set_not_attempted(c.not_attempted);
       attempts += c.attempts;
       successes += c.successes;
+      not_attempted += c.not_attempted;
     }
+    response->set_not_attempted(not_attempted);
     response->set_attempts(attempts);
     response->set_successes(successes);
     response->set_success_rate(attempts > 0 ? static_cast<double>(successes) / attempts : 0.0);

@@ -65,8 +65,10 @@ class CellLoop {
                      StageClock::time_point t_scan);
   // The grasp's X_WT when its whole pick motion passes the move check; InvalidArgument "move refused: ..." else.
   absl::StatusOr<Eigen::Isometry3d> CheckedGraspPose(const v1::Grasp& grasp) const;
-  // A grasp not attempted because its motion was refused: recorded, counted and logged; the loop goes on.
-  void RefuseGrasp(const v1::Grasp& grasp, const std::string& label, int cycle, const absl::Status& why);
+  // A grasp not attempted because its motion was refused: recorded, counted, logged and reported to the server as
+  // NOT_ATTEMPTED (unless report_outcomes is off); the loop goes on.
+  void RefuseGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const std::string& label, int cycle,
+                   const absl::Status& why);
   // Every grasp of a reply was refused: max_empty_scans such scans in a row stop the loop (nothing_pickable, no
   // shake).
   void EveryGraspRefused(int cycle, int refused);
@@ -77,8 +79,7 @@ class CellLoop {
   // The robot link dropped: waits the backoff and re-opens it, while max_reconnects allows; true when it is open.
   bool Relink();
   void CountOutcome(bool held_nothing, CycleRecord& record);
-  void ReportOutcome(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const CycleRecord& record,
-                     bool held);
+  void SendReport(const v1::ReportPickOutcomeRequest& report, const CycleRecord& record);
 
   const CellLoopOptions& options_;
   client::Client& vision_;
@@ -252,7 +253,7 @@ void CellLoop::PickFromReply(const v1::PlanPicksResponse& reply, const std::stri
     if (grasp == nullptr) return report_.NoFurtherGrasp(scan_record.cycle, picked_detections);
     const absl::StatusOr<Eigen::Isometry3d> X_WT = CheckedGraspPose(*grasp);
     if (!X_WT.ok()) {
-      RefuseGrasp(*grasp, label, scan_record.cycle, X_WT.status());
+      RefuseGrasp(reply, *grasp, label, scan_record.cycle, X_WT.status());
       refused.push_back(grasp);
       continue;
     }
@@ -276,7 +277,8 @@ absl::StatusOr<Eigen::Isometry3d> CellLoop::CheckedGraspPose(const v1::Grasp& gr
   return X_WT;
 }
 
-void CellLoop::RefuseGrasp(const v1::Grasp& grasp, const std::string& label, int cycle, const absl::Status& why) {
+void CellLoop::RefuseGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const std::string& label,
+                           int cycle, const absl::Status& why) {
   CycleRecord record;
   record.cycle = cycle;
   record.outcome = "not_attempted";
@@ -285,6 +287,7 @@ void CellLoop::RefuseGrasp(const v1::Grasp& grasp, const std::string& label, int
   summary_.records.push_back(record);
   ++summary_.refused_grasps;
   report_.GraspRefused(record, label, why);
+  if (options_.report_outcomes) SendReport(NotAttemptedReport(options_, reply, grasp, why), record);
 }
 
 void CellLoop::EveryGraspRefused(int cycle, int refused) {
@@ -319,7 +322,7 @@ bool CellLoop::TakeGrasp(const v1::PlanPicksResponse& reply, const v1::Grasp& gr
   CountOutcome(motion.held_nothing, record);
   summary_.records.push_back(record);
   report_.Grasp(record, label, grasp, reply.grasps_size(), robot_ms);
-  if (options_.report_outcomes) ReportOutcome(reply, grasp, record, !motion.held_nothing);
+  if (options_.report_outcomes) SendReport(PickOutcomeReport(options_, reply, grasp, !motion.held_nothing), record);
   if (failed_in_a_row_ >= options_.max_failed_grasps_in_a_row) {
     Stop(StopReason::kTooManyFailedGrasps,
          absl::StrCat(failed_in_a_row_, " grasps in a row held nothing: check the gripper and the calibration"));
@@ -358,9 +361,7 @@ void CellLoop::CountOutcome(bool held_nothing, CycleRecord& record) {
   }
 }
 
-void CellLoop::ReportOutcome(const v1::PlanPicksResponse& reply, const v1::Grasp& grasp, const CycleRecord& record,
-                             bool held) {
-  const v1::ReportPickOutcomeRequest report = PickOutcomeReport(options_, reply, grasp, held);
+void CellLoop::SendReport(const v1::ReportPickOutcomeRequest& report, const CycleRecord& record) {
   v1::ReportPickOutcomeResponse ack;
   const grpc::Status reported = vision_.picks().ReportPickOutcome(CallContext().get(), report, &ack);
   if (reported.ok()) return;

@@ -15,7 +15,8 @@
 // independent_of_detections lists every detection already picked in this scan (the server's word that removing
 // those parts leaves it valid). The first such grasp in rank order is taken; the loop scans again when none
 // qualifies, when a grasp held nothing, or after picks_per_scan grasps. Every executed grasp is reported to the
-// server (ReportPickOutcome) unless report_outcomes is off.
+// server (ReportPickOutcome) unless report_outcomes is off, and so is every grasp whose move the move check refused
+// (outcome NOT_ATTEMPTED, with the check's reason).
 
 #include <ostream>
 

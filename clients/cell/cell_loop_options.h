@@ -33,7 +33,7 @@ struct CellLoopOptions {
   MotionSpeed contact_speed{0.05, 0.5, 0.5, 1.0};  // the last MoveL into the grasp and onto the place pose
   int max_cycles = 1000;                   // scans (0 = no limit)
   int picks_per_scan = 1;                  // grasps executed from one PlanPicks reply at most (see cell_loop.h)
-  bool report_outcomes = true;             // ReportPickOutcome after every executed grasp
+  bool report_outcomes = true;             // ReportPickOutcome after every executed or refused grasp
   int max_empty_scans = 2;                 // scans in a row without a grasp before stopping (or shaking)
   // When max_empty_scans scans in a row give no grasp although they show parts (not all NO_PARTS), the loop asks
   // the sensor source to shake the bin and scans again, at most max_shakes times in a row (a successful pick resets

@@ -44,7 +44,16 @@ v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorF
   request.set_cell(options.cell);
   request.set_part(options.part);
   request.set_gripper(options.gripper);
-  if (frame.depth) {
+  if (frame.cloud) {
+    v1::PointCloud* cloud = request.mutable_cloud();
+    cloud->set_points_xyz_f32(std::move(frame.data));
+    cloud->set_normals_xyz_f32(std::move(frame.normals_xyz_f32));
+    cloud->set_unit(v1::LENGTH_UNIT_METRE);
+    if (frame.in_world) {
+      cloud->set_in_world(true);
+      for (int i = 0; i < 3; ++i) cloud->add_sensor_origin_w_m(frame.p_WS_m(i));
+    }
+  } else if (frame.depth) {
     v1::DepthImage* depth = request.mutable_depth_image();
     depth->set_data(std::move(frame.data));
     depth->set_fx_px(frame.fx_px);
@@ -64,15 +73,33 @@ v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorF
   return request;
 }
 
-v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,
-                                               const v1::Grasp& grasp, bool held) {
+namespace {
+// The grasp a report is about: the cell, the reply's part (else the options'), the grasp point and X_WT.
+v1::ReportPickOutcomeRequest ReportFor(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,
+                                       const v1::Grasp& grasp) {
   v1::ReportPickOutcomeRequest report;
   report.set_cell(options.cell);
   report.set_part(reply.part().empty() ? options.part : reply.part());
   report.set_grasp_point(grasp.grasp_point());
   *report.mutable_x_wt() = grasp.x_wt();
+  return report;
+}
+}  // namespace
+
+v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,
+                                               const v1::Grasp& grasp, bool held) {
+  v1::ReportPickOutcomeRequest report = ReportFor(options, reply, grasp);
   report.set_success(held);
+  report.set_outcome(held ? v1::PICK_OUTCOME_SUCCEEDED : v1::PICK_OUTCOME_FAILED);
   if (!held) report.set_reason("empty gripper after closing");
+  return report;
+}
+
+v1::ReportPickOutcomeRequest NotAttemptedReport(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,
+                                                const v1::Grasp& grasp, const absl::Status& why) {
+  v1::ReportPickOutcomeRequest report = ReportFor(options, reply, grasp);
+  report.set_outcome(v1::PICK_OUTCOME_NOT_ATTEMPTED);
+  report.set_reason(why.message().empty() ? "move refused by the cell's move check" : std::string(why.message()));
   return report;
 }
 

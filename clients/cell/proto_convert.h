@@ -17,8 +17,9 @@ namespace binpick::cell {
 // sent there).
 absl::StatusOr<Eigen::Isometry3d> IsometryFromProto(const binpick::v1::Pose& X_AB);
 
-// PlanPicks for `frame` on the options' cell, part and gripper: a depth frame as a depth image with its pinhole
-// intrinsics (as `binpick pick --depth --intrinsics` sends it), otherwise as an image (GRAY8 with its size when raw).
+// PlanPicks for `frame` on the options' cell, part and gripper: a cloud frame as a packed cloud in metres (in world
+// with the sensor origin when the frame is), a depth frame as a depth image with its pinhole intrinsics (as
+// `binpick pick --depth --intrinsics` sends it), otherwise as an image (GRAY8 with its size when raw).
 // Takes the frame's bytes.
 binpick::v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorFrame&& frame);
 
@@ -27,5 +28,11 @@ binpick::v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options
 binpick::v1::ReportPickOutcomeRequest PickOutcomeReport(const CellLoopOptions& options,
                                                         const binpick::v1::PlanPicksResponse& reply,
                                                         const binpick::v1::Grasp& grasp, bool held);
+
+// A grasp of `reply` whose move the cell's own check refused (never sent): outcome NOT_ATTEMPTED, `why` as the
+// reason; the server neither counts it as a failed grasp nor avoids the grasp point for it.
+binpick::v1::ReportPickOutcomeRequest NotAttemptedReport(const CellLoopOptions& options,
+                                                         const binpick::v1::PlanPicksResponse& reply,
+                                                         const binpick::v1::Grasp& grasp, const absl::Status& why);
 
 }  // namespace binpick::cell

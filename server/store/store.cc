@@ -411,11 +411,12 @@ absl::Status Store::Delete(const std::string& name) {
 absl::Status Store::RecordPickOutcome(const PickOutcome& o) {
   std::lock_guard<std::mutex> lock(mu_);
   absl::StatusOr<Statement> ins = db_->Prepare(
-      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!ins.ok()) return ins.status();
-  ins->Bind(1, o.cell).Bind(2, o.part).Bind(3, o.grasp_point).Bind(4, int64_t{o.success}).Bind(5, o.reason);
-  ins->BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, NowMicros());
+  ins->Bind(1, o.cell).Bind(2, o.part).Bind(3, o.grasp_point).Bind(4, int64_t{o.success && o.attempted});
+  ins->Bind(5, o.reason).BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, NowMicros());
+  ins->Bind(10, int64_t{o.attempted});
   absl::Status s = ins->Run();
   if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(o.cell, " does not exist"));
   if (s.ok()) CountWriteAndMaybePrune();
@@ -427,7 +428,8 @@ absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std
   if (!reader.ok()) return reader.status();
   SqliteDb& db = reader->db();
   absl::StatusOr<Statement> q = db.Prepare(
-      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? "
+      "SELECT part, grasp_point, SUM(attempted), SUM(success), SUM(1 - attempted) FROM pick_outcomes "
+      "WHERE cell = ? "
       "GROUP BY part, grasp_point ORDER BY part, grasp_point");
   if (!q.ok()) return q.status();
   q->Bind(1, cell);
@@ -436,7 +438,7 @@ absl::StatusOr<std::vector<PickOutcomeCount>> Store::CountPickOutcomes(const std
     absl::StatusOr<bool> row = q->Step();
     if (!row.ok()) return row.status();
     if (!*row) break;
-    counts.push_back({q->ColumnText(0), q->ColumnText(1), q->ColumnInt(2), q->ColumnInt(3)});
+    counts.push_back({q->ColumnText(0), q->ColumnText(1), q->ColumnInt(2), q->ColumnInt(3), q->ColumnInt(4)});
   }
   return counts;
 }
@@ -447,7 +449,7 @@ absl::StatusOr<std::vector<PickOutcome>> Store::RecentFailures(const std::string
   SqliteDb& db = reader->db();
   absl::StatusOr<Statement> q = db.Prepare(
       "SELECT part, grasp_point, reason, x_m, y_m, z_m, time_us FROM pick_outcomes "
-      "WHERE cell = ? AND success = 0 AND time_us >= ? ORDER BY time_us DESC LIMIT 100");
+      "WHERE cell = ? AND success = 0 AND attempted = 1 AND time_us >= ? ORDER BY time_us DESC LIMIT 100");
   if (!q.ok()) return q.status();
   q->Bind(1, cell).Bind(2, since_us);
   std::vector<PickOutcome> failures;

@@ -87,6 +87,7 @@ struct ListPage {
 struct PickOutcome {
   std::string cell, part, grasp_point;
   bool success = false;
+  bool attempted = true;             // false: the cell did not send the move (NOT_ATTEMPTED); success is false
   std::string reason;
   double x_m = 0, y_m = 0, z_m = 0;  // TCP position in world
   int64_t time_us = 0;               // set by the store
@@ -95,6 +96,7 @@ struct PickOutcome {
 struct PickOutcomeCount {
   std::string part, grasp_point;
   int64_t attempts = 0, successes = 0;
+  int64_t not_attempted = 0;  // reported NOT_ATTEMPTED: not in attempts
 };
 
 class Store {
@@ -127,9 +129,10 @@ class Store {
 
   // Appends an outcome (NotFound when the cell does not exist).
   absl::Status RecordPickOutcome(const PickOutcome& outcome);
-  // Attempts and successes per (part, grasp point) of a cell, ordered by part and grasp point.
+  // Attempts, successes and grasps not attempted per (part, grasp point) of a cell, ordered by part and grasp point.
   absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell);
-  // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
+  // The cell's failed attempts reported since `since_us` (Unix epoch microseconds), newest first; grasps not
+  // attempted are not failures.
   absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us);
 
   // Applies the retention of StoreOptions now, in one transaction.

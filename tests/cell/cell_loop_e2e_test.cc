@@ -4,6 +4,7 @@
 
 #include "clients/cell/cell_loop.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -11,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "clients/cell/proto_convert.h"
 #include "clients/cell/sensor_source.h"
 #include "clients/cell/simulated_robot.h"
 #include "clients/cell/tcp_line_driver.h"
@@ -537,6 +539,72 @@ TEST_F(CellLoopE2E, GraspsOutsideTheWorkspaceAreNeverSentAndTheLoopGoesOn) {
   const auto frames = fake.frames();
   ASSERT_EQ(frames.size(), 1u);  // the initial gripper open, no move
   EXPECT_EQ(frames[0][0], "GRIP");
+}
+
+// The same refusals reach the server as NOT_ATTEMPTED with the check's reason: the statistics count them apart
+// (no attempt, no failure) and the failed-grasp memory does not avoid those grasps on the next scan of the same
+// belt, while one FAILED report of the same grasp does make the server avoid it.
+TEST_F(CellLoopE2E, RefusedMovesAreReportedNotAttemptedAndAreNeitherFailuresNorAvoided) {
+  SyntheticBeltOptions belt_options;
+  belt_options.total_parts = 3;
+  auto belt = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(belt.ok());
+  CellLoopOptions options = Loop();
+  options.workspace.min_m = Eigen::Vector3d(0.25, 0.2, 0.0);
+  options.workspace.max_m = Eigen::Vector3d(0.35, 0.3, 0.2);
+  SimulatedRobot robot;
+  client::Client vision = Vision();
+  std::ostringstream log;
+  const CellRunSummary summary = RunCellLoop(options, vision, **belt, robot, log);
+  ASSERT_GT(summary.refused_grasps, 0) << log.str();
+  EXPECT_EQ(summary.report_errors, 0) << log.str();
+  v1::GetPickStatsRequest stats_request;
+  stats_request.set_cell("cells/belt");
+  v1::PickStats stats;
+  ASSERT_TRUE(vision.picks().GetPickStats(vision.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.not_attempted(), summary.refused_grasps);
+  EXPECT_EQ(stats.attempts(), 0);
+  EXPECT_EQ(stats.successes(), 0);
+  // The first scan of the same belt again: every grasp is still offered, none avoided as recently failed.
+  auto again = SyntheticBeltSource::Create(belt_options);
+  ASSERT_TRUE(again.ok());
+  const v1::PlanPicksRequest request = PlanPicksRequestFor(options, std::move(*(*again)->Next().value()));
+  const auto plan = [&]() {
+    v1::PlanPicksResponse reply;
+    EXPECT_TRUE(vision.picks().PlanPicks(vision.NewContext().get(), request, &reply).ok());
+    int recently_failed = 0;
+    for (const v1::Rejection& r : reply.rejections()) {
+      recently_failed += r.reason() == v1::REJECTION_REASON_RECENTLY_FAILED ? 1 : 0;
+    }
+    return std::make_pair(reply, recently_failed);
+  };
+  const auto [reply, avoided] = plan();
+  ASSERT_GT(reply.grasps_size(), 0);
+  EXPECT_EQ(avoided, 0);
+  // One executed failure of the best grasp: that one is avoided now.
+  v1::ReportPickOutcomeResponse ack;
+  ASSERT_TRUE(vision.picks()
+                  .ReportPickOutcome(vision.NewContext().get(), PickOutcomeReport(options, reply, reply.grasps(0), false),
+                                     &ack)
+                  .ok());
+  EXPECT_GT(plan().second, 0);
+  // A NOT_ATTEMPTED report needs its reason and must not claim success; its pose may be the bad one it was refused for.
+  v1::ReportPickOutcomeRequest bad = NotAttemptedReport(options, reply, reply.grasps(0), absl::InvalidArgumentError(""));
+  bad.set_reason("");
+  EXPECT_EQ(vision.picks().ReportPickOutcome(vision.NewContext().get(), bad, &ack).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  v1::ReportPickOutcomeRequest claimed = NotAttemptedReport(options, reply, reply.grasps(0), absl::InvalidArgumentError("x"));
+  claimed.set_success(true);
+  EXPECT_EQ(vision.picks().ReportPickOutcome(vision.NewContext().get(), claimed, &ack).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  v1::ReportPickOutcomeRequest nan_pose =
+      NotAttemptedReport(options, reply, reply.grasps(0), absl::InvalidArgumentError("move refused: X_WT is NaN"));
+  nan_pose.mutable_x_wt()->set_position_m(0, std::nan(""));
+  const grpc::Status kept = vision.picks().ReportPickOutcome(vision.NewContext().get(), nan_pose, &ack);
+  EXPECT_TRUE(kept.ok()) << kept.error_message();
+  ASSERT_TRUE(vision.picks().GetPickStats(vision.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.not_attempted(), summary.refused_grasps + 1);
+  EXPECT_EQ(stats.attempts(), 1);
 }
 
 TEST_F(CellLoopE2E, AVisionServerThatIsGoneStopsTheLoopWithoutMovingTheRobot) {
