@@ -22,3 +22,5 @@ add_executable(binpickd binpickd_main.cc)
 target_link_libraries(binpickd PRIVATE binpick_server binpick_health_proto gRPC::grpc++_reflection CLI11::CLI11)
 # Transport, early authentication and per-cell call limits (issue #14 part 2 and 5).
 target_sources(binpick_server PRIVATE auth_gate.cc call_limits.cc transport_credentials.cc)
+# Recording of PlanPicks calls for replay (binpickd --record, issue #15 part 5).
+target_sources(binpick_server PRIVATE pick_recorder.cc)

@@ -18,6 +18,7 @@
 #include "absl/strings/str_cat.h"
 #include "engine/common/file_contents.h"
 #include "server/admin_service.h"
+#include "server/pick_recorder.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
@@ -45,6 +46,8 @@ struct Flags {
   double max_deadline_s = 30;
   int retain_days = 90;
   int retain_per_cell = 100000;
+  std::string record_dir;
+  int64_t record_max_mib = 1024;
 };
 
 void AddFlags(CLI::App& app, Flags* f) {
@@ -80,6 +83,10 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
       ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--record", f->record_dir, "record every PlanPicks (request, reply) under DIR/<cell>/ for "
+                 "'binpick replay' (docs/replay.md)")->envname("BINPICK_RECORD");
+  app.add_option("--record-max-mib", f->record_max_mib, "most MiB of records per cell; the oldest are deleted first")
+      ->envname("BINPICK_RECORD_MAX_MIB")->capture_default_str();
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -102,10 +109,10 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 
 // The five binpick services over one repository, registered with a builder.
 struct Services {
-  Services(binpick::store::Store* store, const Flags& f)
+  Services(binpick::store::Store* store, const Flags& f, binpick::server::PickRecorder* recorder)
       : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits),
         repo(store, MeshLimits(f)), parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo),
-        calibrations(&rpc, &repo), picks(&rpc, &repo), admin(&rpc, store, f.db_path) {}
+        calibrations(&rpc, &repo), picks(&rpc, &repo, recorder), admin(&rpc, store, f.db_path) {}
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
@@ -164,6 +171,17 @@ void WritePortFile(const std::string& path, int port) {
   std::rename((path + ".tmp").c_str(), path.c_str());
 }
 
+// --record: the PlanPicks recorder, or null without the flag.
+absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> OpenRecorder(const Flags& f) {
+  if (f.record_dir.empty()) return std::unique_ptr<binpick::server::PickRecorder>();
+  binpick::server::PickRecorderOptions options;
+  options.dir = f.record_dir;
+  options.max_bytes_per_cell = f.record_max_mib << 20;
+  absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> recorder = binpick::server::PickRecorder::Open(options);
+  if (recorder.ok()) spdlog::info("recording PlanPicks dir={} max_mib_per_cell={}", f.record_dir, f.record_max_mib);
+  return recorder;
+}
+
 int Fail(const std::string& message) {
   std::fprintf(stderr, "binpickd: %s\n", message.c_str());
   return 2;
@@ -202,7 +220,9 @@ int main(int argc, char** argv) {
   } else {
     spdlog::warn("retention not applied at start: {}", std::string(pruned.status().message()));
   }
-  Services services(store->get(), flags);
+  absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> recorder = OpenRecorder(flags);
+  if (!recorder.ok()) return Fail(std::string(recorder.status().message()));
+  Services services(store->get(), flags, recorder->get());
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       Credentials(flags, flags.insecure_no_auth ? nullptr : &services.gate);
   if (!credentials.ok()) return Fail(std::string(credentials.status().message()));

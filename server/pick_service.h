@@ -11,6 +11,7 @@
 #include "engine/pick/pick_request.h"
 #include "engine/pick/pick_stage_clock.h"
 #include "server/pick_model_cache.h"
+#include "server/pick_recorder.h"
 #include "server/resource_repository.h"
 #include "server/rpc_runner.h"
 
@@ -20,7 +21,9 @@ struct PickInputs;  // the decoded input and cached models a PickRequest borrows
 
 class PickServiceImpl final : public binpick::v1::PickService::Service {
  public:
-  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo) : rpc_(rpc), repo_(repo), models_(repo) {}
+  // `recorder` (binpickd --record; borrowed, may be null) gets every answered PlanPicks.
+  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo, PickRecorder* recorder = nullptr)
+      : rpc_(rpc), repo_(repo), recorder_(recorder), models_(repo) {}
   grpc::Status PlanPicks(grpc::ServerContext* context, const binpick::v1::PlanPicksRequest* request,
                          binpick::v1::PlanPicksResponse* response) override;
   grpc::Status ReportPickOutcome(grpc::ServerContext* context, const binpick::v1::ReportPickOutcomeRequest* request,
@@ -49,6 +52,7 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
 
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;
+  PickRecorder* recorder_;
   PickModelCache models_;
 };
 

@@ -5,3 +5,5 @@ target_link_libraries(binpick_client PUBLIC binpick_proto gRPC::grpc++ absl::sta
 
 add_executable(binpick binpick_main.cc pick_commands.cc calibrate_commands.cc)
 target_link_libraries(binpick PRIVATE binpick_client binpick_engine CLI11::CLI11)
+# binpick replay: recorded PlanPicks sent again and compared (issue #15 part 5).
+target_sources(binpick_client PRIVATE replay_command.cc replay_diff.cc)

@@ -14,6 +14,7 @@
 #include "clients/cpp/calibrate_commands.h"
 #include "clients/cpp/json_format.h"
 #include "clients/cpp/pick_commands.h"
+#include "clients/cpp/replay_command.h"
 #include "clients/cpp/resource_files.h"
 
 namespace {
@@ -378,6 +379,7 @@ int main(int argc, char** argv) {
   binpick::client::AddPickCommands(app, &client, &out.json, &exit_code);
   binpick::client::AddCalibrateCommands(app.get_subcommand("calibrate"), &client, &out.json, &exit_code);
   binpick::client::AddAdminCommands(app, &client, &exit_code);
+  binpick::client::AddReplayCommand(app, &client, &exit_code);
 
   static const auto parts = BINPICK_RESOURCE_COMMANDS(Part, Parts, part, parts, "parts", parts);
   static const auto grippers = BINPICK_RESOURCE_COMMANDS(Gripper, Grippers, gripper, grippers, "grippers", grippers);

@@ -6,6 +6,7 @@ target_link_libraries(cell_tests PRIVATE binpick_cell binpick_client binpick_eng
                                          SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(cell_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                               BINPICKD_PATH="$<TARGET_FILE:binpickd>"
-                                              BINPICK_CELL_PATH="$<TARGET_FILE:binpick-cell>")
-add_dependencies(cell_tests binpickd binpick-cell)
+                                              BINPICK_CELL_PATH="$<TARGET_FILE:binpick-cell>"
+                                              BINPICK_CLI_PATH="$<TARGET_FILE:binpick>")
+add_dependencies(cell_tests binpickd binpick-cell binpick)
 gtest_discover_tests(cell_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)

@@ -26,6 +26,7 @@
 #include "engine/mesh/mesh_import.h"
 #include "engine/sim/depth_png_files.h"
 #include "engine/sim/pile_settling.h"
+#include "tests/cell/bin_cell_fixture.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
 
@@ -37,21 +38,7 @@ using binpick::testing::BinpickdProcess;
 using binpick::testing::DemoFile;
 using binpick::testing::TempDir;
 
-v1::Pose ToProto(const Eigen::Isometry3d& X) {
-  v1::Pose pose;
-  for (int i = 0; i < 3; ++i) pose.add_position_m(X.translation()(i));
-  const Eigen::Quaterniond q(X.linear());
-  for (double v : {q.w(), q.x(), q.y(), q.z()}) pose.add_quaternion_wxyz(v);
-  return pose;
-}
-
-SyntheticBinOptions BinOptions(int parts, uint32_t seed) {
-  SyntheticBinOptions o;
-  o.mesh_path = DemoFile("l_pipe_joint.obj");
-  o.parts = parts;
-  o.seed = seed;
-  return o;
-}
+SyntheticBinOptions BinOptions(int parts, uint32_t seed) { return binpick::testing::DemoBinOptions(parts, seed); }
 
 // The TCP pose of a grasp point of the demo part on a ground-truth instance: X_WT = X_WO * X_OG * X_GT, with the
 // demo gripper's X_GT (10 mm into the part along +Z_G).
@@ -238,36 +225,9 @@ class SyntheticBinE2E : public ::testing::Test {
   void SetUp() override {
     ASSERT_TRUE(server_.ok()) << server_.log();
     client::Client c = server_.NewClient();
-    v1::CreatePartRequest cp;
-    cp.set_part_id("l-joint");
-    *cp.mutable_part() = binpick::testing::DemoPart();
-    v1::Part part;
-    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
-    v1::CreateGripperRequest cg;
-    cg.set_gripper_id("pg");
-    *cg.mutable_gripper() = binpick::testing::DemoGripper();
-    ASSERT_TRUE(client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), cg.mutable_gripper()).ok());
-    v1::Gripper gripper;
-    ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
-    // The demo bin cell (data/demo/bin_cell.json) ...
-    v1::CreateCellRequest cc;
-    cc.set_cell_id("bin");
-    *cc.mutable_cell() = v1::Cell();
-    ASSERT_TRUE(client::LoadSpecFile(DemoFile("bin_cell.json"), cc.mutable_cell()).ok());
-    cc.mutable_cell()->set_default_part("parts/l-joint");
-    cc.mutable_cell()->set_default_gripper("grippers/pg");
-    v1::Cell cell;
-    ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
-    token_ = cell.token();
-    // ... with the renderer's sensor pose as its active SENSOR_TO_WORLD calibration.
-    v1::CreateCalibrationRequest ck;
-    ck.set_parent("cells/bin");
-    ck.set_calibration_id("s2w");
-    ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
-    ck.mutable_calibration()->set_active(true);
-    *ck.mutable_calibration()->mutable_x_ws() = ToProto(DefaultBinSensorPose(Eigen::Isometry3d::Identity()));
-    v1::Calibration calibration;
-    ASSERT_TRUE(c.calibrations().CreateCalibration(c.NewContext().get(), ck, &calibration).ok());
+    absl::StatusOr<std::string> token = binpick::testing::SetUpDemoBinCell(c);
+    ASSERT_TRUE(token.ok()) << token.status();
+    token_ = *token;
   }
 
   CellLoopOptions Loop() const {
