@@ -4,7 +4,7 @@
 # cell_report, simulated_world_report: its log lines and summary).
 add_library(binpick_cell STATIC
   rotation_conventions.cc robot_driver.cc move_check.cc tcp_connection.cc ur_script_driver.cc tcp_line_driver.cc
-  simulated_robot.cc sensor_source.cc synthetic_bin_source.cc
+  simulated_robot.cc sensor_source.cc synthetic_bin_source.cc cloud_folder_source.cc
   config_fields.cc sensor_config.cc robot_config.cc cell_config.cc cell_rig.cc
   cell_run_summary.cc proto_convert.cc grasp_choice.cc pick_motion.cc gripper_kind_lookup.cc cell_report.cc
   simulated_world_report.cc cell_loop.cc)

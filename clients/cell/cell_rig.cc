@@ -4,6 +4,7 @@
 #include <system_error>
 #include <utility>
 
+#include "clients/cell/cloud_folder_source.h"
 #include "clients/cell/config_fields.h"
 
 namespace binpick::cell {
@@ -13,6 +14,15 @@ absl::Status OpenReplay(const FolderReplayConfig& folder, CellRig* rig) {
   absl::StatusOr<std::unique_ptr<FolderReplaySource>> source =
       folder.files.empty() ? FolderReplaySource::Open(folder.path, folder.depth, folder.intrinsics)
                            : FolderReplaySource::OpenFiles(folder.files, folder.depth, folder.intrinsics);
+  if (!source.ok()) return source.status();
+  rig->sensor = std::move(*source);
+  return absl::OkStatus();
+}
+
+absl::Status OpenCloudFolder(const CloudFolderConfig& folder, CellRig* rig) {
+  absl::StatusOr<std::unique_ptr<CloudFolderSource>> source =
+      folder.files.empty() ? CloudFolderSource::Open(folder.path, folder.metres_per_unit)
+                           : CloudFolderSource::OpenFiles(folder.files, folder.metres_per_unit);
   if (!source.ok()) return source.status();
   rig->sensor = std::move(*source);
   return absl::OkStatus();
@@ -40,6 +50,7 @@ absl::Status OpenSyntheticBin(const SyntheticBinOptions& options, CellRig* rig) 
 absl::Status OpenSensor(const SensorConfig& sensor, CellRig* rig) {
   if (const auto* folder = std::get_if<FolderReplayConfig>(&sensor)) return OpenReplay(*folder, rig);
   if (const auto* bin = std::get_if<SyntheticBinOptions>(&sensor)) return OpenSyntheticBin(*bin, rig);
+  if (const auto* clouds = std::get_if<CloudFolderConfig>(&sensor)) return OpenCloudFolder(*clouds, rig);
   return OpenSynthetic(std::get<SyntheticBeltOptions>(sensor), &rig->belt, rig);
 }
 

@@ -25,6 +25,24 @@ absl::StatusOr<SensorConfig> ParseFolderReplay(const Json& sj, bool depth, const
   return folder;
 }
 
+absl::StatusOr<SensorConfig> ParseCloudFolder(const Json& sj, const std::string& base_dir) {
+  CloudFolderConfig folder;
+  std::string units;
+  const absl::Status read = FirstConfigError({ReadConfigField(sj, "path", &folder.path, "sensor."),
+                                              ReadConfigField(sj, "files", &folder.files, "sensor."),
+                                              ReadConfigField(sj, "units", &units, "sensor.")});
+  if (!read.ok()) return read;
+  if (folder.path.empty() == folder.files.empty()) {
+    return ConfigError("sensor", "give exactly one of path (a folder) or files (a list)");
+  }
+  if (units == "mm") folder.metres_per_unit = 1e-3;
+  else if (units == "m") folder.metres_per_unit = 1.0;
+  else return ConfigError("sensor.units", units.empty() ? "is required: mm or m (the unit of the cloud files)" : "mm or m");
+  folder.path = ResolveConfigPath(base_dir, folder.path);
+  for (std::string& file : folder.files) file = ResolveConfigPath(base_dir, file);
+  return folder;
+}
+
 // The bin's geometry: inner size and pose (the remaining keys of ParseSyntheticBin).
 absl::Status ParseBinGeometry(const Json& sj, const std::vector<double>& inner, SyntheticBinOptions* o) {
   if (inner.size() != 3 || !(inner[0] > 0 && inner[1] > 0 && inner[2] > 0)) {
@@ -135,7 +153,8 @@ absl::StatusOr<SensorConfig> ParseSensorConfig(const Json& sensor, const std::st
   if (kind == "folder" || kind == "depth_folder") return ParseFolderReplay(sensor, kind == "depth_folder", base_dir);
   if (kind == "synthetic_bin") return ParseSyntheticBin(sensor, base_dir);
   if (kind == "synthetic_belt") return ParseSyntheticBelt(sensor);
-  return ConfigError("sensor.kind", "folder, depth_folder, synthetic_belt or synthetic_bin");
+  if (kind == "cloud_folder") return ParseCloudFolder(sensor, base_dir);
+  return ConfigError("sensor.kind", "folder, depth_folder, cloud_folder, synthetic_belt or synthetic_bin");
 }
 
 }  // namespace binpick::cell

@@ -22,9 +22,16 @@ struct FolderReplayConfig {
   std::string intrinsics;           // depth: the intrinsics file for PNGs without a .json beside them
 };
 
-// One sensor source's options: a replay, the synthetic belt (kind "synthetic_belt") or the synthetic bin (kind
-// "synthetic_bin").
-using SensorConfig = std::variant<FolderReplayConfig, SyntheticBeltOptions, SyntheticBinOptions>;
+// Recorded point clouds replayed in order (kind "cloud_folder", cloud_folder_source.h).
+struct CloudFolderConfig {
+  std::string path;                 // a folder (its .ply/.pcd files in name order), or
+  std::vector<std::string> files;   // a list of files in that order: exactly one of the two is given
+  double metres_per_unit = 0;       // "units": "mm" or "m", required (a cloud file does not say its unit)
+};
+
+// One sensor source's options: a replay, the synthetic belt (kind "synthetic_belt"), the synthetic bin (kind
+// "synthetic_bin") or a cloud replay (kind "cloud_folder").
+using SensorConfig = std::variant<FolderReplayConfig, SyntheticBeltOptions, SyntheticBinOptions, CloudFolderConfig>;
 
 // Parses `sensor` ({"kind": ..., options}; main --help lists the keys). InvalidArgument naming the key
 // ("config: sensor.units: mm or m") on a bad kind, a wrong type or a value out of range. `base_dir` resolves the

@@ -31,6 +31,13 @@ struct SensorFrame {
   double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
   double depth_scale_m = 0;   // metres per PNG unit
   std::string label;          // file name or "synthetic #n"
+  // A point cloud (cloud_folder_source.h) for PlanPicksRequest.cloud: data holds packed little-endian float32 xyz
+  // in metres, normals_xyz_f32 the same for normals (empty: none); in the sensor frame S, or in world W when
+  // in_world (then p_WS_m is where the sensor was).
+  bool cloud = false;
+  std::string normals_xyz_f32;
+  bool in_world = false;
+  Eigen::Vector3d p_WS_m = Eigen::Vector3d::Zero();
 };
 
 // Depth intrinsics as `binpick-synth bin` writes them beside its PNG (and `binpick pick --intrinsics` reads):
