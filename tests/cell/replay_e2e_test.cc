@@ -56,17 +56,19 @@ std::string WriteCellConfig(const std::string& path, const std::string& server, 
   return path;
 }
 
-// Moves the first grasp point of parts/l-joint by `dx_m` along its own X (a new part revision).
-void MoveGraspPoint(client::Client& admin, double dx_m) {
+// Moves every grasp point of parts/l-joint by `shift_G` (metres, in each grasp frame G; a new part revision).
+void MoveGraspPoints(client::Client& admin, const Eigen::Vector3d& shift_G) {
   v1::GetPartRequest get;
   get.set_name("parts/l-joint");
   v1::Part part;
   ASSERT_TRUE(admin.parts().GetPart(admin.NewContext().get(), get, &part).ok());
-  v1::Pose* X_OG = part.mutable_grasp_points(0)->mutable_x_og();
-  const Eigen::Quaterniond q(X_OG->quaternion_wxyz(0), X_OG->quaternion_wxyz(1), X_OG->quaternion_wxyz(2),
-                             X_OG->quaternion_wxyz(3));
-  const Eigen::Vector3d shift_O = q * Eigen::Vector3d(dx_m, 0, 0);
-  for (int i = 0; i < 3; ++i) X_OG->set_position_m(i, X_OG->position_m(i) + shift_O(i));
+  for (v1::GraspPoint& grasp_point : *part.mutable_grasp_points()) {
+    v1::Pose* X_OG = grasp_point.mutable_x_og();
+    const Eigen::Quaterniond q_OG(X_OG->quaternion_wxyz(0), X_OG->quaternion_wxyz(1), X_OG->quaternion_wxyz(2),
+                                  X_OG->quaternion_wxyz(3));
+    const Eigen::Vector3d shift_O = q_OG * shift_G;
+    for (int i = 0; i < 3; ++i) X_OG->set_position_m(i, X_OG->position_m(i) + shift_O(i));
+  }
   v1::UpdatePartRequest update;
   *update.mutable_part() = part;
   update.mutable_update_mask()->add_paths("grasp_points");
@@ -114,9 +116,10 @@ TEST(ReplayE2E, ARecordedBinRunReplaysUnchangedAndAMovedGraspPointShowsAsMovedGr
   EXPECT_EQ(same.exit_code, 0) << same.out;
   EXPECT_NE(same.out.find(" 0 changed"), std::string::npos) << same.out;
 
-  // The part's grasp point moved by 5 mm: the grasps on it move by 5 mm, and the replay says so.
+  // The part's grasp points moved by 5 mm back along their approach axis: the grasps move by 5 mm, and the replay
+  // says so.
   client::Client admin = server.NewClient();
-  MoveGraspPoint(admin, 0.005);
+  MoveGraspPoints(admin, Eigen::Vector3d(0, 0, -0.005));
   const binpick::testing::CommandResult moved = RunCommand(replay + " --pose-tolerance-mm 1");
   std::fprintf(stderr, "%s", moved.out.c_str());
   EXPECT_EQ(moved.exit_code, 1) << moved.out;
