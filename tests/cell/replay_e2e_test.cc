@@ -98,6 +98,10 @@ TEST(ReplayE2E, ARecordedBinRunReplaysUnchangedAndAMovedGraspPointShowsAsMovedGr
   absl::StatusOr<std::vector<std::string>> files = client::FindRecordFiles(records);
   ASSERT_TRUE(files.ok()) << files.status();
   EXPECT_GE(files->size(), 2u) << run_output;
+  uintmax_t record_bytes = 0;
+  for (const std::string& f : *files) record_bytes += std::filesystem::file_size(f);
+  std::fprintf(stderr, "records: %zu files, %.1f KiB in all, %.1f KiB each on average\n", files->size(),
+               record_bytes / 1024.0, record_bytes / 1024.0 / static_cast<double>(files->size()));
   for (const std::string& f : *files) {
     EXPECT_EQ(std::filesystem::path(f).parent_path().filename().string(), "bin") << f;
     const std::string bytes = ReadFileContents(f).value();
