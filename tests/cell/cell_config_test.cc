@@ -96,7 +96,7 @@ TEST(CellConfig, PoseAndSpeedErrorsNameTheNestedKey) {
 
 TEST(CellConfig, SensorAndRobotErrorsNameTheirKeys) {
   const std::pair<Json, const char*> sensors[] = {
-      {{{"kind", "lidar"}}, "config: sensor.kind: folder, depth_folder, synthetic_belt or synthetic_bin"},
+      {{{"kind", "lidar"}}, "config: sensor.kind: folder, depth_folder, cloud_folder, synthetic_belt or synthetic_bin"},
       {{{"kind", 3}}, "config: sensor.kind: must be a string"},
       {{{"kind", "synthetic_belt"}, {"lamps", 5}}, "config: sensor.lamps: must be 1 to 4"},
       {{{"kind", "synthetic_belt"}, {"time", "dusk"}}, "config: sensor.time: day, noon or night"},
