@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -16,17 +18,22 @@
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "engine/common/file_contents.h"
 #include "server/admin_service.h"
-#include "server/pick_recorder.h"
+#include "server/call_recorder.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
 #include "server/auth_gate.h"
 #include "server/call_limits.h"
 #include "server/rpc_runner.h"
+#include "server/serving_health.h"
 #include "server/transport_credentials.h"
 #include "server/store/store.h"
+#include "server/pick_recorder.h"
+#include "server/server_metrics.h"
+#include "server/web_console.h"
 
 namespace {
 
@@ -46,14 +53,53 @@ struct Flags {
   double max_deadline_s = 30;
   int retain_days = 90;
   int retain_per_cell = 100000;
+  double drain_grace_s = 10;
+  double max_connection_age_s = 300;
+  double keepalive_s = 20;
+  double health_probe_s = 1;
+  std::string http_listen, http_port_file;
+  int http_threads = 4;
+  int record_picks_per_cell = 0;
+  std::vector<std::string> record_cells;
   std::string record_dir;
   int64_t record_max_mib = 1024;
 };
 
+// Flags for running as one of several replicas behind a balancer (issue #18).
+void AddReplicaFlags(CLI::App& app, Flags* f) {
+  app.add_option("--drain-grace-s", f->drain_grace_s, "on SIGTERM/SIGINT: health NOT_SERVING, no new calls, calls "
+                 "in flight get this long to finish, then exit 0")
+      ->envname("BINPICK_DRAIN_GRACE_S")->check(CLI::Range(0.0, 3600.0))->capture_default_str();
+  app.add_option("--max-connection-age-s", f->max_connection_age_s, "a client connection is closed (GOAWAY) after "
+                 "this long, calls in flight get --max-deadline-s more, so clients rebalance (0 = never)")
+      ->envname("BINPICK_MAX_CONNECTION_AGE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--keepalive-s", f->keepalive_s, "HTTP/2 ping to each client after this long idle; clients may "
+                 "ping every 10 s (0 = no server pings)")
+      ->envname("BINPICK_KEEPALIVE_S")->check(CLI::Range(0.0, 86400.0))->capture_default_str();
+  app.add_option("--health-probe-s", f->health_probe_s, "read the database this often; health is NOT_SERVING "
+                 "while it fails or hangs (2.5 probe periods without an answer)")
+      ->envname("BINPICK_HEALTH_PROBE_S")->check(CLI::Range(0.05, 60.0))->capture_default_str();
+}
+
+// The read-only HTTP console (live cell page, /metrics) and the pick recorder behind it (docs/operations-web.md).
+void AddHttpFlags(CLI::App& app, Flags* f) {
+  app.add_option("--http-listen", f->http_listen, "host:port of the read-only HTTP console (cell pages, /metrics); "
+                 "off when empty")->envname("BINPICK_HTTP_LISTEN");
+  app.add_option("--http-port-file", f->http_port_file, "write the bound HTTP port to this file once serving");
+  app.add_option("--http-threads", f->http_threads, "HTTP worker threads")->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--record-picks-per-cell", f->record_picks_per_cell, "keep the last N PlanPicks replies (with "
+                 "debug pictures) per cell in memory for the cell page (0 = none)")
+      ->envname("BINPICK_RECORD_PICKS_PER_CELL")->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--record-cells", f->record_cells, "record only these cells (cells/x,...; default: every cell)")
+      ->delimiter(',')->envname("BINPICK_RECORD_CELLS");
+}
+
 void AddFlags(CLI::App& app, Flags* f) {
   app.add_option("--listen", f->listen, "address:port to listen on (port 0 = any free port)")
       ->envname("BINPICK_LISTEN")->capture_default_str();
-  app.add_option("--db", f->db_path, "SQLite database file (created and migrated when missing)")
+  app.add_option("--db", f->db_path, "SQLite database file (created and migrated when missing), or "
+                 "postgresql://user:password@host:port/database (PostgreSQL: several binpickd share one catalog)")
       ->envname("BINPICK_DB")->capture_default_str();
   app.add_option("--admin-token", f->admin_token, "bearer token with full access")->envname("BINPICK_ADMIN_TOKEN");
   app.add_flag("--insecure-no-auth", f->insecure_no_auth, "accept every call as admin (local debugging only)");
@@ -83,6 +129,8 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RETAIN_DAYS")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--retain-per-cell", f->retain_per_cell, "keep only the newest N pick outcomes per cell (0 = all)")
       ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
+  AddReplicaFlags(app, f);
+  AddHttpFlags(app, f);
   app.add_option("--record", f->record_dir, "record every PlanPicks (request, reply) under DIR/<cell>/ for "
                  "'binpick replay' (docs/replay.md)")->envname("BINPICK_RECORD");
   app.add_option("--record-max-mib", f->record_max_mib, "most MiB of records per cell; the oldest are deleted first")
@@ -109,10 +157,17 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 
 // The five binpick services over one repository, registered with a builder.
 struct Services {
-  Services(binpick::store::Store* store, const Flags& f, binpick::server::PickRecorder* recorder)
-      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)), rpc(&auth, &limits),
-        repo(store, MeshLimits(f)), parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo),
-        calibrations(&rpc, &repo), picks(&rpc, &repo, recorder), admin(&rpc, store, f.db_path) {}
+  Services(binpick::store::Store* store, const Flags& f, binpick::server::CallRecorder* call_recorder)
+      : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)),
+        rpc(&auth, &limits, &metrics), repo(store, MeshLimits(f)),
+        recorder(f.record_picks_per_cell, std::set<std::string>(f.record_cells.begin(), f.record_cells.end())),
+        parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo),
+        picks(&rpc, &repo, &recorder, call_recorder), admin(&rpc, store, f.db_path) {
+    repo.set_metrics(&metrics);
+    metrics.registry().AddCollector([this] {
+      for (const auto& c : picks.models().counts()) metrics.SetCacheCounts(c.cache, c.lookups - c.builds, c.builds);
+    });
+  }
   static binpick::MeshImportLimits MeshLimits(const Flags& f) {
     binpick::MeshImportLimits limits;
     limits.max_bytes = f.max_mesh_mib << 20;
@@ -135,8 +190,10 @@ struct Services {
   binpick::server::Authenticator auth;
   binpick::server::AuthGate gate;
   binpick::server::CallLimits limits;
+  binpick::server::ServerMetrics metrics;
   binpick::server::RpcRunner rpc;
   binpick::server::ResourceRepository repo;
+  binpick::server::PickRecorder recorder;
   binpick::server::PartServiceImpl parts;
   binpick::server::GripperServiceImpl grippers;
   binpick::server::CellServiceImpl cells;
@@ -144,6 +201,23 @@ struct Services {
   binpick::server::PickServiceImpl picks;
   binpick::server::AdminServiceImpl admin;
 };
+
+// Keepalive both ways (a dead client or balancer is noticed; clients' own pings every >= 10 s are allowed) and
+// the maximum connection age, after which a client reconnects and its balancer may pick another replica.
+void SetConnectionArgs(const Flags& f, grpc::ServerBuilder* builder) {
+  const auto ms = [](double s) { return static_cast<int>(s * 1000); };
+  if (f.keepalive_s > 0) {
+    builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, ms(f.keepalive_s));
+    builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  }
+  builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder->AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+  builder->AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
+  if (f.max_connection_age_s > 0) {
+    builder->AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, ms(f.max_connection_age_s));
+    builder->AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, ms(f.max_deadline_s > 0 ? f.max_deadline_s : 30));
+  }
+}
 
 // Builds and starts the server (health and reflection on); null when it cannot listen. *port: the bound port.
 std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::ServerCredentials> credentials,
@@ -158,6 +232,7 @@ std::unique_ptr<grpc::Server> StartServer(const Flags& f, std::shared_ptr<grpc::
   quota.SetMaxThreads(f.max_threads);
   quota.Resize(static_cast<size_t>(f.memory_quota_mib) << 20);
   builder.SetResourceQuota(quota);
+  SetConnectionArgs(f, &builder);
   services->RegisterWith(&builder);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || *port == 0) return nullptr;
@@ -171,13 +246,52 @@ void WritePortFile(const std::string& path, int port) {
   std::rename((path + ".tmp").c_str(), path.c_str());
 }
 
+// SIGTERM/SIGINT: NOT_SERVING at once (balancers and health-checking clients stop sending), new binpick calls are
+// refused UNAVAILABLE (clients retry them elsewhere), the calls in flight run until they end or `grace_s` has
+// passed; then gRPC's shutdown closes the port and cancels what is left (health Watch streams, which would
+// otherwise hold the shutdown for the whole grace, and calls over the grace).
+void Drain(grpc::Server* server, binpick::server::ServingHealth* health, binpick::server::RpcRunner* rpc, int signal,
+           double grace_s) {
+  const auto t_signal = std::chrono::steady_clock::now();
+  const auto deadline = t_signal + std::chrono::milliseconds(static_cast<int64_t>(grace_s * 1000));
+  spdlog::info("signal={} draining: health NOT_SERVING, no new calls, calls in flight get {} s", signal, grace_s);
+  health->Drain();
+  rpc->StartDrain();
+  while (rpc->in_flight() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const int cut = rpc->in_flight();
+  server->Shutdown(std::chrono::system_clock::now());
+  spdlog::info("drained in {:.3f} s ({} calls cut at the grace), exiting",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_signal).count(), cut);
+}
+
+// The HTTP console over the services' repository, recorder and metrics; writes --http-port-file.
+absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> StartWebConsole(const Flags& f, Services* services) {
+  binpick::server::WebConsoleOptions options;
+  options.listen = f.http_listen;
+  options.threads = f.http_threads;
+  binpick::server::WebConsoleSources sources;
+  sources.repo = &services->repo;
+  sources.recorder = &services->recorder;
+  sources.metrics = &services->metrics;
+  absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> console =
+      binpick::server::WebConsole::Start(options, &services->auth, sources, &services->metrics.registry());
+  if (!console.ok()) return console.status();
+  spdlog::info("http console listen={} port={} threads={} record_picks_per_cell={} record_cells={}", f.http_listen,
+               (*console)->port(), f.http_threads, f.record_picks_per_cell,
+               f.record_cells.empty() ? std::string("all") : absl::StrJoin(f.record_cells, ","));
+  if (!f.http_port_file.empty()) WritePortFile(f.http_port_file, (*console)->port());
+  return console;
+}
+
 // --record: the PlanPicks recorder, or null without the flag.
-absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> OpenRecorder(const Flags& f) {
-  if (f.record_dir.empty()) return std::unique_ptr<binpick::server::PickRecorder>();
-  binpick::server::PickRecorderOptions options;
+absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> OpenRecorder(const Flags& f) {
+  if (f.record_dir.empty()) return std::unique_ptr<binpick::server::CallRecorder>();
+  binpick::server::CallRecorderOptions options;
   options.dir = f.record_dir;
   options.max_bytes_per_cell = f.record_max_mib << 20;
-  absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> recorder = binpick::server::PickRecorder::Open(options);
+  absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> recorder = binpick::server::CallRecorder::Open(options);
   if (recorder.ok()) spdlog::info("recording PlanPicks dir={} max_mib_per_cell={}", f.record_dir, f.record_max_mib);
   return recorder;
 }
@@ -213,16 +327,17 @@ int main(int argc, char** argv) {
   store_options.retain_per_cell = flags.retain_per_cell;
   absl::StatusOr<std::unique_ptr<binpick::store::Store>> store = binpick::store::Store::Open(store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
-  spdlog::info("database path={} schema_version={}", flags.db_path, (*store)->schema_version());
+  spdlog::info("database path={} schema_version={}", binpick::store::DatabaseForLog(flags.db_path),
+               (*store)->schema_version());
   if (absl::StatusOr<binpick::store::PruneCounts> pruned = (*store)->Prune(); pruned.ok()) {
     spdlog::info("retention days={} per_cell={}: deleted outcomes={} history={}", flags.retain_days,
                  flags.retain_per_cell, pruned->outcomes, pruned->history);
   } else {
     spdlog::warn("retention not applied at start: {}", std::string(pruned.status().message()));
   }
-  absl::StatusOr<std::unique_ptr<binpick::server::PickRecorder>> recorder = OpenRecorder(flags);
-  if (!recorder.ok()) return Fail(std::string(recorder.status().message()));
-  Services services(store->get(), flags, recorder->get());
+  absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> call_recorder = OpenRecorder(flags);
+  if (!call_recorder.ok()) return Fail(std::string(call_recorder.status().message()));
+  Services services(store->get(), flags, call_recorder->get());
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       Credentials(flags, flags.insecure_no_auth ? nullptr : &services.gate);
   if (!credentials.ok()) return Fail(std::string(credentials.status().message()));
@@ -241,12 +356,25 @@ int main(int argc, char** argv) {
                "max_picks_per_cell={} max_deadline_s={}", flags.listen, port, !flags.tls_cert.empty(),
                !flags.tls_client_ca.empty(), flags.max_message_mib, flags.max_threads, flags.memory_quota_mib,
                flags.max_picks_per_cell, flags.max_deadline_s);
+  std::unique_ptr<binpick::server::WebConsole> console;
+  if (!flags.http_listen.empty()) {
+    absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> started = StartWebConsole(flags, &services);
+    if (!started.ok()) {
+      server->Shutdown();
+      return Fail(std::string(started.status().message()));
+    }
+    console = *std::move(started);
+  }
   if (!flags.port_file.empty()) WritePortFile(flags.port_file, port);
 
+  binpick::server::ServingHealthOptions health_options;
+  health_options.period = std::chrono::milliseconds(static_cast<int64_t>(flags.health_probe_s * 1000));
+  health_options.stale_after = health_options.period * 5 / 2;
+  binpick::server::ServingHealth health(server->GetHealthCheckService(), [&store] {
+    return (*store)->List("parts", "", 1, "").status();
+  }, health_options);
   int received = 0;
   sigwait(&signals, &received);
-  spdlog::info("signal={} shutting down", received);
-  server->GetHealthCheckService()->SetServingStatus(false);
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  Drain(server.get(), &health, &services.rpc, received, flags.drain_grace_s);
   return 0;
 }

@@ -1,92 +1,84 @@
 #pragma once
-// PickRecorder: `binpickd --record DIR` keeps every PlanPicks call (request, status, reply, server time) as one
-// binpick.v1.RecordedPlanPicks per file, DIR/<cell id>/<sequence, 12 digits>.binpb, for `binpick replay`
-// (docs/replay.md). Calls without a cell go to DIR/_no_cell; calls refused as UNAUTHENTICATED or PERMISSION_DENIED
-// are not recorded (the caller may not write into that cell's folder). Call metadata, so the bearer token, is never
-// part of a record. Each file is written to <name>.tmp and renamed, so a reader never sees half a record; a cell's
-// folder is kept under max_bytes_per_cell by deleting its oldest records first; the sequence continues after a
-// restart. Record() never blocks on the disk and never fails the call: records are queued for one writer thread
-// (beyond max_pending_bytes they are dropped), and a write error is logged once (then counted) while the replies
-// go out as usual. Thread-safe.
+// PickRecorder: what the live cell page shows. For every cell it keeps the time and status of its last PlanPicks
+// (a few bytes per cell; cells are bounded by the catalog). For the cells it records (binpickd
+// --record-picks-per-cell N, optionally narrowed by --record-cells) it also keeps the last N replies in a ring
+// with their debug pictures (PNG bytes, in memory only) and joins each ReportPickOutcome to the recorded grasp it
+// executed (same grasp point, TCP within kOutcomeMatchM). Memory: at most N x (reply + picture) per recorded cell.
+// Thread-safe (one mutex; every call copies in or out, none holds it while the caller works).
 
-#include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
-#include <memory>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <string>
-#include <thread>
+#include <vector>
 
-#include <grpcpp/support/status.h>
+#include <Eigen/Core>
 
-#include "absl/status/statusor.h"
-#include "binpick/v1/recording.pb.h"
+#include "binpick/v1/picks.pb.h"
 
 namespace binpick::server {
 
-struct PickRecorderOptions {
-  std::string dir;                                 // created when missing
-  int64_t max_bytes_per_cell = int64_t{1024} << 20;  // a cell folder's records; oldest dropped first
-  int64_t max_pending_bytes = int64_t{256} << 20;    // queued, not yet written; more: the record is dropped
+// An executed grasp as ReportPickOutcome told it, joined to a recorded pick.
+struct RecordedOutcome {
+  std::string grasp_point;
+  int grasp_rank = 0;  // rank of the recorded grasp it matched
+  bool success = false;
+  std::string reason;
+  int64_t time_us = 0;
+};
+
+struct RecordedPick {
+  uint64_t id = 0;     // unique in this process, ascending
+  int64_t time_us = 0;  // Unix epoch
+  std::string cell;     // "cells/x"
+  std::string input;    // "image", "depth_image" or "cloud"
+  double latency_s = 0;
+  binpick::v1::PlanPicksResponse reply;  // debug_png cleared: it is `debug_png` below
+  std::string debug_png;       // empty in copies made without pictures
+  std::optional<RecordedOutcome> outcome;
+  size_t debug_png_bytes = 0;  // size of the kept picture (0: none), set by Record
+};
+
+// The last PlanPicks of a cell (kept for every cell, recorded or not).
+struct CellActivity {
+  int64_t last_pick_us = 0;
+  std::string last_status;
+  int64_t plan_picks = 0;  // answered since start
 };
 
 class PickRecorder {
  public:
-  struct Counts {
-    int64_t written = 0;       // records on disk (this process)
-    int64_t evicted = 0;       // oldest records deleted to keep a folder under its bound
-    int64_t dropped = 0;       // never written: queue full or one record larger than a folder's bound
-    int64_t write_errors = 0;  // never written: the file system refused
-  };
+  // A reported TCP this close (metres) to a recorded grasp's X_WT, with the same grasp point, is that grasp.
+  static constexpr double kOutcomeMatchM = 0.002;
 
-  // Creates `dir` and checks it is writable: FailedPrecondition naming it otherwise; InvalidArgument for a bound
-  // <= 0.
-  static absl::StatusOr<std::unique_ptr<PickRecorder>> Open(const PickRecorderOptions& options);
-  // Writes what is queued, then stops the writer.
-  ~PickRecorder();
+  // `per_cell` 0: nothing recorded (activity only). `cells` empty: every cell is recorded; else only those.
+  PickRecorder(int per_cell, std::set<std::string> cells);
 
-  // Queues one answered call (copies request and, when `status` is OK, the reply).
-  void Record(const binpick::v1::PlanPicksRequest& request, const grpc::Status& status,
-              const binpick::v1::PlanPicksResponse& response, std::chrono::nanoseconds server_duration);
-  // Returns once every record queued before the call is written or given up (tests, shutdown).
-  void Flush();
-  Counts counts() const;
+  // True when `cell`'s replies are kept (PickService then asks the engine for the debug picture).
+  bool Records(const std::string& cell) const;
+  int per_cell() const { return per_cell_; }
+  // Notes the cell's activity and, when it is recorded, keeps `pick` (the oldest of a full ring is dropped).
+  void Record(RecordedPick pick);
+  // Joins an outcome to the newest recorded pick of `cell` with a grasp at `grasp_point` and `p_WT` (metres).
+  // False when none matches (the outcome is still in the store; the page just cannot show it next to a pick).
+  bool JoinOutcome(const std::string& cell, const Eigen::Vector3d& p_WT, RecordedOutcome outcome);
 
-  // The folder name of a request's cell: its id when it is 1-63 of [A-Za-z0-9._-] not starting with '.', "_no_cell"
-  // without a cell, "_invalid_cell" otherwise (a name never leaves DIR).
-  static std::string CellFolder(const std::string& cell);
+  // The cell's recorded picks, newest first (copies, without pictures when `with_pictures` is false).
+  std::vector<RecordedPick> Picks(const std::string& cell, bool with_pictures = false) const;
+  // One recorded picture; nullopt when the pick is gone (ring moved on) or had none.
+  std::optional<std::string> DebugPng(const std::string& cell, uint64_t id) const;
+  CellActivity Activity(const std::string& cell) const;
 
  private:
-  struct Pending {
-    std::string folder;
-    binpick::v1::RecordedPlanPicks record;
-    int64_t bytes = 0;
-  };
-  struct Folder {  // what is on disk in one cell folder (writer thread only)
-    uint64_t next_sequence = 1;
-    std::deque<std::pair<std::string, int64_t>> files;  // path, size; oldest first
-    int64_t bytes = 0;
-  };
-
-  explicit PickRecorder(PickRecorderOptions options);
-  void Enqueue(const binpick::v1::PlanPicksRequest& request, const grpc::Status& status,
-               const binpick::v1::PlanPicksResponse& response, std::chrono::nanoseconds server_duration);
-  void WriterLoop();
-  void Write(Pending& pending);
-  Folder& FolderState(const std::string& folder);
-  void WriteFailed(const std::string& what);
-
-  const PickRecorderOptions options_;
+  const int per_cell_;
+  const std::set<std::string> cells_;
   mutable std::mutex mu_;
-  std::condition_variable wake_, idle_;
-  std::deque<Pending> queue_;
-  int64_t pending_bytes_ = 0;
-  bool writing_ = false, stop_ = false, error_logged_ = false;
-  Counts counts_;
-  std::map<std::string, Folder> folders_;  // writer thread only
-  std::thread writer_;
+  uint64_t next_id_ = 1;
+  std::map<std::string, std::deque<RecordedPick>> rings_;  // newest at the back
+  std::map<std::string, CellActivity> activity_;
 };
 
 }  // namespace binpick::server

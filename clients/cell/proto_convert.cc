@@ -73,6 +73,14 @@ v1::PlanPicksRequest PlanPicksRequestFor(const CellLoopOptions& options, SensorF
   return request;
 }
 
+v1::Pose PoseToProto(const Eigen::Isometry3d& X_AB) {
+  v1::Pose pose;
+  for (int i = 0; i < 3; ++i) pose.add_position_m(X_AB.translation()(i));
+  const Eigen::Quaterniond q(X_AB.linear());
+  for (double v : {q.w(), q.x(), q.y(), q.z()}) pose.add_quaternion_wxyz(v);
+  return pose;
+}
+
 namespace {
 // The grasp a report is about: the cell, the reply's part (else the options'), the grasp point and X_WT.
 v1::ReportPickOutcomeRequest ReportFor(const CellLoopOptions& options, const v1::PlanPicksResponse& reply,

@@ -16,6 +16,7 @@
 #include "clients/cpp/pick_commands.h"
 #include "clients/cpp/replay_command.h"
 #include "clients/cpp/resource_files.h"
+#include "clients/cpp/teach_command.h"
 
 namespace {
 
@@ -339,7 +340,9 @@ int main(int argc, char** argv) {
   ClientOptions client;
   Output out;
   int exit_code = 0;
-  app.add_option("--server", client.address, "binpickd address")->envname("BINPICK_SERVER")->capture_default_str();
+  app.add_option("--server", client.address,
+                 "binpickd address, dns:///name:port or a list a:p,b:p (round robin over the healthy ones)")
+      ->envname("BINPICK_SERVER")->capture_default_str();
   app.add_option("--token", client.token, "bearer token (admin or cell)")->envname("BINPICK_TOKEN");
   app.add_option_function<int>(
          "--timeout-s", [&](int seconds) { client.timeout = std::chrono::seconds(seconds); },
@@ -370,6 +373,9 @@ int main(int argc, char** argv) {
   client_cert->needs(tls_flag)->needs(client_key);
   client_key->needs(client_cert);
   app.parse_complete_callback([&client] {
+    if (const absl::StatusOr<std::string> target = binpick::client::ChannelTarget(client.address); !target.ok()) {
+      throw CLI::ValidationError("--server", std::string(target.status().message()));
+    }
     if (const std::string warning = binpick::client::PlaintextWarning(client); !warning.empty()) {
       std::cerr << "binpick: " << warning << "\n";
     }
@@ -390,6 +396,7 @@ int main(int argc, char** argv) {
   AddResourceCommands(app, "gripper models", grippers, &client, &out, &exit_code, false);
   AddResourceCommands(app, "robot cells", cells, &client, &out, &exit_code, false);
   AddResourceCommands(app, "calibrations of a cell", calibrations, &client, &out, &exit_code, true);
+  binpick::client::AddTeachCommand(app.get_subcommand("parts"), &client, &out.json, &exit_code);
 
   CLI11_PARSE(app, argc, argv);
   // gRPC reports a TLS handshake the server refused as "failed to connect ... Socket closed": say what to check.
