@@ -39,3 +39,5 @@ target_include_directories(binpick_server SYSTEM PRIVATE ${CIVETWEB_INCLUDE_DIR}
 target_link_libraries(binpick_server PUBLIC ${CIVETWEB_LIBRARY} nlohmann_json::nlohmann_json)
 # Catalog export/import for moving a database (issue #18: SQLite -> PostgreSQL).
 target_sources(binpick_server PRIVATE catalog_transfer.cc)
+# Recording of PlanPicks calls for replay (binpickd --record, issue #15 part 5).
+target_sources(binpick_server PRIVATE call_recorder.cc)

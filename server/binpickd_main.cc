@@ -21,6 +21,7 @@
 #include "absl/strings/str_join.h"
 #include "engine/common/file_contents.h"
 #include "server/admin_service.h"
+#include "server/call_recorder.h"
 #include "server/pick_service.h"
 #include "server/resource_repository.h"
 #include "server/resource_services.h"
@@ -60,6 +61,8 @@ struct Flags {
   int http_threads = 4;
   int record_picks_per_cell = 0;
   std::vector<std::string> record_cells;
+  std::string record_dir;
+  int64_t record_max_mib = 1024;
 };
 
 // Flags for running as one of several replicas behind a balancer (issue #18).
@@ -128,6 +131,10 @@ void AddFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RETAIN_PER_CELL")->check(CLI::NonNegativeNumber)->capture_default_str();
   AddReplicaFlags(app, f);
   AddHttpFlags(app, f);
+  app.add_option("--record", f->record_dir, "record every PlanPicks (request, reply) under DIR/<cell>/ for "
+                 "'binpick replay' (docs/replay.md)")->envname("BINPICK_RECORD");
+  app.add_option("--record-max-mib", f->record_max_mib, "most MiB of records per cell; the oldest are deleted first")
+      ->envname("BINPICK_RECORD_MAX_MIB")->capture_default_str();
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -150,12 +157,12 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Flags
 
 // The five binpick services over one repository, registered with a builder.
 struct Services {
-  Services(binpick::store::Store* store, const Flags& f)
+  Services(binpick::store::Store* store, const Flags& f, binpick::server::CallRecorder* call_recorder)
       : auth(store, f.admin_token, f.insecure_no_auth), gate(&auth), limits(Limits(f)),
         rpc(&auth, &limits, &metrics), repo(store, MeshLimits(f)),
         recorder(f.record_picks_per_cell, std::set<std::string>(f.record_cells.begin(), f.record_cells.end())),
         parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo),
-        picks(&rpc, &repo, &recorder), admin(&rpc, store, f.db_path) {
+        picks(&rpc, &repo, &recorder, call_recorder), admin(&rpc, store, f.db_path) {
     repo.set_metrics(&metrics);
     metrics.registry().AddCollector([this] {
       for (const auto& c : picks.models().counts()) metrics.SetCacheCounts(c.cache, c.lookups - c.builds, c.builds);
@@ -278,6 +285,17 @@ absl::StatusOr<std::unique_ptr<binpick::server::WebConsole>> StartWebConsole(con
   return console;
 }
 
+// --record: the PlanPicks recorder, or null without the flag.
+absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> OpenRecorder(const Flags& f) {
+  if (f.record_dir.empty()) return std::unique_ptr<binpick::server::CallRecorder>();
+  binpick::server::CallRecorderOptions options;
+  options.dir = f.record_dir;
+  options.max_bytes_per_cell = f.record_max_mib << 20;
+  absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> recorder = binpick::server::CallRecorder::Open(options);
+  if (recorder.ok()) spdlog::info("recording PlanPicks dir={} max_mib_per_cell={}", f.record_dir, f.record_max_mib);
+  return recorder;
+}
+
 int Fail(const std::string& message) {
   std::fprintf(stderr, "binpickd: %s\n", message.c_str());
   return 2;
@@ -317,7 +335,9 @@ int main(int argc, char** argv) {
   } else {
     spdlog::warn("retention not applied at start: {}", std::string(pruned.status().message()));
   }
-  Services services(store->get(), flags);
+  absl::StatusOr<std::unique_ptr<binpick::server::CallRecorder>> call_recorder = OpenRecorder(flags);
+  if (!call_recorder.ok()) return Fail(std::string(call_recorder.status().message()));
+  Services services(store->get(), flags, call_recorder->get());
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       Credentials(flags, flags.insecure_no_auth ? nullptr : &services.gate);
   if (!credentials.ok()) return Fail(std::string(credentials.status().message()));

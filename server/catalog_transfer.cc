@@ -60,6 +60,7 @@ v1::ExportedCatalog ToProto(const store::Catalog& c, int schema_version) {
     outcome->set_y_m(o.y_m);
     outcome->set_z_m(o.z_m);
     outcome->set_time_us(o.time_us);
+    outcome->set_not_attempted(!o.attempted);
   }
   return out;
 }
@@ -78,7 +79,8 @@ absl::StatusOr<store::Catalog> FromProto(const v1::ExportedCatalog& in) {
   for (const auto& t : in.cell_tokens()) c.tokens.push_back({t.cell(), t.token_sha256(), t.create_time_us()});
   for (const auto& o : in.pick_outcomes()) {
     c.outcomes.push_back(
-        {o.cell(), o.part(), o.grasp_point(), o.success(), o.reason(), o.x_m(), o.y_m(), o.z_m(), o.time_us()});
+        {o.cell(), o.part(), o.grasp_point(), o.success(), o.reason(), o.x_m(), o.y_m(), o.z_m(), o.time_us(),
+         !o.not_attempted()});
   }
   return c;
 }

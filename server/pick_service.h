@@ -13,6 +13,7 @@
 #include "engine/pick/pick_request.h"
 #include "engine/pick/pick_stage_clock.h"
 #include "server/pick_model_cache.h"
+#include "server/call_recorder.h"
 #include "server/pick_recorder.h"
 #include "server/resource_repository.h"
 #include "server/rpc_runner.h"
@@ -23,9 +24,11 @@ struct PickInputs;  // the decoded input and cached models a PickRequest borrows
 
 class PickServiceImpl final : public binpick::v1::PickService::Service {
  public:
-  // `recorder` (null: none) is borrowed for the service's lifetime.
-  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo, PickRecorder* recorder = nullptr)
-      : rpc_(rpc), repo_(repo), recorder_(recorder), models_(repo) {}
+  // `recorder` (the cell page's ring; null: none) and `call_recorder` (binpickd --record: every answered PlanPicks
+  // to disk for `binpick replay`; null: none) are borrowed for the service's lifetime.
+  PickServiceImpl(const RpcRunner* rpc, const ResourceRepository* repo, PickRecorder* recorder = nullptr,
+                  CallRecorder* call_recorder = nullptr)
+      : rpc_(rpc), repo_(repo), recorder_(recorder), call_recorder_(call_recorder), models_(repo) {}
   grpc::Status PlanPicks(grpc::ServerContext* context, const binpick::v1::PlanPicksRequest* request,
                          binpick::v1::PlanPicksResponse* response) override;
   grpc::Status ReportPickOutcome(grpc::ServerContext* context, const binpick::v1::ReportPickOutcomeRequest* request,
@@ -61,6 +64,7 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;
   PickRecorder* recorder_;
+  CallRecorder* call_recorder_;
   PickModelCache models_;
 };
 

@@ -183,11 +183,12 @@ absl::Status WriteToken(Db& db, const CellToken& token) {
 template <class Db>
 absl::Status InsertOutcome(Db& db, const PickOutcome& o) {
   absl::StatusOr<typename Db::Stmt> ins = db.Prepare(
-      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!ins.ok()) return ins.status();
-  ins->Bind(1, o.cell).Bind(2, o.part).Bind(3, o.grasp_point).Bind(4, int64_t{o.success}).Bind(5, o.reason);
-  ins->BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, o.time_us);
+  ins->Bind(1, o.cell).Bind(2, o.part).Bind(3, o.grasp_point).Bind(4, int64_t{o.success && o.attempted});
+  ins->Bind(5, o.reason).BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, o.time_us);
+  ins->Bind(10, int64_t{o.attempted});
   return ins->Run();
 }
 
@@ -418,13 +419,14 @@ absl::StatusOr<std::vector<PickOutcomeCount>> SqlStore<Db>::CountPickOutcomes(co
   absl::StatusOr<typename ReaderPool<Db>::Lease> reader = readers_->Acquire();
   if (!reader.ok()) return reader.status();
   absl::StatusOr<typename Db::Stmt> q = reader->db().Prepare(
-      "SELECT part, grasp_point, COUNT(*), SUM(success) FROM pick_outcomes WHERE cell = ? AND time_us >= ? "
-      "GROUP BY part, grasp_point ORDER BY part, grasp_point");
+      "SELECT part, grasp_point, SUM(attempted), SUM(success), SUM(1 - attempted) FROM pick_outcomes "
+      "WHERE cell = ? AND time_us >= ? GROUP BY part, grasp_point ORDER BY part, grasp_point");
   if (!q.ok()) return q.status();
   q->Bind(1, cell).Bind(2, since_us);
   std::vector<PickOutcomeCount> counts;
   if (absl::Status s = ForEachRow(*q, [&](const auto& row) {
-        counts.push_back({row.ColumnText(0), row.ColumnText(1), row.ColumnInt(2), row.ColumnInt(3)});
+        counts.push_back(
+            {row.ColumnText(0), row.ColumnText(1), row.ColumnInt(2), row.ColumnInt(3), row.ColumnInt(4)});
       });
       !s.ok()) {
     return s;
@@ -438,7 +440,7 @@ absl::StatusOr<std::vector<PickOutcome>> SqlStore<Db>::RecentFailures(const std:
   if (!reader.ok()) return reader.status();
   absl::StatusOr<typename Db::Stmt> q = reader->db().Prepare(
       "SELECT part, grasp_point, reason, x_m, y_m, z_m, time_us FROM pick_outcomes "
-      "WHERE cell = ? AND success = 0 AND time_us >= ? ORDER BY time_us DESC LIMIT 100");
+      "WHERE cell = ? AND success = 0 AND attempted = 1 AND time_us >= ? ORDER BY time_us DESC LIMIT 100");
   if (!q.ok()) return q.status();
   q->Bind(1, cell).Bind(2, since_us);
   std::vector<PickOutcome> failures;
@@ -577,12 +579,13 @@ absl::Status ReadCatalog(Db& db, Catalog* c) {
   }
   if (s.ok()) {
     s = ReadAll(db,
-                "SELECT cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us FROM pick_outcomes "
-                "ORDER BY id",
+                "SELECT cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted "
+                "FROM pick_outcomes ORDER BY id",
                 &c->outcomes, [](const auto& q) {
                   return PickOutcome{q.ColumnText(0),   q.ColumnText(1),   q.ColumnText(2),
                                      q.ColumnInt(3) != 0, q.ColumnText(4), q.ColumnDouble(5),
-                                     q.ColumnDouble(6), q.ColumnDouble(7), q.ColumnInt(8)};
+                                     q.ColumnDouble(6), q.ColumnDouble(7), q.ColumnInt(8),
+                                     q.ColumnInt(9) != 0};
                 });
   }
   return s;

@@ -85,18 +85,20 @@ struct ListPage {
   std::string next_page_token;  // empty on the last page
 };
 
-// One executed grasp as a cell reported it.
+// One grasp as a cell reported it: executed, or refused by the cell's own move check (attempted = false).
 struct PickOutcome {
   std::string cell, part, grasp_point;
   bool success = false;
   std::string reason;
   double x_m = 0, y_m = 0, z_m = 0;  // TCP position in world
   int64_t time_us = 0;               // set by the store
+  bool attempted = true;             // false: the cell did not send the move (NOT_ATTEMPTED); success is false
 };
 
 struct PickOutcomeCount {
   std::string part, grasp_point;
   int64_t attempts = 0, successes = 0;
+  int64_t not_attempted = 0;  // reported NOT_ATTEMPTED: not in attempts
 };
 
 // A cell's token hash as stored (the token itself is never stored).
@@ -152,11 +154,12 @@ class Store {
 
   // Appends an outcome (NotFound when the cell does not exist).
   virtual absl::Status RecordPickOutcome(const PickOutcome& outcome) = 0;
-  // Attempts and successes per (part, grasp point) of a cell reported since `since_us` (Unix epoch microseconds;
-  // 0 = all), ordered by part and grasp point. (Same signature as main's 606004b, for the merge.)
+  // Attempts, successes and grasps not attempted per (part, grasp point) of a cell reported since `since_us` (Unix
+  // epoch microseconds; 0 = all), ordered by part and grasp point.
   virtual absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell,
                                                                           int64_t since_us = 0) = 0;
-  // The cell's failed outcomes reported since `since_us` (Unix epoch microseconds), newest first.
+  // The cell's failed attempts reported since `since_us` (Unix epoch microseconds), newest first; grasps not
+  // attempted are not failures.
   virtual absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) = 0;
 
   // Applies the retention of StoreOptions now, in one transaction.
