@@ -56,6 +56,11 @@ add_test(NAME HaFailoverE2E
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/ha_soak.py --short --bin-dir $<TARGET_FILE_DIR:binpickd>)
 set_tests_properties(DeploymentFilesAreConsistent DeploymentFilesCheckFindsPlantedFaults PROPERTIES LABELS "ha")
 set_tests_properties(HaFailoverE2E PROPERTIES LABELS "ha;e2e" TIMEOUT 300)
+# The same short run on a throw-away PostgreSQL 15 that the script starts (initdb + pg_ctl in its run folder).
+add_test(NAME HaFailoverPostgresE2E
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/ha_soak.py --short --postgres
+                 --bin-dir $<TARGET_FILE_DIR:binpickd>)
+set_tests_properties(HaFailoverPostgresE2E PROPERTIES LABELS "ha;e2e;postgres" TIMEOUT 300)
 
 # The documentation: every relative link and anchor resolves (pages other branches still write may dangle), and
 # README's quick start is what .ci/run and tools/demo.sh run (tools/check_docs.py).

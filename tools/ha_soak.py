@@ -11,9 +11,12 @@ retry policy sent again), the PlanPicks that failed, and the worst added latency
 median of its cell).
 
 ctest (HaFailoverE2E) runs --short: 3 replicas, one belt cell through the replica list and one bin cell through
-HAProxy, a kill every 6 s. By hand (the figures in docs/scale-out-replicas.md), e.g.:
+HAProxy, a kill every 1 s (+ 1 s down). By hand (the figures in docs/scale-out-replicas.md), e.g.:
     python3 tools/ha_soak.py --bin-dir build/bin --cells 4 --belt-parts 60 --bin-parts 12 --kill-every-s 20
---db postgresql://... uses that database instead of a fresh SQLite file (WAL; the replicas share it on this machine).
+--db postgresql://... uses that database instead of a fresh SQLite file (WAL; the replicas share it on this machine);
+--postgres starts a throw-away PostgreSQL 15 in the run folder (initdb + pg_ctl on a free loopback port, as the
+`postgres` user when root, as tests/server/postgres_fixture does) and gives every replica its postgresql:// URL
+(ctest HaFailoverPostgresE2E runs --short --postgres). The outcome check reads the database with psql there.
 Exit code 0 when every check passed, 1 otherwise.
 """
 import argparse
@@ -210,12 +213,59 @@ def parse_cell_output(text):
             "failed_reports": int(failed_reports.group(1)) if failed_reports else 0}
 
 
+class Postgres:
+    """A throw-away PostgreSQL 15 cluster in `folder`/pg on a free loopback port (database `binpick`, trust auth),
+    stopped with pg_ctl at the end. As root its commands run as `postgres` (PostgreSQL refuses root)."""
+
+    def __init__(self, folder, pg_bin):
+        self.pg_bin, self.dir = pg_bin, os.path.join(folder, "pg")
+        self.port = free_port()
+        self.run_as = []
+        os.mkdir(self.dir)
+        if os.geteuid() == 0:
+            os.chmod(folder, 0o711)  # the server's user reaches its directory through the run folder
+            shutil.chown(self.dir, "postgres")
+            self.run_as = ["runuser", "-u", "postgres", "--"]
+        self.log = open(os.path.join(folder, "postgres-commands.log"), "a")
+
+    @property
+    def url(self):
+        return "postgresql://binpick@127.0.0.1:%d/binpick" % self.port
+
+    def pg_ctl(self, *args):
+        return subprocess.run(self.run_as + [os.path.join(self.pg_bin, "pg_ctl"), "-D", os.path.join(self.dir, "data")]
+                              + list(args), stdout=self.log, stderr=subprocess.STDOUT).returncode == 0
+
+    def start(self):
+        subprocess.run(self.run_as + [os.path.join(self.pg_bin, "initdb"), "-D", os.path.join(self.dir, "data"), "-U",
+                                      "binpick", "--auth=trust", "-E", "UTF8", "--no-sync"],
+                       stdout=self.log, stderr=subprocess.STDOUT, check=True)
+        options = "-p %d -k %s -c listen_addresses=127.0.0.1 -c max_connections=200" % (self.port, self.dir)
+        if not self.pg_ctl("-l", os.path.join(self.dir, "server.log"), "-w", "-t", "60", "-o", options, "start"):
+            raise RuntimeError("pg_ctl start failed: see %s and %s/server.log" % (self.log.name, self.dir))
+        psql(self.url.rsplit("/", 1)[0] + "/postgres", "CREATE DATABASE binpick")
+
+    def stop(self):
+        if os.path.exists(os.path.join(self.dir, "data", "postmaster.pid")):
+            self.pg_ctl("-m", "fast", "-w", "stop")
+
+
+def psql(url, sql):
+    """Runs `sql` with psql (postgresql-client-15); the rows as lists of strings."""
+    out = subprocess.run(["psql", "-X", "-q", "-A", "-t", "-F", "\t", "-v", "ON_ERROR_STOP=1", "-d", url, "-c", sql],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if out.returncode != 0:
+        raise RuntimeError("psql %s: %s" % (sql, out.stdout))
+    return [line.split("\t") for line in out.stdout.splitlines() if line]
+
+
 def outcome_rows(db):
-    """Pick outcome rows per cell, read from the SQLite file (the replicas write them)."""
-    if db.startswith("postgresql:"):
-        return None
+    """Pick outcome rows per cell, read from the database (the replicas write them): psql on PostgreSQL."""
+    query = "SELECT cell, COUNT(*) FROM pick_outcomes GROUP BY cell"
+    if db.startswith("postgres"):
+        return {cell: int(count) for cell, count in psql(db, query)}
     with sqlite3.connect("file:%s?mode=ro" % db, uri=True) as connection:
-        return dict(connection.execute("SELECT cell, COUNT(*) FROM pick_outcomes GROUP BY cell").fetchall())
+        return dict(connection.execute(query).fetchall())
 
 
 def retried_calls(replicas):
@@ -305,21 +355,30 @@ def main():
     parser.add_argument("--kill-in-turn", action="store_true", help="kill the replicas one after the other "
                         "(default: the busiest one, which is computing a PlanPicks)")
     parser.add_argument("--db", default="", help="shared database (default: a fresh SQLite file)")
+    parser.add_argument("--postgres", action="store_true", help="start a throw-away PostgreSQL in the run folder "
+                        "and share it (instead of --db)")
+    parser.add_argument("--pg-bin", default=os.environ.get("BINPICK_PG_BIN", "/usr/lib/postgresql/15/bin"),
+                        help="the directory of initdb and pg_ctl")
     parser.add_argument("--timeout-s", type=float, default=3600)
     parser.add_argument("--seed", type=int, default=7, help="cell i's synthetic belt/bin has seed SEED + i")
     parser.add_argument("--keep", action="store_true", help="keep the run folder (logs, configs)")
-    parser.add_argument("--short", action="store_true", help="the ctest run: 2 cells, 12 belt / 4 bin parts, "
-                        "a kill every 4 s, at least one call retried")
+    parser.add_argument("--short", action="store_true", help="the ctest run: 2 cells, 16 belt / 6 bin parts, "
+                        "a kill every 1 s (+ the time down), at least one call retried")
     args = parser.parse_args()
     if args.short:
-        args.cells, args.belt_parts, args.bin_parts, args.kill_every_s, args.timeout_s = 2, 12, 4, 4, 240
+        # The cells empty 16 + 6 parts in ~5-10 s on this machine: the first kill comes 1 s in (a kill every 4 s,
+        # as before, came after the run had ended once the engine got faster: no kill, the check failed).
+        args.cells, args.belt_parts, args.bin_parts, args.kill_every_s, args.timeout_s = 2, 16, 6, 1, 240
     bin_dir = os.path.abspath(args.bin_dir)
     folder = tempfile.mkdtemp(prefix="binpick-ha-")
-    db = args.db or os.path.join(folder, "shared.db")
+    postgres = Postgres(folder, args.pg_bin) if args.postgres else None
+    db = postgres.url if postgres else args.db or os.path.join(folder, "shared.db")
     replicas = [Replica(bin_dir, db, folder, i + 1) for i in range(args.replicas)]
     haproxy = None
     passed = False
     try:
+        if postgres:
+            postgres.start()
         replicas[0].start()  # creates and migrates the database alone, then the others open it
         for r in replicas[1:]:
             r.start()
@@ -356,6 +415,8 @@ def main():
             haproxy.wait(10)
         for r in replicas:
             r.stop()
+        if postgres:
+            postgres.stop()
         if passed and not args.keep:
             shutil.rmtree(folder, ignore_errors=True)
 
