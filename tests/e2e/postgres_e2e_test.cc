@@ -1,13 +1,24 @@
 // binpickd on PostgreSQL end to end (issue #18): the demo 2D and 3D picks answer exactly as on SQLite, and a
 // SQLite catalog moved with `binpick admin export/import` compares equal revision by revision, its cell tokens
-// still valid. The PostgreSQL server is started by the test (tests/server/postgres_fixture.h).
+// still valid; health NOT_SERVING and calls UNAVAILABLE while PostgreSQL is down under a running binpickd, and
+// back to SERVING with working picks once it is up again. The PostgreSQL server is started by the test
+// (tests/server/postgres_fixture.h).
+
+#include <sys/wait.h>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <thread>
 
 #include <google/protobuf/util/message_differencer.h>
+#include <grpcpp/grpcpp.h>
 
 #include <gtest/gtest.h>
 
 #include "binpick/v1/grippers.grpc.pb.h"
 #include "binpick/v1/parts.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/plant_fixture.h"
 #include "tests/server/postgres_fixture.h"
@@ -194,6 +205,103 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
   EXPECT_EQ(stats.grasp_points(0).attempts(), 1);
   const CommandResult again = cli(new_server, "admin import --in " + file);
   EXPECT_EQ(again.exit_code, static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION)) << again.out;
+}
+
+using HealthStatus = grpc::health::v1::HealthCheckResponse::ServingStatus;
+
+// grpc.health.v1 Check for the empty service name (what balancers ask); UNKNOWN when the call itself fails.
+HealthStatus CheckHealth(grpc::health::v1::Health::Stub& health) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(1));
+  grpc::health::v1::HealthCheckResponse reply;
+  if (!health.Check(&context, grpc::health::v1::HealthCheckRequest(), &reply).ok()) {
+    return grpc::health::v1::HealthCheckResponse::UNKNOWN;
+  }
+  return reply.status();
+}
+
+// Polls Check every 50 ms until it says `want`; the time that took, or nullopt after `limit`.
+std::optional<std::chrono::milliseconds> WaitForHealth(grpc::health::v1::Health::Stub& health, HealthStatus want,
+                                                       std::chrono::seconds limit) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < limit) {
+    if (CheckHealth(health) == want) {
+      return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return std::nullopt;
+}
+
+// A call straight to the server over a plain channel: no service config, so no client-side health check hides
+// the server's own answer and no retry repeats it.
+template <typename Call>
+grpc::Status Direct(const std::shared_ptr<grpc::Channel>& channel, const std::string& token, Call call) {
+  grpc::ClientContext context;
+  context.AddMetadata("authorization", "Bearer " + token);
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  return call(&context);
+}
+
+bool Alive(pid_t pid) {
+  int status = 0;
+  return waitpid(pid, &status, WNOHANG) == 0;
+}
+
+// h-ha's health probe, tested where the database can really go away: PostgreSQL stopped with -m immediate under a
+// running binpickd (probe every 0.5 s) -> NOT_SERVING within 3 probe periods (+ slack for a loaded machine), a
+// PlanPicks and a GetPart answer UNAVAILABLE (not INTERNAL), the process lives; PostgreSQL started again ->
+// SERVING again and PlanPicks answers with grasps (the store made its connection again).
+TEST_F(PostgresE2E, HealthIsNotServingAndCallsUnavailableWhileTheDatabaseIsDownAndServingAgainAfter) {
+  absl::StatusOr<std::unique_ptr<PostgresServer>> pg = PostgresServer::Start();  // its own: this test stops it
+  ASSERT_TRUE(pg.ok()) << pg.status();
+  absl::StatusOr<std::string> uri = (*pg)->CreateDatabase();
+  ASSERT_TRUE(uri.ok()) << uri.status();
+  BinpickdProcess server(*uri, {"--health-probe-s", "0.5", "--log-level", "info"});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::Client admin = server.NewClient();
+  const PlantInputs inputs = RenderPlantInputs();
+  ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+  absl::StatusOr<std::string> token = CreatePlantCell(admin, inputs, "c1");
+  ASSERT_TRUE(token.ok()) << token.status();
+  const std::shared_ptr<grpc::Channel> channel =
+      grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  auto health = grpc::health::v1::Health::NewStub(channel);
+  auto picks = v1::PickService::NewStub(channel);
+  auto parts = v1::PartService::NewStub(channel);
+  const v1::PlanPicksRequest request = PlantPickRequest(inputs, "cells/c1", false);
+  v1::PlanPicksResponse reply;
+  const auto pick = [&](grpc::ClientContext* c) { return picks->PlanPicks(c, request, &reply); };
+  v1::GetPartRequest get;
+  get.set_name("parts/l-joint");
+  v1::Part part;
+  const auto read = [&](grpc::ClientContext* c) { return parts->GetPart(c, get, &part); };
+  ASSERT_EQ(CheckHealth(*health), grpc::health::v1::HealthCheckResponse::SERVING);
+  ASSERT_TRUE(Direct(channel, *token, pick).ok());
+
+  ASSERT_TRUE((*pg)->StopNow().ok());
+  const auto down = WaitForHealth(*health, grpc::health::v1::HealthCheckResponse::NOT_SERVING,
+                                  std::chrono::seconds(10));
+  ASSERT_TRUE(down.has_value()) << "still SERVING 10 s after PostgreSQL stopped\n" << server.log();
+  EXPECT_LE(down->count(), 1500 + 500) << "NOT_SERVING after " << down->count() << " ms (3 probe periods: 1500)";
+  for (int i = 0; i < 3; ++i) {  // the first call after the loss and the ones after it
+    const grpc::Status picked = Direct(channel, *token, pick);
+    EXPECT_EQ(picked.error_code(), grpc::StatusCode::UNAVAILABLE) << picked.error_message();
+    const grpc::Status got = Direct(channel, kAdminToken, read);
+    EXPECT_EQ(got.error_code(), grpc::StatusCode::UNAVAILABLE) << got.error_message();
+  }
+  EXPECT_TRUE(Alive(server.pid())) << server.log();
+
+  ASSERT_TRUE((*pg)->StartAgain().ok());
+  const auto up = WaitForHealth(*health, grpc::health::v1::HealthCheckResponse::SERVING, std::chrono::seconds(15));
+  ASSERT_TRUE(up.has_value()) << "not SERVING 15 s after PostgreSQL started again\n" << server.log();
+  reply.Clear();
+  const grpc::Status again = Direct(channel, *token, pick);
+  ASSERT_TRUE(again.ok()) << again.error_message() << "\n" << server.log();
+  EXPECT_GT(reply.grasps_size(), 0);
+  EXPECT_TRUE(Direct(channel, kAdminToken, read).ok());
+  std::printf("PostgreSQL down: NOT_SERVING after %lld ms; up again: SERVING after %lld ms\n",
+              static_cast<long long>(down->count()), static_cast<long long>(up->count()));
 }
 
 }  // namespace

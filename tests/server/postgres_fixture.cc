@@ -90,15 +90,31 @@ absl::StatusOr<std::unique_ptr<PostgresServer>> PostgresServer::Start(bool fsync
       *as, BinDir(), "/pg_ctl -D '", tmpl, "/data' -l '", server_log, "' -w -t 60 -o \"-p ", port, " -k '", tmpl,
       "' -c listen_addresses=127.0.0.1 -c fsync=", fsync ? "on" : "off",
       " -c max_connections=200\" start >> '", log, "' 2>&1");
-  if (std::system(start.c_str()) != 0) return absl::InternalError(absl::StrCat("pg_ctl start failed: ", Tail(log), Tail(server_log)));
+  server->start_command_ = start;
+  if (absl::Status s = server->StartAgain(); !s.ok()) return s;
   return server;
+}
+
+absl::Status PostgresServer::StartAgain() {
+  if (std::system(start_command_.c_str()) != 0) {
+    return absl::InternalError(absl::StrCat("pg_ctl start failed: ", Tail(dir_ + "/commands.log"),
+                                            Tail(dir_ + "/server.log")));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status PostgresServer::StopNow() {
+  const std::string stop = absl::StrCat(run_as_, BinDir(), "/pg_ctl -D '", dir_, "/data' -m immediate -w stop >> '",
+                                        dir_, "/commands.log' 2>&1");
+  if (std::system(stop.c_str()) != 0) {
+    return absl::InternalError(absl::StrCat("pg_ctl stop failed: ", Tail(dir_ + "/commands.log")));
+  }
+  return absl::OkStatus();
 }
 
 PostgresServer::~PostgresServer() {
   if (std::filesystem::exists(dir_ + "/data/postmaster.pid")) {
-    const std::string stop = absl::StrCat(run_as_, BinDir(), "/pg_ctl -D '", dir_, "/data' -m immediate -w stop >> '",
-                                          dir_, "/commands.log' 2>&1");
-    if (std::system(stop.c_str()) != 0) std::fprintf(stderr, "pg_ctl stop failed: %s\n", Tail(dir_ + "/commands.log").c_str());
+    if (absl::Status s = StopNow(); !s.ok()) std::fprintf(stderr, "%s\n", std::string(s.message()).c_str());
   }
   std::error_code ignored;
   std::filesystem::remove_all(dir_, ignored);

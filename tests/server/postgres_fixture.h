@@ -32,6 +32,10 @@ class PostgresServer {
   std::string TcpUri(const std::string& name) const;
   // Runs `sql` on database `name` (or the URI given) as the superuser `binpick`.
   absl::Status Exec(const std::string& uri, const std::string& sql) const;
+  // Stops the server at once (pg_ctl stop -m immediate: connections cut, as a crash or a lost host), and starts
+  // it again on the same port and directory (the databases are kept): the database-unreachable tests.
+  absl::Status StopNow();
+  absl::Status StartAgain();
   int port() const { return port_; }
   const std::string& dir() const { return dir_; }
 
@@ -40,6 +44,7 @@ class PostgresServer {
   std::string dir_;  // data/ (the cluster), log, and the socket
   int port_;
   std::string run_as_;  // "runuser -u postgres -- " as root
+  std::string start_command_;  // pg_ctl start with its options
   int next_database_ = 0;
 };
 
