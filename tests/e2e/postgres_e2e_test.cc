@@ -21,6 +21,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/plant_fixture.h"
+#include "tests/e2e/replica_checks.h"
 #include "tests/server/postgres_fixture.h"
 
 namespace binpick::testing {
@@ -205,6 +206,20 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
   EXPECT_EQ(stats.grasp_points(0).attempts(), 1);
   const CommandResult again = cli(new_server, "admin import --in " + file);
   EXPECT_EQ(again.exit_code, static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION)) << again.out;
+}
+
+// ReplicasE2E's catalog check with the two replicas on one PostgreSQL database (how replicas on several machines
+// share it): a gripper and a calibration changed through a are used by b's next PlanPicks.
+TEST_F(PostgresE2E, AGripperAndACalibrationChangedThroughOneReplicaAreUsedByTheNextPickOnAnother) {
+  BinpickdProcess a(uri_);
+  ASSERT_TRUE(a.ok()) << a.log();
+  BinpickdProcess b(uri_);
+  ASSERT_TRUE(b.ok()) << b.log();
+  const PlantInputs inputs = RenderPlantInputs();
+  client::Client admin = a.NewClient();
+  ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+  ASSERT_TRUE(CreatePlantCell(admin, inputs, "c1").ok());
+  ASSERT_NO_FATAL_FAILURE(ExpectCatalogChangesThroughAAreUsedByB(a, b, inputs));
 }
 
 using HealthStatus = grpc::health::v1::HealthCheckResponse::ServingStatus;

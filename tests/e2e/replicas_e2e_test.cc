@@ -19,6 +19,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/plant_fixture.h"
+#include "tests/e2e/replica_checks.h"
 
 namespace binpick::testing {
 namespace {
@@ -96,39 +97,7 @@ class ReplicasE2E : public ::testing::Test {
 // homography (another belt height) written through replica a are used by the very next PlanPicks on replica b
 // (nothing cached by name or revision there).
 TEST_F(ReplicasE2E, AGripperAndACalibrationChangedThroughOneReplicaAreUsedByTheNextPickOnAnother) {
-  client::Client on_a = a_.NewClient(), on_b = b_.NewClient();
-  const v1::PlanPicksRequest request = PlantPickRequest(inputs_, "cells/c1", false);
-  grpc::Status status;
-  const v1::PlanPicksResponse before = Pick(on_b, request, &status);
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_GT(before.grasps_size(), 0);
-  EXPECT_EQ(before.gripper_revision(), 1);
-
-  v1::UpdateGripperRequest ug;
-  ug.mutable_gripper()->set_name("grippers/pg");
-  *ug.mutable_gripper()->mutable_x_gt() = server::PoseToProto(Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.03)));
-  ug.mutable_update_mask()->add_paths("x_gt");
-  v1::Gripper updated;
-  ASSERT_TRUE(on_a.grippers().UpdateGripper(on_a.NewContext().get(), ug, &updated).ok());
-  const v1::PlanPicksResponse after_gripper = Pick(on_b, request, &status);
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(after_gripper.gripper_revision(), updated.revision());
-  ASSERT_GT(after_gripper.grasps_size(), 0);
-  const auto z = [](const v1::PlanPicksResponse& r) { return r.grasps(0).x_wt().position_m(2); };
-  EXPECT_GT(std::abs(z(after_gripper) - z(before)), 0.005) << "replica b still uses the old X_GT";
-
-  v1::SolveHomographyRequest sh;
-  sh.set_parent("cells/c1");
-  sh.set_calibration_id("raised");
-  sh.set_plane_z_m(0.05);
-  for (const auto& p : *client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"))) *sh.add_pairs() = p;
-  v1::Calibration raised;
-  ASSERT_TRUE(on_a.calibrations().SolveHomography(on_a.NewContext().get(), sh, &raised).ok());
-  const v1::PlanPicksResponse after_calibration = Pick(on_b, request, &status);
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(after_calibration.calibration(), "cells/c1/calibrations/raised");
-  ASSERT_GT(after_calibration.grasps_size(), 0);
-  EXPECT_NEAR(z(after_calibration) - z(after_gripper), 0.05, 1e-6) << "replica b still uses the old homography";
+  ASSERT_NO_FATAL_FAILURE(ExpectCatalogChangesThroughAAreUsedByB(a_, b_, inputs_));
 }
 
 // The replica list: calls go to both replicas; replica a killed with SIGKILL while it computes a 3D PlanPicks: the
