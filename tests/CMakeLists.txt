@@ -65,8 +65,7 @@ set_tests_properties(HaFailoverPostgresE2E PROPERTIES LABELS "ha;e2e;postgres" T
 # The documentation: every relative link and anchor resolves (pages other branches still write may dangle), and
 # README's quick start is what .ci/run and tools/demo.sh run (tools/check_docs.py).
 add_test(NAME DocsLinksResolve
-         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py links ${PROJECT_SOURCE_DIR} --pending
-                 docs/operations-web.md,docs/scale-out.md,docs/scale-out-replicas.md,docs/teach.md,docs/eye-in-hand.md,docs/replay.md)
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py links ${PROJECT_SOURCE_DIR})
 add_test(NAME ReadmeQuickStartIsWhatCiAndDemoRun
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py quickstart ${PROJECT_SOURCE_DIR})
 add_test(NAME DocsCheckReportsPlantedBrokenLinksAndCommands
