@@ -17,7 +17,7 @@ RUNTIME_PKGS=(
   ca-certificates libgrpc++1.51 libprotobuf32 libabsl20220623 libsqlite3-0 libassimp5 libspdlog1.10 libssl3
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 libopencv-features2d406
   libopencv-flann406 libembree3-3 libpcl-common1.13 libpcl-features1.13 libpcl-filters1.13 libpcl-kdtree1.13
-  libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-io1.13 libpcl-segmentation1.13
+  libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-io1.13 libpcl-segmentation1.13 libpcl-surface1.13
   libcivetweb1 libpq5
 )
 

@@ -55,7 +55,7 @@ class RpcRunner {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (metrics_ != nullptr) {
       metrics_->AddInFlight(method, -1);
-      const std::string cell = limit_cell.has_value() && !limit_cell->empty() ? *limit_cell
+      const std::string cell = limit_cell.has_value() && !limit_cell->empty()    ? *limit_cell
                                : who.ok() && who->kind == Principal::Kind::kCell ? who->cell
                                                                                  : std::string();
       metrics_->ObserveRpc(method, status, cell, latency_ms / 1000.0);

@@ -71,7 +71,8 @@ absl::StatusOr<std::string> ChannelTarget(const std::string& address) {
   for (const std::string& a : addresses) {
     if (IpFamily(a) == 0 || IpFamily(a) != family) {
       return absl::InvalidArgumentError(
-          "server list \"" + address + "\": \"" + a + "\" is not an IP address with a port of the same family as "
+          "server list \"" + address + "\": \"" + a +
+          "\" is not an IP address with a port of the same family as "
           "the first; a list must be numeric (10.0.0.1:50051,10.0.0.2:50051 or [::1]:50051,[::2]:50051), for names "
           "use one dns:///name:port that resolves to every replica");
     }
@@ -90,13 +91,15 @@ const std::string& ServiceConfigJson() {
         {"PickService", {"PlanPicks", "GetPickStats"}}};
     for (const auto& [service, methods] : reads) {
       for (const char* method : methods) {
-        names += std::string(names.empty() ? "" : ",") + "{\"service\":\"binpick.v1." + service +
-                 "\",\"method\":\"" + method + "\"}";
+        names += std::string(names.empty() ? "" : ",") + "{\"service\":\"binpick.v1." + service + "\",\"method\":\"" +
+                 method + "\"}";
       }
     }
     return new std::string(
         "{\"loadBalancingConfig\":[{\"round_robin\":{}}],\"healthCheckConfig\":{\"serviceName\":\"\"},"
-        "\"methodConfig\":[{\"name\":[" + names + "],\"retryPolicy\":{\"maxAttempts\":5,"
+        "\"methodConfig\":[{\"name\":[" +
+        names +
+        "],\"retryPolicy\":{\"maxAttempts\":5,"
         "\"initialBackoff\":\"0.1s\",\"maxBackoff\":\"1s\",\"backoffMultiplier\":2,"
         "\"retryableStatusCodes\":[\"UNAVAILABLE\"]}}]}");
   }();

@@ -123,11 +123,14 @@ TEST_F(ReplicasE2E, APlanPicksInFlightOnAKilledReplicaIsRetriedOnTheOtherAndAnsw
       Pick(both, request, &status);
       return status;
     });
-    std::this_thread::sleep_for(std::chrono::milliseconds(400));
-    const long da = CpuTicks(a_.pid()) - a0, db = CpuTicks(b_.pid()) - b0;
-    if (da > 2 * db + 2) {
-      a_.Stop(/*hard=*/true);
-      killed = true;
+    // Poll every 10 ms and kill a as soon as it has spent a few clock ticks more than b on this call: a warm 3D
+    // pick takes only ~100 ms on a quiet machine, so a fixed wait would often find the call already answered.
+    while (!killed && call.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {
+      const long da = CpuTicks(a_.pid()) - a0, db = CpuTicks(b_.pid()) - b0;
+      if (da >= 3 && da > 2 * db + 2) {
+        a_.Stop(/*hard=*/true);
+        killed = true;
+      }
     }
     const grpc::Status status = call.get();
     EXPECT_TRUE(status.ok()) << "attempt " << attempt << ": " << status.error_message();
@@ -201,7 +204,7 @@ TEST(ServerDrainE2E, SigtermTurnsHealthNotServingAtOnceLetsTheCallInFlightFinish
 // A call longer than the grace is cut: binpickd still exits 0 about --drain-grace-s after SIGTERM.
 TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInTime) {
   TempDir dir;
-  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "0.2"});
+  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "0"});
   ASSERT_TRUE(server.ok()) << server.log();
   client::Client admin = server.NewClient();
   const PlantInputs inputs = RenderPlantInputs();
@@ -212,7 +215,9 @@ TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInT
     Pick(admin, PlantPickRequest(inputs, "cells/c1", true), &status);
     return status;
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // The first 3D pick builds the part's and gripper's models (a few hundred ms) before it searches: SIGTERM 150 ms
+  // after the call went out finds it running, and a grace of 0 cuts it (0.2 s let it finish on a quiet machine).
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
   const Clock::time_point t_term = Clock::now();
   ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
   int wstatus = 0;
@@ -220,7 +225,7 @@ TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInT
   const double exit_s = std::chrono::duration<double>(Clock::now() - t_term).count();
   EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
   EXPECT_LT(exit_s, 5.0);
-  EXPECT_FALSE(in_flight.get().ok()) << "a 3D pick finished within 0.2 s: the test shows nothing";
+  EXPECT_FALSE(in_flight.get().ok()) << "a 3D pick finished within 0.15 s: the test shows nothing";
 }
 
 // The peer (client address:port) of each ListParts in binpickd's log, in order.
