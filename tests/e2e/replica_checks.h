@@ -50,7 +50,10 @@ inline void ExpectCatalogChangesThroughAAreUsedByB(const BinpickdProcess& a, con
   sh.set_parent("cells/c1");
   sh.set_calibration_id("raised");
   sh.set_plane_z_m(0.05);
-  for (const auto& p : *client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"))) *sh.add_pairs() = p;
+  // Held in a variable: a range-for over *ReadPixelPairsCsv(...) iterates a destroyed temporary (it crashed 1 run in 3).
+  const auto pairs = client::ReadPixelPairsCsv(DemoFile("seed_table3_pairs.csv"));
+  ASSERT_TRUE(pairs.ok()) << pairs.status();
+  for (const auto& p : *pairs) *sh.add_pairs() = p;
   v1::Calibration raised;
   ASSERT_TRUE(on_a.calibrations().SolveHomography(on_a.NewContext().get(), sh, &raised).ok());
   const v1::PlanPicksResponse after_calibration = ReplicaPick(on_b, request, &status);
