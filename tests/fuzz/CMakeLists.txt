@@ -26,10 +26,11 @@ set(DRIVER_SOURCES
 # The CLI's JSON files (binpick_client would add its gRPC stubs; binpick_proto still links gRPC, see README).
 set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOURCE_DIR}/clients/cpp/resource_files.cc)
 
-if(BINPICK_FUZZ)
+if(BINPICK_FUZZ OR BINPICK_ASAN)
   # The parser sources of binpick_engine, built with binpick_engine's own settings and dependencies (whose imported
   # targets are defined per directory, hence found again here).
-  find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration)
+  find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration sample_consensus
+               segmentation surface)
   find_package(embree 3 REQUIRED)
   add_library(binpick_fuzz_parsers STATIC ${PARSER_SOURCES})
   foreach(property INCLUDE_DIRECTORIES COMPILE_DEFINITIONS LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES
@@ -76,7 +77,8 @@ binpick_fuzz_target(pose_reply SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl
 binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
                     absl::strings absl::str_format)
 
-# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh --asan).
+# Under the asan preset every replay here runs with ASan/UBSan in CI (ctest -L asan_ci; tools/test.sh), linked
+# against the parser sources alone (binpick_fuzz_parsers above) rather than the whole engine.
 if(BINPICK_ASAN)
-  set_property(DIRECTORY PROPERTY LABELS asan)
+  set_property(DIRECTORY PROPERTY LABELS asan asan_ci)
 endif()

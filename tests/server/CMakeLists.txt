@@ -13,7 +13,16 @@ set_tests_properties(StoreTestsOnPostgres PROPERTIES TIMEOUT 120 LABELS postgres
 target_link_libraries(server_tests PRIVATE binpick_health_proto)
 
 
-# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh --asan).
+# Under the asan preset every test here is a "fast test" run with ASan/UBSan (ctest -L asan; tools/test.sh
+# --asan-all), and the store's tests are also built alone, against binpick_store only (not the engine and gRPC
+# behind binpick_server), as store_asan_tests: the part CI runs (ctest -L asan_ci; docs/testing.md, "Sanitizers").
 if(BINPICK_ASAN)
   set_property(DIRECTORY PROPERTY LABELS asan)
+  add_executable(store_asan_tests store_test.cc store_durability_test.cc store_retention_test.cc
+                                  pick_outcome_store_test.cc sqlite_db_test.cc fault_vfs.cc)
+  target_link_libraries(store_asan_tests PRIVATE binpick_test_postgres GTest::gtest_main)
+  gtest_discover_tests(store_asan_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX asan_ci. TEST_FILTER "-*/Postgres"
+                       PROPERTIES LABELS asan_ci)
+  add_test(NAME asan_ci.StoreTestsOnPostgres COMMAND store_asan_tests --gtest_filter=*/Postgres)
+  set_tests_properties(asan_ci.StoreTestsOnPostgres PROPERTIES TIMEOUT 180 LABELS "asan_ci;postgres")
 endif()
