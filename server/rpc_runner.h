@@ -40,7 +40,8 @@ class RpcRunner {
 
   // As Run, holding a PlanPicks slot of `limit_cell` (or of the caller, when empty) while the handler runs; a call
   // over the cell's limit is RESOURCE_EXHAUSTED without running the handler.
-  grpc::Status RunLimited(grpc::ServerContext* context, const char* method, std::optional<std::string> limit_cell,
+  grpc::Status RunLimited(grpc::ServerContext* context, const char* method,
+                          const std::optional<std::string>& limit_cell,
                           const std::function<absl::Status(const Principal&)>& handler) const {
     const auto start = std::chrono::steady_clock::now();
     const uint64_t request_id = next_request_id_.fetch_add(1, std::memory_order_relaxed);
@@ -50,7 +51,7 @@ class RpcRunner {
     absl::StatusOr<Principal> who = auth_->Authenticate(*context);
     absl::Status status = who.ok() ? RunInSlot(method, request_id, *who, limit_cell, handler) : who.status();
     if (status.ok() && context->IsCancelled()) status = absl::CancelledError("the client cancelled the call");
-    const grpc::Status out = ToGrpcStatus(status);
+    grpc::Status out = ToGrpcStatus(status);  // not const: returned by move
     const double latency_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (metrics_ != nullptr) {
