@@ -401,7 +401,11 @@ Status CalibrationServiceImpl::VerifySensorToWorld(ServerContext* c, const v1::V
     resp->set_max_displacement_mm(drift->max_displacement_m * 1e3);
     resp->set_alarm(drift->alarm);
     resp->set_rms_mm(solution->rms_m * 1e3);
-    return absl::OkStatus();
+    // The last verdict per cell, for the web console's overview; a verdict the store could not keep is an error
+    // (the caller retries), so the page never shows an older verdict than the caller saw.
+    return repo_->store()->RecordDriftVerdict({m.parent(), active->name(), active->revision(), drift->translation_m,
+                                               drift->rotation_rad, drift->max_displacement_m, solution->rms_m,
+                                               drift->alarm});
   });
 }
 

@@ -68,13 +68,19 @@ const char kWebConsoleJs[] = R"js(
     return list.map(function (c) { return c.kind.replace('CALIBRATION_KIND_', '') + ' ' + age(c.age_s) + ' old'; })
       .join(', ');
   }
+  function driftNode(d) {
+    if (!d) return el('span', { 'class': 'muted drift' }, ['no record']);
+    return el('span', { 'class': (d.verdict === 'OK' ? 'ok' : 'bad') + ' drift' }, [d.verdict + ': ' +
+      d.max_displacement_mm.toFixed(2) + ' mm, ' + d.rotation_deg.toFixed(3) + ' deg, checked ' + age(d.age_s) +
+      ' ago']);
+  }
   function renderOverview(d) {
     replace('health-slot', health(d.server));
     var rows = d.cells.map(function (c) {
       var link = el('a', { href: '/' + c.name, 'class': 'cell-link' }, [c.name]);
       return [link, c.display_name, ago(c.last_pick_us, d.server.time_us), c.last_status || '-', c.plan_picks,
         rate(c.last_hour.successes, c.last_hour.attempts), calibrationText(c.calibrations),
-        c.drift ? c.drift : 'no record', c.recorded ? 'yes' : 'no'];
+        driftNode(c.drift), c.recorded ? 'yes' : 'no'];
     });
     replace('cells', table(['cell', 'name', 'last pick', 'last status', 'PlanPicks', 'success (last hour)',
       'calibration', 'drift', 'recorded'], rows));
@@ -154,8 +160,8 @@ const char kWebConsoleJs[] = R"js(
     replace('summary', el('div', { 'class': 'panel' }, [c.name + (c.display_name ? ' (' + c.display_name + ')' : '') +
       ': last pick ' + ago(c.last_pick_us, d.server.time_us) + ', success ' +
       rate(c.last_hour.successes, c.last_hour.attempts) + ' in the last hour; calibration ' +
-      calibrationText(c.calibrations) +
-      (c.recorded ? '' : '; picks are not recorded for this cell (binpickd --record-picks-per-cell)')]));
+      calibrationText(c.calibrations) + '; drift ',
+      driftNode(c.drift), c.recorded ? '' : '; picks are not recorded for this cell (binpickd --record-picks-per-cell)']));
     renderStats(d.stats);
     var key = JSON.stringify(d.picks.map(function (p) { return [p.id, p.outcome]; }));
     if (key === lastPicksKey) return;

@@ -1,6 +1,8 @@
 #include "server/web_console_views.h"
 
+#include <cmath>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include <google/protobuf/util/time_util.h>
@@ -136,12 +138,29 @@ absl::StatusOr<json> WebConsoleViews::Stats(const std::string& cell, int64_t sin
   return json{{"attempts", attempts}, {"successes", successes}, {"grasp_points", rows}};
 }
 
+absl::StatusOr<json> WebConsoleViews::Drift(const std::string& cell, int64_t now_us) const {
+  absl::StatusOr<std::optional<store::DriftVerdict>> verdict = s_.repo->store()->LastDriftVerdict(cell);
+  if (!verdict.ok()) return verdict.status();
+  if (!verdict->has_value()) return json(nullptr);
+  const store::DriftVerdict& v = **verdict;
+  return json{{"verdict", v.alarm ? "ALARM" : "OK"},
+              {"calibration", v.calibration},
+              {"calibration_revision", v.calibration_revision},
+              {"translation_mm", v.translation_m * 1e3},
+              {"rotation_deg", v.rotation_rad * 180.0 / M_PI},
+              {"max_displacement_mm", v.max_displacement_m * 1e3},
+              {"rms_mm", v.rms_m * 1e3},
+              {"age_s", 1e-6 * static_cast<double>(now_us - v.time_us)}};
+}
+
 absl::StatusOr<json> WebConsoleViews::CellSummary(const v1::Cell& cell, int64_t now_us) const {
   const CellActivity activity = s_.recorder->Activity(cell.name());
   absl::StatusOr<json> last_hour = Stats(cell.name(), now_us - kHourUs);
   if (!last_hour.ok()) return last_hour.status();
   absl::StatusOr<json> calibrations = Calibrations(cell.name(), now_us);
   if (!calibrations.ok()) return calibrations.status();
+  absl::StatusOr<json> drift = Drift(cell.name(), now_us);
+  if (!drift.ok()) return drift.status();
   (*last_hour).erase("grasp_points");
   return json{{"name", cell.name()},
               {"display_name", cell.display_name()},
@@ -151,8 +170,7 @@ absl::StatusOr<json> WebConsoleViews::CellSummary(const v1::Cell& cell, int64_t 
               {"recorded", s_.recorder->Records(cell.name())},
               {"last_hour", *last_hour},
               {"calibrations", *calibrations},
-              // The store keeps no drift verdicts (VerifySensorToWorld answers the caller only).
-              {"drift", nullptr}};
+              {"drift", *drift}};
 }
 
 absl::StatusOr<json> WebConsoleViews::Overview(const Principal& who) const {

@@ -42,6 +42,8 @@ class WebConsoleViews {
   absl::StatusOr<nlohmann::json> CellSummary(const binpick::v1::Cell& cell, int64_t now_us) const;
   absl::StatusOr<nlohmann::json> Calibrations(const std::string& cell, int64_t now_us) const;
   absl::StatusOr<nlohmann::json> Stats(const std::string& cell, int64_t since_us) const;
+  // The cell's last drift verdict (Store::LastDriftVerdict) with its age, in mm and deg; null when none.
+  absl::StatusOr<nlohmann::json> Drift(const std::string& cell, int64_t now_us) const;
 
   WebConsoleSources s_;
 };

@@ -414,6 +414,54 @@ absl::Status SqlStore<Db>::RecordPickOutcome(const PickOutcome& outcome) {
 }
 
 template <class Db>
+absl::Status SqlStore<Db>::RecordDriftVerdict(const DriftVerdict& v) {
+  if (schema_version_ < 5) return absl::FailedPreconditionError("this database's schema keeps no drift verdicts");
+  std::lock_guard<std::mutex> lock(mu_);
+  absl::StatusOr<typename Db::Stmt> upsert = db_->Prepare(
+      "INSERT INTO drift_verdicts (cell, calibration, calibration_revision, translation_m, rotation_rad, "
+      "max_displacement_m, rms_m, alarm, time_us) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (cell) DO UPDATE "
+      "SET calibration = excluded.calibration, calibration_revision = excluded.calibration_revision, "
+      "translation_m = excluded.translation_m, rotation_rad = excluded.rotation_rad, "
+      "max_displacement_m = excluded.max_displacement_m, rms_m = excluded.rms_m, alarm = excluded.alarm, "
+      "time_us = excluded.time_us");
+  if (!upsert.ok()) return upsert.status();
+  upsert->Bind(1, v.cell).Bind(2, v.calibration).Bind(3, v.calibration_revision).BindDouble(4, v.translation_m);
+  upsert->BindDouble(5, v.rotation_rad).BindDouble(6, v.max_displacement_m).BindDouble(7, v.rms_m);
+  upsert->Bind(8, int64_t{v.alarm}).Bind(9, NowMicros());
+  absl::Status s = upsert->Run();
+  if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(v.cell, " does not exist"));
+  return s;
+}
+
+template <class Db>
+absl::StatusOr<std::optional<DriftVerdict>> SqlStore<Db>::LastDriftVerdict(const std::string& cell) {
+  if (schema_version_ < 5) return std::optional<DriftVerdict>();
+  absl::StatusOr<typename ReaderPool<Db>::Lease> reader = readers_->Acquire();
+  if (!reader.ok()) return reader.status();
+  absl::StatusOr<typename Db::Stmt> q = reader->db().Prepare(
+      "SELECT calibration, calibration_revision, translation_m, rotation_rad, max_displacement_m, rms_m, alarm, "
+      "time_us FROM drift_verdicts WHERE cell = ?");
+  if (!q.ok()) return q.status();
+  q->Bind(1, cell);
+  std::optional<DriftVerdict> verdict;
+  if (absl::Status s = ForEachRow(*q, [&](const auto& row) {
+        verdict = DriftVerdict{cell,
+                               row.ColumnText(0),
+                               row.ColumnInt(1),
+                               row.ColumnDouble(2),
+                               row.ColumnDouble(3),
+                               row.ColumnDouble(4),
+                               row.ColumnDouble(5),
+                               row.ColumnInt(6) != 0,
+                               row.ColumnInt(7)};
+      });
+      !s.ok()) {
+    return s;
+  }
+  return verdict;
+}
+
+template <class Db>
 absl::StatusOr<std::vector<PickOutcomeCount>> SqlStore<Db>::CountPickOutcomes(const std::string& cell,
                                                                               int64_t since_us) {
   absl::StatusOr<typename ReaderPool<Db>::Lease> reader = readers_->Acquire();

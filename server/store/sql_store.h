@@ -37,6 +37,8 @@ class SqlStore final : public Store {
   absl::Status RecordPickOutcome(const PickOutcome& outcome) override;
   absl::StatusOr<std::vector<PickOutcomeCount>> CountPickOutcomes(const std::string& cell, int64_t since_us) override;
   absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) override;
+  absl::Status RecordDriftVerdict(const DriftVerdict& verdict) override;
+  absl::StatusOr<std::optional<DriftVerdict>> LastDriftVerdict(const std::string& cell) override;
   absl::StatusOr<PruneCounts> Prune() override;
   absl::Status Backup(const std::string& out_path) override;
   absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256) override;

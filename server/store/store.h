@@ -101,6 +101,16 @@ struct PickOutcomeCount {
   int64_t not_attempted = 0;  // reported NOT_ATTEMPTED: not in attempts
 };
 
+// The verdict of one drift check of a cell's active SENSOR_TO_WORLD calibration (VerifySensorToWorld): how far a
+// new measurement of X_WS is from the active one. SI units.
+struct DriftVerdict {
+  std::string cell, calibration;  // the calibration that was checked, at calibration_revision
+  int64_t calibration_revision = 0;
+  double translation_m = 0, rotation_rad = 0, max_displacement_m = 0, rms_m = 0;
+  bool alarm = false;             // over the drift thresholds: recalibrate
+  int64_t time_us = 0;            // set by the store
+};
+
 // A cell's token hash as stored (the token itself is never stored).
 struct CellToken {
   std::string cell, token_sha256;
@@ -161,6 +171,12 @@ class Store {
   // The cell's failed attempts reported since `since_us` (Unix epoch microseconds), newest first; grasps not
   // attempted are not failures.
   virtual absl::StatusOr<std::vector<PickOutcome>> RecentFailures(const std::string& cell, int64_t since_us) = 0;
+
+  // Keeps `verdict` as its cell's last drift verdict (replacing the one before; NotFound when the cell does not
+  // exist). FailedPrecondition on a database older than schema 5.
+  virtual absl::Status RecordDriftVerdict(const DriftVerdict& verdict) = 0;
+  // The cell's last drift verdict, or nullopt when none was recorded (or the schema is older than 5).
+  virtual absl::StatusOr<std::optional<DriftVerdict>> LastDriftVerdict(const std::string& cell) = 0;
 
   // Applies the retention of StoreOptions now, in one transaction.
   virtual absl::StatusOr<PruneCounts> Prune() = 0;

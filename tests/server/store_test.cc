@@ -105,6 +105,37 @@ TEST_P(StoreTest, ReferencedResourcesCannotBeDeletedAndChildrenCascade) {
             absl::StatusCode::kNotFound);
 }
 
+// The web console's overview shows each cell's last drift verdict (VerifySensorToWorld): one kept per cell, the
+// newest replacing the one before, gone with its cell; a verdict for a cell that does not exist is NotFound.
+TEST_P(StoreTest, KeepsTheLastDriftVerdictOfEachCellAndDropsItWithTheCell) {
+  auto store = *Store::Open({db_});
+  ASSERT_TRUE(store->Write({NewResource("cells/a", "cells"), NewResource("cells/b", "cells")}, false).ok());
+  EXPECT_FALSE(store->LastDriftVerdict("cells/a")->has_value());
+  ASSERT_TRUE(store->RecordDriftVerdict({"cells/a", "cells/a/calibrations/s2w", 3, 0.0004, 0.0001, 0.0009, 0.0002,
+                                         false}).ok());
+  ASSERT_TRUE(store->RecordDriftVerdict({"cells/a", "cells/a/calibrations/s2w", 4, 0.006, 0.005, 0.0071, 0.0003,
+                                         true}).ok());
+  ASSERT_TRUE(store->RecordDriftVerdict({"cells/b", "cells/b/calibrations/k", 1, 0.001, 0, 0.001, 0, false}).ok());
+  absl::StatusOr<std::optional<DriftVerdict>> a = store->LastDriftVerdict("cells/a");
+  ASSERT_TRUE(a.ok() && a->has_value()) << a.status();
+  EXPECT_EQ((*a)->cell, "cells/a");
+  EXPECT_EQ((*a)->calibration, "cells/a/calibrations/s2w");
+  EXPECT_EQ((*a)->calibration_revision, 4);
+  EXPECT_DOUBLE_EQ((*a)->translation_m, 0.006);
+  EXPECT_DOUBLE_EQ((*a)->rotation_rad, 0.005);
+  EXPECT_DOUBLE_EQ((*a)->max_displacement_m, 0.0071);
+  EXPECT_DOUBLE_EQ((*a)->rms_m, 0.0003);
+  EXPECT_TRUE((*a)->alarm);
+  EXPECT_GT((*a)->time_us, 0);
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM drift_verdicts"), 2) << "one row per cell";
+  EXPECT_FALSE((*store->LastDriftVerdict("cells/b"))->alarm);
+  EXPECT_EQ(store->RecordDriftVerdict({"cells/missing", "k", 1, 0, 0, 0, 0, false}).code(),
+            absl::StatusCode::kNotFound);
+  ASSERT_TRUE(store->Delete("cells/a").ok());
+  EXPECT_FALSE(store->LastDriftVerdict("cells/a")->has_value());
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM drift_verdicts"), 1);
+}
+
 TEST_P(StoreTest, ListPagesAreOrderedAndTokensAreBoundToTheListing) {
   auto store = *Store::Open({db_});
   for (const char* n : {"parts/c", "parts/a", "parts/b"}) ASSERT_TRUE(store->Write({NewResource(n, "parts")}, false).ok());
