@@ -1,11 +1,14 @@
 // binpick-load: N simulated cells against a real binpickd (started here on loopback with a temporary database),
 // each a loop of 2D picks (a synthetic belt image), 3D picks (a synthetic bin depth image) and catalog reads with
 // its own cell token; optionally one hostile client beside them sending bombs and oversize messages.
-// Prints per call kind: count, errors, p50, p99; binpickd's RSS after warm-up and at the end.
+// Prints per call kind: count, errors, p50, p99; per gRPC method and status code the calls made in the timed
+// phases; binpickd's RSS after warm-up and at the end.
 //   build/bin/binpick-load --cells 16 --duration-s 600                 # the plant load, 0 errors expected
 //   build/bin/binpick-load --cells 16 --duration-s 300 --compare       # same load without, then with, the bomber
 //   build/bin/binpick-load --replicas 3 --only 3d --cells 6 --duration-s 60   # 3 binpickd on one database, the
 //       cells balancing over them (round robin); prints picks/s and the replicas' CPU-s per pick
+//   build/bin/binpick-load --cells 2 --duration-s 3 --warmup-s 0 --metrics-out m.txt   # binpickd with its HTTP
+//       console: /metrics scraped right before the timed phases (m.txt.before) and after them (m.txt)
 // Exit code: 0 when no cell call failed and every bomb was refused (and, with --max-p99-ratio R, no kind's p99
 // with the bomber exceeded R times its p99 without); 1 otherwise.
 
@@ -26,8 +29,10 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
+#include "absl/status/status.h"
 #include "engine/common/percentile.h"
 #include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/http_get.h"
 #include "tests/e2e/plant_fixture.h"
 #include "tests/e2e/process_memory.h"
 #include "tests/engine/common/hostile_input.h"
@@ -49,6 +54,7 @@ struct LoadOptions {
   std::string binpickd_flags;  // extra flags, space separated
   int replicas = 1;            // binpickd processes on the one database; cells use the list of all of them
   std::string only;            // "2d" or "3d": cells send only that pick (no catalog reads); "" = the mix
+  std::string metrics_out;     // "": no HTTP console; else /metrics after the timed phases (and FILE.before)
 };
 
 // Set-up must work; a failure ends the run (exit 2) with its message.
@@ -63,11 +69,14 @@ T Require(absl::StatusOr<T> value) {
   return *std::move(value);
 }
 
-// Latencies (ms) and failures per call kind, shared by the cell threads.
+// Latencies (ms) and failures per call kind, and the calls per gRPC method and status code, shared by the cell
+// threads.
 class Recorder {
  public:
-  void Add(const std::string& kind, double ms, const grpc::Status& status) {
+  // `method`: the short gRPC method name ("PlanPicks"), as binpickd's metrics label it.
+  void Add(const std::string& kind, const std::string& method, double ms, const grpc::Status& status) {
     std::lock_guard<std::mutex> lock(mu_);
+    ++calls_[{method, absl::StatusCodeToString(static_cast<absl::StatusCode>(status.error_code()))}];
     Kind& k = kinds_[kind];
     k.ms.push_back(ms);
     if (!status.ok()) {
@@ -84,17 +93,23 @@ class Recorder {
     std::lock_guard<std::mutex> lock(mu_);
     return kinds_;
   }
+  using MethodCalls = std::map<std::pair<std::string, std::string>, int64_t>;  // (method, code) -> calls
+  MethodCalls calls() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return calls_;
+  }
 
  private:
   mutable std::mutex mu_;
   std::map<std::string, Kind> kinds_;
+  MethodCalls calls_;
 };
 
 template <typename F>
-void Timed(Recorder* rec, const std::string& kind, F call) {
+void Timed(Recorder* rec, const std::string& kind, const std::string& method, F call) {
   const auto start = Clock::now();
   const grpc::Status s = call();
-  rec->Add(kind, std::chrono::duration<double, std::milli>(Clock::now() - start).count(), s);
+  rec->Add(kind, method, std::chrono::duration<double, std::milli>(Clock::now() - start).count(), s);
 }
 
 // One simulated cell: 2D pick, catalog read, 3D pick, catalog read, ... until `end` (with `only`: that pick alone),
@@ -110,10 +125,10 @@ void CellLoop(const std::string& address, const std::string& only, const PlantIn
   const v1::PlanPicksRequest pick2d = PlantPickRequest(in, cell, false), pick3d = PlantPickRequest(in, cell, true);
   for (int64_t i = index; Clock::now() < end; ++i) {
     switch (only == "2d" ? 0 : only == "3d" ? 2 : i % 4) {
-      case 0: Timed(rec, "pick_2d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick2d, &r); }); break;
-      case 2: Timed(rec, "pick_3d", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick3d, &r); }); break;
-      case 1: Timed(rec, "catalog", [&] { v1::ListPartsRequest q; q.set_page_size(10); v1::ListPartsResponse r; return c.parts().ListParts(c.NewContext().get(), q, &r); }); break;
-      default: Timed(rec, "catalog", [&] { v1::GetCellRequest q; q.set_name(cell); v1::Cell r; return c.cells().GetCell(c.NewContext().get(), q, &r); }); break;
+      case 0: Timed(rec, "pick_2d", "PlanPicks", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick2d, &r); }); break;
+      case 2: Timed(rec, "pick_3d", "PlanPicks", [&] { v1::PlanPicksResponse r; return c.picks().PlanPicks(c.NewContext().get(), pick3d, &r); }); break;
+      case 1: Timed(rec, "catalog", "ListParts", [&] { v1::ListPartsRequest q; q.set_page_size(10); v1::ListPartsResponse r; return c.parts().ListParts(c.NewContext().get(), q, &r); }); break;
+      default: Timed(rec, "catalog", "GetCell", [&] { v1::GetCellRequest q; q.set_name(cell); v1::Cell r; return c.cells().GetCell(c.NewContext().get(), q, &r); }); break;
     }
   }
 }
@@ -179,7 +194,7 @@ void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, C
   grpc::GenericStub stub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
   for (size_t i = 0; Clock::now() < end; ++i) {
     const Bomb& bomb = bombs[i % bombs.size()];
-    Timed(rec, bomb.kind, [&] {
+    Timed(rec, bomb.kind, "PlanPicks", [&] {
       const grpc::Status s = CallSerialized(&stub, "/binpick.v1.PickService/PlanPicks", bomb.request, bomb.token);
       // A refusal is the expected answer; anything accepted, or a server that stopped answering, is a failure.
       const bool refused = !s.ok() && s.error_code() != grpc::StatusCode::UNAVAILABLE &&
@@ -213,7 +228,7 @@ struct Front {
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const Front& front,
                                                const PlantInputs& in, const std::vector<std::string>& tokens,
                                                const std::vector<Bomb>* bombs, double seconds,
-                                               double rss_every_s = 0) {
+                                               double rss_every_s = 0, Recorder::MethodCalls* calls = nullptr) {
   Recorder rec;
   const Clock::time_point start = Clock::now();
   const Clock::time_point end = start + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
@@ -224,6 +239,9 @@ std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, co
   if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
   threads.emplace_back([&] { SampleRss(server, start, end, rss_every_s); });
   for (std::thread& t : threads) t.join();
+  if (calls != nullptr) {
+    for (const auto& [key, n] : rec.calls()) (*calls)[key] += n;
+  }
   return rec.kinds();
 }
 
@@ -271,6 +289,38 @@ std::vector<std::string> SplitFlags(const std::string& flags) {
   return out;
 }
 
+// binpickd's flags: --binpickd-flags, and with --metrics-out its HTTP console on a free loopback port (the port
+// written into `dir`).
+std::vector<std::string> BinpickdFlags(const LoadOptions& o, const TempDir& dir) {
+  std::vector<std::string> flags = SplitFlags(o.binpickd_flags);
+  if (!o.metrics_out.empty()) {
+    for (const std::string& f : {std::string("--http-listen"), std::string("127.0.0.1:0"),
+                                 std::string("--http-port-file"), dir.file("http.port")}) {
+      flags.push_back(f);
+    }
+  }
+  return flags;
+}
+
+// GET /metrics of the binpickd started with BinpickdFlags (admin token) into `path`; a set-up failure when it
+// does not answer 200.
+void ScrapeMetrics(const TempDir& dir, const std::string& path) {
+  int port = 0;
+  std::ifstream(dir.file("http.port")) >> port;
+  const HttpResponse r = HttpGet(port, "/metrics", kAdminToken);
+  if (r.status != 200) Require(absl::InternalError("GET /metrics answered " + std::to_string(r.status)));
+  std::ofstream(path, std::ios::binary) << r.body;
+}
+
+// The calls of the timed phases per gRPC method and status code, one "  calls METHOD CODE N" line each (what
+// binpick_grpc_requests_total{method,code} must have grown by).
+void PrintMethodCalls(const Recorder::MethodCalls& calls) {
+  std::printf("calls by method and code in the timed phases:\n");
+  for (const auto& [key, n] : calls) {
+    std::printf("  calls %s %s %lld\n", key.first.c_str(), key.second.c_str(), static_cast<long long>(n));
+  }
+}
+
 // utime + stime of a process, seconds.
 double CpuSeconds(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
@@ -298,7 +348,11 @@ void PrintThroughput(const std::map<std::string, Recorder::Kind>& kinds, double 
 
 int Main(const LoadOptions& o) {
   TempDir dir;
-  BinpickdProcess server(dir.file("load.db"), SplitFlags(o.binpickd_flags));
+  if (!o.metrics_out.empty() && o.replicas != 1) {
+    std::fprintf(stderr, "binpick-load: --metrics-out scrapes one binpickd: use it with --replicas 1\n");
+    return 2;
+  }
+  BinpickdProcess server(dir.file("load.db"), BinpickdFlags(o, dir));
   if (!server.ok()) {
     std::fprintf(stderr, "binpickd did not start:\n%s\n", server.log().c_str());
     return 2;
@@ -329,10 +383,12 @@ int Main(const LoadOptions& o) {
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
               server.pid(), o.warmup_s, static_cast<long long>(rss_start));
   std::map<std::string, Recorder::Kind> quiet, bombed;
+  Recorder::MethodCalls calls;
+  if (!o.metrics_out.empty()) ScrapeMetrics(dir, o.metrics_out + ".before");
   int64_t rss_quiet = rss_start;
   if (o.compare || !o.bomber) {
     const double cpu_before = replicas_cpu_s();
-    quiet = RunPhase(server, front, in, tokens, nullptr, o.duration_s, o.rss_every_s);
+    quiet = RunPhase(server, front, in, tokens, nullptr, o.duration_s, o.rss_every_s, &calls);
     const double cpu_s = replicas_cpu_s() - cpu_before;
     rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells alone:", quiet);
@@ -341,12 +397,14 @@ int Main(const LoadOptions& o) {
                 static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
   }
   if (o.compare || o.bomber) {
-    bombed = RunPhase(server, front, in, tokens, &bombs, o.duration_s, o.rss_every_s);
+    bombed = RunPhase(server, front, in, tokens, &bombs, o.duration_s, o.rss_every_s, &calls);
     const int64_t rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells + bomber:", bombed);
     std::printf("binpickd RSS after the phase with the bomber: %lld KiB (%+.1f %% since warm-up)\n",
                 static_cast<long long>(rss_bombed), 100.0 * (rss_bombed - rss_start) / std::max<int64_t>(1, rss_start));
   }
+  PrintMethodCalls(calls);
+  if (!o.metrics_out.empty()) ScrapeMetrics(dir, o.metrics_out);
   std::printf("binpickd peak RSS: %lld KiB\n", static_cast<long long>(ProcessStatusKib(server.pid(), "VmHWM:")));
   bool ok = Errors(quiet) == 0 && Errors(bombed) == 0;
   if (o.compare) {
@@ -377,6 +435,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16))->capture_default_str();
   app.add_option("--only", o.only, "cells send only this pick: 2d or 3d (default: 2D, catalog, 3D, catalog)")
       ->check(CLI::IsMember({"2d", "3d"}));
+  app.add_option("--metrics-out", o.metrics_out, "start binpickd with its HTTP console and write its /metrics "
+                 "right before the timed phases (FILE.before) and after them (FILE)");
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
   return binpick::testing::Main(o);

@@ -36,6 +36,7 @@ add_executable(web_e2e_tests web_console_e2e.cc ${PROJECT_SOURCE_DIR}/clients/cp
 target_link_libraries(web_e2e_tests PRIVATE binpick_client binpick_server binpick_sim binpick_engine ${OpenCV_LIBS}
                                             CLI11::CLI11 SQLite::SQLite3 nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(web_e2e_tests PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                 BINPICKD_PATH="$<TARGET_FILE:binpickd>")
-add_dependencies(web_e2e_tests binpickd)
+                                                 BINPICKD_PATH="$<TARGET_FILE:binpickd>"
+                                                 BINPICK_LOAD_PATH="$<TARGET_FILE:binpick-load>")
+add_dependencies(web_e2e_tests binpickd binpick-load)
 gtest_discover_tests(web_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90 LABELS web)

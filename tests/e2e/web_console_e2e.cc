@@ -3,7 +3,10 @@
 // Chromium (Debian's chromium: the DOM after the page's script ran, and a screenshot to look at).
 // Own binary (web_e2e_tests, ctest label "web"); one binpickd for the suite.
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <regex>
@@ -28,8 +31,52 @@ struct Plant {
   std::string token_a, token_b;
   v1::PlanPicksResponse belt_reply, bin_reply;
   int list_parts_calls = 0, get_part_not_found_calls = 0, plan_picks_calls = 0, outcome_calls = 0;
+  v1::CalibrationDrift drift_a, drift_b;  // the last drift checks of cells a and b
 };
 Plant* plant = nullptr;
+
+// A drift check of `cell`: 12 pattern points over the plant's bin as a sensor at X_WS would see them (exact).
+v1::VerifySensorToWorldRequest DriftCheck(const std::string& cell, const PlantInputs& in,
+                                          const Eigen::Isometry3d& X_WS) {
+  v1::VerifySensorToWorldRequest req;
+  req.mutable_measurement()->set_parent(cell);
+  for (int i = 0; i < 12; ++i) {
+    const Eigen::Vector3d p_BQ(-0.15 + 0.06 * (i % 6), -0.1 + 0.2 * (i / 6), 0.02 + 0.05 * (i % 3));
+    const Eigen::Vector3d p_WQ = in.bin.X_WB * p_BQ, p_SQ = X_WS.inverse() * p_WQ;
+    v1::SensorWorldPair* pair = req.mutable_measurement()->add_pairs();
+    pair->set_sensor_x_mm(1e3 * p_SQ.x());
+    pair->set_sensor_y_mm(1e3 * p_SQ.y());
+    pair->set_sensor_z_mm(1e3 * p_SQ.z());
+    pair->set_world_x_mm(1e3 * p_WQ.x());
+    pair->set_world_y_mm(1e3 * p_WQ.y());
+    pair->set_world_z_mm(1e3 * p_WQ.z());
+  }
+  return req;
+}
+
+// Cell a's sensor is where its calibration says (OK), cell b's turned by 0.5 deg (ALARM): the overview's verdicts.
+absl::Status CheckDrift(Plant* p, const PlantInputs& in) {
+  Eigen::Isometry3d X_WS_turned = in.bin.X_WS;
+  X_WS_turned.linear() =
+      X_WS_turned.linear() * Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  struct Check {
+    std::string cell, token;
+    const Eigen::Isometry3d* X_WS;
+    v1::CalibrationDrift* reply;
+  };
+  for (const Check& check : {Check{"cells/a", p->token_a, &in.bin.X_WS, &p->drift_a},
+                             Check{"cells/b", p->token_b, &X_WS_turned, &p->drift_b}}) {
+    client::Client cell = p->server->NewClient(check.token);
+    if (auto s = FromGrpc(cell.calibrations().VerifySensorToWorld(cell.NewContext().get(),
+                                                                  DriftCheck(check.cell, in, *check.X_WS), check.reply),
+                          "VerifySensorToWorld");
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (p->drift_a.alarm() || !p->drift_b.alarm()) return absl::InternalError("drift verdicts not as planted");
+  return absl::OkStatus();
+}
 
 absl::Status MakePicks(Plant* p) {
   client::Client admin = p->server->NewClient();
@@ -80,7 +127,7 @@ absl::Status MakePicks(Plant* p) {
     v1::Part part;
     admin.parts().GetPart(admin.NewContext().get(), get, &part);
   }
-  return absl::OkStatus();
+  return CheckDrift(p, in);
 }
 
 class WebConsoleE2E : public ::testing::Test {
@@ -117,6 +164,32 @@ double Sample(const std::string& scrape, const std::string& series) {
   return -1;
 }
 
+// Checks every histogram series of a scrape: buckets non-decreasing, +Inf == _count. Returns the bucket lines seen.
+int ExpectHistogramsConsistent(const std::string& m) {
+  std::map<std::string, std::pair<double, double>> last_and_inf;  // series without le -> (last bucket, +Inf)
+  const std::regex bucket(R"re((\w+)_bucket\{(.*)le="([^"]+)"\} (\S+))re");
+  std::istringstream lines(m);
+  int buckets = 0;
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch match;
+    if (!std::regex_match(line, match, bucket)) continue;
+    ++buckets;
+    std::string labels = match[2];
+    if (!labels.empty()) labels.pop_back();  // the comma before le
+    const std::string key = match[1].str() + "{" + labels + "}";
+    const double v = std::stod(match[4]);
+    EXPECT_GE(v, last_and_inf[key].first) << line;
+    last_and_inf[key].first = v;
+    if (match[3] == "+Inf") last_and_inf[key].second = v;
+  }
+  for (const auto& [key, values] : last_and_inf) {
+    const std::string name = key.substr(0, key.find('{'));
+    const std::string labels = key.substr(key.find('{'));
+    EXPECT_EQ(values.second, Sample(m, name + "_count" + (labels == "{}" ? "" : labels))) << key;
+  }
+  return buckets;
+}
+
 TEST_F(WebConsoleE2E, MetricsCountTheCallsMadeAndHistogramsAreConsistent) {
   ASSERT_EQ(HttpGet(plant->http_port, "/metrics").status, 401);
   ASSERT_EQ(HttpGet(plant->http_port, "/metrics", plant->token_a).status, 403) << "labels name every cell";
@@ -141,29 +214,7 @@ TEST_F(WebConsoleE2E, MetricsCountTheCallsMadeAndHistogramsAreConsistent) {
   EXPECT_GT(Sample(m, R"(binpick_db_operation_duration_seconds_count{operation="get"})"), 0);
   EXPECT_GE(Sample(m, R"(binpick_derived_cache_lookups_total{cache="detector_2d",result="hit"})"), 1);
   EXPECT_EQ(Sample(m, R"(binpick_derived_cache_lookups_total{cache="detector_2d",result="miss"})"), 1);
-  // Every histogram series: buckets non-decreasing, +Inf == _count.
-  std::map<std::string, std::pair<double, double>> last_and_inf;  // series without le -> (last bucket, +Inf)
-  const std::regex bucket(R"re((\w+)_bucket\{(.*)le="([^"]+)"\} (\S+))re");
-  std::istringstream lines(m);
-  int buckets = 0;
-  for (std::string line; std::getline(lines, line);) {
-    std::smatch match;
-    if (!std::regex_match(line, match, bucket)) continue;
-    ++buckets;
-    std::string labels = match[2];
-    if (!labels.empty()) labels.pop_back();  // the comma before le
-    const std::string key = match[1].str() + "{" + labels + "}";
-    const double v = std::stod(match[4]);
-    EXPECT_GE(v, last_and_inf[key].first) << line;
-    last_and_inf[key].first = v;
-    if (match[3] == "+Inf") last_and_inf[key].second = v;
-  }
-  EXPECT_GT(buckets, 50);
-  for (const auto& [key, values] : last_and_inf) {
-    const std::string name = key.substr(0, key.find('{'));
-    const std::string labels = key.substr(key.find('{'));
-    EXPECT_EQ(values.second, Sample(m, name + "_count" + (labels == "{}" ? "" : labels))) << key;
-  }
+  EXPECT_GT(ExpectHistogramsConsistent(m), 50);
 }
 
 TEST_F(WebConsoleE2E, TokensDecideWhatIsShownAndOnlyGetIsServed) {
@@ -219,6 +270,15 @@ TEST_F(WebConsoleE2E, ChromiumRendersTheOverviewOfEveryCell) {
   EXPECT_NE(overview.find("50.0 % (1/2)"), std::string::npos) << "success rate of the last hour";
   EXPECT_NE(overview.find("SENSOR_TO_WORLD"), std::string::npos) << "calibration age";
   EXPECT_NE(overview.find("RPCs"), std::string::npos) << "server health";
+  // The last drift verdict of each cell, in its row: a's sensor where its calibration says, b's turned.
+  std::smatch drift_a, drift_b;
+  ASSERT_TRUE(std::regex_search(overview, drift_a, std::regex(R"re(cells/a</a>.*?class="ok drift">OK: ([0-9.]+) mm)re")))
+      << overview;
+  EXPECT_LT(std::stod(drift_a[1]), 0.05);
+  ASSERT_TRUE(std::regex_search(overview, drift_b, std::regex(R"re(cells/b</a>.*?class="bad drift">ALARM: ([0-9.]+) mm)re")))
+      << overview;
+  EXPECT_NEAR(std::stod(drift_b[1]), plant->drift_b.max_displacement_mm(), 0.006);
+  EXPECT_GT(std::stod(drift_b[1]), 1.0);
 }
 
 TEST_F(WebConsoleE2E, ChromiumRendersACellPageWithPicksOutcomeRejectionsAndPicture) {
@@ -249,6 +309,73 @@ TEST_F(WebConsoleE2E, ChromiumWithACellTokenCannotOpenAnotherCellsPage) {
   EXPECT_NE(other.find("<h2>403</h2>"), std::string::npos) << other;
   EXPECT_EQ(other.find("debug-picture"), std::string::npos);
   EXPECT_EQ(other.find("edge_"), std::string::npos) << "nothing of cell a";
+}
+
+
+// binpick_grpc_requests_total per (method, code) of a scrape.
+std::map<std::pair<std::string, std::string>, double> RequestsByMethodAndCode(const std::string& scrape) {
+  std::map<std::pair<std::string, std::string>, double> out;
+  const std::regex sample(R"re(binpick_grpc_requests_total\{method="([^"]+)",code="([^"]+)"\} (\S+))re");
+  std::istringstream lines(scrape);
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch match;
+    if (std::regex_match(line, match, sample)) out[{match[1], match[2]}] = std::stod(match[3]);
+  }
+  return out;
+}
+
+// binpick_grpc_request_duration_seconds_count per method of a scrape, summed over cells.
+std::map<std::string, double> TimedCallsByMethod(const std::string& scrape) {
+  std::map<std::string, double> out;
+  const std::regex sample(R"re(binpick_grpc_request_duration_seconds_count\{method="([^"]+)",cell="[^"]*"\} (\S+))re");
+  std::istringstream lines(scrape);
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch match;
+    if (std::regex_match(line, match, sample)) out[match[1]] += std::stod(match[2]);
+  }
+  return out;
+}
+
+std::string FileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// binpick-load (tests/bench/load_generator.cc, its own binpickd with the console on) for a few seconds: /metrics
+// scraped right before and right after its timed phases grew by exactly the calls it made and printed, per method
+// and status code, in the counters and in the latency histograms; nothing else was counted; every histogram stays
+// consistent.
+TEST(LoadRunMetricsE2E, MetricsGrewByExactlyTheCallsTheLoadGeneratorMade) {
+  TempDir dir;
+  const std::string scrape = dir.file("metrics.txt");
+  const CommandResult run = RunCommand(std::string(BINPICK_LOAD_PATH) +
+                                       " --cells 2 --duration-s 3 --warmup-s 0 --rss-every-s 0 --metrics-out " + scrape);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  std::map<std::pair<std::string, std::string>, double> made;  // (method, code) -> calls, as binpick-load printed
+  std::map<std::string, double> made_by_method;
+  const std::regex printed(R"re(  calls (\w+) (\w+) (\d+))re");
+  std::istringstream lines(run.out);
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch match;
+    if (!std::regex_match(line, match, printed)) continue;
+    made[{match[1], match[2]}] = std::stod(match[3]);
+    made_by_method[match[1]] += std::stod(match[3]);
+  }
+  ASSERT_GT((made[{"PlanPicks", "OK"}]), 0) << run.out;
+  ASSERT_GT((made[{"ListParts", "OK"}]), 0) << run.out;
+  ASSERT_GT((made[{"GetCell", "OK"}]), 0) << run.out;
+  const std::string before = FileText(scrape + ".before"), after = FileText(scrape);
+  ASSERT_NE(after.find("binpick_grpc_requests_total"), std::string::npos) << after;
+  std::map<std::pair<std::string, std::string>, double> grown = RequestsByMethodAndCode(after);
+  for (const auto& [key, n] : RequestsByMethodAndCode(before)) grown[key] -= n;
+  for (const auto& [key, n] : grown) EXPECT_EQ(n, made[key]) << key.first << " " << key.second;
+  for (const auto& [key, n] : made) EXPECT_EQ(grown[key], n) << key.first << " " << key.second << " not counted";
+  std::map<std::string, double> timed = TimedCallsByMethod(after);
+  for (const auto& [method, n] : TimedCallsByMethod(before)) timed[method] -= n;
+  for (const auto& [method, n] : timed) EXPECT_EQ(n, made_by_method[method]) << method;
+  EXPECT_EQ(Sample(after, R"(binpick_grpc_in_flight_requests{method="PlanPicks"})"), 0);
+  EXPECT_GT(ExpectHistogramsConsistent(after), 50);
+  EXPECT_GT(ExpectHistogramsConsistent(before), 50);
 }
 
 }  // namespace
