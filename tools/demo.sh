@@ -4,7 +4,10 @@
 # conveyor image; then a 3D bin cell (sensor-to-world calibration from the renderer's sensor pose) and a pick on a
 # synthetic depth image of a bin of the same part, with the 3D debug picture. binpickd keeps running for grpcurl
 # and further calls.
-#   BINPICK_LISTEN (default 127.0.0.1:50051), BINPICK_ADMIN_TOKEN (default: generated into data/admin-token)
+# and further calls, with its read-only web console (the cell pages of both demo cells, /metrics) on
+# BINPICK_HTTP_LISTEN (docs/operations-web.md).
+#   BINPICK_LISTEN (default 127.0.0.1:50051), BINPICK_ADMIN_TOKEN (default: generated into data/admin-token),
+#   BINPICK_HTTP_LISTEN (default 127.0.0.1:8080)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,6 +17,7 @@ cmake --build --preset release
 
 mkdir -p data
 LISTEN="${BINPICK_LISTEN:-127.0.0.1:50051}"
+HTTP_LISTEN="${BINPICK_HTTP_LISTEN:-127.0.0.1:8080}"
 if [ -z "${BINPICK_ADMIN_TOKEN:-}" ]; then
   if [ ! -s data/admin-token ]; then
     (umask 077; head -c 24 /dev/urandom | base64 | tr '+/' '-_' > data/admin-token)
@@ -25,17 +29,23 @@ BIN=build/bin
 
 if [ -s data/binpickd.pid ] && kill -0 "$(cat data/binpickd.pid)" 2>/dev/null; then
   echo "demo: binpickd already running (pid $(cat data/binpickd.pid)); restarting it on the new build"
-  kill "$(cat data/binpickd.pid)"; sleep 1
+  old_pid="$(cat data/binpickd.pid)"; kill "$old_pid"
+  # It drains and releases its ports: wait until it is gone (at most ~30 s).
+  for _ in $(seq 300); do kill -0 "$old_pid" 2>/dev/null || break; sleep 0.1; done
 fi
-rm -f data/binpickd.port
+rm -f data/binpickd.port data/binpickd.http-port
+# The web console keeps the last 20 picks of each cell (with their debug pictures) for the cell pages.
 nohup "$BIN/binpickd" --listen "$LISTEN" --db data/binpick.db --admin-token "$BINPICK_ADMIN_TOKEN" \
-  --port-file data/binpickd.port > data/binpickd.log 2>&1 &
+  --port-file data/binpickd.port --http-listen "$HTTP_LISTEN" --http-port-file data/binpickd.http-port \
+  --record-picks-per-cell 20 > data/binpickd.log 2>&1 &
 echo $! > data/binpickd.pid
-for _ in $(seq 100); do [ -s data/binpickd.port ] && break; sleep 0.1; done
-if [ ! -s data/binpickd.port ]; then
+for _ in $(seq 100); do [ -s data/binpickd.port ] && [ -s data/binpickd.http-port ] && break; sleep 0.1; done
+if [ ! -s data/binpickd.port ] || [ ! -s data/binpickd.http-port ]; then
   echo "demo: binpickd did not start:"; cat data/binpickd.log; exit 1
 fi
+CONSOLE="http://${HTTP_LISTEN%:*}:$(cat data/binpickd.http-port)/"
 echo "demo: binpickd serving on $LISTEN (pid $(cat data/binpickd.pid), log data/binpickd.log, db data/binpick.db)"
+echo "demo: web console on $CONSOLE (log in with the admin token in data/admin-token)"
 
 # Seed the catalog once (idempotent).
 "$BIN/binpick" parts get demo-l-joint >/dev/null 2>&1 || "$BIN/binpick" parts create --id demo-l-joint \
@@ -80,4 +90,6 @@ echo "demo: a synthetic bin of 8 L-joints as a 16-bit depth image, picked in 3D 
 "$BIN/binpick" pick --cell demo-bin --depth data/demo-bin.png --intrinsics data/demo-bin.json \
   --debug-png data/demo-pick-3d.png
 echo "demo: ground truth of that bin: data/demo-bin.truth.json"
+echo "demo: both picks are on the cell pages: open $CONSOLE and log in with the token in data/admin-token"
+echo "demo:   (or open ${CONSOLE}?token=\$(cat data/admin-token) once: it sets a cookie and drops the token from the address)"
 echo "demo: binpickd keeps running; stop it with: kill \$(cat data/binpickd.pid)"
