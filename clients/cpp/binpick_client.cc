@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
+
 namespace binpick::client {
 namespace {
 
@@ -70,11 +72,11 @@ absl::StatusOr<std::string> ChannelTarget(const std::string& address) {
   const int family = IpFamily(addresses.front());
   for (const std::string& a : addresses) {
     if (IpFamily(a) == 0 || IpFamily(a) != family) {
-      return absl::InvalidArgumentError(
-          "server list \"" + address + "\": \"" + a +
+      return absl::InvalidArgumentError(absl::StrCat(
+          "server list \"", address, "\": \"", a,
           "\" is not an IP address with a port of the same family as "
           "the first; a list must be numeric (10.0.0.1:50051,10.0.0.2:50051 or [::1]:50051,[::2]:50051), for names "
-          "use one dns:///name:port that resolves to every replica");
+          "use one dns:///name:port that resolves to every replica"));
     }
   }
   return (family == 4 ? "ipv4:" : "ipv6:") + address;

@@ -43,8 +43,7 @@ inline std::string ZeroPng(uint32_t width, uint32_t height, int bit_depth) {
   z_stream z{};
   deflateInit(&z, 9);
   std::string out_chunk[3];
-  for (int i = 0; i < 3; ++i) {
-    std::string& out = out_chunk[i];
+  for (std::string& out : out_chunk) {
     out.resize(deflateBound(&z, chunk.size()) + 64);
     z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(chunk.data()));
     z.avail_in = static_cast<uInt>(chunk.size());
