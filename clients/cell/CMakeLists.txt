@@ -3,7 +3,7 @@
 # (cell_loop: the state machine; grasp_choice, pick_motion, proto_convert, gripper_kind_lookup: its steps;
 # cell_report, simulated_world_report: its log lines and summary).
 add_library(binpick_cell STATIC
-  rotation_conventions.cc robot_driver.cc move_check.cc tcp_connection.cc ur_script_driver.cc tcp_line_driver.cc
+  rotation_conventions.cc robot_driver.cc move_check.cc tcp_connection.cc bounded_resolve.cc ur_script_driver.cc tcp_line_driver.cc
   line_pose_reply.cc simulated_robot.cc sensor_source.cc synthetic_bin_source.cc cloud_folder_source.cc
   config_fields.cc sensor_config.cc robot_config.cc cell_config.cc cell_rig.cc
   cell_run_summary.cc proto_convert.cc grasp_choice.cc pick_motion.cc gripper_kind_lookup.cc cell_report.cc

@@ -75,16 +75,13 @@ void TcpConnection::Close() {
 }
 
 absl::StatusOr<TcpConnection> TcpConnection::Connect(const std::string& host, int port,
-                                                     std::chrono::milliseconds timeout) {
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* res = nullptr;
-  const int rc = getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res);
-  if (rc != 0) return absl::UnavailableError(absl::StrCat("cannot resolve ", host, ": ", gai_strerror(rc)));
+                                                     std::chrono::milliseconds timeout,
+                                                     const AddressResolver& resolver) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  absl::StatusOr<AddressList> addresses = ResolveBounded(host, port, deadline, resolver);
+  if (!addresses.ok()) return addresses.status();
   std::string last_error = "no address";
-  for (addrinfo* ai = res; ai != nullptr; ai = ai->ai_next) {
+  for (addrinfo* ai = addresses->get(); ai != nullptr; ai = ai->ai_next) {
     const int fd = ::socket(ai->ai_family, ai->ai_socktype | SOCK_CLOEXEC, ai->ai_protocol);
     if (fd < 0) continue;
     const int flags = fcntl(fd, F_GETFL, 0);
@@ -108,7 +105,6 @@ absl::StatusOr<TcpConnection> TcpConnection::Connect(const std::string& host, in
       fcntl(fd, F_SETFL, flags);
       const int one = 1;
       setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
-      freeaddrinfo(res);
       TcpConnection connection(fd);
       connection.ConfigureSocket();
       return connection;
@@ -116,7 +112,6 @@ absl::StatusOr<TcpConnection> TcpConnection::Connect(const std::string& host, in
     last_error = std::strerror(errno);
     ::close(fd);
   }
-  freeaddrinfo(res);
   return absl::UnavailableError(absl::StrCat("cannot connect to ", host, ":", port, ": ", last_error));
 }
 

@@ -13,6 +13,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 
+#include "clients/cell/bounded_resolve.h"
+
 namespace binpick::cell {
 
 class TcpConnection {
@@ -29,8 +31,10 @@ class TcpConnection {
   TcpConnection(const TcpConnection&) = delete;
   TcpConnection& operator=(const TcpConnection&) = delete;
 
-  // Connects to host:port (numeric or resolvable name) within `timeout`. Unavailable on failure.
-  static absl::StatusOr<TcpConnection> Connect(const std::string& host, int port, std::chrono::milliseconds timeout);
+  // Connects to host:port (numeric or resolvable name) within `timeout`, name resolution included (bounded, see
+  // bounded_resolve.h; `resolver` empty = ::getaddrinfo). Unavailable on failure.
+  static absl::StatusOr<TcpConnection> Connect(const std::string& host, int port, std::chrono::milliseconds timeout,
+                                               const AddressResolver& resolver = {});
 
   bool is_open() const { return fd_ >= 0; }
   void Close();

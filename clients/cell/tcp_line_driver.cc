@@ -161,7 +161,8 @@ absl::Status TcpLineDriver::Connect() {
   if (auto s = FormatFrame(options_.gripper_frame, {{"seq", 0}}, {{"gripper", "X"}}); !s.ok()) return s.status();
   if (auto s = FormatFrame(options_.wait_frame, {{"seq", 0}, {"ms", 0}}, {}); !s.ok()) return s.status();
   if (auto s = FormatFrame(options_.pose_query_frame, {{"seq", 0}}, {}); !s.ok()) return s.status();
-  absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout);
+  absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout,
+                                                          options_.resolver);
   if (!c.ok()) return c.status();
   connection_ = std::move(*c);
   status_.connected = true;

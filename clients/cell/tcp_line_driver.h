@@ -35,7 +35,8 @@ namespace binpick::cell {
 struct TcpLineDriverOptions {
   std::string host = "127.0.0.1";
   int port = 10001;
-  std::chrono::milliseconds connect_timeout{3000};
+  std::chrono::milliseconds connect_timeout{3000};  // name resolution included
+  AddressResolver resolver;  // name resolution (empty = ::getaddrinfo, bounded by connect_timeout); tests inject one
   std::chrono::milliseconds ack_timeout{10000};   // longest wait for the answer to one frame (includes the motion)
   RotationConvention convention = RotationConvention::kMitsubishiAbc;
   std::string move_l_frame = "{x_mm:.2f},{y_mm:.2f},{z_mm:.2f},{a_deg:.2f},{b_deg:.2f},{c_deg:.2f}\n";

@@ -100,7 +100,8 @@ absl::Status UrScriptDriver::Fail(absl::Status status) {
 absl::Status UrScriptDriver::Connect() {
   if (status_.failed) return absl::FailedPreconditionError("robot driver failed earlier: " + status_.error);
   if (connection_.is_open()) return absl::OkStatus();
-  absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout);
+  absl::StatusOr<TcpConnection> c = TcpConnection::Connect(options_.host, options_.port, options_.connect_timeout,
+                                                          options_.resolver);
   if (!c.ok()) return c.status();
   connection_ = std::move(*c);
   robot_address_ = connection_.PeerAddress();

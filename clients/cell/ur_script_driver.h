@@ -42,7 +42,8 @@ namespace binpick::cell {
 struct UrScriptDriverOptions {
   std::string host = "127.0.0.1";
   int port = 30002;                                      // secondary interface
-  std::chrono::milliseconds connect_timeout{3000};
+  std::chrono::milliseconds connect_timeout{3000};  // name resolution included
+  AddressResolver resolver;  // name resolution (empty = ::getaddrinfo, bounded by connect_timeout); tests inject one
   enum class Completion { kCallback, kTimed } completion = Completion::kCallback;
   std::string callback_host = "127.0.0.1";               // where the robot connects back to (this PC)
   std::string callback_bind;                             // local listen address ("" = callback_host, never 0.0.0.0
