@@ -93,3 +93,10 @@ add_test(NAME RuntimePackagesCoverBinpickdLibraries
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docker/runtime_packages_test.py ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:binpickd> $<TARGET_FILE:binpick>)
 set_tests_properties(RuntimePackagesCoverBinpickdLibraries PROPERTIES LABELS docker TIMEOUT 120)
+
+# tools/demo.sh --tls in a throw-away copy of the tree on the built binaries: a CA made at run time, binpickd with
+# mutual TLS, the demo's picks and a short binpick-cell run over it, plaintext and certificate-less clients refused.
+add_test(NAME DemoOverTlsE2E
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/demo/demo_tls_test.py ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE_DIR:binpickd>)
+set_tests_properties(DemoOverTlsE2E PROPERTIES LABELS "demo;tls;e2e" TIMEOUT 300)
