@@ -1,11 +1,14 @@
 #include "clients/cpp/pick_commands.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
+#include <Eigen/Geometry>
 #include <google/protobuf/util/time_util.h>
 
 #include "absl/strings/str_cat.h"
@@ -129,6 +132,37 @@ absl::StatusOr<v1::Pose> ParsePoseMmWxyz(const std::string& text, const std::str
   return PoseFromMmWxyz(v->data());
 }
 
+absl::StatusOr<v1::Pose> ParsePoseMmOrMatrixMm(const std::string& text, const std::string& what) {
+  const std::string format =
+      "x_mm,y_mm,z_mm,qw,qx,qy,qz or the 16 numbers of a 4x4 matrix row by row (translation in mm)";
+  const size_t count = std::count(text.begin(), text.end(), ',') + 1;
+  absl::StatusOr<std::vector<double>> v = ParseNumbers(text, count == 16 ? 16 : 7, what, format);
+  if (!v.ok()) return v.status();
+  for (double x : *v) {
+    if (!std::isfinite(x)) {
+      return absl::InvalidArgumentError(absl::StrCat(what, ": every number must be finite, got '", text, "'"));
+    }
+  }
+  if (count == 7) {
+    const Eigen::Vector4d q((*v)[3], (*v)[4], (*v)[5], (*v)[6]);
+    if (std::abs(q.norm() - 1.0) > 1e-4) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(what, ": the quaternion qw,qx,qy,qz must have norm 1, got ", q.norm()));
+    }
+    return PoseFromMmWxyz(v->data());
+  }
+  const Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m(v->data());
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4 || R.determinant() < 0 ||
+      !m.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1))) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, ": the 4x4 matrix must be rigid (an orthonormal rotation with determinant +1, last row 0,0,0,1)"));
+  }
+  const Eigen::Quaterniond q = Eigen::Quaterniond(R).normalized();
+  const double pose[7] = {m(0, 3), m(1, 3), m(2, 3), q.w(), q.x(), q.y(), q.z()};
+  return PoseFromMmWxyz(pose);
+}
+
 absl::StatusOr<v1::PointCloud> LoadPackedCloud(const std::string& path, const std::string& units) {
   absl::StatusOr<v1::LengthUnit> unit = ParseLengthUnit(units);
   if (!unit.ok()) return unit.status();
@@ -221,7 +255,7 @@ nlohmann::json PickReplyJson(const v1::PlanPicksResponse& reply) {
 
 void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
   struct PickArgs {
-    std::string cell, part, gripper, image, cloud, cloud_units = "m", depth, intrinsics, debug_png;
+    std::string cell, part, gripper, image, cloud, cloud_units = "m", depth, intrinsics, debug_png, x_we_mm;
     int max_detections = 0;
   };
   auto pa = std::make_shared<PickArgs>();
@@ -238,8 +272,16 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
   pick->add_option("--max-detections,--max-instances", pa->max_detections,
                    "most parts to report (default 8 images, 4 clouds)");
   pick->add_option("--debug-png", pa->debug_png, "write the annotated image here");
+  pick->add_option("--x-we-mm", pa->x_we_mm,
+                   "eye-in-hand cells: flange pose in world at capture X_WE, 'x_mm,y_mm,z_mm,qw,qx,qy,qz' or a 4x4 "
+                   "matrix of 16 numbers row by row, translation in mm");
   pick->callback([=]() {
     v1::PlanPicksRequest req;
+    if (!pa->x_we_mm.empty()) {
+      absl::StatusOr<v1::Pose> X_WE = ParsePoseMmOrMatrixMm(pa->x_we_mm, "--x-we-mm");
+      if (!X_WE.ok()) { *exit_code = ReportLocal(X_WE.status()); return; }
+      *req.mutable_x_we() = *X_WE;
+    }
     if ((!pa->image.empty()) + (!pa->cloud.empty()) + (!pa->depth.empty()) != 1) {
       *exit_code = ReportLocal(absl::InvalidArgumentError("give exactly one of --image, --cloud, --depth"));
       return;

@@ -35,6 +35,11 @@ absl::StatusOr<std::vector<double>> ParseNumbers(const std::string& text, size_t
 // "x,y,z,qw,qx,qy,qz" (position mm, unit quaternion) -> Pose in metres.
 absl::StatusOr<binpick::v1::Pose> ParsePoseMmWxyz(const std::string& text, const std::string& what);
 
+// A pose from "x,y,z,qw,qx,qy,qz" (position mm, unit quaternion) or from 16 numbers, a rigid 4x4 matrix row by row
+// with its translation in mm -> Pose in metres. InvalidArgument naming `what` for anything else (NaN, a quaternion
+// off norm 1, a matrix that is not a rotation with determinant +1 and last row 0,0,0,1).
+absl::StatusOr<binpick::v1::Pose> ParsePoseMmOrMatrixMm(const std::string& text, const std::string& what);
+
 // A PLY/PCD file as a packed cloud in the sensor frame, sent in its own unit ("m" or "mm", ...).
 absl::StatusOr<binpick::v1::PointCloud> LoadPackedCloud(const std::string& path, const std::string& units);
 

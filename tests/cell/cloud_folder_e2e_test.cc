@@ -179,14 +179,8 @@ TEST(CloudFolderE2E, TheCellLoopReplaysRecordedBinCloudsWithAndWithoutASensorPos
   client::Client admin = server.NewClient();
   absl::StatusOr<std::string> token = binpick::testing::SetUpDemoBinCell(admin);
   ASSERT_TRUE(token.ok()) << token.status();
-  SyntheticBinParams params;
-  params.seed = 3;
-  params.num_instances = 5;
-  const v1::Part part = binpick::testing::DemoPart();
-  auto mesh = ImportMesh(part.mesh().data(), MeshFileFormat::kObj, 1e-3);
-  ASSERT_TRUE(mesh.ok());
-  auto scene = MakeSyntheticBinScene(*mesh, params);
-  ASSERT_TRUE(scene.ok());
+  auto scene = binpick::testing::DemoBinScene(3, 5);
+  ASSERT_TRUE(scene.ok()) << scene.status();
   auto cloud_S = DepthImageToCloud(scene->depth_m, 1.0, scene->camera);
   ASSERT_TRUE(cloud_S.ok());
   const std::string folder = dir.file("clouds");

@@ -25,6 +25,7 @@
 #include "engine/common/file_contents.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/sim/part_symmetry.h"
+#include "tests/cell/bin_cell_fixture.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
 
@@ -125,28 +126,16 @@ class EyeInHandCellE2E : public ::testing::Test {
   void SetUp() override {
     ASSERT_TRUE(server_.ok()) << server_.log();
     client::Client c = server_.NewClient();
-    v1::CreatePartRequest cp;
-    cp.set_part_id("l-joint");
-    *cp.mutable_part() = binpick::testing::DemoPart();
-    v1::Part part;
-    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
-    v1::CreateGripperRequest cg;
-    cg.set_gripper_id("pg");
-    *cg.mutable_gripper() = binpick::testing::DemoGripper();
-    ASSERT_TRUE(client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), cg.mutable_gripper()).ok());
-    v1::Gripper gripper;
-    ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
-    v1::CreateCellRequest cc;
-    cc.set_cell_id("wrist");
-    ASSERT_TRUE(client::LoadSpecFile(DemoFile("bin_cell.json"), cc.mutable_cell()).ok());
-    cc.mutable_cell()->set_default_part("parts/l-joint");
-    cc.mutable_cell()->set_default_gripper("grippers/pg");
+    binpick::testing::PlantCatalog catalog;
+    ASSERT_TRUE(binpick::testing::CreatePlantCatalog(c, &catalog).ok());
     v1::Cell cell;
-    ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
+    ASSERT_TRUE(binpick::testing::CreateDemoBinCell(c, "wrist", &cell).ok());
     token_ = cell.token();
     // The TCP pose of every grasp point in O: X_OT = X_OG * X_GT (the demo gripper's X_GT).
-    const Eigen::Isometry3d X_GT = *IsometryFromProto(gripper.x_gt());
-    for (const v1::GraspPoint& g : part.grasp_points()) true_tcps_O_.push_back(*IsometryFromProto(g.x_og()) * X_GT);
+    const Eigen::Isometry3d X_GT = *IsometryFromProto(catalog.gripper.x_gt());
+    for (const v1::GraspPoint& g : catalog.part.grasp_points()) {
+      true_tcps_O_.push_back(*IsometryFromProto(g.x_og()) * X_GT);
+    }
     ASSERT_FALSE(true_tcps_O_.empty());
   }
 
@@ -271,6 +260,18 @@ TEST_F(EyeInHandCellE2E, AWristCameraCellWithASolvedHandEyeCalibrationEmptiesThe
     }
     same_point_mm.push_back(1e3 * same_point);
     tcp_mm.push_back(1e3 * nearest);
+    // Where the error comes from: the detection's pose error against the truth (over the symmetries), its quality.
+    double pose_mm = 1e9, pose_deg = 1e9;
+    for (const Eigen::Isometry3d& X_OO : symmetries->elements) {
+      const Eigen::Isometry3d X_WO_sym = truth.X_WO_true * X_OO;
+      const double mm = 1e3 * (X_WO_sym.translation() - X_WO_est.translation()).norm();
+      if (mm < pose_mm) pose_mm = mm, pose_deg = AngleDeg(X_WO_sym.linear(), X_WO_est.linear());
+    }
+    const v1::Detection& d = reply.detections(r.detection_id);
+    std::printf("[ pick     ] scan %d (station %d) pick %d: detection %d of %d, inlier %.3f visible %.3f, pose off "
+                "%.2f mm / %.2f deg, grasp %s, TCP %.2f mm\n",
+                r.cycle, (r.cycle - 1) % 2 + 1, r.pick_in_scan, r.detection_id, reply.detections_size(),
+                d.inlier_fraction(), d.visible_fraction(), pose_mm, pose_deg, r.grasp_point.c_str(), 1e3 * nearest);
     const Eigen::Isometry3d X_WE = options.scan_stations[(r.cycle - 1) % 2];
     const Eigen::Vector3d p_S = (X_WE * X_ES_solved).inverse() * p_WT;
     calibration_mm.push_back(1e3 * (X_WE * TrueX_ES() * p_S - p_WT).norm());

@@ -4,12 +4,16 @@
 // eye-to-hand HAND_EYE calibration serves like a SENSOR_TO_WORLD one.
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_format.h"
 
 #include "engine/mesh/mesh_import.h"
 #include "engine/sim/depth_png_files.h"
@@ -17,6 +21,7 @@
 #include "clients/cell/proto_convert.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
+#include "tests/e2e/plant_fixture.h"
 
 namespace binpick {
 namespace {
@@ -42,20 +47,11 @@ class EyeInHandE2E : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(server_.ok()) << server_.log();
-    const v1::Part demo = DemoPart();
-    const TriangleMesh mesh_O = *ImportMesh(demo.mesh().data(), MeshFileFormat::kObj, 1e-3);
-    SyntheticBinParams params;
-    params.seed = 3;
-    params.num_instances = 4;
-    absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(mesh_O, params);
+    absl::StatusOr<SyntheticBinScene> scene = testing::DemoBinScene(3, 4);
     ASSERT_TRUE(scene.ok()) << scene.status();
     scene_ = std::move(*scene);
     client::Client c = server_.NewClient();
-    v1::CreatePartRequest cp;
-    cp.set_part_id("l-joint");
-    *cp.mutable_part() = demo;
-    v1::Part part;
-    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
+    ASSERT_TRUE(testing::CreatePlantCatalog(c).ok());
     for (const char* id : {"wrist", "fixed", "eye-to-hand"}) {
       v1::CreateCellRequest cc;
       cc.set_cell_id(id);
@@ -95,18 +91,7 @@ class EyeInHandE2E : public ::testing::Test {
   }
 
   // The scene's depth image for `cell`.
-  v1::PlanPicksRequest Request(const std::string& cell) const {
-    v1::PlanPicksRequest pick;
-    pick.set_cell(cell);
-    v1::DepthImage* d = pick.mutable_depth_image();
-    d->set_data(*EncodeDepthPng16(scene_.depth_m, 1e-4));
-    d->set_fx_px(scene_.camera.fx_px);
-    d->set_fy_px(scene_.camera.fy_px);
-    d->set_cx_px(scene_.camera.cx_px);
-    d->set_cy_px(scene_.camera.cy_px);
-    d->set_depth_scale_m(1e-4);
-    return pick;
-  }
+  v1::PlanPicksRequest Request(const std::string& cell) const { return testing::DepthPickRequest(cell, scene_); }
 
   // The flange pose that puts the sensor where the scene's renderer had it.
   Eigen::Isometry3d X_WE() const { return scene_.X_WS * TrueX_ES().inverse(); }
@@ -225,6 +210,59 @@ TEST_F(EyeInHandE2E, EyeToHandHandEyeCalibrationServesLikeASensorToWorldOne) {
   EXPECT_EQ(reply.frame(), "W");
   EXPECT_TRUE(Pose(reply.x_ws()).isApprox(scene_.X_WS, 1e-12));
   EXPECT_GE(reply.detections_size(), 1);
+}
+
+// `binpick pick --x-we-mm` sends the flange pose: as x,y,z,qw,qx,qy,qz and as a 4x4 matrix the reply's X_WS is
+// X_WE * X_ES; without it the wrist cell's refusal comes back as the exit code; a matrix that is not rigid is
+// refused by the CLI before anything is sent (exit 2).
+TEST_F(EyeInHandE2E, TheCliSendsTheFlangePoseAsAPoseOrA4x4Matrix) {
+  const std::string depth = dir_.file("scan.png"), intrinsics = dir_.file("scan.json");
+  std::ofstream(depth, std::ios::binary) << *EncodeDepthPng16(scene_.depth_m, 1e-4);
+  std::ofstream(intrinsics) << nlohmann::json{{"fx_px", scene_.camera.fx_px}, {"fy_px", scene_.camera.fy_px},
+                                              {"cx_px", scene_.camera.cx_px}, {"cy_px", scene_.camera.cy_px},
+                                              {"depth_scale_m", 1e-4}}.dump();
+  const auto pick = [&](const std::string& x_we_flag) {
+    return binpick::testing::RunCommand(std::string(BINPICK_CLI_PATH) + " --server " + server_.address() +
+                                        " --token '" + binpick::testing::kAdminToken + "' --json pick --cell wrist" +
+                                        " --depth " + depth + " --intrinsics " + intrinsics + x_we_flag);
+  };
+  const Eigen::Isometry3d X_WE = this->X_WE();
+  const Eigen::Vector3d p_mm = 1e3 * X_WE.translation();
+  const Eigen::Quaterniond q(X_WE.linear());
+  const std::string as_pose =
+      absl::StrFormat("%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f", p_mm.x(), p_mm.y(), p_mm.z(), q.w(), q.x(), q.y(), q.z());
+  Eigen::Matrix4d m = X_WE.matrix();
+  m.topRightCorner<3, 1>() *= 1e3;
+  std::string as_matrix;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) as_matrix += absl::StrFormat("%s%.9f", as_matrix.empty() ? "" : ",", m(r, c));
+  }
+  for (const std::string& x_we : {as_pose, as_matrix}) {
+    const binpick::testing::CommandResult r = pick(" --x-we-mm " + x_we);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const nlohmann::json reply = nlohmann::json::parse(r.out.substr(r.out.find('{')), nullptr, false);
+    ASSERT_FALSE(reply.is_discarded()) << r.out;
+    EXPECT_EQ(reply.value("frame", ""), "W") << r.out;
+    ASSERT_TRUE(reply.contains("X_WS")) << r.out;
+    v1::Pose used;
+    for (double v : reply["X_WS"]["position_m"]) used.add_position_m(v);
+    for (double v : reply["X_WS"]["quaternion_wxyz"]) used.add_quaternion_wxyz(v);
+    const Eigen::Isometry3d X_WS_used = Pose(used);
+    EXPECT_LT((X_WS_used.translation() - scene_.X_WS.translation()).norm(), 1e-6) << x_we;
+    EXPECT_TRUE(X_WS_used.linear().isApprox(scene_.X_WS.linear(), 1e-6)) << x_we;
+    EXPECT_GE(reply["detections"].size(), 1u) << r.out;
+  }
+  const binpick::testing::CommandResult missing = pick("");
+  EXPECT_EQ(missing.exit_code, static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION)) << missing.out;
+  EXPECT_NE(missing.out.find("x_we"), std::string::npos) << missing.out;
+  std::string skewed = as_matrix;
+  skewed.replace(0, skewed.find(','), "1.5");  // the rotation block's first entry: no longer a rotation
+  for (const std::string& bad : {skewed, std::string("1,2,3,1,0,0,0.5"), std::string("1,2,3,nan,0,0,1"),
+                                 std::string("1,2,3")}) {
+    const binpick::testing::CommandResult r = pick(" --x-we-mm " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("--x-we-mm"), std::string::npos) << r.out;
+  }
 }
 
 }  // namespace

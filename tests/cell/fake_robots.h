@@ -29,6 +29,7 @@
 #include "absl/strings/str_split.h"
 #include "clients/cell/rotation_conventions.h"
 #include "clients/cell/tcp_connection.h"
+#include "clients/cell/tcp_line_driver.h"
 
 namespace binpick::cell::testing {
 
@@ -203,6 +204,14 @@ class FakeUrController {
   std::vector<std::string> programs_;
   std::string state_package_;
 };
+
+// The TCP-line driver's options for a FakeLineRobot on 127.0.0.1:`port`, with a short answer timeout (800 ms).
+inline TcpLineDriverOptions LineDriverOptions(int port) {
+  TcpLineDriverOptions o;
+  o.port = port;
+  o.ack_timeout = std::chrono::milliseconds(800);
+  return o;
+}
 
 class FakeLineRobot {
  public:

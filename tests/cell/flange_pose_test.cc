@@ -65,17 +65,10 @@ TEST(LinePoseReply, RefusesEveryMalformedReply) {
   }
 }
 
-TcpLineDriverOptions Options(int port) {
-  TcpLineDriverOptions o;
-  o.port = port;
-  o.ack_timeout = std::chrono::milliseconds(800);
-  return o;
-}
-
 TEST(TcpLineDriver, PoseQueryReturnsTheRobotsFlangePose) {
   FakeLineRobot robot;
   robot.SetPoseReply("POSE 412.50,-183.90,640.00,180.00,0.00,7.70");
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   absl::StatusOr<Eigen::Isometry3d> X_WE = driver.FlangePoseAtCapture();
   ASSERT_TRUE(X_WE.ok()) << X_WE.status();
@@ -90,7 +83,7 @@ TEST(TcpLineDriver, PoseQueryReturnsTheRobotsFlangePose) {
 TEST(TcpLineDriver, AMalformedPoseReplyFailsTheDriver) {
   FakeLineRobot robot;
   robot.SetPoseReply("POSE 412.50,nan,640.00,180.00,0.00,7.70");
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   absl::StatusOr<Eigen::Isometry3d> X_WE = driver.FlangePoseAtCapture();
   EXPECT_TRUE(absl::IsAborted(X_WE.status())) << X_WE.status();
@@ -102,7 +95,7 @@ TEST(TcpLineDriver, AMalformedPoseReplyFailsTheDriver) {
 
 TEST(TcpLineDriver, ARobotRefusingThePoseQueryIsAborted) {
   FakeLineRobot robot;  // answers "ERR no pose"
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   absl::StatusOr<Eigen::Isometry3d> X_WE = driver.FlangePoseAtCapture();
   EXPECT_TRUE(absl::IsAborted(X_WE.status())) << X_WE.status();
@@ -111,7 +104,7 @@ TEST(TcpLineDriver, ARobotRefusingThePoseQueryIsAborted) {
 
 TEST(TcpLineDriver, ASilentRobotTimesOutOnThePoseQuery) {
   FakeLineRobot robot(FakeLineRobot::Behaviour::kSilentAt, 1);
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   EXPECT_TRUE(absl::IsDeadlineExceeded(driver.FlangePoseAtCapture().status()));
 }

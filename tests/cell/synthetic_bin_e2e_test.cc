@@ -358,14 +358,8 @@ TEST_F(SyntheticBinE2E, ReplaysAFolderOfDepthPngsAsDepthImages) {
   const std::string folder = dir_.file("scans");
   std::filesystem::create_directories(folder);
   for (uint32_t seed : {3u, 4u}) {
-    SyntheticBinParams params;
-    params.seed = seed;
-    params.num_instances = 5;
-    const v1::Part part = binpick::testing::DemoPart();
-    auto mesh = ImportMesh(part.mesh().data(), MeshFileFormat::kObj, 1e-3);
-    ASSERT_TRUE(mesh.ok());
-    auto scene = MakeSyntheticBinScene(*mesh, params);
-    ASSERT_TRUE(scene.ok());
+    auto scene = binpick::testing::DemoBinScene(seed, 5);
+    ASSERT_TRUE(scene.ok()) << scene.status();
     ASSERT_TRUE(WriteDepthPngWithIntrinsics(*scene, folder + "/scan_" + std::to_string(seed) + ".png").ok());
   }
   {

@@ -12,16 +12,9 @@ namespace {
 using testing::FakeLineRobot;
 
 
-TcpLineDriverOptions Options(int port) {
-  TcpLineDriverOptions o;
-  o.port = port;
-  o.ack_timeout = std::chrono::milliseconds(800);
-  return o;
-}
-
 TEST(TcpLineDriver, SendsMitsubishiFramesInMillimetresAndDegreesThatParseBackToThePose) {
   FakeLineRobot robot;
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   const Eigen::Isometry3d X_WT = testing::DownPose(0.4138, -0.1839, 0.02, 7.7 * M_PI / 180.0);
   ASSERT_TRUE(driver.MoveL(X_WT, {}).ok());
@@ -40,7 +33,7 @@ TEST(TcpLineDriver, SendsMitsubishiFramesInMillimetresAndDegreesThatParseBackToT
 
 TEST(TcpLineDriver, FillsCustomTemplatesForOtherConventionsAndSpeeds) {
   FakeLineRobot robot(FakeLineRobot::Behaviour::kOk, 0, /*hold_reply=*/true);
-  TcpLineDriverOptions o = Options(robot.port());
+  TcpLineDriverOptions o = testing::LineDriverOptions(robot.port());
   o.convention = RotationConvention::kKukaAbc;
   o.move_l_frame = "LIN,{seq:d},{x_mm:.1f},{y_mm:.1f},{z_mm:.1f},{a_deg:.3f},{b_deg:.3f},{c_deg:.3f},{speed_mm_s:.0f}\n";
   TcpLineDriver driver(o);
@@ -62,7 +55,7 @@ TEST(TcpLineDriver, FillsCustomTemplatesForOtherConventionsAndSpeeds) {
 }
 
 TEST(TcpLineDriver, RejectsUnknownTemplateFieldsBeforeConnecting) {
-  TcpLineDriverOptions o = Options(1);
+  TcpLineDriverOptions o = testing::LineDriverOptions(1);
   o.move_l_frame = "{x_mm},{rx}\n";  // rx is a UR field, not Mitsubishi
   TcpLineDriver driver(o);
   absl::Status s = driver.Connect();
@@ -72,7 +65,7 @@ TEST(TcpLineDriver, RejectsUnknownTemplateFieldsBeforeConnecting) {
 
 TEST(TcpLineDriver, AnErrorAnswerFailsTheCommandWithTheRobotsText) {
   FakeLineRobot robot(FakeLineRobot::Behaviour::kErrorAt, 2);
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   ASSERT_TRUE(driver.MoveJ(testing::DownPose(0.4, 0, 0.2, 0), {}).ok());
   absl::Status s = driver.MoveL(testing::DownPose(1.4, 0, 0.2, 0), {});
@@ -84,7 +77,7 @@ TEST(TcpLineDriver, AnErrorAnswerFailsTheCommandWithTheRobotsText) {
 
 TEST(TcpLineDriver, TimesOutWithoutAnAnswer) {
   FakeLineRobot robot(FakeLineRobot::Behaviour::kSilentAt, 1);
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   const auto t0 = std::chrono::steady_clock::now();
   absl::Status s = driver.MoveL(testing::DownPose(0.4, 0, 0.2, 0), {});
@@ -95,7 +88,7 @@ TEST(TcpLineDriver, TimesOutWithoutAnAnswer) {
 
 TEST(TcpLineDriver, ADroppedConnectionIsUnavailable) {
   FakeLineRobot robot(FakeLineRobot::Behaviour::kDropAt, 1);
-  TcpLineDriver driver(Options(robot.port()));
+  TcpLineDriver driver(testing::LineDriverOptions(robot.port()));
   ASSERT_TRUE(driver.Connect().ok());
   absl::Status s = driver.MoveL(testing::DownPose(0.4, 0, 0.2, 0), {});
   EXPECT_TRUE(absl::IsUnavailable(s)) << s;

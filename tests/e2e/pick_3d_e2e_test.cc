@@ -18,6 +18,7 @@
 #include "server/proto_convert.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
+#include "tests/e2e/plant_fixture.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
 namespace binpick::testing {
@@ -30,27 +31,13 @@ class Pick3dE2E : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(server_.ok()) << server_.log();
-    const v1::Part demo = DemoPart();
-    mesh_O_ = *ImportMesh(demo.mesh().data(), MeshFileFormat::kObj, 1e-3);
-    SyntheticBinParams params;
-    params.seed = 3;
-    params.num_instances = 5;
-    auto scene = MakeSyntheticBinScene(mesh_O_, params);
+    mesh_O_ = *ImportMesh(DemoPart().mesh().data(), MeshFileFormat::kObj, 1e-3);
+    auto scene = DemoBinScene(3, 5);
     ASSERT_TRUE(scene.ok()) << scene.status();
     scene_ = std::move(*scene);
 
     client::Client c = server_.NewClient();
-    v1::CreatePartRequest cp;
-    cp.set_part_id("l-joint");
-    *cp.mutable_part() = demo;
-    v1::Part part;
-    ASSERT_TRUE(c.parts().CreatePart(c.NewContext().get(), cp, &part).ok());
-    v1::CreateGripperRequest cg;
-    cg.set_gripper_id("pg");
-    *cg.mutable_gripper() = DemoGripper();
-    ASSERT_TRUE(client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), cg.mutable_gripper()).ok());
-    v1::Gripper gripper;
-    ASSERT_TRUE(c.grippers().CreateGripper(c.NewContext().get(), cg, &gripper).ok());
+    ASSERT_TRUE(CreatePlantCatalog(c).ok());
     for (const char* id : {"bin", "no-calibration"}) {
       v1::CreateCellRequest cc;
       cc.set_cell_id(id);
@@ -76,17 +63,9 @@ class Pick3dE2E : public ::testing::Test {
   v1::PlanPicksRequest DepthRequest(const std::string& cell) const { return DepthRequest(cell, scene_); }
   // The same sensor and bin (SyntheticBinParams defaults) with other contents.
   static v1::PlanPicksRequest DepthRequest(const std::string& cell, const SyntheticBinScene& scene) {
-    v1::PlanPicksRequest req;
-    req.set_cell(cell);
+    v1::PlanPicksRequest req = DepthPickRequest(cell, scene);
     req.set_part("parts/l-joint");
     req.set_gripper("grippers/pg");
-    v1::DepthImage* d = req.mutable_depth_image();
-    d->set_data(*EncodeDepthPng16(scene.depth_m, 1e-4));
-    d->set_fx_px(scene.camera.fx_px);
-    d->set_fy_px(scene.camera.fy_px);
-    d->set_cx_px(scene.camera.cx_px);
-    d->set_cy_px(scene.camera.cy_px);
-    d->set_depth_scale_m(1e-4);
     return req;
   }
 

@@ -11,19 +11,30 @@
 #include "absl/status/statusor.h"
 #include "binpick/v1/calibrations.grpc.pb.h"
 #include "binpick/v1/cells.grpc.pb.h"
+#include "binpick/v1/grippers.grpc.pb.h"
+#include "binpick/v1/parts.grpc.pb.h"
 #include "binpick/v1/picks.grpc.pb.h"
 #include "clients/cpp/binpick_client.h"
 #include "clients/cpp/pick_commands.h"
 #include "clients/cpp/resource_files.h"
+#include "engine/geometry/rigid_transform.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/sim/depth_png_files.h"
 #include "engine/sim/planar_part_shapes.h"
 #include "engine/sim/synthetic_bin.h"
 #include "engine/sim/synthetic_conveyor_image.h"
-#include "server/proto_convert.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace binpick::testing {
+
+// X_AB as the API's Pose, as binpickd writes one (unit quaternion, w >= 0), without linking the server (cell_tests
+// use this fixture too).
+inline binpick::v1::Pose PoseProto(const Eigen::Isometry3d& X_AB) {
+  binpick::v1::Pose pose;
+  for (double v : PositionOf(X_AB)) pose.add_position_m(v);
+  for (double v : QuaternionWxyzOf(X_AB)) pose.add_quaternion_wxyz(v);
+  return pose;
+}
 
 // What every simulated cell sends.
 struct PlantInputs {
@@ -31,6 +42,31 @@ struct PlantInputs {
   SyntheticBinScene bin;  // 6 L joints in the default 400 x 300 x 200 mm bin, seed 3
   std::string depth_png;  // the bin's depth, 16-bit, 0.1 mm per unit
 };
+
+// `instances` demo L joints dropped with `seed` into the default 400 x 300 x 200 mm bin (SyntheticBinParams).
+inline absl::StatusOr<SyntheticBinScene> DemoBinScene(uint32_t seed, int instances) {
+  absl::StatusOr<TriangleMesh> mesh_O = ImportMesh(DemoPart().mesh().data(), MeshFileFormat::kObj, 1e-3);
+  if (!mesh_O.ok()) return mesh_O.status();
+  SyntheticBinParams params;
+  params.seed = seed;
+  params.num_instances = instances;
+  return MakeSyntheticBinScene(*mesh_O, params);
+}
+
+// A PlanPicks for `cell` with the scene's depth image (16-bit, 0.1 mm per unit; `depth_png` when already encoded).
+inline binpick::v1::PlanPicksRequest DepthPickRequest(const std::string& cell, const SyntheticBinScene& scene,
+                                                      const std::string& depth_png = "") {
+  binpick::v1::PlanPicksRequest req;
+  req.set_cell(cell);
+  binpick::v1::DepthImage* d = req.mutable_depth_image();
+  d->set_data(depth_png.empty() ? *EncodeDepthPng16(scene.depth_m, 1e-4) : depth_png);
+  d->set_fx_px(scene.camera.fx_px);
+  d->set_fy_px(scene.camera.fy_px);
+  d->set_cx_px(scene.camera.cx_px);
+  d->set_cy_px(scene.camera.cy_px);
+  d->set_depth_scale_m(1e-4);
+  return req;
+}
 
 inline PlantInputs RenderPlantInputs() {
   PlantInputs in;
@@ -41,30 +77,17 @@ inline PlantInputs RenderPlantInputs() {
   std::vector<uchar> buf;
   cv::imencode(".png", RenderSyntheticConveyorImage(MakeLPipeJointShape(), belt, 42)->gray, buf);
   in.belt_png.assign(buf.begin(), buf.end());
-  const TriangleMesh mesh_O = *ImportMesh(DemoPart().mesh().data(), MeshFileFormat::kObj, 1e-3);
-  SyntheticBinParams params;
-  params.seed = 3;
-  params.num_instances = 6;
-  in.bin = *MakeSyntheticBinScene(mesh_O, params);
+  in.bin = *DemoBinScene(3, 6);
   in.depth_png = *EncodeDepthPng16(in.bin.depth_m, 1e-4);
   return in;
 }
 
 // A PlanPicks for `cell` ("cells/x") with the belt image (2D) or the bin depth image (3D); the cell's defaults.
 inline binpick::v1::PlanPicksRequest PlantPickRequest(const PlantInputs& in, const std::string& cell, bool three_d) {
+  if (three_d) return DepthPickRequest(cell, in.bin, in.depth_png);
   binpick::v1::PlanPicksRequest req;
   req.set_cell(cell);
-  if (!three_d) {
-    req.mutable_image()->set_data(in.belt_png);
-    return req;
-  }
-  binpick::v1::DepthImage* d = req.mutable_depth_image();
-  d->set_data(in.depth_png);
-  d->set_fx_px(in.bin.camera.fx_px);
-  d->set_fy_px(in.bin.camera.fy_px);
-  d->set_cx_px(in.bin.camera.cx_px);
-  d->set_cy_px(in.bin.camera.cy_px);
-  d->set_depth_scale_m(1e-4);
+  req.mutable_image()->set_data(in.belt_png);
   return req;
 }
 
@@ -73,21 +96,31 @@ inline absl::Status FromGrpc(const grpc::Status& s, const char* what) {
   return absl::Status(static_cast<absl::StatusCode>(s.error_code()), std::string(what) + ": " + s.error_message());
 }
 
-// parts/l-joint and grippers/pg (the demo ones), with the admin client.
-inline absl::Status CreatePlantCatalog(client::Client& admin) {
+// What CreatePlantCatalog created, as the server stored it.
+struct PlantCatalog {
+  binpick::v1::Part part;        // parts/l-joint
+  binpick::v1::Gripper gripper;  // grippers/pg
+};
+
+// parts/l-joint and grippers/pg (the demo ones), with the admin client; *created gets them as stored.
+inline absl::Status CreatePlantCatalog(client::Client& admin, PlantCatalog* created) {
   binpick::v1::CreatePartRequest cp;
   cp.set_part_id("l-joint");
   *cp.mutable_part() = DemoPart();
-  binpick::v1::Part part;
-  if (auto s = FromGrpc(admin.parts().CreatePart(admin.NewContext().get(), cp, &part), "CreatePart"); !s.ok()) {
+  if (auto s = FromGrpc(admin.parts().CreatePart(admin.NewContext().get(), cp, &created->part), "CreatePart");
+      !s.ok()) {
     return s;
   }
   binpick::v1::CreateGripperRequest cg;
   cg.set_gripper_id("pg");
   *cg.mutable_gripper() = DemoGripper();
   if (auto s = client::LoadSpecFile(DemoFile("parallel_gripper.spec.json"), cg.mutable_gripper()); !s.ok()) return s;
-  binpick::v1::Gripper gripper;
-  return FromGrpc(admin.grippers().CreateGripper(admin.NewContext().get(), cg, &gripper), "CreateGripper");
+  return FromGrpc(admin.grippers().CreateGripper(admin.NewContext().get(), cg, &created->gripper), "CreateGripper");
+}
+
+inline absl::Status CreatePlantCatalog(client::Client& admin) {
+  PlantCatalog created;
+  return CreatePlantCatalog(admin, &created);
 }
 
 // cells/`id` with the bin, the homography and the sensor -> world calibration; its token.
@@ -100,7 +133,7 @@ inline absl::StatusOr<std::string> CreatePlantCell(client::Client& admin, const 
   cell->set_default_part("parts/l-joint");
   cell->set_default_gripper("grippers/pg");
   cell->set_max_tilt_deg(60);
-  *cell->mutable_bin()->mutable_x_wb() = server::PoseToProto(in.bin.X_WB);
+  *cell->mutable_bin()->mutable_x_wb() = PoseProto(in.bin.X_WB);
   for (double v : {0.40, 0.30, 0.20}) cell->mutable_bin()->add_inner_size_m(v);
   cell->mutable_bin()->set_wall_thickness_m(0.01);
   v1::Cell created;
@@ -124,7 +157,7 @@ inline absl::StatusOr<std::string> CreatePlantCell(client::Client& admin, const 
   ck.set_calibration_id("s2w");
   ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
   ck.mutable_calibration()->set_active(true);
-  *ck.mutable_calibration()->mutable_x_ws() = server::PoseToProto(in.bin.X_WS);
+  *ck.mutable_calibration()->mutable_x_ws() = PoseProto(in.bin.X_WS);
   if (auto s = FromGrpc(admin.calibrations().CreateCalibration(admin.NewContext().get(), ck, &calibration),
                         "CreateCalibration");
       !s.ok()) {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "binpick/v1/grippers.grpc.pb.h"
+#include "server/proto_convert.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/plant_fixture.h"
 

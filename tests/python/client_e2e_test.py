@@ -2,6 +2,7 @@
 """The Python client against a real binpickd on a free loopback port with a temporary database.
 Run by ctest: client_e2e_test.py BINPICKD BINPICK_SYNTH SOURCE_DIR STUBS_DIR"""
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -15,7 +16,7 @@ sys.path[:0] = [STUBS, os.path.join(SOURCE, "clients", "python")]
 
 import grpc  # noqa: E402
 
-from binpick_client import Client, SERVICE_CONFIG, channel_target, plaintext_warning, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
+from binpick_client import Client, SERVICE_CONFIG, flange_pose, channel_target, plaintext_warning, calibrations_pb2, cells_pb2, common_pb2, parts_pb2, picks_pb2  # noqa: E402
 
 TOKEN = "python-test-token"
 
@@ -80,6 +81,111 @@ class PythonClientE2E(unittest.TestCase):
         with self.assertRaises(grpc.RpcError) as caught:
             anonymous.list_parts()
         self.assertEqual(caught.exception.code(), grpc.StatusCode.UNAUTHENTICATED)
+
+
+def rotation_wxyz(q):
+    """The rotation matrix (rows) of the unit quaternion q = [w, x, y, z]."""
+    w, x, y, z = q
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+
+
+def matrix(position, q):
+    """The 4x4 rigid matrix (rows) of a position and a unit quaternion [w, x, y, z]."""
+    R = rotation_wxyz(q)
+    return [R[0] + [position[0]], R[1] + [position[1]], R[2] + [position[2]], [0.0, 0.0, 0.0, 1.0]]
+
+
+def multiply(a, b):
+    return [[sum(a[i][k] * b[k][j] for k in range(4)) for j in range(4)] for i in range(4)]
+
+
+def rigid_inverse(m):
+    Rt = [[m[j][i] for j in range(3)] for i in range(3)]
+    t = [-sum(Rt[i][k] * m[k][3] for k in range(3)) for i in range(3)]
+    return [Rt[0] + [t[0]], Rt[1] + [t[1]], Rt[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
+
+
+class PythonClientEyeInHandE2E(unittest.TestCase):
+    """An eye-in-hand cell (active HAND_EYE calibration X_ES) on a real binpickd: plan_picks(x_we=...) with a depth
+    image from binpick-synth maps the scan with X_WS = X_WE * X_ES, whether x_we is a 4x4 matrix or a position and a
+    quaternion; without x_we the server refuses; a bad x_we is refused before anything is sent."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.mkdtemp(prefix="binpick-py-eih-")
+        cls.server, address = start_binpickd(cls.dir, "server", os.path.join(cls.dir, "db"))
+        cls.client = Client(address, token=TOKEN, timeout_s=60)
+        demo = os.path.join(SOURCE, "data", "demo")
+        part = parts_pb2.Part(mesh=common_pb2.Mesh(data=open(os.path.join(demo, "l_pipe_joint.obj"), "rb").read(),
+                                                  format=common_pb2.MESH_FORMAT_OBJ,
+                                                  unit=common_pb2.LENGTH_UNIT_MILLIMETRE))
+        cls.client.call(cls.client.parts.CreatePart, parts_pb2.CreatePartRequest(part_id="l-joint", part=part))
+        bin_ = cells_pb2.Bin(x_wb=common_pb2.Pose(position_m=[0, 0, 0], quaternion_wxyz=[1, 0, 0, 0]),
+                             inner_size_m=[0.40, 0.30, 0.20])
+        cls.client.call(cls.client.cells.CreateCell, cells_pb2.CreateCellRequest(
+            cell_id="wrist", cell=cells_pb2.Cell(default_part="parts/l-joint", bin=bin_)))
+        # The camera 80 mm beside the flange axis and 40 mm along it, turned 90 deg about the tool axis.
+        half = math.sqrt(0.5)
+        cls.X_ES = matrix([0.08, 0.01, 0.04], [half, 0.0, 0.0, half])
+        x_es = common_pb2.Pose(position_m=[0.08, 0.01, 0.04], quaternion_wxyz=[half, 0.0, 0.0, half])
+        calibration = calibrations_pb2.Calibration(kind=calibrations_pb2.CALIBRATION_KIND_HAND_EYE, x_es=x_es,
+                                                   active=True,
+                                                   hand_eye=calibrations_pb2.HandEyeResult(
+                                                       mode=calibrations_pb2.HAND_EYE_MODE_EYE_IN_HAND))
+        cls.client.call(cls.client.calibrations.CreateCalibration, calibrations_pb2.CreateCalibrationRequest(
+            parent="cells/wrist", calibration_id="hand-eye", calibration=calibration))
+        png = os.path.join(cls.dir, "bin.png")
+        subprocess.run([SYNTH, "bin", "--mesh", os.path.join(demo, "l_pipe_joint.obj"), "--units", "mm",
+                        "--instances", "4", "--seed", "3", "--out", png], check=True, stdout=subprocess.DEVNULL)
+        k = json.load(open(os.path.join(cls.dir, "bin.json")))
+        cls.depth = picks_pb2.DepthImage(data=open(png, "rb").read(), fx_px=k["fx_px"], fy_px=k["fy_px"],
+                                         cx_px=k["cx_px"], cy_px=k["cy_px"], depth_scale_m=k["depth_scale_m"])
+        # The flange pose that puts the camera where the renderer had it: X_WE = X_WS * X_ES^-1.
+        cls.X_WS = matrix(k["X_WS"]["position_m"], k["X_WS"]["quaternion_wxyz"])
+        cls.X_WE = multiply(cls.X_WS, rigid_inverse(cls.X_ES))
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(10)
+        shutil.rmtree(cls.dir)
+
+    def assertMapsWithTheFlangePose(self, reply):
+        self.assertEqual(reply.frame, "W")
+        self.assertEqual(reply.calibration, "cells/wrist/calibrations/hand-eye")
+        used = matrix(reply.x_ws.position_m, reply.x_ws.quaternion_wxyz)
+        for i in range(3):
+            for j in range(4):
+                self.assertAlmostEqual(used[i][j], self.X_WS[i][j], places=6)
+        self.assertGreaterEqual(len(reply.detections), 1)
+
+    def test_x_we_as_a_4x4_matrix_maps_the_scan_with_the_flange_pose_times_x_es(self):
+        self.assertMapsWithTheFlangePose(self.client.plan_picks("cells/wrist", depth_image=self.depth, x_we=self.X_WE))
+
+    def test_x_we_as_position_and_quaternion(self):
+        pose = flange_pose(self.X_WE)
+        x_we = (list(pose.position_m), list(pose.quaternion_wxyz))
+        self.assertMapsWithTheFlangePose(self.client.plan_picks("cells/wrist", depth_image=self.depth, x_we=x_we))
+
+    def test_without_x_we_the_wrist_cell_is_refused_saying_what_is_missing(self):
+        with self.assertRaises(grpc.RpcError) as caught:
+            self.client.plan_picks("cells/wrist", depth_image=self.depth)
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
+        self.assertIn("x_we", caught.exception.details())
+
+    def test_a_bad_x_we_is_refused_before_it_is_sent(self):
+        skewed = [row[:] for row in self.X_WE]
+        skewed[0][0] += 0.1
+        nan = [row[:] for row in self.X_WE]
+        nan[1][3] = float("nan")
+        reflected = [[-x for x in row[:3]] + row[3:] for row in self.X_WE[:3]] + [self.X_WE[3]]
+        for bad in (skewed, nan, reflected, ([0.1, 0.2, 0.3], [1.0, 0.0, 0.0, 0.5]), ([0.1, 0.2], [1, 0, 0, 0])):
+            with self.assertRaises(ValueError):
+                self.client.plan_picks("cells/wrist", depth_image=self.depth, x_we=bad)
+        with self.assertRaises(ValueError):
+            self.client.plan_picks("cells/wrist", x_we=self.X_WE)
 
 
 def make_test_certificates(folder):

@@ -11,6 +11,7 @@ The generated stubs (binpick/v1/*_pb2*.py) must be importable: the build writes 
 
 import ipaddress
 import json
+import math
 import sys
 
 import grpc
@@ -18,7 +19,7 @@ import grpc
 from binpick.v1 import calibrations_pb2, calibrations_pb2_grpc, cells_pb2, cells_pb2_grpc
 from binpick.v1 import common_pb2, grippers_pb2_grpc, parts_pb2, parts_pb2_grpc, picks_pb2, picks_pb2_grpc
 
-__all__ = ["Client", "plaintext_warning", "channel_target", "channel_options", "SERVICE_CONFIG", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
+__all__ = ["Client", "flange_pose", "plaintext_warning", "channel_target", "channel_options", "SERVICE_CONFIG", "common_pb2", "parts_pb2", "cells_pb2", "calibrations_pb2", "picks_pb2"]
 
 
 def _target_host(address):
@@ -111,6 +112,68 @@ def plaintext_warning(address):
             "clear and anyone on it can read or forge them; pass tls=True (and root_certificates)")
 
 
+def _quaternion_wxyz(R):
+    """The unit quaternion (w, x, y, z) of the rotation matrix R (3 rows of 3), w >= 0."""
+    trace = R[0][0] + R[1][1] + R[2][2]
+    candidates = [(1 + trace, 0), (1 + R[0][0] - R[1][1] - R[2][2], 1), (1 - R[0][0] + R[1][1] - R[2][2], 2),
+                  (1 - R[0][0] - R[1][1] + R[2][2], 3)]
+    big, which = max(candidates)
+    s = 2 * math.sqrt(big)
+    if which == 0:
+        q = [s / 4, (R[2][1] - R[1][2]) / s, (R[0][2] - R[2][0]) / s, (R[1][0] - R[0][1]) / s]
+    elif which == 1:
+        q = [(R[2][1] - R[1][2]) / s, s / 4, (R[0][1] + R[1][0]) / s, (R[0][2] + R[2][0]) / s]
+    elif which == 2:
+        q = [(R[0][2] - R[2][0]) / s, (R[0][1] + R[1][0]) / s, s / 4, (R[1][2] + R[2][1]) / s]
+    else:
+        q = [(R[1][0] - R[0][1]) / s, (R[0][2] + R[2][0]) / s, (R[1][2] + R[2][1]) / s, s / 4]
+    return [-c for c in q] if q[0] < 0 else q
+
+
+def _rigid_matrix_error(m):
+    """Why the 4x4 `m` (rows) is not a rigid transform, or ""."""
+    if len(m) != 4 or any(len(row) != 4 for row in m):
+        return "must be 4 rows of 4 numbers"
+    if not all(math.isfinite(x) for row in m for x in row):
+        return "every number must be finite"
+    R = [row[:3] for row in m[:3]]
+    for i in range(3):
+        for j in range(3):
+            dot = sum(R[k][i] * R[k][j] for k in range(3))
+            if abs(dot - (1.0 if i == j else 0.0)) > 1e-4:
+                return "the rotation block is not orthonormal"
+    det = (R[0][0] * (R[1][1] * R[2][2] - R[1][2] * R[2][1]) - R[0][1] * (R[1][0] * R[2][2] - R[1][2] * R[2][0]) +
+           R[0][2] * (R[1][0] * R[2][1] - R[1][1] * R[2][0]))
+    if det < 0:
+        return "the rotation block is a reflection (determinant -1)"
+    if [float(x) for x in m[3]] != [0.0, 0.0, 0.0, 1.0]:
+        return "the last row must be 0, 0, 0, 1"
+    return ""
+
+
+def flange_pose(x_we):
+    """binpick.v1.Pose of the flange pose X_WE (eye-in-hand PlanPicks): a binpick.v1.Pose as it is, a 4x4 rigid
+    matrix (rows; translation in metres) or a pair (position_m [x, y, z], quaternion_wxyz [w, x, y, z], unit).
+    ValueError naming what is wrong (NaN, not rigid, a quaternion off norm 1): a bad number never reaches a robot."""
+    if isinstance(x_we, common_pb2.Pose):
+        return x_we
+    rows = [list(row) for row in x_we]
+    if len(rows) == 4:
+        why = _rigid_matrix_error(rows)
+        if why:
+            raise ValueError("x_we: the 4x4 matrix " + why)
+        return common_pb2.Pose(position_m=[rows[0][3], rows[1][3], rows[2][3]],
+                               quaternion_wxyz=_quaternion_wxyz([row[:3] for row in rows[:3]]))
+    if len(rows) != 2 or len(rows[0]) != 3 or len(rows[1]) != 4:
+        raise ValueError("x_we: give a binpick.v1.Pose, a 4x4 matrix or (position_m [3], quaternion_wxyz [4])")
+    position, quaternion = rows
+    if not all(math.isfinite(x) for x in position + quaternion):
+        raise ValueError("x_we: every number must be finite")
+    if abs(math.sqrt(sum(x * x for x in quaternion)) - 1.0) > 1e-4:
+        raise ValueError("x_we: quaternion_wxyz must have norm 1")
+    return common_pb2.Pose(position_m=position, quaternion_wxyz=quaternion)
+
+
 class Client:
     """One channel to binpickd with the bearer token on every call. Thread-safe like its gRPC channel."""
 
@@ -147,10 +210,25 @@ class Client:
         """Calls a stub method with the token and the deadline; raises grpc.RpcError with code() and details()."""
         return method(request, metadata=self.metadata, timeout=self.timeout_s)
 
-    def plan_picks(self, cell, image_png=None, part="", gripper="", max_detections=0, debug_png=False):
-        """PlanPicks for a 2D camera image (PNG or JPEG bytes). Returns binpick.v1.PlanPicksResponse."""
+    def plan_picks(self, cell, image_png=None, part="", gripper="", max_detections=0, debug_png=False, cloud=None,
+                   depth_image=None, x_we=None):
+        """PlanPicks for one of: a 2D camera image (image_png: PNG or JPEG bytes), a point cloud (cloud:
+        binpick.v1.PointCloud) or a depth image (depth_image: binpick.v1.DepthImage). x_we: for an eye-in-hand
+        cell, the flange pose in world at capture (from the robot), as a binpick.v1.Pose, a 4x4 matrix (rows,
+        translation in metres) or (position_m, quaternion_wxyz); see flange_pose(). Returns
+        binpick.v1.PlanPicksResponse."""
+        if sum(x is not None for x in (image_png, cloud, depth_image)) != 1:
+            raise ValueError("plan_picks: give exactly one of image_png, cloud, depth_image")
         request = picks_pb2.PlanPicksRequest(cell=cell, part=part, gripper=gripper, max_detections=max_detections,
-                                             debug_png=debug_png, image=picks_pb2.Image(data=image_png))
+                                             debug_png=debug_png)
+        if image_png is not None:
+            request.image.data = image_png
+        elif cloud is not None:
+            request.cloud.CopyFrom(cloud)
+        else:
+            request.depth_image.CopyFrom(depth_image)
+        if x_we is not None:
+            request.x_we.CopyFrom(flange_pose(x_we))
         return self.call(self.picks.PlanPicks, request)
 
     def report_outcome(self, cell, part, grasp, success, reason=""):
