@@ -21,7 +21,17 @@ from binpick_client import Client, SERVICE_CONFIG, flange_pose, channel_target, 
 TOKEN = "python-test-token"
 
 
-class PythonClientE2E(unittest.TestCase):
+class ServerTestCase(unittest.TestCase):
+    """A test class with its own binpickd (cls.server) and temporary folder (cls.dir), both gone after it."""
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(10)
+        shutil.rmtree(cls.dir)
+
+
+class PythonClientE2E(ServerTestCase):
     @classmethod
     def setUpClass(cls):
         cls.dir = tempfile.mkdtemp(prefix="binpick-py-")
@@ -52,12 +62,6 @@ class PythonClientE2E(unittest.TestCase):
         cls.image = os.path.join(cls.dir, "belt.png")
         subprocess.run([SYNTH, "conveyor", "--parts", "2", "--seed", "3", "--out", cls.image], check=True,
                        stdout=subprocess.DEVNULL)
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.terminate()
-        cls.server.wait(10)
-        shutil.rmtree(cls.dir)
 
     def test_lists_parts(self):
         self.assertEqual([p.name for p in self.client.list_parts()], ["parts/l-joint"])
@@ -107,7 +111,7 @@ def rigid_inverse(m):
     return [Rt[0] + [t[0]], Rt[1] + [t[1]], Rt[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
 
 
-class PythonClientEyeInHandE2E(unittest.TestCase):
+class PythonClientEyeInHandE2E(ServerTestCase):
     """An eye-in-hand cell (active HAND_EYE calibration X_ES) on a real binpickd: plan_picks(x_we=...) with a depth
     image from binpick-synth maps the scan with X_WS = X_WE * X_ES, whether x_we is a 4x4 matrix or a position and a
     quaternion; without x_we the server refuses; a bad x_we is refused before anything is sent."""
@@ -145,12 +149,6 @@ class PythonClientEyeInHandE2E(unittest.TestCase):
         # The flange pose that puts the camera where the renderer had it: X_WE = X_WS * X_ES^-1.
         cls.X_WS = matrix(k["X_WS"]["position_m"], k["X_WS"]["quaternion_wxyz"])
         cls.X_WE = multiply(cls.X_WS, rigid_inverse(cls.X_ES))
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.terminate()
-        cls.server.wait(10)
-        shutil.rmtree(cls.dir)
 
     def assertMapsWithTheFlangePose(self, reply):
         self.assertEqual(reply.frame, "W")
@@ -202,7 +200,7 @@ def make_test_certificates(folder):
                        stderr=subprocess.DEVNULL)
 
 
-class PythonClientTlsE2E(unittest.TestCase):
+class PythonClientTlsE2E(ServerTestCase):
     """binpickd serving TLS (--tls-cert/--tls-key): the client reaches it with the CA it trusts, not in clear and not
     with another CA; a plaintext client to a non-loopback address warns."""
 
@@ -220,12 +218,6 @@ class PythonClientTlsE2E(unittest.TestCase):
                 break
             time.sleep(0.05)
         cls.address = "127.0.0.1:" + open(port_file).read().strip()
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.terminate()
-        cls.server.wait(10)
-        shutil.rmtree(cls.dir)
 
     def pem(self, name):
         return open(os.path.join(self.dir, name), "rb").read()
