@@ -43,22 +43,10 @@ inline absl::Status CreateDemoBinCell(client::Client& c, const std::string& id, 
 
 // Creates the catalog (CreatePlantCatalog) and cells/bin with the admin client; the cell's token.
 inline absl::StatusOr<std::string> SetUpDemoBinCell(client::Client& c) {
-  namespace v1 = binpick::v1;
   if (auto s = CreatePlantCatalog(c); !s.ok()) return s;
-  v1::Cell cell;
+  binpick::v1::Cell cell;
   if (auto s = CreateDemoBinCell(c, "bin", &cell); !s.ok()) return s;
-  v1::CreateCalibrationRequest ck;
-  ck.set_parent("cells/bin");
-  ck.set_calibration_id("s2w");
-  ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
-  ck.mutable_calibration()->set_active(true);
-  *ck.mutable_calibration()->mutable_x_ws() = PoseProto(DefaultBinSensorPose(Eigen::Isometry3d::Identity()));
-  v1::Calibration calibration;
-  if (auto s = FromGrpc(c.calibrations().CreateCalibration(c.NewContext().get(), ck, &calibration),
-                        "CreateCalibration");
-      !s.ok()) {
-    return s;
-  }
+  if (auto s = CreateSensorToWorld(c, "bin", DefaultBinSensorPose(Eigen::Isometry3d::Identity())); !s.ok()) return s;
   return cell.token();
 }
 

@@ -50,14 +50,7 @@ class Pick3dE2E : public ::testing::Test {
       v1::Cell cell;
       ASSERT_TRUE(c.cells().CreateCell(c.NewContext().get(), cc, &cell).ok());
     }
-    v1::CreateCalibrationRequest ck;
-    ck.set_parent("cells/bin");
-    ck.set_calibration_id("s2w");
-    ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
-    ck.mutable_calibration()->set_active(true);
-    *ck.mutable_calibration()->mutable_x_ws() = server::PoseToProto(scene_.X_WS);
-    v1::Calibration calibration;
-    ASSERT_TRUE(c.calibrations().CreateCalibration(c.NewContext().get(), ck, &calibration).ok());
+    ASSERT_TRUE(CreateSensorToWorld(c, "bin", scene_.X_WS).ok());
   }
 
   v1::PlanPicksRequest DepthRequest(const std::string& cell) const { return DepthRequest(cell, scene_); }

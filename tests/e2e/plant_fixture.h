@@ -123,6 +123,20 @@ inline absl::Status CreatePlantCatalog(client::Client& admin) {
   return CreatePlantCatalog(admin, &created);
 }
 
+// cells/`cell_id`'s active SENSOR_TO_WORLD calibration "s2w" with X_WS, with the admin client.
+inline absl::Status CreateSensorToWorld(client::Client& admin, const std::string& cell_id,
+                                       const Eigen::Isometry3d& X_WS) {
+  binpick::v1::CreateCalibrationRequest ck;
+  ck.set_parent("cells/" + cell_id);
+  ck.set_calibration_id("s2w");
+  ck.mutable_calibration()->set_kind(binpick::v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
+  ck.mutable_calibration()->set_active(true);
+  *ck.mutable_calibration()->mutable_x_ws() = PoseProto(X_WS);
+  binpick::v1::Calibration calibration;
+  return FromGrpc(admin.calibrations().CreateCalibration(admin.NewContext().get(), ck, &calibration),
+                  "CreateCalibration");
+}
+
 // cells/`id` with the bin, the homography and the sensor -> world calibration; its token.
 inline absl::StatusOr<std::string> CreatePlantCell(client::Client& admin, const PlantInputs& in,
                                                    const std::string& id) {
@@ -152,17 +166,7 @@ inline absl::StatusOr<std::string> CreatePlantCell(client::Client& admin, const 
       !s.ok()) {
     return s;
   }
-  v1::CreateCalibrationRequest ck;
-  ck.set_parent("cells/" + id);
-  ck.set_calibration_id("s2w");
-  ck.mutable_calibration()->set_kind(v1::CALIBRATION_KIND_SENSOR_TO_WORLD);
-  ck.mutable_calibration()->set_active(true);
-  *ck.mutable_calibration()->mutable_x_ws() = PoseProto(in.bin.X_WS);
-  if (auto s = FromGrpc(admin.calibrations().CreateCalibration(admin.NewContext().get(), ck, &calibration),
-                        "CreateCalibration");
-      !s.ok()) {
-    return s;
-  }
+  if (auto s = CreateSensorToWorld(admin, id, in.bin.X_WS); !s.ok()) return s;
   return created.token();
 }
 
