@@ -89,6 +89,14 @@ class CellLoopE2E : public ::testing::Test {
     return o;
   }
 
+  // Loop() with a workspace box around the place pose only: every grasp on the belt lies outside it.
+  CellLoopOptions LoopWithAWorkspaceAroundThePlacePoseOnly() const {
+    CellLoopOptions o = Loop();
+    o.workspace.min_m = Eigen::Vector3d(0.25, 0.2, 0.0);
+    o.workspace.max_m = Eigen::Vector3d(0.35, 0.3, 0.2);
+    return o;
+  }
+
   client::Client Vision() const { return server_.NewClient(token_); }
 
   TempDir dir_;
@@ -509,9 +517,7 @@ TEST_F(CellLoopE2E, GraspsOutsideTheWorkspaceAreNeverSentAndTheLoopGoesOn) {
   belt_options.total_parts = 3;
   auto belt = SyntheticBeltSource::Create(belt_options);
   ASSERT_TRUE(belt.ok());
-  CellLoopOptions options = Loop();
-  options.workspace.min_m = Eigen::Vector3d(0.25, 0.2, 0.0);
-  options.workspace.max_m = Eigen::Vector3d(0.35, 0.3, 0.2);
+  CellLoopOptions options = LoopWithAWorkspaceAroundThePlacePoseOnly();
   int grasps_outside = 0;
   options.on_reply = [&](int, const v1::PlanPicksResponse& reply) {
     for (const v1::Grasp& g : reply.grasps()) {
@@ -549,9 +555,7 @@ TEST_F(CellLoopE2E, RefusedMovesAreReportedNotAttemptedAndAreNeitherFailuresNorA
   belt_options.total_parts = 3;
   auto belt = SyntheticBeltSource::Create(belt_options);
   ASSERT_TRUE(belt.ok());
-  CellLoopOptions options = Loop();
-  options.workspace.min_m = Eigen::Vector3d(0.25, 0.2, 0.0);
-  options.workspace.max_m = Eigen::Vector3d(0.35, 0.3, 0.2);
+  CellLoopOptions options = LoopWithAWorkspaceAroundThePlacePoseOnly();
   SimulatedRobot robot;
   client::Client vision = Vision();
   std::ostringstream log;
