@@ -22,6 +22,25 @@ bool ToRoiPx(const std::vector<cv::Point2d>& poly_W, const cv::Matx33d& H_IW, co
   return true;
 }
 
+double Cross(const cv::Point2d& a, const cv::Point2d& b) { return a.x * b.y - a.y * b.x; }
+
+// Distance of p to the segment [a, b].
+double PointSegmentDistanceM(const cv::Point2d& p, const cv::Point2d& a, const cv::Point2d& b) {
+  const cv::Point2d ab = b - a;
+  const double len2 = ab.dot(ab);
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return cv::norm(p - (a + t * ab));
+}
+
+// Distance between the segments [a, b] and [c, d]; 0 when they cross.
+double SegmentDistanceM(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c, const cv::Point2d& d) {
+  const double d1 = Cross(b - a, c - a), d2 = Cross(b - a, d - a);
+  const double d3 = Cross(d - c, a - c), d4 = Cross(d - c, b - c);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) return 0.0;
+  return std::min({PointSegmentDistanceM(a, c, d), PointSegmentDistanceM(b, c, d), PointSegmentDistanceM(c, a, b),
+                   PointSegmentDistanceM(d, a, b)});
+}
+
 }  // namespace
 
 std::vector<cv::Point2d> BeltGripperFootprintT(const TriangleMesh& mesh_T, double slab_m) {
@@ -46,16 +65,42 @@ std::vector<cv::Point2d> BeltGripperFootprintT(const TriangleMesh& mesh_T, doubl
   return hull_T;
 }
 
-FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT,
-                                 const std::vector<cv::Point2d>& own_outline_W, const cv::Mat& foreground_roi,
-                                 const cv::Rect& roi, const cv::Matx33d& H_WI, int margin_px, int grow_px) {
-  FootprintHit hit;
-  const cv::Matx33d H_IW = H_WI.inv();
+std::vector<cv::Point2d> FootprintW(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT) {
   std::vector<cv::Point2d> footprint_W;
   for (const cv::Point2d& p_T : footprint_T) {
     const Eigen::Vector3d p_W = X_WT * Eigen::Vector3d(p_T.x, p_T.y, 0.0);
     footprint_W.emplace_back(p_W.x(), p_W.y());
   }
+  return footprint_W;
+}
+
+double FootprintGapM(const std::vector<cv::Point2d>& footprint_W, const std::vector<cv::Point2d>& outline_W) {
+  if (footprint_W.size() < 3 || outline_W.size() < 3) return 0.0;
+  const std::vector<cv::Point2f> foot(footprint_W.begin(), footprint_W.end());
+  const std::vector<cv::Point2f> outline(outline_W.begin(), outline_W.end());
+  // One inside the other (no edge crossing needed): a vertex of either inside the other.
+  if (cv::pointPolygonTest(outline, foot[0], false) >= 0 || cv::pointPolygonTest(foot, outline[0], false) >= 0) {
+    return 0.0;
+  }
+  double gap = INFINITY;
+  for (size_t i = 0; i < footprint_W.size(); ++i) {
+    const cv::Point2d& a = footprint_W[i];
+    const cv::Point2d& b = footprint_W[(i + 1) % footprint_W.size()];
+    for (size_t j = 0; j < outline_W.size(); ++j) {
+      gap = std::min(gap, SegmentDistanceM(a, b, outline_W[j], outline_W[(j + 1) % outline_W.size()]));
+      if (gap <= 0.0) return 0.0;
+    }
+  }
+  return gap;
+}
+
+FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT,
+                                 const std::vector<cv::Point2d>& own_outline_W, const cv::Mat& foreground_roi,
+                                 const cv::Rect& roi, const cv::Matx33d& H_WI, int margin_px, int grow_px,
+                                 const std::vector<std::vector<cv::Point2d>>& others_outline_W) {
+  FootprintHit hit;
+  const cv::Matx33d H_IW = H_WI.inv();
+  const std::vector<cv::Point2d> footprint_W = FootprintW(footprint_T, X_WT);
   std::vector<cv::Point> foot_px, own_px;
   if (footprint_W.size() < 3 || !ToRoiPx(footprint_W, H_IW, roi, &foot_px) ||
       !ToRoiPx(own_outline_W, H_IW, roi, &own_px)) {
@@ -72,6 +117,11 @@ FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, co
   cv::Mat foot = cv::Mat::zeros(box.size(), CV_8UC1), own = cv::Mat::zeros(box.size(), CV_8UC1);
   cv::fillPoly(foot, std::vector<std::vector<cv::Point>>{foot_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
   cv::fillPoly(own, std::vector<std::vector<cv::Point>>{own_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
+  for (const std::vector<cv::Point2d>& other_W : others_outline_W) {
+    std::vector<cv::Point> other_px;
+    if (!ToRoiPx(other_W, H_IW, roi, &other_px)) continue;
+    cv::fillPoly(own, std::vector<std::vector<cv::Point>>{other_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
+  }
   if (margin_px > 0) {
     cv::dilate(own, own, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin_px + 1, 2 * margin_px + 1}));
   }

@@ -30,8 +30,18 @@ struct FootprintHit {
 // The foreground pixels under footprint_T posed at X_WT (its XY projected on the belt plane, mapped into the image
 // through H_WI^-1, grown by grow_px) that do not belong to the grasped part: its outline own_outline_W (W,
 // metres) filled and grown by margin_px. foreground_roi: CV_8UC1 in the px of `roi` (the detector's mask).
+// others_outline_W: outlines (W) of other parts found, whose pixels (grown by margin_px) are not counted either:
+// the caller checks those parts by FootprintGapM, which the threshold's rim and the pixel grid do not blur.
 FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT,
                                  const std::vector<cv::Point2d>& own_outline_W, const cv::Mat& foreground_roi,
-                                 const cv::Rect& roi, const cv::Matx33d& H_WI, int margin_px, int grow_px);
+                                 const cv::Rect& roi, const cv::Matx33d& H_WI, int margin_px, int grow_px,
+                                 const std::vector<std::vector<cv::Point2d>>& others_outline_W = {});
+
+// footprint_T posed at X_WT, its XY on the belt plane (W, metres).
+std::vector<cv::Point2d> FootprintW(const std::vector<cv::Point2d>& footprint_T, const Eigen::Isometry3d& X_WT);
+
+// The distance (metres) between a footprint and a part's outline (two simple polygons in W), 0 when their edges
+// cross or one contains the other.
+double FootprintGapM(const std::vector<cv::Point2d>& footprint_W, const std::vector<cv::Point2d>& outline_W);
 
 }  // namespace binpick

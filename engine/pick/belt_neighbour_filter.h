@@ -3,8 +3,11 @@
 // lying on or under another is refused (OVERLAPPING_PARTS), one on a part lying against an unexplained object
 // too (UNKNOWN_OBJECT), and a grasp whose gripper footprint (engine/pick/belt_gripper_footprint.h) covers
 // foreground that is not the grasped part (a touching neighbour, an object beside it) is refused
-// (FOOTPRINT_COLLISION). Without a gripper model the footprint is unknown: grasps on a part touching another are
-// refused, parts alone in their blob keep theirs (as before). Free function; thread-safe; deterministic.
+// (FOOTPRINT_COLLISION): against the other parts found, by the distance of the footprint to their posed outlines
+// (kNeighbourClearanceM; their thresholded pixels lose the blurred rim, and a neighbour's pixels next to the
+// grasped part hide in its margin), against the rest of the foreground by its pixels (kFootprintHitPx). Without a
+// gripper model the footprint is unknown: grasps on a part touching another are refused, parts alone in their blob keep
+// theirs (as before). Free function; thread-safe; deterministic.
 
 #include <string>
 #include <vector>
@@ -17,6 +20,10 @@ namespace binpick {
 
 // Foreground pixels under a footprint (outside the grasped part) that make it a collision.
 inline constexpr int kFootprintHitPx = 4;
+// The least distance between a footprint and another part found (its posed outline), metres: the poses' error
+// (<= 0.4 mm on the belt) and a pixel of the image (about 1 mm), so that a finger that truly touches a neighbour
+// is never offered.
+inline constexpr double kNeighbourClearanceM = 0.0015;
 
 struct BeltNeighbourFilterResult {
   std::vector<GraspCandidate> kept;       // in the candidates' order

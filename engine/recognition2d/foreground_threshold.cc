@@ -48,10 +48,17 @@ double OtsuThreshold(const GrayHistogram& hist) {
   return best_t;
 }
 
-double NoiseAwareThreshold(const GrayHistogram& hist, double samples, double min_part_samples, bool* noise_aware) {
+double MidpointLevel(double belt_level, double belt_sigma, double part_level) {
+  return std::max(0.5 * (belt_level + part_level), belt_level + 4.0 * belt_sigma);
+}
+
+double NoiseAwareThreshold(const GrayHistogram& hist, double samples, double min_part_samples, bool* noise_aware,
+                           double* belt_level_out, double* belt_sigma_out) {
   const double otsu = OtsuThreshold(hist);
   const int belt_level = HistogramPercentile(hist, samples, 0.5);
   const double sigma = std::max(0.5, (belt_level - HistogramPercentile(hist, samples, 0.1587)) * 1.0);
+  if (belt_level_out != nullptr) *belt_level_out = belt_level;
+  if (belt_sigma_out != nullptr) *belt_sigma_out = sigma;
   *noise_aware = false;
   const int from = static_cast<int>(std::ceil(std::max(otsu, belt_level + 6.0 * sigma)));
   double above = 0;
@@ -64,7 +71,7 @@ double NoiseAwareThreshold(const GrayHistogram& hist, double samples, double min
     if (acc >= 0.5 * above) { part_level = i; break; }
   }
   *noise_aware = true;
-  return std::max(0.5 * (belt_level + part_level), belt_level + 4.0 * sigma);
+  return MidpointLevel(belt_level, sigma, part_level);
 }
 
 cv::Mat SmoothForThreshold(const cv::Mat& normalised, const GrayStatistics& statistics, double blur_sigma_px) {
@@ -89,7 +96,9 @@ ForegroundMask ThresholdForeground(const cv::Mat& normalised, const GrayStatisti
     for (int u = 0; u < to_threshold.cols; u += 2) ++hist[row[u]];
   }
   const double min_part_samples = 0.05 * scale.part_area_m2 / (scale.m_per_px * scale.m_per_px);
-  mask.threshold_level = NoiseAwareThreshold(hist, statistics.samples, min_part_samples, &mask.noise_aware_threshold);
+  mask.threshold_level = NoiseAwareThreshold(hist, statistics.samples, min_part_samples, &mask.noise_aware_threshold,
+                                             &mask.belt_level, &mask.belt_sigma);
+  mask.levels = to_threshold;
   cv::threshold(to_threshold, mask.binary, mask.threshold_level, 255, cv::THRESH_BINARY);
   mask.foreground_fraction = cv::countNonZero(mask.binary) / static_cast<double>(normalised.total());
   return mask;

@@ -38,7 +38,16 @@ struct ForegroundMask {
   double threshold_level = 0.0;           // on the smoothed (and flattened) image, 0..255
   bool noise_aware_threshold = false;     // the noise-aware level (true) or plain Otsu (false)
   double foreground_fraction = 0.0;       // of the ROI pixels
+  // What the level was chosen from, for the per-blob levels (engine/recognition2d/blob_own_threshold.h): the
+  // image that was thresholded (smoothed, and flattened when uneven), its belt level and noise sigma.
+  cv::Mat levels;
+  double belt_level = 0.0;
+  double belt_sigma = 0.0;
 };
+
+// The noise-aware level of a part of plateau level part_level on a belt of level belt_level and noise sigma
+// belt_sigma: their midpoint, never closer than 4 sigma to the belt.
+double MidpointLevel(double belt_level, double belt_sigma, double part_level);
 
 // Otsu's threshold on a histogram (the level that maximises the between-class variance); pixels above it are
 // foreground, as cv::threshold(THRESH_BINARY) with this value.
@@ -46,8 +55,9 @@ double OtsuThreshold(const GrayHistogram& histogram);
 
 // The noise-aware level (see above) of a sub-sampled histogram with `samples` pixels, or Otsu's when no part
 // level exists; *noise_aware says which. min_part_samples: 5 % of one part's pixels at full resolution.
+// belt_level / belt_sigma (optional): the belt level and noise sigma it used.
 double NoiseAwareThreshold(const GrayHistogram& histogram, double samples, double min_part_samples,
-                           bool* noise_aware);
+                           bool* noise_aware, double* belt_level = nullptr, double* belt_sigma = nullptr);
 
 // The Gaussian pre-smoothing: sigma blur_sigma_px, raised with the noise-to-contrast ratio up to 2 px.
 cv::Mat SmoothForThreshold(const cv::Mat& normalised, const GrayStatistics& statistics, double blur_sigma_px);

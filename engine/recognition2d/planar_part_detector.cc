@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "engine/common/stopwatch.h"
 #include "engine/recognition2d/blob_attachment_removal.h"
+#include "engine/recognition2d/blob_own_threshold.h"
 #include "engine/recognition2d/blob_plateau.h"
 #include "engine/recognition2d/contrast_normalisation.h"
 #include "engine/recognition2d/detection_verdict.h"
@@ -33,7 +34,11 @@ struct BlobFrame {
   bool part_brighter = true;
   double belt_level = 0.0;              // median raw level of the ROI (part bright) and the pixel noise sigma
   double noise_levels = 0.0;
+  const ForegroundMask* mask = nullptr;  // the image's threshold (its levels, for each blob's own level)
 };
+
+// How far a blob's rim may move when it is segmented at its own level, px (the threshold's blur is <= 2 px).
+constexpr int kOwnLevelPadPx = 6;
 
 // A part-like blob stands out of the belt by at least this many noise sigmas (its 75th percentile level): a blob
 // of thresholded noise on an empty, low-contrast belt does not.
@@ -205,7 +210,29 @@ void JudgeBlob(const BlobContours& blobs, int i, const cv::Point& offset, const 
   if (detection.ok()) result->detections.push_back(*std::move(detection));
 }
 
-// One outer contour of the image's mask: a speck, or its attachments cut off (debris) and each piece left judged.
+// One outer contour i of `blobs`, the contours of `binary` (a mask at `offset` in the ROI): a speck, or its
+// attachments cut off (debris) and each piece left judged.
+void MatchPiece(const cv::Mat& binary, const BlobContours& blobs, int i, const cv::Point& offset,
+                const BlobFrame& frame, const TemplateFit2d& fit, const PlanarDetectionParams& params,
+                PlanarDetectionResult* result) {
+  const std::vector<cv::Point>& contour = blobs.contours[i];
+  if (cv::contourArea(contour) < params.speck_area_ratio * frame.template_area_px) {
+    ++result->specks;
+    return;
+  }
+  const int radius = frame.attachment_radius_px;
+  const CleanedBlob cleaned = RemoveBlobAttachments(binary, contour, radius, AttachmentReachPx(radius));
+  if (!cleaned.changed) return JudgeBlob(blobs, i, offset, frame, fit, params, result);
+  result->debris_px += cleaned.removed_px;
+  for (size_t j = 0; j < cleaned.contours.contours.size(); ++j) {
+    if (!cleaned.contours.is_hole(j)) {
+      JudgeBlob(cleaned.contours, static_cast<int>(j), offset + cleaned.offset, frame, fit, params, result);
+    }
+  }
+}
+
+// One outer contour of the image's mask: a speck, or segmented again at its own level
+// (engine/recognition2d/blob_own_threshold.h) and each piece matched.
 void MatchBlob(const BlobContours& blobs, int i, const BlobFrame& frame, const TemplateFit2d& fit,
                const PlanarDetectionParams& params, PlanarDetectionResult* result) {
   const std::vector<cv::Point>& contour = blobs.contours[i];
@@ -213,14 +240,11 @@ void MatchBlob(const BlobContours& blobs, int i, const BlobFrame& frame, const T
     ++result->specks;
     return;
   }
-  const int radius = frame.attachment_radius_px;
-  const CleanedBlob cleaned = RemoveBlobAttachments(*frame.binary, contour, radius, AttachmentReachPx(radius));
-  if (!cleaned.changed) return JudgeBlob(blobs, i, cv::Point(0, 0), frame, fit, params, result);
-  result->debris_px += cleaned.removed_px;
-  for (size_t j = 0; j < cleaned.contours.contours.size(); ++j) {
-    if (!cleaned.contours.is_hole(j)) {
-      JudgeBlob(cleaned.contours, static_cast<int>(j), cleaned.offset, frame, fit, params, result);
-    }
+  const OwnLevelBlob own = SegmentBlobAtOwnLevel(*frame.mask, contour, kOwnLevelPadPx);
+  if (!own.changed) return MatchPiece(*frame.binary, blobs, i, cv::Point(0, 0), frame, fit, params, result);
+  const BlobContours pieces = FindBlobContours(own.binary);
+  for (size_t j = 0; j < pieces.contours.size(); ++j) {
+    if (!pieces.is_hole(j)) MatchPiece(own.binary, pieces, static_cast<int>(j), own.offset, frame, fit, params, result);
   }
 }
 
@@ -308,7 +332,8 @@ absl::StatusOr<PlanarDetectionResult> PlanarPartDetector::Detect(const cv::Mat& 
   const int attachment_radius_px =
       static_cast<int>(std::floor(params_.attachment_radius_rel * fit_.half_thickness_m() / *m_per_px));
   const BlobFrame frame{*roi, H_WI, part.area_m2() / (*m_per_px * *m_per_px), &mask.binary, attachment_radius_px,
-                        &search_, &image, params_.part_brighter_than_background, belt_level, stats.noise_levels};
+                        &search_, &image, params_.part_brighter_than_background, belt_level, stats.noise_levels,
+                        &mask};
   for (size_t i = 0; i < blobs.contours.size(); ++i) {
     if (!blobs.is_hole(i)) MatchBlob(blobs, static_cast<int>(i), frame, fit_, params_, &result);
   }

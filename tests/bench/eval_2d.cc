@@ -27,6 +27,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "engine/grasp/grasp_candidates.h"
@@ -154,7 +155,7 @@ int MatchTruth(const std::vector<SyntheticPartTruth>& truth, const PlanePose2d& 
   return -1;
 }
 
-void PrintReply(uint32_t seed, const char* condition, const PickResult& r) {
+void PrintReply(uint32_t seed, const char* condition, const PickResult& r, bool all_rejections = false) {
   std::printf("image seed %u %s: %s\n", seed, condition, PickStatusName(r.status));
   for (const PickDetection& d : r.detections) {
     std::printf("  detection %.17g %.17g %.17g score %.17g\n", d.X_WO.translation().x(), d.X_WO.translation().y(),
@@ -162,12 +163,14 @@ void PrintReply(uint32_t seed, const char* condition, const PickResult& r) {
   }
   for (const PickGrasp& g : r.grasps) std::printf("  grasp %d %s\n", g.detection_id, g.grasp_point.c_str());
   for (const PickRejection& j : r.rejections) {
-    if (j.detection_id < 0) std::printf("  rejection %d %s\n", static_cast<int>(j.reason), j.message.c_str());
+    if (j.detection_id < 0 || all_rejections) {
+      std::printf("  rejection %d %s\n", static_cast<int>(j.reason), j.message.c_str());
+    }
   }
 }
 
 // Scores one image's reply and the seed method's poses against the truth.
-void ScoreImage(const SyntheticConveyorImage& img, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
+void ScoreImage(uint32_t image_seed, const SyntheticConveyorImage& img, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
                 const TruthCheck& check, const std::vector<GraspPointModel>& grasp_points, Tally* tally) {
   ++tally->images;
   tally->no_parts += reply.status == PickStatus::kNoParts;
@@ -178,8 +181,17 @@ void ScoreImage(const SyntheticConveyorImage& img, const PickResult& reply, cons
                       !check.FootprintHits(t, g.X_WT);
     if (!good) {
       ++tally->bad_grasps;
+      double gap_mm = 1e9;
+      for (size_t o = 0; o < img.parts.size(); ++o) {
+        if (static_cast<int>(o) == t) continue;
+        gap_mm = std::min(gap_mm, 1e3 * FootprintGapM(FootprintW(*check.footprint_T, g.X_WT), img.parts[o].outline_W));
+      }
+      const FootprintHit th = t >= 0 ? FootprintForeground(*check.footprint_T, g.X_WT, img.parts[t].outline_W, check.mask,
+                                                           check.roi, check.H_WI, 2, 0) : FootprintHit{};
+      std::printf("  true gap of the footprint to the other parts: %.3f mm; truth mask px %d at %.0f %.0f\n", gap_mm,
+                  th.foreground_px, th.centre_I.x, th.centre_I.y);
       const PlanePose2d p = PoseOf(reply.detections[g.detection_id]);
-      std::printf("bad grasp: %s on detection %d (truth %d%s%s, %.2f mm %.2f deg%s)\n", g.grasp_point.c_str(),
+      std::printf("bad grasp: seed %u %s on detection %d (truth %d%s%s, %.2f mm %.2f deg%s)\n", image_seed, g.grasp_point.c_str(),
                   g.detection_id, t, t >= 0 && img.parts[t].overlapped ? " overlapped" : "",
                   t >= 0 && img.parts[t].cut_by_border ? " cut" : "", t >= 0 ? PosErrMm(p, img.parts[t].pose_W) : -1.0,
                   t >= 0 ? YawErrDeg(p, img.parts[t].pose_W) : -1.0,
@@ -197,9 +209,75 @@ void ScoreImage(const SyntheticConveyorImage& img, const PickResult& reply, cons
     bool picked = false, seed = false;
     for (const PickGrasp& g : reply.grasps) picked |= Within(PoseOf(reply.detections[g.detection_id]), truth.pose_W, 1.0, 1.0);
     for (const PlanePose2d& p : seed_poses) seed |= Within(p, truth.pose_W, 1.0, 1.0);
+    if (!picked) {
+      double best_gap_mm = -1;
+      const Eigen::Isometry3d X_WO = PlanarPose(truth.pose_W, 0.0, truth.mirrored);
+      for (const GraspCandidate& c : RankGraspCandidates({{X_WO, 1.0}}, grasp_points, bench::DemoX_GT())) {
+        if (ApproachTiltRad(c.X_WT) > kDefaultMaxTiltRad + 1e-9 || check.FootprintHits(static_cast<int>(i), c.X_WT)) continue;
+        double gap_mm = 1e9;
+        for (size_t o = 0; o < img.parts.size(); ++o) {
+          if (o != i) gap_mm = std::min(gap_mm, 1e3 * FootprintGapM(FootprintW(*check.footprint_T, c.X_WT), img.parts[o].outline_W));
+        }
+        best_gap_mm = std::max(best_gap_mm, gap_mm);
+      }
+      std::printf("not picked: seed %u part %zu (clear grasp's true gap %.3f mm)\n", image_seed, i, best_gap_mm);
+    }
     tally->picked += picked;
     tally->seed_picked += seed;
   }
+}
+
+// EVAL_DUMP_DIR=dir EVAL_SEEDS=a,b,..: for those seeds, the detector's own view of the image (its blobs, fits,
+// threshold) on stdout and, in dir, the image, the foreground mask and the truth outlines (seed_*.png).
+void DumpImage(uint32_t seed, const SyntheticConveyorImage& img, const PickResult& reply, const PlanarPartDetector& detector,
+               const cv::Matx33d& H_WI, const cv::Mat& truth_mask) {
+  const char* dir = std::getenv("EVAL_DUMP_DIR");
+  const char* seeds = std::getenv("EVAL_SEEDS");
+  if (dir == nullptr || seeds == nullptr) return;
+  const std::string list = std::string(",") + seeds + ",";
+  if (list.find("," + std::to_string(seed) + ",") == std::string::npos) return;
+  absl::StatusOr<PlanarDetectionResult> r = detector.Detect(img.gray, H_WI);
+  PrintReply(seed, "dump", reply, true);
+  if (!r.ok()) return;
+  const ImageQuality& q = r->quality;
+  std::printf("dump seed %u: threshold %.2f noise-aware %d flattened %d contrast %.1f noise %.2f specks %d debris %d\n",
+              seed, q.threshold_level, q.noise_aware_threshold, q.background_flattened, q.contrast_levels,
+              q.noise_levels, r->specks, r->debris_px);
+  for (size_t i = 0; i < img.parts.size(); ++i) {
+    const SyntheticPartTruth& t = img.parts[i];
+    std::vector<cv::Point2d> ring_I;
+    cv::perspectiveTransform(t.outline_W, ring_I, H_WI.inv());
+    std::vector<cv::Point> ring;
+    for (const cv::Point2d& p : ring_I) ring.emplace_back(cvRound(p.x), cvRound(p.y));
+    cv::Mat one = cv::Mat::zeros(img.gray.size(), CV_8UC1);
+    cv::fillPoly(one, std::vector<std::vector<cv::Point>>{ring}, cv::Scalar(255));
+    cv::erode(one, one, cv::Mat(), cv::Point(-1, -1), 2);
+    std::vector<uchar> levels;
+    for (int v = 0; v < one.rows; ++v) for (int u = 0; u < one.cols; ++u) if (one.at<uchar>(v, u)) levels.push_back(img.gray.at<uchar>(v, u));
+    std::sort(levels.begin(), levels.end());
+    std::printf("  truth %zu: %.5f %.5f %.3f deg%s%s median level %d\n", i, t.pose_W.x_m, t.pose_W.y_m,
+                t.pose_W.yaw_rad * kRad2Deg, t.overlapped ? " overlapped" : "", t.cut_by_border ? " cut" : "",
+                levels.empty() ? -1 : levels[levels.size() / 2]);
+  }
+  for (const PlanarDetection& d : r->detections) {
+    const int t = MatchTruth(img.parts, d.pose_W);
+    std::printf("  detection blob %d: %.5f %.5f %.3f deg score %.3f area %.3f rms %.3f mm support %.3f%s -> truth %d "
+                "%.2f mm %.2f deg\n", d.blob_id, d.pose_W.x_m, d.pose_W.y_m, d.pose_W.yaw_rad * kRad2Deg, d.score,
+                d.area_ratio, d.fit_rms_m * 1e3, d.outline_support, d.overlapped ? " overlapped" : "", t,
+                t >= 0 ? PosErrMm(d.pose_W, img.parts[t].pose_W) : -1.0,
+                t >= 0 ? YawErrDeg(d.pose_W, img.parts[t].pose_W) : -1.0);
+  }
+  for (const BlobRejection& j : r->rejections) {
+    std::printf("  rejection %s at %.0f %.0f: %s\n", BlobRejectionReasonName(j.reason), j.centre_I.x, j.centre_I.y,
+                j.message.c_str());
+  }
+  const std::string base = std::string(dir) + "/seed_" + std::to_string(seed);
+  cv::Mat colour;
+  cv::cvtColor(img.gray(r->roi_px), colour, cv::COLOR_GRAY2BGR);
+  colour.setTo(cv::Scalar(0, 0, 255), r->foreground_roi & (truth_mask == 0));  // foreground beyond the truth: red
+  colour.setTo(cv::Scalar(255, 0, 0), truth_mask & (r->foreground_roi == 0));  // truth not foreground: blue
+  cv::imwrite(base + "_gray.png", img.gray);
+  cv::imwrite(base + "_mask_vs_truth.png", colour);
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -262,7 +340,8 @@ int main(int argc, char** argv) {
         tally.cpu_s.push_back(cpu_s);
         all.cpu_s.push_back(cpu_s);
         const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &footprint_T};
-        ScoreImage(*img, *reply, seed_poses, check, grasp_points, &tally);
+        ScoreImage(seed, *img, *reply, seed_poses, check, grasp_points, &tally);
+        DumpImage(seed, *img, *reply, *detector, cell.H_WI, check.mask);
         // Table IV: the seed experiment's part (placed apart, index 0) found within 1 mm / 1 deg.
         const SyntheticPartTruth& g = img->parts[0];
         double best_mm = 1e9, best_deg = 1e9;
