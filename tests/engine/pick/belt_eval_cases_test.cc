@@ -1,0 +1,107 @@
+// The images of binpick-eval-2d (engine/sim/belt_eval_images.h) on which session 7's engine offered grasps it
+// should not have, or refused parts it should have offered, each a cause fixed in the engine (issue 17):
+// - a part dimmer than a condition's pair beside it was cut above its own midpoint level, its pose 1.1-2.1 deg off
+//   (engine/recognition2d/blob_own_threshold.h);
+// - a footprint on a neighbour's outline passed the pixel check (the neighbour's pixels in the grasped part's
+//   margin, its rim lost to the threshold): neighbours are checked by their posed outlines
+//   (engine/pick/belt_neighbour_filter.h);
+// - two parts in contact were taken for overlapping (a sliver of pose error shared along the contact line).
+// An eval image is named by its seed: seed s is image k = (s - 1) % 100 of cell (s - 1) / 100, the cells in the
+// eval's order (4 lamps day, noon, night, then 3 lamps, ...).
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "engine/geometry/angles.h"
+#include "engine/pick/belt_gripper_footprint.h"
+#include "engine/pick/belt_pick_planner.h"
+#include "engine/pick/plan_picks.h"
+#include "engine/sim/belt_eval_images.h"
+#include "tests/engine/pick/pick_test_scenes.h"
+
+namespace binpick {
+namespace {
+
+SyntheticConveyorImage EvalImage(uint32_t seed) {
+  const int cell = static_cast<int>(seed - 1) / 100, k = static_cast<int>(seed - 1) % 100;
+  const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
+  absl::StatusOr<SyntheticConveyorImage> image =
+      RenderSyntheticConveyorImage(MakeLPipeJointShape(), BeltEvalImageParams(4 - cell / 3, times[cell % 3], k), seed);
+  EXPECT_TRUE(image.ok()) << image.status();
+  return *std::move(image);
+}
+
+const PlanarPartDetector& Detector() {
+  static const PlanarPartDetector detector =
+      pick_test::LJointDetector(PlanarDetectionParamsForPick(pick_test::BeltCell().roi_px, false, 0));
+  return detector;
+}
+
+// Index of the detection within 1 mm / 1 deg of `truth`, or -1.
+int DetectionOf(const PlanarDetectionResult& r, const SyntheticPartTruth& truth) {
+  for (size_t i = 0; i < r.detections.size(); ++i) {
+    const PlanePose2d& p = r.detections[i].pose_W;
+    if (std::hypot(p.x_m - truth.pose_W.x_m, p.y_m - truth.pose_W.y_m) <= 1e-3 &&
+        std::abs(WrapAngle(p.yaw_rad - truth.pose_W.yaw_rad)) <= 1.0 * kDegToRad) {
+      return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+TEST(BeltEvalCases, APartDimmerThanThePairBesideItKeepsItsPose) {
+  for (uint32_t seed : {342u, 827u, 1127u, 1190u}) {  // median level 110 beside a pair at 155 (seed 342)
+    const SyntheticConveyorImage image = EvalImage(seed);
+    absl::StatusOr<PlanarDetectionResult> r = Detector().Detect(image.gray, pick_test::BeltCell().H_WI);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_GE(DetectionOf(*r, image.parts[0]), 0) << "seed " << seed << ": the part placed apart";
+  }
+}
+
+TEST(BeltEvalCases, NoGraspIsOfferedWhoseFootprintReachesAnotherPart) {
+  const std::vector<cv::Point2d> footprint_T =
+      BeltGripperFootprintT(pick_test::DemoGripper().collision_mesh_B(), kBeltFootprintSlabM);
+  int grasps = 0;
+  for (uint32_t seed : {296u, 827u, 890u, 1127u}) {
+    const SyntheticConveyorImage image = EvalImage(seed);
+    PickRequest request;
+    request.scene.gray = &image.gray;
+    request.part.name = "parts/demo-l-joint";
+    request.part.grasp_points = bench::DemoGraspPoints();
+    request.part.detector = &Detector();
+    request.gripper.X_GT = bench::DemoX_GT();
+    request.gripper.model = &pick_test::DemoGripper();
+    request.cell = pick_test::BeltCell();
+    PickStageClock clock = pick_test::MinuteClock();
+    absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+    ASSERT_TRUE(reply.ok()) << reply.status();
+    for (const PickGrasp& g : reply->grasps) {
+      ++grasps;
+      const PickDetection& d = reply->detections[g.detection_id];
+      for (const SyntheticPartTruth& other : image.parts) {
+        const double dx = d.X_WO.translation().x() - other.pose_W.x_m, dy = d.X_WO.translation().y() - other.pose_W.y_m;
+        if (std::hypot(dx, dy) < 5e-3) continue;  // the grasped part itself
+        EXPECT_GT(FootprintGapM(FootprintW(footprint_T, g.X_WT), other.outline_W), 1e-3)
+            << "seed " << seed << ": " << g.grasp_point << " of detection " << g.detection_id;
+      }
+    }
+  }
+  EXPECT_GE(grasps, 8);  // the parts apart and the clear grasps of the pairs are still offered
+}
+
+TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
+  for (uint32_t seed : {478u, 857u, 445u, 627u, 709u, 827u, 1127u}) {
+    const SyntheticConveyorImage image = EvalImage(seed);
+    absl::StatusOr<PlanarDetectionResult> r = Detector().Detect(image.gray, pick_test::BeltCell().H_WI);
+    ASSERT_TRUE(r.ok()) << r.status();
+    for (size_t t = 1; t < image.parts.size(); ++t) {  // the condition's pair
+      const int d = DetectionOf(*r, image.parts[t]);
+      ASSERT_GE(d, 0) << "seed " << seed << " part " << t;
+      EXPECT_EQ(r->detections[d].overlapped, image.parts[t].overlapped) << "seed " << seed << " part " << t;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace binpick
