@@ -9,7 +9,7 @@ namespace binpick {
 namespace {
 
 // Own levels closer than this to the image's leave the blob as it is.
-constexpr double kMinLevelShift = 0.5;
+constexpr double kMinLevelShift = 3.0;
 
 // The median of `levels` over the non-zero pixels of `inside` (same size); -1 when there are none.
 int MedianLevel(const cv::Mat& levels, const cv::Mat& inside) {

@@ -31,6 +31,8 @@ GrayStatistics MeasureGrayStatistics(const cv::Mat& image) {
   stats.mean_level = sum / stats.samples;
   stats.p1_level = HistogramPercentile(stats.histogram, stats.samples, 0.01);
   stats.p99_level = HistogramPercentile(stats.histogram, stats.samples, 0.99);
+  stats.p0_1_level = HistogramPercentile(stats.histogram, stats.samples, 0.001);
+  stats.p99_9_level = HistogramPercentile(stats.histogram, stats.samples, 0.999);
   stats.contrast_levels = stats.p99_level - stats.p1_level;
   double diff_total = 0;
   for (int c : diff_hist) diff_total += c;
@@ -39,7 +41,8 @@ GrayStatistics MeasureGrayStatistics(const cv::Mat& image) {
 }
 
 cv::Mat NormaliseContrast(const cv::Mat& image, const GrayStatistics& statistics, bool part_brighter_than_background) {
-  const int lo = statistics.p1_level, hi = statistics.p99_level;
+  const int lo = part_brighter_than_background ? statistics.p1_level : statistics.p0_1_level;
+  const int hi = part_brighter_than_background ? statistics.p99_9_level : statistics.p99_level;
   cv::Mat lut(1, 256, CV_8U);
   for (int i = 0; i < 256; ++i) {
     const double x = std::clamp((i - lo) * 255.0 / (hi - lo), 0.0, 255.0);

@@ -61,3 +61,7 @@ target_link_libraries(binpick-store-backend-latency PRIVATE binpick_test_postgre
 # The strict 3D yardstick (strict_3d_scoring.cc) is shared by the 3D evaluation and the teach evaluation (issue 21).
 target_sources(binpick-eval-3d PRIVATE strict_3d_scoring.cc)
 target_sources(binpick-eval-teach PRIVATE strict_3d_scoring.cc)
+# binpick-belt-drain: binpick-cell's synthetic belt drained in-process through the 2D pick (issue 17's soak finding).
+add_executable(binpick-belt-drain belt_drain.cc)
+target_link_libraries(binpick-belt-drain PRIVATE binpick_cell binpick_sim binpick_engine ${OpenCV_LIBS})
+target_compile_definitions(binpick-belt-drain PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

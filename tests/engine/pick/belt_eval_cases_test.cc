@@ -103,5 +103,25 @@ TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
   }
 }
 
+// The soak's last belt part (tools/ha_soak.py, binpick-belt-drain): one part alone on a belt without reflections
+// covers < 1 % of the ROI; the stretch to p99 clipped it and its blob grew to 1.2 times the part (UNKNOWN_OBJECT,
+// binpick-cell called for help). The part far from the camera (the belt's left end, smallest in the image) alone.
+TEST(BeltEvalCases, APartAloneOnABeltWithoutReflectionsIsFoundAtItsSize) {
+  int far_parts = 0;
+  for (uint32_t seed = 1; seed <= 40; ++seed) {
+    SyntheticConveyorParams params;
+    params.belt_highlights = 0;
+    absl::StatusOr<SyntheticConveyorImage> image = RenderSyntheticConveyorImage(MakeLPipeJointShape(), params, seed);
+    ASSERT_TRUE(image.ok()) << image.status();
+    absl::StatusOr<PlanarDetectionResult> r = Detector().Detect(image->gray, pick_test::BeltCell().H_WI);
+    ASSERT_TRUE(r.ok()) << r.status();
+    const int d = DetectionOf(*r, image->parts[0]);
+    ASSERT_GE(d, 0) << "seed " << seed;
+    EXPECT_LT(r->detections[d].area_ratio, 1.05) << "seed " << seed;
+    far_parts += image->parts[0].pose_W.x_m < 0.45;
+  }
+  EXPECT_GE(far_parts, 5);
+}
+
 }  // namespace
 }  // namespace binpick
