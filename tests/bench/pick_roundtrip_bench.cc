@@ -73,6 +73,24 @@ void BM_PlanPicksRoundTripLoopback(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanPicksRoundTripLoopback)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
+// The same round trip with the image sent as raw GRAY8 bytes (no PNG decode in binpickd).
+void BM_PlanPicksRoundTripLoopbackGray8(benchmark::State& state) {
+  Fixture& f = Shared();
+  client::Client c = f.server->NewClient();
+  v1::PlanPicksRequest req;
+  req.set_cell("cells/belt");
+  req.mutable_image()->set_data(std::string(reinterpret_cast<const char*>(f.gray.data), f.gray.total()));
+  req.mutable_image()->set_encoding(v1::IMAGE_ENCODING_GRAY8);
+  req.mutable_image()->set_width_px(f.gray.cols);
+  req.mutable_image()->set_height_px(f.gray.rows);
+  for (auto _ : state) {
+    v1::PlanPicksResponse reply;
+    const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
+    if (!s.ok() || reply.detections_size() != 2) state.SkipWithError("PlanPicks failed");
+  }
+}
+BENCHMARK(BM_PlanPicksRoundTripLoopbackGray8)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
 // The peer: the same detection in-process (no PNG decode, no gRPC, no store).
 void BM_EngineDetectInProcess(benchmark::State& state) {
   Fixture& f = Shared();
