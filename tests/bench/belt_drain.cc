@@ -4,7 +4,8 @@
 // first grasp closes on the simulated belt, a NOT_PICKABLE reply without an unknown object shakes the belt, and the
 // run stops as binpick-cell would (2 scans in a row without a grasp: belt empty, or "call for help" on an unknown
 // object). Prints how far it got and, for a stop with parts left, the last reply and the parts' poses; the last
-// image goes to /tmp/belt_drain_<seed>.png. By hand: binpick-belt-drain [parts] [seed] (exit 1 if not all delivered).
+// image goes to /tmp/belt_drain_<seed>.png. By hand: binpick-belt-drain [parts] [seed] (exit 1 if not all delivered);
+// binpick-belt-drain 0 0 IMAGE.png [MAX_TILT_DEG]: the verdict and the pick on one saved frame.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "clients/cell/sensor_source.h"
+#include "engine/pick/belt_grasp_filter.h"
 #include "engine/pick/belt_pick_planner.h"
 #include "engine/pick/plan_picks.h"
 #include "engine/recognition2d/planar_part_detector.h"
@@ -66,6 +68,23 @@ int main(int argc, char** argv) {
     for (const PlanarDetection& d : r->detections)
       std::printf("  detection area %.3f score %.3f\n", d.area_ratio, d.score);
     for (const BlobRejection& j : r->rejections) std::printf("  rejection %s\n", j.message.c_str());
+    PickRequest request;
+    request.scene.gray = &gray;
+    request.part.name = "parts/l-joint";
+    request.part.grasp_points = bench::DemoGraspPoints();
+    request.part.detector = &*detector;
+    request.gripper.X_GT = bench::DemoX_GT();
+    request.gripper.model = gripper.get();
+    request.cell = cell;
+    request.cell->max_tilt_rad = argc > 4 ? std::atof(argv[4]) * M_PI / 180.0 : kDefaultMaxTiltRad;
+    PickStageClock clock(std::chrono::system_clock::time_point::max());
+    absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+    if (!reply.ok()) return 2;
+    std::printf("pick: %s, %zu detections, %zu grasps, %zu rejected\n", PickStatusName(reply->status),
+                reply->detections.size(), reply->grasps.size(), reply->rejections.size());
+    for (const PickRejection& j : reply->rejections) {
+      if (j.reason == PickRejectionReason::kFootprintCollision) std::printf("  %s\n", j.message.c_str());
+    }
     return 0;
   }
   int without_grasp = 0, shakes = 0;
