@@ -15,6 +15,8 @@ target_link_libraries(binpick_store PUBLIC absl::status absl::statusor absl::str
 find_package(PostgreSQL REQUIRED)
 target_sources(binpick_store PRIVATE store/pg_db.cc store/postgres_store.cc store/sql_store.cc store/sqlite_store.cc)
 target_link_libraries(binpick_store PUBLIC PostgreSQL::PostgreSQL)
+# Token cache invalidation across replicas on PostgreSQL (LISTEN/NOTIFY, issue #18).
+target_sources(binpick_store PRIVATE store/pg_token_listener.cc)
 
 add_library(binpick_server STATIC admin_service.cc auth.cc calibration_solvers.cc derived_model_keys.cc exception_boundary.cc pick_convert.cc pick_model_cache.cc
                                   pick_service.cc planar_detector_cache.cc proto_convert.cc

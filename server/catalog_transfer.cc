@@ -61,6 +61,7 @@ v1::ExportedCatalog ToProto(const store::Catalog& c, int schema_version) {
     outcome->set_z_m(o.z_m);
     outcome->set_time_us(o.time_us);
     outcome->set_not_attempted(!o.attempted);
+    outcome->set_report_id(o.report_id);
   }
   return out;
 }
@@ -80,7 +81,7 @@ absl::StatusOr<store::Catalog> FromProto(const v1::ExportedCatalog& in) {
   for (const auto& o : in.pick_outcomes()) {
     c.outcomes.push_back(
         {o.cell(), o.part(), o.grasp_point(), o.success(), o.reason(), o.x_m(), o.y_m(), o.z_m(), o.time_us(),
-         !o.not_attempted()});
+         !o.not_attempted(), o.report_id()});
   }
   return c;
 }

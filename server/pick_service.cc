@@ -74,6 +74,21 @@ absl::StatusOr<store::PickOutcome> OutcomeOf(const v1::ReportPickOutcomeRequest&
   }
 }
 
+// InvalidArgument unless `id` (ReportPickOutcomeRequest.report_id) is empty or 1..128 printable ASCII characters.
+absl::Status CheckReportId(const std::string& id) {
+  constexpr size_t kMaxReportIdChars = 128;
+  if (id.size() > kMaxReportIdChars) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("report_id has ", id.size(), " characters; at most ", kMaxReportIdChars));
+  }
+  for (const char c : id) {
+    if (c < 0x21 || c > 0x7e) {
+      return absl::InvalidArgumentError("report_id must be printable ASCII without spaces (e.g. a UUID)");
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo, const std::string& cell,
@@ -304,6 +319,7 @@ grpc::Status PickServiceImpl::ReportPickOutcome(grpc::ServerContext* context,
     if (absl::Status s = RequireCell(who, request->cell()); !s.ok()) return s;
     if (absl::StatusOr<std::string> id = IdOf(request->part(), "parts"); !id.ok()) return id.status();
     if (request->grasp_point().empty()) return absl::InvalidArgumentError("grasp_point is required");
+    if (absl::Status s = CheckReportId(request->report_id()); !s.ok()) return s;
     absl::StatusOr<store::PickOutcome> outcome_or = OutcomeOf(*request);
     if (!outcome_or.ok()) return outcome_or.status();
     store::PickOutcome& outcome = *outcome_or;
@@ -311,6 +327,7 @@ grpc::Status PickServiceImpl::ReportPickOutcome(grpc::ServerContext* context,
     outcome.part = request->part();
     outcome.grasp_point = request->grasp_point();
     outcome.reason = request->reason();
+    outcome.report_id = request->report_id();
     // A grasp not attempted may have been refused for its very pose (NaN, outside the workspace): its X_WT is kept
     // when it is a valid pose and otherwise left out (0, 0, 0); an executed grasp must say where the TCP went.
     absl::StatusOr<Eigen::Isometry3d> X_WT = PoseFromProto(request->x_wt(), "X_WT");

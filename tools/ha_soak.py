@@ -5,8 +5,9 @@ robot), half of them balancing themselves over the replica list (gRPC round_robi
 half through HAProxy, while one replica after the other is killed with SIGKILL and restarted on its port.
 
 Checks: every cell loop ends normally (belt/bin empty), every part is delivered, no grasp is executed twice (picks
-== parts delivered; on the belt no grasp failed) and no outcome was recorded twice (the database holds at most one
-outcome row per executed grasp); prints the retried calls (binpickd logs retry_attempt= for a call the client's
+== parts delivered; on the belt no grasp failed) and every outcome was recorded exactly once (the database holds one
+attempted outcome row per executed grasp: ReportPickOutcome carries a report_id and is retried like PlanPicks, so a
+replica killed between receipt and reply loses none and doubles none); prints the retried calls (binpickd logs retry_attempt= for a call the client's
 retry policy sent again), the PlanPicks that failed, and the worst added latency (the slowest PlanPicks minus the
 median of its cell).
 
@@ -260,8 +261,9 @@ def psql(url, sql):
 
 
 def outcome_rows(db):
-    """Pick outcome rows per cell, read from the database (the replicas write them): psql on PostgreSQL."""
-    query = "SELECT cell, COUNT(*) FROM pick_outcomes GROUP BY cell"
+    """Outcome rows of executed grasps per cell (NOT_ATTEMPTED reports left out), read from the database (the
+    replicas write them): psql on PostgreSQL."""
+    query = "SELECT cell, COUNT(*) FROM pick_outcomes WHERE attempted = 1 GROUP BY cell"
     if db.startswith("postgres"):
         return {cell: int(count) for cell, count in psql(db, query)}
     with sqlite3.connect("file:%s?mode=ro" % db, uri=True) as connection:
@@ -299,24 +301,33 @@ def check_cells(results, outcomes):
             failures.append("%s: %d grasps held nothing (a grasp executed on a part already taken?)" %
                             (name, r["failed"]))
         executed = r["picks"] + r["failed"]
-        if outcomes is not None and outcomes.get("cells/" + cell, 0) > executed:
+        recorded = outcomes.get("cells/" + cell, 0) if outcomes is not None else executed
+        if recorded > executed:
             failures.append("%s: %d outcomes recorded for %d executed grasps (an outcome doubled)" %
-                            (name, outcomes.get("cells/" + cell, 0), executed))
+                            (name, recorded, executed))
+        if recorded < executed:
+            failures.append("%s: %d outcomes recorded for %d executed grasps (%d lost)" %
+                            (name, recorded, executed, executed - recorded))
     return failures
 
 
 def report(results, outcomes, killer, replicas, wall_s):
     worst = 0.0
+    lost = doubled = 0
     for cell, kind, r in results:
         added = max(r["vision_ms"]) - statistics.median(r["vision_ms"]) if r["vision_ms"] else 0.0
         worst = max(worst, added)
         recorded = outcomes.get("cells/" + cell, 0) if outcomes is not None else "?"
+        if outcomes is not None:
+            lost += max(0, r["picks"] + r["failed"] - recorded)
+            doubled += max(0, recorded - r["picks"] - r["failed"])
         print("ha_soak: %s (%s) via %s: stop %s, %d/%d delivered, %d picks, %d failed grasps, %d PlanPicks (%d "
               "failed), vision median %.0f ms max %.0f ms, outcomes recorded %s (%d reports failed)" %
               (cell, kind, r["via"], r["stop"], r["delivered"], r["total"], r["picks"], r["failed"],
                len(r["vision_ms"]), r["failed_calls"], statistics.median(r["vision_ms"]) if r["vision_ms"] else 0,
                max(r["vision_ms"]) if r["vision_ms"] else 0, recorded, r["failed_reports"]))
     retried = retried_calls(replicas)
+    print("ha_soak: outcomes of executed grasps: %d lost, %d recorded twice" % (lost, doubled))
     print("ha_soak: %d kills (SIGKILL), restart mean %.2f s; retried calls %d %s; worst added PlanPicks latency "
           "%.0f ms; %.0f s" % (killer.kills, statistics.mean(killer.restart_s) if killer.restart_s else 0,
                                sum(retried.values()), retried, worst, wall_s))

@@ -4,12 +4,14 @@
 #include <chrono>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "clients/cell/cell_report.h"
 #include "clients/cell/grasp_choice.h"
 #include "clients/cell/gripper_kind_lookup.h"
@@ -40,7 +42,7 @@ class CellLoop {
   CellLoop(const CellLoopOptions& options, client::Client& vision, SensorSource& sensor, RobotDriver& robot,
            std::ostream& out)
       : options_(options), vision_(vision), sensor_(sensor), robot_(robot), report_(out, options.picks_per_scan),
-        suction_(options.suction) {}
+        suction_(options.suction), report_id_prefix_(NewRunId()) {}
 
   CellRunSummary Run();
 
@@ -86,6 +88,10 @@ class CellLoop {
   void CountOutcome(bool held_nothing, CycleRecord& record);
   void SendReport(const v1::ReportPickOutcomeRequest& report, const CycleRecord& record);
 
+  // 128 random bits in hex, drawn once per run: with a counter the report_id of every ReportPickOutcome, unique
+  // across runs and restarts of the loop (an id, not a decision: std::random_device, not a seeded generator).
+  static std::string NewRunId();
+
   const CellLoopOptions& options_;
   client::Client& vision_;
   SensorSource& sensor_;
@@ -99,7 +105,15 @@ class CellLoop {
   int reconnects_at_last_success_ = 0;  // reconnect attempts made before the last successful one (backoff)
   int empty_in_a_row_ = 0, no_parts_in_a_row_ = 0, failed_in_a_row_ = 0, shakes_in_a_row_ = 0;
   int cut_in_a_row_ = 0;  // scans whose search its time budget cut before it found anything
+  const std::string report_id_prefix_;
+  int64_t reports_sent_ = 0;
 };
+
+std::string CellLoop::NewRunId() {
+  std::random_device device;
+  std::uniform_int_distribution<uint64_t> bits;
+  return absl::StrFormat("%016x%016x", bits(device), bits(device));
+}
 
 CellRunSummary CellLoop::Run() {
   const StageClock::time_point t_run = StageClock::now();
@@ -401,8 +415,12 @@ void CellLoop::CountOutcome(bool held_nothing, CycleRecord& record) {
 }
 
 void CellLoop::SendReport(const v1::ReportPickOutcomeRequest& report, const CycleRecord& record) {
+  // The id makes the report idempotent, so the channel's retry policy may send it again (to another replica when
+  // the first died before it answered) without a second row.
+  v1::ReportPickOutcomeRequest with_id = report;
+  with_id.set_report_id(absl::StrCat(report_id_prefix_, "-", ++reports_sent_));
   v1::ReportPickOutcomeResponse ack;
-  const grpc::Status reported = vision_.picks().ReportPickOutcome(CallContext().get(), report, &ack);
+  const grpc::Status reported = vision_.picks().ReportPickOutcome(CallContext().get(), with_id, &ack);
   if (reported.ok()) return;
   ++summary_.report_errors;
   report_.OutcomeReportFailed(record, static_cast<int>(reported.error_code()), reported.error_message());

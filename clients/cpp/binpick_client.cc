@@ -88,7 +88,7 @@ const std::string& ServiceConfigJson() {
         {"GripperService", {"GetGripper", "ListGrippers"}},
         {"CellService", {"GetCell", "ListCells"}},
         {"CalibrationService", {"GetCalibration", "ListCalibrations", "VerifySensorToWorld"}},
-        {"PickService", {"PlanPicks", "GetPickStats"}}};
+        {"PickService", {"PlanPicks", "GetPickStats", "ReportPickOutcome"}}};
     for (const auto& [service, methods] : reads) {
       for (const char* method : methods) {
         names += std::string(names.empty() ? "" : ",") + "{\"service\":\"binpick.v1." + service + "\",\"method\":\"" +

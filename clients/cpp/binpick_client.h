@@ -49,9 +49,10 @@ absl::StatusOr<std::string> ChannelTarget(const std::string& address);
 // checking (grpc.health.v1, the empty service name: a replica that reports NOT_SERVING, e.g. draining or without
 // its database, gets no calls), and a retry policy (up to 5 attempts, 0.1 s backoff doubling to 1 s, on
 // UNAVAILABLE) for the calls that change nothing: Get/List of every resource, GetPickStats,
-// VerifySensorToWorld and PlanPicks (it moves no robot and writes nothing). Writes, Solve* (they store a
-// calibration) and ReportPickOutcome are never retried by the policy (gRPC still retries a call transparently when
-// it provably never reached a server).
+// VerifySensorToWorld and PlanPicks (it moves no robot and writes nothing), and for ReportPickOutcome, which is
+// idempotent by its report_id (the server keeps one row per id; binpick-cell sets one on every report; a report
+// without one may be recorded twice when retried). Writes and Solve* (they store a calibration) are never retried
+// by the policy (gRPC still retries a call transparently when it provably never reached a server).
 const std::string& ServiceConfigJson();
 
 // The channel arguments of every binpick channel (the CLI, binpick-cell, tests): message limits, the service

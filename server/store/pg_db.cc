@@ -1,8 +1,10 @@
 #include "server/store/pg_db.h"
 
 #include <libpq-fe.h>
+#include <poll.h>
 
 #include <cctype>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 
@@ -247,6 +249,27 @@ absl::Status PgDb::Error(const pg_result* result, std::string_view what) const {
     return absl::UnavailableError(absl::StrCat(message, ": I/O error on the PostgreSQL server; retry"));
   }
   return absl::InternalError(message);
+}
+
+absl::StatusOr<int> PgDb::WaitForNotifications(std::chrono::milliseconds timeout) {
+  const auto lost = [&] { return absl::UnavailableError(absl::StrCat("lost the connection to ", where_)); };
+  const auto take = [&] {
+    int n = 0;
+    for (PGnotify* note = PQnotifies(conn_); note != nullptr; note = PQnotifies(conn_)) {
+      PQfreemem(note);
+      ++n;
+    }
+    return n;
+  };
+  if (PQconsumeInput(conn_) == 0) return lost();
+  if (const int n = take(); n > 0) return n;
+  pollfd fd{PQsocket(conn_), POLLIN, 0};
+  if (fd.fd < 0) return lost();
+  const int ready = poll(&fd, 1, static_cast<int>(timeout.count()));
+  if (ready < 0) return errno == EINTR ? 0 : absl::StatusOr<int>(lost());
+  if (ready == 0) return 0;
+  if (PQconsumeInput(conn_) == 0 || PQstatus(conn_) != CONNECTION_OK) return lost();
+  return take();
 }
 
 }  // namespace binpick::store

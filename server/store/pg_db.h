@@ -3,6 +3,7 @@
 // statements with checked results, with the same shape as SqliteDb/Statement so the store's SQL code serves both.
 // Not thread-safe: the owner (the store) serialises all use of one PgDb.
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -86,6 +87,9 @@ class PgDb {
   // of memory -> ResourceExhausted; data corrupted -> DataLoss; read-only server or missing privilege ->
   // FailedPrecondition; everything else -> Internal. `what` says which operation failed.
   absl::Status Error(const pg_result* result, std::string_view what) const;
+  // On a connection that ran LISTEN: waits up to `timeout` for notifications and consumes them; the number
+  // received (0 when the time ran out). Unavailable when the connection is lost.
+  absl::StatusOr<int> WaitForNotifications(std::chrono::milliseconds timeout);
   // The server as "host:port/database", for messages.
   const std::string& where() const { return where_; }
 

@@ -1,6 +1,7 @@
 // The PostgreSQL backend of Store: connecting, migrating under an advisory lock, and its dialect hooks.
 
 #include "absl/strings/str_cat.h"
+#include "server/store/pg_token_listener.h"
 #include "server/store/sql_store.h"
 
 namespace binpick::store {
@@ -33,6 +34,7 @@ absl::StatusOr<int> MigrateLocked(PgDb& db, const StoreOptions& options) {
 absl::Status SetDurable(PgDb&, bool) { return absl::OkStatus(); }  // synchronous_commit=on: every commit
 int64_t Changes(PgDb& db) { return db.changes(); }
 const char* ForUpdate(const PgDb&) { return " FOR UPDATE"; }
+absl::Status NotifyTokensChanged(PgDb& db) { return db.Exec(absl::StrCat("NOTIFY ", PgTokenListener::kChannel)); }
 absl::Status BeginSnapshot(PgDb& db) { return db.Exec("BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY"); }
 std::string Dialect(const PgDb&, std::string_view sql) { return PostgresDialect(sql); }
 
@@ -59,7 +61,12 @@ absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const StoreOptions& opt
     if (!q.ok()) return q.status();
     if (absl::StatusOr<bool> row = q->Step(); !row.ok()) return row.status();
   }
-  return std::make_unique<SqlStore<PgDb>>(*std::move(db), std::move(readers), options, *version);
+  auto store = std::make_unique<SqlStore<PgDb>>(*std::move(db), std::move(readers), options, *version);
+  // Another replica's token write or cell delete drops this store's token cache at its commit (not after the TTL).
+  store->WatchTokens([uri](std::function<void()> forget) -> std::unique_ptr<TokenWatcher> {
+    return std::make_unique<PgTokenListener>(uri, std::move(forget));
+  });
+  return store;
 }
 
 }  // namespace binpick::store

@@ -180,16 +180,43 @@ absl::Status WriteToken(Db& db, const CellToken& token) {
   return tok->Bind(1, token.cell).Bind(2, token.token_sha256).Bind(3, token.create_time_us).Run();
 }
 
+// Inserts `o`; with `once`, nothing when the cell already has a row under o.report_id (the partial unique index of
+// migration 5; PostgreSQL waits for a concurrent insert of the same key to commit, then does nothing).
 template <class Db>
-absl::Status InsertOutcome(Db& db, const PickOutcome& o) {
-  absl::StatusOr<typename Db::Stmt> ins = db.Prepare(
-      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+absl::Status InsertOutcome(Db& db, const PickOutcome& o, bool once = false) {
+  absl::StatusOr<typename Db::Stmt> ins = db.Prepare(absl::StrCat(
+      "INSERT INTO pick_outcomes (cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted, "
+      "report_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      once ? " ON CONFLICT (cell, report_id) WHERE report_id <> '' DO NOTHING" : ""));
   if (!ins.ok()) return ins.status();
   ins->Bind(1, o.cell).Bind(2, o.part).Bind(3, o.grasp_point).Bind(4, int64_t{o.success && o.attempted});
   ins->Bind(5, o.reason).BindDouble(6, o.x_m).BindDouble(7, o.y_m).BindDouble(8, o.z_m).Bind(9, o.time_us);
-  ins->Bind(10, int64_t{o.attempted});
+  ins->Bind(10, int64_t{o.attempted}).Bind(11, o.report_id);
   return ins->Run();
+}
+
+// Records `o` (with a report_id) at most once: OK when the row under its id is this outcome (just inserted, or
+// stored by an earlier attempt of the same report), AlreadyExists when it is another one.
+template <class Db>
+absl::Status InsertOutcomeOnce(Db& db, const PickOutcome& o) {
+  if (absl::Status s = InsertOutcome(db, o, /*once=*/true); !s.ok()) return s;
+  absl::StatusOr<typename Db::Stmt> q = db.Prepare(
+      "SELECT part, grasp_point, success, reason, x_m, y_m, z_m, attempted FROM pick_outcomes "
+      "WHERE cell = ? AND report_id = ?");
+  if (!q.ok()) return q.status();
+  q->Bind(1, o.cell).Bind(2, o.report_id);
+  absl::StatusOr<bool> row = q->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return absl::InternalError(absl::StrCat("the outcome ", o.report_id, " of ", o.cell, " was not stored"));
+  const bool same = q->ColumnText(0) == o.part && q->ColumnText(1) == o.grasp_point &&
+                    (q->ColumnInt(2) != 0) == (o.success && o.attempted) && q->ColumnText(3) == o.reason &&
+                    q->ColumnDouble(4) == o.x_m && q->ColumnDouble(5) == o.y_m && q->ColumnDouble(6) == o.z_m &&
+                    (q->ColumnInt(7) != 0) == o.attempted;
+  if (same) return absl::OkStatus();
+  return absl::AlreadyExistsError(absl::StrCat(
+      o.cell, " already reported another outcome under report_id \"", o.report_id, "\" (", q->ColumnText(0), " ",
+      q->ColumnText(1), ", success ", q->ColumnInt(2), ", attempted ", q->ColumnInt(7),
+      "): a retry must send the same report, a new report needs a new report_id"));
 }
 
 // Applies the built-in migrations above the applied version up to `target`; returns the version reached.
@@ -369,7 +396,7 @@ absl::StatusOr<std::vector<StoredResource>> SqlStore<Db>::Write(std::vector<Reso
     for (size_t i = 0; i < writes.size(); ++i) {
       if (absl::Status s = WriteOne(writes[i], now_us, &stored[i]); !s.ok()) return s;
     }
-    return absl::OkStatus();
+    return grants_access ? NotifyTokensChanged(*db_) : absl::OkStatus();
   });
   if (grants_access) ForgetTokens();
   if (!status.ok()) return status;
@@ -396,7 +423,7 @@ absl::Status SqlStore<Db>::Delete(const std::string& name) {
     if (!del.ok()) return del.status();
     if (absl::Status s = del->Bind(1, name).Run(); !s.ok()) return s;
     if (Changes(*db_) == 0) return absl::NotFoundError(absl::StrCat(name, " does not exist"));
-    return absl::OkStatus();
+    return NotifyTokensChanged(*db_);  // the resource may be a cell (or hold one): its token went with it
   });
   ForgetTokens();
   return status;
@@ -407,7 +434,9 @@ absl::Status SqlStore<Db>::RecordPickOutcome(const PickOutcome& outcome) {
   std::lock_guard<std::mutex> lock(mu_);
   PickOutcome stamped = outcome;
   stamped.time_us = NowMicros();
-  absl::Status s = InsertOutcome(*db_, stamped);
+  absl::Status s = stamped.report_id.empty()
+                       ? InsertOutcome(*db_, stamped)
+                       : WriteTransaction(/*durable=*/false, [&] { return InsertOutcomeOnce(*db_, stamped); });
   if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(outcome.cell, " does not exist"));
   if (s.ok()) CountWriteAndMaybePrune();
   return s;
@@ -579,13 +608,13 @@ absl::Status ReadCatalog(Db& db, Catalog* c) {
   }
   if (s.ok()) {
     s = ReadAll(db,
-                "SELECT cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted "
+                "SELECT cell, part, grasp_point, success, reason, x_m, y_m, z_m, time_us, attempted, report_id "
                 "FROM pick_outcomes ORDER BY id",
                 &c->outcomes, [](const auto& q) {
                   return PickOutcome{q.ColumnText(0),   q.ColumnText(1),   q.ColumnText(2),
                                      q.ColumnInt(3) != 0, q.ColumnText(4), q.ColumnDouble(5),
                                      q.ColumnDouble(6), q.ColumnDouble(7), q.ColumnInt(8),
-                                     q.ColumnInt(9) != 0};
+                                     q.ColumnInt(9) != 0, q.ColumnText(10)};
                 });
   }
   return s;
@@ -663,7 +692,10 @@ absl::Status SqlStore<Db>::Import(const Catalog& catalog) {
   }
   std::lock_guard<std::mutex> lock(mu_);
   ForgetTokens();
-  absl::Status status = WriteTransaction(/*durable=*/true, [&] { return ImportLocked(catalog); });
+  absl::Status status = WriteTransaction(/*durable=*/true, [&] {
+    absl::Status s = ImportLocked(catalog);
+    return s.ok() ? NotifyTokensChanged(*db_) : s;
+  });
   ForgetTokens();
   return status;
 }

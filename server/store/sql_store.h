@@ -20,6 +20,13 @@
 
 namespace binpick::store {
 
+// Something that tells a store another process changed the cell tokens (PostgreSQL: PgTokenListener); it stops
+// when destroyed.
+class TokenWatcher {
+ public:
+  virtual ~TokenWatcher() = default;
+};
+
 template <class Db>
 class SqlStore final : public Store {
  public:
@@ -42,6 +49,12 @@ class SqlStore final : public Store {
   absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256) override;
   absl::StatusOr<Catalog> Export() override;
   absl::Status Import(const Catalog& catalog) override;
+
+  // Starts `start(forget)`, whose watcher calls `forget` (the token cache is dropped) whenever another process
+  // changed a token; it is stopped before the cache goes. Once, right after construction.
+  void WatchTokens(const std::function<std::unique_ptr<TokenWatcher>(std::function<void()> forget)>& start) {
+    token_watcher_ = start([this] { ForgetTokens(); });
+  }
 
  private:
   absl::Status WriteOne(ResourceWrite& write, int64_t now_us, StoredResource* out);
@@ -66,6 +79,7 @@ class SqlStore final : public Store {
   };
   const std::chrono::milliseconds token_cache_ttl_;
   std::unordered_map<std::string, CachedCell> token_cells_;  // token sha256 -> cell name
+  std::unique_ptr<TokenWatcher> token_watcher_;  // last: destroyed (stopped) first
 };
 
 // Applies the built-in migrations missing from `db` (up to options.migrate_up_to when set), each in its own
@@ -88,6 +102,10 @@ const char* ForUpdate(const PgDb& db);
 // A read transaction that sees one snapshot for all its statements (Export).
 absl::Status BeginSnapshot(SqliteDb& db);
 absl::Status BeginSnapshot(PgDb& db);
+// Inside a transaction that wrote or deleted a cell token: tells the other processes on the database at its commit
+// (PostgreSQL: NOTIFY binpick_tokens, heard by their PgTokenListener); SQLite: nothing (the TTL bounds it).
+absl::Status NotifyTokensChanged(SqliteDb& db);
+absl::Status NotifyTokensChanged(PgDb& db);
 // DDL of migrations/ (written for SQLite) for this backend.
 std::string Dialect(const SqliteDb& db, std::string_view sql);
 std::string Dialect(const PgDb& db, std::string_view sql);

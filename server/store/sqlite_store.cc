@@ -78,6 +78,7 @@ absl::Status SetDurable(SqliteDb& db, bool durable) {
 }
 int64_t Changes(SqliteDb& db) { return sqlite3_changes(db.raw()); }
 const char* ForUpdate(const SqliteDb&) { return ""; }
+absl::Status NotifyTokensChanged(SqliteDb&) { return absl::OkStatus(); }  // no channel: the token TTL bounds it
 absl::Status BeginSnapshot(SqliteDb& db) { return db.Exec("BEGIN"); }
 std::string Dialect(const SqliteDb&, std::string_view sql) { return std::string(sql); }
 

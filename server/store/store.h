@@ -93,6 +93,7 @@ struct PickOutcome {
   double x_m = 0, y_m = 0, z_m = 0;  // TCP position in world
   int64_t time_us = 0;               // set by the store
   bool attempted = true;             // false: the cell did not send the move (NOT_ATTEMPTED); success is false
+  std::string report_id;             // the client's id of the report; one row per (cell, report_id); "" = none
 };
 
 struct PickOutcomeCount {
@@ -152,7 +153,9 @@ class Store {
   // FailedPrecondition (naming the referrer) when another resource refers to it.
   virtual absl::Status Delete(const std::string& name) = 0;
 
-  // Appends an outcome (NotFound when the cell does not exist).
+  // Appends an outcome (NotFound when the cell does not exist). With a report_id at most once: the same outcome
+  // under an id the cell already used is OK and adds no row (a retried report, also one sent to another replica at
+  // the same time); a different outcome under it is AlreadyExists.
   virtual absl::Status RecordPickOutcome(const PickOutcome& outcome) = 0;
   // Attempts, successes and grasps not attempted per (part, grasp point) of a cell reported since `since_us` (Unix
   // epoch microseconds; 0 = all), ordered by part and grasp point.
@@ -173,7 +176,8 @@ class Store {
   virtual absl::Status Backup(const std::string& out_path) = 0;
 
   // The cell name whose token hashes to `token_sha256`, or NotFound. Cached for token_cache_ttl_ms; the cache
-  // is dropped whenever a token is written or anything is deleted.
+  // is dropped whenever a token is written or anything is deleted, by this process or (PostgreSQL: LISTEN/NOTIFY,
+  // PgTokenListener) by another one on the same database; SQLite files shared by several processes rely on the TTL.
   virtual absl::StatusOr<std::string> CellOfToken(const std::string& token_sha256) = 0;
 
   // Everything in the database, read in one snapshot (writes go on meanwhile and are not in it).

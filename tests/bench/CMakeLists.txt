@@ -49,9 +49,15 @@ target_link_libraries(binpick-load PRIVATE binpick_client binpick_server binpick
 target_compile_definitions(binpick-load PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                 BINPICKD_PATH="$<TARGET_FILE:binpickd>")
 add_dependencies(binpick-load binpickd)
+# --db postgresql starts a throw-away PostgreSQL with the tests' fixture (tests/server/postgres_fixture).
+target_link_libraries(binpick-load PRIVATE binpick_test_postgres)
 # The short version for ctest (the 10-minute run is by hand, README: Hardening).
 add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --warmup-s 2 --rss-every-s 0 --compare)
 set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
+# The throughput table's short version (issue #18): both backends (PostgreSQL started by the run), 1 and 2 replicas.
+add_test(NAME LoadThroughputTableShort COMMAND binpick-load --db sqlite,postgresql --replicas 1,2 --only 2d --cells 2
+                                                            --duration-s 2 --warmup-s 1)
+set_tests_properties(LoadThroughputTableShort PROPERTIES TIMEOUT 120 LABELS postgres)
 # Store read latency during a big mesh write (readers on their own connections), by hand.
 add_executable(binpick-store-reads-during-write store_reads_during_write.cc)
 target_link_libraries(binpick-store-reads-during-write PRIVATE binpick_store)

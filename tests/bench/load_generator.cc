@@ -6,6 +6,10 @@
 //   build/bin/binpick-load --cells 16 --duration-s 300 --compare       # same load without, then with, the bomber
 //   build/bin/binpick-load --replicas 3 --only 3d --cells 6 --duration-s 60   # 3 binpickd on one database, the
 //       cells balancing over them (round robin); prints picks/s and the replicas' CPU-s per pick
+//   build/bin/binpick-load --db sqlite,postgresql --replicas 1,2,3 --only 3d --cells 6 --duration-s 40
+//       # the throughput table: one run per backend and replica count, each on a fresh database (PostgreSQL: a
+//       # throw-away server started here with initdb + pg_ctl, fsync on, as tests/server/postgres_fixture does),
+//       # side by side: picks/s, the replicas' and PostgreSQL's CPU-s per pick, the load average
 // Exit code: 0 when no cell call failed and every bomb was refused (and, with --max-p99-ratio R, no kind's p99
 // with the bomber exceeded R times its p99 without); 1 otherwise.
 
@@ -13,6 +17,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -31,6 +36,7 @@
 #include "tests/e2e/plant_fixture.h"
 #include "tests/e2e/process_memory.h"
 #include "tests/engine/common/hostile_input.h"
+#include "tests/server/postgres_fixture.h"
 
 namespace binpick::testing {
 namespace {
@@ -47,7 +53,10 @@ struct LoadOptions {
   double warmup_s = 30;       // all cells, not timed: RSS is measured from the end of it
   double rss_every_s = 60;    // binpickd's RSS printed this often during a phase
   std::string binpickd_flags;  // extra flags, space separated
-  int replicas = 1;            // binpickd processes on the one database; cells use the list of all of them
+  // binpickd processes on the one database (cells use the list of all of them); several counts, or several
+  // backends below: one throughput run for each (the table).
+  std::vector<int> replicas = {1};
+  std::vector<std::string> dbs = {"sqlite"};  // "sqlite" (a file) or "postgresql" (a throw-away server)
   std::string only;            // "2d" or "3d": cells send only that pick (no catalog reads); "" = the mix
 };
 
@@ -285,45 +294,196 @@ double CpuSeconds(pid_t pid) {
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-// Picks per second and the replicas' CPU seconds per pick of a phase (--replicas): what sizes a cluster.
-void PrintThroughput(const std::map<std::string, Recorder::Kind>& kinds, double seconds, double cpu_s, int replicas) {
+// utime + stime of the PostgreSQL server whose data directory is `data_dir` (the postmaster and every process it
+// started: the replicas' backends, the writer, the WAL writer...), seconds; 0 without a server.
+double PostgresCpuSeconds(const std::string& data_dir) {
+  std::ifstream pid_file(data_dir + "/postmaster.pid");
+  pid_t postmaster = 0;
+  if (!(pid_file >> postmaster)) return 0;
+  double s = CpuSeconds(postmaster);
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    std::getline(stat, line);
+    std::istringstream fields(line.substr(line.rfind(')') + 2));
+    std::string state;
+    pid_t ppid = 0;
+    if (fields >> state >> ppid && ppid == postmaster) s += CpuSeconds(std::stoi(name));
+  }
+  return s;
+}
+
+int64_t SuccessfulPicks(const std::map<std::string, Recorder::Kind>& kinds) {
   int64_t picks = 0;
   for (const auto& [kind, k] : kinds) {
     if (kind.rfind("pick_", 0) == 0) picks += static_cast<int64_t>(k.ms.size()) - k.errors;
   }
+  return picks;
+}
+
+// Picks per second and the replicas' CPU seconds per pick of a phase (--replicas): what sizes a cluster.
+void PrintThroughput(const std::map<std::string, Recorder::Kind>& kinds, double seconds, double cpu_s, int replicas) {
+  const int64_t picks = SuccessfulPicks(kinds);
   std::printf("throughput: %d replicas, %lld picks in %.0f s = %.2f picks/s; replicas' CPU %.1f s = %.3f CPU-s per "
               "pick\n", replicas, static_cast<long long>(picks), seconds, picks / seconds, cpu_s,
               cpu_s / std::max<int64_t>(1, picks));
 }
 
-int Main(const LoadOptions& o) {
-  TempDir dir;
-  BinpickdProcess server(dir.file("load.db"), SplitFlags(o.binpickd_flags));
-  if (!server.ok()) {
-    std::fprintf(stderr, "binpickd did not start:\n%s\n", server.log().c_str());
-    return 2;
+// The replicas of one run on one fresh database: the first creates and migrates it, then the others open it.
+struct Deployment {
+  std::vector<std::unique_ptr<BinpickdProcess>> replicas;
+
+  const BinpickdProcess& first() const { return *replicas.front(); }
+  // The comma list of every replica (the cells balance over it with round robin).
+  std::string ListAddress() const {
+    std::string list;
+    for (const auto& r : replicas) list += (list.empty() ? "" : ",") + r->address();
+    return list;
   }
-  std::vector<std::unique_ptr<BinpickdProcess>> more;  // the other replicas, on the same database file
-  Front front{server.address(), o.only};
-  for (int r = 1; r < o.replicas; ++r) {
-    more.push_back(std::make_unique<BinpickdProcess>(dir.file("load.db"), SplitFlags(o.binpickd_flags)));
-    if (!more.back()->ok()) return 2;
-    front.address += "," + more.back()->address();
-  }
-  const auto replicas_cpu_s = [&] {
-    double s = CpuSeconds(server.pid());
-    for (const auto& r : more) s += CpuSeconds(r->pid());
+  double CpuS() const {
+    double s = 0;
+    for (const auto& r : replicas) s += CpuSeconds(r->pid());
     return s;
-  };
-  const PlantInputs in = RenderPlantInputs();
-  client::Client admin = server.NewClient();
-  Require(CreatePlantCatalog(admin));
+  }
+};
+
+// `n` replicas on `db`; nullptr (with the failing replica's log printed) when one does not start.
+std::unique_ptr<Deployment> Deploy(const std::string& db, int n, const std::string& flags) {
+  auto d = std::make_unique<Deployment>();
+  for (int r = 0; r < n; ++r) {
+    d->replicas.push_back(std::make_unique<BinpickdProcess>(db, SplitFlags(flags)));
+    if (!d->replicas.back()->ok()) {
+      std::fprintf(stderr, "binpickd did not start:\n%s\n", d->replicas.back()->log().c_str());
+      return nullptr;
+    }
+  }
+  return d;
+}
+
+// A new database for `backend`: a SQLite file in `dir`, or a new database on this run's PostgreSQL server (started
+// on first use with fsync on, as in production; stopped when the run ends).
+std::string NewDatabase(const std::string& backend, const TempDir& dir, std::unique_ptr<PostgresServer>* pg) {
+  static int count = 0;
+  if (backend == "sqlite") return dir.file("load-" + std::to_string(count++) + ".db");
+  if (*pg == nullptr) *pg = Require(PostgresServer::Start(/*fsync=*/true));
+  return Require((*pg)->CreateDatabase());
+}
+
+// The plant catalog, the cells (each with its token) and the bomber's cell, through the first replica.
+struct Plant {
   std::vector<std::string> tokens;
-  for (int i = 0; i < o.cells; ++i) tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
-  const std::string bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
+  std::string bomber_token;
+};
+Plant CreatePlant(const Deployment& d, const PlantInputs& in, int cells) {
+  client::Client admin = d.first().NewClient();
+  Require(CreatePlantCatalog(admin));
+  Plant plant;
+  for (int i = 0; i < cells; ++i) plant.tokens.push_back(Require(CreatePlantCell(admin, in, "cell-" + std::to_string(i))));
+  plant.bomber_token = Require(CreatePlantCell(admin, in, "bomber"));
+  return plant;
+}
+
+double LoadAverage1Min() {
+  std::ifstream in("/proc/loadavg");
+  double load = -1;
+  in >> load;
+  return load;
+}
+
+// One line of the throughput table.
+struct ThroughputRow {
+  std::string backend;
+  int replicas = 0;
+  int64_t picks = 0, errors = 0;
+  double picks_per_s = 0, replicas_cpu_s = 0, postgres_cpu_s = 0, load_average = 0, p50_ms = 0, p99_ms = 0;
+};
+
+void PrintRow(const ThroughputRow& r) {
+  const double per_pick = 1.0 / std::max<int64_t>(1, r.picks);
+  std::printf("  %-10s %8d %7lld %7lld %8.2f %12.3f %12.4f %12.3f %8.0f %8.0f %6.1f\n", r.backend.c_str(), r.replicas,
+              static_cast<long long>(r.picks), static_cast<long long>(r.errors), r.picks_per_s,
+              r.replicas_cpu_s * per_pick, r.postgres_cpu_s * per_pick,
+              (r.replicas_cpu_s + r.postgres_cpu_s) * per_pick, r.p50_ms, r.p99_ms, r.load_average);
+}
+
+void PrintRowHeader() {
+  std::printf("  %-10s %8s %7s %7s %8s %12s %12s %12s %8s %8s %6s\n", "backend", "replicas", "picks", "errors",
+              "picks/s", "CPU-s/pick", "db CPU-s/pk", "total/pick", "p50 ms", "p99 ms", "load");
+}
+
+// One run of the table: a fresh database, `n` replicas, the plant, the warm-up, then the timed phase.
+ThroughputRow MeasureThroughput(const LoadOptions& o, const std::string& backend, int n, const PlantInputs& in,
+                                const TempDir& dir, std::unique_ptr<PostgresServer>* pg) {
+  std::unique_ptr<Deployment> d = Deploy(NewDatabase(backend, dir, pg), n, o.binpickd_flags);
+  if (d == nullptr) std::exit(2);
+  const Plant plant = CreatePlant(*d, in, o.cells);
+  const Front front{d->ListAddress(), o.only};
+  WarmUp(d->first(), in, plant.tokens[0]);
+  RunPhase(d->first(), front, in, plant.tokens, nullptr, o.warmup_s);
+  const std::string pg_data = *pg != nullptr && backend != "sqlite" ? (*pg)->dir() + "/data" : "";
+  ThroughputRow row{backend, n};
+  row.load_average = LoadAverage1Min();
+  const double cpu_before = d->CpuS(), pg_before = PostgresCpuSeconds(pg_data);
+  std::map<std::string, Recorder::Kind> kinds = RunPhase(d->first(), front, in, plant.tokens, nullptr, o.duration_s);
+  row.replicas_cpu_s = d->CpuS() - cpu_before;
+  row.postgres_cpu_s = PostgresCpuSeconds(pg_data) - pg_before;
+  row.picks = SuccessfulPicks(kinds);
+  row.errors = Errors(kinds);
+  row.picks_per_s = row.picks / o.duration_s;
+  std::vector<double> ms;
+  for (auto& [kind, k] : kinds) {
+    if (kind.rfind("pick_", 0) == 0) ms.insert(ms.end(), k.ms.begin(), k.ms.end());
+  }
+  row.p50_ms = Percentile(ms, 0.5);
+  row.p99_ms = Percentile(ms, 0.99);
+  return row;
+}
+
+// --db and --replicas with more than one value: every backend with every replica count, one after the other, each
+// row printed as it is measured, then the whole table.
+int ThroughputTableMain(const LoadOptions& o) {
+  TempDir dir;
+  std::unique_ptr<PostgresServer> pg;
+  const PlantInputs in = RenderPlantInputs();
+  std::printf("binpick-load: throughput table, %d cells, %s picks, %.0f s warm-up + %.0f s timed per run, %u cores\n",
+              o.cells, o.only.empty() ? "mixed" : o.only.c_str(), o.warmup_s, o.duration_s,
+              std::thread::hardware_concurrency());
+  PrintRowHeader();
+  std::vector<ThroughputRow> rows;
+  for (const std::string& backend : o.dbs) {
+    for (const int n : o.replicas) {
+      rows.push_back(MeasureThroughput(o, backend, n, in, dir, &pg));
+      PrintRow(rows.back());
+    }
+  }
+  std::printf("throughput table (CPU-s/pick: the replicas' CPU per successful pick; db: PostgreSQL's server processes; "
+              "load: 1-min load average at the start of the timed phase):\n");
+  PrintRowHeader();
+  int64_t errors = 0;
+  for (const ThroughputRow& r : rows) {
+    PrintRow(r);
+    errors += r.errors;
+  }
+  std::printf("%s\n", errors == 0 ? "PASS" : "FAIL");
+  return errors == 0 ? 0 : 1;
+}
+
+int Main(const LoadOptions& o) {
+  if (o.dbs.size() > 1 || o.replicas.size() > 1) return ThroughputTableMain(o);
+  TempDir dir;
+  std::unique_ptr<PostgresServer> pg;
+  std::unique_ptr<Deployment> d = Deploy(NewDatabase(o.dbs.front(), dir, &pg), o.replicas.front(), o.binpickd_flags);
+  if (d == nullptr) return 2;
+  const BinpickdProcess& server = d->first();
+  const Front front{d->ListAddress(), o.only};
+  const PlantInputs in = RenderPlantInputs();
+  const Plant plant = CreatePlant(*d, in, o.cells);
+  const std::vector<std::string>& tokens = plant.tokens;
   WarmUp(server, in, tokens[0]);
   RunPhase(server, front, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
-  const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(bomber_token) : std::vector<Bomb>{};
+  const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(plant.bomber_token) : std::vector<Bomb>{};
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
   std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after %.0f s of warm-up %lld KiB\n", o.cells,
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
@@ -331,12 +491,12 @@ int Main(const LoadOptions& o) {
   std::map<std::string, Recorder::Kind> quiet, bombed;
   int64_t rss_quiet = rss_start;
   if (o.compare || !o.bomber) {
-    const double cpu_before = replicas_cpu_s();
+    const double cpu_before = d->CpuS();
     quiet = RunPhase(server, front, in, tokens, nullptr, o.duration_s, o.rss_every_s);
-    const double cpu_s = replicas_cpu_s() - cpu_before;
+    const double cpu_s = d->CpuS() - cpu_before;
     rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
     PrintPhase("cells alone:", quiet);
-    PrintThroughput(quiet, o.duration_s, cpu_s, o.replicas);
+    PrintThroughput(quiet, o.duration_s, cpu_s, o.replicas.front());
     std::printf("binpickd RSS after the cells alone: %lld KiB (%+.1f %% since warm-up)\n",
                 static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
   }
@@ -373,8 +533,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rss-every-s", o.rss_every_s, "print binpickd's RSS this often (0 = never)")->capture_default_str();
   app.add_option("--binpickd-flags", o.binpickd_flags, "extra binpickd flags, space separated");
-  app.add_option("--replicas", o.replicas, "binpickd processes on one database; the cells balance over all of them")
-      ->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--replicas", o.replicas,
+                 "binpickd processes on one database; the cells balance over all of them (a list, e.g. 1,2,3: one "
+                 "throughput run per count)")
+      ->delimiter(',')->check(CLI::Range(1, 16));
+  app.add_option("--db", o.dbs,
+                 "the database: sqlite (a file) or postgresql (a throw-away PostgreSQL 15 started here: initdb + "
+                 "pg_ctl, as root as the postgres user); both, e.g. sqlite,postgresql: the table side by side")
+      ->delimiter(',')->check(CLI::IsMember({"sqlite", "postgresql"}));
   app.add_option("--only", o.only, "cells send only this pick: 2d or 3d (default: 2D, catalog, 3D, catalog)")
       ->check(CLI::IsMember({"2d", "3d"}));
   CLI11_PARSE(app, argc, argv);

@@ -119,6 +119,20 @@ std::map<std::string, std::string> AllRevisions(const BinpickdProcess& server) {
   return out;
 }
 
+// A failed grasp of cell c1 as binpick-cell reports it, with its report_id.
+v1::ReportPickOutcomeRequest SlippedReport() {
+  v1::ReportPickOutcomeRequest report;
+  report.set_cell("cells/c1");
+  report.set_part("parts/l-joint");
+  report.set_grasp_point("arm_x_end");
+  report.set_success(false);
+  report.set_reason("slipped");
+  for (double v : {0.1, 0.2, 0.3}) report.mutable_x_wt()->add_position_m(v);
+  for (double v : {1.0, 0.0, 0.0, 0.0}) report.mutable_x_wt()->add_quaternion_wxyz(v);
+  report.set_report_id("0123456789abcdef-1");
+  return report;
+}
+
 // Second and third revisions of the part, the cell and a calibration; one reported outcome.
 void MakeRevisions(const BinpickdProcess& server, const std::string& cell_token) {
   client::Client c = server.NewClient();
@@ -146,16 +160,8 @@ void MakeRevisions(const BinpickdProcess& server, const std::string& cell_token)
   uk.mutable_update_mask()->add_paths("x_ws");
   ASSERT_TRUE(c.calibrations().UpdateCalibration(c.NewContext().get(), uk, &calibration).ok());
   client::Client cell = server.NewClient(cell_token);
-  v1::ReportPickOutcomeRequest report;
-  report.set_cell("cells/c1");
-  report.set_part("parts/l-joint");
-  report.set_grasp_point("arm_x_end");
-  report.set_success(false);
-  report.set_reason("slipped");
-  for (double v : {0.1, 0.2, 0.3}) report.mutable_x_wt()->add_position_m(v);
-  for (double v : {1.0, 0.0, 0.0, 0.0}) report.mutable_x_wt()->add_quaternion_wxyz(v);
   v1::ReportPickOutcomeResponse reported;
-  const grpc::Status s = cell.picks().ReportPickOutcome(cell.NewContext().get(), report, &reported);
+  const grpc::Status s = cell.picks().ReportPickOutcome(cell.NewContext().get(), SlippedReport(), &reported);
   ASSERT_TRUE(s.ok()) << s.error_message();
 }
 
@@ -204,6 +210,11 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
   ASSERT_TRUE(cell.picks().GetPickStats(cell.NewContext().get(), stats_request, &stats).ok());
   ASSERT_EQ(stats.grasp_points_size(), 1);
   EXPECT_EQ(stats.grasp_points(0).attempts(), 1);
+  // Its report_id came along too: the same report retried against the new database is still one row.
+  v1::ReportPickOutcomeResponse reported;
+  ASSERT_TRUE(cell.picks().ReportPickOutcome(cell.NewContext().get(), SlippedReport(), &reported).ok());
+  ASSERT_TRUE(cell.picks().GetPickStats(cell.NewContext().get(), stats_request, &stats).ok());
+  EXPECT_EQ(stats.attempts(), 1);
   const CommandResult again = cli(new_server, "admin import --in " + file);
   EXPECT_EQ(again.exit_code, static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION)) << again.out;
 }

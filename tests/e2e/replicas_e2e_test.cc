@@ -145,6 +145,68 @@ TEST_F(ReplicasE2E, APlanPicksInFlightOnAKilledReplicaIsRetriedOnTheOtherAndAnsw
   }
 }
 
+v1::ReportPickOutcomeRequest PlantReport(const std::string& report_id, bool success) {
+  v1::ReportPickOutcomeRequest report;
+  report.set_cell("cells/c1");
+  report.set_part("parts/l-joint");
+  report.set_grasp_point("arm_x_end");
+  *report.mutable_x_wt() = server::PoseToProto(Eigen::Isometry3d(Eigen::Translation3d(0.4, -0.1, 0.01)));
+  report.set_success(success);
+  report.set_report_id(report_id);
+  return report;
+}
+
+int64_t Attempts(client::Client& c) {
+  v1::GetPickStatsRequest req;
+  req.set_cell("cells/c1");
+  v1::PickStats stats;
+  const grpc::Status s = c.picks().GetPickStats(c.NewContext().get(), req, &stats);
+  return s.ok() ? stats.attempts() : -1;
+}
+
+grpc::Status Report(client::Client& c, const v1::ReportPickOutcomeRequest& report) {
+  v1::ReportPickOutcomeResponse ack;
+  return c.picks().ReportPickOutcome(c.NewContext().get(), report, &ack);
+}
+
+// ReportPickOutcome is idempotent by its report_id, so the clients' policy retries it: the same report sent to
+// both replicas at once (a retry that reached the second while the first stored it) is OK on both and one row, a
+// different report under its id is ALREADY_EXISTS; a report cut by a replica killed before it answered (stopped
+// with SIGSTOP when the call reaches it, then SIGKILL) is retried on the other and recorded once.
+TEST_F(ReplicasE2E, AReportSentToBothReplicasIsOneRowAndOneCutByAKillIsRetriedOnTheOther) {
+  client::Client on_a = a_.NewClient(), on_b = b_.NewClient();
+  const v1::ReportPickOutcomeRequest report = PlantReport("e2e-both", true);
+  std::future<grpc::Status> via_a = std::async(std::launch::async, [&] { return Report(on_a, report); });
+  const grpc::Status via_b = Report(on_b, report);
+  EXPECT_TRUE(via_b.ok()) << via_b.error_message();
+  EXPECT_TRUE(via_a.get().ok());
+  EXPECT_TRUE(Report(on_a, report).ok());
+  EXPECT_EQ(Attempts(on_b), 1);
+  EXPECT_EQ(Report(on_b, PlantReport("e2e-both", false)).error_code(), grpc::StatusCode::ALREADY_EXISTS);
+
+  client::Client both = ClientFor(a_.address() + "," + b_.address());
+  ASSERT_TRUE(both.channel()->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // both subchannels connected and health-checked
+  ASSERT_EQ(kill(a_.pid(), SIGSTOP), 0);
+  // Round robin alternates: within two reports one goes to the stopped a and hangs (one on b answers in ms; 10 s
+  // is only the bound that tells the two apart on a loaded machine).
+  int sent = 0;
+  bool cut = false;
+  while (!cut && sent < 2) {
+    const v1::ReportPickOutcomeRequest next = PlantReport("e2e-cut-" + std::to_string(sent++), true);
+    std::future<grpc::Status> call = std::async(std::launch::async, [&] { return Report(both, next); });
+    if (call.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+      a_.Stop(/*hard=*/true);
+      cut = true;
+    }
+    const grpc::Status status = call.get();
+    EXPECT_TRUE(status.ok()) << sent << ": " << status.error_message();
+  }
+  ASSERT_TRUE(cut) << "no report reached replica a";
+  EXPECT_EQ(Attempts(on_b), 1 + sent);
+  EXPECT_EQ(CountMatches(b_.log(), "rpc method=ReportPickOutcome .*status=OK.* retry_attempt=[0-9]"), 1) << b_.log();
+}
+
 // (These tests reap binpickd themselves to read its exit code; BinpickdProcess's own Stop afterwards finds no child
 // and returns at once.)
 

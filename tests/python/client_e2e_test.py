@@ -71,6 +71,14 @@ class PythonClientE2E(unittest.TestCase):
         cell.report_outcome("cells/belt", "parts/l-joint", reply.grasps[0], success=True)
         stats = cell.call(cell.picks.GetPickStats, picks_pb2.GetPickStatsRequest(cell="cells/belt"))
         self.assertEqual(stats.successes, 1)
+        # The same report sent again under its id (a retry) adds nothing; another report under it is refused.
+        cell.report_outcome("cells/belt", "parts/l-joint", reply.grasps[0], success=True, report_id="py-1")
+        cell.report_outcome("cells/belt", "parts/l-joint", reply.grasps[0], success=True, report_id="py-1")
+        with self.assertRaises(grpc.RpcError) as caught:
+            cell.report_outcome("cells/belt", "parts/l-joint", reply.grasps[0], success=False, report_id="py-1")
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.ALREADY_EXISTS)
+        stats = cell.call(cell.picks.GetPickStats, picks_pb2.GetPickStatsRequest(cell="cells/belt"))
+        self.assertEqual((stats.attempts, stats.successes), (2, 2))
 
     def test_errors_carry_the_grpc_code(self):
         with self.assertRaises(grpc.RpcError) as caught:
@@ -191,7 +199,8 @@ class PythonClientFailoverE2E(unittest.TestCase):
         self.assertEqual(config["loadBalancingConfig"], [{"round_robin": {}}])
         retried = {(n["service"], n["method"]) for n in config["methodConfig"][0]["name"]}
         self.assertIn(("binpick.v1.PickService", "PlanPicks"), retried)
-        self.assertNotIn(("binpick.v1.PickService", "ReportPickOutcome"), retried)
+        self.assertIn(("binpick.v1.PickService", "ReportPickOutcome"), retried)  # idempotent by its report_id
+        self.assertNotIn(("binpick.v1.PartService", "CreatePart"), retried)
 
 
 if __name__ == "__main__":

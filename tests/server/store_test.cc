@@ -4,8 +4,13 @@
 #include "server/store/store.h"
 
 #include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <functional>
 #include <set>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -220,6 +225,115 @@ TEST_P(StoreTest, MeshesOutcomesAndFailuresRoundTrip) {
   EXPECT_GT((*failures)[0].time_us, 0);
 }
 
+// A report with a report_id is recorded once: sent again (a retry) it is OK and adds no row; another outcome under
+// the same id is AlreadyExists; the key is per cell; reports without an id are not deduplicated.
+TEST_P(StoreTest, AReportRepeatedUnderItsIdIsOneRowAndAnotherOutcomeUnderItIsAlreadyExists) {
+  auto store = *Store::Open({db_});
+  ASSERT_TRUE(store->Write({NewResource("cells/c", "cells"), NewResource("cells/d", "cells")}, false).ok());
+  PickOutcome report{"cells/c", "parts/p", "g1", true, "", 0.1, -0.2, 0.30000000000000004, 0};
+  report.report_id = "run-1";
+  ASSERT_TRUE(store->RecordPickOutcome(report).ok());
+  const absl::Status again = store->RecordPickOutcome(report);
+  EXPECT_TRUE(again.ok()) << again;
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes"), 1);
+  EXPECT_EQ((*store->CountPickOutcomes("cells/c"))[0].attempts, 1);
+  for (auto change : std::vector<std::function<void(PickOutcome&)>>{
+           [](PickOutcome& o) { o.success = false; }, [](PickOutcome& o) { o.grasp_point = "g2"; },
+           [](PickOutcome& o) { o.z_m = 0.3; }, [](PickOutcome& o) {
+             o.attempted = false;
+             o.success = false;
+           }}) {
+    PickOutcome other = report;
+    change(other);
+    const absl::Status refused = store->RecordPickOutcome(other);
+    EXPECT_EQ(refused.code(), absl::StatusCode::kAlreadyExists) << refused;
+    EXPECT_NE(refused.message().find("run-1"), std::string::npos) << refused;
+  }
+  PickOutcome on_other_cell = report;
+  on_other_cell.cell = "cells/d";
+  EXPECT_TRUE(store->RecordPickOutcome(on_other_cell).ok());
+  PickOutcome without_id = report;
+  without_id.report_id = "";
+  ASSERT_TRUE(store->RecordPickOutcome(without_id).ok());
+  ASSERT_TRUE(store->RecordPickOutcome(without_id).ok());
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes"), 4);
+  report.cell = "cells/none";
+  EXPECT_EQ(store->RecordPickOutcome(report).code(), absl::StatusCode::kNotFound);
+}
+
+// Replicas, each on a Store (and so connections) of its own, get the same reports at the same time (a client's
+// retry reached a second replica while the first was still writing): every call is OK and each report is one row.
+TEST_P(StoreTest, TheSameReportsSentToSeveralReplicasAtOnceAreOneRowEach) {
+  constexpr int kReplicas = 4, kReports = 30;
+  {
+    auto first = Store::Open({db_});
+    ASSERT_TRUE(first.ok()) << first.status();
+    ASSERT_TRUE((*first)->Write({NewResource("cells/c", "cells")}, false).ok());
+  }
+  std::atomic<int> failed{0};
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kReplicas; ++i) {
+    threads.emplace_back([&] {
+      auto store = Store::Open({db_});
+      if (!store.ok()) return void(++failed);
+      for (int r = 0; r < kReports; ++r) {
+        PickOutcome report{"cells/c", "parts/p", "g" + std::to_string(r % 3), r % 2 == 0, "", 0.01 * r, 0, 0, 0};
+        report.report_id = "run-" + std::to_string(r);
+        if (absl::Status s = (*store)->RecordPickOutcome(report); !s.ok()) {
+          ADD_FAILURE() << s;
+          ++failed;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failed, 0);
+  EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes"), kReports);
+  EXPECT_EQ(CountRows("SELECT COUNT(DISTINCT report_id) FROM pick_outcomes"), kReports);
+}
+
+// PostgreSQL: a token replaced or deleted through one replica's store is dropped from every other replica's token
+// cache at the commit (NOTIFY binpick_tokens, heard by each store's PgTokenListener), not after the cache's TTL
+// (60 s here, so only the notification can explain a refusal within the 10 s this test waits).
+TEST_P(StoreTest, ARevokedTokenIsRefusedByEveryReplicaAtOnceNotAfterTheTtl) {
+  if (GetParam() != StoreBackend::kPostgres) GTEST_SKIP() << "PostgreSQL only (SQLite: the 2 s TTL bounds it)";
+  StoreOptions options = Options();
+  options.token_cache_ttl_ms = 60000;
+  auto writer = *Store::Open(options);
+  ResourceWrite cell = NewResource("cells/c", "cells");
+  cell.token_sha256 = "old";
+  ASSERT_TRUE(writer->Write({cell}, false).ok());
+  std::vector<std::unique_ptr<Store>> replicas;
+  for (int i = 0; i < 3; ++i) {
+    replicas.push_back(*Store::Open(options));
+    ASSERT_EQ(*replicas.back()->CellOfToken("old"), "cells/c");  // now cached for 60 s
+  }
+  // The replicas' stores refuse `token` within 10 s; the slowest one's delay.
+  const auto refused_by_all = [&](const std::string& token) {
+    const auto start = std::chrono::steady_clock::now();
+    for (auto& replica : replicas) {
+      while (replica->CellOfToken(token).ok()) {
+        if (std::chrono::steady_clock::now() - start > std::chrono::seconds(10)) return std::chrono::milliseconds(-1);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    }
+    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start);
+  };
+  cell.expected_revision = 1;
+  cell.token_sha256 = "new";
+  ASSERT_TRUE(writer->Write({cell}, false).ok());  // the token is rotated
+  const std::chrono::milliseconds rotated = refused_by_all("old");
+  EXPECT_GE(rotated.count(), 0) << "a replica still accepted the replaced token after 10 s";
+  EXPECT_LT(rotated.count(), 2000) << "not faster than the default 2 s TTL";
+  for (auto& replica : replicas) ASSERT_EQ(*replica->CellOfToken("new"), "cells/c");
+  ASSERT_TRUE(writer->Delete("cells/c").ok());  // the cell is deleted with its token
+  const std::chrono::milliseconds deleted = refused_by_all("new");
+  EXPECT_GE(deleted.count(), 0) << "a replica still accepted the deleted cell's token after 10 s";
+  EXPECT_LT(deleted.count(), 2000);
+  std::printf("token refused by every replica %lld ms after the rotation, %lld ms after the delete\n",
+              static_cast<long long>(rotated.count()), static_cast<long long>(deleted.count()));
+}
+
 // A text with a NUL character (valid UTF-8 in a proto string) is stored whole (SQLite) or refused
 // (PostgreSQL, whose text type cannot hold it), never cut at the NUL.
 TEST_P(StoreTest, ATextWithANulIsKeptWholeOrRefusedNeverCut) {
@@ -250,7 +364,9 @@ TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
   calibration.expected_revision = 1;
   calibration.resource.body = "second";
   ASSERT_TRUE(source->Write({calibration}, true).ok());
-  ASSERT_TRUE(source->RecordPickOutcome({"cells/c", "parts/p", "g", true, "", 1, 2, 3, 0}).ok());
+  PickOutcome reported{"cells/c", "parts/p", "g", true, "", 1, 2, 3, 0};
+  reported.report_id = "run-7";
+  ASSERT_TRUE(source->RecordPickOutcome(reported).ok());
   auto exported = source->Export();
   ASSERT_TRUE(exported.ok()) << exported.status();
   ASSERT_EQ(exported->resources.size(), 3u);
@@ -281,6 +397,10 @@ TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
     EXPECT_EQ(*(*copy)->CellOfToken("token-hash"), "cells/c");
     EXPECT_EQ(again->outcomes.size(), 1u);
     EXPECT_EQ(again->outcomes[0].time_us, exported->outcomes[0].time_us);
+    EXPECT_EQ(again->outcomes[0].report_id, "run-7");
+    // The id came along: the report retried against the new database is still recorded once.
+    ASSERT_TRUE((*copy)->RecordPickOutcome(reported).ok());
+    EXPECT_EQ((*copy)->Export()->outcomes.size(), 1u);
     EXPECT_EQ((*copy)->Delete("parts/p").code(), absl::StatusCode::kFailedPrecondition);  // the ref came along
     if (target == StoreBackend::kSqlite) std::filesystem::remove(target_db);
   }

@@ -12,6 +12,7 @@ The generated stubs (binpick/v1/*_pb2*.py) must be importable: the build writes 
 import ipaddress
 import json
 import sys
+import uuid
 
 import grpc
 
@@ -35,11 +36,12 @@ def _target_host(address):
 
 # The calls that change nothing, retried on UNAVAILABLE on another replica (the C++ client's ServiceConfigJson,
 # clients/cpp/binpick_client.h): reads, GetPickStats, VerifySensorToWorld and PlanPicks (it moves no robot and
-# writes nothing). Writes, Solve* and ReportPickOutcome are not retried.
+# writes nothing), and ReportPickOutcome, idempotent by its report_id (report_outcome always sets one). Writes and
+# Solve* are not retried.
 _RETRIED = (("PartService", ("GetPart", "ListParts")), ("GripperService", ("GetGripper", "ListGrippers")),
             ("CellService", ("GetCell", "ListCells")),
             ("CalibrationService", ("GetCalibration", "ListCalibrations", "VerifySensorToWorld")),
-            ("PickService", ("PlanPicks", "GetPickStats")))
+            ("PickService", ("PlanPicks", "GetPickStats", "ReportPickOutcome")))
 
 SERVICE_CONFIG = json.dumps({
     "loadBalancingConfig": [{"round_robin": {}}],
@@ -153,10 +155,13 @@ class Client:
                                              debug_png=debug_png, image=picks_pb2.Image(data=image_png))
         return self.call(self.picks.PlanPicks, request)
 
-    def report_outcome(self, cell, part, grasp, success, reason=""):
-        """Tells the server how an executed grasp (a PlanPicksResponse.grasps entry) went."""
+    def report_outcome(self, cell, part, grasp, success, reason="", report_id=None):
+        """Tells the server how an executed grasp (a PlanPicksResponse.grasps entry) went. `report_id` (default: a
+        new random UUID) makes it idempotent: the retry policy may send it again, also to another replica, and the
+        server keeps one row; pass the same id to send the same report again by hand."""
         request = picks_pb2.ReportPickOutcomeRequest(cell=cell, part=part, grasp_point=grasp.grasp_point,
-                                                     x_wt=grasp.x_wt, success=success, reason=reason)
+                                                     x_wt=grasp.x_wt, success=success, reason=reason,
+                                                     report_id=report_id or uuid.uuid4().hex)
         return self.call(self.picks.ReportPickOutcome, request)
 
     def list_parts(self, page_size=100):
