@@ -202,6 +202,9 @@ class Killer(threading.Thread):
 def parse_cell_output(text):
     summary = re.search(r"summary: stopped: (\w+) .*?; (\d+) scans, (\d+) picks, (\d+) failed grasps", text)
     delivered = re.search(r"synthetic (?:belt|bin): (?:\d+ fed, |\d+ dropped, )(\d+) delivered", text)
+    # Every part the cell was given: on the belt those fed plus those still waiting upstream (a loop that stopped
+    # early has not fed them all), in the bin all are dropped at the start.
+    belt = re.search(r"synthetic belt: (\d+) fed, .* (\d+) not fed", text)
     total = re.search(r"synthetic (belt|bin): (\d+) (?:fed|dropped)", text)
     vision_ms = [float(v) for v in re.findall(r"vision ([0-9.]+) ms", text)]
     failed_reports = re.search(r"(\d+) outcome reports failed", text)
@@ -210,7 +213,8 @@ def parse_cell_output(text):
             "picks": int(summary.group(3)) if summary else -1,
             "failed": int(summary.group(4)) if summary else -1,
             "delivered": int(delivered.group(1)) if delivered else -1,
-            "total": int(total.group(2)) if total else -1, "vision_ms": vision_ms,
+            "total": (int(belt.group(1)) + int(belt.group(2)) if belt else int(total.group(2)) if total else -1),
+            "vision_ms": vision_ms,
             "failed_reports": int(failed_reports.group(1)) if failed_reports else 0}
 
 
