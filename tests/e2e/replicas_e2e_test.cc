@@ -105,11 +105,14 @@ TEST_F(ReplicasE2E, AGripperAndACalibrationChangedThroughOneReplicaAreUsedByTheN
 TEST_F(ReplicasE2E, APlanPicksInFlightOnAKilledReplicaIsRetriedOnTheOtherAndAnswered) {
   client::Client both = ClientFor(a_.address() + "," + b_.address());
   ASSERT_TRUE(both.channel()->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10)));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // both subchannels connected and health-checked
-  for (int i = 0; i < 6; ++i) {
+  // Both subchannels connected and health-checked: calls until b has served two (polled: on a loaded machine the
+  // second subchannel may take more than a fixed half second to become ready).
+  for (const auto until = Clock::now() + std::chrono::seconds(20);
+       CountMatches(b_.log(), "rpc method=ListParts") < 2 && Clock::now() < until;) {
     v1::ListPartsRequest req;
     v1::ListPartsResponse resp;
     ASSERT_TRUE(both.parts().ListParts(both.NewContext().get(), req, &resp).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   EXPECT_GE(CountMatches(b_.log(), "rpc method=ListParts"), 2) << "round robin sent nothing to b";
   // A 3D pick takes a second or more here: look which replica spends CPU on it, kill that one mid-call. Several
@@ -186,13 +189,22 @@ TEST_F(ReplicasE2E, AReportSentToBothReplicasIsOneRowAndOneCutByAKillIsRetriedOn
 
   client::Client both = ClientFor(a_.address() + "," + b_.address());
   ASSERT_TRUE(both.channel()->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10)));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // both subchannels connected and health-checked
+  // Both subchannels ready: reads until one of them was not served by b (so a served it; polled, not a fixed wait).
+  const auto reads_on_b = [&, before = CountMatches(b_.log(), "rpc method=GetPickStats")] {
+    return CountMatches(b_.log(), "rpc method=GetPickStats") - before;
+  };
+  int reads = 0;
+  for (const auto until = Clock::now() + std::chrono::seconds(20); reads_on_b() >= reads && Clock::now() < until;
+       ++reads) {
+    ASSERT_GE(Attempts(both), 0);
+  }
+  ASSERT_LT(reads_on_b(), reads) << "round robin never reached a";
   ASSERT_EQ(kill(a_.pid(), SIGSTOP), 0);
-  // Round robin alternates: within two reports one goes to the stopped a and hangs (one on b answers in ms; 10 s
-  // is only the bound that tells the two apart on a loaded machine).
+  // Round robin alternates over the ready subchannels: one of the next reports goes to the stopped a and hangs (one
+  // on b answers in ms; 10 s is only the bound that tells the two apart on a loaded machine).
   int sent = 0;
   bool cut = false;
-  while (!cut && sent < 2) {
+  for (const auto until = Clock::now() + std::chrono::seconds(30); !cut && Clock::now() < until;) {
     const v1::ReportPickOutcomeRequest next = PlantReport("e2e-cut-" + std::to_string(sent++), true);
     std::future<grpc::Status> call = std::async(std::launch::async, [&] { return Report(both, next); });
     if (call.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
