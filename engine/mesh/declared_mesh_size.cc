@@ -9,6 +9,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/string_view.h"
@@ -62,25 +63,51 @@ absl::StatusOr<DeclaredMeshSize> StlSize(absl::string_view data) {
   return size;
 }
 
+// The vertex index of each corner of an OBJ f/l/p line ("7", "7/2", "7//3", "-1"): an integer, not 0, a negative
+// one counting back from the `vertices_so_far`; the largest positive one raised into *max_index (checked against
+// the whole file's vertices at its end: assimp resolves forward references). assimp's OBJ loader throws on an index
+// out of range once the faces are built and leaks the mesh it was building when another group's mesh came first.
+absl::Status CheckObjCorners(const std::vector<absl::string_view>& corners, int64_t element,
+                             int64_t vertices_so_far, int64_t* max_index) {
+  for (absl::string_view corner : corners) {
+    int64_t index = 0;
+    if (!absl::SimpleAtoi(corner.substr(0, corner.find('/')), &index) || index == 0 ||
+        (index < 0 && -index > vertices_so_far)) {
+      return absl::InvalidArgumentError(absl::StrCat("OBJ element ", element, " (f, l or p) has corner '", corner,
+                                                     "', not the index of a vertex (", vertices_so_far,
+                                                     " defined before it)"));
+    }
+    *max_index = std::max(*max_index, index);
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
   DeclaredMeshSize size;
+  int64_t elements = 0, max_index = 0;
   for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar("\r\n"))) {
     line = absl::StripLeadingAsciiWhitespace(line);
     if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
+    const std::vector<absl::string_view> tokens = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
+                                                                absl::SkipEmpty());
     if (line[0] == 'v') {
       ++size.vertices;
       // assimp's OBJ loader throws on a malformed number ("3.5-59") and leaks what it built.
-      for (absl::string_view token : absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"), absl::SkipEmpty())) {
+      for (absl::string_view token : tokens) {
         if (!IsRealNumber(token)) {
           return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", size.vertices, " has '", token,
                                                          "', not a number"));
         }
       }
-    } else if (line[0] == 'f') {  // a polygon of n corners becomes n - 2 triangles
-      const std::vector<absl::string_view> corners = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
-                                                                   absl::SkipEmpty());
-      size.triangles += std::max<int64_t>(1, static_cast<int64_t>(corners.size()) - 2);
+    } else if (line[0] == 'f' || line[0] == 'l' || line[0] == 'p') {
+      if (absl::Status s = CheckObjCorners(tokens, ++elements, size.vertices, &max_index); !s.ok()) return s;
+      // a polygon of n corners becomes n - 2 triangles
+      if (line[0] == 'f') size.triangles += std::max<int64_t>(1, static_cast<int64_t>(tokens.size()) - 2);
     }
+  }
+  if (max_index > size.vertices) {
+    return absl::InvalidArgumentError(absl::StrCat("OBJ refers to vertex ", max_index, " but defines ",
+                                                   size.vertices, " vertices"));
   }
   return size;
 }

@@ -29,7 +29,8 @@ set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOUR
 if(BINPICK_FUZZ)
   # The parser sources of binpick_engine, built with binpick_engine's own settings and dependencies (whose imported
   # targets are defined per directory, hence found again here).
-  find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration)
+  find_package(PCL 1.13 REQUIRED COMPONENTS common io filters features kdtree search registration sample_consensus
+               segmentation surface)
   find_package(embree 3 REQUIRED)
   add_library(binpick_fuzz_parsers STATIC ${PARSER_SOURCES})
   foreach(property INCLUDE_DIRECTORIES COMPILE_DEFINITIONS LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "absl/strings/match.h"
+
 namespace binpick {
 namespace {
 
@@ -64,6 +66,28 @@ TEST(DeclaredMeshSize, RefusesTruncatedOrMalformedHeadersAndOverlongLines) {
                              "abcd",
                              MeshFileFormat::kPly}}) {
     EXPECT_EQ(ReadDeclaredMeshSize(c.data, c.format).status().code(), absl::StatusCode::kInvalidArgument) << c.data;
+  }
+}
+
+// assimp's OBJ loader checks a face's vertex index only once it builds the meshes, throws, and leaks the mesh it was
+// building when an earlier group's mesh came first (libFuzzer's leak, tests/fuzz/corpus/mesh_import/
+// regression_leak_obj_index_out_of_range.obj); every corner is checked here instead.
+TEST(DeclaredMeshSize, RefusesObjCornersThatAreNotTheIndexOfAVertex) {
+  const std::string triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  for (const std::string& bad : {triangle + "f 1 2 3\ng a\nf 7 8 9\n", triangle + "f 1 2 4\n",
+                                 triangle + "f 1 2 -4\n", triangle + "f 0 1 2\n", triangle + "f 1 2 x\n",
+                                 triangle + "f 1/1 2/1 9/1\n", triangle + "l 1 5\n", triangle + "p 99\n",
+                                 "f -1 -2 -3\n" + triangle}) {
+    const absl::Status status = ReadDeclaredMeshSize(bad, MeshFileFormat::kObj).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_TRUE(absl::StrContains(status.message(), "vertex")) << status;
+  }
+  // Texture/normal references, negative (relative) indices and forward references are valid OBJ.
+  for (const std::string& good : {triangle + "vt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n", triangle + "f -3 -2 -1\n",
+                                  triangle + "f 1//1 2//1 3//1\ng b\nf 3 2 1\n", "f 1 2 3\n" + triangle}) {
+    absl::StatusOr<DeclaredMeshSize> size = ReadDeclaredMeshSize(good, MeshFileFormat::kObj);
+    ASSERT_TRUE(size.ok()) << good << ": " << size.status();
+    EXPECT_EQ(size->vertices, 3) << good;
   }
 }
 
