@@ -1,5 +1,7 @@
 // binpickd: the binpick gRPC server. Flags (and environment variables) in --help; see README.
 
+#include <malloc.h>
+
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -63,6 +65,8 @@ struct Flags {
   std::vector<std::string> record_cells;
   std::string record_dir;
   int64_t record_max_mib = 1024;
+  int malloc_arena_max = 2;
+  int64_t malloc_mmap_threshold_kib = 1024;
 };
 
 // Flags for running as one of several replicas behind a balancer (issue #18).
@@ -93,6 +97,26 @@ void AddHttpFlags(CLI::App& app, Flags* f) {
       ->envname("BINPICK_RECORD_PICKS_PER_CELL")->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--record-cells", f->record_cells, "record only these cells (cells/x,...; default: every cell)")
       ->delimiter(',')->envname("BINPICK_RECORD_CELLS");
+}
+
+// glibc malloc: freed memory stays resident inside the arenas (one per thread up to 8 per core) and large blocks
+// come from them too once glibc raised its mmap threshold; under load binpickd's RSS then grows with free bytes,
+// not with bytes in use (docs/operations.md, "Memory").
+void AddMallocFlags(CLI::App& app, Flags* f) {
+  app.add_option("--malloc-arena-max", f->malloc_arena_max, "glibc malloc arenas at most (mallopt M_ARENA_MAX; "
+                 "0 = glibc's default, 8 per core)")
+      ->envname("BINPICK_MALLOC_ARENA_MAX")->check(CLI::Range(0, 1024))->capture_default_str();
+  app.add_option("--malloc-mmap-threshold-kib", f->malloc_mmap_threshold_kib, "blocks of this size and more get "
+                 "their own mmap, returned to the system when freed (mallopt M_MMAP_THRESHOLD, fixed; 0 = glibc's "
+                 "dynamic threshold)")
+      ->envname("BINPICK_MALLOC_MMAP_THRESHOLD_KIB")->check(CLI::Range(int64_t{0}, int64_t{32768}))
+      ->capture_default_str();
+}
+
+// Applied before gRPC starts its threads.
+void ApplyMallocFlags(const Flags& f) {
+  if (f.malloc_arena_max > 0) mallopt(M_ARENA_MAX, f.malloc_arena_max);
+  if (f.malloc_mmap_threshold_kib > 0) mallopt(M_MMAP_THRESHOLD, static_cast<int>(f.malloc_mmap_threshold_kib << 10));
 }
 
 void AddFlags(CLI::App& app, Flags* f) {
@@ -135,6 +159,7 @@ void AddFlags(CLI::App& app, Flags* f) {
                  "'binpick replay' (docs/replay.md)")->envname("BINPICK_RECORD");
   app.add_option("--record-max-mib", f->record_max_mib, "most MiB of records per cell; the oldest are deleted first")
       ->envname("BINPICK_RECORD_MAX_MIB")->capture_default_str();
+  AddMallocFlags(app, f);
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -308,6 +333,7 @@ int main(int argc, char** argv) {
   Flags flags;
   AddFlags(app, &flags);
   CLI11_PARSE(app, argc, argv);
+  ApplyMallocFlags(flags);
 
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%eZ %l %v", spdlog::pattern_time_type::utc);

@@ -1,5 +1,10 @@
 #include "server/server_metrics.h"
 
+#include <malloc.h>
+#include <unistd.h>
+
+#include <fstream>
+
 #include "absl/strings/str_cat.h"
 
 namespace binpick::server {
@@ -42,6 +47,10 @@ ServerMetrics::ServerMetrics() {
                                {"operation"}, kLatencyBuckets);
   cache_lookups_ = r.AddCounter("binpick_derived_cache_lookups_total",
                                 "Derived-model cache lookups, by cache and result (hit/miss).", {"cache", "result"});
+  heap_bytes_ = r.AddGauge("binpick_process_heap_bytes",
+                           "glibc heap (mallinfo2): in_use (allocated), free (held in the arenas), mmapped.", {"kind"});
+  resident_bytes_ = r.AddGauge("binpick_process_resident_bytes", "Resident set size (RSS) of binpickd.", {});
+  r.AddCollector([this] { SampleProcessMemory(); });
 }
 
 void ServerMetrics::ObserveRpc(const std::string& method, const absl::Status& status, const std::string& cell,
@@ -73,6 +82,18 @@ void ServerMetrics::ObserveDatabase(const std::string& operation, double seconds
 void ServerMetrics::SetCacheCounts(const std::string& cache, int64_t hits, int64_t misses) {
   cache_lookups_->Set({cache, "hit"}, static_cast<double>(hits));
   cache_lookups_->Set({cache, "miss"}, static_cast<double>(misses));
+}
+
+void ServerMetrics::SampleProcessMemory() {
+  const struct mallinfo2 heap = mallinfo2();
+  heap_bytes_->Set({"in_use"}, static_cast<double>(heap.uordblks));
+  heap_bytes_->Set({"free"}, static_cast<double>(heap.fordblks));
+  heap_bytes_->Set({"mmapped"}, static_cast<double>(heap.hblkhd));
+  std::ifstream statm("/proc/self/statm");
+  int64_t size_pages = 0, resident_pages = 0;
+  if (statm >> size_pages >> resident_pages) {
+    resident_bytes_->Set({}, static_cast<double>(resident_pages) * static_cast<double>(sysconf(_SC_PAGESIZE)));
+  }
 }
 
 }  // namespace binpick::server

@@ -38,6 +38,9 @@ class ServerMetrics {
   void ObserveDatabase(const std::string& operation, double seconds);
   // Derived-model cache lookups so far (mirrored at scrape time; `cache`: "part_model", ...).
   void SetCacheCounts(const std::string& cache, int64_t hits, int64_t misses);
+  // glibc's heap now (mallinfo2: bytes in use, free inside the arenas, mmapped) and the resident set; sampled at
+  // every scrape, so a growing RSS can be told apart: in_use growing = a leak, free growing = allocator growth.
+  void SampleProcessMemory();
 
   // Calls running now and finished since start, over every method (the page's server health).
   double InFlightTotal() const { return in_flight_->Sum(); }
@@ -59,6 +62,8 @@ class ServerMetrics {
   MetricFamily* outcomes_;
   MetricFamily* db_seconds_;
   MetricFamily* cache_lookups_;
+  MetricFamily* heap_bytes_;
+  MetricFamily* resident_bytes_;
 };
 
 // Runs `call` (a store access) and, with `metrics`, records its time as database `operation`.

@@ -28,6 +28,7 @@
 
 #include "engine/common/percentile.h"
 #include "tests/e2e/binpickd_process.h"
+#include "tests/e2e/http_get.h"
 #include "tests/e2e/plant_fixture.h"
 #include "tests/e2e/process_memory.h"
 #include "tests/engine/common/hostile_input.h"
@@ -192,14 +193,34 @@ void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, C
   }
 }
 
-// Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off).
-void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::time_point end, double every_s) {
+// binpickd's console port (its /metrics), read from the port file binpickd writes; 0 when it has none.
+int HttpPort(const std::string& port_file) {
+  std::ifstream in(port_file);
+  int port = 0;
+  return in >> port ? port : 0;
+}
+
+// The value of one series of binpickd's /metrics ("binpick_process_heap_bytes{kind=\"in_use\"}"), or -1.
+double MetricValue(const std::string& metrics, const std::string& series) {
+  const size_t at = metrics.find("\n" + series + " ");
+  return at == std::string::npos ? -1 : std::atof(metrics.c_str() + at + series.size() + 2);
+}
+
+// Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off), and
+// beside it glibc's heap from /metrics: bytes in use (a leak grows them) and free in the arenas (allocator growth).
+void SampleRss(const BinpickdProcess& server, int http_port, Clock::time_point start, Clock::time_point end,
+               double every_s) {
   if (every_s <= 0) return;
   const auto step = std::chrono::milliseconds(static_cast<int64_t>(every_s * 1000));
   for (auto next = start + step; next < end; next += step) {
     std::this_thread::sleep_until(next);
-    std::printf("  t=%5.0f s binpickd RSS %lld KiB\n", std::chrono::duration<double>(Clock::now() - start).count(),
-                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")));
+    const std::string metrics = http_port > 0 ? HttpGet(http_port, "/metrics", kAdminToken).body : "";
+    std::printf("  t=%5.0f s binpickd RSS %lld KiB, heap in use %.0f KiB, free in arenas %.0f KiB, mmapped %.0f KiB\n",
+                std::chrono::duration<double>(Clock::now() - start).count(),
+                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")),
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"in_use\"}") / 1024,
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"free\"}") / 1024,
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"mmapped\"}") / 1024);
     std::fflush(stdout);
   }
 }
@@ -208,6 +229,7 @@ void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::ti
 struct Front {
   std::string address;
   std::string only;
+  int http_port = 0;  // the first replica's console (/metrics)
 };
 
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const Front& front,
@@ -222,7 +244,7 @@ std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, co
     threads.emplace_back([&, i] { CellLoop(front.address, front.only, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
   if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
-  threads.emplace_back([&] { SampleRss(server, start, end, rss_every_s); });
+  threads.emplace_back([&] { SampleRss(server, front.http_port, start, end, rss_every_s); });
   for (std::thread& t : threads) t.join();
   return rec.kinds();
 }
@@ -298,13 +320,17 @@ void PrintThroughput(const std::map<std::string, Recorder::Kind>& kinds, double 
 
 int Main(const LoadOptions& o) {
   TempDir dir;
-  BinpickdProcess server(dir.file("load.db"), SplitFlags(o.binpickd_flags));
+  std::vector<std::string> flags = SplitFlags(o.binpickd_flags);
+  if (o.rss_every_s > 0) {  // its /metrics gives the heap beside the RSS samples
+    flags.insert(flags.end(), {"--http-listen", "127.0.0.1:0", "--http-port-file", dir.file("http.port")});
+  }
+  BinpickdProcess server(dir.file("load.db"), flags);
   if (!server.ok()) {
     std::fprintf(stderr, "binpickd did not start:\n%s\n", server.log().c_str());
     return 2;
   }
   std::vector<std::unique_ptr<BinpickdProcess>> more;  // the other replicas, on the same database file
-  Front front{server.address(), o.only};
+  Front front{server.address(), o.only, HttpPort(dir.file("http.port"))};
   for (int r = 1; r < o.replicas; ++r) {
     more.push_back(std::make_unique<BinpickdProcess>(dir.file("load.db"), SplitFlags(o.binpickd_flags)));
     if (!more.back()->ok()) return 2;
