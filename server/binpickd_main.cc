@@ -8,6 +8,9 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -66,7 +69,8 @@ struct Flags {
   std::string record_dir;
   int64_t record_max_mib = 1024;
   int malloc_arena_max = 2;
-  int64_t malloc_mmap_threshold_kib = 1024;
+  int64_t malloc_mmap_threshold_kib = 0;
+  double malloc_trim_s = 0;
 };
 
 // Flags for running as one of several replicas behind a balancer (issue #18).
@@ -111,7 +115,39 @@ void AddMallocFlags(CLI::App& app, Flags* f) {
                  "dynamic threshold)")
       ->envname("BINPICK_MALLOC_MMAP_THRESHOLD_KIB")->check(CLI::Range(int64_t{0}, int64_t{32768}))
       ->capture_default_str();
+  app.add_option("--malloc-trim-s", f->malloc_trim_s, "return the free pages held in the arenas to the system "
+                 "this often (malloc_trim; 0 = never)")
+      ->envname("BINPICK_MALLOC_TRIM_S")->check(CLI::Range(0.0, 3600.0))->capture_default_str();
 }
+
+// Calls malloc_trim(0) every `period` on its own thread until destroyed: the pages of freed image and cloud
+// buffers inside the arenas go back to the system instead of staying resident.
+class MallocTrimmer {
+ public:
+  explicit MallocTrimmer(double period_s) {
+    if (period_s <= 0) return;
+    const auto period = std::chrono::milliseconds(static_cast<int64_t>(period_s * 1000));
+    thread_ = std::thread([this, period] {
+      std::unique_lock<std::mutex> lock(mu_);
+      while (!cv_.wait_for(lock, period, [this] { return stop_; })) malloc_trim(0);
+    });
+  }
+  ~MallocTrimmer() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 // Applied before gRPC starts its threads.
 void ApplyMallocFlags(const Flags& f) {
@@ -374,6 +410,7 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const MallocTrimmer trimmer(flags.malloc_trim_s);  // after the mask: its thread must not take SIGTERM
 
   int port = 0;
   std::unique_ptr<grpc::Server> server = StartServer(flags, *std::move(credentials), &services, &port);

@@ -92,9 +92,10 @@ absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
                                                                 absl::SkipEmpty());
     if (line[0] == 'v') {
       ++size.vertices;
-      // assimp's OBJ loader throws on a malformed number ("3.5-59") and leaks what it built.
+      // assimp's OBJ loader throws on a malformed number ("3.5-59") and leaks what it built; it drops a vertex
+      // whose number starts with the point (".5", not "-.5"), so the faces would refer to the wrong vertices.
       for (absl::string_view token : tokens) {
-        if (!IsRealNumber(token)) {
+        if (!IsRealNumber(token) || token[0] == '.' || token[0] == ',') {
           return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", size.vertices, " has '", token,
                                                          "', not a number"));
         }

@@ -77,13 +77,17 @@ TEST(DeclaredMeshSize, RefusesObjCornersThatAreNotTheIndexOfAVertex) {
   for (const std::string& bad : {triangle + "f 1 2 3\ng a\nf 7 8 9\n", triangle + "f 1 2 4\n",
                                  triangle + "f 1 2 -4\n", triangle + "f 0 1 2\n", triangle + "f 1 2 x\n",
                                  triangle + "f 1/1 2/1 9/1\n", triangle + "l 1 5\n", triangle + "p 99\n",
-                                 "f -1 -2 -3\n" + triangle}) {
+                                 "f -1 -2 -3\n" + triangle,
+                                 // assimp drops a vertex whose number starts with the point: then 3 is out of range
+                                 std::string("v .5 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+                                 std::string("v 0 0 0\nv 1 0 0\nv 0 1 ,5\nf 1 2 3\n")}) {
     const absl::Status status = ReadDeclaredMeshSize(bad, MeshFileFormat::kObj).status();
     EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << bad;
     EXPECT_TRUE(absl::StrContains(status.message(), "vertex")) << status;
   }
   // Texture/normal references, negative (relative) indices and forward references are valid OBJ.
   for (const std::string& good : {triangle + "vt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n", triangle + "f -3 -2 -1\n",
+                                  std::string("v -.5 0 0\nv +.5 0 0\nv 0 1 0\nf 1 2 3\n"),
                                   triangle + "f 1//1 2//1 3//1\ng b\nf 3 2 1\n", "f 1 2 3\n" + triangle}) {
     absl::StatusOr<DeclaredMeshSize> size = ReadDeclaredMeshSize(good, MeshFileFormat::kObj);
     ASSERT_TRUE(size.ok()) << good << ": " << size.status();
