@@ -216,14 +216,34 @@ void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, C
   }
 }
 
-// Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off).
-void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::time_point end, double every_s) {
+// binpickd's console port (its /metrics), read from the port file binpickd writes; 0 when it has none.
+int HttpPort(const std::string& port_file) {
+  std::ifstream in(port_file);
+  int port = 0;
+  return in >> port ? port : 0;
+}
+
+// The value of one series of binpickd's /metrics ("binpick_process_heap_bytes{kind=\"in_use\"}"), or -1.
+double MetricValue(const std::string& metrics, const std::string& series) {
+  const size_t at = metrics.find("\n" + series + " ");
+  return at == std::string::npos ? -1 : std::atof(metrics.c_str() + at + series.size() + 2);
+}
+
+// Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off), and
+// beside it glibc's heap from /metrics: bytes in use (a leak grows them) and free in the arenas (allocator growth).
+void SampleRss(const BinpickdProcess& server, int http_port, Clock::time_point start, Clock::time_point end,
+               double every_s) {
   if (every_s <= 0) return;
   const auto step = std::chrono::milliseconds(static_cast<int64_t>(every_s * 1000));
   for (auto next = start + step; next < end; next += step) {
     std::this_thread::sleep_until(next);
-    std::printf("  t=%5.0f s binpickd RSS %lld KiB\n", std::chrono::duration<double>(Clock::now() - start).count(),
-                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")));
+    const std::string metrics = http_port > 0 ? HttpGet(http_port, "/metrics", kAdminToken).body : "";
+    std::printf("  t=%5.0f s binpickd RSS %lld KiB, heap in use %.0f KiB, free in arenas %.0f KiB, mmapped %.0f KiB\n",
+                std::chrono::duration<double>(Clock::now() - start).count(),
+                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")),
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"in_use\"}") / 1024,
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"free\"}") / 1024,
+                MetricValue(metrics, "binpick_process_heap_bytes{kind=\"mmapped\"}") / 1024);
     std::fflush(stdout);
   }
 }
@@ -232,6 +252,7 @@ void SampleRss(const BinpickdProcess& server, Clock::time_point start, Clock::ti
 struct Front {
   std::string address;
   std::string only;
+  int http_port = 0;  // the first replica's console (/metrics)
 };
 
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const Front& front,
@@ -246,7 +267,7 @@ std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, co
     threads.emplace_back([&, i] { CellLoop(front.address, front.only, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
   if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
-  threads.emplace_back([&] { SampleRss(server, start, end, rss_every_s); });
+  threads.emplace_back([&] { SampleRss(server, front.http_port, start, end, rss_every_s); });
   for (std::thread& t : threads) t.join();
   if (calls != nullptr) {
     for (const auto& [key, n] : rec.calls()) (*calls)[key] += n;
@@ -302,7 +323,8 @@ std::vector<std::string> SplitFlags(const std::string& flags) {
 // written into `dir`).
 std::vector<std::string> BinpickdFlags(const LoadOptions& o, const TempDir& dir) {
   std::vector<std::string> flags = SplitFlags(o.binpickd_flags);
-  if (!o.metrics_out.empty()) {
+  // The console: for --metrics-out, and for the heap figures beside the RSS samples (--rss-every-s).
+  if (!o.metrics_out.empty() || o.rss_every_s > 0) {
     for (const std::string& f : {std::string("--http-listen"), std::string("127.0.0.1:0"),
                                  std::string("--http-port-file"), dir.file("http.port")}) {
       flags.push_back(f);
@@ -535,7 +557,7 @@ int Main(const LoadOptions& o) {
                                          BinpickdFlags(o, dir), SplitFlags(o.binpickd_flags));
   if (d == nullptr) return 2;
   const BinpickdProcess& server = d->first();
-  const Front front{d->ListAddress(), o.only};
+  const Front front{d->ListAddress(), o.only, HttpPort(dir.file("http.port"))};
   const PlantInputs in = RenderPlantInputs();
   const Plant plant = CreatePlant(*d, in, o.cells);
   const std::vector<std::string>& tokens = plant.tokens;
