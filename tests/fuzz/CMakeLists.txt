@@ -22,7 +22,7 @@ set(DRIVER_SOURCES
   ${PROJECT_SOURCE_DIR}/clients/cell/tcp_line_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/ur_script_driver.cc
   ${PROJECT_SOURCE_DIR}/clients/cell/rotation_conventions.cc ${PROJECT_SOURCE_DIR}/clients/cell/tcp_connection.cc
   ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/move_check.cc
-  ${PROJECT_SOURCE_DIR}/clients/cell/line_pose_reply.cc)
+  ${PROJECT_SOURCE_DIR}/clients/cell/line_pose_reply.cc ${PROJECT_SOURCE_DIR}/clients/cell/bounded_resolve.cc)
 # The CLI's JSON files (binpick_client would add its gRPC stubs; binpick_proto still links gRPC, see README).
 set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOURCE_DIR}/clients/cpp/resource_files.cc)
 
