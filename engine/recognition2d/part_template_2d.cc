@@ -79,7 +79,7 @@ absl::StatusOr<PartTemplate2d> PartTemplate2d::FromMaskPng(const std::string& pn
   return FromMask(gray >= 128, m_per_px, p_mask_O);
 }
 
-absl::StatusOr<PartTemplate2d> PartTemplate2d::FromBinary(cv::Mat mask, double m_per_px, cv::Point2d p_mask_O) {
+absl::StatusOr<PartTemplate2d> PartTemplate2d::FromBinary(const cv::Mat& mask, double m_per_px, cv::Point2d p_mask_O) {
   PartTemplate2d t;
   t.mask_ = mask;
   t.m_per_px_ = m_per_px;

@@ -47,7 +47,7 @@ class PartTemplate2d {
   cv::Point2d OToMask(const cv::Point2d& p_O) const { return p_O * (1.0 / m_per_px_) + p_mask_O_; }
 
  private:
-  static absl::StatusOr<PartTemplate2d> FromBinary(cv::Mat mask, double m_per_px, cv::Point2d p_mask_O);
+  static absl::StatusOr<PartTemplate2d> FromBinary(const cv::Mat& mask, double m_per_px, cv::Point2d p_mask_O);
 
   cv::Mat mask_;
   double m_per_px_ = 0.0;
