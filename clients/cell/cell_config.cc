@@ -188,7 +188,7 @@ absl::Status ReadWorkspace(const Json& j, bool real_robot, MoveLimits* limits) {
   const Json& wj = j.at("workspace");
   if (!wj.is_object()) return ConfigError("workspace", "must be an object {min_m, max_m, max_tilt_deg}");
   std::vector<double> min_m, max_m;
-  const absl::Status read =
+  absl::Status read =
       FirstConfigError({ReadConfigField(wj, "min_m", &min_m, "workspace."),
                         ReadConfigField(wj, "max_m", &max_m, "workspace."),
                         ReadConfigField(wj, "max_tilt_deg", &limits->max_tilt_deg, "workspace.")});

@@ -66,6 +66,7 @@ absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::Open(con
                                                                             const std::string& intrinsics_path) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) return absl::NotFoundError("replay folder " + folder + " does not exist");
+  // NOLINTNEXTLINE(modernize-make-unique): the constructor is private
   auto source = std::unique_ptr<FolderReplaySource>(new FolderReplaySource());
   source->folder_ = folder;
   source->depth_ = depth;
@@ -89,6 +90,7 @@ absl::StatusOr<std::unique_ptr<FolderReplaySource>> FolderReplaySource::OpenFile
   for (const std::string& f : files) {
     if (!fs::is_regular_file(f, ec)) return absl::NotFoundError("replay file " + f + " does not exist");
   }
+  // NOLINTNEXTLINE(modernize-make-unique): the constructor is private
   auto source = std::unique_ptr<FolderReplaySource>(new FolderReplaySource());
   source->files_ = files;
   source->depth_ = depth;

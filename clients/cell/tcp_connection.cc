@@ -217,6 +217,7 @@ absl::StatusOr<std::unique_ptr<TcpListener>> TcpListener::Listen(const std::stri
   if (inet_pton(AF_INET, bind_host.c_str(), &addr.sin_addr) != 1) {
     return absl::InvalidArgumentError("listen address must be a numeric IPv4 address: " + bind_host);
   }
+  // NOLINTNEXTLINE(modernize-make-unique): the constructor is private
   auto l = std::unique_ptr<TcpListener>(new TcpListener());
   l->fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (l->fd_ < 0) return absl::UnavailableError(std::strerror(errno));

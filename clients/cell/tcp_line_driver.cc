@@ -94,7 +94,7 @@ absl::StatusOr<std::string> TcpLineDriver::FormatFrame(const std::string& templ,
     } else if (auto w = words.find(name); w != words.end()) {
       out += w->second;
     } else {
-      return absl::InvalidArgumentError("unknown field {" + name + "} in frame template '" + templ + "'");
+      return absl::InvalidArgumentError(absl::StrCat("unknown field {", name, "} in frame template '", templ, "'"));
     }
     i = close;
   }

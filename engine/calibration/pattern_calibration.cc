@@ -283,8 +283,8 @@ absl::StatusOr<SphereFit> FitSphereKnownRadius(const std::vector<Eigen::Vector3d
   best.num_points = static_cast<int>(points_S.size());
   best.num_inliers = 0;
   double sum2 = 0.0;
-  for (size_t i = 0; i < points_S.size(); ++i) {
-    const double e = (points_S[i] - best.p_SC).norm() - radius_m;
+  for (const Eigen::Vector3d& p_S : points_S) {
+    const double e = (p_S - best.p_SC).norm() - radius_m;
     if (std::abs(e) <= params.inlier_threshold_m) {
       ++best.num_inliers;
       sum2 += e * e;

@@ -131,17 +131,17 @@ RemovalSimulationResult SimulateRemoval(const RemovalScene& scene, const Eigen::
   options.plane_offset_W = scene.plane_offset_W;
   // Approach: the gripper alone; the picked part's points count except inside the contact zones.
   const std::vector<Eigen::Isometry3d> approach = ApproachPoses(X_WT, params);
-  for (size_t k = 0; k < approach.size(); ++k) {
+  for (const Eigen::Isometry3d& X_WT_approach : approach) {
     ++result.poses_tested;
-    const double s = params.approach_distance_m - (approach[k].translation() - X_WT.translation()).norm();
-    const CloudRayTestResult r = TestBodyAgainstCloud(*scene.gripper_T, *scene.cloud, approach[k], options);
+    const double s = params.approach_distance_m - (X_WT_approach.translation() - X_WT.translation()).norm();
+    const CloudRayTestResult r = TestBodyAgainstCloud(*scene.gripper_T, *scene.cloud, X_WT_approach, options);
     account(r);
     if (r.collides()) {
       result.failure = RemovalSimulationResult::Failure::kApproachCloud;
       result.failed_at_m = s;
       return result;
     }
-    if (scene.bin != nullptr && scene.bin->Intersects(*scene.gripper_T, approach[k])) {
+    if (scene.bin != nullptr && scene.bin->Intersects(*scene.gripper_T, X_WT_approach)) {
       result.failure = RemovalSimulationResult::Failure::kApproachBin;
       result.failed_at_m = s;
       return result;
