@@ -21,7 +21,8 @@ GrayStatistics MeasureGrayStatistics(const cv::Mat& image) {
   for (int v = 0; v < image.rows; v += 2) {
     const uchar* row = image.ptr<uchar>(v);
     for (int u = 0; u < image.cols; u += 2) ++stats.histogram[row[u]];
-    stats.samples += (image.cols + 1) / 2;
+    const int samples_in_row = (image.cols + 1) / 2;  // every second column
+    stats.samples += samples_in_row;
     if (v % 4 == 0) {
       for (int u = 1; u < image.cols; ++u) ++diff_hist[std::abs(row[u] - row[u - 1])];
     }

@@ -205,10 +205,10 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
   for (int k = 0; k < kMaxParts; ++k) {
     FoundPart2d found = BestCandidate(grid, params);
     if (found.support < 0) break;
-    for (int pass = 0; pass < 2; ++pass) {
+    for (const double band_m : kRefineBandM) {
       std::vector<cv::Point2d> near;
       for (const cv::Point2d& p : boundary_W) {
-        if (std::abs(fit.SignedDistanceM(found.h, p)) <= kRefineBandM[pass]) near.push_back(p);
+        if (std::abs(fit.SignedDistanceM(found.h, p)) <= band_m) near.push_back(p);
       }
       if (near.size() < 10) break;
       found.h = fit.Refine(near, found.h, params.refine_iterations);

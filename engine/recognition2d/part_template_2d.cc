@@ -93,8 +93,8 @@ absl::StatusOr<PartTemplate2d> PartTemplate2d::FromBinary(const cv::Mat& mask, d
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask.clone(), contours, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
   std::vector<cv::Point2f> all_outer;
-  for (size_t c = 0; c < contours.size(); ++c) {
-    for (const cv::Point& p : contours[c]) {
+  for (const std::vector<cv::Point>& contour : contours) {
+    for (const cv::Point& p : contour) {
       t.boundary_O_.push_back(t.MaskToO(cv::Point2d(p)));
       all_outer.emplace_back(static_cast<float>(t.boundary_O_.back().x), static_cast<float>(t.boundary_O_.back().y));
     }

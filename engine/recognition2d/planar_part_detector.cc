@@ -61,8 +61,8 @@ absl::Status ValidateDetectInput(const cv::Mat& gray, const cv::Matx33d& H_WI) {
     return absl::InvalidArgumentError(absl::StrCat("image must be 8-bit single channel (gray8), got ",
                                                    gray.channels(), " channel(s) of depth code ", gray.depth()));
   }
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(H_WI.val[i])) return absl::InvalidArgumentError("image -> plane homography has NaN");
+  for (const double h : H_WI.val) {
+    if (!std::isfinite(h)) return absl::InvalidArgumentError("image -> plane homography has NaN");
   }
   if (std::abs(cv::determinant(H_WI)) < 1e-300) {
     return absl::InvalidArgumentError("image -> plane homography is singular");

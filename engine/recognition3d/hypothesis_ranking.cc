@@ -23,7 +23,8 @@ void HypothesisRanking::KeepBest(size_t begin, std::vector<PoseHypothesis>* pool
   std::stable_sort(prescored_.begin(), prescored_.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   kept_.clear();
-  for (const auto& [q, k] : prescored_) {
+  for (const auto& scored : prescored_) {
+    const size_t k = scored.second;  // a named copy: lambdas cannot capture structured bindings before C++20
     if (static_cast<int>(kept_.size()) >= keep_) break;
     const bool repeat = distinct_ &&
                         std::any_of(kept_.begin(), kept_.end(), [&](size_t j) { return same_(h[j].X_SO, h[k].X_SO); });

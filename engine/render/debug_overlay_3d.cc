@@ -344,7 +344,8 @@ absl::StatusOr<DebugView3d> ChooseDebugView3d(const PointCloud& cloud_S, const P
       const Eigen::Vector3f& p = cloud_S.points[i];
       if (!Finite(p) || !(p.z() > 1e-6)) continue;
       const double a = p.x() / p.z(), b = p.y() / p.z();
-      const double u = static_cast<double>(i % cloud_S.width) + 0.0, v = static_cast<double>(i / cloud_S.width);
+      const auto row = i / cloud_S.width;  // integer: the pixel's row
+      const double u = static_cast<double>(i % cloud_S.width), v = static_cast<double>(row);
       samples.push_back({a, b, u, v});
       n += 1;
       sa += a, su += u, saa += a * a, sau += a * u;

@@ -119,8 +119,8 @@ absl::StatusOr<double> DropDistance(const TriangleMesh& part_mesh_O, const std::
 absl::StatusOr<bool> Penetrates(const TriangleMesh& part_mesh_O, const std::vector<Eigen::Vector3d>& samples_O,
                                 const Eigen::Isometry3d& X_BO, const Eigen::AlignedBox3d& bounds_B,
                                 const EmbreeScene& obstacles, const std::vector<Obstacle>& obstacle_parts) {
-  for (size_t k = 0; k < samples_O.size(); ++k) {
-    const Eigen::Vector3f s_B = (X_BO * samples_O[k]).cast<float>();
+  for (const Eigen::Vector3d& s_O : samples_O) {
+    const Eigen::Vector3f s_B = (X_BO * s_O).cast<float>();
     for (const Obstacle& obstacle : obstacle_parts) {
       if (obstacle.part->bounds_B.contains(s_B.cast<double>()) && obstacles.IsInside(s_B, obstacle.geometry_id)) {
         return true;
@@ -131,8 +131,8 @@ absl::StatusOr<bool> Penetrates(const TriangleMesh& part_mesh_O, const std::vect
   if (!moved.ok()) return moved.status();
   for (const Obstacle& obstacle : obstacle_parts) {
     if (!obstacle.part->bounds_B.intersects(bounds_B)) continue;
-    for (size_t k = 0; k < samples_O.size(); ++k) {
-      const Eigen::Vector3d s_B = obstacle.part->X_BO * samples_O[k];
+    for (const Eigen::Vector3d& s_O : samples_O) {
+      const Eigen::Vector3d s_B = obstacle.part->X_BO * s_O;
       if (bounds_B.contains(s_B) && moved->IsInside(s_B.cast<float>(), 0)) return true;
     }
   }

@@ -69,7 +69,7 @@ bool Inside(const std::vector<cv::Point2d>& outline_W, const cv::Point2d& p) {
   return cv::pointPolygonTest(poly, cv::Point2f(p), false) > 0;
 }
 
-std::optional<DebrisPiece> ToImage(std::vector<std::vector<cv::Point2d>> polygons_W, const cv::Rect& belt,
+std::optional<DebrisPiece> ToImage(const std::vector<std::vector<cv::Point2d>>& polygons_W, const cv::Rect& belt,
                                    const cv::Matx33d& H_IW) {
   DebrisPiece piece;
   for (const auto& poly_W : polygons_W) {
@@ -96,7 +96,7 @@ std::vector<DebrisPiece> MakeConveyorDebris(const std::vector<PlacedConveyorPart
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   std::vector<DebrisPiece> out;
   const auto add = [&](std::vector<std::vector<cv::Point2d>> polygons_W, bool dark, int part) {
-    std::optional<DebrisPiece> piece = ToImage(std::move(polygons_W), belt, H_IW);
+    std::optional<DebrisPiece> piece = ToImage(polygons_W, belt, H_IW);
     if (!piece.has_value()) return;
     piece->dark = dark;
     piece->touches_part = part;

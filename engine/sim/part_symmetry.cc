@@ -33,8 +33,8 @@ Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> PrincipalAxes(const std::vector<E
 // Candidate axes: the three principal axes first, then, within every plane of (near) equal moments, directions 1 deg
 // apart.
 std::vector<Eigen::Vector3d> CandidateAxes(const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>& pca) {
-  const Eigen::Vector3d lambda = pca.eigenvalues();
-  const Eigen::Matrix3d V = pca.eigenvectors();
+  const Eigen::Vector3d& lambda = pca.eigenvalues();
+  const Eigen::Matrix3d& V = pca.eigenvectors();
   std::vector<Eigen::Vector3d> axes = {V.col(0), V.col(1), V.col(2)};
   for (int i = 0; i < 3; ++i) {
     const int j = (i + 1) % 3;
