@@ -253,7 +253,10 @@ nlohmann::json PickReplyJson(const v1::PlanPicksResponse& reply) {
   return json;
 }
 
-void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
+namespace {
+
+// binpick pick: one PlanPicks (image, depth image or cloud) and its ranked grasps.
+void AddPickCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
   struct PickArgs {
     std::string cell, part, gripper, image, cloud, cloud_units = "m", depth, intrinsics, debug_png, x_we_mm;
     int max_detections = 0;
@@ -339,7 +342,10 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
       if (!pa->debug_png.empty()) std::printf("  debug picture: %s\n", pa->debug_png.c_str());
     }
   });
+}
 
+// binpick stats: the pick outcomes a cell reported.
+void AddStatsCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
   auto stats_cell = std::make_shared<std::string>();
   CLI::App* stats = app.add_subcommand("stats", "pick outcomes reported by a cell: attempts and success rates");
   stats->add_option("--cell", *stats_cell, "cell id or cells/ID")->required();
@@ -365,7 +371,10 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
                   static_cast<long long>(g.successes()), static_cast<long long>(g.attempts()), 100.0 * g.success_rate());
     }
   });
+}
 
+// binpick calibrate: solve, verify and store a calibration of a cell.
+void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
   struct CalibrateArgs {
     std::string cell, id, pairs, checkerboard, inner_corners, corners_mm, note;
     double plane_z_mm = 0.0, square_mm = 0.0;
@@ -542,6 +551,14 @@ void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* js
                   reply.inlier_count(), reply.residuals_mm_size());
     }
   });
+}
+
+}  // namespace
+
+void AddPickCommands(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
+  AddPickCommand(app, options, json, exit_code);
+  AddStatsCommand(app, options, json, exit_code);
+  AddCalibrateCommand(app, options, json, exit_code);
 }
 
 }  // namespace binpick::client
