@@ -102,6 +102,16 @@ class BinpickdProcess {
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
 
+  // Waits until the log holds `text` (true) or `timeout` passed (false). Tests that must act while a call is
+  // running use a line the call logs at its start instead of a sleep (a faster machine finishes the call sooner).
+  bool WaitForLog(const std::string& text, std::chrono::milliseconds timeout = std::chrono::seconds(20)) const {
+    for (const auto until = std::chrono::steady_clock::now() + timeout; std::chrono::steady_clock::now() < until;) {
+      if (log().find(text) != std::string::npos) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return false;
+  }
+
   // A client with the given token (default: admin).
   client::Client NewClient(const std::string& token = kAdminToken) const {
     client::ClientOptions options;

@@ -249,7 +249,10 @@ TEST(ServerDrainE2E, SigtermTurnsHealthNotServingAtOnceLetsTheCallInFlightFinish
     return status.ok() && reply.detections_size() == 0 ? grpc::Status(grpc::StatusCode::INTERNAL, "no detection")
                                                        : status;
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The first 3D pick logs its mesh build first, then builds the PPF and collision models (a few hundred ms) and
+  // searches: SIGTERM at that line finds the call running on any machine (a fixed 300 ms sleep did not on a faster
+  // CI machine: the pick ended 94 ms after SIGTERM, under the old 0.1 s bound).
+  ASSERT_TRUE(server.WaitForLog("derived model built: mesh of parts/l-joint")) << server.log();
   const Clock::time_point t_term = Clock::now();
   ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
   ASSERT_TRUE(watch->Read(&seen)) << "the Watch ended before it said NOT_SERVING";
@@ -272,13 +275,17 @@ TEST(ServerDrainE2E, SigtermTurnsHealthNotServingAtOnceLetsTheCallInFlightFinish
   std::smatch drained;
   const std::string log = server.log();
   ASSERT_TRUE(std::regex_search(log, drained, std::regex("drained in ([0-9.]+) s \\(0 calls cut"))) << log;
-  EXPECT_GT(std::stod(drained[1]), 0.1) << log;
+  const size_t signal_at = log.find("signal=15 draining");
+  const size_t answered_at = log.find("rpc method=PlanPicks");
+  ASSERT_NE(answered_at, std::string::npos) << log;
+  EXPECT_LT(signal_at, answered_at) << "the pick was answered before SIGTERM, so the drain had nothing to wait for";
+  EXPECT_GT(std::stod(drained[1]), 0.0) << log;
 }
 
 // A call longer than the grace is cut: binpickd still exits 0 about --drain-grace-s after SIGTERM.
 TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInTime) {
   TempDir dir;
-  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "0"});
+  BinpickdProcess server(dir.file("db.sqlite"), {"--drain-grace-s", "0", "--log-level", "info"});
   ASSERT_TRUE(server.ok()) << server.log();
   client::Client admin = server.NewClient();
   const PlantInputs inputs = RenderPlantInputs();
@@ -289,9 +296,9 @@ TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInT
     Pick(admin, PlantPickRequest(inputs, "cells/c1", true), &status);
     return status;
   });
-  // The first 3D pick builds the part's and gripper's models (a few hundred ms) before it searches: SIGTERM 150 ms
-  // after the call went out finds it running, and a grace of 0 cuts it (0.2 s let it finish on a quiet machine).
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  // The first 3D pick builds the part's and gripper's models (a few hundred ms) before it searches: SIGTERM at its
+  // first model line finds it running, and a grace of 0 cuts it.
+  ASSERT_TRUE(server.WaitForLog("derived model built: mesh of parts/l-joint")) << server.log();
   const Clock::time_point t_term = Clock::now();
   ASSERT_EQ(kill(server.pid(), SIGTERM), 0);
   int wstatus = 0;
@@ -299,7 +306,7 @@ TEST(ServerDrainE2E, ACallLongerThanTheDrainGraceIsCancelledAndTheServerExitsInT
   const double exit_s = std::chrono::duration<double>(Clock::now() - t_term).count();
   EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
   EXPECT_LT(exit_s, 5.0);
-  EXPECT_FALSE(in_flight.get().ok()) << "a 3D pick finished within 0.15 s: the test shows nothing";
+  EXPECT_FALSE(in_flight.get().ok()) << "the pick finished before SIGTERM cut it: the test shows nothing";
 }
 
 // The peer (client address:port) of each ListParts in binpickd's log, in order.
