@@ -3,7 +3,6 @@
 // -> world from the sphere pattern found in a synthetic cloud, the drift check from a cloud, and bad input
 // (nothing stored).
 
-#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdio>
@@ -182,10 +181,7 @@ double BinErrorMm(const Eigen::Isometry3d& X_WS_true, const Eigen::Isometry3d& X
   return worst;
 }
 
-struct CliResult {
-  int exit_code;
-  std::string out;
-};
+using CliResult = CommandResult;
 
 class CalibrationSolversE2E : public ::testing::Test {
  protected:
@@ -203,13 +199,8 @@ class CalibrationSolversE2E : public ::testing::Test {
 
   CliResult Cli(const std::string& args) {
     const std::string command = std::string(BINPICK_CLI_PATH) + " --server " + server_.address() + " --token '" +
-                                kAdminToken + "' " + args + " 2>&1";
-    FILE* pipe = popen(command.c_str(), "r");
-    std::string out;
-    char buffer[4096];
-    while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-    const int status = pclose(pipe);
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+                                kAdminToken + "' " + args;
+    return RunCommand(command);
   }
 
   TempDir dir_;

@@ -1,8 +1,6 @@
 // The `binpick` command against a real binpickd: the user's path through the README.
 
-#include <sys/wait.h>
 
-#include <cstdio>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -13,23 +11,15 @@
 namespace binpick::testing {
 namespace {
 
-struct CliResult {
-  int exit_code;
-  std::string out;
-};
+using CliResult = CommandResult;
 
 class CliE2E : public ::testing::Test {
  protected:
   void SetUp() override { ASSERT_TRUE(server_.ok()) << server_.log(); }
   CliResult Run(const std::string& args, const std::string& token = kAdminToken) {
-    const std::string command = std::string(BINPICK_CLI_PATH) + " --server " + server_.address() + " --token '" +
-                                token + "' " + args + " 2>&1";
-    FILE* pipe = popen(command.c_str(), "r");
-    std::string out;
-    char buffer[4096];
-    while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-    const int status = pclose(pipe);
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+    const std::string command =
+        std::string(BINPICK_CLI_PATH) + " --server " + server_.address() + " --token '" + token + "' " + args;
+    return RunCommand(command);
   }
   TempDir dir_;
   BinpickdProcess server_{dir_.file("binpick.db")};
