@@ -373,20 +373,60 @@ void AddStatsCommand(CLI::App& app, const ClientOptions* options, const bool* js
   });
 }
 
-// binpick calibrate: solve, verify and store a calibration of a cell.
-void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
-  struct CalibrateArgs {
-    std::string cell, id, pairs, checkerboard, inner_corners, corners_mm, note;
-    double plane_z_mm = 0.0, square_mm = 0.0;
-    bool inactive = false;
-  };
-  auto ca = std::make_shared<CalibrateArgs>();
-  CLI::App* calibrate = app.add_subcommand("calibrate", "solve and store a calibration of a cell")->require_subcommand(1);
-  struct PointsArgs {
-    std::string cell, id, pairs, note, cloud, cloud_units = "m", x_wp;
-    double threshold_mm = 0.0;
-    bool inactive = false;
-  };
+// A calibration id from its kind and the UTC time, when the user gave none.
+std::string DefaultCalibrationId(const std::string& given, const std::string& prefix) {
+  if (!given.empty()) return given;
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::gmtime(&now));
+  return prefix + "-" + stamp;
+}
+
+struct PointsArgs {
+  std::string cell, id, pairs, note, cloud, cloud_units = "m", x_wp;
+  double threshold_mm = 0.0;
+  bool inactive = false;
+};
+
+// The measurement of `calibrate points` / `calibrate verify`: point pairs, or the sphere pattern in a cloud + X_WP.
+absl::StatusOr<v1::SolveSensorToWorldRequest> SensorToWorldRequest(const PointsArgs& pt) {
+  v1::SolveSensorToWorldRequest req;
+  req.set_parent(Named("cells", pt.cell));
+  req.set_calibration_id(DefaultCalibrationId(pt.id, "sensor-to-world"));
+  req.set_inlier_threshold_mm(pt.threshold_mm);
+  req.set_leave_inactive(pt.inactive);
+  req.set_note(pt.note);
+  if (!pt.cloud.empty() || !pt.x_wp.empty()) {
+    if (pt.cloud.empty() || pt.x_wp.empty() || !pt.pairs.empty()) {
+      return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
+    }
+    absl::StatusOr<v1::Pose> X_WP = ParsePoseMmWxyz(pt.x_wp, "--x-wp");
+    if (!X_WP.ok()) return X_WP.status();
+    *req.mutable_x_wp() = *X_WP;
+    absl::StatusOr<v1::PointCloud> cloud = LoadPackedCloud(pt.cloud, pt.cloud_units);
+    if (!cloud.ok()) return cloud.status();
+    *req.mutable_pattern_cloud() = std::move(*cloud);
+    return req;
+  }
+  if (pt.pairs.empty()) return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
+  absl::StatusOr<std::vector<v1::SensorWorldPair>> pairs = ReadSensorWorldPairsCsv(pt.pairs);
+  if (!pairs.ok()) return pairs.status();
+  for (const auto& p : *pairs) *req.add_pairs() = p;
+  return req;
+}
+
+void PrintCalibration(const v1::Calibration& reply, const bool json, const char* of_what) {
+  if (json) {
+    std::cout << ToJson(reply).dump(2) << "\n";
+    return;
+  }
+  std::printf("%s revision %lld %s: rms %.3f mm, %d inliers of %d %s\n", reply.name().c_str(),
+              static_cast<long long>(reply.revision()), reply.active() ? "active" : "inactive", reply.rms_mm(),
+              reply.inlier_count(), reply.residuals_mm_size(), of_what);
+}
+
+// binpick calibrate points / verify: sensor -> world from pattern points, and its drift.
+void AddSensorToWorldCommands(CLI::App* calibrate, const ClientOptions* options, const bool* json, int* exit_code) {
   auto pt = std::make_shared<PointsArgs>();
   CLI::App* points = calibrate->add_subcommand("points", "sensor -> world from >= 3 pattern points (RANSAC)");
   CLI::App* verify = calibrate->add_subcommand("verify", "measure again: drift of the active sensor -> world");
@@ -404,40 +444,8 @@ void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool
   points->add_option("--id", pt->id, "calibration id (default: sensor-to-world-<UTC time>)");
   points->add_flag("--inactive", pt->inactive, "store without making it the active one");
   points->add_option("--note", pt->note, "free text stored with it");
-  auto build_request = [pt]() -> absl::StatusOr<v1::SolveSensorToWorldRequest> {
-    v1::SolveSensorToWorldRequest req;
-    req.set_parent(Named("cells", pt->cell));
-    std::string id = pt->id;
-    if (id.empty()) {
-      char stamp[32];
-      const std::time_t now = std::time(nullptr);
-      std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::gmtime(&now));
-      id = std::string("sensor-to-world-") + stamp;
-    }
-    req.set_calibration_id(id);
-    req.set_inlier_threshold_mm(pt->threshold_mm);
-    req.set_leave_inactive(pt->inactive);
-    req.set_note(pt->note);
-    if (!pt->cloud.empty() || !pt->x_wp.empty()) {
-      if (pt->cloud.empty() || pt->x_wp.empty() || !pt->pairs.empty()) {
-        return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
-      }
-      absl::StatusOr<v1::Pose> X_WP = ParsePoseMmWxyz(pt->x_wp, "--x-wp");
-      if (!X_WP.ok()) return X_WP.status();
-      *req.mutable_x_wp() = *X_WP;
-      absl::StatusOr<v1::PointCloud> cloud = LoadPackedCloud(pt->cloud, pt->cloud_units);
-      if (!cloud.ok()) return cloud.status();
-      *req.mutable_pattern_cloud() = std::move(*cloud);
-      return req;
-    }
-    if (pt->pairs.empty()) return absl::InvalidArgumentError("give --pairs, or --cloud with --x-wp");
-    absl::StatusOr<std::vector<v1::SensorWorldPair>> pairs = ReadSensorWorldPairsCsv(pt->pairs);
-    if (!pairs.ok()) return pairs.status();
-    for (const auto& p : *pairs) *req.add_pairs() = p;
-    return req;
-  };
   points->callback([=]() {
-    absl::StatusOr<v1::SolveSensorToWorldRequest> req = build_request();
+    absl::StatusOr<v1::SolveSensorToWorldRequest> req = SensorToWorldRequest(*pt);
     if (!req.ok()) { *exit_code = ReportLocal(req.status()); return; }
     Client client(*options);
     v1::Calibration reply;
@@ -446,16 +454,10 @@ void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool
       *exit_code = ReportGrpc(status);
       return;
     }
-    if (*json) {
-      std::cout << ToJson(reply).dump(2) << "\n";
-    } else {
-      std::printf("%s revision %lld %s: rms %.3f mm, %d inliers of %d points\n", reply.name().c_str(),
-                  static_cast<long long>(reply.revision()), reply.active() ? "active" : "inactive", reply.rms_mm(),
-                  reply.inlier_count(), reply.residuals_mm_size());
-    }
+    PrintCalibration(reply, *json, "points");
   });
   verify->callback([=]() {
-    absl::StatusOr<v1::SolveSensorToWorldRequest> req = build_request();
+    absl::StatusOr<v1::SolveSensorToWorldRequest> req = SensorToWorldRequest(*pt);
     if (!req.ok()) { *exit_code = ReportLocal(req.status()); return; }
     v1::VerifySensorToWorldRequest verify_req;
     *verify_req.mutable_measurement() = *req;
@@ -477,7 +479,62 @@ void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool
     }
     if (reply.alarm()) *exit_code = 20;  // documented: drift alarm
   });
+}
 
+struct HomographyArgs {
+  std::string cell, id, pairs, checkerboard, inner_corners, corners_mm, note;
+  double plane_z_mm = 0.0, square_mm = 0.0;
+  bool inactive = false;
+};
+
+// The checkerboard target of `calibrate homography --checkerboard`: image, inner corners, outer corners in mm.
+absl::Status FillCheckerboard(const HomographyArgs& ca, v1::CheckerboardTarget* board) {
+  absl::StatusOr<std::string> image = ReadFileBytes(ca.checkerboard);
+  if (!image.ok()) return image.status();
+  board->set_image(std::move(*image));
+  int nx = 0, ny = 0;
+  if (std::sscanf(ca.inner_corners.c_str(), "%dx%d", &nx, &ny) != 2) {
+    return absl::InvalidArgumentError("--inner-corners must look like 9x6");
+  }
+  board->set_inner_corners_x(nx);
+  board->set_inner_corners_y(ny);
+  board->set_square_size_mm(ca.square_mm);
+  for (const std::string& corner : std::vector<std::string>(absl::StrSplit(ca.corners_mm, ';', absl::SkipEmpty()))) {
+    double x = 0, y = 0;
+    if (std::sscanf(corner.c_str(), "%lf,%lf", &x, &y) != 2) {
+      return absl::InvalidArgumentError("--corners-mm must look like 'x,y;x,y;x,y;x,y'");
+    }
+    v1::PixelToPlanePair* p = board->add_outer_corners();
+    p->set_x_mm(x);
+    p->set_y_mm(y);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::SolveHomographyRequest> HomographyRequest(const HomographyArgs& ca) {
+  v1::SolveHomographyRequest req;
+  req.set_parent(Named("cells", ca.cell));
+  req.set_calibration_id(DefaultCalibrationId(ca.id, "homography"));
+  req.set_plane_z_m(ca.plane_z_mm * 1e-3);
+  req.set_leave_inactive(ca.inactive);
+  req.set_note(ca.note);
+  if (ca.pairs.empty() == ca.checkerboard.empty()) {
+    return absl::InvalidArgumentError("give either --pairs or --checkerboard");
+  }
+  if (ca.pairs.empty()) {
+    const absl::Status board = FillCheckerboard(ca, req.mutable_checkerboard());
+    if (!board.ok()) return board;
+    return req;
+  }
+  absl::StatusOr<std::vector<v1::PixelToPlanePair>> pairs = ReadPixelPairsCsv(ca.pairs);
+  if (!pairs.ok()) return pairs.status();
+  for (const auto& p : *pairs) *req.add_pairs() = p;
+  return req;
+}
+
+// binpick calibrate homography: image -> robot plane.
+void AddHomographyCommand(CLI::App* calibrate, const ClientOptions* options, const bool* json, int* exit_code) {
+  auto ca = std::make_shared<HomographyArgs>();
   CLI::App* homography = calibrate->add_subcommand("homography", "image -> robot plane from point pairs or a checkerboard");
   homography->add_option("--cell", ca->cell, "cell id or cells/ID")->required();
   homography->add_option("--id", ca->id, "calibration id (default: homography-<UTC time>)");
@@ -491,66 +548,24 @@ void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool
   homography->add_flag("--inactive", ca->inactive, "store without making it the active homography");
   homography->add_option("--note", ca->note, "free text stored with it");
   homography->callback([=]() {
-    v1::SolveHomographyRequest req;
-    req.set_parent(Named("cells", ca->cell));
-    std::string id = ca->id;
-    if (id.empty()) {
-      char stamp[32];
-      const std::time_t now = std::time(nullptr);
-      std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::gmtime(&now));
-      id = std::string("homography-") + stamp;
-    }
-    req.set_calibration_id(id);
-    req.set_plane_z_m(ca->plane_z_mm * 1e-3);
-    req.set_leave_inactive(ca->inactive);
-    req.set_note(ca->note);
-    if (ca->pairs.empty() == ca->checkerboard.empty()) {
-      *exit_code = ReportLocal(absl::InvalidArgumentError("give either --pairs or --checkerboard"));
-      return;
-    }
-    if (!ca->pairs.empty()) {
-      absl::StatusOr<std::vector<v1::PixelToPlanePair>> pairs = ReadPixelPairsCsv(ca->pairs);
-      if (!pairs.ok()) { *exit_code = ReportLocal(pairs.status()); return; }
-      for (const auto& p : *pairs) *req.add_pairs() = p;
-    } else {
-      v1::CheckerboardTarget* board = req.mutable_checkerboard();
-      absl::StatusOr<std::string> image = ReadFileBytes(ca->checkerboard);
-      if (!image.ok()) { *exit_code = ReportLocal(image.status()); return; }
-      board->set_image(std::move(*image));
-      int nx = 0, ny = 0;
-      if (std::sscanf(ca->inner_corners.c_str(), "%dx%d", &nx, &ny) != 2) {
-        *exit_code = ReportLocal(absl::InvalidArgumentError("--inner-corners must look like 9x6"));
-        return;
-      }
-      board->set_inner_corners_x(nx);
-      board->set_inner_corners_y(ny);
-      board->set_square_size_mm(ca->square_mm);
-      for (const std::string& corner : std::vector<std::string>(absl::StrSplit(ca->corners_mm, ';', absl::SkipEmpty()))) {
-        double x = 0, y = 0;
-        if (std::sscanf(std::string(corner).c_str(), "%lf,%lf", &x, &y) != 2) {
-          *exit_code = ReportLocal(absl::InvalidArgumentError("--corners-mm must look like 'x,y;x,y;x,y;x,y'"));
-          return;
-        }
-        v1::PixelToPlanePair* p = board->add_outer_corners();
-        p->set_x_mm(x);
-        p->set_y_mm(y);
-      }
-    }
+    absl::StatusOr<v1::SolveHomographyRequest> req = HomographyRequest(*ca);
+    if (!req.ok()) { *exit_code = ReportLocal(req.status()); return; }
     Client client(*options);
     v1::Calibration reply;
-    const grpc::Status status = client.calibrations().SolveHomography(client.NewContext().get(), req, &reply);
+    const grpc::Status status = client.calibrations().SolveHomography(client.NewContext().get(), *req, &reply);
     if (!status.ok()) {
       *exit_code = ReportGrpc(status);
       return;
     }
-    if (*json) {
-      std::cout << ToJson(reply).dump(2) << "\n";
-    } else {
-      std::printf("%s revision %lld %s: rms %.3f mm over %d inliers of %d pairs\n", reply.name().c_str(),
-                  static_cast<long long>(reply.revision()), reply.active() ? "active" : "inactive", reply.rms_mm(),
-                  reply.inlier_count(), reply.residuals_mm_size());
-    }
+    PrintCalibration(reply, *json, "pairs");
   });
+}
+
+// binpick calibrate: solve, verify and store a calibration of a cell.
+void AddCalibrateCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
+  CLI::App* calibrate = app.add_subcommand("calibrate", "solve and store a calibration of a cell")->require_subcommand(1);
+  AddSensorToWorldCommands(calibrate, options, json, exit_code);
+  AddHomographyCommand(calibrate, options, json, exit_code);
 }
 
 }  // namespace
