@@ -71,7 +71,9 @@ class BinpickdProcess {
       execv(argv[0], argv.data());
       _exit(127);
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    // A bound, not a wait (the loop returns as soon as the port file is there): 60 s, as under `nice` and a load of
+    // 30+ a start has taken over 20 s (the 1000-kill run stopped at restart 9 with 20).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < deadline) {
       std::ifstream in(port_file_);
       if (in >> port_) return;
