@@ -170,6 +170,7 @@ absl::StatusOr<v1::PointCloud> LoadPackedCloud(const std::string& path, const st
   if (!loaded.ok()) return loaded.status();
   v1::PointCloud cloud;
   cloud.set_points_xyz_f32(PackXyz(loaded->cloud.points));
+  if (loaded->cloud.has_normals()) cloud.set_normals_xyz_f32(PackXyz(loaded->cloud.normals));
   cloud.set_unit(*unit);
   return cloud;
 }
@@ -255,12 +256,64 @@ nlohmann::json PickReplyJson(const v1::PlanPicksResponse& reply) {
 
 namespace {
 
+struct PickArgs {
+  std::string cell, part, gripper, image, cloud, cloud_units = "m", depth, intrinsics, debug_png, x_we_mm;
+  int max_detections = 0;
+};
+
+// A 16-bit depth PNG with its intrinsics JSON {fx_px,fy_px,cx_px,cy_px,depth_scale_m}.
+absl::Status FillDepthImage(const PickArgs& pa, v1::DepthImage* d) {
+  absl::StatusOr<std::string> bytes = ReadFileBytes(pa.depth);
+  if (!bytes.ok()) return bytes.status();
+  if (pa.intrinsics.empty()) return absl::InvalidArgumentError("--depth needs --intrinsics");
+  absl::StatusOr<std::string> text = ReadFileBytes(pa.intrinsics);
+  if (!text.ok()) return text.status();
+  const nlohmann::json k = nlohmann::json::parse(*text, nullptr, false);
+  if (k.is_discarded() || !k.contains("fx_px") || !k.contains("depth_scale_m")) {
+    return absl::InvalidArgumentError(pa.intrinsics + ": expected {fx_px,fy_px,cx_px,cy_px,depth_scale_m}");
+  }
+  d->set_data(std::move(*bytes));
+  d->set_fx_px(k.value("fx_px", 0.0));
+  d->set_fy_px(k.value("fy_px", 0.0));
+  d->set_cx_px(k.value("cx_px", 0.0));
+  d->set_cy_px(k.value("cy_px", 0.0));
+  d->set_depth_scale_m(k.value("depth_scale_m", 0.0));
+  return absl::OkStatus();
+}
+
+// The PlanPicks request of `binpick pick`: exactly one of image, cloud, depth image.
+absl::StatusOr<v1::PlanPicksRequest> PickRequest(const PickArgs& pa) {
+  v1::PlanPicksRequest req;
+  if (!pa.x_we_mm.empty()) {
+    absl::StatusOr<v1::Pose> X_WE = ParsePoseMmOrMatrixMm(pa.x_we_mm, "--x-we-mm");
+    if (!X_WE.ok()) return X_WE.status();
+    *req.mutable_x_we() = *X_WE;
+  }
+  if ((!pa.image.empty()) + (!pa.cloud.empty()) + (!pa.depth.empty()) != 1) {
+    return absl::InvalidArgumentError("give exactly one of --image, --cloud, --depth");
+  }
+  req.set_cell(Named("cells", pa.cell));
+  req.set_part(Named("parts", pa.part));
+  req.set_gripper(Named("grippers", pa.gripper));
+  req.set_max_detections(pa.max_detections);
+  req.set_debug_png(!pa.debug_png.empty());
+  if (!pa.image.empty()) {
+    absl::StatusOr<std::string> bytes = ReadFileBytes(pa.image);
+    if (!bytes.ok()) return bytes.status();
+    req.mutable_image()->set_data(std::move(*bytes));
+  } else if (!pa.cloud.empty()) {
+    absl::StatusOr<v1::PointCloud> cloud = LoadPackedCloud(pa.cloud, pa.cloud_units);  // sent in its own unit
+    if (!cloud.ok()) return cloud.status();
+    *req.mutable_cloud() = std::move(*cloud);
+  } else {
+    const absl::Status depth = FillDepthImage(pa, req.mutable_depth_image());
+    if (!depth.ok()) return depth;
+  }
+  return req;
+}
+
 // binpick pick: one PlanPicks (image, depth image or cloud) and its ranked grasps.
 void AddPickCommand(CLI::App& app, const ClientOptions* options, const bool* json, int* exit_code) {
-  struct PickArgs {
-    std::string cell, part, gripper, image, cloud, cloud_units = "m", depth, intrinsics, debug_png, x_we_mm;
-    int max_detections = 0;
-  };
   auto pa = std::make_shared<PickArgs>();
   CLI::App* pick = app.add_subcommand("pick", "plan picks: image + part + cell -> detections and ranked grasps");
   pick->add_option("--cell", pa->cell, "cell id or cells/ID (2D: required; 3D: without it poses are in the sensor frame)");
@@ -279,55 +332,11 @@ void AddPickCommand(CLI::App& app, const ClientOptions* options, const bool* jso
                    "eye-in-hand cells: flange pose in world at capture X_WE, 'x_mm,y_mm,z_mm,qw,qx,qy,qz' or a 4x4 "
                    "matrix of 16 numbers row by row, translation in mm");
   pick->callback([=]() {
-    v1::PlanPicksRequest req;
-    if (!pa->x_we_mm.empty()) {
-      absl::StatusOr<v1::Pose> X_WE = ParsePoseMmOrMatrixMm(pa->x_we_mm, "--x-we-mm");
-      if (!X_WE.ok()) { *exit_code = ReportLocal(X_WE.status()); return; }
-      *req.mutable_x_we() = *X_WE;
-    }
-    if ((!pa->image.empty()) + (!pa->cloud.empty()) + (!pa->depth.empty()) != 1) {
-      *exit_code = ReportLocal(absl::InvalidArgumentError("give exactly one of --image, --cloud, --depth"));
-      return;
-    }
-    req.set_cell(Named("cells", pa->cell));
-    req.set_part(Named("parts", pa->part));
-    req.set_gripper(Named("grippers", pa->gripper));
-    req.set_max_detections(pa->max_detections);
-    req.set_debug_png(!pa->debug_png.empty());
-    if (!pa->image.empty()) {
-      absl::StatusOr<std::string> bytes = ReadFileBytes(pa->image);
-      if (!bytes.ok()) { *exit_code = ReportLocal(bytes.status()); return; }
-      req.mutable_image()->set_data(std::move(*bytes));
-    } else if (!pa->cloud.empty()) {
-      absl::StatusOr<binpick::v1::LengthUnit> unit = ParseLengthUnit(pa->cloud_units);
-      if (!unit.ok()) { *exit_code = ReportLocal(unit.status()); return; }
-      absl::StatusOr<binpick::LoadedCloud> loaded = binpick::LoadCloudFile(pa->cloud, 1.0);  // unit sent as is
-      if (!loaded.ok()) { *exit_code = ReportLocal(loaded.status()); return; }
-      req.mutable_cloud()->set_points_xyz_f32(binpick::PackXyz(loaded->cloud.points));
-      if (loaded->cloud.has_normals()) req.mutable_cloud()->set_normals_xyz_f32(binpick::PackXyz(loaded->cloud.normals));
-      req.mutable_cloud()->set_unit(*unit);
-    } else {
-      absl::StatusOr<std::string> bytes = ReadFileBytes(pa->depth);
-      if (!bytes.ok()) { *exit_code = ReportLocal(bytes.status()); return; }
-      if (pa->intrinsics.empty()) { *exit_code = ReportLocal(absl::InvalidArgumentError("--depth needs --intrinsics")); return; }
-      absl::StatusOr<std::string> text = ReadFileBytes(pa->intrinsics);
-      if (!text.ok()) { *exit_code = ReportLocal(text.status()); return; }
-      const nlohmann::json k = nlohmann::json::parse(*text, nullptr, false);
-      if (k.is_discarded() || !k.contains("fx_px") || !k.contains("depth_scale_m")) {
-        *exit_code = ReportLocal(absl::InvalidArgumentError(pa->intrinsics + ": expected {fx_px,fy_px,cx_px,cy_px,depth_scale_m}"));
-        return;
-      }
-      v1::DepthImage* d = req.mutable_depth_image();
-      d->set_data(std::move(*bytes));
-      d->set_fx_px(k.value("fx_px", 0.0));
-      d->set_fy_px(k.value("fy_px", 0.0));
-      d->set_cx_px(k.value("cx_px", 0.0));
-      d->set_cy_px(k.value("cy_px", 0.0));
-      d->set_depth_scale_m(k.value("depth_scale_m", 0.0));
-    }
+    const absl::StatusOr<v1::PlanPicksRequest> req = PickRequest(*pa);
+    if (!req.ok()) { *exit_code = ReportLocal(req.status()); return; }
     Client client(*options);
     v1::PlanPicksResponse reply;
-    const grpc::Status status = client.picks().PlanPicks(client.NewContext().get(), req, &reply);
+    const grpc::Status status = client.picks().PlanPicks(client.NewContext().get(), *req, &reply);
     if (!status.ok()) {
       *exit_code = ReportGrpc(status);
       return;

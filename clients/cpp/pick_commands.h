@@ -40,7 +40,8 @@ absl::StatusOr<binpick::v1::Pose> ParsePoseMmWxyz(const std::string& text, const
 // off norm 1, a matrix that is not a rotation with determinant +1 and last row 0,0,0,1).
 absl::StatusOr<binpick::v1::Pose> ParsePoseMmOrMatrixMm(const std::string& text, const std::string& what);
 
-// A PLY/PCD file as a packed cloud in the sensor frame, sent in its own unit ("m" or "mm", ...).
+// A PLY/PCD file as a packed cloud in the sensor frame, sent in its own unit ("m" or "mm", ...), with its normals
+// when the file has them.
 absl::StatusOr<binpick::v1::PointCloud> LoadPackedCloud(const std::string& path, const std::string& units);
 
 // Reads "u_px,v_px,x_mm,y_mm" lines (blank lines, '#' comments and one header line are skipped).
