@@ -11,22 +11,57 @@ namespace binpick {
 
 namespace {
 
-constexpr double kMinInside = 0.93;      // of a candidate's interior samples inside the blob
-constexpr double kMinNew = 0.5;          // of them not explained by parts found before
-constexpr double kSupportTolM = 0.0015;  // a boundary sample within this of a blob edge is supported
+constexpr double kMinInside = 0.93;                 // of a candidate's interior samples inside the blob
+constexpr double kMinNew = 0.5;                     // of them not explained by parts found before
+constexpr double kSupportTolM = 0.0015;             // a boundary sample within this of a blob edge is supported
 constexpr double kRefineBandM[2] = {0.004, 0.002};  // blob boundary points used to refine a part: this near its
-                                                   // boundary (first pass, second pass)
-constexpr double kOverlapShare = 0.006;  // of a part's area shared with another: overlapping
-constexpr double kLeftoverShare = 0.3;   // unexplained area (of a part's) worth another search
+                                                    // boundary (first pass, second pass)
+constexpr double kOverlapShare = 0.006;             // of a part's area shared with another: overlapping
+constexpr double kLeftoverShare = 0.3;              // unexplained area (of a part's) worth another search
 constexpr int kMaxParts = 4;
 constexpr double kYawStepRad = 5.0 * kDegToRad;
-constexpr int kPositionStride = 2;       // grid cells between candidate positions
-constexpr int kScreenSamples = 24;       // interior samples checked first; more than 1 outside rejects at once
+constexpr int kPositionStride = 2;  // grid cells between candidate positions
+constexpr int kScreenSamples = 24;  // interior samples checked first; more than 1 outside rejects at once
+
+// The candidate orientations of the search: yaw k * kYawStepRad (wrapped) with its cosine and sine, evaluated
+// once per search instead of once per candidate position (the same values: the same yaw).
+struct CandidateYaw {
+  double yaw, c, s;
+};
+
+std::vector<CandidateYaw> CandidateYaws() {
+  std::vector<CandidateYaw> yaws;
+  const int n = static_cast<int>(std::round(2 * kPi / kYawStepRad));
+  for (int k = 0; k < n; ++k) {
+    const double yaw = WrapAngle(k * kYawStepRad);
+    yaws.push_back({yaw, std::cos(yaw), std::sin(yaw)});
+  }
+  return yaws;
+}
+
+// The offsets (cells) whose distance, as the precise distance transform gives it in metres less half a cell, is
+// within tol_m: the blob's edge band outside the blob is the blob dilated by them (one dilation instead of a
+// second distance transform of the whole grid).
+cv::Mat EdgeBandKernel(double spacing_m, double tol_m) {
+  const int r = static_cast<int>(std::ceil(tol_m / spacing_m + 0.5)) + 1;
+  cv::Mat kernel = cv::Mat::zeros(2 * r + 1, 2 * r + 1, CV_8UC1);
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const float d_m = std::sqrt(static_cast<float>(dx * dx + dy * dy)) * static_cast<float>(spacing_m);
+      kernel.at<uchar>(dy + r, dx + r) = d_m - static_cast<float>(0.5 * spacing_m) <= tol_m ? 1 : 0;
+    }
+  }
+  return kernel;
+}
+
+}  // namespace
 
 // A hypothesis with its rotation evaluated once: p_W = t_W + R(yaw) * diag(1, +-1) * p_O.
-struct PosedTemplate {
-  explicit PosedTemplate(const TemplateHypothesis2d& h)
+struct MultiPartSearch::Posed {
+  explicit Posed(const TemplateHypothesis2d& h)
       : t(h.t_W), c(std::cos(h.yaw)), s(std::sin(h.yaw)), my(h.mirrored ? -1.0 : 1.0) {}
+  Posed(const cv::Point2d& t_W, double cos_yaw, double sin_yaw, bool mirrored)
+      : t(t_W), c(cos_yaw), s(sin_yaw), my(mirrored ? -1.0 : 1.0) {}
   cv::Point2d operator()(const cv::Point2d& p_O) const {
     const double y = my * p_O.y;
     return {t.x + c * p_O.x - s * y, t.y + s * p_O.x + c * y};
@@ -35,18 +70,13 @@ struct PosedTemplate {
   double c, s, my;
 };
 
-// p_W of a template point under hypothesis h.
-cv::Point2d ToW(const TemplateHypothesis2d& h, const cv::Point2d& p_O) { return PosedTemplate(h)(p_O); }
-
-}  // namespace
-
 // The blob on a grid in W: cell (u, v) covers origin_W + (u, v) * spacing.
 struct MultiPartSearch::Grid {
   cv::Point2d origin_W;
   double spacing = 0.0;
   cv::Mat inside;     // CV_8UC1, 255 = blob
   cv::Mat depth_m;    // CV_32F, inside distance to the background, metres (0 outside)
-  cv::Mat edge_m;     // CV_32F, distance to the blob's edge, metres
+  cv::Mat near_edge;  // CV_8UC1, 255 = within kSupportTolM of the blob's edge (either side)
   cv::Mat explained;  // CV_8UC1, bit k = covered by found part k
   bool Cell(const cv::Point2d& p_W, cv::Point* cell) const {
     const cv::Point2d q = (p_W - origin_W) * (1.0 / spacing);
@@ -85,15 +115,19 @@ MultiPartSearch MultiPartSearch::Build(const PartTemplate2d& part_template) {
   const std::vector<cv::Point2d>& boundary = part_template.boundary_O();
   const size_t bstep = std::max<size_t>(1, boundary.size() / 120);
   for (size_t i = 0; i < boundary.size(); i += bstep) s.boundary_O_.push_back(boundary[i]);
+  for (const cv::Point2d& corner :
+       {cv::Point2d(-0.5, -0.5), cv::Point2d(mask.cols + 0.5, -0.5), cv::Point2d(-0.5, mask.rows + 0.5),
+        cv::Point2d(mask.cols + 0.5, mask.rows + 0.5)}) {
+    const cv::Point2d p_O = part_template.MaskToO(corner);
+    s.reach_m_ = std::max(s.reach_m_, std::hypot(p_O.x, p_O.y));
+  }
   return s;
 }
 
-double MultiPartSearch::Inside(const Grid& grid, const TemplateHypothesis2d& h, bool need_new,
-                               double* new_fraction) const {
+double MultiPartSearch::Inside(const Grid& grid, const Posed& to_W, bool need_new, double* new_fraction) const {
   const int n = static_cast<int>(interior_O_.size());
   const int max_out = static_cast<int>((1.0 - kMinInside) * n);
   int out = 0, fresh = 0;
-  const PosedTemplate to_W(h);
   if (need_new) {  // quick screen on every k-th sample
     const size_t k = std::max<size_t>(1, interior_O_.size() / kScreenSamples);
     int screen_out = 0;
@@ -113,12 +147,11 @@ double MultiPartSearch::Inside(const Grid& grid, const TemplateHypothesis2d& h, 
   return 1.0 - static_cast<double>(out) / n;
 }
 
-double MultiPartSearch::Support(const Grid& grid, const TemplateHypothesis2d& h) const {
+double MultiPartSearch::Support(const Grid& grid, const Posed& to_W) const {
   int supported = 0;
-  const PosedTemplate to_W(h);
   for (const cv::Point2d& p_O : boundary_O_) {
     cv::Point c;
-    supported += grid.Cell(to_W(p_O), &c) && grid.edge_m.at<float>(c) <= kSupportTolM;
+    supported += grid.Cell(to_W(p_O), &c) && grid.near_edge.at<uchar>(c) != 0;
   }
   return static_cast<double>(supported) / std::max<size_t>(1, boundary_O_.size());
 }
@@ -127,22 +160,28 @@ FoundPart2d MultiPartSearch::BestCandidate(const Grid& grid, const PlanarDetecti
   FoundPart2d best;
   best.support = -1.0;
   const float min_depth = static_cast<float>(depth_m_ - 1.5 * grid.spacing);
-  const int yaws = static_cast<int>(std::round(2 * kPi / kYawStepRad));
+  const std::vector<CandidateYaw> yaws = CandidateYaws();
+  // The deepest point turned by each candidate orientation and face (where it lies from O), once per search.
+  std::vector<cv::Point2d> deep_W[2];
+  for (int mirrored = 0; mirrored <= 1; ++mirrored) {
+    for (const CandidateYaw& y : yaws) deep_W[mirrored].push_back(Posed({0, 0}, y.c, y.s, mirrored != 0)(deep_O_));
+  }
   for (int v = 0; v < grid.inside.rows; v += kPositionStride) {
     for (int u = 0; u < grid.inside.cols; u += kPositionStride) {
       if (grid.depth_m.at<float>(v, u) < min_depth) continue;
       const cv::Point2d anchor_W = grid.origin_W + cv::Point2d(u, v) * grid.spacing;
       for (int mirrored = 0; mirrored <= (params.allow_mirrored ? 1 : 0); ++mirrored) {
-        for (int k = 0; k < yaws; ++k) {
+        for (size_t k = 0; k < yaws.size(); ++k) {
+          const Posed to_W(anchor_W - deep_W[mirrored][k], yaws[k].c, yaws[k].s, mirrored != 0);
+          double fresh = 0;
+          if (Inside(grid, to_W, true, &fresh) < kMinInside || fresh < kMinNew) continue;
+          const double support = Support(grid, to_W);
+          if (support <= best.support) continue;
           TemplateHypothesis2d h;
           h.mirrored = mirrored != 0;
-          h.yaw = WrapAngle(k * kYawStepRad);
-          h.t_W = cv::Point2d(0, 0);
-          h.t_W = anchor_W - ToW(h, deep_O_);
-          double fresh = 0;
-          if (Inside(grid, h, true, &fresh) < kMinInside || fresh < kMinNew) continue;
-          const double support = Support(grid, h);
-          if (support > best.support) best = FoundPart2d{h, 0.0, support, false};
+          h.yaw = yaws[k].yaw;
+          h.t_W = to_W.t;
+          best = FoundPart2d{h, 0.0, support, false};
         }
       }
     }
@@ -153,8 +192,15 @@ FoundPart2d MultiPartSearch::BestCandidate(const Grid& grid, const PlanarDetecti
 void MultiPartSearch::MarkExplained(const TemplateHypothesis2d& h, int label, Grid* grid) const {
   const cv::Mat& mask = filled_mask_;
   const double c = std::cos(h.yaw), s = std::sin(h.yaw);
-  for (int v = 0; v < grid->inside.rows; ++v) {
-    for (int u = 0; u < grid->inside.cols; ++u) {
+  // Only the cells within the template's reach of O can map into its mask.
+  const cv::Point2d o = (h.t_W - grid->origin_W) * (1.0 / grid->spacing);
+  const double reach = reach_m_ / grid->spacing + 1.0;
+  const int u0 = std::max(0, static_cast<int>(std::floor(o.x - reach)));
+  const int v0 = std::max(0, static_cast<int>(std::floor(o.y - reach)));
+  const int u1 = std::min(grid->inside.cols - 1, static_cast<int>(std::ceil(o.x + reach)));
+  const int v1 = std::min(grid->inside.rows - 1, static_cast<int>(std::ceil(o.y + reach)));
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
       const cv::Point2d d = grid->origin_W + cv::Point2d(u, v) * grid->spacing - h.t_W;
       const double y = -s * d.x + c * d.y;
       const cv::Point2d m = template_.OToMask(cv::Point2d(c * d.x + s * d.y, h.mirrored ? -y : y));
@@ -180,7 +226,8 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
   Grid grid;
   grid.spacing = grid_m_;
   grid.origin_W = cv::Point2d(box.x, box.y) - cv::Point2d(3, 3) * grid_m_;
-  const cv::Size size(static_cast<int>(std::ceil(box.width / grid_m_)) + 7, static_cast<int>(std::ceil(box.height / grid_m_)) + 7);
+  const cv::Size size(static_cast<int>(std::ceil(box.width / grid_m_)) + 7,
+                      static_cast<int>(std::ceil(box.height / grid_m_)) + 7);
   grid.inside = cv::Mat::zeros(size, CV_8UC1);
   std::vector<std::vector<cv::Point>> rings_cells;
   for (const auto& ring : blob.rings_W) {
@@ -192,12 +239,23 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
     rings_cells.push_back(std::move(r));
   }
   cv::fillPoly(grid.inside, rings_cells, cv::Scalar(255), cv::LINE_8, 4);
-  cv::Mat outside_m;
   cv::distanceTransform(grid.inside, grid.depth_m, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  cv::distanceTransform(255 - grid.inside, outside_m, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   grid.depth_m *= grid_m_;
-  outside_m *= grid_m_;
-  grid.edge_m = cv::max(grid.depth_m, outside_m) - 0.5 * grid_m_;
+  // Near the edge: inside, less than the tolerance deep (less half a cell); outside, the blob dilated by the cells
+  // as near (what a second distance transform, of the background, would give).
+  cv::Mat band_outside;
+  cv::dilate(grid.inside, band_outside, EdgeBandKernel(grid_m_, kSupportTolM), cv::Point(-1, -1), 1,
+             cv::BORDER_CONSTANT, cv::Scalar(0));
+  grid.near_edge = cv::Mat::zeros(size, CV_8UC1);
+  const float half_cell = static_cast<float>(0.5 * grid_m_);
+  for (int v = 0; v < size.height; ++v) {
+    const uchar* in = grid.inside.ptr<uchar>(v);
+    const uchar* band = band_outside.ptr<uchar>(v);
+    const float* depth = grid.depth_m.ptr<float>(v);
+    uchar* near = grid.near_edge.ptr<uchar>(v);
+    for (int u = 0; u < size.width; ++u)
+      near[u] = (in[u] ? depth[u] - half_cell <= kSupportTolM : band[u] != 0) ? 255 : 0;
+  }
   grid.explained = cv::Mat::zeros(size, CV_8UC1);
 
   std::vector<cv::Point2d> boundary_W;
@@ -214,8 +272,8 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
       found.h = fit.Refine(near, found.h, params.refine_iterations);
     }
     double fresh = 0;
-    found.inside = Inside(grid, found.h, false, &fresh);
-    found.support = Support(grid, found.h);
+    found.inside = Inside(grid, Posed(found.h), false, &fresh);
+    found.support = Support(grid, Posed(found.h));
     found.h.iou = -1;
     if (found.inside < kMinInside || found.support < min_support) break;
     MarkExplained(found.h, k, &grid);

@@ -12,11 +12,11 @@
 //  3. it is refined by the template fit's Gauss-Newton on the blob's boundary points within 4 mm, then 2 mm, of
 //     its boundary (select, refine; twice), so the neighbour's outline does not pull it;
 //  4. it is accepted when it still lies inside the blob and its outline support reaches min_support; its cells
-//     (its outline filled, holes included) become explained, and the search goes on while at least 30 % of a part's area is unexplained (4 parts at
-//     most).
-// Found parts whose posed silhouettes share more than 0.6 % of a part's area (18 mm^2 of the L) lie on top of each other
-// (overlapping). What the parts leave unexplained is reported as an area. Built once per template; const
-// methods thread-safe; deterministic (fixed grid and order, no clock).
+//     (its outline filled, holes included) become explained, and the search goes on while at least 30 % of a part's
+//     area is unexplained (4 parts at most).
+// Found parts whose posed silhouettes share more than 0.6 % of a part's area (18 mm^2 of the L) lie on top of each
+// other (overlapping). What the parts leave unexplained is reported as an area. Built once per template; const methods
+// thread-safe; deterministic (fixed grid and order, no clock).
 
 #include <vector>
 
@@ -31,15 +31,15 @@ namespace binpick {
 
 // One part found in a blob.
 struct FoundPart2d {
-  TemplateHypothesis2d h;     // pose in W (iou unset: -1)
-  double inside = 0.0;        // fraction of its interior samples inside the blob
-  double support = 0.0;       // fraction of its boundary samples the blob's edges confirm
-  bool overlapped = false;    // shares area with another found part
+  TemplateHypothesis2d h;   // pose in W (iou unset: -1)
+  double inside = 0.0;      // fraction of its interior samples inside the blob
+  double support = 0.0;     // fraction of its boundary samples the blob's edges confirm
+  bool overlapped = false;  // shares area with another found part
 };
 
 struct MultiPartResult {
-  std::vector<FoundPart2d> parts;        // in the order found
-  double unexplained_area_m2 = 0.0;      // blob area no found part covers
+  std::vector<FoundPart2d> parts;    // in the order found
+  double unexplained_area_m2 = 0.0;  // blob area no found part covers
 };
 
 class MultiPartSearch {
@@ -53,19 +53,21 @@ class MultiPartSearch {
 
  private:
   struct Grid;
+  struct Posed;  // a hypothesis with its rotation evaluated
   FoundPart2d BestCandidate(const Grid& grid, const PlanarDetectionParams& params) const;
-  double Inside(const Grid& grid, const TemplateHypothesis2d& h, bool need_new, double* new_fraction) const;
-  double Support(const Grid& grid, const TemplateHypothesis2d& h) const;
+  double Inside(const Grid& grid, const Posed& to_W, bool need_new, double* new_fraction) const;
+  double Support(const Grid& grid, const Posed& to_W) const;
   void MarkExplained(const TemplateHypothesis2d& h, int label, Grid* grid) const;
 
   std::vector<cv::Point2d> interior_O_;  // metres, O
   std::vector<cv::Point2d> boundary_O_;
-  cv::Point2d deep_O_;                   // the deepest interior point
-  double depth_m_ = 0.0;                 // its distance to the boundary
-  double grid_m_ = 0.0;                  // grid spacing
+  cv::Point2d deep_O_;    // the deepest interior point
+  double depth_m_ = 0.0;  // its distance to the boundary
+  double grid_m_ = 0.0;   // grid spacing
   double area_m2_ = 0.0;
+  double reach_m_ = 0.0;  // the farthest corner of the template mask from O
   PartTemplate2d template_;
-  cv::Mat filled_mask_;                  // the template mask with its holes filled (what a part covers)
+  cv::Mat filled_mask_;  // the template mask with its holes filled (what a part covers)
 };
 
 }  // namespace binpick
