@@ -16,8 +16,9 @@ constexpr double kMinNew = 0.5;                     // of them not explained by 
 constexpr double kSupportTolM = 0.0015;             // a boundary sample within this of a blob edge is supported
 constexpr double kRefineBandM[2] = {0.004, 0.002};  // blob boundary points used to refine a part: this near its
                                                     // boundary (first pass, second pass)
-constexpr double kOverlapShare = 0.006;             // of a part's area shared with another: overlapping
-constexpr double kLeftoverShare = 0.3;              // unexplained area (of a part's) worth another search
+constexpr double kContactBandM = 0.0015;  // blob boundary this near another found part's outline: their contact
+constexpr double kOverlapShare = 0.006;   // of a part's area shared with another: overlapping
+constexpr double kLeftoverShare = 0.3;    // unexplained area (of a part's) worth another search
 constexpr int kMaxParts = 4;
 constexpr double kYawStepRad = 5.0 * kDegToRad;
 constexpr int kPositionStride = 2;  // grid cells between candidate positions
@@ -212,6 +213,36 @@ void MultiPartSearch::MarkExplained(const TemplateHypothesis2d& h, int label, Gr
   }
 }
 
+void MultiPartSearch::RefineAwayFromContacts(const Grid& grid, const std::vector<cv::Point2d>& boundary_W,
+                                             const TemplateFit2d& fit, const PlanarDetectionParams& params,
+                                             MultiPartResult* result) const {
+  if (result->parts.size() < 2) return;
+  std::vector<TemplateHypothesis2d> refined;
+  for (size_t i = 0; i < result->parts.size(); ++i) {
+    const TemplateHypothesis2d& h = result->parts[i].h;
+    std::vector<cv::Point2d> own;
+    for (const cv::Point2d& p : boundary_W) {
+      if (std::abs(fit.SignedDistanceM(h, p)) > kRefineBandM[1]) continue;
+      bool contact = false;
+      for (size_t j = 0; j < result->parts.size() && !contact; ++j) {
+        contact = j != i && std::abs(fit.SignedDistanceM(result->parts[j].h, p)) <= kContactBandM;
+      }
+      if (!contact) own.push_back(p);
+    }
+    refined.push_back(own.size() < 10 ? h : fit.Refine(own, h, params.refine_iterations));
+  }
+  for (size_t i = 0; i < refined.size(); ++i) {
+    double fresh = 0;
+    const double inside = Inside(grid, Posed(refined[i]), false, &fresh);
+    if (inside < kMinInside) continue;
+    FoundPart2d& part = result->parts[i];
+    part.h = refined[i];
+    part.h.iou = -1;
+    part.inside = inside;
+    part.support = Support(grid, Posed(part.h));
+  }
+}
+
 MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFit2d& fit,
                                         const PlanarDetectionParams& params, double min_support) const {
   MultiPartResult result;
@@ -283,6 +314,7 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
     if (unexplained < kLeftoverShare * area_m2_) break;
   }
   if (result.parts.empty()) result.unexplained_area_m2 = blob.area_m2;
+  RefineAwayFromContacts(grid, boundary_W, fit, params, &result);
   for (size_t i = 0; i < result.parts.size(); ++i) {
     for (size_t j = i + 1; j < result.parts.size(); ++j) {
       const uchar both = static_cast<uchar>((1 << i) | (1 << j));

@@ -13,7 +13,10 @@
 //     its boundary (select, refine; twice), so the neighbour's outline does not pull it;
 //  4. it is accepted when it still lies inside the blob and its outline support reaches min_support; its cells
 //     (its outline filled, holes included) become explained, and the search goes on while at least 30 % of a part's
-//     area is unexplained (4 parts at most).
+//     area is unexplained (4 parts at most);
+//  5. with several parts found, each is refined once more on the boundary points within 2 mm of its outline that
+//     are not within 1.5 mm of another part's (their contact: the blob's edge there follows neither outline, and
+//     the first refinement of the first part found also saw the neighbour's points).
 // Found parts whose posed silhouettes share more than 0.6 % of a part's area (18 mm^2 of the L) lie on top of each
 // other (overlapping). What the parts leave unexplained is reported as an area. Built once per template; const methods
 // thread-safe; deterministic (fixed grid and order, no clock).
@@ -58,6 +61,10 @@ class MultiPartSearch {
   double Inside(const Grid& grid, const Posed& to_W, bool need_new, double* new_fraction) const;
   double Support(const Grid& grid, const Posed& to_W) const;
   void MarkExplained(const TemplateHypothesis2d& h, int label, Grid* grid) const;
+  // With several parts found: each refined again on the blob's boundary points near its own outline but not
+  // within kContactBandM of another part's (their contact, where the blob's edge is neither's).
+  void RefineAwayFromContacts(const Grid& grid, const std::vector<cv::Point2d>& boundary_W, const TemplateFit2d& fit,
+                              const PlanarDetectionParams& params, MultiPartResult* result) const;
 
   std::vector<cv::Point2d> interior_O_;  // metres, O
   std::vector<cv::Point2d> boundary_O_;
