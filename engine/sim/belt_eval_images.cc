@@ -20,11 +20,14 @@ BeltEvalCondition BeltEvalConditionOf(int k) {
   return static_cast<BeltEvalCondition>(1 + (k / 3) % (kBeltEvalConditions - 1));
 }
 
-SyntheticConveyorParams BeltEvalImageParams(int lamps, TimeOfDay time_of_day, int k) {
+namespace {
+
+// One part apart (num_parts) plus `condition`, under the cell's light.
+SyntheticConveyorParams ConditionParams(int lamps, TimeOfDay time_of_day, BeltEvalCondition condition, int num_parts) {
   SyntheticConveyorParams params;
   params.lamps = lamps;
   params.time_of_day = time_of_day;
-  const BeltEvalCondition condition = BeltEvalConditionOf(k);
+  params.num_parts = num_parts;
   ConveyorConditions& c = params.conditions;
   ConveyorDebrisParams& d = params.debris;
   switch (condition) {
@@ -37,6 +40,20 @@ SyntheticConveyorParams BeltEvalImageParams(int lamps, TimeOfDay time_of_day, in
     case BeltEvalCondition::kTouchingWithDebris: c.touching_pairs = 1; d.specks = 3; d.threads = 2; break;
   }
   return params;
+}
+
+}  // namespace
+
+SyntheticConveyorParams BeltEvalImageParams(int lamps, TimeOfDay time_of_day, int k) {
+  return ConditionParams(lamps, time_of_day, BeltEvalConditionOf(k), 1);
+}
+
+BeltEvalCondition BeltEvalAloneConditionOf(int j) {
+  return static_cast<BeltEvalCondition>(1 + j % (kBeltEvalConditions - 1));
+}
+
+SyntheticConveyorParams BeltEvalAloneImageParams(int lamps, TimeOfDay time_of_day, int j) {
+  return ConditionParams(lamps, time_of_day, BeltEvalAloneConditionOf(j), 0);
 }
 
 }  // namespace binpick

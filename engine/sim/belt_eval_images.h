@@ -25,4 +25,13 @@ BeltEvalCondition BeltEvalConditionOf(int k);
 // The renderer's parameters of image k of the cell (lamps, time_of_day): one part apart plus the condition.
 SyntheticConveyorParams BeltEvalImageParams(int lamps, TimeOfDay time_of_day, int k);
 
+// The conditions alone (issue 17): images whose only parts are a condition's (a touching pair, a pair in contact,
+// an overlapping pair, a part cut by the border, a touching pair with debris) or with debris and no part at all,
+// so that "no NO_PARTS with a part in view" is not met by the part placed apart. Image j (0-based) of a cell
+// shows condition 1 + j % 6 (touching ... touching+debris); their seeds start above kBeltEvalAloneSeedBase, away
+// from the grid's.
+inline constexpr uint32_t kBeltEvalAloneSeedBase = 100000;
+BeltEvalCondition BeltEvalAloneConditionOf(int j);
+SyntheticConveyorParams BeltEvalAloneImageParams(int lamps, TimeOfDay time_of_day, int j);
+
 }  // namespace binpick

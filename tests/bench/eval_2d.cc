@@ -23,6 +23,8 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,7 @@
 #include "engine/grasp/grasp_candidates.h"
 #include "engine/pick/belt_grasp_filter.h"
 #include "engine/pick/belt_gripper_footprint.h"
+#include "engine/pick/belt_neighbour_filter.h"
 #include "engine/pick/belt_pick_planner.h"
 #include "engine/pick/plan_picks.h"
 #include "engine/pick/planar_pose.h"
@@ -111,32 +114,53 @@ cv::Mat TruthMask(const SyntheticConveyorImage& img, const cv::Rect& roi, const 
   return mask;
 }
 
-// What the ground truth says about grasps: the footprint at X_WT on truth part t covers another true part.
+// What the ground truth says about grasps, geometrically: the gripper's footprint at X_WT (its polygon on the belt
+// plane, engine/pick/belt_gripper_footprint.h) against the other parts' true outlines. A grasp is truly clear when
+// it keeps the engine's stated clearance (kNeighbourClearanceM) from every other part, and a collision when it
+// reaches one (gap 0). The mask (the true silhouettes, ROI px) is for the dumps only.
 struct TruthCheck {
   const SyntheticConveyorImage* img;
   cv::Mat mask;
   cv::Rect roi;
   cv::Matx33d H_WI;
   const std::vector<cv::Point2d>* footprint_T;
-  bool FootprintHits(int t, const Eigen::Isometry3d& X_WT) const {
-    return FootprintForeground(*footprint_T, X_WT, img->parts[t].outline_W, mask, roi, H_WI, 2, 0).foreground_px != 0;
+  // The footprint's distance to the nearest other part's true outline (metres; 1e9 without other parts).
+  double GapM(int t, const Eigen::Isometry3d& X_WT) const {
+    const std::vector<cv::Point2d> footprint_W = FootprintW(*footprint_T, X_WT);
+    double gap_m = 1e9;
+    for (size_t o = 0; o < img->parts.size(); ++o) {
+      if (static_cast<int>(o) != t) gap_m = std::min(gap_m, FootprintGapM(footprint_W, img->parts[o].outline_W));
+    }
+    return gap_m;
   }
+  bool Clear(int t, const Eigen::Isometry3d& X_WT) const { return GapM(t, X_WT) >= kNeighbourClearanceM; }
+  bool Hits(int t, const Eigen::Isometry3d& X_WT) const { return GapM(t, X_WT) <= 0.0; }
 };
 
-// Pickable by the truth: in full view, on and under nothing, and one grasp within the tilt limit is clear.
-bool TruthPickable(const TruthCheck& check, int t, const std::vector<GraspPointModel>& grasp_points) {
+// The largest true gap of the grasps on truth part t within the tilt limit (metres; -1 when none is within it).
+double BestTrueGapM(const TruthCheck& check, int t, const std::vector<GraspPointModel>& grasp_points) {
   const SyntheticPartTruth& truth = check.img->parts[t];
-  if (!truth.pickable()) return false;
   const Eigen::Isometry3d X_WO = PlanarPose(truth.pose_W, 0.0, truth.mirrored);
+  double best_m = -1.0;
   for (const GraspCandidate& c : RankGraspCandidates({{X_WO, 1.0}}, grasp_points, bench::DemoX_GT())) {
-    if (ApproachTiltRad(c.X_WT) <= kDefaultMaxTiltRad + 1e-9 && !check.FootprintHits(t, c.X_WT)) return true;
+    if (ApproachTiltRad(c.X_WT) <= kDefaultMaxTiltRad + 1e-9) best_m = std::max(best_m, check.GapM(t, c.X_WT));
   }
-  return false;
+  return best_m;
+}
+
+// Pickable by the truth: in full view, on and under nothing, and one grasp within the tilt limit keeps the
+// engine's clearance from every other part.
+bool TruthPickable(const TruthCheck& check, int t, const std::vector<GraspPointModel>& grasp_points) {
+  return check.img->parts[t].pickable() && BestTrueGapM(check, t, grasp_points) >= kNeighbourClearanceM;
 }
 
 struct Tally {
   int pickable = 0, picked = 0, seed_picked = 0;
   int images = 0, no_parts = 0, bad_grasps = 0, seed_on_unpickable = 0;
+  int no_parts_with_part = 0;  // NO_PARTS although a part (whole or cut) is in view
+  int tight_grasps = 0;        // offered, not bad, but nearer another part than the engine's clearance
+  double min_tight_gap_m = 1e9;
+  std::vector<double> pair_pos_err_mm, pair_yaw_err_deg;  // detections of the parts of touching pairs
   std::vector<double> times_s, cpu_s;
 };
 
@@ -169,61 +193,65 @@ void PrintReply(uint32_t seed, const char* condition, const PickResult& r, bool 
   }
 }
 
+// One offered grasp against the truth: a bad grasp (on a part that is overlapped or cut, on a detection that
+// matches no part within 1 mm / 1 deg, or whose footprint reaches another part: a collision) is counted and
+// printed; a grasp that is not bad but comes nearer another part than the engine's clearance (its pose error ate
+// into the margin) is counted as tight.
+void ScoreGrasp(uint32_t image_seed, const PickResult& reply, const PickGrasp& g, const TruthCheck& check,
+                Tally* tally) {
+  const std::vector<SyntheticPartTruth>& parts = check.img->parts;
+  const PlanePose2d p = PoseOf(reply.detections[g.detection_id]);
+  const int t = MatchTruth(parts, p);
+  const double gap_m = t >= 0 ? check.GapM(t, g.X_WT) : -1.0;
+  const bool good = t >= 0 && parts[t].pickable() && Within(p, parts[t].pose_W, 1.0, 1.0) && gap_m > 0.0;
+  if (good) {
+    tally->tight_grasps += gap_m < kNeighbourClearanceM;
+    if (gap_m < kNeighbourClearanceM) tally->min_tight_gap_m = std::min(tally->min_tight_gap_m, gap_m);
+    return;
+  }
+  ++tally->bad_grasps;
+  std::printf("bad grasp: seed %u %s on detection %d (truth %d%s%s, %.2f mm %.2f deg, true gap %.3f mm)\n", image_seed,
+              g.grasp_point.c_str(), g.detection_id, t, t >= 0 && parts[t].overlapped ? " overlapped" : "",
+              t >= 0 && parts[t].cut_by_border ? " cut" : "", t >= 0 ? PosErrMm(p, parts[t].pose_W) : -1.0,
+              t >= 0 ? YawErrDeg(p, parts[t].pose_W) : -1.0, 1e3 * gap_m);
+}
+
 // Scores one image's reply and the seed method's poses against the truth.
-void ScoreImage(uint32_t image_seed, const SyntheticConveyorImage& img, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
+void ScoreImage(uint32_t image_seed, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
                 const TruthCheck& check, const std::vector<GraspPointModel>& grasp_points, Tally* tally) {
+  const std::vector<SyntheticPartTruth>& parts = check.img->parts;
   ++tally->images;
   tally->no_parts += reply.status == PickStatus::kNoParts;
-  for (const PickGrasp& g : reply.grasps) {
-    const int t = MatchTruth(img.parts, PoseOf(reply.detections[g.detection_id]));
-    const bool good = t >= 0 && img.parts[t].pickable() &&
-                      Within(PoseOf(reply.detections[g.detection_id]), img.parts[t].pose_W, 1.0, 1.0) &&
-                      !check.FootprintHits(t, g.X_WT);
-    if (!good) {
-      ++tally->bad_grasps;
-      double gap_mm = 1e9;
-      for (size_t o = 0; o < img.parts.size(); ++o) {
-        if (static_cast<int>(o) == t) continue;
-        gap_mm = std::min(gap_mm, 1e3 * FootprintGapM(FootprintW(*check.footprint_T, g.X_WT), img.parts[o].outline_W));
-      }
-      const FootprintHit th = t >= 0 ? FootprintForeground(*check.footprint_T, g.X_WT, img.parts[t].outline_W, check.mask,
-                                                           check.roi, check.H_WI, 2, 0) : FootprintHit{};
-      std::printf("  true gap of the footprint to the other parts: %.3f mm; truth mask px %d at %.0f %.0f\n", gap_mm,
-                  th.foreground_px, th.centre_I.x, th.centre_I.y);
-      const PlanePose2d p = PoseOf(reply.detections[g.detection_id]);
-      std::printf("bad grasp: seed %u %s on detection %d (truth %d%s%s, %.2f mm %.2f deg%s)\n", image_seed, g.grasp_point.c_str(),
-                  g.detection_id, t, t >= 0 && img.parts[t].overlapped ? " overlapped" : "",
-                  t >= 0 && img.parts[t].cut_by_border ? " cut" : "", t >= 0 ? PosErrMm(p, img.parts[t].pose_W) : -1.0,
-                  t >= 0 ? YawErrDeg(p, img.parts[t].pose_W) : -1.0,
-                  t >= 0 && check.FootprintHits(t, g.X_WT) ? ", footprint hits a neighbour" : "");
-    }
+  if (!parts.empty() && reply.status == PickStatus::kNoParts) {
+    ++tally->no_parts_with_part;
+    std::printf("NO_PARTS with a part in view: seed %u\n", image_seed);
   }
+  for (const PickGrasp& g : reply.grasps) ScoreGrasp(image_seed, reply, g, check, tally);
   for (const PlanePose2d& p : seed_poses) {
-    const int t = MatchTruth(img.parts, p);
-    tally->seed_on_unpickable += t >= 0 && !img.parts[t].pickable();
+    const int t = MatchTruth(parts, p);
+    tally->seed_on_unpickable += t >= 0 && !parts[t].pickable();
   }
-  for (size_t i = 0; i < img.parts.size(); ++i) {
-    const SyntheticPartTruth& truth = img.parts[i];
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const SyntheticPartTruth& truth = parts[i];
     if (!TruthPickable(check, static_cast<int>(i), grasp_points)) continue;
     ++tally->pickable;
     bool picked = false, seed = false;
     for (const PickGrasp& g : reply.grasps) picked |= Within(PoseOf(reply.detections[g.detection_id]), truth.pose_W, 1.0, 1.0);
     for (const PlanePose2d& p : seed_poses) seed |= Within(p, truth.pose_W, 1.0, 1.0);
     if (!picked) {
-      double best_gap_mm = -1;
-      const Eigen::Isometry3d X_WO = PlanarPose(truth.pose_W, 0.0, truth.mirrored);
-      for (const GraspCandidate& c : RankGraspCandidates({{X_WO, 1.0}}, grasp_points, bench::DemoX_GT())) {
-        if (ApproachTiltRad(c.X_WT) > kDefaultMaxTiltRad + 1e-9 || check.FootprintHits(static_cast<int>(i), c.X_WT)) continue;
-        double gap_mm = 1e9;
-        for (size_t o = 0; o < img.parts.size(); ++o) {
-          if (o != i) gap_mm = std::min(gap_mm, 1e3 * FootprintGapM(FootprintW(*check.footprint_T, c.X_WT), img.parts[o].outline_W));
-        }
-        best_gap_mm = std::max(best_gap_mm, gap_mm);
-      }
-      std::printf("not picked: seed %u part %zu (clear grasp's true gap %.3f mm)\n", image_seed, i, best_gap_mm);
+      std::printf("not picked: seed %u part %zu (its clearest grasp's true gap %.3f mm; reply %s)\n", image_seed, i,
+                  1e3 * BestTrueGapM(check, static_cast<int>(i), grasp_points), PickStatusName(reply.status));
     }
     tally->picked += picked;
     tally->seed_picked += seed;
+  }
+  for (const SyntheticPartTruth& truth : parts) {
+    if (truth.neighbour < 0 || truth.overlapped) continue;
+    for (const PickDetection& d : reply.detections) {
+      if (!Within(PoseOf(d), truth.pose_W, 5.0, 5.0)) continue;
+      tally->pair_pos_err_mm.push_back(PosErrMm(PoseOf(d), truth.pose_W));
+      tally->pair_yaw_err_deg.push_back(YawErrDeg(PoseOf(d), truth.pose_W));
+    }
   }
 }
 
@@ -286,105 +314,222 @@ double Quantile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
+// What every image of the run shares: the part, its detector and grasps, the gripper and the cell.
+struct EvalSetup {
+  PlanarShape shape;
+  std::optional<PartTemplate2d> tmpl;
+  std::optional<PlanarPartDetector> detector;
+  std::vector<GraspPointModel> grasp_points;
+  std::unique_ptr<GripperCollisionModel> gripper;
+  std::vector<cv::Point2d> footprint_T;
+  PickCell cell;
+  bool verbose = false;
+};
+
+// The figures of the whole run: per row of the condition table, Table IV, pose errors, stage timings.
+struct EvalFigures {
+  std::map<std::string, Tally> rows;  // "none", "touching", ..., and "touching alone", ...
+  std::vector<std::string> order;     // of the rows, as first met
+  int success[5][3] = {};
+  int table4_images = 0;
+  std::vector<double> pos_err_mm, yaw_err_deg;
+  std::map<std::string, std::vector<double>> stage_s[2];  // the pick's stages (wall), [0] plain images, [1] the rest
+};
+
+absl::StatusOr<EvalSetup> MakeSetup() {
+  EvalSetup setup;
+  setup.shape = MakeLPipeJointShape();
+  absl::StatusOr<PartTemplate2d> tmpl = PartTemplate2d::FromMesh(setup.shape.mesh_O, 0.00025);
+  if (!tmpl.ok()) return tmpl.status();
+  setup.tmpl = *std::move(tmpl);
+  setup.cell.roi_px = SyntheticConveyorParams{}.belt_px;
+  setup.cell.H_WI = SeedConveyorHomography();
+  absl::StatusOr<PlanarPartDetector> detector =
+      PlanarPartDetector::Create(*setup.tmpl, PlanarDetectionParamsForPick(setup.cell.roi_px, false, 0));
+  if (!detector.ok()) return detector.status();
+  setup.detector = *std::move(detector);
+  setup.grasp_points = bench::DemoGraspPoints();
+  setup.gripper = bench::DemoGripper_T();
+  setup.footprint_T = BeltGripperFootprintT(setup.gripper->collision_mesh_B(), kBeltFootprintSlabM);
+  const char* verbose_env = std::getenv("EVAL_VERBOSE");
+  setup.verbose = verbose_env != nullptr && std::string(verbose_env) == "1";
+  return setup;
+}
+
+// Renders image `seed` with `params`, picks it as binpickd would (the CPU time of this thread measured), scores it
+// into the row `label` and returns the reply (with the image in *img).
+absl::StatusOr<PickResult> EvalImage(const EvalSetup& setup, const SyntheticConveyorParams& params, uint32_t seed,
+                                     const std::string& label, bool plain, EvalFigures* figures,
+                                     SyntheticConveyorImage* img) {
+  absl::StatusOr<SyntheticConveyorImage> rendered = RenderSyntheticConveyorImage(setup.shape, params, seed);
+  if (!rendered.ok()) return rendered.status();
+  *img = *std::move(rendered);
+  PickRequest request;
+  request.scene.gray = &img->gray;
+  request.part.name = "parts/demo-l-joint";
+  request.part.grasp_points = setup.grasp_points;
+  request.part.detector = &*setup.detector;
+  request.gripper.X_GT = bench::DemoX_GT();
+  request.gripper.model = setup.gripper.get();
+  request.cell = setup.cell;
+  PickStageClock clock(std::chrono::system_clock::time_point::max());
+  const double cpu0 = ThreadCpuS();
+  absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+  const double cpu_s = ThreadCpuS() - cpu0;
+  if (!reply.ok()) return reply.status();
+  if (setup.verbose) PrintReply(seed, label.c_str(), *reply);
+  double detect_s = 0;
+  for (const PickStageTiming& st : clock.timings()) {
+    detect_s += st.stage == "detect" ? st.seconds : 0.0;
+    figures->stage_s[plain ? 0 : 1][st.stage].push_back(st.seconds);
+  }
+  if (figures->rows.count(label) == 0) figures->order.push_back(label);
+  Tally& tally = figures->rows[label];
+  tally.times_s.push_back(detect_s);
+  tally.cpu_s.push_back(cpu_s);
+  const PickCell& cell = setup.cell;
+  const std::vector<PlanePose2d> seed_poses = SeedMethodPoses(img->gray, cell.roi_px, cell.H_WI, setup.tmpl->area_m2());
+  const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &setup.footprint_T};
+  ScoreImage(seed, *reply, seed_poses, check, setup.grasp_points, &tally);
+  DumpImage(seed, *img, *reply, *setup.detector, cell.H_WI, check.mask);
+  return reply;
+}
+
+// Table IV: the seed experiment's part (placed apart, index 0) found within 1 mm / 1 deg.
+void ScoreTable4(const SyntheticConveyorImage& img, const PickResult& reply, int lamps, int t, uint32_t seed,
+                 const char* condition, EvalFigures* figures) {
+  const SyntheticPartTruth& g = img.parts[0];
+  double best_mm = 1e9, best_deg = 1e9;
+  for (const PickDetection& d : reply.detections) {
+    if (PosErrMm(PoseOf(d), g.pose_W) < best_mm) {
+      best_mm = PosErrMm(PoseOf(d), g.pose_W);
+      best_deg = YawErrDeg(PoseOf(d), g.pose_W);
+    }
+  }
+  const bool ok = best_mm <= 1.0 && best_deg <= 1.0;
+  if (best_mm < 1e9) {
+    figures->pos_err_mm.push_back(best_mm);
+    figures->yaw_err_deg.push_back(best_deg);
+  }
+  const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
+  if (!ok) {
+    std::printf("miss: %d lamp(s) %s seed %u (%s): %.3f mm %.3f deg, %s\n", lamps, TimeOfDayName(times[t]), seed,
+                condition, best_mm, best_deg, PickStatusName(reply.status));
+  }
+  figures->success[lamps][t] += ok;
+}
+
+void PrintTable4(const EvalFigures& f, int per_cell) {
+  int total_ok = 0;
+  std::printf("\nTABLE IV (synthetic): the seed experiment's part within 1 mm and 1 deg, %d images per cell\n", per_cell);
+  std::printf("lamps     day      noon     night    average\n");
+  for (int lamps = 4; lamps >= 1; --lamps) {
+    const int sum = f.success[lamps][0] + f.success[lamps][1] + f.success[lamps][2];
+    total_ok += sum;
+    std::printf("%d       %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%\n", lamps, 100.0 * f.success[lamps][0] / per_cell,
+                100.0 * f.success[lamps][1] / per_cell, 100.0 * f.success[lamps][2] / per_cell,
+                100.0 * sum / (3 * per_cell));
+  }
+  std::printf("overall %d / %d = %.2f%%\n", total_ok, 12 * per_cell, 100.0 * total_ok / (12 * per_cell));
+}
+
+void PrintRow(const char* name, const Tally& t) {
+  std::printf("%-22s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)  %8d  %14d  %10d  %12d  %24d  %16.3f  %18.3f\n", name,
+              t.images, t.pickable, t.picked, 100.0 * t.picked / std::max(1, t.pickable), t.seed_picked,
+              100.0 * t.seed_picked / std::max(1, t.pickable), t.no_parts, t.no_parts_with_part, t.bad_grasps,
+              t.tight_grasps, t.seed_on_unpickable, 1e3 * Quantile(t.times_s, 0.5), 1e3 * Quantile(t.cpu_s, 0.5));
+}
+
+void Accumulate(const Tally& t, Tally* sum) {
+  sum->images += t.images;
+  sum->pickable += t.pickable;
+  sum->picked += t.picked;
+  sum->seed_picked += t.seed_picked;
+  sum->no_parts += t.no_parts;
+  sum->no_parts_with_part += t.no_parts_with_part;
+  sum->bad_grasps += t.bad_grasps;
+  sum->tight_grasps += t.tight_grasps;
+  sum->min_tight_gap_m = std::min(sum->min_tight_gap_m, t.min_tight_gap_m);
+  sum->seed_on_unpickable += t.seed_on_unpickable;
+  sum->times_s.insert(sum->times_s.end(), t.times_s.begin(), t.times_s.end());
+  sum->cpu_s.insert(sum->cpu_s.end(), t.cpu_s.begin(), t.cpu_s.end());
+  sum->pair_pos_err_mm.insert(sum->pair_pos_err_mm.end(), t.pair_pos_err_mm.begin(), t.pair_pos_err_mm.end());
+  sum->pair_yaw_err_deg.insert(sum->pair_yaw_err_deg.end(), t.pair_yaw_err_deg.begin(), t.pair_yaw_err_deg.end());
+}
+
+void PrintConditionTable(const EvalFigures& f) {
+  std::printf("\ncondition                images  pickable  picked (engine)   picked (seed method)  NO_PARTS  "
+              "NO_PARTS w/ part  bad grasps  tight grasps  seed poses on unpickable  detect median ms  "
+              "pick CPU median ms\n");
+  Tally grid, alone;
+  for (const std::string& name : f.order) {
+    const Tally& t = f.rows.at(name);
+    PrintRow(name.c_str(), t);
+    Accumulate(t, name.find(" alone") == std::string::npos ? &grid : &alone);
+  }
+  PrintRow("all (seed grid)", grid);
+  if (alone.images > 0) {
+    PrintRow("all (conditions alone)", alone);
+    Tally both = grid;
+    Accumulate(alone, &both);
+    PrintRow("all", both);
+    grid = both;
+  }
+  std::printf("tight grasps (offered, not colliding, nearer another part than %.1f mm): %d, the nearest %.3f mm\n",
+              1e3 * kNeighbourClearanceM, grid.tight_grasps, grid.tight_grasps > 0 ? 1e3 * grid.min_tight_gap_m : 0.0);
+  std::printf("engine time per 640x480 image (detector, one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+              1e3 * Quantile(grid.times_s, 0.5), 1e3 * Quantile(grid.times_s, 0.99), 1e3 * Quantile(grid.times_s, 1.0));
+  std::printf("CPU time of the whole 2D pick per image (this thread): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
+              1e3 * Quantile(grid.cpu_s, 0.5), 1e3 * Quantile(grid.cpu_s, 0.99), 1e3 * Quantile(grid.cpu_s, 1.0));
+  for (int plain = 0; plain < 2; ++plain) {
+    std::printf("stage medians (wall ms), %s:", plain == 0 ? "plain images" : "condition images");
+    for (const auto& [stage, v] : f.stage_s[plain]) std::printf(" %s %.3f", stage.c_str(), 1e3 * Quantile(v, 0.5));
+    std::printf("\n");
+  }
+  std::printf("pose error of the detected parts of touching pairs (%zu): median %.3f mm / %.3f deg, p90 %.3f mm / "
+              "%.3f deg, max %.3f mm / %.3f deg\n", grid.pair_pos_err_mm.size(), Quantile(grid.pair_pos_err_mm, 0.5),
+              Quantile(grid.pair_yaw_err_deg, 0.5), Quantile(grid.pair_pos_err_mm, 0.9),
+              Quantile(grid.pair_yaw_err_deg, 0.9), Quantile(grid.pair_pos_err_mm, 1.0),
+              Quantile(grid.pair_yaw_err_deg, 1.0));
+  std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
+              Quantile(f.pos_err_mm, 0.5), Quantile(f.yaw_err_deg, 0.5), Quantile(f.pos_err_mm, 0.99),
+              Quantile(f.yaw_err_deg, 0.99));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int per_cell = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100;
   const uint32_t first_seed = argc > 2 ? static_cast<uint32_t>(std::atoi(argv[2])) : 1;
   cv::setNumThreads(1);
-  const char* verbose_env = std::getenv("EVAL_VERBOSE");
-  const bool verbose = verbose_env != nullptr && std::string(verbose_env) == "1";
-  const PlanarShape shape = MakeLPipeJointShape();
-  auto tmpl = PartTemplate2d::FromMesh(shape.mesh_O, 0.00025);
-  if (!tmpl.ok()) { std::fprintf(stderr, "%s\n", tmpl.status().ToString().c_str()); return 1; }
-  PickCell cell;
-  cell.roi_px = SyntheticConveyorParams{}.belt_px;
-  cell.H_WI = SeedConveyorHomography();
-  auto detector = PlanarPartDetector::Create(*tmpl, PlanarDetectionParamsForPick(cell.roi_px, false, 0));
-  if (!detector.ok()) { std::fprintf(stderr, "%s\n", detector.status().ToString().c_str()); return 1; }
-  const std::vector<GraspPointModel> grasp_points = bench::DemoGraspPoints();
-  const std::unique_ptr<GripperCollisionModel> gripper = bench::DemoGripper_T();
-  const std::vector<cv::Point2d> footprint_T = BeltGripperFootprintT(gripper->collision_mesh_B(), kBeltFootprintSlabM);
+  absl::StatusOr<EvalSetup> setup = MakeSetup();
+  if (!setup.ok()) { std::fprintf(stderr, "%s\n", setup.status().ToString().c_str()); return 1; }
   const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
-  int success[5][3] = {};
-  std::map<BeltEvalCondition, Tally> by_condition;
-  Tally all;
-  std::vector<double> pos_err_mm, yaw_err_deg;
-  uint32_t seed = first_seed;
+  EvalFigures figures;
+  uint32_t seed = first_seed, alone_seed = kBeltEvalAloneSeedBase + first_seed;
   for (int lamps = 4; lamps >= 1; --lamps) {
     for (int t = 0; t < 3; ++t) {
       for (int k = 0; k < per_cell; ++k, ++seed) {
         const BeltEvalCondition condition = BeltEvalConditionOf(k);
-        auto img = RenderSyntheticConveyorImage(shape, BeltEvalImageParams(lamps, times[t], k), seed);
-        if (!img.ok()) { std::fprintf(stderr, "%s\n", img.status().ToString().c_str()); return 1; }
-        PickRequest request;
-        request.scene.gray = &img->gray;
-        request.part.name = "parts/demo-l-joint";
-        request.part.grasp_points = grasp_points;
-        request.part.detector = &*detector;
-        request.gripper.X_GT = bench::DemoX_GT();
-        request.gripper.model = gripper.get();
-        request.cell = cell;
-        PickStageClock clock(std::chrono::system_clock::time_point::max());
-        const double cpu0 = ThreadCpuS();
-        absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
-        const double cpu_s = ThreadCpuS() - cpu0;
+        SyntheticConveyorImage img;
+        absl::StatusOr<PickResult> reply =
+            EvalImage(*setup, BeltEvalImageParams(lamps, times[t], k), seed, BeltEvalConditionName(condition),
+                      condition == BeltEvalCondition::kNone, &figures, &img);
         if (!reply.ok()) { std::fprintf(stderr, "%s\n", reply.status().ToString().c_str()); return 1; }
-        if (verbose) PrintReply(seed, BeltEvalConditionName(condition), *reply);
-        double detect_s = 0;
-        for (const PickStageTiming& st : clock.timings()) detect_s += st.stage == "detect" ? st.seconds : 0.0;
-        const std::vector<PlanePose2d> seed_poses = SeedMethodPoses(img->gray, cell.roi_px, cell.H_WI, tmpl->area_m2());
-        Tally& tally = by_condition[condition];
-        tally.times_s.push_back(detect_s);
-        all.times_s.push_back(detect_s);
-        tally.cpu_s.push_back(cpu_s);
-        all.cpu_s.push_back(cpu_s);
-        const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &footprint_T};
-        ScoreImage(seed, *img, *reply, seed_poses, check, grasp_points, &tally);
-        DumpImage(seed, *img, *reply, *detector, cell.H_WI, check.mask);
-        // Table IV: the seed experiment's part (placed apart, index 0) found within 1 mm / 1 deg.
-        const SyntheticPartTruth& g = img->parts[0];
-        double best_mm = 1e9, best_deg = 1e9;
-        for (const PickDetection& d : reply->detections) {
-          if (PosErrMm(PoseOf(d), g.pose_W) < best_mm) { best_mm = PosErrMm(PoseOf(d), g.pose_W); best_deg = YawErrDeg(PoseOf(d), g.pose_W); }
-        }
-        const bool ok = best_mm <= 1.0 && best_deg <= 1.0;
-        if (best_mm < 1e9) { pos_err_mm.push_back(best_mm); yaw_err_deg.push_back(best_deg); }
-        if (!ok) std::printf("miss: %d lamp(s) %s seed %u (%s): %.3f mm %.3f deg, %s\n", lamps, TimeOfDayName(times[t]),
-                             seed, BeltEvalConditionName(condition), best_mm, best_deg, PickStatusName(reply->status));
-        success[lamps][t] += ok;
+        ScoreTable4(img, *reply, lamps, t, seed, BeltEvalConditionName(condition), &figures);
+      }
+      // The conditions alone (no part placed apart): every fifth image's worth, seeds of their own.
+      for (int j = 0; j < per_cell / 5; ++j, ++alone_seed) {
+        const BeltEvalCondition condition = BeltEvalAloneConditionOf(j);
+        SyntheticConveyorImage img;
+        const std::string label = std::string(BeltEvalConditionName(condition)) + " alone";
+        absl::StatusOr<PickResult> reply = EvalImage(*setup, BeltEvalAloneImageParams(lamps, times[t], j), alone_seed,
+                                                     label, false, &figures, &img);
+        if (!reply.ok()) { std::fprintf(stderr, "%s\n", reply.status().ToString().c_str()); return 1; }
       }
     }
   }
-  int total_ok = 0;
-  std::printf("\nTABLE IV (synthetic): the seed experiment's part within 1 mm and 1 deg, %d images per cell\n", per_cell);
-  std::printf("lamps     day      noon     night    average\n");
-  for (int lamps = 4; lamps >= 1; --lamps) {
-    const int sum = success[lamps][0] + success[lamps][1] + success[lamps][2];
-    total_ok += sum;
-    std::printf("%d       %6.1f%%  %6.1f%%  %6.1f%%  %6.1f%%\n", lamps, 100.0 * success[lamps][0] / per_cell,
-                100.0 * success[lamps][1] / per_cell, 100.0 * success[lamps][2] / per_cell, 100.0 * sum / (3 * per_cell));
-  }
-  std::printf("overall %d / %d = %.2f%%\n", total_ok, 12 * per_cell, 100.0 * total_ok / (12 * per_cell));
-  std::printf("\ncondition        images  pickable  picked (engine)   picked (seed method)  NO_PARTS  bad grasps  "
-              "seed poses on unpickable  detect median ms  pick CPU median ms\n");
-  for (auto& [condition, t] : by_condition) {
-    std::printf("%-16s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)      %8d  %10d  %24d  %16.3f  %18.3f\n",
-                BeltEvalConditionName(condition), t.images, t.pickable, t.picked, 100.0 * t.picked / std::max(1, t.pickable),
-                t.seed_picked, 100.0 * t.seed_picked / std::max(1, t.pickable), t.no_parts, t.bad_grasps,
-                t.seed_on_unpickable, 1e3 * Quantile(t.times_s, 0.5), 1e3 * Quantile(t.cpu_s, 0.5));
-    all.images += t.images; all.pickable += t.pickable; all.picked += t.picked; all.seed_picked += t.seed_picked;
-    all.no_parts += t.no_parts; all.bad_grasps += t.bad_grasps; all.seed_on_unpickable += t.seed_on_unpickable;
-  }
-  std::printf("%-16s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)      %8d  %10d  %24d  %16.3f  %18.3f\n", "all",
-              all.images, all.pickable, all.picked, 100.0 * all.picked / std::max(1, all.pickable), all.seed_picked,
-              100.0 * all.seed_picked / std::max(1, all.pickable), all.no_parts, all.bad_grasps, all.seed_on_unpickable,
-              1e3 * Quantile(all.times_s, 0.5), 1e3 * Quantile(all.cpu_s, 0.5));
-  std::printf("engine time per 640x480 image (detector, one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
-              1e3 * Quantile(all.times_s, 0.5), 1e3 * Quantile(all.times_s, 0.99), 1e3 * Quantile(all.times_s, 1.0));
-  std::printf("CPU time of the whole 2D pick per image (this thread): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
-              1e3 * Quantile(all.cpu_s, 0.5), 1e3 * Quantile(all.cpu_s, 0.99), 1e3 * Quantile(all.cpu_s, 1.0));
-  std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
-              Quantile(pos_err_mm, 0.5), Quantile(yaw_err_deg, 0.5), Quantile(pos_err_mm, 0.99), Quantile(yaw_err_deg, 0.99));
+  PrintTable4(figures, per_cell);
+  PrintConditionTable(figures);
   return 0;
 }
