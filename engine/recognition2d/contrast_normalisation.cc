@@ -1,6 +1,7 @@
 #include "engine/recognition2d/contrast_normalisation.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 
@@ -18,14 +19,31 @@ int HistogramPercentile(const GrayHistogram& histogram, double total, double f) 
 GrayStatistics MeasureGrayStatistics(const cv::Mat& image) {
   GrayStatistics stats;
   GrayHistogram diff_hist{};
+  // Two histograms of each kind filled in turn and summed: consecutive samples of equal level would otherwise wait
+  // on each other's increment (the counts are the same).
+  std::array<GrayHistogram, 2> level_part{}, diff_part{};
   for (int v = 0; v < image.rows; v += 2) {
     const uchar* row = image.ptr<uchar>(v);
-    for (int u = 0; u < image.cols; u += 2) ++stats.histogram[row[u]];
+    int u = 0;
+    for (; u + 2 < image.cols; u += 4) {
+      ++level_part[0][row[u]];
+      ++level_part[1][row[u + 2]];
+    }
+    for (; u < image.cols; u += 2) ++level_part[0][row[u]];
     const int samples_in_row = (image.cols + 1) / 2;  // every second column
     stats.samples += samples_in_row;
     if (v % 4 == 0) {
-      for (int u = 1; u < image.cols; ++u) ++diff_hist[std::abs(row[u] - row[u - 1])];
+      int w = 1;
+      for (; w + 1 < image.cols; w += 2) {
+        ++diff_part[0][std::abs(row[w] - row[w - 1])];
+        ++diff_part[1][std::abs(row[w + 1] - row[w])];
+      }
+      for (; w < image.cols; ++w) ++diff_part[0][std::abs(row[w] - row[w - 1])];
     }
+  }
+  for (int i = 0; i < 256; ++i) {
+    stats.histogram[i] += level_part[0][i] + level_part[1][i];
+    diff_hist[i] = diff_part[0][i] + diff_part[1][i];
   }
   double sum = 0;
   for (int i = 0; i < 256; ++i) sum += static_cast<double>(i) * stats.histogram[i];

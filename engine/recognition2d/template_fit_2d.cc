@@ -122,14 +122,22 @@ double TemplateFit2d::Iou(const PlanarBlob& blob, const TemplateHypothesis2d& h)
       rings_px[r].emplace_back(cvRound(p.x), cvRound(p.y));
     }
   }
-  cv::Mat canvas = cv::Mat::zeros(iou_mask_.size(), CV_8UC1), overlap;
+  cv::Mat canvas = cv::Mat::zeros(iou_mask_.size(), CV_8UC1);
   cv::fillPoly(canvas, rings_px, cv::Scalar(255), cv::LINE_8, kFillShift);
-  cv::bitwise_and(canvas, iou_mask_, overlap);
-  const double inter = cv::countNonZero(overlap);
+  // The canvas's pixels and those it shares with the template, in one pass (both masks are 0 / 255).
+  int inter_px = 0, canvas_px = 0;
+  for (int v = 0; v < canvas.rows; ++v) {
+    const uchar* a = canvas.ptr<uchar>(v);
+    const uchar* b = iou_mask_.ptr<uchar>(v);
+    for (int u = 0; u < canvas.cols; ++u) {
+      canvas_px += a[u] != 0;
+      inter_px += (a[u] & b[u]) != 0;
+    }
+  }
+  const double inter = inter_px;
   // The blob's area from its polygon (also counts any part outside the canvas), or its raster count if the
   // rasterisation came out larger, so that IoU <= 1.
-  const double blob_px = std::max(blob.area_m2 / (iou_m_per_px_ * iou_m_per_px_),
-                                  static_cast<double>(cv::countNonZero(canvas)));
+  const double blob_px = std::max(blob.area_m2 / (iou_m_per_px_ * iou_m_per_px_), static_cast<double>(canvas_px));
   return inter / std::max(1.0, blob_px + iou_area_px_ - inter);
 }
 
@@ -137,29 +145,40 @@ TemplateHypothesis2d TemplateFit2d::Refine(const std::vector<cv::Point2d>& pts_W
                                            int iterations) const {
   const double huber_m = 1e-3;
   const double s_T = template_.m_per_px();
+  const double to_mask = 1.0 / s_T;  // OToMask's scale, as PartTemplate2d::OToMask computes it
+  const cv::Point2d p_mask_O = template_.p_mask_O();
   for (int it = 0; it < iterations; ++it) {
-    cv::Matx33d JtJ = cv::Matx33d::zeros();
-    cv::Vec3d Jtr(0, 0, 0);
+    // The normal equations, element by element in the order cv::Matx would sum them (w * J * J^T, w * r * J), so
+    // that the result is the same to the bit; written out because the Matx temporaries cost a third of the fit.
+    double JtJ[3][3] = {};
+    double Jtr[3] = {};
     const double c = std::cos(h.yaw), s = std::sin(h.yaw);
     const double my = h.mirrored ? -1.0 : 1.0;
     for (const cv::Point2d& p_W : pts_W) {
-      const cv::Point2d d = p_W - h.t_W;
-      const cv::Point2d p_O(c * d.x + s * d.y, my * (-s * d.x + c * d.y));
-      const cv::Point2d m = template_.OToMask(p_O);
+      const double dx = p_W.x - h.t_W.x, dy = p_W.y - h.t_W.y;
+      const double px_O = c * dx + s * dy, py_O = my * (-s * dx + c * dy);
       double val, gx, gy;
-      SampleField(sdf_, m.x, m.y, &val, &gx, &gy);
+      SampleField(sdf_, px_O * to_mask + p_mask_O.x, py_O * to_mask + p_mask_O.y, &val, &gx, &gy);
       const double r = val * s_T;  // metres
       // d p_O / d(tx, ty, yaw)
-      const cv::Vec3d dpx(-c, -s, -s * d.x + c * d.y);
-      const cv::Vec3d dpy(my * s, my * -c, my * (-c * d.x - s * d.y));
-      const cv::Vec3d J = gx * dpx + gy * dpy;
+      const double dpx[3] = {-c, -s, -s * dx + c * dy};
+      const double dpy[3] = {my * s, my * -c, my * (-c * dx - s * dy)};
+      const double J[3] = {gx * dpx[0] + gy * dpy[0], gx * dpx[1] + gy * dpy[1], gx * dpx[2] + gy * dpy[2]};
       const double w = std::abs(r) <= huber_m ? 1.0 : huber_m / std::abs(r);
-      JtJ += w * J * J.t();
-      Jtr += w * r * J;
+      const double wr = w * r;
+      for (int i = 0; i < 3; ++i) {
+        const double wJ = w * J[i];
+        for (int j = 0; j < 3; ++j) JtJ[i][j] += wJ * J[j];
+        Jtr[i] += wr * J[i];
+      }
     }
-    for (int i = 0; i < 3; ++i) JtJ(i, i) *= 1.0 + 1e-6;
+    cv::Matx33d A;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) A(i, j) = JtJ[i][j];
+      A(i, i) *= 1.0 + 1e-6;
+    }
     cv::Vec3d delta;
-    if (!cv::solve(JtJ, -Jtr, delta, cv::DECOMP_CHOLESKY)) break;
+    if (!cv::solve(A, -cv::Vec3d(Jtr[0], Jtr[1], Jtr[2]), delta, cv::DECOMP_CHOLESKY)) break;
     const double max_step = 5e-3;  // metres / radians-times-metre sanity cap
     if (std::hypot(delta[0], delta[1]) > max_step || std::abs(delta[2]) > 0.2) break;
     h.t_W += cv::Point2d(delta[0], delta[1]);
