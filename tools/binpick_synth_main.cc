@@ -1,5 +1,6 @@
 // binpick-synth: synthetic sensor data for demos and manual tests (same renderers the tests use).
 //   binpick-synth conveyor --shape l_pipe_joint --lamps 1 --time night --parts 3 --seed 7 --out img.png
+//   (--touching-pairs N [--contact]: also N pairs of parts lying against each other, issue 17)
 // prints the ground truth (robot plane, through the seed's calibration) as JSON.
 
 #include <cstdio>
@@ -91,7 +92,8 @@ int WriteConveyor(const std::string& shape_name, const binpick::SyntheticConveyo
   for (const auto& p : image->parts) {
     truth.push_back({{"x_mm", p.pose_W.x_m * 1e3}, {"y_mm", p.pose_W.y_m * 1e3},
                      {"yaw_deg", p.pose_W.yaw_rad * 180.0 / M_PI}, {"u_px", p.pose_I.p_I.x},
-                     {"v_px", p.pose_I.p_I.y}, {"mirrored", p.mirrored}});
+                     {"v_px", p.pose_I.p_I.y}, {"mirrored", p.mirrored}, {"neighbour", p.neighbour},
+                     {"gap_to_neighbour_mm", p.gap_to_neighbour_m * 1e3}});
   }
   std::cout << nlohmann::json{{"image", out}, {"shape", shape_name}, {"parts", truth}}.dump(2) << "\n";
   return 0;
@@ -104,9 +106,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   CLI::App* conveyor = app.add_subcommand("conveyor", "a 640x480 gray conveyor image (seed 001 lighting)");
   std::string shape_name = "l_pipe_joint", time = "day", out;
-  int lamps = 4, parts = 1;
+  int lamps = 4, parts = 1, touching_pairs = 0;
   uint32_t seed = 1;
-  bool mirrored = false;
+  bool mirrored = false, contact = false;
   conveyor->add_option("--shape", shape_name, "l_pipe_joint | t_bracket | notched_washer")->capture_default_str();
   conveyor->add_option("--lamps", lamps, "fluorescent lamps on, 1..4")->capture_default_str();
   conveyor->add_option("--time", time, "day | noon | night")->capture_default_str();
@@ -114,6 +116,9 @@ int main(int argc, char** argv) {
   conveyor->add_option("--seed", seed, "random seed (same seed, same image)")->capture_default_str();
   conveyor->add_flag("--mirrored", mirrored, "parts may lie on either face");
   conveyor->add_option("--out", out, "PNG file to write")->required();
+  conveyor->add_option("--touching-pairs", touching_pairs, "pairs of parts lying against each other, besides --parts")
+      ->capture_default_str();
+  conveyor->add_flag("--contact", contact, "the touching pairs are in contact (else 0-2 mm apart)");
   CLI::App* bin = app.add_subcommand("bin", "a bin of dropped parts as a 16-bit depth PNG + intrinsics JSON");
   std::string mesh_path, units = "mm", depth_out;
   int instances = 8;
@@ -130,6 +135,8 @@ int main(int argc, char** argv) {
   params.lamps = lamps;
   params.num_parts = parts;
   params.allow_mirrored = mirrored;
+  params.conditions.touching_pairs = touching_pairs;
+  params.conditions.contact = contact;
   if (time == "day") params.time_of_day = binpick::TimeOfDay::kDay;
   else if (time == "noon") params.time_of_day = binpick::TimeOfDay::kNoon;
   else if (time == "night") params.time_of_day = binpick::TimeOfDay::kNight;

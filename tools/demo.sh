@@ -107,8 +107,8 @@ echo "demo: catalog"
 "${BINPICK[@]}" grippers list
 "${BINPICK[@]}" cells list
 
-echo "demo: a synthetic conveyor image at night with one lamp (3 L-joints), picked through binpickd"
-"$BIN/binpick-synth" conveyor --shape l_pipe_joint --lamps 1 --time night --parts 3 --seed 7 \
+echo "demo: a synthetic conveyor image at night with one lamp (3 L-joints apart and a pair lying against each other), picked through binpickd"
+"$BIN/binpick-synth" conveyor --shape l_pipe_joint --lamps 1 --time night --parts 3 --touching-pairs 1 --seed 7 \
   --out data/demo-belt.png > data/demo-belt.truth.json
 "${BINPICK[@]}" pick --cell demo-belt --image data/demo-belt.png --debug-png data/demo-pick.png
 echo "demo: ground truth of that image: data/demo-belt.truth.json; JSON reply: add --json"

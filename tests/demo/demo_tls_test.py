@@ -59,7 +59,7 @@ class DemoOverTls(unittest.TestCase):
     def test_the_demo_runs_over_mtls_with_a_ca_made_at_run_time(self):
         self.assertEqual(self.rc, 0, self.out)
         self.assertIn("demo: TLS with client certificates (mTLS), CA made for this run: data/tls/ca.pem", self.out)
-        self.assertRegex(self.out, r"status PICK_STATUS_GRASPS_FOUND: 3 detections, \d+ grasps, \d+ rejected; image")
+        self.assertRegex(self.out, r"status PICK_STATUS_GRASPS_FOUND: 5 detections, \d+ grasps, \d+ rejected; image")
         self.assertRegex(self.out, r"status PICK_STATUS_\w+: \d+ detections, \d+ grasps, \d+ rejected; frame W")
         for name in ("ca.key", "server.key", "client.key"):
             mode = stat.S_IMODE(os.stat(os.path.join(self.data, "tls", name)).st_mode)

@@ -8,7 +8,9 @@
 // - two parts in contact were taken for overlapping (a sliver of pose error shared along the contact line).
 // An eval image is named by its seed: seed s is image k = (s - 1) % 100 of cell (s - 1) / 100, the cells in the
 // eval's order (4 lamps day, noon, night, then 3 lamps, ...).
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -101,6 +103,36 @@ TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
       EXPECT_EQ(r->detections[d].overlapped, image.parts[t].overlapped) << "seed " << seed << " part " << t;
     }
   }
+}
+
+// Parts lying against each other are refined once more without the blob's edge at their contact (their notch
+// follows neither outline; engine/recognition2d/multi_part_search.h): over the touching and contact pairs of the
+// eval's first four cells (48 images, 96 parts) the median yaw error of their detections is 0.091 deg (0.111 deg
+// without it, with the first part found also pulled by its neighbour's points).
+TEST(BeltEvalCases, PartsLyingAgainstEachOtherAreRefinedAwayFromTheirContact) {
+  std::vector<double> yaw_err_deg;
+  for (int cell = 0; cell < 4; ++cell) {
+    for (int k : {2, 20, 38, 56, 74, 92, 5, 23, 41, 59, 77, 95}) {  // touching 0-2 mm, then in contact
+      const uint32_t seed = static_cast<uint32_t>(cell * 100 + k + 1);
+      const SyntheticConveyorImage image = EvalImage(seed);
+      absl::StatusOr<PlanarDetectionResult> r = Detector().Detect(image.gray, pick_test::BeltCell().H_WI);
+      ASSERT_TRUE(r.ok()) << r.status();
+      for (size_t t = 1; t < image.parts.size(); ++t) {
+        for (const PlanarDetection& d : r->detections) {
+          const double dyaw = std::abs(WrapAngle(d.pose_W.yaw_rad - image.parts[t].pose_W.yaw_rad)) / kDegToRad;
+          if (std::hypot(d.pose_W.x_m - image.parts[t].pose_W.x_m, d.pose_W.y_m - image.parts[t].pose_W.y_m) < 5e-3 &&
+              dyaw < 5.0) {
+            yaw_err_deg.push_back(dyaw);
+          }
+        }
+      }
+    }
+  }
+  ASSERT_GE(yaw_err_deg.size(), 90u);
+  std::nth_element(yaw_err_deg.begin(), yaw_err_deg.begin() + yaw_err_deg.size() / 2, yaw_err_deg.end());
+  const double median_deg = yaw_err_deg[yaw_err_deg.size() / 2];
+  std::printf("median yaw error of %zu pair detections: %.4f deg\n", yaw_err_deg.size(), median_deg);
+  EXPECT_LT(median_deg, 0.095);
 }
 
 // The soak's last belt part (tools/ha_soak.py, binpick-belt-drain): one part alone on a belt without reflections

@@ -85,8 +85,9 @@ TEST(BeltConditions, DebrisTouchingThePartDoesNotChangeItsPose) {
 }
 
 // A part cut by the image border is a partial view: rejected as touching the border, but part-like, so the image
-// is not "no part". Measured: 5 of these 6; seed 5's part at the image corner has a sloping level across it and
-// is taken for glare (engine/recognition2d/blob_plateau.h), so its image says NO_PART.
+// is not "no part". Measured: 5 of these 6; in seed 5 only a corner of the part is in view (about 46 px, below a
+// speck's size), so it is not seen at all and the image says NO_PART (the glare verdict printed for seed 5 is a real
+// lamp reflection at the left border, docs/recognition-2d.md).
 TEST(BeltConditions, APartCutByTheBorderIsPartLikeNotNoPartIn5Of6Images) {
   const PlanarPartDetector detector = LDetector();
   int part_like = 0;
