@@ -55,6 +55,27 @@ cv::Mat EdgeBandKernel(double spacing_m, double tol_m) {
   return kernel;
 }
 
+// The grid cells within kSupportTolM of the blob's edge: inside, less than the tolerance deep (less half a cell);
+// outside, the blob dilated by the cells as near (what a second distance transform, of the background, would give).
+// inside: CV_8UC1 (255 = blob), depth_m: its inside distance (CV_32F, metres).
+cv::Mat NearEdgeCells(const cv::Mat& inside, const cv::Mat& depth_m, double spacing_m) {
+  cv::Mat band_outside;
+  cv::dilate(inside, band_outside, EdgeBandKernel(spacing_m, kSupportTolM), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+             cv::Scalar(0));
+  cv::Mat near_edge = cv::Mat::zeros(inside.size(), CV_8UC1);
+  const float half_cell = static_cast<float>(0.5 * spacing_m);
+  for (int v = 0; v < inside.rows; ++v) {
+    const uchar* in = inside.ptr<uchar>(v);
+    const uchar* band = band_outside.ptr<uchar>(v);
+    const float* depth = depth_m.ptr<float>(v);
+    uchar* near = near_edge.ptr<uchar>(v);
+    for (int u = 0; u < inside.cols; ++u) {
+      near[u] = (in[u] ? depth[u] - half_cell <= kSupportTolM : band[u] != 0) ? 255 : 0;
+    }
+  }
+  return near_edge;
+}
+
 }  // namespace
 
 // A hypothesis with its rotation evaluated once: p_W = t_W + R(yaw) * diag(1, +-1) * p_O.
@@ -272,21 +293,7 @@ MultiPartResult MultiPartSearch::Search(const PlanarBlob& blob, const TemplateFi
   cv::fillPoly(grid.inside, rings_cells, cv::Scalar(255), cv::LINE_8, 4);
   cv::distanceTransform(grid.inside, grid.depth_m, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   grid.depth_m *= grid_m_;
-  // Near the edge: inside, less than the tolerance deep (less half a cell); outside, the blob dilated by the cells
-  // as near (what a second distance transform, of the background, would give).
-  cv::Mat band_outside;
-  cv::dilate(grid.inside, band_outside, EdgeBandKernel(grid_m_, kSupportTolM), cv::Point(-1, -1), 1,
-             cv::BORDER_CONSTANT, cv::Scalar(0));
-  grid.near_edge = cv::Mat::zeros(size, CV_8UC1);
-  const float half_cell = static_cast<float>(0.5 * grid_m_);
-  for (int v = 0; v < size.height; ++v) {
-    const uchar* in = grid.inside.ptr<uchar>(v);
-    const uchar* band = band_outside.ptr<uchar>(v);
-    const float* depth = grid.depth_m.ptr<float>(v);
-    uchar* near = grid.near_edge.ptr<uchar>(v);
-    for (int u = 0; u < size.width; ++u)
-      near[u] = (in[u] ? depth[u] - half_cell <= kSupportTolM : band[u] != 0) ? 255 : 0;
-  }
+  grid.near_edge = NearEdgeCells(grid.inside, grid.depth_m, grid_m_);
   grid.explained = cv::Mat::zeros(size, CV_8UC1);
 
   std::vector<cv::Point2d> boundary_W;
