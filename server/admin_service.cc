@@ -121,6 +121,7 @@ grpc::Status AdminServiceImpl::ImportCatalog(grpc::ServerContext* context,
     response->set_meshes(static_cast<int64_t>(catalog->meshes.size()));
     response->set_tokens(static_cast<int64_t>(catalog->tokens.size()));
     response->set_outcomes(static_cast<int64_t>(catalog->outcomes.size()));
+    response->set_drift_verdicts(static_cast<int64_t>(catalog->drift_verdicts.size()));
     return absl::OkStatus();
   });
 }

@@ -63,6 +63,18 @@ v1::ExportedCatalog ToProto(const store::Catalog& c, int schema_version) {
     outcome->set_not_attempted(!o.attempted);
     outcome->set_report_id(o.report_id);
   }
+  for (const auto& v : c.drift_verdicts) {
+    v1::ExportedDriftVerdict* verdict = out.add_drift_verdicts();
+    verdict->set_cell(v.cell);
+    verdict->set_calibration(v.calibration);
+    verdict->set_calibration_revision(v.calibration_revision);
+    verdict->set_translation_m(v.translation_m);
+    verdict->set_rotation_rad(v.rotation_rad);
+    verdict->set_max_displacement_m(v.max_displacement_m);
+    verdict->set_rms_m(v.rms_m);
+    verdict->set_alarm(v.alarm);
+    verdict->set_time_us(v.time_us);
+  }
   return out;
 }
 
@@ -82,6 +94,13 @@ absl::StatusOr<store::Catalog> FromProto(const v1::ExportedCatalog& in) {
     c.outcomes.push_back(
         {o.cell(), o.part(), o.grasp_point(), o.success(), o.reason(), o.x_m(), o.y_m(), o.z_m(), o.time_us(),
          !o.not_attempted(), o.report_id()});
+  }
+  for (const auto& v : in.drift_verdicts()) {
+    if (v.cell().empty() || v.calibration().empty()) {
+      return absl::InvalidArgumentError("the catalog has a drift verdict without cell or calibration");
+    }
+    c.drift_verdicts.push_back({v.cell(), v.calibration(), v.calibration_revision(), v.translation_m(),
+                                v.rotation_rad(), v.max_displacement_m(), v.rms_m(), v.alarm(), v.time_us()});
   }
   return c;
 }

@@ -179,10 +179,11 @@ void AddCatalogCommands(CLI::App& admin, const ClientOptions* options, int* exit
     bool local_error = false;
     absl::StatusOr<binpick::v1::ImportCatalogResponse> done = ImportCatalog(client, *in, &local_error);
     if (!done.ok()) return ReportFailure(done.status(), local_error, exit_code);
-    std::printf("imported %s: %lld resources, %lld earlier revisions, %lld meshes, %lld cell tokens, %lld outcomes\n",
+    std::printf("imported %s: %lld resources, %lld earlier revisions, %lld meshes, %lld cell tokens, %lld outcomes, "
+                "%lld drift verdicts\n",
                 in->c_str(), static_cast<long long>(done->resources()), static_cast<long long>(done->history()),
                 static_cast<long long>(done->meshes()), static_cast<long long>(done->tokens()),
-                static_cast<long long>(done->outcomes()));
+                static_cast<long long>(done->outcomes()), static_cast<long long>(done->drift_verdicts()));
   });
 }
 

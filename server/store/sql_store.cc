@@ -180,6 +180,34 @@ absl::Status WriteToken(Db& db, const CellToken& token) {
   return tok->Bind(1, token.cell).Bind(2, token.token_sha256).Bind(3, token.create_time_us).Run();
 }
 
+// The columns of a drift verdict, in the order DriftVerdictOfRow reads them.
+constexpr char kSelectDriftVerdict[] =
+    "SELECT cell, calibration, calibration_revision, translation_m, rotation_rad, max_displacement_m, rms_m, alarm, "
+    "time_us FROM drift_verdicts";
+
+template <class Row>
+DriftVerdict DriftVerdictOfRow(const Row& q) {
+  return DriftVerdict{q.ColumnText(0),   q.ColumnText(1),   q.ColumnInt(2),      q.ColumnDouble(3), q.ColumnDouble(4),
+                      q.ColumnDouble(5), q.ColumnDouble(6), q.ColumnInt(7) != 0, q.ColumnInt(8)};
+}
+
+// Keeps `v` (with its time_us) as its cell's last drift verdict, replacing the one before.
+template <class Db>
+absl::Status WriteDriftVerdict(Db& db, const DriftVerdict& v) {
+  absl::StatusOr<typename Db::Stmt> upsert = db.Prepare(
+      "INSERT INTO drift_verdicts (cell, calibration, calibration_revision, translation_m, rotation_rad, "
+      "max_displacement_m, rms_m, alarm, time_us) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (cell) DO UPDATE "
+      "SET calibration = excluded.calibration, calibration_revision = excluded.calibration_revision, "
+      "translation_m = excluded.translation_m, rotation_rad = excluded.rotation_rad, "
+      "max_displacement_m = excluded.max_displacement_m, rms_m = excluded.rms_m, alarm = excluded.alarm, "
+      "time_us = excluded.time_us");
+  if (!upsert.ok()) return upsert.status();
+  upsert->Bind(1, v.cell).Bind(2, v.calibration).Bind(3, v.calibration_revision).BindDouble(4, v.translation_m);
+  upsert->BindDouble(5, v.rotation_rad).BindDouble(6, v.max_displacement_m).BindDouble(7, v.rms_m);
+  upsert->Bind(8, int64_t{v.alarm}).Bind(9, v.time_us);
+  return upsert->Run();
+}
+
 // Inserts `o`; with `once`, nothing when the cell already has a row under o.report_id (the partial unique index of
 // migration 6; PostgreSQL waits for a concurrent insert of the same key to commit, then does nothing).
 template <class Db>
@@ -446,18 +474,9 @@ template <class Db>
 absl::Status SqlStore<Db>::RecordDriftVerdict(const DriftVerdict& v) {
   if (schema_version_ < 5) return absl::FailedPreconditionError("this database's schema keeps no drift verdicts");
   std::lock_guard<std::mutex> lock(mu_);
-  absl::StatusOr<typename Db::Stmt> upsert = db_->Prepare(
-      "INSERT INTO drift_verdicts (cell, calibration, calibration_revision, translation_m, rotation_rad, "
-      "max_displacement_m, rms_m, alarm, time_us) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (cell) DO UPDATE "
-      "SET calibration = excluded.calibration, calibration_revision = excluded.calibration_revision, "
-      "translation_m = excluded.translation_m, rotation_rad = excluded.rotation_rad, "
-      "max_displacement_m = excluded.max_displacement_m, rms_m = excluded.rms_m, alarm = excluded.alarm, "
-      "time_us = excluded.time_us");
-  if (!upsert.ok()) return upsert.status();
-  upsert->Bind(1, v.cell).Bind(2, v.calibration).Bind(3, v.calibration_revision).BindDouble(4, v.translation_m);
-  upsert->BindDouble(5, v.rotation_rad).BindDouble(6, v.max_displacement_m).BindDouble(7, v.rms_m);
-  upsert->Bind(8, int64_t{v.alarm}).Bind(9, NowMicros());
-  absl::Status s = upsert->Run();
+  DriftVerdict stamped = v;
+  stamped.time_us = NowMicros();
+  absl::Status s = WriteDriftVerdict(*db_, stamped);
   if (absl::IsFailedPrecondition(s)) return absl::NotFoundError(absl::StrCat(v.cell, " does not exist"));
   return s;
 }
@@ -467,26 +486,12 @@ absl::StatusOr<std::optional<DriftVerdict>> SqlStore<Db>::LastDriftVerdict(const
   if (schema_version_ < 5) return std::optional<DriftVerdict>();
   absl::StatusOr<typename ReaderPool<Db>::Lease> reader = readers_->Acquire();
   if (!reader.ok()) return reader.status();
-  absl::StatusOr<typename Db::Stmt> q = reader->db().Prepare(
-      "SELECT calibration, calibration_revision, translation_m, rotation_rad, max_displacement_m, rms_m, alarm, "
-      "time_us FROM drift_verdicts WHERE cell = ?");
+  absl::StatusOr<typename Db::Stmt> q =
+      reader->db().Prepare(absl::StrCat(kSelectDriftVerdict, " WHERE cell = ?"));
   if (!q.ok()) return q.status();
   q->Bind(1, cell);
   std::optional<DriftVerdict> verdict;
-  if (absl::Status s = ForEachRow(*q, [&](const auto& row) {
-        verdict = DriftVerdict{cell,
-                               row.ColumnText(0),
-                               row.ColumnInt(1),
-                               row.ColumnDouble(2),
-                               row.ColumnDouble(3),
-                               row.ColumnDouble(4),
-                               row.ColumnDouble(5),
-                               row.ColumnInt(6) != 0,
-                               row.ColumnInt(7)};
-      });
-      !s.ok()) {
-    return s;
-  }
+  if (absl::Status s = ForEachRow(*q, [&](const auto& row) { verdict = DriftVerdictOfRow(row); }); !s.ok()) return s;
   return verdict;
 }
 
@@ -665,6 +670,10 @@ absl::Status ReadCatalog(Db& db, Catalog* c) {
                                      q.ColumnInt(9) != 0, q.ColumnText(10)};
                 });
   }
+  if (s.ok()) {
+    const std::string sql = absl::StrCat(kSelectDriftVerdict, " ORDER BY cell");
+    s = ReadAll(db, sql.c_str(), &c->drift_verdicts, [](const auto& q) { return DriftVerdictOfRow(q); });
+  }
   return s;
 }
 
@@ -729,6 +738,11 @@ absl::Status SqlStore<Db>::ImportLocked(const Catalog& c) {
   }
   for (const PickOutcome& o : c.outcomes) {
     if (absl::Status s = InsertOutcome(*db_, o); !s.ok()) return s;
+  }
+  for (const DriftVerdict& v : c.drift_verdicts) {
+    if (absl::Status s = WriteDriftVerdict(*db_, v); !s.ok()) {
+      return absl::Status(s.code(), absl::StrCat("importing the drift verdict of ", v.cell, ": ", s.message()));
+    }
   }
   return absl::OkStatus();
 }

@@ -126,6 +126,7 @@ struct Catalog {
   std::vector<std::pair<std::string, std::string>> refs;  // (from, to) as in ResourceWrite::refs
   std::vector<CellToken> tokens;
   std::vector<PickOutcome> outcomes;      // oldest first, with their time_us
+  std::vector<DriftVerdict> drift_verdicts;  // each cell's last one, with its time_us, by cell
 };
 
 // `path` (StoreOptions::path) fit for a log: a PostgreSQL URI's password (user:PASSWORD@ or password=) as "***".
@@ -198,8 +199,8 @@ class Store {
 
   // Everything in the database, read in one snapshot (writes go on meanwhile and are not in it).
   virtual absl::StatusOr<Catalog> Export() = 0;
-  // Writes `catalog` into this database with its revisions, times, token hashes and outcomes unchanged, in one
-  // transaction. FailedPrecondition when the database holds any resource, mesh or outcome already.
+  // Writes `catalog` into this database with its revisions, times, token hashes, outcomes and drift verdicts
+  // unchanged, in one transaction. FailedPrecondition when the database holds any resource, mesh or outcome already.
   virtual absl::Status Import(const Catalog& catalog) = 0;
 };
 

@@ -137,6 +137,26 @@ inline absl::Status CreateSensorToWorld(client::Client& admin, const std::string
                   "CreateCalibration");
 }
 
+// A drift check of `cell`: 12 pattern points over the plant's bin as a sensor at X_WS would see them (exact).
+inline binpick::v1::VerifySensorToWorldRequest PlantDriftCheck(const std::string& cell, const PlantInputs& in,
+                                                               const Eigen::Isometry3d& X_WS) {
+  binpick::v1::VerifySensorToWorldRequest req;
+  req.mutable_measurement()->set_parent(cell);
+  for (int i = 0; i < 12; ++i) {
+    const Eigen::Vector3d p_BQ(-0.15 + 0.06 * (i % 6), -0.1 + 0.2 * static_cast<double>(i / 6),
+                               0.02 + 0.05 * (i % 3));
+    const Eigen::Vector3d p_WQ = in.bin.X_WB * p_BQ, p_SQ = X_WS.inverse() * p_WQ;
+    binpick::v1::SensorWorldPair* pair = req.mutable_measurement()->add_pairs();
+    pair->set_sensor_x_mm(1e3 * p_SQ.x());
+    pair->set_sensor_y_mm(1e3 * p_SQ.y());
+    pair->set_sensor_z_mm(1e3 * p_SQ.z());
+    pair->set_world_x_mm(1e3 * p_WQ.x());
+    pair->set_world_y_mm(1e3 * p_WQ.y());
+    pair->set_world_z_mm(1e3 * p_WQ.z());
+  }
+  return req;
+}
+
 // cells/`id` with the bin, the homography and the sensor -> world calibration; its token.
 inline absl::StatusOr<std::string> CreatePlantCell(client::Client& admin, const PlantInputs& in,
                                                    const std::string& id) {

@@ -1,8 +1,8 @@
 // binpickd on PostgreSQL end to end (issue #18): the demo 2D and 3D picks answer exactly as on SQLite, and a
 // SQLite catalog moved with `binpick admin export/import` compares equal revision by revision, its cell tokens
-// still valid; health NOT_SERVING and calls UNAVAILABLE while PostgreSQL is down under a running binpickd, and
-// back to SERVING with working picks once it is up again. The PostgreSQL server is started by the test
-// (tests/server/postgres_fixture.h).
+// still valid and its cells' last drift verdicts kept; health NOT_SERVING and calls UNAVAILABLE while PostgreSQL
+// is down under a running binpickd, and back to SERVING with working picks once it is up again. The PostgreSQL
+// server is started by the test (tests/server/postgres_fixture.h).
 
 #include <sys/wait.h>
 
@@ -19,6 +19,7 @@
 #include "binpick/v1/grippers.grpc.pb.h"
 #include "binpick/v1/parts.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "server/store/store.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/plant_fixture.h"
 #include "tests/e2e/replica_checks.h"
@@ -169,6 +170,7 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
   const PlantInputs in = RenderPlantInputs();
   std::string token;
   std::map<std::string, std::string> before;
+  v1::CalibrationDrift drift;  // the cell's last drift check on the old server
   const std::string file = dir_.file("catalog.json");
   const auto cli = [](const BinpickdProcess& server, const std::string& args) {
     return RunCommand(std::string(BINPICK_CLI_PATH) + " --server " + server.address() + " --token " + kAdminToken +
@@ -183,6 +185,10 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
     ASSERT_TRUE(created.ok()) << created.status();
     token = *created;
     MakeRevisions(old_server, token);
+    client::Client cell = old_server.NewClient(token);
+    const grpc::Status verified = cell.calibrations().VerifySensorToWorld(
+        cell.NewContext().get(), PlantDriftCheck("cells/c1", in, in.bin.X_WS), &drift);
+    ASSERT_TRUE(verified.ok()) << verified.error_message();
     before = AllRevisions(old_server);
     const CommandResult exported = cli(old_server, "admin export --out " + file);
     ASSERT_EQ(exported.exit_code, 0) << exported.out;
@@ -196,6 +202,19 @@ TEST_F(PostgresE2E, ASqliteCatalogExportedAndImportedIntoPostgresComparesEqualAn
   const CommandResult imported = cli(new_server, "admin import --in " + file);
   ASSERT_EQ(imported.exit_code, 0) << imported.out;
   EXPECT_NE(imported.out.find("5 resources"), std::string::npos) << imported.out;
+  EXPECT_NE(imported.out.find("1 drift verdicts"), std::string::npos) << imported.out;
+  {  // The cell's last drift verdict (the web console's overview shows it) came along with its figures.
+    absl::StatusOr<std::unique_ptr<store::Store>> db = store::Store::Open({uri_});
+    ASSERT_TRUE(db.ok()) << db.status();
+    absl::StatusOr<std::optional<store::DriftVerdict>> verdict = (*db)->LastDriftVerdict("cells/c1");
+    ASSERT_TRUE(verdict.ok()) << verdict.status();
+    ASSERT_TRUE(verdict->has_value()) << "the drift verdict of cells/c1 was not imported";
+    EXPECT_EQ((*verdict)->calibration, drift.calibration());
+    EXPECT_EQ((*verdict)->calibration_revision, drift.calibration_revision());
+    EXPECT_NEAR(1e3 * (*verdict)->translation_m, drift.translation_mm(), 1e-9);
+    EXPECT_NEAR(1e3 * (*verdict)->max_displacement_m, drift.max_displacement_mm(), 1e-9);
+    EXPECT_EQ((*verdict)->alarm, drift.alarm());
+  }
   const std::map<std::string, std::string> after = AllRevisions(new_server);
   EXPECT_EQ(after.size(), before.size());
   for (const auto& [key, bytes] : before) EXPECT_EQ(after.count(key) ? after.at(key) : "", bytes) << key;

@@ -32,6 +32,14 @@ class StoreTest : public binpick::testing::StoreBackendTest {
     w.resource.body = "body of " + name;
     return w;
   }
+  // A new empty database of `target` to import into (SQLite: `file` in dir_); "" when PostgreSQL is not installed.
+  std::string NewTargetDatabase(binpick::testing::StoreBackend target, const std::string& file) {
+    if (target == binpick::testing::StoreBackend::kSqlite) return dir_ + "/" + file;
+    if (pg_ == nullptr && (pg_ = binpick::testing::SharedPostgres(nullptr)) == nullptr) return "";
+    absl::StatusOr<std::string> uri = pg_->CreateDatabase();
+    if (!uri.ok()) ADD_FAILURE() << uri.status();
+    return uri.ok() ? *uri : "";
+  }
 };
 
 TEST_P(StoreTest, MigratesAnEmptyDatabaseToTheLatestSchema) {
@@ -406,11 +414,8 @@ TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
   EXPECT_EQ(source->Import(*exported).code(), absl::StatusCode::kFailedPrecondition);  // not empty
 
   for (const StoreBackend target : binpick::testing::kStoreBackends) {
-    std::string target_db = dir_ + "/target.db";
-    if (target == StoreBackend::kPostgres) {
-      if (pg_ == nullptr && (pg_ = binpick::testing::SharedPostgres(nullptr)) == nullptr) continue;
-      target_db = *pg_->CreateDatabase();
-    }
+    const std::string target_db = NewTargetDatabase(target, "target.db");
+    if (target_db.empty()) continue;
     auto copy = Store::Open({target_db});
     ASSERT_TRUE(copy.ok()) << copy.status();
     ASSERT_TRUE((*copy)->Import(*exported).ok());
@@ -435,6 +440,65 @@ TEST_P(StoreTest, ExportThenImportIntoAnEmptyDatabaseKeepsEverything) {
     EXPECT_EQ((*copy)->Delete("parts/p").code(), absl::StatusCode::kFailedPrecondition);  // the ref came along
     if (target == StoreBackend::kSqlite) std::filesystem::remove(target_db);
   }
+}
+
+// Each cell's last drift verdict (VerifySensorToWorld's, on the web console) is exported and imported with its
+// figures and time, into either backend; a cell without one still has none.
+TEST_P(StoreTest, ExportThenImportKeepsEachCellsLastDriftVerdict) {
+  auto source = *Store::Open({db_});
+  ASSERT_TRUE(source->Write({NewResource("cells/a", "cells"), NewResource("cells/b", "cells"),
+                             NewResource("cells/c", "cells")},
+                            false)
+                  .ok());
+  const DriftVerdict ok_a{"cells/a", "cells/a/calibrations/s2w", 3, 0.0004, 0.0002, 0.0011, 0.00015, false};
+  const DriftVerdict alarm_b{"cells/b", "cells/b/calibrations/s2w", 1, 0.012, 0.0087, 0.0305, 0.0009, true};
+  DriftVerdict later_b = alarm_b;  // replaces the alarm: only this one is b's last verdict
+  later_b.calibration_revision = 2;
+  later_b.translation_m = 0.0003;
+  later_b.alarm = false;
+  for (const DriftVerdict& v : {ok_a, alarm_b, later_b}) ASSERT_TRUE(source->RecordDriftVerdict(v).ok());
+  std::vector<DriftVerdict> last;
+  for (const char* cell : {"cells/a", "cells/b"}) {
+    absl::StatusOr<std::optional<DriftVerdict>> verdict = source->LastDriftVerdict(cell);
+    ASSERT_TRUE(verdict.ok() && verdict->has_value()) << cell;
+    last.push_back(**verdict);
+  }
+  ASSERT_EQ(last[1].calibration_revision, 2);
+  absl::StatusOr<Catalog> exported = source->Export();
+  ASSERT_TRUE(exported.ok()) << exported.status();
+
+  for (const StoreBackend target : binpick::testing::kStoreBackends) {
+    const std::string target_db = NewTargetDatabase(target, "drift-target.db");
+    if (target_db.empty()) continue;
+    auto copy = Store::Open({target_db});
+    ASSERT_TRUE(copy.ok()) << copy.status();
+    ASSERT_TRUE((*copy)->Import(*exported).ok());
+    for (const DriftVerdict& want : last) {
+      absl::StatusOr<std::optional<DriftVerdict>> got = (*copy)->LastDriftVerdict(want.cell);
+      ASSERT_TRUE(got.ok()) << got.status();
+      ASSERT_TRUE(got->has_value()) << want.cell << " lost its drift verdict in the import";
+      const DriftVerdict& v = **got;
+      EXPECT_EQ(std::tie(v.calibration, v.calibration_revision, v.translation_m, v.rotation_rad, v.max_displacement_m,
+                         v.rms_m, v.alarm, v.time_us),
+                std::tie(want.calibration, want.calibration_revision, want.translation_m, want.rotation_rad,
+                         want.max_displacement_m, want.rms_m, want.alarm, want.time_us))
+          << want.cell;
+    }
+    EXPECT_FALSE((*copy)->LastDriftVerdict("cells/c")->has_value());
+  }
+}
+
+// A catalog whose drift verdict names a cell it does not hold is refused as a whole, naming the cell.
+TEST_P(StoreTest, ImportRefusesADriftVerdictOfACellTheCatalogLacks) {
+  Catalog catalog;
+  catalog.resources.push_back(NewResource("cells/a", "cells").resource);
+  catalog.resources.back().revision = 1;
+  catalog.drift_verdicts.push_back({"cells/gone", "cells/gone/calibrations/s2w", 1, 0, 0, 0, 0, false, 1});
+  auto store = *Store::Open({db_});
+  const absl::Status s = store->Import(catalog);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("cells/gone"), std::string::npos) << s;
+  EXPECT_EQ(store->Get("cells/a").status().code(), absl::StatusCode::kNotFound) << "the import was not rolled back";
 }
 
 // A connection the server drops (pg_terminate_backend) fails the call with Unavailable, and the next call works
