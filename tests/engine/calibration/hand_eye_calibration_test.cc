@@ -176,8 +176,8 @@ TEST(HandEyeCalibration, RejectsTooFewSamplesNaNAndPureTranslations) {
   EXPECT_NE(s.message().find("sample 3"), std::string::npos) << s;
 
   std::vector<HandEyeSample> translations = samples;
-  for (size_t i = 0; i < translations.size(); ++i) {
-    translations[i].X_WE.linear() = samples[0].X_WE.linear();  // the flange never rotates
+  for (HandEyeSample& translation : translations) {
+    translation.X_WE.linear() = samples[0].X_WE.linear();  // the flange never rotates
   }
   s = CalibrateEyeInHand(translations).status();
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);

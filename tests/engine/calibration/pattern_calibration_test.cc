@@ -168,7 +168,7 @@ TEST(PatternCalibration, RegionsRefineRoughGuesses) {
     EXPECT_LT(((*spheres)[i].p_SC - X_SP * pattern.p_PC[i]).norm(), 0.1 * kMm) << "sphere " << i;
   }
   // A guess far from any sphere names its region in the error.
-  guesses.push_back(Eigen::Vector3d(2.0, 2.0, 2.0));
+  guesses.emplace_back(2.0, 2.0, 2.0);
   absl::StatusOr<std::vector<SphereFit>> missing = FindSpheresInRegions(cloud, guesses, pattern.sphere_radius_m);
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(missing.status().message().find("centre 6"), std::string::npos) << missing.status();
@@ -210,8 +210,8 @@ TEST(PatternCalibration, SensorToWorldWithinHalfMillimetreFromNoisyCloudAndRobot
     std::mt19937 rng(700 + trial);
     std::normal_distribution<double> robot(0.0, 0.1 * kMm);
     std::vector<Eigen::Vector3d> touched_W;
-    for (size_t i = 0; i < pattern.p_PC.size(); ++i) {
-      touched_W.push_back(X_WP * pattern.p_PC[i] + Eigen::Vector3d(robot(rng), robot(rng), robot(rng)));
+    for (const Eigen::Vector3d& p_PC : pattern.p_PC) {
+      touched_W.push_back(X_WP * p_PC + Eigen::Vector3d(robot(rng), robot(rng), robot(rng)));
     }
     // User-frame form: X_WP from the touched centres, then the seed's X_WS = X_WP * X_SP^-1.
     const Eigen::Isometry3d X_WP_taught = KabschRigidFit(pattern.p_PC, touched_W);

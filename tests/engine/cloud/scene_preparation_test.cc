@@ -14,9 +14,10 @@ namespace {
 // An unorganized grid of points on the plane z = depth in S, spacing `step`, with 1 mm spacing default.
 PointCloud PlaneCloud_S(int n, double step, double depth) {
   PointCloud cloud;
+  const int centre = n / 2;  // the grid index at x = y = 0
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      cloud.points.emplace_back(static_cast<float>((i - n / 2) * step), static_cast<float>((j - n / 2) * step),
+      cloud.points.emplace_back(static_cast<float>((i - centre) * step), static_cast<float>((j - centre) * step),
                                 static_cast<float>(depth));
     }
   }

@@ -12,7 +12,7 @@
 namespace binpick {
 namespace {
 
-std::string Encode(const cv::Mat& img, const char* ext, std::vector<int> params = {}) {
+std::string Encode(const cv::Mat& img, const char* ext, const std::vector<int>& params = {}) {
   std::vector<uchar> buf;
   cv::imencode(ext, img, buf, params);
   return std::string(buf.begin(), buf.end());

@@ -12,8 +12,8 @@ TEST(RealNumberSyntax, AcceptsTheNumbersAssimpReads) {
 }
 
 TEST(RealNumberSyntax, RefusesWhatAssimpThrowsOnOrStopsShortOf) {
-  // 30 digits overflow uint64: assimp reads 0 and does not move on.
-  for (const char* token : {"", "-", "e5", "1e", "1e+", ".", "x1", "1.5x", "--1", "0x10", "\xC2" "9",
+  // 30 digits overflow uint64: assimp reads 0 and does not move on. "\xC2\x39" is a UTF-8 lead byte, then "9".
+  for (const char* token : {"", "-", "e5", "1e", "1e+", ".", "x1", "1.5x", "--1", "0x10", "\xC2\x39",
                             "123456789012345678901234567890"}) {
     EXPECT_FALSE(IsRealNumber(token)) << token;
   }

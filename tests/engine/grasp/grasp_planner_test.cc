@@ -36,7 +36,7 @@ std::unique_ptr<Scene> MakeScene(const std::vector<TriangleMesh>& seen_extra_W, 
   EXPECT_TRUE(gripper.ok());
   std::vector<TriangleMesh> meshes = {kFloor_W, part_O};
   meshes.insert(meshes.end(), seen_extra_W.begin(), seen_extra_W.end());
-  auto scene = std::unique_ptr<Scene>(new Scene{std::move(*gripper), grasp_test::RenderCloud(meshes), {}});
+  auto scene = std::make_unique<Scene>(Scene{std::move(*gripper), grasp_test::RenderCloud(meshes), {}});
   scene->input.instances = {{Eigen::Isometry3d::Identity(), 0.9}};
   scene->input.part_mesh_O = &kPart_O;
   scene->input.grasp_points = std::move(grasps);

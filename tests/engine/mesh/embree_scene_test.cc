@@ -156,7 +156,7 @@ TEST(EmbreeScene, ConcurrentCastsFromThreadsMatchSerialCasts) {
   ASSERT_TRUE(scene.ok()) << scene.status();
   std::vector<Ray> rays;
   for (int i = 0; i < 4000; ++i) {
-    rays.push_back(MakeRay({-0.15f + 0.3f * (i % 64) / 63.0f, -0.15f + 0.3f * (i / 64) / 63.0f, -1.0f}, {0, 0, 1}));
+    rays.push_back(MakeRay({-0.15f + 0.3f * (i % 64) / 63.0f, -0.15f + 0.3f * static_cast<float>(i / 64) / 63.0f, -1.0f}, {0, 0, 1}));
   }
   std::vector<RayHit> serial;
   scene->CastRays(rays, &serial);
