@@ -16,17 +16,22 @@ JOBS=${LINT_JOBS:-2}
 [ -f "$BUILD/compile_commands.json" ] || { echo "lint: no $BUILD/compile_commands.json (configure first)" >&2; exit 2; }
 
 tidy() {
-  echo "lint: clang-tidy-14 on $# files, $JOBS at a time"
-  printf '%s\n' "$@" | xargs -P "$JOBS" -n 1 clang-tidy-14 -p "$BUILD" --quiet 2>/dev/null | grep -E -A3 'error:|warning:' \
-    > "$BUILD/clang-tidy.log" || true
-  local n
+  echo "lint: clang-tidy-14 on $# files, $JOBS at a time (11-14 CPU-s a file: docs/testing.md, \"Lint\")"
+  local rc=0 n start=$SECONDS
+  printf '%s\n' "$@" | xargs -P "$JOBS" -n 1 clang-tidy-14 -p "$BUILD" --quiet > "$BUILD/clang-tidy.raw" 2>/dev/null \
+    || rc=$?
+  grep -E -A3 'error:|warning:' "$BUILD/clang-tidy.raw" > "$BUILD/clang-tidy.log" || true
   n=$(grep -c -E '(error|warning): .*\[' "$BUILD/clang-tidy.log" || true)
   if [ "$n" -ne 0 ]; then
     cat "$BUILD/clang-tidy.log"
     echo "lint: clang-tidy: $n findings (also in $BUILD/clang-tidy.log)"
     return 1
   fi
-  echo "lint: clang-tidy: 0 findings"
+  if [ "$rc" -ne 0 ]; then  # clang-tidy failed on a file without printing a finding (crashed, killed, no such file)
+    echo "lint: clang-tidy exited with status $rc without a finding; its output is in $BUILD/clang-tidy.raw"
+    return 1
+  fi
+  echo "lint: clang-tidy: 0 findings ($((SECONDS - start)) s)"
 }
 
 project_sources() {
