@@ -22,7 +22,7 @@ std::string NewCellToken() {
   return absl::StrCat("bpc_", encoded);
 }
 
-Authenticator::Authenticator(store::Store* store, std::string admin_token, bool insecure_no_auth)
+Authenticator::Authenticator(store::Store* store, const std::string& admin_token, bool insecure_no_auth)
     : store_(store),
       admin_token_sha256_(admin_token.empty() ? std::string() : Sha256Hex(admin_token)),
       insecure_no_auth_(insecure_no_auth) {}

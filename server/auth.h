@@ -30,7 +30,7 @@ std::string NewCellToken();
 class Authenticator {
  public:
   // `admin_token` empty and `insecure_no_auth` false: only cell tokens are accepted.
-  Authenticator(store::Store* store, std::string admin_token, bool insecure_no_auth);
+  Authenticator(store::Store* store, const std::string& admin_token, bool insecure_no_auth);
   // Reads "authorization: Bearer <token>". UNAUTHENTICATED when missing or unknown.
   absl::StatusOr<Principal> Authenticate(const grpc::ServerContext& context) const;
   // The same check on the value of the "authorization" metadata (nullopt: none sent); used by AuthGate before the

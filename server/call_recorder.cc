@@ -239,7 +239,7 @@ void CallRecorder::Write(Pending& pending) {
   }
   if (!written) return WriteFailed(error);
   folder.next_sequence = sequence + 1;
-  folder.files.push_back({path, size});
+  folder.files.emplace_back(path, size);
   folder.bytes += size;
   std::lock_guard<std::mutex> lock(mu_);
   ++counts_.written;

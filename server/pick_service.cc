@@ -111,7 +111,7 @@ absl::StatusOr<v1::Calibration> ActiveCalibration(const ResourceRepository& repo
 grpc::Status PickServiceImpl::PlanPicks(grpc::ServerContext* context, const v1::PlanPicksRequest* request,
                                         v1::PlanPicksResponse* response) {
   const std::chrono::steady_clock::time_point t_start = std::chrono::steady_clock::now();
-  const grpc::Status status = rpc_->RunLimited(context, "PlanPicks", request->cell(), [&](const Principal& who) {
+  grpc::Status status = rpc_->RunLimited(context, "PlanPicks", request->cell(), [&](const Principal& who) {
     const auto start = std::chrono::steady_clock::now();
     absl::Status planned = Plan(context, who, *request, response);
     if (planned.ok()) {
@@ -152,8 +152,12 @@ void PickServiceImpl::NoteAnswered(const v1::PlanPicksRequest& request, double l
   pick.latency_s = latency_s;
   if (recorder_->Records(request.cell())) {
     pick.reply = *response;
-    pick.debug_png = request.debug_png() ? response->debug_png() : std::move(*response->mutable_debug_png());
-    if (!request.debug_png()) response->clear_debug_png();
+    if (request.debug_png()) {
+      pick.debug_png = response->debug_png();  // the client asked for it: it stays in the reply
+    } else {
+      pick.debug_png = std::move(*response->mutable_debug_png());  // rendered for the console only
+      response->clear_debug_png();
+    }
   } else {
     pick.reply.set_status(response->status());
   }

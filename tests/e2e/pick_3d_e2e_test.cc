@@ -198,7 +198,7 @@ int OutlinePixelsNear(const cv::Mat& bgr, const Eigen::Vector2d& at, double radi
   int n = 0;
   for (int v = std::max(0, static_cast<int>(at.y() - radius_px)); v < std::min(bgr.rows, static_cast<int>(at.y() + radius_px)); ++v) {
     for (int u = std::max(0, static_cast<int>(at.x() - radius_px)); u < std::min(bgr.cols, static_cast<int>(at.x() + radius_px)); ++u) {
-      const cv::Vec3b c = bgr.at<cv::Vec3b>(v, u);
+      const cv::Vec3b& c = bgr.at<cv::Vec3b>(v, u);
       if (c[0] > 200 && c[1] < 60 && c[2] > 200 && (Eigen::Vector2d(u, v) - at).norm() <= radius_px) ++n;
     }
   }

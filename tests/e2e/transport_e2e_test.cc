@@ -22,14 +22,14 @@ namespace {
 namespace v1 = binpick::v1;
 
 std::shared_ptr<grpc::Channel> BigMessageChannel(const std::string& address,
-                                                 std::shared_ptr<grpc::ChannelCredentials> credentials =
+                                                 const std::shared_ptr<grpc::ChannelCredentials>& credentials =
                                                      grpc::InsecureChannelCredentials(),
                                                  const std::string& target_name = "") {
   grpc::ChannelArguments args;
   args.SetMaxSendMessageSize(256 << 20);
   args.SetMaxReceiveMessageSize(256 << 20);
   if (!target_name.empty()) args.SetSslTargetNameOverride(target_name);
-  return grpc::CreateCustomChannel(address, std::move(credentials), args);
+  return grpc::CreateCustomChannel(address, credentials, args);
 }
 
 // A PlanPicks whose camera image is `mib` MiB of zeros, for a cell that does not exist.

@@ -35,25 +35,6 @@ struct Plant {
 };
 Plant* plant = nullptr;
 
-// A drift check of `cell`: 12 pattern points over the plant's bin as a sensor at X_WS would see them (exact).
-v1::VerifySensorToWorldRequest DriftCheck(const std::string& cell, const PlantInputs& in,
-                                          const Eigen::Isometry3d& X_WS) {
-  v1::VerifySensorToWorldRequest req;
-  req.mutable_measurement()->set_parent(cell);
-  for (int i = 0; i < 12; ++i) {
-    const Eigen::Vector3d p_BQ(-0.15 + 0.06 * (i % 6), -0.1 + 0.2 * (i / 6), 0.02 + 0.05 * (i % 3));
-    const Eigen::Vector3d p_WQ = in.bin.X_WB * p_BQ, p_SQ = X_WS.inverse() * p_WQ;
-    v1::SensorWorldPair* pair = req.mutable_measurement()->add_pairs();
-    pair->set_sensor_x_mm(1e3 * p_SQ.x());
-    pair->set_sensor_y_mm(1e3 * p_SQ.y());
-    pair->set_sensor_z_mm(1e3 * p_SQ.z());
-    pair->set_world_x_mm(1e3 * p_WQ.x());
-    pair->set_world_y_mm(1e3 * p_WQ.y());
-    pair->set_world_z_mm(1e3 * p_WQ.z());
-  }
-  return req;
-}
-
 // Cell a's sensor is where its calibration says (OK), cell b's turned by 0.5 deg (ALARM): the overview's verdicts.
 absl::Status CheckDrift(Plant* p, const PlantInputs& in) {
   Eigen::Isometry3d X_WS_turned = in.bin.X_WS;
@@ -67,8 +48,8 @@ absl::Status CheckDrift(Plant* p, const PlantInputs& in) {
   for (const Check& check : {Check{"cells/a", p->token_a, &in.bin.X_WS, &p->drift_a},
                              Check{"cells/b", p->token_b, &X_WS_turned, &p->drift_b}}) {
     client::Client cell = p->server->NewClient(check.token);
-    if (auto s = FromGrpc(cell.calibrations().VerifySensorToWorld(cell.NewContext().get(),
-                                                                  DriftCheck(check.cell, in, *check.X_WS), check.reply),
+    const v1::VerifySensorToWorldRequest request = PlantDriftCheck(check.cell, in, *check.X_WS);
+    if (auto s = FromGrpc(cell.calibrations().VerifySensorToWorld(cell.NewContext().get(), request, check.reply),
                           "VerifySensorToWorld");
         !s.ok()) {
       return s;
