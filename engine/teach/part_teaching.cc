@@ -101,10 +101,11 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
   PointCloud reference_O = TransformCloud(segmented[0].part_S, by_pose ? *scans[0].X_WS : Eigen::Isometry3d::Identity());
   out->scans[0].X_OS = by_pose ? *scans[0].X_WS : Eigen::Isometry3d::Identity();
   out->scans[0].by_sensor_pose = by_pose;
+  std::vector<SeenView> earlier{{&segmented[0], out->scans[0].X_OS}};
   for (size_t k = 1; k < scans.size(); ++k) {
     absl::StatusOr<ScanAlignment> a =
-        by_pose ? RefineScanAlignment(reference_O, segmented[k].part_S, *scans[k].X_WS, params.alignment)
-                : AlignScanByPpf(reference_O, segmented[k].part_S, params.alignment, ScanName(scans[k], k));
+        by_pose ? RefineScanAlignment(reference_O, segmented[k], earlier, *scans[k].X_WS, params.alignment)
+                : AlignScanByPpf(reference_O, segmented[k], earlier, params.alignment, ScanName(scans[k], k));
     if (!a.ok()) return a.status();
     TaughtScan& t = out->scans[k];
     t.X_OS = a->X_OS;
@@ -116,6 +117,7 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
                                            std::round(a->overlap * 100.0), " %: its sensor pose was kept unchecked"));
     }
     AppendCloud(TransformCloud(segmented[k].part_S, a->X_OS), &reference_O);
+    earlier.push_back({&segmented[k], a->X_OS});
   }
   return reference_O;
 }

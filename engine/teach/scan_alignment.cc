@@ -36,49 +36,59 @@ TriangleMesh SplatMesh(const PointCloud& cloud, double radius_m) {
   return mesh;
 }
 
-// The scan's nearest depth per direction cell (x/z, y/z) of its sensor: what the sensor saw along each ray.
+// What a scan saw per direction cell (x/z, y/z) of its sensor: the nearest depth along each ray and whether that
+// nearest point is the support (the table: solid, nothing of the part lies behind it).
 class DirectionDepthMap {
  public:
-  DirectionDepthMap(const PointCloud& scan_S, double cell_m) {
+  struct Cell {
+    float z = 0.0f;
+    bool support = false;
+  };
+  DirectionDepthMap(const SegmentedScan& scan, double cell_m) {
+    const PointCloud& seen = scan.seen_S.empty() ? scan.part_S : scan.seen_S;
     std::vector<double> z;
-    for (const Eigen::Vector3f& p : scan_S.points) z.push_back(p.z());
+    for (const Eigen::Vector3f& p : seen.points) z.push_back(p.z());
     cell_ = cell_m / std::max(1e-3, Percentile(z, 0.5));
-    for (const Eigen::Vector3f& p : scan_S.points) {
-      if (!(p.z() > 0.0f)) continue;
-      auto [it, added] = nearest_z_.emplace(Key(p), p.z());
-      if (!added) it->second = std::min(it->second, p.z());
-    }
+    for (const Eigen::Vector3f& p : seen.points) Add(p, false);
+    for (const Eigen::Vector3f& p : scan.support_S.points) Add(p, true);
   }
-  // The nearest depth seen along q_S's ray; infinity where the scan has no point.
-  float NearestZ(const Eigen::Vector3f& q_S) const {
-    const auto it = nearest_z_.find(Key(q_S));
-    return it == nearest_z_.end() ? std::numeric_limits<float>::infinity() : it->second;
+  // What the scan saw along q_S's ray; null where it has no point.
+  const Cell* Seen(const Eigen::Vector3f& q_S) const {
+    const auto it = cells_.find(Key(q_S));
+    return it == cells_.end() ? nullptr : &it->second;
   }
 
  private:
+  void Add(const Eigen::Vector3f& p, bool support) {
+    if (!(p.z() > 0.0f)) return;
+    auto [it, added] = cells_.emplace(Key(p), Cell{p.z(), support});
+    if (!added && p.z() < it->second.z) it->second = Cell{p.z(), support};
+  }
   int64_t Key(const Eigen::Vector3f& p) const {
     const int64_t u = static_cast<int64_t>(std::floor(p.x() / p.z() / cell_)) + (1 << 20);
     const int64_t v = static_cast<int64_t>(std::floor(p.y() / p.z() / cell_)) + (1 << 20);
     return (u << 21) | v;
   }
   double cell_ = 1.0;
-  std::unordered_map<int64_t, float> nearest_z_;
+  std::unordered_map<int64_t, Cell> cells_;
 };
 
-// Share of the reference's sensor-facing points that, at X_OS, would float in front of what the scan saw along
-// their ray (by more than tolerance_m): free space the scan saw through. A wrong pose that slides flat faces onto
-// each other overlaps well but puts the rest of the reference into that free space.
-double FreeSpaceViolation(const PointCloud& reference_O, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_OS,
+// Share of cloud_O's points facing the sensor that, at X_OS, would float in front of what the scan saw along their
+// ray (by more than tolerance_m: free space the scan saw through) or lie behind the support it saw there (inside
+// the table). A wrong pose that slides flat faces onto each other overlaps well but puts the rest of the part into
+// that space.
+double FreeSpaceViolation(const PointCloud& cloud_O, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_OS,
                           double tolerance_m) {
   const Eigen::Isometry3f X_SO = X_OS.inverse().cast<float>();
+  const float tolerance = static_cast<float>(tolerance_m);
   int64_t considered = 0, violations = 0;
-  for (size_t i = 0; i < reference_O.size(); ++i) {
-    const Eigen::Vector3f q = X_SO * reference_O.points[i], n = X_SO.linear() * reference_O.normals[i];
+  for (size_t i = 0; i < cloud_O.size(); ++i) {
+    const Eigen::Vector3f q = X_SO * cloud_O.points[i], n = X_SO.linear() * cloud_O.normals[i];
     if (!(q.z() > 0.0f) || n.dot(-q) <= 0.0f) continue;
-    const float seen_z = depth.NearestZ(q);
-    if (!std::isfinite(seen_z)) continue;
+    const DirectionDepthMap::Cell* seen = depth.Seen(q);
+    if (seen == nullptr) continue;
     ++considered;
-    violations += q.z() < seen_z - tolerance_m ? 1 : 0;
+    violations += q.z() < seen->z - tolerance || (seen->support && q.z() > seen->z + tolerance) ? 1 : 0;
   }
   return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
 }
@@ -99,28 +109,43 @@ std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCl
   return hypotheses;
 }
 
-// ICP of the reference model onto the scan from X_SO_init; the scan's pose in O and its overlap.
-ScanAlignment RefineOne(const PartModel& model, const PointCloud& reference_O, const PointCloud& scan_S,
-                        const PointGrid& grid_S, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_SO_init,
-                        const ScanAlignmentParams& params) {
-  const IcpResult icp = RefinePointToPlane(model, X_SO_init, scan_S, grid_S, Eigen::Vector3f::Zero(), params.icp);
-  ScanAlignment out;
-  out.X_OS = (icp.ok ? icp.X_SO : X_SO_init).inverse();
-  out.rms_m = icp.rms_m;
-  out.overlap = OverlapShare(reference_O, scan_S, out.X_OS, params.inlier_distance_m);
-  out.free_space_violation = FreeSpaceViolation(reference_O, depth, out.X_OS, params.free_space_tolerance_m);
-  return out;
-}
-
-// The reference's voting model and a grid over the scan for ICP.
+// The reference's voting model, a grid over the scan for ICP, and what this scan and the earlier ones saw.
 struct AlignmentSetup {
   std::shared_ptr<const PartModel> model;
   PointGrid grid_S;
   std::unique_ptr<DirectionDepthMap> depth;
+  std::vector<std::pair<std::unique_ptr<DirectionDepthMap>, Eigen::Isometry3d>> earlier;  // depth and X_OS per view
 };
 
-absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const PointCloud& scan_S,
-                                     const ScanAlignmentParams& params) {
+// Free-space violation of the scan at X_OS both ways (ScanAlignment::free_space_violation).
+double FreeSpaceViolationBothWays(const AlignmentSetup& setup, const PointCloud& reference_O, const PointCloud& scan_S,
+                                  const Eigen::Isometry3d& X_OS, double tolerance_m) {
+  double worst = FreeSpaceViolation(reference_O, *setup.depth, X_OS, tolerance_m);
+  if (setup.earlier.empty()) return worst;
+  const PointCloud scan_O = TransformCloud(scan_S, X_OS);
+  for (const auto& [depth, X_OV] : setup.earlier) {
+    worst = std::max(worst, FreeSpaceViolation(scan_O, *depth, X_OV, tolerance_m));
+  }
+  return worst;
+}
+
+// ICP of the reference model onto the scan from X_SO_init; the scan's pose in O and its overlap.
+ScanAlignment RefineOne(const AlignmentSetup& setup, const PointCloud& reference_O, const PointCloud& scan_S,
+                        const Eigen::Isometry3d& X_SO_init, const ScanAlignmentParams& params) {
+  const IcpResult icp =
+      RefinePointToPlane(*setup.model, X_SO_init, scan_S, setup.grid_S, Eigen::Vector3f::Zero(), params.icp);
+  ScanAlignment out;
+  out.X_OS = (icp.ok ? icp.X_SO : X_SO_init).inverse();
+  out.rms_m = icp.rms_m;
+  out.overlap = OverlapShare(reference_O, scan_S, out.X_OS, params.inlier_distance_m);
+  out.free_space_violation =
+      FreeSpaceViolationBothWays(setup, reference_O, scan_S, out.X_OS, params.free_space_tolerance_m);
+  return out;
+}
+
+absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const SegmentedScan& scan,
+                                     const std::vector<SeenView>& earlier, const ScanAlignmentParams& params) {
+  const PointCloud& scan_S = scan.part_S;
   if (!reference_O.has_normals() || !scan_S.has_normals() || scan_S.empty()) {
     return absl::InvalidArgumentError("scan alignment needs non-empty clouds with normals");
   }
@@ -130,7 +155,12 @@ absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const PointC
   setup.model = std::move(*model);
   const double max_rel = *std::max_element(params.icp.max_distance_rel.begin(), params.icp.max_distance_rel.end());
   setup.grid_S = PointGrid(&scan_S.points, static_cast<float>(max_rel * setup.model->diameter_m()));
-  setup.depth = std::make_unique<DirectionDepthMap>(scan_S, params.depth_cell_m);
+  setup.depth = std::make_unique<DirectionDepthMap>(scan, params.depth_cell_m);
+  for (const SeenView& v : earlier) {
+    if (v.scan != nullptr) {
+      setup.earlier.emplace_back(std::make_unique<DirectionDepthMap>(*v.scan, params.depth_cell_m), v.X_OS);
+    }
+  }
   return setup;
 }
 
@@ -142,8 +172,7 @@ ScanAlignment PolishWinner(const AlignmentSetup& setup, const PointCloud& refere
   fine.icp.max_distance_rel = {params.icp.max_distance_rel.back() * 2.0, params.icp.max_distance_rel.back()};
   fine.icp.iterations_per_level = 30;
   fine.icp.point_to_point_weight = 0.3;
-  ScanAlignment polished =
-      RefineOne(*setup.model, reference_O, scan_S, setup.grid_S, *setup.depth, winner.X_OS.inverse(), fine);
+  ScanAlignment polished = RefineOne(setup, reference_O, scan_S, winner.X_OS.inverse(), fine);
   polished.hypotheses_tried = winner.hypotheses_tried;
   const bool better = polished.overlap >= winner.overlap - 0.01 &&
                       polished.free_space_violation <= params.max_free_space_violation;
@@ -162,14 +191,16 @@ double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, co
   return static_cast<double>(near) / static_cast<double>(cloud_S.size());
 }
 
-absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const PointCloud& scan_S,
-                                             const ScanAlignmentParams& params, const std::string& what) {
-  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan_S, params);
+absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const SegmentedScan& scan,
+                                             const std::vector<SeenView>& earlier, const ScanAlignmentParams& params,
+                                             const std::string& what) {
+  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan, earlier, params);
+  const PointCloud& scan_S = scan.part_S;
   if (!setup.ok()) return setup.status();
   const std::vector<PoseHypothesis> hypotheses = BestHypotheses(*setup->model, scan_S, params);
   ScanAlignment best;
   for (const PoseHypothesis& h : hypotheses) {
-    const ScanAlignment a = RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, h.X_SO, params);
+    const ScanAlignment a = RefineOne(*setup, reference_O, scan_S, h.X_SO, params);
     if (a.free_space_violation > params.max_free_space_violation) continue;
     if (a.overlap > best.overlap || (a.overlap == best.overlap && a.rms_m < best.rms_m)) best = a;
   }
@@ -181,23 +212,24 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
         " % of its points lie within ", params.inlier_distance_m * 1e3, " mm of them after alignment (", 
         params.min_overlap * 100.0, " % needed, ", best.hypotheses_tried,
         " poses tried, those putting more than ", params.max_free_space_violation * 100.0,
-        " % of the earlier scans' points into space this scan saw through left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
+        " % of the points of one scan into space another saw through, or into its table, left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
         "or give the sensor poses."));
   }
   return best;
 }
 
-absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const PointCloud& scan_S,
-                                                  const Eigen::Isometry3d& X_OS_init,
-                                                  const ScanAlignmentParams& params) {
-  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan_S, params);
+absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const SegmentedScan& scan,
+                                                  const std::vector<SeenView>& earlier,
+                                                  const Eigen::Isometry3d& X_OS_init, const ScanAlignmentParams& params) {
+  absl::StatusOr<AlignmentSetup> setup = Setup(reference_O, scan, earlier, params);
+  const PointCloud& scan_S = scan.part_S;
   if (!setup.ok()) return setup.status();
   ScanAlignment given;
   given.X_OS = X_OS_init;
   given.overlap = OverlapShare(reference_O, scan_S, X_OS_init, params.inlier_distance_m);
-  given.free_space_violation = FreeSpaceViolation(reference_O, *setup->depth, X_OS_init, params.free_space_tolerance_m);
-  const ScanAlignment refined =
-      RefineOne(*setup->model, reference_O, scan_S, setup->grid_S, *setup->depth, X_OS_init.inverse(), params);
+  given.free_space_violation =
+      FreeSpaceViolationBothWays(*setup, reference_O, scan_S, X_OS_init, params.free_space_tolerance_m);
+  const ScanAlignment refined = RefineOne(*setup, reference_O, scan_S, X_OS_init.inverse(), params);
   return refined.overlap > given.overlap && refined.free_space_violation <= params.max_free_space_violation ? refined
                                                                                                           : given;
 }

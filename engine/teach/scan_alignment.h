@@ -11,12 +11,14 @@
 // deterministic.
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "engine/cloud/point_cloud.h"
 #include "engine/recognition3d/icp_refine.h"
+#include "engine/teach/scan_segmentation.h"
 
 namespace binpick {
 
@@ -36,25 +38,39 @@ struct ScanAlignmentParams {
   IcpParams icp;
 };
 
+// An earlier scan (what it saw: SegmentedScan::seen_S and support_S) and where its sensor is in O: a new scan's
+// pose may not put its points into space that scan saw through, nor into its support. Not owned (the scan
+// outlives the call).
+struct SeenView {
+  const SegmentedScan* scan = nullptr;
+  Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();
+};
+
 struct ScanAlignment {
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor S in the part frame O
   double overlap = 0.0;       // share of the scan's points within inlier_distance_m of the reference
   double rms_m = 0.0;         // ICP point-to-plane RMS
-  double free_space_violation = 0.0;  // share of the reference's sensor-facing points in the scan's free space
+  // The larger of: the share of the reference's points facing this scan's sensor that lie in its free space or in
+  // its support, and for each earlier view the same share of this scan's points against that view.
+  double free_space_violation = 0.0;
   int hypotheses_tried = 0;
 };
 
-// Coarse-to-fine alignment of scan_S (part points, S, normals toward the sensor) onto reference_O (O, normals
-// outward). FailedPrecondition naming `what` when no pose reaches min_overlap (the scans do not overlap);
-// InvalidArgument when the reference cannot make a model.
-absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const PointCloud& scan_S,
-                                             const ScanAlignmentParams& params, const std::string& what);
+// Coarse-to-fine alignment of scan.part_S (S, normals toward the sensor) onto reference_O (O, normals outward).
+// The free-space check works both ways and uses everything the scans saw, the support included: a pose that puts
+// the reference where this scan saw through to the table (or into it), or this scan's points where an `earlier`
+// scan did, is refused (with the part's points alone that space is unknown, and a turned-over scan was once
+// aligned 180 deg off). FailedPrecondition naming `what` when no pose reaches min_overlap (the scans do not
+// overlap); InvalidArgument when the reference cannot make a model.
+absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const SegmentedScan& scan,
+                                             const std::vector<SeenView>& earlier, const ScanAlignmentParams& params,
+                                             const std::string& what);
 
 // ICP only, from X_OS_init (a known sensor pose). The result keeps X_OS_init when ICP does not improve the
-// overlap; its overlap says how well the scans agree.
-absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const PointCloud& scan_S,
-                                                  const Eigen::Isometry3d& X_OS_init,
-                                                  const ScanAlignmentParams& params);
+// overlap (or when the refined pose breaks the free-space check); its overlap says how well the scans agree.
+absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const SegmentedScan& scan,
+                                                  const std::vector<SeenView>& earlier,
+                                                  const Eigen::Isometry3d& X_OS_init, const ScanAlignmentParams& params);
 
 // Share of cloud_S's points that lie, at X_OS, within distance_m of a point of reference_O.
 double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, const Eigen::Isometry3d& X_OS,

@@ -13,19 +13,19 @@
 namespace binpick {
 namespace {
 
-// The prepared points off every support plane (farther than clearance in front of it).
-PointCloud WithoutSupport(const PointCloud& cloud_S, const std::vector<Eigen::Hyperplane<double, 3>>& planes,
-                          const ScanSegmentationParams& params) {
-  PointCloud out;
+// The prepared points split at the support planes: *off_support gets those farther than clearance in front of
+// every plane (and inside the box, when one is given), *support those within clearance of a plane or behind it.
+void SplitAtSupport(const PointCloud& cloud_S, const std::vector<Eigen::Hyperplane<double, 3>>& planes,
+                    const ScanSegmentationParams& params, PointCloud* off_support, PointCloud* support) {
   for (size_t i = 0; i < cloud_S.size(); ++i) {
     const Eigen::Vector3d p = cloud_S.points[i].cast<double>();
-    bool support = false;
-    for (const auto& plane : planes) support = support || plane.signedDistance(p) < params.plane_clearance_m;
-    if (support || (params.box_S && !params.box_S->contains(p))) continue;
-    out.points.push_back(cloud_S.points[i]);
-    out.normals.push_back(cloud_S.normals[i]);
+    bool on_support = false;
+    for (const auto& plane : planes) on_support = on_support || plane.signedDistance(p) < params.plane_clearance_m;
+    PointCloud* to = on_support ? support : (params.box_S && !params.box_S->contains(p)) ? nullptr : off_support;
+    if (to == nullptr) continue;
+    to->points.push_back(cloud_S.points[i]);
+    to->normals.push_back(cloud_S.normals[i]);
   }
-  return out;
 }
 
 // Euclidean clusters of `cloud` (point indices), largest first (ties: the one with the lowest first index).
@@ -72,6 +72,36 @@ double MedianSpacing(const PointCloud& cloud) {
   return Percentile(spacing, 0.5);
 }
 
+// Share of the cloud's own normals that face its sensor (the origin of S): about 1 for a scan from one view, far
+// less for a cloud merged from all around (a model file, a scan merged by other software).
+double ShareFacingSensor(const PointCloud& cloud_S) {
+  int64_t finite = 0, facing = 0;
+  for (size_t i = 0; i < cloud_S.size(); ++i) {
+    if (!cloud_S.points[i].allFinite() || !cloud_S.normals[i].allFinite()) continue;
+    ++finite;
+    facing += cloud_S.normals[i].dot(-cloud_S.points[i]) > 0.0f ? 1 : 0;
+  }
+  return finite == 0 ? 1.0 : static_cast<double>(facing) / static_cast<double>(finite);
+}
+
+// PrepareScene turns every normal toward the sensor, right for a scan from one view; a cloud that carries its own
+// outward normals all around the part gets them back: each prepared normal is turned to agree with the nearest
+// input point's.
+void RestoreOwnOrientation(const PointCloud& cloud_S, double radius_m, PointCloud* prepared_S) {
+  PointCloud finite;
+  for (size_t i = 0; i < cloud_S.size(); ++i) {
+    if (cloud_S.points[i].allFinite() && cloud_S.normals[i].allFinite()) {
+      finite.points.push_back(cloud_S.points[i]);
+      finite.normals.push_back(cloud_S.normals[i]);
+    }
+  }
+  const PointGrid grid(&finite.points, static_cast<float>(radius_m));
+  for (size_t i = 0; i < prepared_S->size(); ++i) {
+    const int32_t j = grid.Nearest(prepared_S->points[i], static_cast<float>(radius_m));
+    if (j >= 0 && finite.normals[j].dot(prepared_S->normals[i]) < 0.0f) prepared_S->normals[i] *= -1.0f;
+  }
+}
+
 absl::StatusOr<PointCloud> PreparedWithNormals(const PointCloud& cloud_S, const ScanSegmentationParams& params,
                                                const std::string& what, SegmentedScan* out) {
   for (const Eigen::Vector3f& p : cloud_S.points) out->input_points += p.allFinite() ? 1 : 0;
@@ -83,6 +113,8 @@ absl::StatusOr<PointCloud> PreparedWithNormals(const PointCloud& cloud_S, const 
   absl::StatusOr<PreparedScene> prepared = PrepareScene(cloud_S, prep);
   if (!prepared.ok()) return absl::InvalidArgumentError(absl::StrCat(what, ": ", prepared.status().message()));
   out->prepared_points = static_cast<int64_t>(prepared->cloud_S.size());
+  out->own_normals = cloud_S.has_normals() && ShareFacingSensor(cloud_S) < params.single_view_facing_share;
+  if (out->own_normals) RestoreOwnOrientation(cloud_S, 4.0 * params.voxel_m, &prepared->cloud_S);
   return std::move(prepared->cloud_S);
 }
 
@@ -98,8 +130,9 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
   if (!prepared.ok()) return prepared.status();
   const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(*prepared, params.support);
   out.support_planes = static_cast<int>(planes.size());
-  const PointCloud off_support = WithoutSupport(*prepared, planes, params);
-  out.support_points = out.prepared_points - static_cast<int64_t>(off_support.size());
+  PointCloud off_support;
+  SplitAtSupport(*prepared, planes, params, &off_support, &out.support_S);
+  out.support_points = static_cast<int64_t>(out.support_S.size());
   const double gap_m = std::max(params.cluster_gap_m, params.gap_per_spacing * MedianSpacing(off_support));
   const std::vector<std::vector<int32_t>> clusters = EuclideanClusters(off_support, gap_m);
   for (const auto& c : clusters) out.clusters += static_cast<int>(c.size()) >= params.min_part_points ? 1 : 0;
@@ -121,6 +154,7 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
     out.part_S.points.push_back(off_support.points[i]);
     out.part_S.normals.push_back(off_support.normals[i]);
   }
+  out.seen_S = std::move(off_support);
   return out;
 }
 

@@ -29,6 +29,9 @@ struct ScanSegmentationParams {
   // A second cluster with at least this share of the largest one's points (and min_part_points) is a second
   // object: the scan is refused.
   double second_object_share = 0.25;
+  // A cloud whose own normals face its sensor less often than this is not one view (a model file, a merged scan):
+  // its normals' orientation is kept (PrepareScene would turn them all toward the origin of S).
+  double single_view_facing_share = 0.9;
   std::optional<Eigen::AlignedBox3d> box_S;  // keep only points inside this box (S, metres); unset = everywhere
   // The support: only the floor by default (max_planes 1); an upright flat face of a long part must not pass for a
   // bin wall.
@@ -43,12 +46,17 @@ struct ScanSegmentationParams {
 // sensor.
 struct SegmentedScan {
   PointCloud part_S;
+  // What the sensor saw along its rays, for ScanAlignment's free-space check (a pose may neither put the part where
+  // the scan saw through to the table nor into the table): the prepared points off the support (the part and
+  // anything else) and the support's points (S).
+  PointCloud seen_S, support_S;
   int64_t input_points = 0;       // finite points of the scan
   int64_t prepared_points = 0;    // after voxel subsampling, with a normal
   int64_t support_points = 0;     // removed as the support (planes)
   int support_planes = 0;
   int clusters = 0;               // clusters with at least min_part_points
   int64_t second_cluster_points = 0;
+  bool own_normals = false;       // the cloud's own normal orientation was kept (not one view)
 };
 
 // Segments the part in cloud_S (metres, S, the sensor at the origin; organized or not, normals optional).

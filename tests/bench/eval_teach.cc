@@ -68,27 +68,107 @@ void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Ei
   for (const std::string& w : t.warnings) std::printf("  warning: %s\n", w.c_str());
 }
 
-// The taught model of `cad` (its frame O, and X_OC); the CAD stays hidden from TeachPartFromScans.
-absl::StatusOr<EvalPart> TaughtFromScans(const EvalPart& cad, Eigen::Isometry3d* X_OC) {
+// The teach run of `cad`: the rendered scans (ground truth kept for scoring only) and what TeachPartFromScans made
+// of them; X_OC relates the taught frame O (the first scan's sensor frame) to the CAD frame C.
+struct TeachRun {
+  SyntheticTeachScans rendered;
+  TaughtPart taught;
+  Eigen::Isometry3d X_OC = Eigen::Isometry3d::Identity();
+};
+
+std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_true_poses) {
+  std::vector<TeachScan> scans;
+  for (size_t k = 0; k < rendered.clouds_S.size(); ++k) {
+    TeachScan s{rendered.clouds_S[k], std::nullopt, "s" + std::to_string(k + 1)};
+    // The sensor in scan 1's world as if the part had stayed as it lay for scan 1: X_W1Sk = X_W1O * X_OWk * X_WkSk.
+    if (with_true_poses) s.X_WS = rendered.X_WO[0] * rendered.X_WO[k].inverse() * rendered.X_WS[k];
+    scans.push_back(std::move(s));
+  }
+  return scans;
+}
+
+// The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT and EVAL_TEACH_RESAMPLE_MM to try
+// others.
+TeachParams EvalTeachParams() {
+  TeachParams params;
+  if (const char* v = std::getenv("EVAL_TEACH_POISSON_DEPTH")) params.surface.depth = std::atoi(v);
+  if (const char* v = std::getenv("EVAL_TEACH_POINT_WEIGHT")) params.surface.point_weight = std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_RESAMPLE_MM")) params.resample_m = 1e-3 * std::atof(v);
+  return params;
+}
+
+// Teaches `cad` from its rendered scans (the CAD stays hidden from TeachPartFromScans).
+absl::StatusOr<TeachRun> TeachFromScans(const EvalPart& cad) {
   const int n = std::getenv("EVAL_TEACH_SCANS") ? std::atoi(std::getenv("EVAL_TEACH_SCANS")) : 4;
   const bool flip = !std::getenv("EVAL_TEACH_VIEWS") || std::string(std::getenv("EVAL_TEACH_VIEWS")) != "turntable";
   absl::StatusOr<SyntheticTeachScans> rendered = RenderTeachScans(cad.mesh_O, TeachViews(n, flip), PinholeCamera{}, {}, 11);
   if (!rendered.ok()) return rendered.status();
-  std::vector<TeachScan> scans;
-  for (size_t k = 0; k < rendered->clouds_S.size(); ++k) {
-    scans.push_back({rendered->clouds_S[k], std::nullopt, "s" + std::to_string(k + 1)});
-  }
-  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
+  TeachRun run;
+  run.rendered = std::move(*rendered);
+  // EVAL_TEACH_POSES=1: the scans come with their true sensor poses (a turntable or robot that knows them); O is
+  // then scan 1's world frame.
+  const bool posed = std::getenv("EVAL_TEACH_POSES") != nullptr;
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(run.rendered, posed), EvalTeachParams());
   if (!taught.ok()) return taught.status();
-  *X_OC = rendered->X_WS[0].inverse() * rendered->X_WO[0];
-  PrintTaught(*taught, *rendered, *X_OC);
+  run.taught = std::move(*taught);
+  run.X_OC = posed ? run.rendered.X_WO[0] : run.rendered.X_WS[0].inverse() * run.rendered.X_WO[0];
+  PrintTaught(run.taught, run.rendered, run.X_OC);
+  return run;
+}
+
+// A model to evaluate: its mesh in its frame O and X_OC to the CAD frame.
+struct Variant {
+  std::string name;
+  TriangleMesh mesh_O;
+  Eigen::Isometry3d X_OC = Eigen::Isometry3d::Identity();
+};
+
+absl::StatusOr<EvalPart> ModelOf(const std::string& name, TriangleMesh mesh_O) {
   EvalPart part;
-  part.name = cad.name + " (taught)";
-  part.mesh_O = std::move(taught->mesh_O);
+  part.name = name;
+  part.mesh_O = std::move(mesh_O);
   absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(part.mesh_O);
   if (!model.ok()) return model.status();
   part.model = std::move(*model);
   return part;
+}
+
+// The CAD's own dense surface samples (about the teach resampling step) with exact normals: a perfect scan.
+absl::StatusOr<PointCloud> CadSamples(const EvalPart& cad) {
+  PartModelParams mp;
+  mp.refine_step_rel = 0.0015 / cad.model->diameter_m();
+  absl::StatusOr<std::shared_ptr<const PartModel>> dense = PartModel::Build(cad.mesh_O, mp);
+  if (!dense.ok()) return dense.status();
+  PointCloud cloud;
+  cloud.points = (*dense)->refine_points_O();
+  cloud.normals = (*dense)->refine_normals_O();
+  return cloud;
+}
+
+// EVAL_TEACH_ABLATE=1: one ingredient of the taught model at a time, to find what costs recall (docs/teach.md):
+// the CAD surface cut to what the scans saw (coverage), Poisson of perfect CAD samples (the reconstruction), the
+// scans taught with their true sensor poses (the alignment), the taught surface before trimming.
+std::vector<Variant> AblationVariants(const EvalPart& cad, const TeachRun& run) {
+  std::vector<Variant> out;
+  double share = 0.0;
+  const PointCloud merged_C = TransformCloud(run.taught.merged_O, run.X_OC.inverse());
+  out.push_back({"CAD cut to the seen part", TrimToSeenSurface(cad.mesh_O, merged_C, 0.004, &share),
+                 Eigen::Isometry3d::Identity()});
+  std::printf("  CAD cut to the seen part: %.1f %% of its area removed\n", 100.0 * share);
+  absl::StatusOr<PointCloud> samples = CadSamples(cad);
+  absl::StatusOr<TriangleMesh> poisson =
+      samples.ok() ? ReconstructSurface(*samples, SurfaceReconstructionParams{}) : samples.status();
+  if (poisson.ok()) out.push_back({"Poisson of CAD samples", std::move(*poisson), Eigen::Isometry3d::Identity()});
+  absl::StatusOr<TaughtPart> posed = TeachPartFromScans(ScansOf(run.rendered, true));
+  if (posed.ok()) out.push_back({"taught, true sensor poses", posed->mesh_O, run.rendered.X_WO[0]});
+  TeachParams untrimmed;
+  untrimmed.surface.trim_distance_m = 0.0;
+  absl::StatusOr<TaughtPart> closed = TeachPartFromScans(ScansOf(run.rendered, false), untrimmed);
+  if (closed.ok()) out.push_back({"taught, not trimmed", closed->mesh_O, run.X_OC});
+  for (const absl::Status& s : {poisson.status(), posed.status(), closed.status()}) {
+    if (!s.ok()) std::printf("  ablation variant failed: %s\n", std::string(s.message()).c_str());
+  }
+  return out;
 }
 
 void PrintComparison(const EvalPart& cad, const Tally& c, const Tally& t, const char* pile) {
@@ -101,27 +181,47 @@ void PrintComparison(const EvalPart& cad, const Tally& c, const Tally& t, const 
               Percentile(c.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.5));
 }
 
+void PrintHeader() {
+  std::printf("| part | pile | recall CAD | recall taught | top-4 precision CAD | taught | rot p50 deg CAD / taught |"
+              " trans p50 mm CAD / taught | flat rot p50 | flat trans p50 |\n");
+}
+
 void EvalPart3d(EvalPart& cad, int num_scenes, int instances) {
   std::printf("\n== %s\n", cad.name.c_str());
-  Eigen::Isometry3d X_OC;
-  absl::StatusOr<EvalPart> taught = TaughtFromScans(cad, &X_OC);
-  if (absl::Status s = eval3d::PreparePart(&cad); !s.ok() || !taught.ok()) {
-    std::printf("%s: %s\n", cad.name.c_str(), std::string((s.ok() ? taught.status() : s).message()).c_str());
+  absl::StatusOr<TeachRun> run = TeachFromScans(cad);
+  absl::Status s = eval3d::PreparePart(&cad);
+  std::vector<Variant> variants;
+  if (run.ok()) variants.push_back({"taught", run->taught.mesh_O, run->X_OC});
+  if (run.ok() && s.ok() && std::getenv("EVAL_TEACH_ABLATE")) {
+    for (Variant& v : AblationVariants(cad, *run)) variants.push_back(std::move(v));
+  }
+  if (!s.ok() || !run.ok()) {
+    std::printf("%s: %s\n", cad.name.c_str(), std::string((s.ok() ? run.status() : s).message()).c_str());
     g_failed = true;
     return;
   }
-  Tally cad_random, cad_settled, taught_random, taught_settled;
+  Tally cad_random, cad_settled;
   g_failed |= eval3d::EvalPiles(cad, cad, Eigen::Isometry3d::Identity(), num_scenes, instances, &cad_random,
                                 &cad_settled) > 0;
-  g_failed |= eval3d::EvalPiles(*taught, cad, X_OC, num_scenes, instances, &taught_random, &taught_settled) > 0;
   eval3d::PrintTally(cad, "random drop, CAD", cad_random);
-  eval3d::PrintTally(cad, "random drop, taught", taught_random);
   eval3d::PrintTally(cad, "settled, CAD", cad_settled);
-  eval3d::PrintTally(cad, "settled, taught", taught_settled);
-  std::printf("| part | pile | recall CAD | recall taught | top-4 precision CAD | taught | rot p50 deg CAD / taught |"
-              " trans p50 mm CAD / taught | flat rot p50 | flat trans p50 |\n");
-  PrintComparison(cad, cad_random, taught_random, "random drop");
-  PrintComparison(cad, cad_settled, taught_settled, "settled");
+  std::vector<std::string> rows;
+  for (Variant& v : variants) {
+    absl::StatusOr<EvalPart> model = ModelOf(cad.name + " (" + v.name + ")", std::move(v.mesh_O));
+    if (!model.ok()) {
+      std::printf("%s: %s\n", v.name.c_str(), std::string(model.status().message()).c_str());
+      g_failed = true;
+      continue;
+    }
+    Tally random, settled;
+    g_failed |= eval3d::EvalPiles(*model, cad, v.X_OC, num_scenes, instances, &random, &settled) > 0;
+    eval3d::PrintTally(cad, ("random drop, " + v.name).c_str(), random);
+    eval3d::PrintTally(cad, ("settled, " + v.name).c_str(), settled);
+    std::printf("%s:\n", v.name.c_str());
+    PrintHeader();
+    PrintComparison(cad, cad_random, random, "random drop");
+    PrintComparison(cad, cad_settled, settled, "settled");
+  }
 }
 
 absl::StatusOr<DetectionResult> FindOnce(const PartModel& model, const PointCloud& scene_S) {
@@ -157,6 +257,12 @@ void EvalRealScans() {
               "surface distance median %.3f p95 %.3f mm, seen %.1f %%, %.2f s\n", as_scan->cloud.size(),
               taught->mesh_O.triangles.size(), taught->fidelity.median_m * 1e3, taught->fidelity.p95_m * 1e3,
               100.0 * taught->coverage.seen_share, taught->seconds);
+  const TaughtScan& ts = taught->scans[0];
+  std::printf("  scan: %lld points, %lld prepared, %lld on %d support plane(s), %d cluster(s), part %lld points; "
+              "merged %zu points\n", static_cast<long long>(ts.input_points), static_cast<long long>(ts.prepared_points),
+              static_cast<long long>(ts.support_points), ts.support_planes, ts.clusters,
+              static_cast<long long>(ts.part_points), taught->merged_O.size());
+  for (const std::string& w : taught->warnings) std::printf("  warning: %s\n", w.c_str());
   for (const char* file : {"rs1_normals.ply", "rs22_proc2.ply"}) {
     absl::StatusOr<LoadedCloud> scene = LoadCloudFile(dir + file, 1e-3);
     if (!scene.ok()) continue;

@@ -4,10 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
-#include "engine/recognition3d/part_detector.h"
+#include "engine/cloud/cloud_io.h"
 #include "engine/cloud/support_planes.h"
+#include "engine/mesh/mesh_import.h"
+#include "engine/recognition3d/part_detector.h"
 #include "engine/sim/teach_scan_render.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
@@ -109,6 +113,83 @@ TEST(PartTeaching, SaysWhichSidesWereNeverSeenFromOneScan) {
   bool warned = false;
   for (const std::string& w : taught->warnings) warned = warned || w.find("acceptance test") != std::string::npos;
   EXPECT_TRUE(warned);
+}
+
+// Three turntable scans 120 deg apart and a fourth of the part turned over (180 deg about the table's X), that
+// one seen from `azimuth_deg`: the turned-over scan shares only two sides with the others, and the box-like elbow
+// offers wrong poses that overlap more than the true one (on main one placed the scan 752 mm / 180 deg off at
+// azimuth 30, another 90 deg off at azimuth 0, both unnoticed).
+std::vector<TeachScanView> TurnedOverLastViews(double azimuth_deg) {
+  std::vector<TeachScanView> views = TurntableViews(3, 120.0);
+  TeachScanView v;
+  v.R_WO = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  v.elevation_rad = 50.0 * kDeg;
+  v.azimuth_rad = azimuth_deg * kDeg;
+  views.push_back(v);
+  return views;
+}
+
+TEST(PartTeaching, RefusesOrAlignsCorrectlyAScanOfThePartTurnedOver) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  for (const double azimuth_deg : {30.0, 0.0}) {
+    SCOPED_TRACE(azimuth_deg);
+    absl::StatusOr<SyntheticTeachScans> rendered =
+        RenderTeachScans(cad_O, TurnedOverLastViews(azimuth_deg), PinholeCamera{}, {}, 11);
+    ASSERT_TRUE(rendered.ok()) << rendered.status();
+    absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, false));
+    if (!taught.ok()) {
+      // Refused: the message names the scan, and no part comes back.
+      EXPECT_EQ(taught.status().code(), absl::StatusCode::kFailedPrecondition);
+      EXPECT_NE(taught.status().message().find("scan 4 (s4)"), std::string::npos) << taught.status();
+      continue;
+    }
+    // Accepted: then scan 4's sensor must be where it was (X_OS4 = X_OC X_CW X_WS4), at the part within 3 mm.
+    const Eigen::Isometry3d X_OC = rendered->X_WS[0].inverse() * rendered->X_WO[0];
+    const Eigen::Isometry3d X_OS4 = X_OC * rendered->X_WO[3].inverse() * rendered->X_WS[3];
+    const Eigen::Vector3d p_S4 = (rendered->X_WS[3].inverse() * rendered->X_WO[3]) * cad_O.Bounds().center();
+    EXPECT_LT((taught->scans[3].X_OS * p_S4 - X_OS4 * p_S4).norm(), 0.003);
+    EXPECT_LT(Eigen::AngleAxisd(taught->scans[3].X_OS.linear().transpose() * X_OS4.linear()).angle(), 2.0 * kDeg);
+  }
+}
+
+// opencv-doc's parasaurolophus model file (points with outward normals all around, mm) taught as one scan, then
+// looked for in both real scenes beside the model of the file's own mesh. On main the normals were all turned
+// toward the file's origin (as for a scan from one view), the surface ballooned (22 % seen) and the taught model
+// found the part in neither scene.
+TEST(PartTeaching, TaughtFromTheOpencvModelFileItIsFoundAgainInBothRealScans) {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/surface_matching/data/";
+  std::ifstream f(dir + "parasaurolophus_6700.ply", std::ios::binary);
+  if (!f) GTEST_SKIP() << "opencv-doc is not installed";
+  std::stringstream bytes;
+  bytes << f.rdbuf();
+  absl::StatusOr<TriangleMesh> mesh = ImportMesh(bytes.str(), MeshFileFormat::kPly, 1e-3);
+  absl::StatusOr<LoadedCloud> as_scan = LoadCloudFile(dir + "parasaurolophus_6700.ply", 1e-3);
+  ASSERT_TRUE(mesh.ok() && as_scan.ok());
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans({{as_scan->cloud, std::nullopt, "parasaurolophus_6700.ply"}});
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_GT(taught->coverage.seen_share, 0.6);
+  EXPECT_LT(taught->fidelity.p95_m, 0.003);
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(taught->mesh_O);
+  absl::StatusOr<std::shared_ptr<const PartModel>> file_model = PartModel::Build(*mesh);
+  ASSERT_TRUE(model.ok() && file_model.ok());
+  DetectionParams dp;
+  dp.max_instances = 1;
+  dp.time_budget_s = 10.0;
+  for (const char* file : {"rs1_normals.ply", "rs22_proc2.ply"}) {
+    SCOPED_TRACE(file);
+    absl::StatusOr<LoadedCloud> scene = LoadCloudFile(dir + file, 1e-3);
+    ASSERT_TRUE(scene.ok());
+    absl::StatusOr<DetectionResult> found = DetectParts(**model, scene->cloud, dp);
+    absl::StatusOr<DetectionResult> reference = DetectParts(**file_model, scene->cloud, dp);
+    ASSERT_TRUE(found.ok() && reference.ok());
+    ASSERT_EQ(found->detections.size(), 1u);
+    ASSERT_EQ(reference->detections.size(), 1u);
+    // O of the taught part is the file's frame, as is the mesh's: the two poses compare directly.
+    const PoseDistance d =
+        SymmetricPoseDistance(found->detections[0].X_SO, reference->detections[0].X_SO, PartSymmetry{});
+    EXPECT_LT(d.translation_m, 0.01);
+    EXPECT_LT(d.rotation_rad, 2.0 * kDeg);
+  }
 }
 
 TEST(PartTeaching, RefusesAnEmptyScanAndAScanOfTheTableAlone) {
