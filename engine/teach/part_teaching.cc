@@ -111,6 +111,7 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
     t.X_OS = a->X_OS;
     t.overlap = a->overlap;
     t.icp_rms_m = a->rms_m;
+    t.free_space_violation = a->free_space_violation;
     t.by_sensor_pose = by_pose;
     if (by_pose && a->overlap < params.alignment.min_overlap) {
       out->warnings.push_back(absl::StrCat(ScanName(scans[k], k), " overlaps the scans before it by only ",

@@ -53,6 +53,7 @@ struct TaughtScan {
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor in O
   double overlap = 1.0;   // alignment fitness against the scans before it (1 for the first)
   double icp_rms_m = 0.0;
+  double free_space_violation = 0.0;  // of the alignment (ScanAlignment::free_space_violation)
   bool by_sensor_pose = false;
 };
 

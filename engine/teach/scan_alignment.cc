@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -36,59 +37,60 @@ TriangleMesh SplatMesh(const PointCloud& cloud, double radius_m) {
   return mesh;
 }
 
-// What a scan saw per direction cell (x/z, y/z) of its sensor: the nearest depth along each ray and whether that
-// nearest point is the support (the table: solid, nothing of the part lies behind it).
+// What a scan saw per direction cell (x/z, y/z) of its sensor: the nearest depth along each ray (the part, the
+// table or anything else), and the plane of the table the part rested on (solid: nothing of the part lies below it).
 class DirectionDepthMap {
  public:
-  struct Cell {
-    float z = 0.0f;
-    bool support = false;
-  };
-  DirectionDepthMap(const SegmentedScan& scan, double cell_m) {
+  DirectionDepthMap(const SegmentedScan& scan, double cell_m) : support_plane_S_(scan.support_plane_S) {
     const PointCloud& seen = scan.seen_S.empty() ? scan.part_S : scan.seen_S;
     std::vector<double> z;
     for (const Eigen::Vector3f& p : seen.points) z.push_back(p.z());
     cell_ = cell_m / std::max(1e-3, Percentile(z, 0.5));
-    for (const Eigen::Vector3f& p : seen.points) Add(p, false);
-    for (const Eigen::Vector3f& p : scan.support_S.points) Add(p, true);
+    for (const PointCloud* cloud : {&seen, &scan.support_S}) {
+      for (const Eigen::Vector3f& p : cloud->points) {
+        if (!(p.z() > 0.0f)) continue;
+        auto [it, added] = nearest_z_.emplace(Key(p), p.z());
+        if (!added) it->second = std::min(it->second, p.z());
+      }
+    }
   }
-  // What the scan saw along q_S's ray; null where it has no point.
-  const Cell* Seen(const Eigen::Vector3f& q_S) const {
-    const auto it = cells_.find(Key(q_S));
-    return it == cells_.end() ? nullptr : &it->second;
+  // The nearest depth seen along q_S's ray; infinity where the scan has no point.
+  float NearestZ(const Eigen::Vector3f& q_S) const {
+    const auto it = nearest_z_.find(Key(q_S));
+    return it == nearest_z_.end() ? std::numeric_limits<float>::infinity() : it->second;
+  }
+  // Whether q_S lies more than tolerance_m below the table's plane.
+  bool BelowSupport(const Eigen::Vector3f& q_S, double tolerance_m) const {
+    return support_plane_S_ && support_plane_S_->signedDistance(q_S.cast<double>()) < -tolerance_m;
   }
 
  private:
-  void Add(const Eigen::Vector3f& p, bool support) {
-    if (!(p.z() > 0.0f)) return;
-    auto [it, added] = cells_.emplace(Key(p), Cell{p.z(), support});
-    if (!added && p.z() < it->second.z) it->second = Cell{p.z(), support};
-  }
   int64_t Key(const Eigen::Vector3f& p) const {
     const int64_t u = static_cast<int64_t>(std::floor(p.x() / p.z() / cell_)) + (1 << 20);
     const int64_t v = static_cast<int64_t>(std::floor(p.y() / p.z() / cell_)) + (1 << 20);
     return (u << 21) | v;
   }
+  std::optional<Eigen::Hyperplane<double, 3>> support_plane_S_;
   double cell_ = 1.0;
-  std::unordered_map<int64_t, Cell> cells_;
+  std::unordered_map<int64_t, float> nearest_z_;
 };
 
-// Share of cloud_O's points facing the sensor that, at X_OS, would float in front of what the scan saw along their
-// ray (by more than tolerance_m: free space the scan saw through) or lie behind the support it saw there (inside
-// the table). A wrong pose that slides flat faces onto each other overlaps well but puts the rest of the part into
-// that space.
+// Share of cloud_O's points facing the sensor squarely that, at X_OS, would float in front of what the scan saw along their
+// ray (by more than tolerance_m: free space the scan saw through) or lie below its table. A wrong pose that slides
+// flat faces onto each other overlaps well but puts the rest of the part into that space.
 double FreeSpaceViolation(const PointCloud& cloud_O, const DirectionDepthMap& depth, const Eigen::Isometry3d& X_OS,
                           double tolerance_m) {
   const Eigen::Isometry3f X_SO = X_OS.inverse().cast<float>();
-  const float tolerance = static_cast<float>(tolerance_m);
   int64_t considered = 0, violations = 0;
   for (size_t i = 0; i < cloud_O.size(); ++i) {
     const Eigen::Vector3f q = X_SO * cloud_O.points[i], n = X_SO.linear() * cloud_O.normals[i];
-    if (!(q.z() > 0.0f) || n.dot(-q) <= 0.0f) continue;
-    const DirectionDepthMap::Cell* seen = depth.Seen(q);
-    if (seen == nullptr) continue;
+    // Only points the sensor faces squarely (within 60 deg): scans lose points at grazing angles (a round tube's
+    // flanks), where the ray then reaches the table behind.
+    if (!(q.z() > 0.0f) || n.dot(-q.normalized()) < 0.5f) continue;
+    const float seen_z = depth.NearestZ(q);
+    if (!std::isfinite(seen_z)) continue;
     ++considered;
-    violations += q.z() < seen->z - tolerance || (seen->support && q.z() > seen->z + tolerance) ? 1 : 0;
+    violations += q.z() < seen_z - tolerance_m || depth.BelowSupport(q, tolerance_m) ? 1 : 0;
   }
   return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
 }
@@ -212,7 +214,7 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
         " % of its points lie within ", params.inlier_distance_m * 1e3, " mm of them after alignment (", 
         params.min_overlap * 100.0, " % needed, ", best.hypotheses_tried,
         " poses tried, those putting more than ", params.max_free_space_violation * 100.0,
-        " % of the points of one scan into space another saw through, or into its table, left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
+        " % of the points of one scan into space another saw through, or below its table, left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
         "or give the sensor poses."));
   }
   return best;

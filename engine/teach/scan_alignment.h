@@ -39,7 +39,7 @@ struct ScanAlignmentParams {
 };
 
 // An earlier scan (what it saw: SegmentedScan::seen_S and support_S) and where its sensor is in O: a new scan's
-// pose may not put its points into space that scan saw through, nor into its support. Not owned (the scan
+// pose may not put its points into space that scan saw through, nor below its table. Not owned (the scan
 // outlives the call).
 struct SeenView {
   const SegmentedScan* scan = nullptr;
@@ -50,15 +50,15 @@ struct ScanAlignment {
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor S in the part frame O
   double overlap = 0.0;       // share of the scan's points within inlier_distance_m of the reference
   double rms_m = 0.0;         // ICP point-to-plane RMS
-  // The larger of: the share of the reference's points facing this scan's sensor that lie in its free space or in
-  // its support, and for each earlier view the same share of this scan's points against that view.
+  // The larger of: the share of the reference's points facing this scan's sensor that lie in its free space or
+  // below its table's plane, and for each earlier view the same share of this scan's points against that view.
   double free_space_violation = 0.0;
   int hypotheses_tried = 0;
 };
 
 // Coarse-to-fine alignment of scan.part_S (S, normals toward the sensor) onto reference_O (O, normals outward).
 // The free-space check works both ways and uses everything the scans saw, the support included: a pose that puts
-// the reference where this scan saw through to the table (or into it), or this scan's points where an `earlier`
+// the reference where this scan saw through to the table (or below it), or this scan's points where an `earlier`
 // scan did, is refused (with the part's points alone that space is unknown, and a turned-over scan was once
 // aligned 180 deg off). FailedPrecondition naming `what` when no pose reaches min_overlap (the scans do not
 // overlap); InvalidArgument when the reference cannot make a model.

@@ -130,6 +130,7 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
   if (!prepared.ok()) return prepared.status();
   const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(*prepared, params.support);
   out.support_planes = static_cast<int>(planes.size());
+  if (!planes.empty()) out.support_plane_S = planes[0];
   PointCloud off_support;
   SplitAtSupport(*prepared, planes, params, &off_support, &out.support_S);
   out.support_points = static_cast<int64_t>(out.support_S.size());

@@ -47,9 +47,12 @@ struct ScanSegmentationParams {
 struct SegmentedScan {
   PointCloud part_S;
   // What the sensor saw along its rays, for ScanAlignment's free-space check (a pose may neither put the part where
-  // the scan saw through to the table nor into the table): the prepared points off the support (the part and
-  // anything else) and the support's points (S).
+  // the scan saw through to the table nor below the table's plane): the prepared points off the support (the part
+  // and anything else) and the support's points (S).
   PointCloud seen_S, support_S;
+  // The support the part rests on (S, normal toward the sensor, signedDistance > 0 on the part's side); unset when
+  // none was found (a model file, a merged scan).
+  std::optional<Eigen::Hyperplane<double, 3>> support_plane_S;
   int64_t input_points = 0;       // finite points of the scan
   int64_t prepared_points = 0;    // after voxel subsampling, with a normal
   int64_t support_points = 0;     // removed as the support (planes)

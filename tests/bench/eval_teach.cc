@@ -59,8 +59,9 @@ void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Ei
     const Eigen::Isometry3d X_OS = X_OC * truth.X_WO[k].inverse() * truth.X_WS[k];
     const double mm = (t.scans[k].X_OS.translation() - X_OS.translation()).norm() * 1e3;
     const double deg = Eigen::AngleAxisd(t.scans[k].X_OS.linear().transpose() * X_OS.linear()).angle() / kDeg;
-    std::printf("  scan %zu: %lld part points, overlap %.0f %%, sensor pose error %.2f mm %.2f deg\n", k + 1,
-                static_cast<long long>(t.scans[k].part_points), 100.0 * t.scans[k].overlap, mm, deg);
+    std::printf("  scan %zu: %lld part points, overlap %.0f %%, free-space violation %.1f %%, sensor pose error %.2f mm "
+                "%.2f deg\n", k + 1, static_cast<long long>(t.scans[k].part_points), 100.0 * t.scans[k].overlap,
+                100.0 * t.scans[k].free_space_violation, mm, deg);
   }
   std::printf("  merged %zu points, %zu triangles; surface distance median %.3f p95 %.3f mm; seen %.1f %%; "
               "symmetry %s; teach %.2f s\n", t.merged_O.size(), t.mesh_O.triangles.size(), t.fidelity.median_m * 1e3,

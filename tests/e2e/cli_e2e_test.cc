@@ -2,13 +2,17 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "engine/sim/teach_scan_render.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
+#include "tests/engine/recognition3d/test_parts.h"
 
 namespace binpick::testing {
 namespace {
@@ -90,6 +94,71 @@ TEST_F(CliE2E, UpdatesCellsFromASpecFileAndListsAllPages) {
   const CliResult listed = Run("cells list --page-size 2 --all --json");
   ASSERT_EQ(listed.exit_code, 0) << listed.out;
   EXPECT_EQ(nlohmann::json::parse(listed.out)["cells"].size(), 3u);
+}
+
+// A teach scan as the user's file: ASCII PLY, millimetres, the finite points of a rendered scan.
+void WriteScanPly(const PointCloud& cloud_S, const std::string& path) {
+  std::vector<Eigen::Vector3f> points;
+  for (const Eigen::Vector3f& p : cloud_S.points) {
+    if (p.allFinite()) points.push_back(p * 1e3f);
+  }
+  std::ofstream f(path);
+  f << "ply\nformat ascii 1.0\nelement vertex " << points.size()
+    << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  for (const Eigen::Vector3f& p : points) f << p.x() << " " << p.y() << " " << p.z() << "\n";
+}
+
+// The elbow on the table turned by yaw_deg, seen from 50 deg elevation (as a turntable scan), into `path`.
+void WriteElbowScan(const std::vector<double>& x_offsets_m, double yaw_deg, uint32_t seed, const std::string& path) {
+  const TriangleMesh elbow = testing_parts::Elbow();
+  std::vector<Eigen::Isometry3d> X_WO;
+  for (const double dx : x_offsets_m) {
+    X_WO.push_back(RestOnTable(elbow, Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix()));
+    X_WO.back().translation().x() += dx;
+  }
+  const absl::StatusOr<PointCloud> cloud =
+      RenderTeachScan(elbow, X_WO, LookAtOrigin(0.5, 50.0 * M_PI / 180.0, 30.0 * M_PI / 180.0), PinholeCamera{}, {}, seed);
+  ASSERT_TRUE(cloud.ok()) << cloud.status();
+  WriteScanPly(*cloud, path);
+}
+
+// Bad teach input through the CLI against a real binpickd: each is refused with exit 2 and a message that says
+// what was wrong, and nothing reaches the catalog; two good scans of the same part are taught and stored.
+TEST_F(CliE2E, TeachRefusesTwoObjectsAnEmptyScanAndScansThatDoNotOverlapAndStoresNothing) {
+  const std::string two = dir_.file("two.ply"), empty = dir_.file("empty.ply"), a = dir_.file("a.ply"),
+                    b = dir_.file("b.ply"), plate = dir_.file("plate.ply");
+  WriteElbowScan({-0.06, 0.06}, 0.0, 1, two);
+  WriteScanPly(PointCloud{}, empty);
+  WriteElbowScan({0.0}, 0.0, 2, a);
+  WriteElbowScan({0.0}, 90.0, 3, b);
+  const TriangleMesh box = MakeBoxMesh(Eigen::Vector3d(0.12, 0.08, 0.005));
+  const absl::StatusOr<PointCloud> plate_S = RenderTeachScan(box, {RestOnTable(box, Eigen::Matrix3d::Identity())},
+                                                             LookAtOrigin(0.5, 1.0, 0.2), PinholeCamera{}, {}, 4);
+  ASSERT_TRUE(plate_S.ok());
+  WriteScanPly(*plate_S, plate);
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"--scan " + two, "shows two objects"},
+      {"--scan " + empty, "empty"},
+      {"--scan " + a + " --scan " + plate, "does not overlap the scans before it"},
+  };
+  for (const auto& c : cases) {
+    const CliResult r = Run("parts teach --id bad --units mm " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << r.out;
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("nothing stored"), std::string::npos) << r.out;
+    EXPECT_EQ(Run("parts get bad").exit_code, 5);  // NOT_FOUND: nothing stored
+  }
+  const CliResult listed = Run("parts list --json");
+  ASSERT_EQ(listed.exit_code, 0) << listed.out;
+  EXPECT_EQ(nlohmann::json::parse(listed.out).value("parts", nlohmann::json::array()).size(), 0u) << listed.out;
+  // The same check sees a part that teaching did store.
+  const CliResult taught = Run("parts teach --id elbow --units mm --scan " + a + " --scan " + b);
+  ASSERT_EQ(taught.exit_code, 0) << taught.out;
+  const CliResult got = Run("parts get elbow --json");
+  ASSERT_EQ(got.exit_code, 0) << got.out;
+  EXPECT_EQ(nlohmann::json::parse(got.out)["source"], "scan") << got.out;
 }
 
 }  // namespace
