@@ -119,6 +119,7 @@ grpc::ChannelArguments ChannelArgumentsFor(const ClientOptions& options) {
   args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
   // A request is buffered for retries up to this size (default 256 KiB: a depth image would commit at once).
   args.SetInt(GRPC_ARG_PER_RPC_RETRY_BUFFER_SIZE, options.max_message_mib << 20);
+  if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   return args;
 }
 

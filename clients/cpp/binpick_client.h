@@ -34,6 +34,10 @@ struct ClientOptions {
   std::string client_key_pem;
   int max_message_mib = 256;
   std::chrono::milliseconds timeout{30000};  // deadline of every call
+  // A TCP connection of its own: gRPC otherwise shares one connection among a process's channels to the same
+  // target with the same arguments (its global subchannel pool). For a load generator whose clients stand for
+  // separate machines.
+  bool own_connection = false;
 };
 
 // A loud warning when `options` would send tokens and grasps in clear over a network: no TLS and an address that

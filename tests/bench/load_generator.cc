@@ -30,11 +30,15 @@
 #include <thread>
 #include <vector>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_join.h"
 #include "engine/common/percentile.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/http_get.h"
@@ -64,6 +68,9 @@ struct LoadOptions {
   std::vector<std::string> dbs = {"sqlite"};  // "sqlite" (a file) or "postgresql" (a throw-away server)
   std::string only;            // "2d" or "3d": cells send only that pick (no catalog reads); "" = the mix
   std::string metrics_out;     // "": no HTTP console; else /metrics after the timed phases (and FILE.before)
+  std::string binpickd_log;    // "": none; else the first binpickd's log is copied there at the end
+  std::vector<std::string> bombs;  // the bomb kinds the bomber sends (MakeBombs); empty = the default four
+  int rounds = 1;                  // --compare: alternating pairs of segments (cells alone, with the bomber)
 };
 
 // Set-up must work; a failure ends the run (exit 2) with its message.
@@ -84,14 +91,19 @@ class Recorder {
  public:
   // `method`: the short gRPC method name ("PlanPicks"), as binpickd's metrics label it.
   void Add(const std::string& kind, const std::string& method, double ms, const grpc::Status& status) {
+    AddCode(kind, method, absl::StatusCodeToString(static_cast<absl::StatusCode>(status.error_code())), ms,
+            status.ok() ? "" : std::to_string(status.error_code()) + " " + status.error_message());
+  }
+  // As Add, with the code's name and the failure ("" when the call did what it should).
+  void AddCode(const std::string& kind, const std::string& method, const std::string& code, double ms,
+               const std::string& failure) {
     std::lock_guard<std::mutex> lock(mu_);
-    ++calls_[{method, absl::StatusCodeToString(static_cast<absl::StatusCode>(status.error_code()))}];
+    ++calls_[{method, code}];
     Kind& k = kinds_[kind];
     k.ms.push_back(ms);
-    if (!status.ok()) {
+    if (!failure.empty()) {
       ++k.errors;
-      if (k.errors <= 3) std::fprintf(stderr, "%s failed: %d %s\n", kind.c_str(), status.error_code(),
-                                      status.error_message().c_str());
+      if (k.errors <= 3) std::fprintf(stderr, "%s failed: %s\n", kind.c_str(), failure.c_str());
     }
   }
   struct Kind {
@@ -114,8 +126,8 @@ class Recorder {
   MethodCalls calls_;
 };
 
-template <typename F>
-void Timed(Recorder* rec, const std::string& kind, const std::string& method, F call) {
+template <typename Sink, typename F>
+void Timed(Sink* rec, const std::string& kind, const std::string& method, F call) {
   const auto start = Clock::now();
   const grpc::Status s = call();
   rec->Add(kind, method, std::chrono::duration<double, std::milli>(Clock::now() - start).count(), s);
@@ -129,6 +141,7 @@ void CellLoop(const std::string& address, const std::string& only, const PlantIn
   options.address = address;
   options.token = token;
   options.timeout = std::chrono::seconds(20);
+  options.own_connection = true;  // each cell is a machine of its own
   client::Client c(options);
   const std::string cell = "cells/cell-" + std::to_string(index);
   const v1::PlanPicksRequest pick2d = PlantPickRequest(in, cell, false), pick3d = PlantPickRequest(in, cell, true);
@@ -161,7 +174,7 @@ grpc::Status CallSerialized(grpc::GenericStub* stub, const std::string& path, co
   return status;
 }
 
-grpc::ByteBuffer Serialized(const v1::PlanPicksRequest& request) {
+grpc::ByteBuffer Serialized(const google::protobuf::Message& request) {
   const std::string bytes = request.SerializeAsString();
   grpc::Slice slice(bytes);
   return grpc::ByteBuffer(&slice, 1);
@@ -174,9 +187,12 @@ struct Bomb {
   std::string kind;
   grpc::ByteBuffer request;
   std::string token;
+  std::string path = "/binpick.v1.PickService/PlanPicks";
 };
 
-std::vector<Bomb> MakeBombs(const std::string& token) {
+// `kinds`: which of them (bomb_png, bomb_depth, bomb_oversize, bomb_unauthenticated, bomb_catalog: a valid-token
+// 200 MiB ListParts); empty: the first four.
+std::vector<Bomb> MakeBombs(const std::string& token, const std::vector<std::string>& kinds) {
   v1::PlanPicksRequest png_bomb, depth_bomb, oversize, unauthenticated;
   png_bomb.set_cell("cells/bomber");
   png_bomb.mutable_image()->set_data(ZeroPng(32768, 32768, 8));
@@ -189,22 +205,36 @@ std::vector<Bomb> MakeBombs(const std::string& token) {
   oversize.mutable_image()->mutable_data()->assign(size_t{300} << 20, '\0');
   unauthenticated.set_cell("cells/bomber");
   unauthenticated.mutable_image()->mutable_data()->assign(size_t{200} << 20, '\0');
-  return {{"bomb_png", Serialized(png_bomb), token},
-          {"bomb_depth", Serialized(depth_bomb), token},
-          {"bomb_oversize", Serialized(oversize), token},
-          {"bomb_unauthenticated", Serialized(unauthenticated), ""}};
+  // A catalog read (ListParts, which a cell token may call) carrying 200 MiB in an unknown field: under the
+  // message limit, so only a per-method bound refuses it before it is read and parsed.
+  v1::ListPartsRequest catalog;
+  catalog.set_page_size(10);
+  catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(size_t{200} << 20, '\0'));
+  std::vector<Bomb> all = {{"bomb_png", Serialized(png_bomb), token},
+                           {"bomb_depth", Serialized(depth_bomb), token},
+                           {"bomb_oversize", Serialized(oversize), token},
+                           {"bomb_unauthenticated", Serialized(unauthenticated), ""},
+                           {"bomb_catalog", Serialized(catalog), token, "/binpick.v1.PartService/ListParts"}};
+  const std::vector<std::string> wanted =
+      kinds.empty() ? std::vector<std::string>{"bomb_png", "bomb_depth", "bomb_oversize", "bomb_unauthenticated"} : kinds;
+  std::vector<Bomb> bombs;
+  for (Bomb& b : all) {
+    if (std::find(wanted.begin(), wanted.end(), b.kind) != wanted.end()) bombs.push_back(std::move(b));
+  }
+  if (bombs.size() != wanted.size()) Require(absl::InvalidArgumentError("--bombs: unknown bomb kind"));
+  return bombs;
 }
 
 // The hostile client's loop: every answer must be a refusal.
-void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, Clock::time_point end,
-                Recorder* rec) {
+template <typename Sink>
+void BomberLoop(const std::string& address, const std::vector<Bomb>& bombs, Clock::time_point end, Sink* rec) {
   grpc::ChannelArguments args;
   args.SetMaxSendMessageSize(512 << 20);
-  grpc::GenericStub stub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
+  grpc::GenericStub stub(grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
   for (size_t i = 0; Clock::now() < end; ++i) {
     const Bomb& bomb = bombs[i % bombs.size()];
-    Timed(rec, bomb.kind, "PlanPicks", [&] {
-      const grpc::Status s = CallSerialized(&stub, "/binpick.v1.PickService/PlanPicks", bomb.request, bomb.token);
+    Timed(rec, bomb.kind, bomb.path.substr(bomb.path.rfind('/') + 1), [&] {
+      const grpc::Status s = CallSerialized(&stub, bomb.path, bomb.request, bomb.token);
       // A refusal is the expected answer; anything accepted, or a server that stopped answering, is a failure.
       const bool refused = !s.ok() && s.error_code() != grpc::StatusCode::UNAVAILABLE &&
                            s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED;
@@ -215,6 +245,96 @@ void BomberLoop(const BinpickdProcess& server, const std::vector<Bomb>& bombs, C
     });
   }
 }
+
+// Prints one "call KIND METHOD CODE MS FAILURE" line per call (the bomber process's side of BomberProcess).
+struct PrintingSink {
+  void Add(const std::string& kind, const std::string& method, double ms, const grpc::Status& status) const {
+    std::printf("call %s %s %s %.3f %s\n", kind.c_str(), method.c_str(),
+                absl::StatusCodeToString(static_cast<absl::StatusCode>(status.error_code())).c_str(), ms,
+                status.ok() ? "" : (std::to_string(status.error_code()) + " " + status.error_message()).c_str());
+  }
+};
+
+// binpick-load --bomber-only: the hostile client alone. Prints "ready" once its bombs are made; each "go SECONDS"
+// on stdin runs BomberLoop that long, one line per call (PrintingSink), then "done".
+int BomberOnlyMain(const std::string& address, const std::string& token, const std::vector<std::string>& kinds) {
+  const std::vector<Bomb> bombs = MakeBombs(token, kinds);
+  std::printf("ready\n");
+  std::fflush(stdout);
+  char line[256];
+  double seconds = 0;
+  while (std::fgets(line, sizeof line, stdin) != nullptr && std::sscanf(line, "go %lf", &seconds) == 1) {
+    PrintingSink sink;
+    BomberLoop(address, bombs, Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000)), &sink);
+    std::printf("done\n");
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+// The hostile client in its own process (this program with --bomber-only), as on another machine of the plant:
+// sending its 200-300 MiB messages then costs the cells' client threads nothing, so the cells' latencies measure
+// binpickd. Run() bombs for a phase and adds every call to the phase's Recorder.
+class BomberProcess {
+ public:
+  BomberProcess(const std::string& address, const std::string& token, const std::vector<std::string>& kinds) {
+    std::vector<std::string> args = {std::filesystem::read_symlink("/proc/self/exe").string(), "--bomber-only",
+                                     "--bomber-address", address, "--bomber-token", token};
+    if (!kinds.empty()) args.insert(args.end(), {"--bombs", absl::StrJoin(kinds, ",")});
+    int to_child[2], from_child[2];
+    if (pipe(to_child) != 0 || pipe(from_child) != 0) Require(absl::InternalError("pipe() failed"));
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(to_child[0], 0);
+      dup2(from_child[1], 1);
+      for (int fd : {to_child[0], to_child[1], from_child[0], from_child[1]}) close(fd);
+      std::vector<char*> argv;
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(to_child[0]);
+    close(from_child[1]);
+    to_ = fdopen(to_child[1], "w");
+    from_ = fdopen(from_child[0], "r");
+    if (ReadLine() != "ready") Require(absl::InternalError("the bomber process did not start"));
+  }
+  ~BomberProcess() {
+    std::fclose(to_);  // end of its input: it exits
+    waitpid(pid_, nullptr, 0);
+    std::fclose(from_);
+  }
+  BomberProcess(const BomberProcess&) = delete;
+  BomberProcess& operator=(const BomberProcess&) = delete;
+
+  void Run(double seconds, Recorder* rec) {
+    std::fprintf(to_, "go %.3f\n", seconds);
+    std::fflush(to_);
+    for (std::string line = ReadLine(); line != "done"; line = ReadLine()) {
+      if (line.empty()) Require(absl::InternalError("the bomber process ended before its phase did"));
+      std::istringstream in(line);
+      std::string tag, kind, method, code, failure;
+      double ms = 0;
+      in >> tag >> kind >> method >> code >> ms;
+      std::getline(in >> std::ws, failure);
+      if (tag == "call") rec->AddCode(kind, method, code, ms, failure);
+    }
+  }
+
+ private:
+  std::string ReadLine() {
+    char buf[8192];
+    if (std::fgets(buf, sizeof buf, from_) == nullptr) return "";
+    std::string line(buf);
+    if (!line.empty() && line.back() == '\n') line.pop_back();
+    return line;
+  }
+
+  pid_t pid_ = -1;
+  FILE* to_ = nullptr;
+  FILE* from_ = nullptr;
+};
 
 // binpickd's console port (its /metrics), read from the port file binpickd writes; 0 when it has none.
 int HttpPort(const std::string& port_file) {
@@ -232,15 +352,16 @@ double MetricValue(const std::string& metrics, const std::string& series) {
 // Prints binpickd's RSS every `every_s` until `end` (so growth can be told from a working set that levels off), and
 // beside it glibc's heap from /metrics: bytes in use (a leak grows them) and free in the arenas (allocator growth).
 void SampleRss(const BinpickdProcess& server, int http_port, Clock::time_point start, Clock::time_point end,
-               double every_s) {
+               double every_s, std::vector<int64_t>* samples_kib) {
   if (every_s <= 0) return;
   const auto step = std::chrono::milliseconds(static_cast<int64_t>(every_s * 1000));
   for (auto next = start + step; next < end; next += step) {
     std::this_thread::sleep_until(next);
     const std::string metrics = http_port > 0 ? HttpGet(http_port, "/metrics", kAdminToken).body : "";
+    const int64_t rss_kib = ProcessStatusKib(server.pid(), "VmRSS:");
+    samples_kib->push_back(rss_kib);
     std::printf("  t=%5.0f s binpickd RSS %lld KiB, heap in use %.0f KiB, free in arenas %.0f KiB, mmapped %.0f KiB\n",
-                std::chrono::duration<double>(Clock::now() - start).count(),
-                static_cast<long long>(ProcessStatusKib(server.pid(), "VmRSS:")),
+                std::chrono::duration<double>(Clock::now() - start).count(), static_cast<long long>(rss_kib),
                 MetricValue(metrics, "binpick_process_heap_bytes{kind=\"in_use\"}") / 1024,
                 MetricValue(metrics, "binpick_process_heap_bytes{kind=\"free\"}") / 1024,
                 MetricValue(metrics, "binpick_process_heap_bytes{kind=\"mmapped\"}") / 1024);
@@ -257,8 +378,11 @@ struct Front {
 
 std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, const Front& front,
                                                const PlantInputs& in, const std::vector<std::string>& tokens,
-                                               const std::vector<Bomb>* bombs, double seconds,
-                                               double rss_every_s = 0, Recorder::MethodCalls* calls = nullptr) {
+                                               BomberProcess* bomber, double seconds,
+                                               double rss_every_s = 0, Recorder::MethodCalls* calls = nullptr,
+                                               std::vector<int64_t>* rss_samples_kib = nullptr) {
+  std::vector<int64_t> unused;
+  if (rss_samples_kib == nullptr) rss_samples_kib = &unused;
   Recorder rec;
   const Clock::time_point start = Clock::now();
   const Clock::time_point end = start + std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
@@ -266,8 +390,8 @@ std::map<std::string, Recorder::Kind> RunPhase(const BinpickdProcess& server, co
   for (size_t i = 0; i < tokens.size(); ++i) {
     threads.emplace_back([&, i] { CellLoop(front.address, front.only, in, static_cast<int>(i), tokens[i], end, &rec); });
   }
-  if (bombs != nullptr) threads.emplace_back([&] { BomberLoop(server, *bombs, end, &rec); });
-  threads.emplace_back([&] { SampleRss(server, front.http_port, start, end, rss_every_s); });
+  if (bomber != nullptr) threads.emplace_back([&] { bomber->Run(seconds, &rec); });
+  threads.emplace_back([&] { SampleRss(server, front.http_port, start, end, rss_every_s, rss_samples_kib); });
   for (std::thread& t : threads) t.join();
   if (calls != nullptr) {
     for (const auto& [key, n] : rec.calls()) (*calls)[key] += n;
@@ -545,6 +669,65 @@ int ThroughputTableMain(const LoadOptions& o) {
   return errors == 0 ? 0 : 1;
 }
 
+void Merge(const std::map<std::string, Recorder::Kind>& from, std::map<std::string, Recorder::Kind>* into) {
+  for (const auto& [kind, k] : from) {
+    Recorder::Kind& to = (*into)[kind];
+    to.ms.insert(to.ms.end(), k.ms.begin(), k.ms.end());
+    to.errors += k.errors;
+  }
+}
+
+// The calls of the timed phases by kind (merged over the rounds), binpickd's CPU while the cells ran alone and its
+// RSS after each phase.
+struct TimedPhases {
+  std::map<std::string, Recorder::Kind> quiet, bombed;
+  double quiet_cpu_s = 0, bombed_cpu_s = 0;
+  int64_t rss_quiet = 0, rss_bombed = 0;
+  std::vector<int64_t> quiet_rss_samples_kib;  // --rss-every-s, while the cells ran alone
+};
+
+// The RSS trend of the samples taken while the cells ran alone: the mean of the last quarter of the samples against
+// the mean of the first quarter (one sample holds whatever the calls in flight hold at that instant, 40-150 MB,
+// so one sample against another measures those calls as much as growth).
+void PrintRssTrend(const std::vector<int64_t>& kib) {
+  if (kib.size() < 4) return;
+  const size_t quarter = kib.size() / 4;
+  double first = 0, last = 0;
+  for (size_t i = 0; i < quarter; ++i) {
+    first += static_cast<double>(kib[i]) / quarter;
+    last += static_cast<double>(kib[kib.size() - quarter + i]) / quarter;
+  }
+  std::printf("binpickd RSS trend: mean of the first %zu samples %.0f KiB, of the last %zu %.0f KiB: %+.1f %%\n",
+              quarter, first, quarter, last, 100.0 * (last - first) / first);
+}
+
+// The cells alone (unless --bomber alone), then with the bomber (with --compare or --bomber); with --compare
+// --rounds N, N alternating pairs of segments of duration/N s each, so a change in the machine's other load falls
+// on both sides alike.
+TimedPhases RunTimedPhases(const LoadOptions& o, const Deployment& d, const Front& front, const PlantInputs& in,
+                           const std::vector<std::string>& tokens, BomberProcess* bomber, Recorder::MethodCalls* calls) {
+  const BinpickdProcess& server = d.first();
+  const int rounds = o.compare ? o.rounds : 1;
+  const double segment_s = o.duration_s / rounds;
+  TimedPhases out;
+  for (int r = 0; r < rounds; ++r) {
+    if (o.compare || !o.bomber) {
+      const double cpu_before = d.CpuS();
+      Merge(RunPhase(server, front, in, tokens, nullptr, segment_s, o.rss_every_s, calls, &out.quiet_rss_samples_kib),
+            &out.quiet);
+      out.quiet_cpu_s += d.CpuS() - cpu_before;
+      out.rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
+    }
+    if (o.compare || o.bomber) {
+      const double cpu_before = d.CpuS();
+      Merge(RunPhase(server, front, in, tokens, bomber, segment_s, o.rss_every_s, calls), &out.bombed);
+      out.bombed_cpu_s += d.CpuS() - cpu_before;
+      out.rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
+    }
+  }
+  return out;
+}
+
 int Main(const LoadOptions& o) {
   if (o.dbs.size() > 1 || o.replicas.size() > 1) return ThroughputTableMain(o);
   TempDir dir;
@@ -563,35 +746,35 @@ int Main(const LoadOptions& o) {
   const std::vector<std::string>& tokens = plant.tokens;
   WarmUp(server, in, tokens[0]);
   RunPhase(server, front, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
-  const std::vector<Bomb> bombs = o.compare || o.bomber ? MakeBombs(plant.bomber_token) : std::vector<Bomb>{};
+  std::unique_ptr<BomberProcess> bomber;
+  if (o.compare || o.bomber) bomber = std::make_unique<BomberProcess>(server.address(), plant.bomber_token, o.bombs);
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
   std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after %.0f s of warm-up %lld KiB\n", o.cells,
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
               server.pid(), o.warmup_s, static_cast<long long>(rss_start));
-  std::map<std::string, Recorder::Kind> quiet, bombed;
   Recorder::MethodCalls calls;
   if (!o.metrics_out.empty()) ScrapeMetrics(dir, o.metrics_out + ".before");
-  int64_t rss_quiet = rss_start;
+  const TimedPhases phases = RunTimedPhases(o, *d, front, in, tokens, bomber.get(), &calls);
+  const auto growth = [rss_start](int64_t rss) { return 100.0 * (rss - rss_start) / std::max<int64_t>(1, rss_start); };
   if (o.compare || !o.bomber) {
-    const double cpu_before = d->CpuS();
-    quiet = RunPhase(server, front, in, tokens, nullptr, o.duration_s, o.rss_every_s, &calls);
-    const double cpu_s = d->CpuS() - cpu_before;
-    rss_quiet = ProcessStatusKib(server.pid(), "VmRSS:");
-    PrintPhase("cells alone:", quiet);
-    PrintThroughput(quiet, o.duration_s, cpu_s, o.replicas.front());
+    PrintPhase("cells alone:", phases.quiet);
+    PrintThroughput(phases.quiet, o.duration_s, phases.quiet_cpu_s, o.replicas.front());
     std::printf("binpickd RSS after the cells alone: %lld KiB (%+.1f %% since warm-up)\n",
-                static_cast<long long>(rss_quiet), 100.0 * (rss_quiet - rss_start) / std::max<int64_t>(1, rss_start));
+                static_cast<long long>(phases.rss_quiet), growth(phases.rss_quiet));
+    PrintRssTrend(phases.quiet_rss_samples_kib);
   }
   if (o.compare || o.bomber) {
-    bombed = RunPhase(server, front, in, tokens, &bombs, o.duration_s, o.rss_every_s, &calls);
-    const int64_t rss_bombed = ProcessStatusKib(server.pid(), "VmRSS:");
-    PrintPhase("cells + bomber:", bombed);
+    PrintPhase("cells + bomber:", phases.bombed);
+    PrintThroughput(phases.bombed, o.duration_s, phases.bombed_cpu_s, o.replicas.front());
     std::printf("binpickd RSS after the phase with the bomber: %lld KiB (%+.1f %% since warm-up)\n",
-                static_cast<long long>(rss_bombed), 100.0 * (rss_bombed - rss_start) / std::max<int64_t>(1, rss_start));
+                static_cast<long long>(phases.rss_bombed), growth(phases.rss_bombed));
   }
+  const std::map<std::string, Recorder::Kind>& quiet = phases.quiet;
+  const std::map<std::string, Recorder::Kind>& bombed = phases.bombed;
   PrintMethodCalls(calls);
   if (!o.metrics_out.empty()) ScrapeMetrics(dir, o.metrics_out);
   std::printf("binpickd peak RSS: %lld KiB\n", static_cast<long long>(ProcessStatusKib(server.pid(), "VmHWM:")));
+  if (!o.binpickd_log.empty()) std::ofstream(o.binpickd_log) << server.log();
   bool ok = Errors(quiet) == 0 && Errors(bombed) == 0;
   if (o.compare) {
     const double worst = WorstP99Ratio(quiet, bombed);
@@ -612,6 +795,14 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", o.duration_s, "seconds of load (per phase with --compare)")->capture_default_str();
   app.add_flag("--bomber", o.bomber, "one more client sending bombs and oversize messages");
   app.add_flag("--compare", o.compare, "run without, then with, the bomber and compare the cells' p99");
+  app.add_option("--binpickd-log", o.binpickd_log, "copy binpickd's log to this file at the end (with "
+                 "--binpickd-flags '--log-level info': one line per call with its server-side latency)");
+  app.add_option("--bombs", o.bombs, "the bomber's bombs: bomb_png, bomb_depth, bomb_oversize, "
+                 "bomb_unauthenticated (default: these four), bomb_catalog (a valid-token 200 MiB ListParts)")
+      ->delimiter(',');
+  app.add_option("--rounds", o.rounds, "with --compare: split each phase into this many segments, alternating "
+                 "without and with the bomber (other load on the machine then falls on both alike)")
+      ->check(CLI::Range(1, 100))->capture_default_str();
   app.add_option("--max-p99-ratio", o.max_p99_ratio, "with --compare: fail when a p99 grows more than this");
   app.add_option("--warmup-s", o.warmup_s, "seconds of untimed load by all cells before RSS is taken")
       ->capture_default_str();
@@ -629,7 +820,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"2d", "3d"}));
   app.add_option("--metrics-out", o.metrics_out, "start binpickd with its HTTP console and write its /metrics "
                  "right before the timed phases (FILE.before) and after them (FILE)");
+  bool bomber_only = false;
+  std::string bomber_address, bomber_token;
+  app.add_flag("--bomber-only", bomber_only, "internal: be the bomber process of a --compare/--bomber run");
+  app.add_option("--bomber-address", bomber_address, "internal: with --bomber-only");
+  app.add_option("--bomber-token", bomber_token, "internal: with --bomber-only");
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
+  if (bomber_only) return binpick::testing::BomberOnlyMain(bomber_address, bomber_token, o.bombs);
   return binpick::testing::Main(o);
 }
