@@ -4,6 +4,7 @@
 
 #include <google/protobuf/util/field_mask_util.h>
 #include <google/protobuf/util/time_util.h>
+#include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
 #include "server/resource_validation.h"
@@ -190,13 +191,18 @@ absl::StatusOr<std::vector<store::ResourceWrite>> ResourceRepository::Deactivati
 
 template <typename Msg>
 absl::StatusOr<Msg> ResourceRepository::Store(Msg msg, store::ResourceWrite write,
-                                               std::vector<store::ResourceWrite> extra) const {
+                                               std::vector<store::ResourceWrite> extra, const StopCheck& stop) const {
   if (absl::Status s = Kind<Msg>::Validate(msg); !s.ok()) return s;
   bool first = true;
   for (auto& [mesh, field] : Kind<Msg>::Meshes(msg)) {
     const bool required = first && Kind<Msg>::kFirstMeshRequired;
     first = false;
-    if (absl::Status s = ImportMeshField(mesh, field, required, mesh_limits_, &write.meshes); !s.ok()) return s;
+    if (!mesh->data().empty()) {  // a line before the long part, so an operator (and a test) sees it under way
+      spdlog::info("mesh import: {} {} of {} bytes", msg.name(), field, mesh->data().size());
+    }
+    if (absl::Status s = ImportMeshField(mesh, field, required, mesh_limits_, &write.meshes, stop); !s.ok()) {
+      return s;
+    }
     mesh->clear_data();
     if (mesh->ByteSizeLong() == 0) {  // an optional mesh left out stays unset, not an empty message
       msg.GetReflection()->ClearField(&msg, msg.GetDescriptor()->FindFieldByName(std::strchr(field, '.') + 1));
@@ -210,6 +216,8 @@ absl::StatusOr<Msg> ResourceRepository::Store(Msg msg, store::ResourceWrite writ
   }
   write.resource.body = msg.SerializeAsString();
   const bool durable = std::is_same_v<Msg, v1::Calibration>;
+  // The last moment to give up: once the write starts, it commits whole (the store's transaction).
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
   std::vector<store::ResourceWrite> writes;
   writes.push_back(std::move(write));
   for (auto& w : extra) writes.push_back(std::move(w));
@@ -222,7 +230,7 @@ absl::StatusOr<Msg> ResourceRepository::Store(Msg msg, store::ResourceWrite writ
 
 template <typename Msg>
 absl::StatusOr<Msg> ResourceRepository::Create(Msg msg, const std::string& name, const std::string& parent,
-                                               const std::string& token_sha256) const {
+                                               const std::string& token_sha256, const StopCheck& stop) const {
   msg.set_name(name);
   store::ResourceWrite write;
   write.resource.name = name;
@@ -235,11 +243,12 @@ absl::StatusOr<Msg> ResourceRepository::Create(Msg msg, const std::string& name,
     if (!off.ok()) return off.status();
     extra = std::move(*off);
   }
-  return Store(std::move(msg), std::move(write), std::move(extra));
+  return Store(std::move(msg), std::move(write), std::move(extra), stop);
 }
 
 template <typename Msg>
-absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask& mask) const {
+absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask& mask,
+                                               const StopCheck& stop) const {
   if (absl::StatusOr<std::string> id = IdOf(patch.name(), Kind<Msg>::kCollection); !id.ok()) return id.status();
   absl::StatusOr<store::StoredResource> stored =
       TimedDatabaseCall(metrics_, "get", [&] { return store_->Get(patch.name()); });
@@ -275,7 +284,7 @@ absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask
     if (!off.ok()) return off.status();
     extra = std::move(*off);
   }
-  return Store(std::move(merged), std::move(write), std::move(extra));
+  return Store(std::move(merged), std::move(write), std::move(extra), stop);
 }
 
 #define BINPICK_INSTANTIATE(Msg)                                                                              \
@@ -283,8 +292,8 @@ absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask
   template absl::StatusOr<Page<Msg>> ResourceRepository::List<Msg>(const std::string&, int, const std::string&, \
                                                                     bool) const;                              \
   template absl::StatusOr<Msg> ResourceRepository::Create<Msg>(Msg, const std::string&, const std::string&,    \
-                                                                const std::string&) const;                    \
-  template absl::StatusOr<Msg> ResourceRepository::Update<Msg>(const Msg&, const FieldMask&) const;
+                                                                const std::string&, const StopCheck&) const;  \
+  template absl::StatusOr<Msg> ResourceRepository::Update<Msg>(const Msg&, const FieldMask&, const StopCheck&) const;
 BINPICK_INSTANTIATE(v1::Part)
 BINPICK_INSTANTIATE(v1::Gripper)
 BINPICK_INSTANTIATE(v1::Cell)

@@ -15,6 +15,7 @@
 #include "binpick/v1/common.pb.h"
 #include "binpick/v1/grippers.pb.h"
 #include "binpick/v1/parts.pb.h"
+#include "engine/common/stop_check.h"
 #include "engine/mesh/mesh_import.h"
 #include "server/server_metrics.h"
 #include "server/store/store.h"
@@ -40,14 +41,17 @@ class ResourceRepository {
   template <typename Msg>
   absl::StatusOr<Page<Msg>> List(const std::string& parent, int page_size, const std::string& page_token,
                                  bool full) const;
-  // Validates and stores a new resource named `name`. `token_sha256` only for cells.
+  // Validates and stores a new resource named `name`. `token_sha256` only for cells. `stop` (the call's deadline
+  // and cancellation) is asked during the mesh imports and right before the write: when it says stop, nothing is
+  // written and its status is returned.
   template <typename Msg>
   absl::StatusOr<Msg> Create(Msg msg, const std::string& name, const std::string& parent,
-                             const std::string& token_sha256 = {}) const;
+                             const std::string& token_sha256 = {}, const StopCheck& stop = {}) const;
   // Applies `mask` (empty = every field set in `patch`) onto the stored resource, validates and stores it as
-  // revision + 1. patch.revision() != 0 must equal the stored revision (Aborted otherwise).
+  // revision + 1. patch.revision() != 0 must equal the stored revision (Aborted otherwise). `stop` as for Create.
   template <typename Msg>
-  absl::StatusOr<Msg> Update(const Msg& patch, const google::protobuf::FieldMask& mask) const;
+  absl::StatusOr<Msg> Update(const Msg& patch, const google::protobuf::FieldMask& mask,
+                             const StopCheck& stop = {}) const;
   absl::Status Delete(const std::string& name) const {
     return TimedDatabaseCall(metrics_, "delete", [&] { return store_->Delete(name); });
   }
@@ -62,7 +66,8 @@ class ResourceRepository {
   absl::StatusOr<Msg> Decode(const store::StoredResource& stored, bool full) const;
   // Validates `msg`, imports its meshes and writes it (plus `extra` writes) atomically.
   template <typename Msg>
-  absl::StatusOr<Msg> Store(Msg msg, store::ResourceWrite write, std::vector<store::ResourceWrite> extra) const;
+  absl::StatusOr<Msg> Store(Msg msg, store::ResourceWrite write, std::vector<store::ResourceWrite> extra,
+                            const StopCheck& stop) const;
   // Calibrations: writes that deactivate the cell's other active calibrations of the same kind.
   absl::StatusOr<std::vector<store::ResourceWrite>> Deactivations(const binpick::v1::Calibration& c) const;
 

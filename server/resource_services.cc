@@ -151,13 +151,13 @@ Status PartServiceImpl::CreatePart(ServerContext* c, const v1::CreatePartRequest
     if (absl::Status s = RequireAdmin(who, "create parts"); !s.ok()) return s;
     absl::StatusOr<std::string> name = NewName("parts", req->part_id(), "part_id");
     if (!name.ok()) return name.status();
-    return Assign(repo_->Create(req->part(), *name, ""), resp);
+    return Assign(repo_->Create(req->part(), *name, "", "", rpc_->StopFor(*c)), resp);
   });
 }
 Status PartServiceImpl::UpdatePart(ServerContext* c, const v1::UpdatePartRequest* req, v1::Part* resp) {
   return rpc_->Run(c, "UpdatePart", [&](const Principal& who) -> absl::Status {
     if (absl::Status s = RequireAdmin(who, "change parts"); !s.ok()) return s;
-    return Assign(repo_->Update(req->part(), req->update_mask()), resp);
+    return Assign(repo_->Update(req->part(), req->update_mask(), rpc_->StopFor(*c)), resp);
   });
 }
 Status PartServiceImpl::DeletePart(ServerContext* c, const v1::DeletePartRequest* req, Empty*) {
@@ -187,13 +187,13 @@ Status GripperServiceImpl::CreateGripper(ServerContext* c, const v1::CreateGripp
     if (absl::Status s = RequireAdmin(who, "create grippers"); !s.ok()) return s;
     absl::StatusOr<std::string> name = NewName("grippers", req->gripper_id(), "gripper_id");
     if (!name.ok()) return name.status();
-    return Assign(repo_->Create(req->gripper(), *name, ""), resp);
+    return Assign(repo_->Create(req->gripper(), *name, "", "", rpc_->StopFor(*c)), resp);
   });
 }
 Status GripperServiceImpl::UpdateGripper(ServerContext* c, const v1::UpdateGripperRequest* req, v1::Gripper* resp) {
   return rpc_->Run(c, "UpdateGripper", [&](const Principal& who) -> absl::Status {
     if (absl::Status s = RequireAdmin(who, "change grippers"); !s.ok()) return s;
-    return Assign(repo_->Update(req->gripper(), req->update_mask()), resp);
+    return Assign(repo_->Update(req->gripper(), req->update_mask(), rpc_->StopFor(*c)), resp);
   });
 }
 Status GripperServiceImpl::DeleteGripper(ServerContext* c, const v1::DeleteGripperRequest* req, Empty*) {

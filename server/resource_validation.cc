@@ -112,7 +112,7 @@ absl::StatusOr<std::string> CellOfCalibration(const std::string& name) {
 }
 
 absl::StatusOr<TriangleMesh> ImportApiMesh(const binpick::v1::Mesh& mesh, const char* field,
-                                           const MeshImportLimits& limits) {
+                                           const MeshImportLimits& limits, const StopCheck& stop) {
   static const std::pair<binpick::v1::MeshFormat, MeshFileFormat> kFormats[] = {
       {binpick::v1::MESH_FORMAT_STL, MeshFileFormat::kStl}, {binpick::v1::MESH_FORMAT_OBJ, MeshFileFormat::kObj},
       {binpick::v1::MESH_FORMAT_PLY, MeshFileFormat::kPly}, {binpick::v1::MESH_FORMAT_OFF, MeshFileFormat::kOff},
@@ -128,7 +128,10 @@ absl::StatusOr<TriangleMesh> ImportApiMesh(const binpick::v1::Mesh& mesh, const 
   if (metres_per_unit == 0.0) {
     return absl::InvalidArgumentError(absl::StrCat(field, ".unit must be set (METRE, MILLIMETRE, CENTIMETRE, INCH)"));
   }
-  absl::StatusOr<TriangleMesh> imported = ImportMesh(mesh.data(), *format, metres_per_unit, limits);
+  absl::StatusOr<TriangleMesh> imported = ImportMesh(mesh.data(), *format, metres_per_unit, limits, stop);
+  if (!imported.ok() && (absl::IsDeadlineExceeded(imported.status()) || absl::IsCancelled(imported.status()))) {
+    return imported.status();
+  }
   if (!imported.ok()) {
     return absl::Status(imported.status().code(), absl::StrCat(field, ": ", imported.status().message()));
   }
@@ -136,7 +139,8 @@ absl::StatusOr<TriangleMesh> ImportApiMesh(const binpick::v1::Mesh& mesh, const 
 }
 
 absl::Status ImportMeshField(binpick::v1::Mesh* mesh, const char* field, bool required,
-                             const MeshImportLimits& limits, std::vector<store::MeshBlob>* blobs) {
+                             const MeshImportLimits& limits, std::vector<store::MeshBlob>* blobs,
+                             const StopCheck& stop) {
   if (mesh->data().empty()) {
     if (!mesh->info().sha256().empty()) return absl::OkStatus();  // unchanged stored mesh
     if (required) {
@@ -145,8 +149,9 @@ absl::Status ImportMeshField(binpick::v1::Mesh* mesh, const char* field, bool re
     mesh->Clear();
     return absl::OkStatus();
   }
-  absl::StatusOr<TriangleMesh> imported = ImportApiMesh(*mesh, field, limits);
+  absl::StatusOr<TriangleMesh> imported = ImportApiMesh(*mesh, field, limits, stop);
   if (!imported.ok()) return imported.status();
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
   binpick::v1::MeshInfo* info = mesh->mutable_info();
   info->Clear();
   info->set_vertex_count(static_cast<int64_t>(imported->vertices.size()));

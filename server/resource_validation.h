@@ -12,6 +12,7 @@
 #include "binpick/v1/cells.pb.h"
 #include "binpick/v1/grippers.pb.h"
 #include "binpick/v1/parts.pb.h"
+#include "engine/common/stop_check.h"
 #include "engine/mesh/mesh_import.h"
 #include "server/store/store.h"
 
@@ -24,14 +25,16 @@ absl::StatusOr<std::string> IdOf(const std::string& name, const std::string& col
 // "cells/{cell}" of "cells/{cell}/calibrations/{calibration}".
 absl::StatusOr<std::string> CellOfCalibration(const std::string& name);
 
-// The engine mesh (metres) of an API mesh with its bytes. Errors name `field`.
+// The engine mesh (metres) of an API mesh with its bytes. Errors name `field`; `stop` as for ImportMesh (its
+// status is returned as it is).
 absl::StatusOr<TriangleMesh> ImportApiMesh(const binpick::v1::Mesh& mesh, const char* field,
-                                           const MeshImportLimits& limits = {});
+                                           const MeshImportLimits& limits = {}, const StopCheck& stop = {});
 
 // Imports mesh->data (when present), fills mesh->info, and appends its bytes to `blobs`.
 // A mesh without data is valid only when `required` is false and it carries info.sha256 of a stored mesh.
 absl::Status ImportMeshField(binpick::v1::Mesh* mesh, const char* field, bool required,
-                             const MeshImportLimits& limits, std::vector<store::MeshBlob>* blobs);
+                             const MeshImportLimits& limits, std::vector<store::MeshBlob>* blobs,
+                             const StopCheck& stop = {});
 
 // Each checks every field of a complete resource (after an update mask has been applied).
 absl::Status ValidatePart(const binpick::v1::Part& part);

@@ -17,6 +17,7 @@
 #include <grpcpp/server_context.h>
 #include <spdlog/spdlog.h>
 
+#include "engine/common/stop_check.h"
 #include "server/auth.h"
 #include "server/call_limits.h"
 #include "server/exception_boundary.h"
@@ -77,6 +78,19 @@ class RpcRunner {
   std::chrono::system_clock::time_point Deadline(const grpc::ServerContext& context) const {
     if (limits_ == nullptr) return context.deadline();
     return limits_->Deadline(context.deadline(), std::chrono::system_clock::now());
+  }
+
+  // For long handlers (mesh imports): DEADLINE_EXCEEDED once Deadline(context) has passed, CANCELLED once the
+  // client cancelled, else OK. Borrows `context` (the call's, alive while its handler runs).
+  StopCheck StopFor(const grpc::ServerContext& context) const {
+    const std::chrono::system_clock::time_point deadline = Deadline(context);
+    return [&context, deadline]() -> absl::Status {
+      if (context.IsCancelled()) return absl::CancelledError("the client cancelled the call; nothing was stored");
+      if (std::chrono::system_clock::now() > deadline) {
+        return absl::DeadlineExceededError("the call's deadline passed before it was done; nothing was stored");
+      }
+      return absl::OkStatus();
+    };
   }
 
   // The metrics the runner feeds (null: none), for handlers that count more (PickService).

@@ -67,7 +67,8 @@ absl::Status CheckDeclaredSize(std::string_view data, MeshFileFormat format, con
 
 // Converts the scene's triangle meshes to metres; checks every face index against its mesh.
 absl::StatusOr<TriangleMesh> ConvertScene(const aiScene& scene, double metres_per_unit,
-                                          const MeshImportLimits& limits, const char* ext) {
+                                          const MeshImportLimits& limits, const char* ext, const StopCheck& stop) {
+  constexpr unsigned kStopEvery = 1u << 16;
   TriangleMesh mesh;
   int64_t triangle_count = 0;
   for (unsigned m = 0; m < scene.mNumMeshes; ++m) triangle_count += scene.mMeshes[m]->mNumFaces;
@@ -80,6 +81,9 @@ absl::StatusOr<TriangleMesh> ConvertScene(const aiScene& scene, double metres_pe
     if ((in->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) == 0) continue;
     const auto offset = static_cast<int32_t>(mesh.vertices.size());
     for (unsigned v = 0; v < in->mNumVertices; ++v) {
+      if (v % kStopEvery == kStopEvery - 1) {
+        if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+      }
       const aiVector3D& p = in->mVertices[v];
       const Eigen::Vector3d p_m = metres_per_unit * Eigen::Vector3d(p.x, p.y, p.z);
       if (!p_m.allFinite()) {
@@ -88,6 +92,9 @@ absl::StatusOr<TriangleMesh> ConvertScene(const aiScene& scene, double metres_pe
       mesh.vertices.push_back(p_m);
     }
     for (unsigned f = 0; f < in->mNumFaces; ++f) {
+      if (f % kStopEvery == kStopEvery - 1) {
+        if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+      }
       const aiFace& face = in->mFaces[f];
       if (face.mNumIndices != 3) continue;
       if (face.mIndices[0] >= in->mNumVertices || face.mIndices[1] >= in->mNumVertices ||
@@ -111,7 +118,7 @@ absl::StatusOr<TriangleMesh> ConvertScene(const aiScene& scene, double metres_pe
 }  // namespace
 
 absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat format, double metres_per_unit,
-                                        const MeshImportLimits& limits) {
+                                        const MeshImportLimits& limits, const StopCheck& stop) {
   const char* ext = MeshFileExtension(format);
   if (data.empty()) return absl::InvalidArgumentError(absl::StrCat("mesh is empty (0 bytes of ", ext, ")"));
   if (static_cast<int64_t>(data.size()) > limits.max_bytes) {
@@ -122,6 +129,7 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
     return absl::InvalidArgumentError("mesh unit scale must be a positive finite number");
   }
   if (absl::Status s = CheckDeclaredSize(data, format, limits); !s.ok()) return s;
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
   Assimp::Importer importer;
   const std::vector<std::unique_ptr<Assimp::BaseImporter>> removed = KeepOnlyImportersFor(&importer, ext);
   auto* io = new UploadOnlyIOSystem(data, absl::StrCat("upload.", ext));  // the importer owns it
@@ -132,6 +140,7 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
     return absl::InvalidArgumentError(absl::StrCat("mesh is not a readable ", ext, " file: ",
                                                    importer.GetErrorString()));
   }
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
   // Read first, post-processed after this check: assimp's scene preprocessor calls a face of 0 vertices a polygon
   // and its triangulation then asserts (aborts the process) on a mesh whose faces all have 3 or fewer (a PLY face
   // list of length 0 does that).
@@ -143,6 +152,7 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
       }
     }
   }
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
   scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                        aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr) {
@@ -152,7 +162,8 @@ absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat fo
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mNumMeshes == 0) {
     return absl::InvalidArgumentError(absl::StrCat("mesh (", ext, ") holds no triangle geometry"));
   }
-  return ConvertScene(*scene, metres_per_unit, limits, ext);
+  if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+  return ConvertScene(*scene, metres_per_unit, limits, ext, stop);
 }
 
 }  // namespace binpick

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "absl/status/statusor.h"
+#include "engine/common/stop_check.h"
 #include "engine/mesh/triangle_mesh.h"
 
 namespace binpick {
@@ -26,7 +27,9 @@ struct MeshImportLimits {
 // and face indices out of range; ResourceExhausted beyond `limits`, checked on the counts the file declares before
 // assimp parses it. Only assimp's loader for `format` runs, and the data is the only file it can open: references
 // to other files (an OBJ mtllib, a glTF buffer uri) are refused.
+// `stop` is asked between the stages (size pre-check, assimp's parse, its post-processing, the conversion) and
+// every 65536 vertices and faces of the conversion; its status ends the import (one assimp stage runs to its end).
 absl::StatusOr<TriangleMesh> ImportMesh(std::string_view data, MeshFileFormat format, double metres_per_unit,
-                                        const MeshImportLimits& limits = {});
+                                        const MeshImportLimits& limits = {}, const StopCheck& stop = {});
 
 }  // namespace binpick
