@@ -192,36 +192,40 @@ struct Bomb {
 
 // `kinds`: which of them (bomb_png, bomb_depth, bomb_oversize, bomb_unauthenticated, bomb_catalog: a valid-token
 // 200 MiB ListParts); empty: the first four.
+// One bomb of `kind` (see MakeBombs); `path` empty when the kind is unknown.
+Bomb MakeBomb(const std::string& kind, const std::string& token) {
+  v1::PlanPicksRequest pick;
+  pick.set_cell("cells/bomber");
+  if (kind == "bomb_png") {
+    pick.mutable_image()->set_data(ZeroPng(32768, 32768, 8));
+  } else if (kind == "bomb_depth") {
+    pick.mutable_depth_image()->set_data(ZeroPng(32768, 32768, 16));
+    pick.mutable_depth_image()->set_fx_px(500);
+    pick.mutable_depth_image()->set_fy_px(500);
+    pick.mutable_depth_image()->set_depth_scale_m(1e-4);
+  } else if (kind == "bomb_oversize" || kind == "bomb_unauthenticated") {
+    pick.mutable_image()->mutable_data()->assign(size_t{kind == "bomb_oversize" ? 300 : 200} << 20, '\0');
+  } else if (kind == "bomb_catalog") {
+    // A catalog read (ListParts, which a cell token may call) carrying 200 MiB in an unknown field: under the
+    // message limit, so only a per-method bound could refuse it before it is read and parsed.
+    v1::ListPartsRequest catalog;
+    catalog.set_page_size(10);
+    catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(size_t{200} << 20, '\0'));
+    return {kind, Serialized(catalog), token, "/binpick.v1.PartService/ListParts"};
+  } else {
+    return {kind, grpc::ByteBuffer(), token, ""};
+  }
+  return {kind, Serialized(pick), kind == "bomb_unauthenticated" ? "" : token};
+}
+
 std::vector<Bomb> MakeBombs(const std::string& token, const std::vector<std::string>& kinds) {
-  v1::PlanPicksRequest png_bomb, depth_bomb, oversize, unauthenticated;
-  png_bomb.set_cell("cells/bomber");
-  png_bomb.mutable_image()->set_data(ZeroPng(32768, 32768, 8));
-  depth_bomb.set_cell("cells/bomber");
-  depth_bomb.mutable_depth_image()->set_data(ZeroPng(32768, 32768, 16));
-  depth_bomb.mutable_depth_image()->set_fx_px(500);
-  depth_bomb.mutable_depth_image()->set_fy_px(500);
-  depth_bomb.mutable_depth_image()->set_depth_scale_m(1e-4);
-  oversize.set_cell("cells/bomber");
-  oversize.mutable_image()->mutable_data()->assign(size_t{300} << 20, '\0');
-  unauthenticated.set_cell("cells/bomber");
-  unauthenticated.mutable_image()->mutable_data()->assign(size_t{200} << 20, '\0');
-  // A catalog read (ListParts, which a cell token may call) carrying 200 MiB in an unknown field: under the
-  // message limit, so only a per-method bound refuses it before it is read and parsed.
-  v1::ListPartsRequest catalog;
-  catalog.set_page_size(10);
-  catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(size_t{200} << 20, '\0'));
-  std::vector<Bomb> all = {{"bomb_png", Serialized(png_bomb), token},
-                           {"bomb_depth", Serialized(depth_bomb), token},
-                           {"bomb_oversize", Serialized(oversize), token},
-                           {"bomb_unauthenticated", Serialized(unauthenticated), ""},
-                           {"bomb_catalog", Serialized(catalog), token, "/binpick.v1.PartService/ListParts"}};
   const std::vector<std::string> wanted =
       kinds.empty() ? std::vector<std::string>{"bomb_png", "bomb_depth", "bomb_oversize", "bomb_unauthenticated"} : kinds;
   std::vector<Bomb> bombs;
-  for (Bomb& b : all) {
-    if (std::find(wanted.begin(), wanted.end(), b.kind) != wanted.end()) bombs.push_back(std::move(b));
+  for (const std::string& kind : wanted) {
+    bombs.push_back(MakeBomb(kind, token));
+    if (bombs.back().path.empty()) Require(absl::InvalidArgumentError("--bombs: unknown bomb kind " + kind));
   }
-  if (bombs.size() != wanted.size()) Require(absl::InvalidArgumentError("--bombs: unknown bomb kind"));
   return bombs;
 }
 

@@ -91,9 +91,24 @@ TEST(CallLimitsE2E, ACellOverItsConcurrentPlanPicksLimitIsRefusedAndTheOtherCell
 }
 
 TEST(CallLimitsE2E, TheServersMaximumDeadlineCutsACallThatAsksForLonger) {
-  Plant plant({"--max-deadline-s", "0.001"});
-  ASSERT_TRUE(plant.ok()) << plant.server.log();
-  const grpc::Status cut = plant.Pick3d("a", plant.tokens[0]);  // the client's deadline is 20 s
+  // The catalog is made without the cap (mesh uploads honour it too), then served by a binpickd with it.
+  TempDir dir;
+  std::string token;
+  {
+    BinpickdProcess setup(dir.file("p.db"));
+    ASSERT_TRUE(setup.ok()) << setup.log();
+    client::Client admin = setup.NewClient();
+    ASSERT_TRUE(CreatePlantCatalog(admin).ok());
+    absl::StatusOr<std::string> made = CreatePlantCell(admin, Inputs(), "a");
+    ASSERT_TRUE(made.ok()) << made.status();
+    token = *made;
+  }
+  BinpickdProcess capped(dir.file("p.db"), {"--max-deadline-s", "0.001"});
+  ASSERT_TRUE(capped.ok()) << capped.log();
+  client::Client c = capped.NewClient(token);
+  v1::PlanPicksResponse reply;
+  const grpc::Status cut = c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(Inputs(), "cells/a", true),
+                                               &reply);  // the client's deadline is 20 s
   EXPECT_EQ(cut.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << cut.error_message();
 }
 

@@ -1,6 +1,6 @@
 // Deadlines and cancellation inside the mesh uploads (CreatePart, CreateGripper) on a real binpickd (issue #14): a
 // mesh import that runs past the call's deadline, or whose client cancels it, stops at its next check and stores
-// nothing. The mesh is a real binary STL of 300 k separate triangles (14 MiB): assimp parses it and joins its
+// nothing. The mesh is a real binary STL of 150 k separate triangles (7 MiB): assimp parses it and joins its
 // vertices, the server converts it, hashes it and writes it.
 
 #include <chrono>
@@ -39,7 +39,7 @@ std::string GridStl(int n) {
 }
 
 const std::string& BigStl() {
-  static const std::string* stl = new std::string(GridStl(300'000));
+  static const std::string* stl = new std::string(GridStl(150'000));
   return *stl;
 }
 
@@ -64,7 +64,7 @@ grpc::Status CreateBigGripper(client::Client& admin, const std::string& id, grpc
   return admin.grippers().CreateGripper(context, req, &out);
 }
 
-// `context`: from admin.NewContext() (it carries the token), its deadline moved to 60 s.
+// `context`: from admin.NewContext() (it carries the token), its deadline moved to 110 s.
 grpc::Status CreatePart(client::Client& admin, const std::string& id, grpc::ClientContext* context) {
   v1::CreatePartRequest req;
   req.set_part_id(id);
@@ -73,10 +73,10 @@ grpc::Status CreatePart(client::Client& admin, const std::string& id, grpc::Clie
   return admin.parts().CreatePart(context, req, &out);
 }
 
-// A context with the client's token and a 60 s deadline.
+// A context with the client's token and a 110 s deadline.
 std::unique_ptr<grpc::ClientContext> LongContext(client::Client& c) {
   std::unique_ptr<grpc::ClientContext> context = c.NewContext();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(110));
   return context;
 }
 
@@ -108,38 +108,41 @@ double WaitForLatencyMs(const BinpickdProcess& server, const std::string& method
 }
 
 TEST(MeshDeadlineE2E, ACreateGripperPastTheServersDeadlineStopsItsMeshImportsAndStoresNothing) {
+  // First the whole call (no server cap), for scale: two imports, two hashes, the write.
   TempDir dir;
-  // 0.3 s for every call (the client asks for 60 s): the first of the gripper's two mesh imports takes longer.
-  BinpickdProcess server(dir.file("d.db"), {"--max-deadline-s", "0.3", "--log-level", "info"});
+  BinpickdProcess uncapped(dir.file("u.db"), {"--max-deadline-s", "0", "--log-level", "info"});
+  ASSERT_TRUE(uncapped.ok()) << uncapped.log();
+  client::Client admin = uncapped.NewClient();
+  const grpc::Status whole = CreateBigGripper(admin, "big", LongContext(admin).get());
+  ASSERT_TRUE(whole.ok()) << whole.error_code() << " " << whole.error_message();
+  const double whole_ms = WaitForLatencyMs(uncapped, "CreateGripper", "OK");
+  ASSERT_GT(whole_ms, 0) << uncapped.log();
+  // Then a server whose cap ends every call at 15 % of that (the client asks for 110 s): inside the first import.
+  TempDir dir2;
+  const std::string cap_s = std::to_string(0.15 * whole_ms / 1000);
+  BinpickdProcess server(dir2.file("d.db"), {"--max-deadline-s", cap_s, "--log-level", "info"});
   ASSERT_TRUE(server.ok()) << server.log();
-  client::Client admin = server.NewClient();
-  const grpc::Status cut = CreateBigGripper(admin, "big", LongContext(admin).get());
+  client::Client admin2 = server.NewClient();
+  const grpc::Status cut = CreateBigGripper(admin2, "big", LongContext(admin2).get());
   EXPECT_EQ(cut.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << cut.error_message();
   EXPECT_NE(cut.error_message().find("nothing was stored"), std::string::npos) << cut.error_message();
   v1::GetGripperRequest get;
   get.set_name("grippers/big");
   v1::Gripper got;
-  EXPECT_EQ(admin.grippers().GetGripper(admin.NewContext().get(), get, &got).error_code(), grpc::StatusCode::NOT_FOUND)
+  EXPECT_EQ(admin2.grippers().GetGripper(admin2.NewContext().get(), get, &got).error_code(),
+            grpc::StatusCode::NOT_FOUND)
       << "a call that ran out of time stored its gripper";
   const double cut_ms = WaitForLatencyMs(server, "CreateGripper", "DEADLINE_EXCEEDED");
   ASSERT_GT(cut_ms, 0) << server.log();
-  // The same call with time enough (a server without the cap), for scale: the cut call stopped in its first
-  // import, so it did less than half the work of the whole call (two imports, two hashes, the write).
-  TempDir dir2;
-  BinpickdProcess uncapped(dir2.file("u.db"), {"--max-deadline-s", "0", "--log-level", "info"});
-  ASSERT_TRUE(uncapped.ok()) << uncapped.log();
-  client::Client admin2 = uncapped.NewClient();
-  const grpc::Status whole = CreateBigGripper(admin2, "big", LongContext(admin2).get());
-  ASSERT_TRUE(whole.ok()) << whole.error_code() << " " << whole.error_message();
-  const double whole_ms = WaitForLatencyMs(uncapped, "CreateGripper", "OK");
-  std::printf("CreateGripper with two 300 k triangle STL meshes: whole %.0f ms; cut at 0.3 s: answered after %.0f ms\n",
-              whole_ms, cut_ms);
+  std::printf("CreateGripper with two 150 k triangle STL meshes: whole %.0f ms; cut at %s s: answered after %.0f ms\n",
+              whole_ms, cap_s.c_str(), cut_ms);
+  // It stopped in its first import, so it did about half the work of the whole call or less.
   EXPECT_LT(cut_ms, 0.8 * whole_ms) << "the cut call did (nearly) all the work";
 }
 
 TEST(MeshDeadlineE2E, ACancelledCreatePartStopsItsMeshImportAndStoresNothing) {
   TempDir dir;
-  BinpickdProcess server(dir.file("c.db"), {"--log-level", "info"});
+  BinpickdProcess server(dir.file("c.db"), {"--max-deadline-s", "0", "--log-level", "info"});
   ASSERT_TRUE(server.ok()) << server.log();
   client::Client admin = server.NewClient();
   const std::unique_ptr<grpc::ClientContext> context = LongContext(admin);
@@ -158,7 +161,7 @@ TEST(MeshDeadlineE2E, ACancelledCreatePartStopsItsMeshImportAndStoresNothing) {
   const grpc::Status whole = CreatePart(admin, "big2", LongContext(admin).get());
   ASSERT_TRUE(whole.ok()) << whole.error_code() << " " << whole.error_message();
   const double whole_ms = WaitForLatencyMs(server, "CreatePart", "OK");
-  std::printf("CreatePart of a 300 k triangle STL: whole %.0f ms; cancelled one stopped after %.0f ms\n", whole_ms,
+  std::printf("CreatePart of a 150 k triangle STL: whole %.0f ms; cancelled one stopped after %.0f ms\n", whole_ms,
               cancelled_ms);
   EXPECT_LT(cancelled_ms, whole_ms) << server.log();
 }
