@@ -143,8 +143,8 @@ inline binpick::v1::VerifySensorToWorldRequest PlantDriftCheck(const std::string
   binpick::v1::VerifySensorToWorldRequest req;
   req.mutable_measurement()->set_parent(cell);
   for (int i = 0; i < 12; ++i) {
-    const Eigen::Vector3d p_BQ(-0.15 + 0.06 * (i % 6), -0.1 + 0.2 * static_cast<double>(i / 6),
-                               0.02 + 0.05 * (i % 3));
+    const int row = i / 6, column = i % 6;  // 2 rows of 6
+    const Eigen::Vector3d p_BQ(-0.15 + 0.06 * column, -0.1 + 0.2 * row, 0.02 + 0.05 * (i % 3));
     const Eigen::Vector3d p_WQ = in.bin.X_WB * p_BQ, p_SQ = X_WS.inverse() * p_WQ;
     binpick::v1::SensorWorldPair* pair = req.mutable_measurement()->add_pairs();
     pair->set_sensor_x_mm(1e3 * p_SQ.x());

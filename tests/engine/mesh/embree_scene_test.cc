@@ -156,7 +156,8 @@ TEST(EmbreeScene, ConcurrentCastsFromThreadsMatchSerialCasts) {
   ASSERT_TRUE(scene.ok()) << scene.status();
   std::vector<Ray> rays;
   for (int i = 0; i < 4000; ++i) {
-    rays.push_back(MakeRay({-0.15f + 0.3f * (i % 64) / 63.0f, -0.15f + 0.3f * static_cast<float>(i / 64) / 63.0f, -1.0f}, {0, 0, 1}));
+    const int row = i / 64, column = i % 64;  // a 64-wide grid
+    rays.push_back(MakeRay({-0.15f + 0.3f * column / 63.0f, -0.15f + 0.3f * row / 63.0f, -1.0f}, {0, 0, 1}));
   }
   std::vector<RayHit> serial;
   scene->CastRays(rays, &serial);

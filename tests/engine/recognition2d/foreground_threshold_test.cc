@@ -60,7 +60,10 @@ TEST(ForegroundThreshold, SmoothingGrowsWithNoiseUpTo2Px) {
 // 320 x 240 px belt, a 40 x 40 px part at the centre; the belt brightens from left (0) to right (`ramp` levels).
 cv::Mat BeltWithPart(int ramp) {
   cv::Mat image(240, 320, CV_8UC1);
-  for (int u = 0; u < image.cols; ++u) image.col(u).setTo(static_cast<double>(ramp * u / (image.cols - 1)));
+  for (int u = 0; u < image.cols; ++u) {
+    const int level = ramp * u / (image.cols - 1);  // whole grey levels
+    image.col(u).setTo(level);
+  }
   image(cv::Rect(140, 100, 40, 40)).setTo(255);
   return image;
 }
