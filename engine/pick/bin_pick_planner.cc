@@ -73,6 +73,7 @@ DetectionParams BinDetectionParams(const PickRequest& request, const SearchSuppo
     params.roi_S = request.cell->bin->Roi_S(request.cell->sensor_to_world.X_WS(), request.part.model->diameter_m());
   }
   params.bin_planes_S = support.planes_S;  // left out of the search
+  params.check_turn_overs = request.options.check_turn_overs;
   return params;
 }
 
@@ -81,6 +82,7 @@ void AddDetectorTimings(const DetectionResult& found, PickStageClock* clock) {
   clock->Add("detect.voting", found.voting_s);
   clock->Add("detect.refine", found.refine_s);
   clock->Add("detect.verify", found.verify_s);
+  clock->Add("detect.turn_over", found.turn_over_s);
   if (found.first_detection_s >= 0) clock->Add("detect.first_part", found.first_detection_s);
 }
 

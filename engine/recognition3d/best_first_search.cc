@@ -23,7 +23,8 @@ BestFirstSearch::BestFirstSearch(const PartModel& model, const PointCloud& scene
       same_(model, params.clustering), roi_(model, params.roi_S, params.roi_containment_rel), tried_(same_),
       claims_(model, range, scene_S, params), voting_round_(model, voting_, range, roi_, same_, params),
       refinement_(model, scene_S, params.icp, roi_), acceptance_(model, range, params),
-      evaluation_(refinement_, acceptance_, claims_, &tried_), competition_(model, range, params) {}
+      evaluation_(refinement_, acceptance_, claims_, &tried_), competition_(model, range, params),
+      turn_over_(model, range, params, refinement_, acceptance_, claims_, same_) {}
 
 void BestFirstSearch::Run(StageClock::time_point t0, StageClock::time_point deadline, DetectionResult* result) {
   const auto claimed = [&](int32_t scene_point) { return claims_.Claimed(scene_point); };
@@ -66,11 +67,15 @@ int BestFirstSearch::TryClusters(const std::vector<PoseCluster>& clusters, Stage
     if (!candidate) continue;
     InstanceCandidate winner =
         competition_.Run(std::move(*candidate), cluster, clusters, tried_, deadline, &evaluation_, result);
-    const double found_after_s = SecondsSince(t0);
-    if (result->first_detection_s < 0.0) result->first_detection_s = found_after_s;
+    std::vector<Eigen::Isometry3d> turned_X_SO;
     tried_.Settle(winner.icp.X_SO);
     tried_.Settle(winner.cluster_X_SO);
-    claims_.Accept(std::move(winner), found_after_s);
+    std::optional<InstanceCandidate> checked = turn_over_.Run(std::move(winner), &turned_X_SO, result);
+    for (const Eigen::Isometry3d& X_SO : turned_X_SO) tried_.Settle(X_SO);
+    if (!checked) continue;
+    const double found_after_s = SecondsSince(t0);
+    if (result->first_detection_s < 0.0) result->first_detection_s = found_after_s;
+    claims_.Accept(std::move(*checked), found_after_s);
   }
   return tried;
 }

@@ -6,6 +6,7 @@
 //   ClusterEvaluation  the strongest untried clusters (verifications_per_round; min_cluster_references distinct
 //                      references) are refined, tested and checked for overlap
 //   LocalCompetition   an accepted pose that leaves points contradicted competes with its rivals nearby
+//   TurnOverCheck      the winner against its turn-overs: the better kept, refused when the view cannot tell
 //   InstanceClaims     the winner is accepted and claims its surface (replacing instances it explains better)
 // Ownership: keeps references to the model, the scene, the range image and the params (all must outlive it); owns
 // the stages and their state. Thread-safety: not thread-safe (one search per call).
@@ -23,6 +24,7 @@
 #include "engine/recognition3d/roi_containment.h"
 #include "engine/recognition3d/same_instance_pose.h"
 #include "engine/recognition3d/tried_poses.h"
+#include "engine/recognition3d/turn_over_check.h"
 #include "engine/recognition3d/voting_round.h"
 
 namespace binpick {
@@ -58,6 +60,7 @@ class BestFirstSearch {
   const PoseAcceptance acceptance_;
   ClusterEvaluation evaluation_;
   const LocalCompetition competition_;
+  const TurnOverCheck turn_over_;
   std::vector<PoseHypothesis> pool_;  // hypotheses of all rounds so far
 };
 

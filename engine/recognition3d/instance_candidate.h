@@ -19,6 +19,7 @@ struct InstanceCandidate {
   IcpResult icp;                                                   // the refined pose icp.X_SO
   VerificationResult verification;                                 // of the refined pose
   double score = 0.0;  // inlier_fraction * explained / model refine points (PoseAcceptance::Score)
+  double turn_over_lead = 1.0;  // evidence lead over its best turn-over (TurnOverCheck), 1 when none
   std::vector<int32_t> replaces;  // accepted instances (InstanceClaims indices) it displaces when accepted
 };
 

@@ -93,6 +93,7 @@ std::vector<Detection> InstanceClaims::Detections() const {
     det.votes = a.c.votes;
     det.icp_rms_m = a.c.icp.rms_m;
     det.found_after_s = a.found_after_s;
+    det.turn_over_lead = a.c.turn_over_lead;
     out.push_back(det);
   }
   std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });

@@ -73,6 +73,20 @@ struct DetectionParams {
   int max_rivals = 3;
   double rival_radius_rel = 0.4;
   double rival_quick_margin = 0.1;  // rivals need a quick free-space check within this of the accepted pose's
+  // Turn-over check (TurnOverCheck): every accepted pose is refined again turned by each of the part's turn-overs
+  // (PartModel::turn_overs_O: half and quarter turns about its principal axes that are not symmetries, an L elbow
+  // turned over) whose unrefined evidence reaches turn_over_refine_share of the pose's,
+  // and of the pose and its turned poses the one with the most evidence at its own pixels (explained minus
+  // contradicted predicted-visible points, at the test's inlier tolerance) is kept, when it passes the test. When
+  // the runner-up comes within turn_over_margin of it (a share of the best's explained + contradicted points), the
+  // view cannot tell them apart: the pose is refused (no grasp on a part that may lie turned over). The margin was
+  // set on seeds 1000-1004 of binpick-eval-3d's L elbow: the look-alikes came within 0.07 of a turned pose, the
+  // correct detections led theirs by 0.31 or more. Off by default: on the demo's L pipe joint (two boxes, a
+  // near-symmetric L) it refuses most correct detections and costs 100-200 ms per look (binpick-eval-3d with
+  // EVAL_TURN_OVER_CHECK=1); not ready for production.
+  bool check_turn_overs = false;
+  double turn_over_margin = 0.15;
+  double turn_over_refine_share = 0.5;
   // Of the peaks kept per reference, each must be distinct from the ones ranked above it (clustering distance).
   bool distinct_hypotheses = true;
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
@@ -99,6 +113,9 @@ struct Detection {
   double votes = 0.0;              // Hough votes of the cluster it came from
   double icp_rms_m = 0.0;
   double found_after_s = 0.0;      // wall-clock time from the call to its acceptance
+  // Evidence lead over the best refined turn-over of it (TurnOverCheck), as a share of its own evidence points;
+  // 1 when the part has no turn-over or none could be refined.
+  double turn_over_lead = 1.0;
 };
 
 struct DetectionResult {
@@ -113,6 +130,11 @@ struct DetectionResult {
   int64_t votes_cast = 0;
   int hypotheses = 0, clusters_tested = 0, rivals_tested = 0, rejected_by_test = 0, rejected_by_overlap = 0, rejected_by_roi = 0;
   int replaced = 0;  // accepted instances a better overlapping pose replaced (not in detections)
+  // Turn-over check: turned poses refined and scored, accepted poses swapped for a turned one that explains the
+  // scene better, accepted poses refused (a turned pose within turn_over_margin, or a better one that fails the
+  // test), and its time.
+  int turn_overs_tested = 0, turned_over = 0, rejected_as_turned_over = 0;
+  double turn_over_s = 0.0;
   bool budget_exhausted = false;      // stopped by time_budget_s
   // With budget_exhausted: the stage the budget cut ("detect.range_image", "detect.ranking" when the budget ran out
   // before it, "detect.search" when it ran out during the search's rounds). Empty otherwise.

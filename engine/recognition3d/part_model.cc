@@ -9,8 +9,9 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
-#include "engine/recognition3d/point_grid.h"
 #include "engine/geometry/angles.h"
+#include "engine/recognition3d/part_symmetry.h"
+#include "engine/recognition3d/point_grid.h"
 
 namespace binpick {
 namespace {
@@ -314,6 +315,43 @@ Visibility BuildVisibility(const PartModel& model, const std::vector<Eigen::Vect
   return out;
 }
 
+// The turns X_OO' of `turns` that no element of the declared symmetry matches (rotations within 5 deg): a declared
+// symmetry the mesh does not quite have (a shaft with a flat, declared round) is one all the same.
+std::vector<Eigen::Isometry3d> WithoutDeclaredSymmetries(std::vector<Eigen::Isometry3d> turns,
+                                                         const PartSymmetry& symmetry) {
+  const std::vector<Eigen::Isometry3d> elements = symmetry.Elements(360);
+  const auto declared = [&](const Eigen::Isometry3d& X_OO) {
+    return std::any_of(elements.begin(), elements.end(), [&](const Eigen::Isometry3d& e) {
+      return Eigen::AngleAxisd(e.linear().transpose() * X_OO.linear()).angle() < 5.0 * M_PI / 180.0;
+    });
+  };
+  turns.erase(std::remove_if(turns.begin(), turns.end(), declared), turns.end());
+  return turns;
+}
+
+// Whether the turn X_OO' maps the part's outer surface onto itself: at most 1 % of the refine points that some view
+// sees, turned, lie farther than a refine step from every such point. The mesh's symmetry test samples every
+// face, inner ones too: two boxes appended (an L) keep their shared faces inside, which a turn that maps the
+// outside onto itself need not map onto each other; the sensor never sees them.
+bool SymmetricOnTheOutside(const PartModel& model, const Eigen::Isometry3d& X_OO) {
+  const int views = static_cast<int>(model.params().visibility_views);
+  std::vector<Eigen::Vector3f> outside_O;
+  for (size_t k = 0; k < model.refine_points_O().size(); ++k) {
+    for (int v = 0; v < views; ++v) {
+      if (!model.RefinePointVisible(v, static_cast<int>(k))) continue;
+      outside_O.push_back(model.refine_points_O()[k]);
+      break;
+    }
+  }
+  if (outside_O.empty()) return false;
+  const float step_m = static_cast<float>(model.params().refine_step_rel * model.diameter_m());
+  const PointGrid grid(&outside_O, step_m);
+  const Eigen::Isometry3f X = X_OO.cast<float>();
+  size_t off = 0;
+  for (const Eigen::Vector3f& p_O : outside_O) off += grid.Nearest(X * p_O, step_m) < 0;
+  return off <= outside_O.size() / 100;
+}
+
 }  // namespace
 
 
@@ -398,6 +436,14 @@ int PartModel::NearestView(const Eigen::Vector3f& toward_sensor_O) const {
   return best;
 }
 
+bool PartModel::IsSymmetryTurn(const Eigen::Isometry3d& X_OO) const {
+  const Eigen::Vector3d c = centre_O_.cast<double>();
+  return std::any_of(symmetry_elements_O_.begin(), symmetry_elements_O_.end(), [&](const Eigen::Isometry3d& e) {
+    return Eigen::AngleAxisd(e.linear().transpose() * X_OO.linear()).angle() < 5.0 * M_PI / 180.0 &&
+           (e * c - X_OO * c).norm() < 0.05 * diameter_m_;
+  });
+}
+
 int64_t PartModel::memory_bytes() const {
   const auto vec3 = [](const std::vector<Eigen::Vector3f>& v) { return static_cast<int64_t>(v.capacity() * 12); };
   return static_cast<int64_t>(offsets_.capacity() * sizeof(uint32_t) + entries_.capacity() * sizeof(ModelPairEntry) +
@@ -458,6 +504,18 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   model->view_dirs_O_ = std::move(visibility.view_dirs_O);
   model->visibility_ = std::move(visibility.bits);
   model->visibility_words_ = visibility.words;
+
+  model->symmetry_elements_O_ = model->params_.symmetry.Elements(360);
+  if (params.find_turn_overs) {
+    absl::StatusOr<PartSymmetries> found = FindPartSymmetries(mesh_O);
+    if (!found.ok()) return found.status();
+    for (const Eigen::Isometry3d& e : found->elements) model->symmetry_elements_O_.push_back(e);
+    absl::StatusOr<std::vector<Eigen::Isometry3d>> turns = FindTurnOvers(mesh_O);
+    if (!turns.ok()) return turns.status();
+    for (const Eigen::Isometry3d& X_OO : WithoutDeclaredSymmetries(*std::move(turns), model->params_.symmetry)) {
+      (SymmetricOnTheOutside(*model, X_OO) ? model->symmetry_elements_O_ : model->turn_overs_O_).push_back(X_OO);
+    }
+  }
 
   model->build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return std::shared_ptr<const PartModel>(std::move(model));

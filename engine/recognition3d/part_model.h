@@ -5,7 +5,8 @@
 // (the voting points); a denser subsample for ICP and verification; the point pair features (distance + 3 angles)
 // of all ordered pairs of voting points within the diameter, quantized into a dense table (a perfect hash: one
 // array offset per feature cell, O(1) look-up); per-view visibility of the verification points (precomputed
-// orthographic z-buffers from directions around the part) for the acceptance test; and the part's symmetry.
+// orthographic z-buffers from directions around the part) for the acceptance test; the part's symmetry; and its
+// turn-overs (half and quarter turns that are not symmetries).
 // Ownership: Build returns a shared_ptr to an immutable model. Thread-safety: all const methods are thread-safe.
 
 #include <cmath>
@@ -63,6 +64,9 @@ struct PartModelParams {
   double common_feature_share = 0.01;
   uint32_t seed = 1;                 // surface sampling
   PartSymmetry symmetry;
+  // Find the part's symmetries and turn-overs from the mesh (turn_overs_O, IsSymmetryTurn), which the detector's
+  // turn-over check needs (DetectionParams::check_turn_overs, off by default); costs model build time.
+  bool find_turn_overs = false;
 };
 
 // One entry of the feature table: the ordered model pair (i, j) of voting points with rotation angle alpha_m of
@@ -122,6 +126,16 @@ class PartModel {
     return (visibility_[static_cast<size_t>(view) * visibility_words_ + (k >> 6)] >> (k & 63)) & 1u;
   }
 
+  // The part's turn-overs X_OO' (FindTurnOvers: half and quarter turns about its principal axes that are not
+  // symmetries of its outer
+  // surface), less any its declared symmetry has; a detection is checked against each (TurnOverCheck). Empty unless
+  // built with PartModelParams::find_turn_overs.
+  const std::vector<Eigen::Isometry3d>& turn_overs_O() const { return turn_overs_O_; }
+  // Whether the turn X_OO' is one of the part's symmetries (found from the mesh, FindPartSymmetries; declared; or a
+  // turn-over candidate that maps the outer surface, the refine points some view sees, onto itself):
+  // rotation within 5 deg of an element's and the centre moved within 5 % of the diameter of where it moves it.
+  bool IsSymmetryTurn(const Eigen::Isometry3d& X_OO) const;
+
   // Build report.
   int64_t num_pairs() const { return static_cast<int64_t>(entries_.size()); }
   int64_t memory_bytes() const;
@@ -138,6 +152,8 @@ class PartModel {
   std::vector<Eigen::Vector3f> points_O_, normals_O_;
   std::vector<Eigen::Vector3f> refine_points_O_, refine_normals_O_;
   std::vector<Eigen::Isometry3f> X_LO_;
+  std::vector<Eigen::Isometry3d> turn_overs_O_;
+  std::vector<Eigen::Isometry3d> symmetry_elements_O_;  // found from the mesh and declared
   int num_distance_bins_ = 0;
   uint32_t common_cell_min_entries_ = 0;
   std::vector<uint32_t> offsets_;        // CSR over feature keys, size num_keys + 1

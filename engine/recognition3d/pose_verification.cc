@@ -169,15 +169,15 @@ void MeasureBoundary(const std::vector<Footprint>& footprint, const SceneRangeIm
 
 }  // namespace
 
-double QuickInlierFraction(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
-                           float tolerance_m, int stride, double max_incidence_deg) {
+PixelFit FitAtOwnPixels(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
+                        float tolerance_m, int stride, double max_incidence_deg, std::vector<int>* explained_points) {
   const Eigen::Isometry3f X = X_SO.cast<float>();
   const Eigen::Vector3f toward_sensor_O = (X.inverse() * Eigen::Vector3f::Zero() - model.centre_O()).normalized();
   const int view = model.NearestView(toward_sensor_O);
   const float min_facing = static_cast<float>(std::cos(max_incidence_deg * M_PI / 180.0));
   const auto& points_O = model.refine_points_O();
   const auto& normals_O = model.refine_normals_O();
-  int explained = 0, contradicted = 0;
+  PixelFit fit;
   for (size_t k = 0; k < points_O.size(); k += std::max(1, stride)) {
     if (!model.RefinePointVisible(view, static_cast<int>(k))) continue;
     const Eigen::Vector3f p_S = X * points_O[k];
@@ -188,12 +188,20 @@ double QuickInlierFraction(const PartModel& model, const Eigen::Isometry3d& X_SO
     const float z = scene.depth(px);
     if (!std::isfinite(z)) continue;
     if (std::abs(z - z_model) <= tolerance_m) {
-      ++explained;
+      ++fit.explained;
+      if (explained_points != nullptr) explained_points->push_back(static_cast<int>(k));
     } else if (z > z_model) {
-      ++contradicted;
+      ++fit.contradicted;
     }
   }
-  return explained + contradicted > 0 ? static_cast<double>(explained) / (explained + contradicted) : 0.0;
+  return fit;
+}
+
+double QuickInlierFraction(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
+                           float tolerance_m, int stride, double max_incidence_deg) {
+  const PixelFit fit = FitAtOwnPixels(model, X_SO, scene, tolerance_m, stride, max_incidence_deg);
+  return fit.explained + fit.contradicted > 0 ? static_cast<double>(fit.explained) / (fit.explained + fit.contradicted)
+                                              : 0.0;
 }
 
 VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,

@@ -105,6 +105,18 @@ VerificationResult VerifyPose(const PartModel& model, const Eigen::Isometry3d& X
 double QuickInlierFraction(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
                            float tolerance_m, int stride, double max_incidence_deg = 75.0);
 
+// The counts behind QuickInlierFraction: of every `stride`-th refine point predicted visible at X_SO, those the scene
+// explains at their own pixel (within tolerance_m) and those it contradicts (the scene lies behind them: the sensor
+// saw through where the pose puts surface).
+struct PixelFit {
+  int explained = 0;
+  int contradicted = 0;
+};
+// explained_points (optional): the refine point indices explained, appended.
+PixelFit FitAtOwnPixels(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
+                        float tolerance_m, int stride, double max_incidence_deg = 75.0,
+                        std::vector<int>* explained_points = nullptr);
+
 // Upper tail P(X >= k) of Binomial(n, p), computed in log space (exact sum).
 double BinomialUpperTail(int k, int n, double p);
 

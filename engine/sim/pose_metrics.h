@@ -12,7 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "engine/mesh/triangle_mesh.h"
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 
 namespace binpick {
 

@@ -3,7 +3,8 @@
 // (BINPICK_HAVE_OPENCV_PPF defined and opencv_surface_matching linked).
 //   binpick-eval-3d [N scenes per part, default 50] [instances per scene, default 0 = 10 to 30 in a 600 x 450 bin;
 //                   N > 0: the 400 x 300 bin, 600 x 450 for a part longer than 270 mm]
-//                   [part: elbow | pipe_elbow | bracket | shaft | procedural | tools | <workshop tool> | real]
+//                   [part: elbow | pipe_elbow | bracket | shaft | procedural | l_pipe_joint | tools | <workshop tool> |
+//                    real]
 // Every scene is run through engine/pick's PlanPicks as binpickd runs it for a cell: the bin cell (ROI, floor and
 // walls from CellBin), the sensor calibration X_WS, the production time budget (2 s, no deadline), no gripper:
 //   top-4: max_detections 4 (the first look of a default pick; precision of its answer);
@@ -11,14 +12,15 @@
 // Each seeded scene is scored twice, side by side: the random drop (uniform orientations, as dropped) and the same
 // drop settled under gravity (SettleInstances: parts lowered and tipped onto stable poses) and rendered again.
 // The yardstick (engine/sim/pose_metrics.h): a detection is correct when its ADD minimised over the part's own
-// symmetries (found from the mesh, engine/sim/part_symmetry.h) is below 10 % of the diameter, matched one to one
+// symmetries (found from the mesh, engine/recognition3d/part_symmetry.h) is below 10 % of the diameter, matched one to one
 // (a second detection of a matched instance is a false positive); recall over instances >= 60 % visible; errors of
 // the matched (rotation over the symmetries, centroid translation), for all and for parts lying flat. The old
 // figures (ADD-S < 10 % D, any match, duplicates counted correct) are printed beside them.
 // Seeds: report seeds 2000 + scene (EVAL_SEED_BASE overrides); the search defaults and the acceptance test were
 // tuned on seeds 1000-1004, so the report seeds are held out. Parts: the four procedural ones and the CAD meshes of
 // ../shared/data/workshop-tools (BINPICK_WORKSHOP_TOOLS overrides the folder; mm). EVAL_PILE=random|settled runs
-// one kind only; EVAL_VERBOSE=1 prints every miss and false detection. Exit code 1 when a scene or a pick failed.
+// one kind only; EVAL_VERBOSE=1 prints every miss and false detection; EVAL_TURN_OVER_CHECK=1 runs the detector's
+// turn-over check (off by default, engine/recognition3d/turn_over_check.h). Exit code 1 when a scene or a pick failed.
 // The real scans: DetectParts with max_instances 1 (EVAL_BUDGET_S sets its budget, EVAL_POSES=1 prints the poses).
 #include <algorithm>
 #include <chrono>
@@ -43,7 +45,7 @@
 #include "engine/recognition3d/point_grid.h"
 #include "engine/sim/bin_depth_render.h"
 #include "engine/sim/instance_visibility.h"
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 #include "engine/sim/pile_settling.h"
 #include "engine/sim/pose_metrics.h"
 #include "engine/sim/synthetic_bin.h"
@@ -220,8 +222,16 @@ int main(int argc, char** argv) {
   add("bracket", testing_parts::BracketWithHoles(), {});
   add("shaft", testing_parts::Shaft(), testing_parts::ShaftSymmetry());
   const size_t procedural = parts.size();
+  // The demo's L pipe joint (data/demo, mm): the part of the demo, the cell figures and the eye-in-hand run.
+  if (absl::StatusOr<std::string> obj = ReadFileContents(std::string(BINPICK_SOURCE_DIR) + "/data/demo/l_pipe_joint.obj");
+      obj.ok() && (only == "l_pipe_joint" || only.empty())) {
+    if (absl::StatusOr<TriangleMesh> mesh = ImportMesh(*obj, MeshFileFormat::kObj, 1e-3); mesh.ok()) {
+      add("l_pipe_joint", *std::move(mesh), {});
+    }
+  }
+  const size_t tools_begin = parts.size();
   if (only.empty() || (only != "procedural" && only != "real" && only != "elbow" && only != "pipe_elbow" &&
-                       only != "bracket" && only != "shaft")) {
+                       only != "bracket" && only != "shaft" && only != "l_pipe_joint")) {
     int failures = 0;
     for (EvalPart& p : eval3d::WorkshopTools(&failures)) parts.push_back(std::move(p));
     g_failed |= failures > 0;
@@ -230,7 +240,7 @@ int main(int argc, char** argv) {
               " trans p50 / p90 mm | flat rot p50 / p90 | flat trans p50 / p90 |  (table rows follow each part)\n");
   for (size_t k = 0; k < parts.size(); ++k) {
     const bool selected = only.empty() || only == parts[k].name || (only == "procedural" && k < procedural) ||
-                          (only == "tools" && k >= procedural);
+                          (only == "tools" && k >= tools_begin);
     if (selected) EvalSynthetic(parts[k], n, instances);
   }
   if (only.empty() || only == "real") {

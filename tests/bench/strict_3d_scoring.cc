@@ -14,7 +14,7 @@
 #include "engine/pick/plan_picks.h"
 #include "engine/sim/bin_depth_render.h"
 #include "engine/sim/instance_visibility.h"
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 #include "engine/sim/pile_settling.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
@@ -48,6 +48,41 @@ std::vector<int> OldMatches(const EvalPart& part, const std::vector<Eigen::Isome
     out.push_back(best_i);
   }
   return out;
+}
+
+// Whether X_WO (a false detection) is an instance of `scene` turned over: its ADD to the instance turned by one of
+// the part's turn-overs (PartModel::turn_overs_O) is below thr.
+bool TurnedOver(const EvalPart& part, const Eigen::Isometry3d& X_WO, const SyntheticBinScene& scene, double thr) {
+  for (const SyntheticInstance& inst : scene.instances) {
+    for (const Eigen::Isometry3d& X_OO : part.model->turn_overs_O()) {
+      if (part.metric->Add(X_WO, inst.X_WO * X_OO, thr) < thr) return true;
+    }
+  }
+  return false;
+}
+
+// Counts a look's false detections that are turned-over instances; EVAL_VERBOSE=1 prints each false one (the part
+// centre in S, for finding it in the detector's log).
+int CountTurnedOver(const EvalPart& part, const std::vector<Eigen::Isometry3d>& X_WO, const OneToOneMatch& m,
+                    const SyntheticBinScene& scene, const char* look, double thr) {
+  int turned = 0;
+  for (size_t d = 0; d < X_WO.size(); ++d) {
+    if (m.instance_of_detection[d] >= 0) continue;
+    const bool is_turned = TurnedOver(part, X_WO[d], scene, thr);
+    turned += is_turned;
+    if (!std::getenv("EVAL_VERBOSE")) continue;
+    const Eigen::Vector3d c_S = scene.X_WS.inverse() * X_WO[d] * part.model->centre_O().cast<double>();
+    PoseError nearest;
+    nearest.translation_m = 1e9;
+    for (const SyntheticInstance& inst : scene.instances) {
+      const PoseError e = part.metric->Error(X_WO[d], inst.X_WO);
+      if (e.translation_m < nearest.translation_m) nearest = e;
+    }
+    std::printf("  %s false detection %zu%s, centre in S %.4f %.4f %.4f; nearest instance %.1f mm, %.1f deg off\n",
+                look, d, is_turned ? " (turned over)" : "", c_S.x(), c_S.y(), c_S.z(), 1e3 * nearest.translation_m,
+                nearest.rotation_rad * 180.0 / M_PI);
+  }
+  return turned;
 }
 
 std::string Pct(int a, int b) {
@@ -91,7 +126,11 @@ void ScoreTop4(const EvalPart& part, const Look& top, const SyntheticBinScene& s
     t->top_correct += m.instance_of_detection[d] >= 0;
     t->top_correct_old += old[d] >= 0;
   }
+  t->top_turned += CountTurnedOver(part, top.X_WO, m, scene, "top-4", thr);
+  ++t->top_looks;
+  t->top_cut += top.budget_exhausted;
   t->top_wall_ms.push_back(1e3 * top.wall_s);
+  t->top_turn_over_ms.push_back(1e3 * top.turn_over_s);
   t->top_cpu_ms.push_back(1e3 * top.cpu_s);
 }
 
@@ -101,6 +140,9 @@ void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& sc
   const std::vector<int> old = OldMatches(part, all.X_WO, scene, thr);
   std::vector<uint8_t> old_matched(scene.instances.size(), 0);
   t->all_returned += all.X_WO.size();
+  t->all_turned += CountTurnedOver(part, all.X_WO, m, scene, "all", thr);
+  ++t->all_looks;
+  t->all_cut += all.budget_exhausted;
   for (size_t d = 0; d < all.X_WO.size(); ++d) {
     t->all_correct += m.instance_of_detection[d] >= 0;
     t->all_correct_old += old[d] >= 0;
@@ -135,6 +177,7 @@ void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& sc
 absl::Status PreparePart(EvalPart* part) {
   PartModelParams mp;
   mp.symmetry = part->declared;
+  mp.find_turn_overs = true;  // for the turn-over check (EVAL_TURN_OVER_CHECK) and the count of turned-over answers
   absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(part->mesh_O, mp);
   if (!model.ok()) return model.status();
   part->model = std::move(*model);
@@ -159,6 +202,7 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
   request.cell = cell;
   request.options.max_detections = max_detections;
+  request.options.check_turn_overs = std::getenv("EVAL_TURN_OVER_CHECK") != nullptr;
   PickStageClock clock(std::chrono::system_clock::time_point::max());
   const std::clock_t c0 = std::clock();
   const auto t0 = Clock::now();
@@ -167,6 +211,10 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   look.wall_s = SecondsSince(t0);
   look.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   if (!result.ok()) return result.status();
+  look.budget_exhausted = result->budget_exhausted;
+  for (const PickStageTiming& t : clock.timings()) {
+    if (t.stage == "detect.turn_over") look.turn_over_s += t.seconds;
+  }
   for (const PickDetection& d : result->detections) look.X_WO.push_back(d.X_WO);
   return look;
 }
@@ -208,6 +256,11 @@ void PrintTally(const EvalPart& part, const char* pile, const Tally& t) {
               Pct(t.top_correct_old, t.top_returned).c_str());
   std::printf("  precision all:             strict %s   old ADD-S %s\n", Pct(t.all_correct, t.all_returned).c_str(),
               Pct(t.all_correct_old, t.all_returned).c_str());
+  std::printf("  false answers turned over:  top-4 %d, all %d; looks the budget cut: top-4 %d of %d, all %d of %d%s\n",
+              t.top_turned, t.all_turned, t.top_cut, t.top_looks, t.all_cut, t.all_looks,
+              t.all_cut > 0 ? " (recall is that of a cut search)" : "");
+  std::printf("  turn-over check in the top-4 look: wall median %.1f p90 %.1f ms\n", Percentile(t.top_turn_over_ms, 0.5),
+              Percentile(t.top_turn_over_ms, 0.9));
   std::printf("  errors, not flat (%zu): rotation p50 %.2f p90 %.2f deg, translation p50 %.2f p90 %.2f mm\n",
               t.rot_deg.size(), Percentile(t.rot_deg, 0.5), Percentile(t.rot_deg, 0.9), Percentile(t.trans_mm, 0.5),
               Percentile(t.trans_mm, 0.9));

@@ -37,6 +37,8 @@ absl::Status PreparePart(EvalPart* part);
 struct Look {
   std::vector<Eigen::Isometry3d> X_WO;
   double wall_s = 0.0, cpu_s = 0.0;
+  bool budget_exhausted = false;  // the detector's time budget cut the search
+  double turn_over_s = 0.0;       // the detector's turn-over check (stage detect.turn_over)
 };
 
 
@@ -51,8 +53,11 @@ absl::Status SettleScene(const TriangleMesh& mesh_O, const SyntheticBinParams& b
 struct Tally {
   int scenes = 0, placed = 0, visible = 0, found = 0, found_old = 0, flat_visible = 0, flat_found = 0;
   int top_returned = 0, top_correct = 0, top_correct_old = 0, all_returned = 0, all_correct = 0, all_correct_old = 0;
+  // False answers that are an instance turned over (ADD to it turned by one of the part's turn-overs below the
+  // threshold), and the looks the time budget cut.
+  int top_turned = 0, all_turned = 0, top_looks = 0, top_cut = 0, all_looks = 0, all_cut = 0;
   std::vector<double> rot_deg, trans_mm, flat_rot_deg, flat_trans_mm, adds_rot_deg, top_wall_ms, top_cpu_ms,
-      all_wall_ms;
+      all_wall_ms, top_turn_over_ms;
 };
 
 // Scores the top-4 look / the look asking for every instance into `t` (detections X_WO in the scored part's frame).

@@ -24,7 +24,7 @@
 #include "clients/cpp/resource_files.h"
 #include "engine/common/file_contents.h"
 #include "engine/mesh/mesh_import.h"
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 #include "tests/cell/bin_cell_fixture.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"

@@ -1,8 +1,10 @@
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -12,12 +14,8 @@
 namespace binpick {
 namespace {
 
-// Turn by angle_rad about axis_O through centroid_O.
 Eigen::Isometry3d TurnAbout(const Eigen::Vector3d& axis_O, const Eigen::Vector3d& centroid_O, double angle_rad) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(angle_rad, axis_O.normalized()).toRotationMatrix();
-  X.translation() = centroid_O - X.linear() * centroid_O;
-  return X;
+  return TurnAboutAxis(axis_O, centroid_O, angle_rad);
 }
 
 double RotationAngle(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle(); }
@@ -128,7 +126,45 @@ std::vector<Eigen::Isometry3d> CloseGroup(const std::vector<Eigen::Isometry3d>& 
   return group;
 }
 
+// The symmetry test of one mesh: its surface samples, their area centroid, the tolerance and the sample index.
+struct SurfaceTest {
+  static absl::StatusOr<std::unique_ptr<SurfaceTest>> Make(const TriangleMesh& mesh_O,
+                                                           const SymmetrySearchParams& params) {
+    std::vector<Eigen::Vector3d> samples_O = SampleMeshSurface(mesh_O, params.surface_samples);
+    if (samples_O.empty()) return absl::InvalidArgumentError("part symmetry: the mesh has no surface");
+    Eigen::Vector3d centroid_O = Eigen::Vector3d::Zero();
+    for (const auto& p : samples_O) centroid_O += p;
+    centroid_O /= static_cast<double>(samples_O.size());
+    const double spacing_m = std::sqrt(mesh_O.SurfaceArea() / samples_O.size());
+    const double tol_m = std::max(params.tolerance_rel * mesh_O.BoundsDiagonal(), 2.0 * spacing_m);
+    return std::unique_ptr<SurfaceTest>(new SurfaceTest(std::move(samples_O), centroid_O, tol_m,  // NOLINT
+                                                        params.outlier_fraction));
+  }
+  // Whether the turn X_OO' maps the surface onto itself (at most outlier_fraction of the samples off it).
+  bool IsSymmetry(const Eigen::Isometry3d& X_OO) const {
+    return OutlierFraction(index, samples_O, X_OO, tolerance_m, outlier_fraction) <= outlier_fraction;
+  }
+
+  const std::vector<Eigen::Vector3d> samples_O;
+  const Eigen::Vector3d centroid_O;
+  const double tolerance_m;
+  const double outlier_fraction;
+  const SampleIndex index;
+
+ private:
+  SurfaceTest(std::vector<Eigen::Vector3d> samples, const Eigen::Vector3d& centroid, double tol, double outliers)
+      : samples_O(std::move(samples)), centroid_O(centroid), tolerance_m(tol), outlier_fraction(outliers),
+        index(samples_O, tol) {}
+};
+
 }  // namespace
+
+Eigen::Isometry3d TurnAboutAxis(const Eigen::Vector3d& axis_O, const Eigen::Vector3d& point_O, double angle_rad) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(angle_rad, axis_O.normalized()).toRotationMatrix();
+  X.translation() = point_O - X.linear() * point_O;
+  return X;
+}
 
 std::vector<Eigen::Vector3d> SampleMeshSurface(const TriangleMesh& mesh_O, int count) {
   std::vector<double> cumulative;
@@ -165,17 +201,14 @@ double SymmetryOutlierFraction(const std::vector<Eigen::Vector3d>& samples_O, co
 }
 
 absl::StatusOr<PartSymmetries> FindPartSymmetries(const TriangleMesh& mesh_O, const SymmetrySearchParams& params) {
-  const std::vector<Eigen::Vector3d> samples_O = SampleMeshSurface(mesh_O, params.surface_samples);
-  if (samples_O.empty()) return absl::InvalidArgumentError("part symmetry: the mesh has no surface");
+  absl::StatusOr<std::unique_ptr<SurfaceTest>> test = SurfaceTest::Make(mesh_O, params);
+  if (!test.ok()) return test.status();
+  const std::vector<Eigen::Vector3d>& samples_O = (*test)->samples_O;
+  const SampleIndex& index = (*test)->index;
+  const double tol_m = (*test)->tolerance_m;
   PartSymmetries out;
-  for (const auto& p : samples_O) out.centroid_O += p;
-  out.centroid_O /= static_cast<double>(samples_O.size());
-  const double spacing_m = std::sqrt(mesh_O.SurfaceArea() / samples_O.size());
-  const double tol_m = std::max(params.tolerance_rel * mesh_O.BoundsDiagonal(), 2.0 * spacing_m);
-  const SampleIndex index(samples_O, tol_m);
-  const auto is_symmetry = [&](const Eigen::Isometry3d& X) {
-    return OutlierFraction(index, samples_O, X, tol_m, params.outlier_fraction) <= params.outlier_fraction;
-  };
+  out.centroid_O = (*test)->centroid_O;
+  const auto is_symmetry = [&](const Eigen::Isometry3d& X) { return (*test)->IsSymmetry(X); };
   std::vector<Eigen::Isometry3d> generators;
   std::vector<Eigen::Isometry3d> group{Eigen::Isometry3d::Identity()};
   // A turn within 5 deg of one the group has already is not tested: the candidate axes 1 deg apart would otherwise
@@ -219,6 +252,21 @@ absl::StatusOr<PartSymmetries> FindPartSymmetries(const TriangleMesh& mesh_O, co
   }
   out.elements = std::move(group);
   return out;
+}
+
+absl::StatusOr<std::vector<Eigen::Isometry3d>> FindTurnOvers(const TriangleMesh& mesh_O,
+                                                             const SymmetrySearchParams& params) {
+  absl::StatusOr<std::unique_ptr<SurfaceTest>> test = SurfaceTest::Make(mesh_O, params);
+  if (!test.ok()) return test.status();
+  const Eigen::Matrix3d axes_O = PrincipalAxes((*test)->samples_O, (*test)->centroid_O).eigenvectors();
+  std::vector<Eigen::Isometry3d> turns;
+  for (int i = 0; i < 3; ++i) {
+    for (const double angle_rad : {M_PI, 0.5 * M_PI, 1.5 * M_PI}) {
+      const Eigen::Isometry3d X_OO = TurnAbout(axes_O.col(i), (*test)->centroid_O, angle_rad);
+      if (!(*test)->IsSymmetry(X_OO)) turns.push_back(X_OO);
+    }
+  }
+  return turns;
 }
 
 PartSymmetries DeclaredSymmetries(const PartSymmetry& symmetry) {

@@ -1,5 +1,6 @@
 #pragma once
-// The rotational symmetries of a rigid part found from its mesh, for scoring pose estimates (pose_metrics.h): a
+// The rotational symmetries of a rigid part found from its mesh, for scoring pose estimates (engine/sim/pose_metrics.h)
+// and for the detector's turn-over check (the half and quarter turns that are not symmetries, FindTurnOvers): a
 // pose turned by a true symmetry of the part is the same pose, a part turned end for end that only looks alike is
 // not. Candidates are rotations about the part's principal axes through its area centroid (every rotational
 // symmetry of a part maps its inertia tensor onto itself, so its axis is a principal axis; within a plane of equal
@@ -38,6 +39,9 @@ struct PartSymmetries {
   std::string description = "none";                  // e.g. "continuous about (0.00 0.00 1.00)", "2-fold about ..."
 };
 
+// The turn X_OO' by angle_rad about the axis through point_O with direction axis_O (O, metres, radians).
+Eigen::Isometry3d TurnAboutAxis(const Eigen::Vector3d& axis_O, const Eigen::Vector3d& point_O, double angle_rad);
+
 // Area-weighted surface samples of mesh_O (metres, O), `count` of them, from a fixed seed.
 std::vector<Eigen::Vector3d> SampleMeshSurface(const TriangleMesh& mesh_O, int count);
 
@@ -48,6 +52,16 @@ double SymmetryOutlierFraction(const std::vector<Eigen::Vector3d>& samples_O, co
 // The part's symmetries found from its mesh (see the file comment). InvalidArgument for an empty mesh or one with
 // no surface area.
 absl::StatusOr<PartSymmetries> FindPartSymmetries(const TriangleMesh& mesh_O, const SymmetrySearchParams& params = {});
+
+// The turn-overs of a part: the half and quarter turns X_OO' (180, 90 and 270 deg) about its three principal axes
+// through the area centroid that are NOT symmetries of its surface (the same test as FindPartSymmetries). A
+// detection turned by one of them (an L elbow turned over, its short arm on the wrong side) puts much of its
+// surface where the true part's is, yet its grasp points elsewhere; the detector tries them against each accepted
+// pose (TurnOverCheck), besides the same turns about the axes of the part's surface that the scene explains. Per
+// axis (ascending principal moments) the half turn first; empty for a part symmetric under all of them.
+// InvalidArgument as FindPartSymmetries.
+absl::StatusOr<std::vector<Eigen::Isometry3d>> FindTurnOvers(const TriangleMesh& mesh_O,
+                                                             const SymmetrySearchParams& params = {});
 
 // The symmetries a part declares (PartModelParams::symmetry), in the same form (continuous: 360 samples).
 PartSymmetries DeclaredSymmetries(const PartSymmetry& symmetry);
