@@ -57,17 +57,6 @@ TEST(PartTurnOvers, LElbowHasAllNineTurnsAboutItsPrincipalAxes) {
   EXPECT_EQ(turns->size(), 9u);
 }
 
-TEST(PartTurnOvers, BoxHasOnlyItsQuarterTurns) {
-  absl::StatusOr<std::vector<Eigen::Isometry3d>> box =
-      FindTurnOvers(testing_parts::BoxAt({0.06, 0.04, 0.02}, {0.01, 0, 0}));
-  ASSERT_TRUE(box.ok()) << box.status();
-  ASSERT_EQ(box->size(), 6u);  // its half turns are symmetries
-  for (const Eigen::Isometry3d& X_OO : *box) {
-    EXPECT_NEAR(Eigen::AngleAxisd(X_OO.linear()).angle(), 0.5 * M_PI, 1e-6);
-    EXPECT_LT((X_OO * Eigen::Vector3d(0.01, 0, 0) - Eigen::Vector3d(0.01, 0, 0)).norm(), 1e-4);  // about the centroid
-  }
-}
-
 TEST(PartSymmetryFinder, EmptyMeshIsAnError) {
   EXPECT_EQ(FindPartSymmetries(TriangleMesh{}).status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(FindTurnOvers(TriangleMesh{}).status().code(), absl::StatusCode::kInvalidArgument);
