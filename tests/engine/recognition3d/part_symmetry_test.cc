@@ -1,4 +1,4 @@
-#include "engine/sim/part_symmetry.h"
+#include "engine/recognition3d/part_symmetry.h"
 
 #include <cmath>
 
@@ -50,8 +50,16 @@ TEST(PartSymmetryFinder, SteppedShaftIsRoundAboutItsAxisAndNotEndForEnd) {
   EXPECT_EQ(s->elements.size(), 360u) << s->description;  // round, but no half turn end for end (stepped)
 }
 
+// Turn-overs: the half and quarter turns about the principal axes that are not symmetries.
+TEST(PartTurnOvers, LElbowHasAllNineTurnsAboutItsPrincipalAxes) {
+  absl::StatusOr<std::vector<Eigen::Isometry3d>> turns = FindTurnOvers(testing_parts::Elbow());
+  ASSERT_TRUE(turns.ok()) << turns.status();
+  EXPECT_EQ(turns->size(), 9u);
+}
+
 TEST(PartSymmetryFinder, EmptyMeshIsAnError) {
   EXPECT_EQ(FindPartSymmetries(TriangleMesh{}).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(FindTurnOvers(TriangleMesh{}).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace
