@@ -322,7 +322,7 @@ std::vector<Eigen::Isometry3d> WithoutDeclaredSymmetries(std::vector<Eigen::Isom
   const std::vector<Eigen::Isometry3d> elements = symmetry.Elements(360);
   const auto declared = [&](const Eigen::Isometry3d& X_OO) {
     return std::any_of(elements.begin(), elements.end(), [&](const Eigen::Isometry3d& e) {
-      return Eigen::AngleAxisd(e.linear().transpose() * X_OO.linear()).angle() < 5.0 * M_PI / 180.0;
+      return RotationAngleBetween(e, X_OO) < 5.0 * M_PI / 180.0;
     });
   };
   turns.erase(std::remove_if(turns.begin(), turns.end(), declared), turns.end());
@@ -439,7 +439,7 @@ int PartModel::NearestView(const Eigen::Vector3f& toward_sensor_O) const {
 bool PartModel::IsSymmetryTurn(const Eigen::Isometry3d& X_OO) const {
   const Eigen::Vector3d c = centre_O_.cast<double>();
   return std::any_of(symmetry_elements_O_.begin(), symmetry_elements_O_.end(), [&](const Eigen::Isometry3d& e) {
-    return Eigen::AngleAxisd(e.linear().transpose() * X_OO.linear()).angle() < 5.0 * M_PI / 180.0 &&
+    return RotationAngleBetween(e, X_OO) < 5.0 * M_PI / 180.0 &&
            (e * c - X_OO * c).norm() < 0.05 * diameter_m_;
   });
 }

@@ -108,7 +108,7 @@ TurnAxis RefineTurnAxis(const SampleIndex& index, const std::vector<Eigen::Vecto
 // Adds X to `group` unless an element with the same rotation is there already; false when it was there.
 bool AddElement(const Eigen::Isometry3d& X, std::vector<Eigen::Isometry3d>* group) {
   for (const auto& e : *group) {
-    if (RotationAngle(e.linear().transpose() * X.linear()) < 1e-3) return false;
+    if (RotationAngleBetween(e, X) < 1e-3) return false;
   }
   group->push_back(X);
   return true;
@@ -158,6 +158,10 @@ struct SurfaceTest {
 };
 
 }  // namespace
+
+double RotationAngleBetween(const Eigen::Isometry3d& X_OA, const Eigen::Isometry3d& X_OB) {
+  return RotationAngle(X_OA.linear().transpose() * X_OB.linear());
+}
 
 Eigen::Isometry3d TurnAboutAxis(const Eigen::Vector3d& axis_O, const Eigen::Vector3d& point_O, double angle_rad) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -216,7 +220,7 @@ absl::StatusOr<PartSymmetries> FindPartSymmetries(const TriangleMesh& mesh_O, co
   // spurious small turns.
   const auto in_group = [&](const Eigen::Isometry3d& X) {
     return std::any_of(group.begin(), group.end(), [&](const Eigen::Isometry3d& e) {
-      return RotationAngle(e.linear().transpose() * X.linear()) < 5.0 * M_PI / 180.0;
+      return RotationAngleBetween(e, X) < 5.0 * M_PI / 180.0;
     });
   };
   const size_t max_elements = 4 * static_cast<size_t>(params.continuous_samples);

@@ -42,6 +42,9 @@ struct PartSymmetries {
 // The turn X_OO' by angle_rad about the axis through point_O with direction axis_O (O, metres, radians).
 Eigen::Isometry3d TurnAboutAxis(const Eigen::Vector3d& axis_O, const Eigen::Vector3d& point_O, double angle_rad);
 
+// The angle of the rotation that takes X_OA's rotation to X_OB's (radians; the translations are not compared).
+double RotationAngleBetween(const Eigen::Isometry3d& X_OA, const Eigen::Isometry3d& X_OB);
+
 // Area-weighted surface samples of mesh_O (metres, O), `count` of them, from a fixed seed.
 std::vector<Eigen::Vector3d> SampleMeshSurface(const TriangleMesh& mesh_O, int count);
 
