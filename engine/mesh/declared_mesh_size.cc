@@ -24,6 +24,8 @@ constexpr int64_t kSaturated = std::numeric_limits<int64_t>::max();
 // assimp's GetNextLine copies a line into a 4096-byte buffer and writes its terminator one past the end when the
 // line is longer (OFF and others), so no line may reach that length.
 constexpr size_t kMaxLineBytes = 4095;
+// What ends a line for assimp's text loaders (IsLineEnd): CR, LF, FF and NUL.
+constexpr absl::string_view kLineEnds("\r\n\f\0", 4);
 
 // The leading decimal digits of `token` as a number, saturating; -1 if it does not start with a digit.
 int64_t LeadingNumber(absl::string_view token) {
@@ -82,24 +84,46 @@ absl::Status CheckObjCorners(const std::vector<absl::string_view>& corners, int6
   return absl::OkStatus();
 }
 
+// The numbers of OBJ vertex `number` (a `v` line's tokens) as assimp reads them: its OBJ loader keeps a vertex of
+// 3 numbers (x y z), 4 (homogeneous: x y z w; it throws on w == 0) or 6 (x y z and a colour) and silently drops a
+// `v` line with any other count, so every later index would name the wrong vertex (and one past the end makes it
+// throw, leaking the mesh it was building: tests/fuzz/corpus/mesh_import/regression_leak_obj_vertex_numbers.obj).
+// It throws on a malformed number ("3.5-59") too, and drops a number that starts with the point (".5", not "-.5").
+absl::Status CheckObjVertex(const std::vector<absl::string_view>& tokens, int64_t number) {
+  for (absl::string_view token : tokens) {
+    if (!IsRealNumber(token) || token[0] == '.' || token[0] == ',') {
+      return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", number, " has '", token, "', not a number"));
+    }
+  }
+  if (tokens.size() != 3 && tokens.size() != 4 && tokens.size() != 6) {
+    return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", number, " has ", tokens.size(),
+                                                   " numbers; a vertex needs 3 (x y z), 4 (x y z w) or 6 (x y z r g "
+                                                   "b)"));
+  }
+  double w = 1;
+  if (tokens.size() == 4 && (!absl::SimpleAtod(tokens[3], &w) || w == 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("OBJ vertex ", number, " has the homogeneous weight '", tokens[3], "'; it must not be 0"));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
+  // assimp joins a line that ends in a backslash with the next one; the scan below reads lines as they stand.
+  for (size_t at = data.find('\\'); at != absl::string_view::npos; at = data.find('\\', at + 1)) {
+    if (at + 1 == data.size() || absl::StrContains(kLineEnds, data[at + 1])) {
+      return absl::InvalidArgumentError("OBJ data has a line ending in a backslash (a continued line); join it");
+    }
+  }
   DeclaredMeshSize size;
   int64_t elements = 0, max_index = 0;
-  for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar("\r\n"))) {
+  for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar(kLineEnds))) {
     line = absl::StripLeadingAsciiWhitespace(line);
     if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
     const std::vector<absl::string_view> tokens = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
                                                                 absl::SkipEmpty());
     if (line[0] == 'v') {
-      ++size.vertices;
-      // assimp's OBJ loader throws on a malformed number ("3.5-59") and leaks what it built; it drops a vertex
-      // whose number starts with the point (".5", not "-.5"), so the faces would refer to the wrong vertices.
-      for (absl::string_view token : tokens) {
-        if (!IsRealNumber(token) || token[0] == '.' || token[0] == ',') {
-          return absl::InvalidArgumentError(absl::StrCat("OBJ vertex ", size.vertices, " has '", token,
-                                                         "', not a number"));
-        }
-      }
+      if (absl::Status s = CheckObjVertex(tokens, ++size.vertices); !s.ok()) return s;
     } else if (line[0] == 'f' || line[0] == 'l' || line[0] == 'p') {
       if (absl::Status s = CheckObjCorners(tokens, ++elements, size.vertices, &max_index); !s.ok()) return s;
       // a polygon of n corners becomes n - 2 triangles
@@ -118,7 +142,7 @@ absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
 // is counted too (assimp reads what follows the counts on it as the first vertex line), so one missing line can
 // pass here and ends as a face without indices, which aiProcess_ValidateDataStructure refuses.
 absl::StatusOr<DeclaredMeshSize> OffSize(absl::string_view data) {
-  std::vector<absl::string_view> lines = absl::StrSplit(data, absl::ByAnyChar(absl::string_view("\r\n\f\0", 4)));
+  std::vector<absl::string_view> lines = absl::StrSplit(data, absl::ByAnyChar(kLineEnds));
   std::vector<absl::string_view> tokens;
   size_t counts_line = 0;
   for (size_t i = 0; i < lines.size() && tokens.size() < 4; ++i) {

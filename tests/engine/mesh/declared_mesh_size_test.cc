@@ -95,5 +95,32 @@ TEST(DeclaredMeshSize, RefusesObjCornersThatAreNotTheIndexOfAVertex) {
   }
 }
 
+// assimp's OBJ loader drops a `v` line that has not 3, 4 or 6 numbers, so a later face index one past its vertices
+// makes it throw and leak the mesh it was building (libFuzzer's leak of session 10, minimised by hand:
+// tests/fuzz/corpus/mesh_import/regression_leak_obj_vertex_numbers.obj); it throws on a homogeneous weight of 0,
+// and joins a line that ends in a backslash with the next, which the line scan here would not see.
+TEST(DeclaredMeshSize, RefusesObjVerticesAssimpWouldDropOrThrowOn) {
+  const std::string faces = "f 1 2 3\no b\nf 2 3 5\n";
+  for (const std::string& bad : {"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1\nv 1 1 0\n" + faces,
+                                 "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0 0 0\nv 1 1 0\n" + faces,
+                                 "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1\nv 1 1 0\n" + faces,
+                                 "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0 0\nv 1 1 0\n" + faces}) {
+    const absl::Status status = ReadDeclaredMeshSize(bad, MeshFileFormat::kObj).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_TRUE(absl::StrContains(status.message(), "OBJ vertex 4 has")) << status;
+  }
+  const absl::Status continued =
+      ReadDeclaredMeshSize("v 0 0 0\nv 1 0 0 \\\nv 0 1 0\nf 1 2 3\n", MeshFileFormat::kObj).status();
+  EXPECT_EQ(continued.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(absl::StrContains(continued.message(), "backslash")) << continued;
+  // x y z, homogeneous x y z w (w not 0), x y z r g b: what assimp keeps; a backslash inside a line is no continuation.
+  for (const std::string& good : {"v 0 0 0\nv 2 0 0 2\nv 0 1 0 -1\nv 1 1 0 0.5 0.5 0.5\nv 1 1 0\n" + faces,
+                                  "# C:\\parts\\a.obj\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 1 1 1\n" + faces}) {
+    absl::StatusOr<DeclaredMeshSize> size = ReadDeclaredMeshSize(good, MeshFileFormat::kObj);
+    ASSERT_TRUE(size.ok()) << good << ": " << size.status();
+    EXPECT_EQ(size->vertices, 5) << good;
+  }
+}
+
 }  // namespace
 }  // namespace binpick
