@@ -51,8 +51,11 @@ target_compile_definitions(binpick-load PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SO
 add_dependencies(binpick-load binpickd)
 # --db postgresql starts a throw-away PostgreSQL with the tests' fixture (tests/server/postgres_fixture).
 target_link_libraries(binpick-load PRIVATE binpick_test_postgres)
-# The short version for ctest (the 10-minute run is by hand, README: Hardening).
-add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 6 --warmup-s 2 --rss-every-s 0 --compare)
+# The short version for ctest (the 10-minute run is by hand, README: Hardening). binpickd's message limit at 16 MiB
+# and the bombs sized from it (18 MiB oversize, 12 MiB unauthenticated): making and sending 300 + 200 MiB bombs
+# was half of the run's 60-80 s on a loaded machine.
+add_test(NAME LoadGeneratorShort COMMAND binpick-load --cells 4 --duration-s 4 --warmup-s 1 --rss-every-s 0 --compare
+                                         --max-message-mib 16)
 set_tests_properties(LoadGeneratorShort PROPERTIES TIMEOUT 120)
 # The throughput table's short version (issue #18): both backends (PostgreSQL started by the run), 1 and 2 replicas.
 add_test(NAME LoadThroughputTableShort COMMAND binpick-load --db sqlite,postgresql --replicas 1,2 --only 2d --cells 2

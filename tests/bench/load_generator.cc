@@ -38,6 +38,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "engine/common/percentile.h"
 #include "tests/e2e/binpickd_process.h"
@@ -71,6 +72,7 @@ struct LoadOptions {
   std::string binpickd_log;    // "": none; else the first binpickd's log is copied there at the end
   std::vector<std::string> bombs;  // the bomb kinds the bomber sends (MakeBombs); empty = the default four
   int rounds = 1;                  // --compare: alternating pairs of segments (cells alone, with the bomber)
+  int max_message_mib = 256;       // binpickd's --max-message-mib (its default: 256); the bombs are sized from it
 };
 
 // Set-up must work; a failure ends the run (exit 2) with its message.
@@ -182,7 +184,7 @@ grpc::ByteBuffer Serialized(const google::protobuf::Message& request) {
 
 // What the hostile client sends: with its own cell token a 2 MB PNG declaring 32768 x 32768 px (camera and depth)
 // and a 300 MiB message (over the server's 256 MiB limit); without a token a 200 MiB one. Made once, before the
-// timed phases.
+// timed phases. With another --max-message-mib M the messages are 75/64 M (over it) and 25/32 M (under it).
 struct Bomb {
   std::string kind;
   grpc::ByteBuffer request;
@@ -192,8 +194,10 @@ struct Bomb {
 
 // `kinds`: which of them (bomb_png, bomb_depth, bomb_oversize, bomb_unauthenticated, bomb_catalog: a valid-token
 // 200 MiB ListParts); empty: the first four.
-// One bomb of `kind` (see MakeBombs); `path` empty when the kind is unknown.
-Bomb MakeBomb(const std::string& kind, const std::string& token) {
+// One bomb of `kind` (see MakeBombs) for a server whose message limit is `max_message_mib`; `path` empty when the
+// kind is unknown.
+Bomb MakeBomb(const std::string& kind, const std::string& token, int max_message_mib) {
+  const size_t over = (size_t{75} * max_message_mib / 64) << 20, under = (size_t{25} * max_message_mib / 32) << 20;
   v1::PlanPicksRequest pick;
   pick.set_cell("cells/bomber");
   if (kind == "bomb_png") {
@@ -204,13 +208,13 @@ Bomb MakeBomb(const std::string& kind, const std::string& token) {
     pick.mutable_depth_image()->set_fy_px(500);
     pick.mutable_depth_image()->set_depth_scale_m(1e-4);
   } else if (kind == "bomb_oversize" || kind == "bomb_unauthenticated") {
-    pick.mutable_image()->mutable_data()->assign(size_t{kind == "bomb_oversize" ? 300 : 200} << 20, '\0');
+    pick.mutable_image()->mutable_data()->assign(kind == "bomb_oversize" ? over : under, '\0');
   } else if (kind == "bomb_catalog") {
     // A catalog read (ListParts, which a cell token may call) carrying 200 MiB in an unknown field: under the
     // message limit, so only a per-method bound could refuse it before it is read and parsed.
     v1::ListPartsRequest catalog;
     catalog.set_page_size(10);
-    catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(size_t{200} << 20, '\0'));
+    catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(under, '\0'));
     return {kind, Serialized(catalog), token, "/binpick.v1.PartService/ListParts"};
   } else {
     return {kind, grpc::ByteBuffer(), token, ""};
@@ -218,12 +222,12 @@ Bomb MakeBomb(const std::string& kind, const std::string& token) {
   return {kind, Serialized(pick), kind == "bomb_unauthenticated" ? "" : token};
 }
 
-std::vector<Bomb> MakeBombs(const std::string& token, const std::vector<std::string>& kinds) {
+std::vector<Bomb> MakeBombs(const std::string& token, const std::vector<std::string>& kinds, int max_message_mib) {
   const std::vector<std::string> wanted =
       kinds.empty() ? std::vector<std::string>{"bomb_png", "bomb_depth", "bomb_oversize", "bomb_unauthenticated"} : kinds;
   std::vector<Bomb> bombs;
   for (const std::string& kind : wanted) {
-    bombs.push_back(MakeBomb(kind, token));
+    bombs.push_back(MakeBomb(kind, token, max_message_mib));
     if (bombs.back().path.empty()) Require(absl::InvalidArgumentError("--bombs: unknown bomb kind " + kind));
   }
   return bombs;
@@ -261,8 +265,9 @@ struct PrintingSink {
 
 // binpick-load --bomber-only: the hostile client alone. Prints "ready" once its bombs are made; each "go SECONDS"
 // on stdin runs BomberLoop that long, one line per call (PrintingSink), then "done".
-int BomberOnlyMain(const std::string& address, const std::string& token, const std::vector<std::string>& kinds) {
-  const std::vector<Bomb> bombs = MakeBombs(token, kinds);
+int BomberOnlyMain(const std::string& address, const std::string& token, const std::vector<std::string>& kinds,
+                   int max_message_mib) {
+  const std::vector<Bomb> bombs = MakeBombs(token, kinds, max_message_mib);
   std::printf("ready\n");
   std::fflush(stdout);
   char line[256];
@@ -281,9 +286,11 @@ int BomberOnlyMain(const std::string& address, const std::string& token, const s
 // binpickd. Run() bombs for a phase and adds every call to the phase's Recorder.
 class BomberProcess {
  public:
-  BomberProcess(const std::string& address, const std::string& token, const std::vector<std::string>& kinds) {
+  BomberProcess(const std::string& address, const std::string& token, const std::vector<std::string>& kinds,
+                int max_message_mib) {
     std::vector<std::string> args = {std::filesystem::read_symlink("/proc/self/exe").string(), "--bomber-only",
-                                     "--bomber-address", address, "--bomber-token", token};
+                                     "--bomber-address", address, "--bomber-token", token, "--max-message-mib",
+                                     std::to_string(max_message_mib)};
     if (!kinds.empty()) args.insert(args.end(), {"--bombs", absl::StrJoin(kinds, ",")});
     int to_child[2], from_child[2];
     if (pipe(to_child) != 0 || pipe(from_child) != 0) Require(absl::InternalError("pipe() failed"));
@@ -451,6 +458,7 @@ std::vector<std::string> SplitFlags(const std::string& flags) {
 // written into `dir`).
 std::vector<std::string> BinpickdFlags(const LoadOptions& o, const TempDir& dir) {
   std::vector<std::string> flags = SplitFlags(o.binpickd_flags);
+  if (o.max_message_mib != 256) flags.insert(flags.end(), {"--max-message-mib", std::to_string(o.max_message_mib)});
   // The console: for --metrics-out, and for the heap figures beside the RSS samples (--rss-every-s).
   if (!o.metrics_out.empty() || o.rss_every_s > 0) {
     for (const std::string& f : {std::string("--http-listen"), std::string("127.0.0.1:0"),
@@ -732,8 +740,28 @@ TimedPhases RunTimedPhases(const LoadOptions& o, const Deployment& d, const Fron
   return out;
 }
 
+// Wall seconds of the set-up steps, printed as one line ("set-up 9.1 s: binpickd 0.4, inputs 3.2, ...").
+class SetupClock {
+ public:
+  void Mark(const char* step) {
+    const Clock::time_point now = Clock::now();
+    steps_ += absl::StrFormat("%s %s %.1f", steps_.empty() ? "" : ",", step,
+                              std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+  }
+  void Print() const {
+    std::printf("binpick-load: set-up %.1f s:%s\n", std::chrono::duration<double>(last_ - start_).count(),
+                steps_.c_str());
+  }
+
+ private:
+  Clock::time_point start_ = Clock::now(), last_ = start_;
+  std::string steps_;
+};
+
 int Main(const LoadOptions& o) {
   if (o.dbs.size() > 1 || o.replicas.size() > 1) return ThroughputTableMain(o);
+  SetupClock setup;
   TempDir dir;
   if (!o.metrics_out.empty() && o.replicas.front() != 1) {
     std::fprintf(stderr, "binpick-load: --metrics-out scrapes one binpickd: use it with --replicas 1\n");
@@ -745,13 +773,22 @@ int Main(const LoadOptions& o) {
   if (d == nullptr) return 2;
   const BinpickdProcess& server = d->first();
   const Front front{d->ListAddress(), o.only, HttpPort(dir.file("http.port"))};
+  setup.Mark("binpickd");
   const PlantInputs in = RenderPlantInputs();
+  setup.Mark("inputs");
   const Plant plant = CreatePlant(*d, in, o.cells);
   const std::vector<std::string>& tokens = plant.tokens;
+  setup.Mark("catalog");
   WarmUp(server, in, tokens[0]);
+  setup.Mark("first picks");
   RunPhase(server, front, in, tokens, nullptr, o.warmup_s);  // every cell's working set allocated before RSS is taken
+  setup.Mark("warm-up");
   std::unique_ptr<BomberProcess> bomber;
-  if (o.compare || o.bomber) bomber = std::make_unique<BomberProcess>(server.address(), plant.bomber_token, o.bombs);
+  if (o.compare || o.bomber) {
+    bomber = std::make_unique<BomberProcess>(server.address(), plant.bomber_token, o.bombs, o.max_message_mib);
+  }
+  setup.Mark("bomber");
+  setup.Print();
   const int64_t rss_start = ProcessStatusKib(server.pid(), "VmRSS:");
   std::printf("binpick-load: %d cells, %.0f s%s, binpickd pid %d, RSS after %.0f s of warm-up %lld KiB\n", o.cells,
               o.duration_s, o.compare ? " per phase (without, then with the bomber)" : (o.bomber ? " + bomber" : ""),
@@ -807,6 +844,9 @@ int main(int argc, char** argv) {
   app.add_option("--rounds", o.rounds, "with --compare: split each phase into this many segments, alternating "
                  "without and with the bomber (other load on the machine then falls on both alike)")
       ->check(CLI::Range(1, 100))->capture_default_str();
+  app.add_option("--max-message-mib", o.max_message_mib, "binpickd's --max-message-mib; the oversize bombs are "
+                 "75/64 of it, the unauthenticated and catalog ones 25/32 (smaller messages: a shorter run)")
+      ->check(CLI::Range(8, 2047))->capture_default_str();
   app.add_option("--max-p99-ratio", o.max_p99_ratio, "with --compare: fail when a p99 grows more than this");
   app.add_option("--warmup-s", o.warmup_s, "seconds of untimed load by all cells before RSS is taken")
       ->capture_default_str();
@@ -831,6 +871,6 @@ int main(int argc, char** argv) {
   app.add_option("--bomber-token", bomber_token, "internal: with --bomber-only");
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
-  if (bomber_only) return binpick::testing::BomberOnlyMain(bomber_address, bomber_token, o.bombs);
+  if (bomber_only) return binpick::testing::BomberOnlyMain(bomber_address, bomber_token, o.bombs, o.max_message_mib);
   return binpick::testing::Main(o);
 }
