@@ -20,16 +20,17 @@ template <typename T, typename F>
 absl::StatusOr<std::shared_ptr<const T>> LoggedBuild(const char* what, const std::string& name, F build) {
   const auto start = std::chrono::steady_clock::now();
   absl::StatusOr<std::shared_ptr<const T>> built = build();
-  spdlog::info("derived model built: {} of {} in {:.1f} ms{}", what, name,
+  spdlog::info("derived model built: {} of {} in {:.1f} ms{}{}", what, name,
                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
-               built.ok() ? "" : " (failed)");
+               built.ok() ? "" : " (failed: ", built.ok() ? "" : built.status().ToString() + ")");
   return built;
 }
 
-absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(const v1::Gripper& full) {
+absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(const v1::Gripper& full,
+                                                                       const StopCheck& stop) {
   const bool has_collision = full.has_collision_mesh() && !full.collision_mesh().data().empty();
   absl::StatusOr<TriangleMesh> mesh_M = ImportApiMesh(has_collision ? full.collision_mesh() : full.mesh(),
-                                                      has_collision ? "gripper.collision_mesh" : "gripper.mesh");
+                                                      has_collision ? "gripper.collision_mesh" : "gripper.mesh", {}, stop);
   if (!mesh_M.ok()) return mesh_M.status();
   absl::StatusOr<Eigen::Isometry3d> X_TM = PoseFromProto(full.x_tm(), "gripper.X_TM");
   if (!X_TM.ok()) return X_TM.status();
@@ -45,27 +46,38 @@ absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> BuildGripperModel(c
 
 }  // namespace
 
-absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(const v1::Part& part) {
-  return part_meshes_.Get(MeshContentKey(part.mesh()), [&] {
-    return LoggedBuild<TriangleMesh>("mesh", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
-      absl::StatusOr<v1::Part> full = repo_->Get<v1::Part>(part.name(), part.revision(), true);
-      if (!full.ok()) return full.status();
-      absl::StatusOr<TriangleMesh> mesh = ImportApiMesh(full->mesh(), "part.mesh");
-      if (!mesh.ok()) return mesh.status();
-      return std::make_shared<const TriangleMesh>(std::move(*mesh));
-    });
-  });
+// The builds below own copies of what they use (the part, the gripper, the mesh): with a StopCheck they run on a
+// thread of their own, which the call may have left.
+absl::StatusOr<std::shared_ptr<const TriangleMesh>> PickModelCache::PartMesh(const v1::Part& part,
+                                                                             const StopCheck& stop) {
+  return part_meshes_.Get(
+      MeshContentKey(part.mesh()),
+      [repo = repo_, part](const StopCheck& build_stop) {
+        return LoggedBuild<TriangleMesh>(
+            "mesh", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const TriangleMesh>> {
+              absl::StatusOr<v1::Part> full = repo->Get<v1::Part>(part.name(), part.revision(), true);
+              if (!full.ok()) return full.status();
+              absl::StatusOr<TriangleMesh> mesh = ImportApiMesh(full->mesh(), "part.mesh", {}, build_stop);
+              if (!mesh.ok()) return mesh.status();
+              return std::make_shared<const TriangleMesh>(std::move(*mesh));
+            });
+      },
+      stop);
 }
 
 absl::StatusOr<std::shared_ptr<const PartModel>> PickModelCache::Model3d(const v1::Part& part,
-                                                                       const TriangleMesh& mesh_O) {
-  return part_models_.Get(PartModelContentKey(part), [&] {
-    return LoggedBuild<PartModel>("3D model", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
-      PartModelParams params;
-      params.symmetry = PartSymmetryFromProto(part.symmetry());
-      return PartModel::Build(mesh_O, params);
-    });
-  });
+                                                                       std::shared_ptr<const TriangleMesh> mesh_O,
+                                                                       const StopCheck& stop) {
+  return part_models_.Get(
+      PartModelContentKey(part),
+      [part, mesh_O = std::move(mesh_O)](const StopCheck& build_stop) {
+        return LoggedBuild<PartModel>("3D model", part.name(), [&]() -> absl::StatusOr<std::shared_ptr<const PartModel>> {
+          PartModelParams params;
+          params.symmetry = PartSymmetryFromProto(part.symmetry());
+          return PartModel::Build(*mesh_O, params, build_stop);
+        });
+      },
+      stop);
 }
 
 absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detector2d(
@@ -73,15 +85,20 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> PickModelCache::Detect
   return detectors_.Get(part, params, [&]() { return repo_->Get<v1::Part>(part.name(), part.revision(), true); });
 }
 
-absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> PickModelCache::Gripper(const v1::Gripper& gripper) {
-  return gripper_models_.Get(GripperModelContentKey(gripper), [&] {
-    return LoggedBuild<GripperCollisionModel>(
-        "collision model", gripper.name(), [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
-          absl::StatusOr<v1::Gripper> full = repo_->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);
-          if (!full.ok()) return full.status();
-          return BuildGripperModel(*full);
-        });
-  });
+absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> PickModelCache::Gripper(const v1::Gripper& gripper,
+                                                                                   const StopCheck& stop) {
+  return gripper_models_.Get(
+      GripperModelContentKey(gripper),
+      [repo = repo_, gripper](const StopCheck& build_stop) {
+        return LoggedBuild<GripperCollisionModel>(
+            "collision model", gripper.name(),
+            [&]() -> absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> {
+              absl::StatusOr<v1::Gripper> full = repo->Get<v1::Gripper>(gripper.name(), gripper.revision(), true);
+              if (!full.ok()) return full.status();
+              return BuildGripperModel(*full, build_stop);
+            });
+      },
+      stop);
 }
 
 }  // namespace binpick::server

@@ -11,6 +11,7 @@
 #include "absl/status/statusor.h"
 #include "binpick/v1/grippers.pb.h"
 #include "binpick/v1/parts.pb.h"
+#include "engine/common/stop_check.h"
 #include "engine/grasp/gripper_collision_model.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/recognition2d/planar_part_detector.h"
@@ -28,15 +29,22 @@ class PickModelCache {
 
   // `part` (basic view: mesh SHA-256, symmetry, template settings) keys each entry; its full resource is loaded on a
 // miss.
+  // `stop` (the call's deadline and cancellation, RpcRunner::StopFor): a miss of PartMesh, Model3d or Gripper is
+  // built on a thread of its own and the call waits only while `stop` is OK (DerivedCache: the build goes on for
+  // the cache after a deadline and stops when every waiting call was cancelled). Empty: wait as long as it takes.
   // The part's mesh in O (metres).
-  absl::StatusOr<std::shared_ptr<const TriangleMesh>> PartMesh(const binpick::v1::Part& part);
+  absl::StatusOr<std::shared_ptr<const TriangleMesh>> PartMesh(const binpick::v1::Part& part,
+                                                               const StopCheck& stop = {});
   // The part's 3D voting model, built from mesh_O (PartMesh) with the part's symmetry.
-  absl::StatusOr<std::shared_ptr<const PartModel>> Model3d(const binpick::v1::Part& part, const TriangleMesh& mesh_O);
+  absl::StatusOr<std::shared_ptr<const PartModel>> Model3d(const binpick::v1::Part& part,
+                                                           std::shared_ptr<const TriangleMesh> mesh_O,
+                                                           const StopCheck& stop = {});
   // The part's 2D detector for `params` (engine/pick/belt_pick_planner.h: PlanarDetectionParamsForPick).
   absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> Detector2d(const binpick::v1::Part& part,
                                                                        const PlanarDetectionParams& params);
   // The gripper's collision model: its collision mesh (or its mesh when it has none) at X_TM, contact zones.
-  absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> Gripper(const binpick::v1::Gripper& gripper);
+  absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> Gripper(const binpick::v1::Gripper& gripper,
+                                                                       const StopCheck& stop = {});
 
   // Lookups and builds (misses) of each cache since start, for the metrics: "part_model", "part_mesh",
   // "gripper_model", "detector_2d".

@@ -203,7 +203,8 @@ absl::StatusOr<PickServiceImpl::Resolved> PickServiceImpl::Resolve(const Princip
 }
 
 absl::Status PickServiceImpl::LoadImageInputs(const v1::PlanPicksRequest& request, const Resolved& resolved,
-                                              PickStageClock* clock, PickRequest* pick, PickInputs* inputs) {
+                                              PickStageClock* clock, PickRequest* pick, PickInputs* inputs,
+                                              const StopCheck& stop) {
   absl::StatusOr<cv::Mat> gray = DecodeRequestImage(request.image());
   if (!gray.ok()) return gray.status();
   inputs->gray = std::move(*gray);
@@ -218,7 +219,8 @@ absl::Status PickServiceImpl::LoadImageInputs(const v1::PlanPicksRequest& reques
   // The gripper's collision model gives its footprint on the belt (grasps beside a touching part); a gripper
   // whose model cannot be built leaves it unknown, and grasps on touching parts are then refused by the engine.
   if (resolved.gripper) {
-    absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> gripper = models_.Gripper(*resolved.gripper);
+    absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> gripper = models_.Gripper(*resolved.gripper, stop);
+    if (absl::IsDeadlineExceeded(gripper.status()) || absl::IsCancelled(gripper.status())) return gripper.status();
     if (gripper.ok()) {
       inputs->gripper = std::move(*gripper);
       pick->gripper.model = inputs->gripper.get();
@@ -236,7 +238,8 @@ absl::Status PickServiceImpl::LoadImageInputs(const v1::PlanPicksRequest& reques
 }
 
 absl::Status PickServiceImpl::LoadCloudInputs(const v1::PlanPicksRequest& request, const Resolved& resolved,
-                                              PickStageClock* clock, PickRequest* pick, PickInputs* inputs) {
+                                              PickStageClock* clock, PickRequest* pick, PickInputs* inputs,
+                                              const StopCheck& stop) {
   absl::StatusOr<DecodedCloud> cloud = DecodeRequestCloud(request);
   if (!cloud.ok()) return cloud.status();
   inputs->cloud = std::move(*cloud);
@@ -244,16 +247,16 @@ absl::Status PickServiceImpl::LoadCloudInputs(const v1::PlanPicksRequest& reques
   pick->scene.cloud_in_world = inputs->cloud->in_world;
   pick->scene.camera = inputs->cloud->camera;
   if (absl::Status s = clock->Done("decode"); !s.ok()) return s;
-  absl::StatusOr<std::shared_ptr<const TriangleMesh>> mesh_O = models_.PartMesh(resolved.part);
+  absl::StatusOr<std::shared_ptr<const TriangleMesh>> mesh_O = models_.PartMesh(resolved.part, stop);
   if (!mesh_O.ok()) return mesh_O.status();
   inputs->mesh_O = std::move(*mesh_O);
-  absl::StatusOr<std::shared_ptr<const PartModel>> model = models_.Model3d(resolved.part, *inputs->mesh_O);
+  absl::StatusOr<std::shared_ptr<const PartModel>> model = models_.Model3d(resolved.part, inputs->mesh_O, stop);
   if (!model.ok()) return model.status();
   inputs->model = std::move(*model);
   pick->part.mesh_O = inputs->mesh_O.get();
   pick->part.model = inputs->model.get();
   if (resolved.gripper) {
-    absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> gripper = models_.Gripper(*resolved.gripper);
+    absl::StatusOr<std::shared_ptr<const GripperCollisionModel>> gripper = models_.Gripper(*resolved.gripper, stop);
     if (!gripper.ok()) return gripper.status();
     inputs->gripper = std::move(*gripper);
     pick->gripper.model = inputs->gripper.get();
@@ -305,8 +308,9 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   if (!grasp_points.ok()) return grasp_points.status();
   pick.part.grasp_points = std::move(*grasp_points);
   PickInputs inputs;
-  absl::Status loaded = image_input ? LoadImageInputs(request, *resolved, &clock, &pick, &inputs)
-                                    : LoadCloudInputs(request, *resolved, &clock, &pick, &inputs);
+  const StopCheck stop = rpc_->StopFor(*context);
+  absl::Status loaded = image_input ? LoadImageInputs(request, *resolved, &clock, &pick, &inputs, stop)
+                                    : LoadCloudInputs(request, *resolved, &clock, &pick, &inputs, stop);
   if (!loaded.ok()) return loaded;
   absl::StatusOr<PickResult> result = binpick::PlanPicks(pick, &clock);
   if (!result.ok()) return result.status();

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "binpick/v1/picks.grpc.pb.h"
+#include "engine/common/stop_check.h"
 #include "engine/pick/pick_request.h"
 #include "engine/pick/pick_stage_clock.h"
 #include "server/call_recorder.h"
@@ -55,11 +56,12 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
                     binpick::v1::PlanPicksResponse* response) const;
   absl::StatusOr<Resolved> Resolve(const Principal& who, const binpick::v1::PlanPicksRequest& request) const;
   // Decode the image or cloud into `inputs`, load the models of the path and point `pick` at them; marks the
-  // "decode" and "model" stages.
+  // "decode" and "model" stages. `stop`: the call's deadline and cancellation, which a model build (a cache miss)
+  // is waited for under (PickModelCache).
   absl::Status LoadImageInputs(const binpick::v1::PlanPicksRequest& request, const Resolved& resolved,
-                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs);
+                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs, const StopCheck& stop);
   absl::Status LoadCloudInputs(const binpick::v1::PlanPicksRequest& request, const Resolved& resolved,
-                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs);
+                               PickStageClock* clock, PickRequest* pick, PickInputs* inputs, const StopCheck& stop);
 
   const RpcRunner* rpc_;
   const ResourceRepository* repo_;

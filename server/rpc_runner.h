@@ -80,15 +80,16 @@ class RpcRunner {
     return limits_->Deadline(context.deadline(), std::chrono::system_clock::now());
   }
 
-  // For long handlers (mesh imports): DEADLINE_EXCEEDED once Deadline(context) has passed, CANCELLED once the
-  // client cancelled, else OK. Borrows `context` (the call's, alive while its handler runs).
+  // For long handlers (mesh imports, model builds): DEADLINE_EXCEEDED once Deadline(context) has passed, CANCELLED
+  // once the client cancelled, else OK. The deadline is asked first: gRPC also marks a call whose deadline passed
+  // as cancelled, and a cache tells the two apart (DerivedCache). Borrows `context` (alive while its handler runs).
   StopCheck StopFor(const grpc::ServerContext& context) const {
     const std::chrono::system_clock::time_point deadline = Deadline(context);
     return [&context, deadline]() -> absl::Status {
-      if (context.IsCancelled()) return absl::CancelledError("the client cancelled the call; nothing was stored");
       if (std::chrono::system_clock::now() > deadline) {
         return absl::DeadlineExceededError("the call's deadline passed before it was done; nothing was stored");
       }
+      if (context.IsCancelled()) return absl::CancelledError("the client cancelled the call; nothing was stored");
       return absl::OkStatus();
     };
   }

@@ -107,8 +107,10 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, uint32_t seed,
 
 // Keeps, in a seeded random order, each sample that has no kept sample within `step` with a similar normal
 // (normals differing by more than `merge_angle` keep both: thin walls and edges survive the subsampling).
-void Subsample(const SurfaceSamples& dense, float step, float merge_angle, uint32_t seed,
-               std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* normals) {
+// `stop`'s status when it says stop (asked every 4096 samples).
+absl::Status Subsample(const SurfaceSamples& dense, float step, float merge_angle, uint32_t seed,
+                       std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* normals,
+                       const StopCheck& stop) {
   std::vector<int32_t> order(dense.points.size());
   std::iota(order.begin(), order.end(), 0);
   std::mt19937 rng(seed);
@@ -117,7 +119,11 @@ void Subsample(const SurfaceSamples& dense, float step, float merge_angle, uint3
   std::vector<uint8_t> kept(dense.points.size(), 0);
   const float cos_merge = std::cos(merge_angle);
   std::vector<int32_t> near;
-  for (const int32_t i : order) {
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (k % 4096 == 0) {
+      if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+    }
+    const int32_t i = order[k];
     near.clear();
     grid.RadiusSearch(dense.points[i], step, &near);
     bool covered = false;
@@ -132,6 +138,7 @@ void Subsample(const SurfaceSamples& dense, float step, float merge_angle, uint3
     points->push_back(dense.points[i]);
     normals->push_back(dense.normals[i]);
   }
+  return absl::OkStatus();
 }
 
 // The argument checks of PartModel::Build.
@@ -206,9 +213,13 @@ struct FeatureTable {
   uint32_t common_cell_min_entries = 0;
 };
 
+// Rows of the pair table between two asks of the build's StopCheck.
+constexpr int kRowsPerStopCheck = 256;
+
 // The feature table of the model's voting points (their local frames and distance bins already set): count per
-// key, prefix sums, fill. All ordered pairs within the diameter.
-FeatureTable BuildFeatureTable(const PartModel& model, double common_feature_share) {
+// key, prefix sums, fill. All ordered pairs within the diameter. `stop`'s status when it says stop.
+absl::StatusOr<FeatureTable> BuildFeatureTable(const PartModel& model, double common_feature_share,
+                                               const StopCheck& stop) {
   const std::vector<Eigen::Vector3f>& points = model.points_O();
   const std::vector<Eigen::Vector3f>& normals = model.normals_O();
   const int n = static_cast<int>(points.size());
@@ -217,6 +228,9 @@ FeatureTable BuildFeatureTable(const PartModel& model, double common_feature_sha
   std::vector<int32_t> pair_keys(static_cast<size_t>(n) * n, -1);
   std::vector<uint32_t> counts(num_keys + 1, 0);
   for (int i = 0; i < n; ++i) {
+    if (i % kRowsPerStopCheck == 0) {
+      if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+    }
     for (int j = 0; j < n; ++j) {
       if (i == j) continue;
       float f[4];
@@ -235,6 +249,9 @@ FeatureTable BuildFeatureTable(const PartModel& model, double common_feature_sha
   table.entries.resize(counts[num_keys]);
   std::vector<uint32_t> fill(counts.begin(), counts.end() - 1);
   for (int i = 0; i < n; ++i) {
+    if (i % kRowsPerStopCheck == 0) {
+      if (absl::Status s = CheckStop(stop); !s.ok()) return s;
+    }
     for (int j = 0; j < n; ++j) {
       const int32_t key = pair_keys[static_cast<size_t>(i) * n + j];
       if (key < 0) continue;
@@ -292,7 +309,8 @@ struct Visibility {
 
 // Per-view self-visibility of the model's refine points from `views` directions on a Fibonacci sphere, z-buffers of
 // the dense samples with cells of one refine step.
-Visibility BuildVisibility(const PartModel& model, const std::vector<Eigen::Vector3f>& dense_O, int views) {
+absl::StatusOr<Visibility> BuildVisibility(const PartModel& model, const std::vector<Eigen::Vector3f>& dense_O,
+                                           int views, const StopCheck& stop) {
   const double D = model.diameter_m();
   const float cell = static_cast<float>(model.params().refine_step_rel * D);
   Visibility out;
@@ -304,6 +322,7 @@ Visibility BuildVisibility(const PartModel& model, const std::vector<Eigen::Vect
   const int grid_n = static_cast<int>(std::ceil(2.0f * half / cell)) + 1;
   std::vector<float> zbuf(static_cast<size_t>(grid_n) * grid_n);
   for (int v = 0; v < views; ++v) {
+    if (absl::Status s = CheckStop(stop); !s.ok()) return s;
     const float z = views == 1 ? 1.0f : 1.0f - 2.0f * (v + 0.5f) / views;
     const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
     const Eigen::Vector3f u(r * std::cos(golden * v), r * std::sin(golden * v), z);
@@ -452,7 +471,8 @@ int64_t PartModel::memory_bytes() const {
 }
 
 absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const TriangleMesh& mesh_O,
-                                                                  const PartModelParams& params) {
+                                                                  const PartModelParams& params,
+                                                                  const StopCheck& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   if (absl::Status s = ValidateBuildInput(mesh_O, params); !s.ok()) return s;
   std::shared_ptr<PartModel> model(new PartModel());
@@ -482,10 +502,14 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   model->sampling_step_m_ = params.sampling_step_rel * D;
   model->distance_step_m_ = model->sampling_step_m_;
 
-  Subsample(dense, static_cast<float>(model->sampling_step_m_), static_cast<float>(params.normal_merge_angle_rad),
-            params.seed + 1, &model->points_O_, &model->normals_O_);
-  Subsample(dense, static_cast<float>(params.refine_step_rel * D), static_cast<float>(params.normal_merge_angle_rad),
-            params.seed + 2, &model->refine_points_O_, &model->refine_normals_O_);
+  const float merge = static_cast<float>(params.normal_merge_angle_rad);
+  absl::Status sampled = Subsample(dense, static_cast<float>(model->sampling_step_m_), merge, params.seed + 1,
+                                   &model->points_O_, &model->normals_O_, stop);
+  if (sampled.ok()) {
+    sampled = Subsample(dense, static_cast<float>(params.refine_step_rel * D), merge, params.seed + 2,
+                        &model->refine_points_O_, &model->refine_normals_O_, stop);
+  }
+  if (!sampled.ok()) return sampled;
   const int n = static_cast<int>(model->points_O_.size());
   if (n > 65535) {
     return absl::InvalidArgumentError(
@@ -495,18 +519,21 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
   for (int i = 0; i < n; ++i) model->X_LO_[i] = LocalFrameOf(model->points_O_[i], model->normals_O_[i]);
 
   model->num_distance_bins_ = static_cast<int>(std::floor(D / model->distance_step_m_)) + 1;
-  FeatureTable table = BuildFeatureTable(*model, params.common_feature_share);
-  model->offsets_ = std::move(table.offsets);
-  model->entries_ = std::move(table.entries);
-  model->common_cell_min_entries_ = table.common_cell_min_entries;
+  absl::StatusOr<FeatureTable> table = BuildFeatureTable(*model, params.common_feature_share, stop);
+  if (!table.ok()) return table.status();
+  model->offsets_ = std::move(table->offsets);
+  model->entries_ = std::move(table->entries);
+  model->common_cell_min_entries_ = table->common_cell_min_entries;
 
-  Visibility visibility = BuildVisibility(*model, dense.points, params.visibility_views);
-  model->view_dirs_O_ = std::move(visibility.view_dirs_O);
-  model->visibility_ = std::move(visibility.bits);
-  model->visibility_words_ = visibility.words;
+  absl::StatusOr<Visibility> visibility = BuildVisibility(*model, dense.points, params.visibility_views, stop);
+  if (!visibility.ok()) return visibility.status();
+  model->view_dirs_O_ = std::move(visibility->view_dirs_O);
+  model->visibility_ = std::move(visibility->bits);
+  model->visibility_words_ = visibility->words;
 
   model->symmetry_elements_O_ = model->params_.symmetry.Elements(360);
   if (params.find_turn_overs) {
+    if (absl::Status s = CheckStop(stop); !s.ok()) return s;
     absl::StatusOr<PartSymmetries> found = FindPartSymmetries(mesh_O);
     if (!found.ok()) return found.status();
     for (const Eigen::Isometry3d& e : found->elements) model->symmetry_elements_O_.push_back(e);

@@ -18,6 +18,7 @@
 #include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
+#include "engine/common/stop_check.h"
 #include "engine/mesh/triangle_mesh.h"
 
 namespace binpick {
@@ -81,8 +82,11 @@ class PartModel {
  public:
   // Samples, subsamples and hashes `mesh_O` (metres, outward CCW triangles). InvalidArgument for an empty,
   // non-finite or zero-area mesh, bad indices, or out-of-range params (e.g. more than 65535 voting points).
+  // `stop` is asked between the stages and every few hundred rows of the pair table and views of the visibility:
+  // the build returns its status when it is not OK (a caller's deadline or cancellation).
   static absl::StatusOr<std::shared_ptr<const PartModel>> Build(const TriangleMesh& mesh_O,
-                                                                const PartModelParams& params = {});
+                                                                const PartModelParams& params = {},
+                                                                const StopCheck& stop = {});
 
   // Part diameter (metres): the largest distance between two surface samples.
   double diameter_m() const { return diameter_m_; }
