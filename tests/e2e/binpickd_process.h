@@ -2,6 +2,7 @@
 // Test helper: runs the real binpickd binary on a free loopback port with a database in a temporary folder.
 // Not thread-safe; one per test.
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -61,13 +62,18 @@ class BinpickdProcess {
       args.insert(args.end(), {flag, std::string(flag) == "--listen" ? "127.0.0.1:0" : "warn"});
     }
     args.insert(args.end(), extra_flags.begin(), extra_flags.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
     pid_ = fork();
     if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      freopen(log_file_.c_str(), "w", stderr);
-      freopen(log_file_.c_str(), "a", stdout);
+      // open + dup2, not freopen: only async-signal-safe calls between fork and exec (another thread of the
+      // test may hold a stdio lock), and nothing of the parent's stdio buffers reaches the log.
+      const int log_fd = open(log_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (log_fd >= 0) {
+        dup2(log_fd, STDERR_FILENO);
+        dup2(log_fd, STDOUT_FILENO);
+      }
       execv(argv[0], argv.data());
       _exit(127);
     }

@@ -1,7 +1,8 @@
 // Crash safety: a real binpickd is killed with SIGKILL at random moments while a client writes parts, grippers,
 // cells, calibrations, part updates and pick outcomes and records every write the server acknowledged (the kill
 // comes after 0-4 acknowledged writes + 0-40 ms, so at any point of a write). After every restart PRAGMA integrity_check must be ok and every acknowledged write must be there.
-// ctest runs 50 kills; by hand: BINPICK_CRASH_KILLS=1000 [BINPICK_CRASH_SEED=S] build/bin/e2e_tests
+// ctest runs 50 kills in 2 lanes side by side (each its own binpickd and database); by hand:
+// BINPICK_CRASH_KILLS=1000 [BINPICK_CRASH_LANES=N] [BINPICK_CRASH_SEED=S] build/bin/e2e_tests
 // --gtest_filter='CrashSafetyE2E.*' (figures in README, Crash safety).
 
 #include <signal.h>
@@ -12,8 +13,10 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -259,33 +262,73 @@ void RunCycle(const std::string& db, std::mt19937* rng, Acknowledged* acked, Cyc
   EXPECT_EQ(integrity, "ok") << "after kill " << figures->kills;
 }
 
-TEST(CrashSafetyE2E, EveryAcknowledgedWriteSurvivesRepeatedKillMinus9) {
-  const int kills = EnvInt("BINPICK_CRASH_KILLS", 50);
-  std::mt19937 rng(EnvInt("BINPICK_CRASH_SEED", 14));
+// One lane of kills: its own database, writer and random moments. Lanes run side by side (2 by default), so the
+// kills cost half the wall time on two cores; each kill is checked as in one lane.
+struct Lane {
+  explicit Lane(int seed) : db(dir.file("crash.db")), rng(seed) {}
   TempDir dir;
-  const std::string db = dir.file("crash.db");
+  std::string db;
+  std::mt19937 rng;
   Acknowledged acked;
   CycleFigures figures;
+};
+
+// The final restart of `lane`, checked like the others, and binpickd serves every acknowledged resource.
+void CheckLastRestart(const Lane& lane) {
+  BinpickdProcess last(lane.db);
+  ASSERT_TRUE(last.ok()) << last.log();
+  EXPECT_EQ(IntegrityCheck(lane.db), "ok");
+  EXPECT_TRUE(MissingWrites(lane.db, lane.acked).empty());
+  client::Client c = last.NewClient();
+  int not_served = 0;
+  for (const auto& [name, revision] : lane.acked.revisions) not_served += ServedRevision(c, name) < revision ? 1 : 0;
+  EXPECT_EQ(not_served, 0) << "acknowledged resources binpickd does not serve after the last restart";
+}
+
+TEST(CrashSafetyE2E, EveryAcknowledgedWriteSurvivesRepeatedKillMinus9) {
+  const int kills = EnvInt("BINPICK_CRASH_KILLS", 50);
+  const int lanes = std::clamp(EnvInt("BINPICK_CRASH_LANES", 2), 1, std::max(1, kills));
+  const int seed = EnvInt("BINPICK_CRASH_SEED", 14);
+  std::vector<std::unique_ptr<Lane>> all;
+  for (int l = 0; l < lanes; ++l) all.push_back(std::make_unique<Lane>(seed + l));
   const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < kills && !::testing::Test::HasFatalFailure(); ++i) RunCycle(db, &rng, &acked, &figures);
+  std::vector<std::thread> threads;
+  for (int l = 0; l < lanes; ++l) {
+    threads.emplace_back([&, l] {
+      Lane& lane = *all[l];
+      const int share = kills / lanes + (l < kills % lanes ? 1 : 0);
+      for (int i = 0; i < share && !::testing::Test::HasFatalFailure(); ++i) {
+        RunCycle(lane.db, &lane.rng, &lane.acked, &lane.figures);
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("crash safety: %d kills, %lld acknowledged writes (%zu resources, %zu cells with outcomes), "
+  CycleFigures sum;
+  int64_t writes = 0;
+  size_t resources = 0, cells_with_outcomes = 0;
+  for (const auto& lane : all) {
+    const CycleFigures& f = lane->figures;
+    sum.kills += f.kills;
+    sum.failed_while_alive += f.failed_while_alive;
+    sum.integrity_failures += f.integrity_failures;
+    sum.missing += f.missing;
+    sum.total_restart_ms += f.total_restart_ms;
+    sum.max_restart_ms = std::max(sum.max_restart_ms, f.max_restart_ms);
+    writes += lane->acked.writes;
+    resources += lane->acked.revisions.size();
+    cells_with_outcomes += lane->acked.outcomes.size();
+  }
+  std::printf("crash safety: %d kills in %d lanes, %lld acknowledged writes (%zu resources, %zu cells with outcomes), "
               "%d integrity failures, %d acknowledged writes missing, %d writes failed while up; restart mean %.0f "
               "ms, max %.0f ms; %.1f s\n",
-              figures.kills, static_cast<long long>(acked.writes), acked.revisions.size(), acked.outcomes.size(),
-              figures.integrity_failures, figures.missing, figures.failed_while_alive,
-              figures.total_restart_ms / std::max(1, figures.kills), figures.max_restart_ms, seconds);
-  std::fflush(stdout);  // before the next fork, or the child's freopen prints the buffer again
-  BinpickdProcess last(db);  // the final restart, checked like the others
-  ASSERT_TRUE(last.ok()) << last.log();
-  EXPECT_EQ(IntegrityCheck(db), "ok");
-  EXPECT_TRUE(MissingWrites(db, acked).empty());
-  client::Client c = last.NewClient();  // and binpickd serves every acknowledged resource
-  int not_served = 0;
-  for (const auto& [name, revision] : acked.revisions) not_served += ServedRevision(c, name) < revision ? 1 : 0;
-  EXPECT_EQ(not_served, 0) << "acknowledged resources binpickd does not serve after the last restart";
-  EXPECT_EQ(figures.kills, kills);
-  EXPECT_GT(acked.writes, kills) << "too few writes between the kills to test anything";
+              sum.kills, lanes, static_cast<long long>(writes), resources, cells_with_outcomes, sum.integrity_failures,
+              sum.missing, sum.failed_while_alive, sum.total_restart_ms / std::max(1, sum.kills), sum.max_restart_ms,
+              seconds);
+  std::fflush(stdout);
+  for (const auto& lane : all) CheckLastRestart(*lane);
+  EXPECT_EQ(sum.kills, kills);
+  EXPECT_GT(writes, kills) << "too few writes between the kills to test anything";
 }
 
 }  // namespace
