@@ -17,6 +17,12 @@ absl::StatusOr<std::shared_ptr<const PlanarPartDetector>> BuildDetector(
   if (!t.mask_png().empty()) {
     const cv::Point2d origin = t.origin_px_size() == 2 ? cv::Point2d(t.origin_px(0), t.origin_px(1)) : cv::Point2d();
     part_template = PartTemplate2d::FromMaskPng(t.mask_png(), t.mask_mm_per_px() * 1e-3, origin);
+  } else if (part->source() == binpick::v1::PART_SOURCE_SCAN) {
+    // Taught without sensor poses: O's Z is the first sensor's oblique viewing axis, and the mesh's silhouette
+    // along it is not what a camera above the belt sees (docs/teach.md).
+    return absl::FailedPreconditionError(absl::StrCat(
+        part->name(), " was taught from scans without a 2D template (no sensor poses with the table's normal as "
+        "world Z): teach it again with --sensor-poses to pick it in 2D images"));
   } else {
     absl::StatusOr<TriangleMesh> mesh_O = ImportApiMesh(part->mesh(), "part.mesh");
     if (!mesh_O.ok()) return mesh_O.status();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "clients/cpp/json_format.h"
@@ -148,6 +149,18 @@ v1::PartTeachRecord TeachRecord(const TaughtPart& t) {
   return r;
 }
 
+// The taught 2D template as the part's template_2d (PNG mask, mm per pixel, O in the mask); false when it does not
+// encode.
+bool SetTemplate2d(const PartTemplate2d& t, v1::Template2D* out) {
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", t.mask(), png)) return false;
+  out->set_mask_png(std::string(png.begin(), png.end()));
+  out->set_mask_mm_per_px(t.m_per_px() * 1e3);
+  out->add_origin_px(t.p_mask_O().x);
+  out->add_origin_px(t.p_mask_O().y);
+  return true;
+}
+
 void PrintTaught(const TaughtPart& t, const v1::Part& stored) {
   std::printf("%s  revision %lld  source SCAN: mesh %zu triangles (%.1f mm across)\n", stored.name().c_str(),
               static_cast<long long>(stored.revision()), t.mesh_O.triangles.size(), t.mesh_O.BoundsDiagonal() * 1e3);
@@ -162,6 +175,11 @@ void PrintTaught(const TaughtPart& t, const v1::Part& stored) {
               t.fidelity.p95_m * 1e3);
   std::printf("surface seen: %.0f %%; estimated symmetry: %s\n", t.coverage.seen_share * 100.0,
               t.symmetry.description.c_str());
+  if (t.template_2d) {
+    const cv::RotatedRect& r = t.template_2d->min_area_rect_O();
+    std::printf("2D template: the silhouette above the support along O's Z, %.0f x %.0f mm, %.0f mm^2\n",
+                r.size.width * 1e3, r.size.height * 1e3, t.template_2d->area_m2() * 1e6);
+  }
   for (const std::string& w : t.warnings) std::printf("warning: %s\n", w.c_str());
 }
 
@@ -181,6 +199,10 @@ int RunTeach(const TeachOptions& o, const ClientOptions& options, bool json) {
   part->mutable_mesh()->set_unit(v1::LENGTH_UNIT_METRE);
   part->set_source(v1::PART_SOURCE_SCAN);
   *part->mutable_teach() = TeachRecord(*taught);
+  if (taught->template_2d && !SetTemplate2d(*taught->template_2d, part->mutable_template_2d())) {
+    std::fprintf(stderr, "binpick: teach: the 2D template did not encode as PNG (nothing stored)\n");
+    return 2;
+  }
   if (!o.grasps.empty()) {
     if (absl::Status s = LoadGraspPointsFile(o.grasps, part); !s.ok()) {
       std::fprintf(stderr, "binpick: %s (nothing stored)\n", std::string(s.message()).c_str());

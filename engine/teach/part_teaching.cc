@@ -88,10 +88,42 @@ absl::StatusOr<std::vector<SegmentedScan>> SegmentAll(const std::vector<TeachSca
     t.part_points = static_cast<int64_t>(s->part_S.size());
     t.support_planes = s->support_planes;
     t.clusters = s->clusters;
+    t.attached_clusters = s->attached_clusters;
+    t.attached_points = s->attached_points;
     out->scans.push_back(t);
     segmented.push_back(std::move(*s));
   }
   return segmented;
+}
+
+// Every scan's part points in O (at out->scans[k].X_OS), merged, leaving out scan `skip` (-1: none).
+PointCloud MergedInO(const std::vector<SegmentedScan>& segmented, const TaughtPart& out, int skip) {
+  PointCloud merged;
+  for (size_t k = 0; k < segmented.size(); ++k) {
+    if (static_cast<int>(k) != skip) AppendCloud(TransformCloud(segmented[k].part_S, out.scans[k].X_OS), &merged);
+  }
+  return merged;
+}
+
+// Without sensor poses, from 3 scans on: each scan after the first refined against all the others
+// (RefineAgainstAll), so the scans aligned before the part was turned over are held by that scan too.
+absl::Status RefineJointly(const std::vector<SegmentedScan>& segmented, const TeachParams& params, TaughtPart* out) {
+  for (size_t k = 1; k < segmented.size(); ++k) {
+    std::vector<SeenView> others;
+    for (size_t j = 0; j < segmented.size(); ++j) {
+      if (j != k) others.push_back({&segmented[j], out->scans[j].X_OS});
+    }
+    TaughtScan& t = out->scans[k];
+    ScanAlignment current;
+    current.X_OS = t.X_OS, current.overlap = t.overlap, current.rms_m = t.icp_rms_m;
+    current.free_space_violation = t.free_space_violation, current.support_contact = t.support_contact;
+    absl::StatusOr<ScanAlignment> a = RefineAgainstAll(MergedInO(segmented, *out, static_cast<int>(k)), segmented[k],
+                                                       others, current, params.alignment);
+    if (!a.ok()) return a.status();
+    t.X_OS = a->X_OS, t.overlap = a->overlap, t.icp_rms_m = a->rms_m;
+    t.free_space_violation = a->free_space_violation, t.support_contact = a->support_contact;
+  }
+  return absl::OkStatus();
 }
 
 // Puts every scan's part points into O; returns them merged (not yet cleaned).
@@ -113,6 +145,7 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
     t.icp_rms_m = a->rms_m;
     t.free_space_violation = a->free_space_violation;
     t.by_sensor_pose = by_pose;
+    t.support_contact = a->support_contact;
     if (by_pose && a->overlap < params.alignment.min_overlap) {
       out->warnings.push_back(absl::StrCat(ScanName(scans[k], k), " overlaps the scans before it by only ",
                                            std::round(a->overlap * 100.0), " %: its sensor pose was kept unchecked"));
@@ -120,7 +153,9 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
     AppendCloud(TransformCloud(segmented[k].part_S, a->X_OS), &reference_O);
     earlier.push_back({&segmented[k], a->X_OS});
   }
-  return reference_O;
+  if (by_pose || scans.size() < 3 || !params.joint_refinement) return reference_O;
+  if (absl::Status s = RefineJointly(segmented, params, out); !s.ok()) return s;
+  return MergedInO(segmented, *out, -1);
 }
 
 void AddCoverageWarnings(const TeachParams& params, TaughtPart* out) {
@@ -133,6 +168,25 @@ void AddCoverageWarnings(const TeachParams& params, TaughtPart* out) {
         std::round(params.min_coverage * 100.0), " % wanted): the acceptance test predicts visibility from the "
         "guessed sides too, so detections of the part lying on an unseen side are not meaningful; scan it from "
         "the other faces (turn it over)"));
+  }
+}
+
+// The 2D template from the first scan's support (in O), or the warning why there is none.
+void AddTemplate2d(const TeachScan& first, const SegmentedScan& segmented, const TeachParams& params, TaughtPart* out) {
+  if (!first.X_WS || !segmented.support_plane_S) {
+    out->warnings.push_back(first.X_WS ? "no 2D template: the first scan shows no support plane"
+                                       : "no 2D template: without sensor poses O is the first scan's sensor frame, "
+                                         "whose Z axis is its viewing direction, not the support's normal (the "
+                                         "surface's silhouette along it is a tilted view); teach with --sensor-poses "
+                                         "to pick this part in 2D images");
+    return;
+  }
+  absl::StatusOr<PartTemplate2d> t =
+      TeachTemplate2d(out->mesh_O, out->merged_O, PlaneInO(*segmented.support_plane_S, *first.X_WS), params.template_2d);
+  if (t.ok()) {
+    out->template_2d = std::move(*t);
+  } else {
+    out->warnings.push_back(std::string(t.status().message()));
   }
 }
 
@@ -167,6 +221,7 @@ absl::StatusOr<TaughtPart> TeachPartFromScans(const std::vector<TeachScan>& scan
         "the stored surface is open where the part was never seen (", std::round(out.trimmed_area_share * 100.0),
         " % of the closed reconstruction removed): gripper collision with those sides is not checked"));
   }
+  AddTemplate2d(scans[0], (*segmented)[0], params, &out);
   out.seconds = SecondsSince(t0);
   return out;
 }

@@ -22,6 +22,7 @@
 #include "engine/teach/scan_segmentation.h"
 #include "engine/teach/surface_reconstruction.h"
 #include "engine/teach/teach_coverage.h"
+#include "engine/teach/teach_template_2d.h"
 
 namespace binpick {
 
@@ -37,12 +38,15 @@ struct TeachParams {
   int max_scans = 4;
   ScanSegmentationParams segmentation;
   ScanAlignmentParams alignment;
+  // Without sensor poses, from 3 scans on: each scan refined once more against all the others (RefineAgainstAll).
+  bool joint_refinement = true;
   double resample_m = 0.0015;      // voxel edge of the merged cloud
   int outlier_neighbours = 12;     // statistical outlier removal: mean distance to this many neighbours ...
   double outlier_stddev = 2.5;     // ... more than this many standard deviations above the mean = an outlier
   SurfaceReconstructionParams surface;
   double seen_distance_m = 0.003;  // coverage and symmetry: a surface point this near a scan point was seen
   double min_coverage = 0.8;       // below this share of the surface seen, the reply warns
+  TeachTemplate2dParams template_2d;
 };
 
 // One scan's figures.
@@ -50,11 +54,14 @@ struct TaughtScan {
   std::string name;
   int64_t input_points = 0, prepared_points = 0, support_points = 0, part_points = 0;
   int support_planes = 0, clusters = 0;
+  int attached_clusters = 0;  // clusters kept with the largest as pieces of the part (SegmentedScan)
+  int64_t attached_points = 0;
   Eigen::Isometry3d X_OS = Eigen::Isometry3d::Identity();  // the scan's sensor in O
   double overlap = 1.0;   // alignment fitness against the scans before it (1 for the first)
   double icp_rms_m = 0.0;
   double free_space_violation = 0.0;  // of the alignment (ScanAlignment::free_space_violation)
   bool by_sensor_pose = false;
+  bool support_contact = false;  // moved onto its support contact (ScanAlignment::support_contact)
 };
 
 struct TaughtPart {
@@ -68,6 +75,9 @@ struct TaughtPart {
   SurfaceFidelity fidelity;   // of merged_O to mesh_O
   TeachCoverage coverage;
   EstimatedSymmetry symmetry;
+  // The 2D template (TeachTemplate2d): with sensor poses whose world Z is the first scan's table normal; else
+  // unset, and a warning says why.
+  std::optional<PartTemplate2d> template_2d;
   std::vector<std::string> warnings;  // honest limits: unseen sides, low coverage, weak alignment
   double seconds = 0.0;
 };

@@ -9,6 +9,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "absl/strings/str_cat.h"
 #include "engine/common/percentile.h"
 #include "engine/mesh/triangle_mesh.h"
@@ -181,7 +183,102 @@ ScanAlignment PolishWinner(const AlignmentSetup& setup, const PointCloud& refere
   return better ? polished : winner;
 }
 
+using Plane = Eigen::Hyperplane<double, 3>;
+
+// The contact plane for `table_O` (a scan's table in O): another view's table within the limits, else the plane of
+// the other views' points facing it (with the spread of those points: 0 when taken from a table).
+std::optional<Plane> ContactPlane(const Plane& table_O, const std::vector<SeenView>& others,
+                                  const SupportContactParams& params, double* min_spread_m) {
+  const double cos_max = std::cos(params.contact_max_deg * M_PI / 180.0);
+  *min_spread_m = std::numeric_limits<double>::infinity();
+  for (const SeenView& v : others) {
+    if (!params.contact_from_tables || v.scan == nullptr || !v.scan->support_plane_S) continue;
+    const Plane other = PlaneInO(*v.scan->support_plane_S, v.X_OS);
+    const Eigen::Vector3d on_other = -other.offset() * other.normal();
+    if (other.normal().dot(table_O.normal()) > cos_max && std::abs(table_O.signedDistance(on_other)) < params.contact_max_m) {
+      return other;
+    }
+  }
+  std::vector<Eigen::Vector3d> contact;
+  for (const SeenView& v : others) {
+    if (v.scan == nullptr) continue;
+    for (size_t i = 0; i < v.scan->part_S.size(); ++i) {
+      const Eigen::Vector3d p = v.X_OS * v.scan->part_S.points[i].cast<double>();
+      const Eigen::Vector3d n = v.X_OS.linear() * v.scan->part_S.normals[i].cast<double>();
+      // Seen normals point toward their sensor, outward on the part: the face on the table faces against its normal.
+      if (n.dot(table_O.normal()) < -0.9 && std::abs(table_O.signedDistance(p)) < params.contact_max_m) {
+        contact.push_back(p);
+      }
+    }
+  }
+  if (static_cast<int>(contact.size()) < params.contact_min_points) return std::nullopt;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : contact) mean += p;
+  mean /= static_cast<double>(contact.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : contact) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov / static_cast<double>(contact.size()));
+  *min_spread_m = std::sqrt(std::max(0.0, eig.eigenvalues()[1]));
+  Eigen::Vector3d normal = eig.eigenvectors().col(0);
+  if (normal.dot(table_O.normal()) < 0.0) normal = -normal;
+  return Plane(normal, mean);
+}
+
 }  // namespace
+
+std::optional<Eigen::Isometry3d> SupportContactCorrection(const SegmentedScan& scan, const Eigen::Isometry3d& X_OS,
+                                                          const std::vector<SeenView>& others,
+                                                          const SupportContactParams& params) {
+  if (!scan.support_plane_S || scan.part_S.empty()) return std::nullopt;
+  const Plane table_O = PlaneInO(*scan.support_plane_S, X_OS);
+  double spread_m = 0.0;
+  const std::optional<Plane> contact = ContactPlane(table_O, others, params, &spread_m);
+  if (!contact) return std::nullopt;
+  // Turn the table about the part's foot on it onto the contact's normal (when the contact fixes the tilt), then
+  // move it along that normal onto the contact.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : scan.part_S.points) centre += X_OS * p.cast<double>();
+  const Eigen::Vector3d foot = table_O.projection(centre / static_cast<double>(scan.part_S.size()));
+  const bool tilt = spread_m >= params.contact_min_spread_m;
+  const Eigen::Matrix3d R = tilt ? Eigen::Quaterniond::FromTwoVectors(table_O.normal(), contact->normal())
+                                       .toRotationMatrix()
+                                 : Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d n = R * table_O.normal();
+  const Eigen::Vector3d lift = -contact->signedDistance(foot) * n;
+  Eigen::Isometry3d C = Eigen::Isometry3d::Identity();
+  C.linear() = R;
+  C.translation() = foot - R * foot + lift;
+  if (lift.norm() > params.contact_max_m || Eigen::AngleAxisd(R).angle() > params.contact_max_deg * M_PI / 180.0) {
+    return std::nullopt;
+  }
+  return C * X_OS;
+}
+
+namespace {
+
+// The winner moved onto its support contact (SupportContactCorrection), kept while the free space agrees. Its
+// overlap usually drops: the sliding the contact undoes was what had raised it (the elbow's turned-over scan: 44 ->
+// 30 %, 2.7 -> 1.1 mm at the part).
+ScanAlignment ContactStep(const AlignmentSetup& setup, const PointCloud& reference_O, const SegmentedScan& scan,
+                          const std::vector<SeenView>& earlier, const ScanAlignment& winner,
+                          const ScanAlignmentParams& params) {
+  const std::optional<Eigen::Isometry3d> X_OS = SupportContactCorrection(scan, winner.X_OS, earlier, params.contact);
+  if (!X_OS) return winner;
+  ScanAlignment moved = winner;
+  moved.X_OS = *X_OS;
+  moved.overlap = OverlapShare(reference_O, scan.part_S, moved.X_OS, params.inlier_distance_m);
+  moved.free_space_violation =
+      FreeSpaceViolationBothWays(setup, reference_O, scan.part_S, moved.X_OS, params.free_space_tolerance_m);
+  moved.support_contact = true;
+  return moved.free_space_violation <= params.max_free_space_violation ? moved : winner;
+}
+
+}  // namespace
+
+Eigen::Hyperplane<double, 3> PlaneInO(const Eigen::Hyperplane<double, 3>& plane_S, const Eigen::Isometry3d& X_OS) {
+  const Eigen::Vector3d n_O = X_OS.linear() * plane_S.normal();
+  return Eigen::Hyperplane<double, 3>(n_O, X_OS * (-plane_S.offset() * plane_S.normal()));
+}
 
 double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, const Eigen::Isometry3d& X_OS,
                     double distance_m) {
@@ -217,7 +314,18 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
         " % of the points of one scan into space another saw through, or below its table, left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
         "or give the sensor poses."));
   }
-  return best;
+  return params.use_support_contact ? ContactStep(*setup, reference_O, scan, earlier, best, params) : best;
+}
+
+absl::StatusOr<ScanAlignment> RefineAgainstAll(const PointCloud& others_O, const SegmentedScan& scan,
+                                               const std::vector<SeenView>& others, const ScanAlignment& current,
+                                               const ScanAlignmentParams& params) {
+  absl::StatusOr<AlignmentSetup> setup = Setup(others_O, scan, others, params);
+  if (!setup.ok()) return setup.status();
+  ScanAlignment refined = PolishWinner(*setup, others_O, scan.part_S, current, params);
+  if (params.use_support_contact) refined = ContactStep(*setup, others_O, scan, others, refined, params);
+  refined.hypotheses_tried = current.hypotheses_tried;
+  return refined.free_space_violation <= params.max_free_space_violation ? refined : current;
 }
 
 absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const SegmentedScan& scan,
@@ -232,8 +340,13 @@ absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O,
   given.free_space_violation =
       FreeSpaceViolationBothWays(*setup, reference_O, scan_S, X_OS_init, params.free_space_tolerance_m);
   const ScanAlignment refined = RefineOne(*setup, reference_O, scan_S, X_OS_init.inverse(), params);
-  return refined.overlap > given.overlap && refined.free_space_violation <= params.max_free_space_violation ? refined
-                                                                                                          : given;
+  // A known pose is moved only when ICP finds clearly more overlap without putting more of either scan into space
+  // the other saw through: a scan that shares only the part's sides with the others (turned over) slides along them
+  // to more overlap (the elbow's true pose: 32 % overlap, free space 0 %; ICP: 42 %, 1.1 %, 14 mm / 2.2 deg off).
+  const bool better = refined.overlap >= given.overlap + params.min_refine_gain &&
+                      refined.free_space_violation <= given.free_space_violation + params.max_refine_free_space_rise &&
+                      refined.free_space_violation <= params.max_free_space_violation;
+  return better ? refined : given;
 }
 
 }  // namespace binpick

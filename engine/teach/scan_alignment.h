@@ -10,6 +10,7 @@
 // enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
 // deterministic.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,17 @@
 #include "engine/teach/scan_segmentation.h"
 
 namespace binpick {
+
+struct SupportContactParams {
+  double contact_max_m = 0.004;
+  double contact_max_deg = 4.0;
+  int contact_min_points = 40;
+  double contact_min_spread_m = 0.005;  // standard deviation of the contact points in the plane, both directions
+  // Whether another scan's nearly coinciding table counts as the contact (the same face down). Off: the tables'
+  // RANSAC normals differ by 0.1-0.2 deg, and with two turntable scans of the elbow the table-to-table move cost the
+  // taught model its strictly right detection on a table (PartTeaching.TeachesTheElbowFromTwoScans...).
+  bool contact_from_tables = false;
+};
 
 struct ScanAlignmentParams {
   int references = 60;               // scan reference points that vote (best first by PpfVoting's heuristic)
@@ -35,6 +47,14 @@ struct ScanAlignmentParams {
   double max_free_space_violation = 0.05;
   double free_space_tolerance_m = 0.004;
   double depth_cell_m = 0.003;
+  // With a known sensor pose, ICP's pose replaces it only when its overlap is at least min_refine_gain higher and
+  // its free-space violation at most max_refine_free_space_rise higher (RefineScanAlignment).
+  double min_refine_gain = 0.02;
+  double max_refine_free_space_rise = 0.002;
+  // Without sensor poses, the aligned scan is moved onto its support contact (SupportContactCorrection) when that
+  // raises its free-space violation by at most max_refine_free_space_rise.
+  bool use_support_contact = true;
+  SupportContactParams contact;
   IcpParams icp;
 };
 
@@ -54,6 +74,7 @@ struct ScanAlignment {
   // below its table's plane, and for each earlier view the same share of this scan's points against that view.
   double free_space_violation = 0.0;
   int hypotheses_tried = 0;
+  bool support_contact = false;  // moved onto its support contact (SupportContactCorrection)
 };
 
 // Coarse-to-fine alignment of scan.part_S (S, normals toward the sensor) onto reference_O (O, normals outward).
@@ -66,11 +87,36 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
                                              const std::vector<SeenView>& earlier, const ScanAlignmentParams& params,
                                              const std::string& what);
 
-// ICP only, from X_OS_init (a known sensor pose). The result keeps X_OS_init when ICP does not improve the
-// overlap (or when the refined pose breaks the free-space check); its overlap says how well the scans agree.
+// The joint pass without sensor poses: a scan already aligned (`current`) refined against all the other scans
+// (others_O merged, `others` what each saw), then moved onto its support contact; kept when the free space agrees.
+// A scan aligned early saw only the scans before it: the later ones (the part turned over) constrain it too.
+absl::StatusOr<ScanAlignment> RefineAgainstAll(const PointCloud& others_O, const SegmentedScan& scan,
+                                               const std::vector<SeenView>& others, const ScanAlignment& current,
+                                               const ScanAlignmentParams& params);
+
+// ICP only, from X_OS_init (a known sensor pose). The result keeps X_OS_init unless ICP raises the overlap by
+// min_refine_gain without raising the free-space violation by more than max_refine_free_space_rise (nor past
+// max_free_space_violation); its overlap says how well the scans agree.
 absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const SegmentedScan& scan,
                                                   const std::vector<SeenView>& earlier,
                                                   const Eigen::Isometry3d& X_OS_init, const ScanAlignmentParams& params);
+
+// The support contact: in every scan the part rests on its table, so the table's plane is a plane the part touches.
+// Scans that share only the part's sides with the others (one turned over) leave ICP free to tilt and lift them
+// along those sides (the elbow's turned-over scan: 2.7 mm / 1.9 deg at the part, without poses); the contact fixes
+// those three degrees of freedom. Scan k's table plane in O (at X_OS) is moved onto its contact: the table plane of
+// another scan that nearly coincides with it (the same face down: within contact_max_deg and contact_max_m), else the
+// plane fitted to the other scans' points that face the table squarely (normals against its normal within
+// 25 deg) and lie within contact_max_m of it (the face the part rests on, seen by another scan; at least
+// contact_min_points; spread too little in one direction: only the height is corrected). Returns the corrected
+// X_OS; nullopt when the scan has no table, no contact is seen, or the correction would be larger than
+// contact_max_m / contact_max_deg.
+std::optional<Eigen::Isometry3d> SupportContactCorrection(const SegmentedScan& scan, const Eigen::Isometry3d& X_OS,
+                                                          const std::vector<SeenView>& others,
+                                                          const SupportContactParams& params = {});
+
+// plane_S (a plane in S) in O.
+Eigen::Hyperplane<double, 3> PlaneInO(const Eigen::Hyperplane<double, 3>& plane_S, const Eigen::Isometry3d& X_OS);
 
 // Share of cloud_S's points that lie, at X_OS, within distance_m of a point of reference_O.
 double OverlapShare(const PointCloud& reference_O, const PointCloud& cloud_S, const Eigen::Isometry3d& X_OS,

@@ -52,6 +52,23 @@ std::vector<std::vector<int32_t>> EuclideanClusters(const PointCloud& cloud, dou
   return clusters;
 }
 
+// The clusters after the first (the largest) with at least min_points that come within attach_m of it: their
+// indices into `clusters`.
+std::vector<size_t> ClustersTouchingTheLargest(const PointCloud& cloud, const std::vector<std::vector<int32_t>>& clusters,
+                                               double attach_m, size_t min_points) {
+  std::vector<Eigen::Vector3f> largest;
+  for (const int32_t i : clusters[0]) largest.push_back(cloud.points[i]);
+  const PointGrid grid(&largest, static_cast<float>(attach_m));
+  std::vector<size_t> touching;
+  for (size_t c = 1; c < clusters.size() && clusters[c].size() >= min_points; ++c) {
+    const bool touches = std::any_of(clusters[c].begin(), clusters[c].end(), [&](int32_t i) {
+      return grid.Nearest(cloud.points[i], static_cast<float>(attach_m)) >= 0;
+    });
+    if (touches) touching.push_back(c);
+  }
+  return touching;
+}
+
 // Median distance from a point to its nearest neighbour (over an even stride of at most 2000 points), capped at
 // 20 mm.
 double MedianSpacing(const PointCloud& cloud) {
@@ -143,17 +160,28 @@ absl::StatusOr<SegmentedScan> SegmentPartInScan(const PointCloud& cloud_S, const
         out.support_planes, " support plane(s), largest object left ", clusters.empty() ? 0 : clusters[0].size(),
         " points (at least ", params.min_part_points, " needed). Check the units and that the part is in view."));
   }
-  if (clusters.size() > 1) out.second_cluster_points = static_cast<int64_t>(clusters[1].size());
+  std::vector<size_t> kept{0};
+  const size_t attach_min_points = static_cast<size_t>(std::ceil(params.attach_min_share * clusters[0].size()));
+  for (const size_t c : ClustersTouchingTheLargest(off_support, clusters, params.attach_gaps * gap_m, attach_min_points)) {
+    kept.push_back(c);
+    ++out.attached_clusters;
+    out.attached_points += static_cast<int64_t>(clusters[c].size());
+  }
+  for (size_t c = 1; c < clusters.size() && out.second_cluster_points == 0; ++c) {
+    if (std::find(kept.begin(), kept.end(), c) == kept.end()) out.second_cluster_points = clusters[c].size();
+  }
   if (out.second_cluster_points >= params.min_part_points &&
       out.second_cluster_points >= params.second_object_share * static_cast<double>(clusters[0].size())) {
     return absl::InvalidArgumentError(absl::StrCat(
         what, " shows two objects (", clusters[0].size(), " and ", out.second_cluster_points,
-        " points, more than ", std::round(gap_m * 1e4) / 10.0, " mm apart): put the part alone on the support, or give "
+        " points, more than ", std::round(params.attach_gaps * gap_m * 1e4) / 10.0, " mm apart): put the part alone on the support, or give "
         "a box around it."));
   }
-  for (const int32_t i : clusters[0]) {
-    out.part_S.points.push_back(off_support.points[i]);
-    out.part_S.normals.push_back(off_support.normals[i]);
+  for (const size_t c : kept) {
+    for (const int32_t i : clusters[c]) {
+      out.part_S.points.push_back(off_support.points[i]);
+      out.part_S.normals.push_back(off_support.normals[i]);
+    }
   }
   out.seen_S = std::move(off_support);
   return out;

@@ -3,8 +3,8 @@
 // table, an empty bin floor), seen from a sensor S. The scan is voxel-subsampled and given normals toward the
 // sensor (PrepareScene), its support planes (EstimateSupportPlanes_S, RANSAC) and everything within a clearance of
 // them or behind them are removed, the rest (optionally cropped to a box in S) is split into Euclidean clusters
-// (flood fill over a PointGrid), and the largest cluster is the part. A second cluster of comparable size means two
-// objects (InvalidArgument: the teach step cannot tell which one is the part). Stateless free function;
+// (flood fill over a PointGrid), and the largest cluster is the part, with the clusters that come within 1.5 gaps
+// of it (pieces of a sparse scan). A second cluster of comparable size farther away means two objects (InvalidArgument: the teach step cannot tell which one is the part). Stateless free function;
 // thread-safe; deterministic.
 
 #include <optional>
@@ -29,6 +29,13 @@ struct ScanSegmentationParams {
   // A second cluster with at least this share of the largest one's points (and min_part_points) is a second
   // object: the scan is refused.
   double second_object_share = 0.25;
+  // Clusters that come within attach_gaps times the cluster gap of the largest are pieces of the part, kept with
+  // it: a sparse scan or model file splits at its thin places (the opencv-doc parasaurolophus lost 16 % of its
+  // points that way); a second object put apart on the support, as teaching asks, lies farther.
+  double attach_gaps = 1.5;
+  // ... when they hold at least this share of its points: smaller specks near the part are the sensor's mixed
+  // pixels at its edges (kept, they cost the elbow's surface its fidelity: p95 1.0 -> 10 mm).
+  double attach_min_share = 0.02;
   // A cloud whose own normals face its sensor less often than this is not one view (a model file, a merged scan):
   // its normals' orientation is kept (PrepareScene would turn them all toward the origin of S).
   double single_view_facing_share = 0.9;
@@ -58,7 +65,9 @@ struct SegmentedScan {
   int64_t support_points = 0;     // removed as the support (planes)
   int support_planes = 0;
   int clusters = 0;               // clusters with at least min_part_points
-  int64_t second_cluster_points = 0;
+  int64_t second_cluster_points = 0;  // the largest cluster not kept with the part (0: none)
+  int attached_clusters = 0;          // clusters kept with the largest (within attach_gaps gaps of it) ...
+  int64_t attached_points = 0;        // ... and their points
   bool own_normals = false;       // the cloud's own normal orientation was kept (not one view)
 };
 

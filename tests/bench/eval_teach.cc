@@ -16,7 +16,9 @@
 #include <cstdio>
 #include <algorithm>
 #include <cstdlib>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/cloud/cloud_io.h"
@@ -54,14 +56,19 @@ std::vector<TeachScanView> TeachViews(int n, bool flip) {
   return views;
 }
 
-void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Eigen::Isometry3d& X_OC) {
+// Each scan's placement against the truth: its sensor's position and turn, and the error at the part (its
+// bounding-box centre c, as that scan saw it, placed into O by the taught and by the true X_OS).
+void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Eigen::Isometry3d& X_OC,
+                 const Eigen::Vector3d& c_C) {
   for (size_t k = 0; k < t.scans.size(); ++k) {
     const Eigen::Isometry3d X_OS = X_OC * truth.X_WO[k].inverse() * truth.X_WS[k];
     const double mm = (t.scans[k].X_OS.translation() - X_OS.translation()).norm() * 1e3;
     const double deg = Eigen::AngleAxisd(t.scans[k].X_OS.linear().transpose() * X_OS.linear()).angle() / kDeg;
+    const Eigen::Vector3d c_S = X_OS.inverse() * X_OC * c_C;
     std::printf("  scan %zu: %lld part points, overlap %.0f %%, free-space violation %.1f %%, sensor pose error %.2f mm "
-                "%.2f deg\n", k + 1, static_cast<long long>(t.scans[k].part_points), 100.0 * t.scans[k].overlap,
-                100.0 * t.scans[k].free_space_violation, mm, deg);
+                "%.2f deg, at the part %.2f mm%s\n", k + 1, static_cast<long long>(t.scans[k].part_points),
+                100.0 * t.scans[k].overlap, 100.0 * t.scans[k].free_space_violation, mm, deg,
+                1e3 * (t.scans[k].X_OS * c_S - X_OS * c_S).norm(), t.scans[k].support_contact ? " (support contact)" : "");
   }
   std::printf("  merged %zu points, %zu triangles; surface distance median %.3f p95 %.3f mm; seen %.1f %%; "
               "symmetry %s; teach %.2f s\n", t.merged_O.size(), t.mesh_O.triangles.size(), t.fidelity.median_m * 1e3,
@@ -88,13 +95,20 @@ std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_tr
   return scans;
 }
 
-// The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT and EVAL_TEACH_RESAMPLE_MM to try
-// others.
+// The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT, EVAL_TEACH_RESAMPLE_MM and
+// EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support contact,
+// EVAL_TEACH_NO_JOINT=1 without the joint pass; EVAL_TEACH_REFINE_GAIN / _RISE set when a known sensor pose gives
+// way to ICP's (1e-9 / 1: as before session 11, whenever the overlap rises).
 TeachParams EvalTeachParams() {
   TeachParams params;
   if (const char* v = std::getenv("EVAL_TEACH_POISSON_DEPTH")) params.surface.depth = std::atoi(v);
   if (const char* v = std::getenv("EVAL_TEACH_POINT_WEIGHT")) params.surface.point_weight = std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_RESAMPLE_MM")) params.resample_m = 1e-3 * std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_ATTACH_GAPS")) params.segmentation.attach_gaps = std::atof(v);
+  params.alignment.use_support_contact = std::getenv("EVAL_TEACH_NO_CONTACT") == nullptr;
+  params.joint_refinement = std::getenv("EVAL_TEACH_NO_JOINT") == nullptr;
+  if (const char* v = std::getenv("EVAL_TEACH_REFINE_GAIN")) params.alignment.min_refine_gain = std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_REFINE_RISE")) params.alignment.max_refine_free_space_rise = std::atof(v);
   return params;
 }
 
@@ -113,7 +127,8 @@ absl::StatusOr<TeachRun> TeachFromScans(const EvalPart& cad) {
   if (!taught.ok()) return taught.status();
   run.taught = std::move(*taught);
   run.X_OC = posed ? run.rendered.X_WO[0] : run.rendered.X_WS[0].inverse() * run.rendered.X_WO[0];
-  PrintTaught(run.taught, run.rendered, run.X_OC);
+  const Eigen::AlignedBox3d box = cad.mesh_O.Bounds();
+  PrintTaught(run.taught, run.rendered, run.X_OC, box.center());
   return run;
 }
 
@@ -182,6 +197,39 @@ void PrintComparison(const EvalPart& cad, const Tally& c, const Tally& t, const 
               Percentile(c.flat_trans_mm, 0.5), Percentile(t.flat_trans_mm, 0.5));
 }
 
+std::string TestFigures(const VerificationResult& v) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "inliers %.3f, visible %.2f, p %.1e, boundary %.2f, %s", v.inlier_fraction,
+                v.visible_fraction, v.p_value, v.boundary_continuation, v.accepted ? "accepted" : "REJECTED");
+  return buf;
+}
+
+// The instances one model finds and the other does not (the same seeded scenes, instance by instance): for each
+// that the CAD finds and the taught model misses, its visibility, which CAD axis points up and both models'
+// acceptance tests at its true pose (a true pose the taught model's test rejects = the surface's visibility
+// prediction or its points; accepted = the search did not reach it).
+void PrintInstanceDiff(const Tally& cad, const Tally& taught, const char* pile) {
+  std::map<std::pair<int, int>, const eval3d::InstanceOutcome*> by_cad;
+  for (const eval3d::InstanceOutcome& o : cad.outcomes) by_cad[{o.seed, o.instance}] = &o;
+  int lost = 0, gained = 0, lost_rejected = 0;
+  std::map<std::string, int> lost_by_up, visible_by_up;
+  for (const eval3d::InstanceOutcome& o : taught.outcomes) {
+    const auto it = by_cad.find({o.seed, o.instance});
+    if (it == by_cad.end()) continue;
+    ++visible_by_up[o.up];
+    gained += o.found && !it->second->found;
+    if (o.found || !it->second->found) continue;
+    ++lost, ++lost_by_up[o.up], lost_rejected += !o.at_truth.accepted;
+    std::printf("  %s: seed %d instance %d (visible %.2f, CAD %s up) found by CAD only; at its true pose taught: %s;"
+                " CAD: %s\n", pile, o.seed, o.instance, o.visible_fraction, o.up.c_str(),
+                TestFigures(o.at_truth).c_str(), TestFigures(it->second->at_truth).c_str());
+  }
+  std::string ups;
+  for (const auto& [up, n] : visible_by_up) ups += " " + up + " " + std::to_string(lost_by_up[up]) + "/" + std::to_string(n);
+  std::printf("  %s: found by CAD only %d (the taught test rejects the true pose of %d), by taught only %d; lost / "
+              "visible by the CAD axis up:%s\n", pile, lost, lost_rejected, gained, ups.c_str());
+}
+
 void PrintHeader() {
   std::printf("| part | pile | recall CAD | recall taught | top-4 precision CAD | taught | rot p50 deg CAD / taught |"
               " trans p50 mm CAD / taught | flat rot p50 | flat trans p50 |\n");
@@ -214,6 +262,9 @@ void EvalPart3d(EvalPart& cad, int num_scenes, int instances) {
       g_failed = true;
       continue;
     }
+    std::printf("%s: model diameter %.1f mm (CAD %.1f), %zu refine points (CAD %zu)\n", v.name.c_str(),
+                1e3 * model->model->diameter_m(), 1e3 * cad.model->diameter_m(), model->model->refine_points_O().size(),
+                cad.model->refine_points_O().size());
     Tally random, settled;
     g_failed |= eval3d::EvalPiles(*model, cad, v.X_OC, num_scenes, instances, &random, &settled) > 0;
     eval3d::PrintTally(cad, ("random drop, " + v.name).c_str(), random);
@@ -222,6 +273,8 @@ void EvalPart3d(EvalPart& cad, int num_scenes, int instances) {
     PrintHeader();
     PrintComparison(cad, cad_random, random, "random drop");
     PrintComparison(cad, cad_settled, settled, "settled");
+    PrintInstanceDiff(cad_random, random, "random drop");
+    PrintInstanceDiff(cad_settled, settled, "settled");
   }
 }
 
@@ -245,7 +298,8 @@ void EvalRealScans() {
     g_failed = true;
     return;
   }
-  absl::StatusOr<TaughtPart> taught = TeachPartFromScans({{as_scan->cloud, std::nullopt, "parasaurolophus_6700.ply"}});
+  absl::StatusOr<TaughtPart> taught =
+      TeachPartFromScans({{as_scan->cloud, std::nullopt, "parasaurolophus_6700.ply"}}, EvalTeachParams());
   absl::StatusOr<std::shared_ptr<const PartModel>> cad = PartModel::Build(*mesh);
   absl::StatusOr<std::shared_ptr<const PartModel>> model =
       taught.ok() ? PartModel::Build(taught->mesh_O) : absl::StatusOr<std::shared_ptr<const PartModel>>(taught.status());
@@ -259,10 +313,12 @@ void EvalRealScans() {
               taught->mesh_O.triangles.size(), taught->fidelity.median_m * 1e3, taught->fidelity.p95_m * 1e3,
               100.0 * taught->coverage.seen_share, taught->seconds);
   const TaughtScan& ts = taught->scans[0];
-  std::printf("  scan: %lld points, %lld prepared, %lld on %d support plane(s), %d cluster(s), part %lld points; "
-              "merged %zu points\n", static_cast<long long>(ts.input_points), static_cast<long long>(ts.prepared_points),
+  std::printf("  scan: %lld points, %lld prepared, %lld on %d support plane(s), %d cluster(s), part %lld points "
+              "(%d cluster(s) of %lld points kept with the largest); merged %zu points\n",
+              static_cast<long long>(ts.input_points), static_cast<long long>(ts.prepared_points),
               static_cast<long long>(ts.support_points), ts.support_planes, ts.clusters,
-              static_cast<long long>(ts.part_points), taught->merged_O.size());
+              static_cast<long long>(ts.part_points), ts.attached_clusters, static_cast<long long>(ts.attached_points),
+              taught->merged_O.size());
   for (const std::string& w : taught->warnings) std::printf("  warning: %s\n", w.c_str());
   for (const char* file : {"rs1_normals.ply", "rs22_proc2.ply"}) {
     absl::StatusOr<LoadedCloud> scene = LoadCloudFile(dir + file, 1e-3);

@@ -85,6 +85,26 @@ int CountTurnedOver(const EvalPart& part, const std::vector<Eigen::Isometry3d>& 
   return turned;
 }
 
+// The axis of the part frame (as "+X" ... "-Z") nearest to world up at X_WO.
+std::string UpAxis(const Eigen::Isometry3d& X_WO) {
+  const Eigen::Vector3d up_O = X_WO.linear().transpose() * Eigen::Vector3d::UnitZ();
+  int axis = 0;
+  up_O.cwiseAbs().maxCoeff(&axis);
+  return std::string(up_O[axis] >= 0.0 ? "+" : "-") + "XYZ"[axis];
+}
+
+// The picked model's acceptance test at each outcome's true pose (X_SOpicked = X_SC * X_OC^-1), filled in for the
+// outcomes from `first` on.
+void VerifyAtTruth(const EvalPart& picked, const Eigen::Isometry3d& X_OC, const SyntheticBinScene& scene,
+                   const PointCloud& cloud_S, size_t first, Tally* t) {
+  absl::StatusOr<SceneRangeImage> range = SceneRangeImage::Build(cloud_S);
+  if (!range.ok()) return;
+  for (size_t k = first; k < t->outcomes.size(); ++k) {
+    InstanceOutcome& o = t->outcomes[k];
+    o.at_truth = VerifyPose(*picked.model, scene.instances[o.instance].X_SO * X_OC.inverse(), *range);
+  }
+}
+
 std::string Pct(int a, int b) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%d / %d = %.1f%%", a, b, b ? 100.0 * a / b : 0.0);
@@ -105,7 +125,9 @@ absl::Status EvalScene(const EvalPart& picked, const EvalPart& scored, const Eig
     for (Eigen::Isometry3d& X : look->X_WO) X = X * X_OC;
   }
   ScoreTop4(scored, *top, scene, t);
+  const size_t first = t->outcomes.size();
   ScoreAll(scored, *all, scene, static_cast<int>(bp.seed), t);
+  VerifyAtTruth(picked, X_OC, scene, *cloud, first, t);
   return absl::OkStatus();
 }
 
@@ -166,6 +188,13 @@ void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& sc
     t->found += d >= 0;
     t->flat_found += flat && d >= 0;
     t->found_old += old_matched[i];
+    InstanceOutcome outcome;
+    outcome.seed = seed;
+    outcome.instance = static_cast<int>(i);
+    outcome.visible_fraction = inst.visible_fraction;
+    outcome.up = UpAxis(inst.X_WO);
+    outcome.found = d >= 0;
+    t->outcomes.push_back(std::move(outcome));
     if (d < 0 && std::getenv("EVAL_VERBOSE")) {
       std::printf("  seed %d: missed instance %zu (visible %.2f, %s)\n", seed, i, inst.visible_fraction,
                   flat ? "flat" : "not flat");
@@ -203,6 +232,9 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   request.cell = cell;
   request.options.max_detections = max_detections;
   request.options.check_turn_overs = std::getenv("EVAL_TURN_OVER_CHECK") != nullptr;
+  // EVAL_BUDGET_S: the detector's budget instead of PlanPicks' 2 s (a loaded machine cuts the search: compare two
+  // models without the cut).
+  if (const char* budget = std::getenv("EVAL_BUDGET_S")) request.options.detection_budget_s = std::atof(budget);
   PickStageClock clock(std::chrono::system_clock::time_point::max());
   const std::clock_t c0 = std::clock();
   const auto t0 = Clock::now();

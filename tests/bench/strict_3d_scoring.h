@@ -15,6 +15,7 @@
 #include "absl/status/statusor.h"
 #include "engine/mesh/triangle_mesh.h"
 #include "engine/recognition3d/part_model.h"
+#include "engine/recognition3d/pose_verification.h"
 #include "engine/sim/pose_metrics.h"
 #include "engine/sim/synthetic_bin.h"
 
@@ -42,12 +43,25 @@ struct Look {
 };
 
 
-// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections.
+// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections
+// (EVAL_BUDGET_S sets the detector's time budget).
 absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene& scene, const PointCloud& cloud_S,
                                    const SyntheticBinParams& bin, int max_detections);
 
 // The scene settled under gravity and rendered again (instances' poses and visibility updated).
 absl::Status SettleScene(const TriangleMesh& mesh_O, const SyntheticBinParams& bin, SyntheticBinScene* scene);
+
+// One visible instance of a scored look (for comparing two models instance by instance): which scene, which
+// instance, how much of it the sensor saw, which of the scored part's axes points up, whether it was found, and the
+// picked model's acceptance test at the instance's true pose (VerifyPose on the scene's whole cloud: did the test
+// or the search lose it).
+struct InstanceOutcome {
+  int seed = 0, instance = 0;
+  double visible_fraction = 0.0;
+  std::string up;  // "+X" ... "-Z": the axis of the scored frame nearest to world up
+  bool found = false;
+  VerificationResult at_truth;
+};
 
 // The figures of one part and one kind of pile, strict and old.
 struct Tally {
@@ -58,6 +72,7 @@ struct Tally {
   int top_turned = 0, all_turned = 0, top_looks = 0, top_cut = 0, all_looks = 0, all_cut = 0;
   std::vector<double> rot_deg, trans_mm, flat_rot_deg, flat_trans_mm, adds_rot_deg, top_wall_ms, top_cpu_ms,
       all_wall_ms, top_turn_over_ms;
+  std::vector<InstanceOutcome> outcomes;  // the visible instances of the looks asking for every instance
 };
 
 // Scores the top-4 look / the look asking for every instance into `t` (detections X_WO in the scored part's frame).

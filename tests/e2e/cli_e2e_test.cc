@@ -7,6 +7,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "engine/calibration/homography.h"
+#include "engine/sim/planar_part_shapes.h"
+#include "engine/sim/synthetic_conveyor_image.h"
 #include "engine/sim/teach_scan_render.h"
 #include "tests/e2e/binpickd_process.h"
 #include "tests/e2e/e2e_util.h"
@@ -149,6 +154,92 @@ TEST_F(CliE2E, TeachRefusesTwoObjectsAnEmptyScanAndScansThatDoNotOverlapAndStore
   const CliResult got = Run("parts get elbow --json");
   ASSERT_EQ(got.exit_code, 0) << got.out;
   EXPECT_EQ(nlohmann::json::parse(got.out)["source"], "scan") << got.out;
+}
+
+// A 4x4 pose in millimetres for a --sensor-poses file.
+nlohmann::json MatrixMm(const Eigen::Isometry3d& X) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(X.matrix()(r, c) * (c == 3 && r < 3 ? 1e3 : 1.0));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+double YawOfQuaternion(const nlohmann::json& q) {
+  const Eigen::Quaterniond r(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  const Eigen::Vector3d x = r * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+// Issue 21 item 3: a part taught from scans with sensor poses gets a 2D template (its taught silhouette above the
+// table), and `binpick pick` finds it in a conveyor image of the real part (rendered from its CAD outline), at the
+// CAD part's pose within 1.5 mm / 1.5 deg once the taught frame O is related to the CAD's (X_OC, from the render).
+TEST_F(CliE2E, APartTaughtWithSensorPosesIsPickedIn2dByItsTaughtSilhouette) {
+  const PlanarShape shape = MakeLPipeJointShape();
+  std::vector<TeachScanView> views(3);
+  for (int k = 0; k < 3; ++k) {
+    views[k].R_WO = Eigen::AngleAxisd(k * 120.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    views[k].elevation_rad = 50.0 * M_PI / 180.0;
+    views[k].azimuth_rad = 30.0 * M_PI / 180.0;
+  }
+  const absl::StatusOr<SyntheticTeachScans> rendered = RenderTeachScans(shape.mesh_O, views, PinholeCamera{}, {}, 5);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  nlohmann::json poses = {{"units", "mm"}, {"scans", nlohmann::json::array()}};
+  std::string scan_args;
+  for (int k = 0; k < 3; ++k) {
+    const std::string file = dir_.file("l" + std::to_string(k + 1) + ".ply");
+    WriteScanPly(rendered->clouds_S[k], file);
+    scan_args += " --scan " + file;
+    // The sensor in scan 1's world, as a turntable that knows its turns reports it.
+    const Eigen::Isometry3d X_WS = rendered->X_WO[0] * rendered->X_WO[k].inverse() * rendered->X_WS[k];
+    poses["scans"].push_back({{"file", file}, {"X_WS", MatrixMm(X_WS)}});
+  }
+  std::ofstream(dir_.file("poses.json")) << poses.dump();
+  const CliResult taught = Run("parts teach --id taught-l --units mm --sensor-poses " + dir_.file("poses.json") + scan_args);
+  ASSERT_EQ(taught.exit_code, 0) << taught.out;
+  EXPECT_NE(taught.out.find("2D template"), std::string::npos) << taught.out;
+  const CliResult cell = Run("cells create --id belt --default-part taught-l --spec " + DemoFile("belt_cell.json"));
+  ASSERT_EQ(cell.exit_code, 0) << cell.out;
+  const CliResult calibrated =
+      Run("calibrate homography --cell belt --id seed --pairs " + DemoFile("seed_table3_pairs.csv"));
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.out;
+  SyntheticConveyorParams params;
+  params.num_parts = 2;
+  const absl::StatusOr<SyntheticConveyorImage> image = RenderSyntheticConveyorImage(shape, params, 21);
+  ASSERT_TRUE(image.ok()) << image.status();
+  ASSERT_TRUE(cv::imwrite(dir_.file("belt.png"), image->gray));
+  const CliResult picked = Run("pick --cell belt --image " + dir_.file("belt.png") + " --json");
+  ASSERT_EQ(picked.exit_code, 0) << picked.out;
+  const nlohmann::json reply = nlohmann::json::parse(picked.out);
+  ASSERT_EQ(reply["detections"].size(), 2u) << picked.out;
+  // O of the taught part = scan 1's world W1; the CAD frame C sat at X_W1C = X_WO[0] there (a turn about Z and a
+  // shift on the table): the CAD pose of a detection is X_WO * X_OC in the belt's plane.
+  const Eigen::Isometry3d& X_OC = rendered->X_WO[0];
+  const double yaw_OC = std::atan2(X_OC.linear()(1, 0), X_OC.linear()(0, 0));
+  for (const SyntheticPartTruth& truth : image->parts) {
+    double best_mm = 1e9, yaw_err_deg = 1e9;
+    for (const nlohmann::json& d : reply["detections"]) {
+      const double yaw = YawOfQuaternion(d["X_WO"]["quaternion_wxyz"]);
+      const Eigen::Vector2d t_WO(d["X_WO"]["position_m"][0].get<double>(), d["X_WO"]["position_m"][1].get<double>());
+      const Eigen::Vector2d t_WC = t_WO + Eigen::Rotation2Dd(yaw) * X_OC.translation().head<2>();
+      const double mm = 1e3 * (t_WC - Eigen::Vector2d(truth.pose_W.x_m, truth.pose_W.y_m)).norm();
+      if (mm < best_mm) {
+        best_mm = mm;
+        yaw_err_deg = std::abs(WrapAngle(yaw + yaw_OC - truth.pose_W.yaw_rad)) * 180.0 / M_PI;
+      }
+    }
+    EXPECT_LT(best_mm, 1.5);
+    EXPECT_LT(yaw_err_deg, 1.5);
+  }
+  // Taught without the poses: no template, and a 2D pick refuses the part instead of matching a tilted view.
+  const CliResult unposed = Run("parts teach --id taught-l-np --units mm" + scan_args);
+  ASSERT_EQ(unposed.exit_code, 0) << unposed.out;
+  EXPECT_NE(unposed.out.find("no 2D template"), std::string::npos) << unposed.out;
+  const CliResult refused = Run("pick --cell belt --part taught-l-np --image " + dir_.file("belt.png"));
+  EXPECT_EQ(refused.exit_code, 9) << refused.out;  // FAILED_PRECONDITION
+  EXPECT_NE(refused.out.find("--sensor-poses"), std::string::npos) << refused.out;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "engine/cloud/support_planes.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_detector.h"
+#include "engine/sim/planar_part_shapes.h"
 #include "engine/sim/teach_scan_render.h"
 #include "tests/engine/recognition3d/test_parts.h"
 
@@ -63,6 +64,11 @@ TEST(PartTeaching, TeachesTheElbowFromTwoScansWithoutPosesAndFindsItOnATable) {
   const Eigen::Vector3d p_S2 = (rendered->X_WS[1].inverse() * rendered->X_WO[1]) * cad_O.Bounds().center();
   EXPECT_LT((taught->scans[1].X_OS * p_S2 - X_OS2 * p_S2).norm(), 0.002);
   EXPECT_LT(Eigen::AngleAxisd(taught->scans[1].X_OS.linear().transpose() * X_OS2.linear()).angle(), 1.0 * kDeg);
+  // Without poses O's Z is the first sensor's viewing axis: no 2D template, and the reply says why.
+  EXPECT_FALSE(taught->template_2d.has_value());
+  bool told = false;
+  for (const std::string& w : taught->warnings) told = told || w.find("no 2D template") != std::string::npos;
+  EXPECT_TRUE(told);
 
   absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(taught->mesh_O);
   ASSERT_TRUE(model.ok()) << model.status();
@@ -152,6 +158,84 @@ TEST(PartTeaching, RefusesOrAlignsCorrectlyAScanOfThePartTurnedOver) {
   }
 }
 
+// The scans' placement at the part (the CAD centre as scan k saw it) against the truth, in O = S1.
+struct PlacementError {
+  double at_part_m = 0.0, rotation_rad = 0.0;
+};
+PlacementError ScanPlacementError(const SyntheticTeachScans& rendered, const TaughtPart& taught, size_t k,
+                                  const TriangleMesh& cad_O) {
+  const Eigen::Isometry3d X_OC = rendered.X_WS[0].inverse() * rendered.X_WO[0];
+  const Eigen::Isometry3d X_OS = X_OC * rendered.X_WO[k].inverse() * rendered.X_WS[k];
+  const Eigen::Vector3d p_S = (rendered.X_WS[k].inverse() * rendered.X_WO[k]) * cad_O.Bounds().center();
+  return {(taught.scans[k].X_OS * p_S - X_OS * p_S).norm(),
+          Eigen::AngleAxisd(taught.scans[k].X_OS.linear().transpose() * X_OS.linear()).angle()};
+}
+
+// Without sensor poses the turned-over scan shares only sides with the others, and ICP tilted and lifted it along
+// them to more overlap (2.7 mm / 1.9 deg at the part before session 11); the support contact (its table is the
+// plane of the top face the upright scans saw) and the joint pass hold every scan within 1.5 mm / 1 deg.
+TEST(PartTeaching, PutsTheTurnedOverScanOntoItsSupportContactWithoutPoses) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, false));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_TRUE(taught->scans[3].support_contact);
+  for (size_t k = 1; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    const PlacementError e = ScanPlacementError(*rendered, *taught, k, cad_O);
+    EXPECT_LT(e.at_part_m, 0.0015);
+    EXPECT_LT(e.rotation_rad, 1.0 * kDeg);
+  }
+}
+
+// With sensor poses the scans stay where the poses put them: ICP moved the true pose of the turned-over scan 14 mm
+// / 2.2 deg (at the sensor) for more overlap before session 11.
+TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  std::vector<TeachScan> scans = ScansOf(*rendered, false);
+  for (size_t k = 0; k < scans.size(); ++k) {
+    scans[k].X_WS = rendered->X_WO[0] * rendered->X_WO[k].inverse() * rendered->X_WS[k];
+  }
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  for (size_t k = 1; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_LT((taught->scans[k].X_OS.translation() - scans[k].X_WS->translation()).norm(), 0.0005);
+    EXPECT_LT(Eigen::AngleAxisd(taught->scans[k].X_OS.linear().transpose() * scans[k].X_WS->linear()).angle(),
+              0.1 * kDeg);
+  }
+}
+
+// With sensor poses (O = W, Z the table's normal) the taught part gets a 2D template: its silhouette above the
+// table, as the CAD's silhouette within 5 % of the area and 2.5 mm of the outline's rectangle (measured: 4 % and
+// 2.25 mm larger on the 70 mm side: the surface within 1.5 mm of the noisy side points reaches past them).
+TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveTheTable) {
+  const PlanarShape shape = MakeLPipeJointShape();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(shape.mesh_O, TurntableViews(3, 120.0), PinholeCamera{}, {}, 5);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  std::vector<TeachScan> scans = ScansOf(*rendered, false);
+  for (size_t k = 0; k < scans.size(); ++k) {
+    scans[k].X_WS = rendered->X_WO[0] * rendered->X_WO[k].inverse() * rendered->X_WS[k];
+  }
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  ASSERT_TRUE(taught->template_2d.has_value());
+  absl::StatusOr<PartTemplate2d> cad = PartTemplate2d::FromMesh(shape.mesh_O, taught->template_2d->m_per_px());
+  ASSERT_TRUE(cad.ok());
+  EXPECT_NEAR(taught->template_2d->area_m2(), cad->area_m2(), 0.05 * cad->area_m2());
+  const auto sides = [](const cv::RotatedRect& r) {
+    return std::make_pair(std::min(r.size.width, r.size.height), std::max(r.size.width, r.size.height));
+  };
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).first, sides(cad->min_area_rect_O()).first, 0.0025);
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).second, sides(cad->min_area_rect_O()).second, 0.0025);
+}
+
 // opencv-doc's parasaurolophus model file (points with outward normals all around, mm) taught as one scan, then
 // looked for in both real scenes beside the model of the file's own mesh. On main the normals were all turned
 // toward the file's origin (as for a scan from one view), the surface ballooned (22 % seen) and the taught model
@@ -167,6 +251,9 @@ TEST(PartTeaching, TaughtFromTheOpencvModelFileItIsFoundAgainInBothRealScans) {
   ASSERT_TRUE(mesh.ok() && as_scan.ok());
   absl::StatusOr<TaughtPart> taught = TeachPartFromScans({{as_scan->cloud, std::nullopt, "parasaurolophus_6700.ply"}});
   ASSERT_TRUE(taught.ok()) << taught.status();
+  // The file's sparse points split into pieces (one of 16 % of them): all of the part is kept, not the largest
+  // piece alone.
+  EXPECT_GT(static_cast<double>(taught->scans[0].part_points), 0.95 * static_cast<double>(taught->scans[0].prepared_points));
   EXPECT_GT(taught->coverage.seen_share, 0.6);
   EXPECT_LT(taught->fidelity.p95_m, 0.003);
   absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(taught->mesh_O);
