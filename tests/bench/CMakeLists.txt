@@ -21,7 +21,7 @@ endforeach()
 # PlanPicks round trip through a real binpickd (started by the benchmark itself) vs the engine in-process.
 add_executable(pick_roundtrip_bench pick_roundtrip_bench.cc ${PROJECT_SOURCE_DIR}/clients/cpp/pick_commands.cc)
 target_link_libraries(pick_roundtrip_bench PRIVATE binpick_client binpick_sim binpick_engine ${OpenCV_LIBS} CLI11::CLI11
-                                                   benchmark::benchmark_main)
+                                                   benchmark::benchmark)
 target_compile_definitions(pick_roundtrip_bench PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                         BINPICKD_PATH="$<TARGET_FILE:binpickd>")
 add_dependencies(pick_roundtrip_bench binpickd)

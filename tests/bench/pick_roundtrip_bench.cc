@@ -3,7 +3,12 @@
 
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "clients/cpp/pick_commands.h"
 #include "engine/recognition2d/planar_part_detector.h"
@@ -54,40 +59,63 @@ struct Fixture {
   }
 };
 
-Fixture& Shared() {
-  static Fixture* fixture = new Fixture();
-  return *fixture;
+// Made on first use (only a benchmark that runs starts binpickd) and destroyed by main() after the run, which stops
+// the binpickd it started: a run must not leave a server behind.
+std::unique_ptr<Fixture>& SharedSlot() {
+  static std::unique_ptr<Fixture> fixture;
+  return fixture;
 }
 
-void BM_PlanPicksRoundTripLoopback(benchmark::State& state) {
+Fixture& Shared() {
+  if (!SharedSlot()) SharedSlot() = std::make_unique<Fixture>();
+  return *SharedSlot();
+}
+
+// User + system CPU seconds `pid` has used so far (/proc/PID/stat fields 14 and 15, in clock ticks).
+double ProcessCpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  const std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream fields(stat.substr(stat.rfind(')') + 2));  // after "(comm) ": field 3 onwards
+  std::string skip;
+  for (int i = 3; i < 14; ++i) fields >> skip;
+  double utime = 0, stime = 0;
+  fields >> utime >> stime;
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// Runs PlanPicks `req` for the benchmark's iterations; reports binpickd's CPU time per call next to the client's.
+void RunRoundTrips(benchmark::State& state, const v1::PlanPicksRequest& req) {
   Fixture& f = Shared();
   client::Client c = f.server->NewClient();
-  v1::PlanPicksRequest req;
-  req.set_cell("cells/belt");
-  req.mutable_image()->set_data(f.png);
+  const double server_cpu_before_s = ProcessCpuSeconds(f.server->pid());
   for (auto _ : state) {
     v1::PlanPicksResponse reply;
     const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
     if (!s.ok() || reply.detections_size() != 2) state.SkipWithError("PlanPicks failed");
   }
+  const double server_cpu_s = ProcessCpuSeconds(f.server->pid()) - server_cpu_before_s;
+  state.counters["server_cpu_ms"] = 1e3 * server_cpu_s / static_cast<double>(std::max<int64_t>(state.iterations(), 1));
+}
+
+void BM_PlanPicksRoundTripLoopback(benchmark::State& state) {
+  const Fixture& f = Shared();
+  v1::PlanPicksRequest req;
+  req.set_cell("cells/belt");
+  req.mutable_image()->set_data(f.png);
+  RunRoundTrips(state, req);
 }
 BENCHMARK(BM_PlanPicksRoundTripLoopback)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // The same round trip with the image sent as raw GRAY8 bytes (no PNG decode in binpickd).
 void BM_PlanPicksRoundTripLoopbackGray8(benchmark::State& state) {
-  Fixture& f = Shared();
-  client::Client c = f.server->NewClient();
+  const Fixture& f = Shared();
   v1::PlanPicksRequest req;
   req.set_cell("cells/belt");
   req.mutable_image()->set_data(std::string(reinterpret_cast<const char*>(f.gray.data), f.gray.total()));
   req.mutable_image()->set_encoding(v1::IMAGE_ENCODING_GRAY8);
   req.mutable_image()->set_width_px(f.gray.cols);
   req.mutable_image()->set_height_px(f.gray.rows);
-  for (auto _ : state) {
-    v1::PlanPicksResponse reply;
-    const grpc::Status s = c.picks().PlanPicks(c.NewContext().get(), req, &reply);
-    if (!s.ok() || reply.detections_size() != 2) state.SkipWithError("PlanPicks failed");
-  }
+  RunRoundTrips(state, req);
 }
 BENCHMARK(BM_PlanPicksRoundTripLoopbackGray8)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
@@ -105,4 +133,19 @@ void BM_EngineDetectInProcess(benchmark::State& state) {
 BENCHMARK(BM_EngineDetectInProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
+
+// benchmark_main would exit without stopping the server; this main stops it once every benchmark has run.
+int RunRoundTripBenchmarks(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  SharedSlot().reset();
+  return 0;
+}
+
 }  // namespace binpick::testing
+
+int main(int argc, char** argv) {
+  return binpick::testing::RunRoundTripBenchmarks(argc, argv);
+}
