@@ -41,6 +41,25 @@ double SegmentDistanceM(const cv::Point2d& a, const cv::Point2d& b, const cv::Po
                    PointSegmentDistanceM(d, a, b)});
 }
 
+// The parts' filled outlines (ROI px: own_px, and others_W mapped through H_IW) grown by margin_px, as a mask of
+// `box` (ROI px). They are drawn margin_px beyond the box before growing: a part whose edge lies just outside the
+// box still claims its margin inside it (drawn in the box alone, its rim there was counted as a neighbour's).
+cv::Mat PartsWithMarginInBox(const std::vector<cv::Point>& own_px,
+                             const std::vector<std::vector<cv::Point2d>>& others_W, const cv::Matx33d& H_IW,
+                             const cv::Rect& roi, const cv::Rect& box, int margin_px) {
+  const int pad = std::max(margin_px, 0);
+  const cv::Rect padded(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad);
+  cv::Mat parts = cv::Mat::zeros(padded.size(), CV_8UC1);
+  cv::fillPoly(parts, std::vector<std::vector<cv::Point>>{own_px}, cv::Scalar(255), cv::LINE_8, 0, -padded.tl());
+  for (const std::vector<cv::Point2d>& other_W : others_W) {
+    std::vector<cv::Point> other_px;
+    if (!ToRoiPx(other_W, H_IW, roi, &other_px)) continue;
+    cv::fillPoly(parts, std::vector<std::vector<cv::Point>>{other_px}, cv::Scalar(255), cv::LINE_8, 0, -padded.tl());
+  }
+  if (pad > 0) cv::dilate(parts, parts, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * pad + 1, 2 * pad + 1}));
+  return parts(cv::Rect(pad, pad, box.width, box.height));
+}
+
 }  // namespace
 
 std::vector<cv::Point2d> BeltGripperFootprintT(const TriangleMesh& mesh_T, double slab_m) {
@@ -114,17 +133,9 @@ FootprintHit FootprintForeground(const std::vector<cv::Point2d>& footprint_T, co
   const cv::Moments m = cv::moments(foot_px);
   hit.centre_I = m.m00 != 0 ? cv::Point2d(m.m10 / m.m00 + roi.x, m.m01 / m.m00 + roi.y) : cv::Point2d(roi.x, roi.y);
   if (box.area() <= 0) return hit;
-  cv::Mat foot = cv::Mat::zeros(box.size(), CV_8UC1), own = cv::Mat::zeros(box.size(), CV_8UC1);
+  cv::Mat foot = cv::Mat::zeros(box.size(), CV_8UC1);
   cv::fillPoly(foot, std::vector<std::vector<cv::Point>>{foot_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
-  cv::fillPoly(own, std::vector<std::vector<cv::Point>>{own_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
-  for (const std::vector<cv::Point2d>& other_W : others_outline_W) {
-    std::vector<cv::Point> other_px;
-    if (!ToRoiPx(other_W, H_IW, roi, &other_px)) continue;
-    cv::fillPoly(own, std::vector<std::vector<cv::Point>>{other_px}, cv::Scalar(255), cv::LINE_8, 0, -box.tl());
-  }
-  if (margin_px > 0) {
-    cv::dilate(own, own, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin_px + 1, 2 * margin_px + 1}));
-  }
+  const cv::Mat own = PartsWithMarginInBox(own_px, others_outline_W, H_IW, roi, box, margin_px);
   if (grow_px > 0) {
     cv::dilate(foot, foot, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow_px + 1, 2 * grow_px + 1}));
   }

@@ -4,7 +4,8 @@
 //   (engine/recognition2d/blob_own_threshold.h);
 // - a footprint on a neighbour's outline passed the pixel check (the neighbour's pixels in the grasped part's
 //   margin, its rim lost to the threshold): neighbours are checked by their posed outlines
-//   (engine/pick/belt_neighbour_filter.h);
+//   (engine/pick/belt_neighbour_filter.h), and a neighbour's rim at the edge of the footprint's box was counted as
+//   foreign foreground (its margin was drawn inside the box only);
 // - two parts in contact were taken for overlapping (a sliver of pose error shared along the contact line).
 // An eval image is named by its seed: seed s is image k = (s - 1) % 100 of cell (s - 1) / 100, the cells in the
 // eval's order (4 lamps day, noon, night, then 3 lamps, ...).
@@ -17,6 +18,7 @@
 
 #include "engine/geometry/angles.h"
 #include "engine/pick/belt_gripper_footprint.h"
+#include "engine/pick/belt_neighbour_filter.h"
 #include "engine/pick/belt_pick_planner.h"
 #include "engine/pick/plan_picks.h"
 #include "engine/sim/belt_eval_images.h"
@@ -61,22 +63,27 @@ TEST(BeltEvalCases, APartDimmerThanThePairBesideItKeepsItsPose) {
   }
 }
 
+// The eval's pick of one image: the demo part's grasp points, the demo gripper, the belt cell.
+absl::StatusOr<PickResult> PickEvalImage(const SyntheticConveyorImage& image) {
+  PickRequest request;
+  request.scene.gray = &image.gray;
+  request.part.name = "parts/demo-l-joint";
+  request.part.grasp_points = bench::DemoGraspPoints();
+  request.part.detector = &Detector();
+  request.gripper.X_GT = bench::DemoX_GT();
+  request.gripper.model = &pick_test::DemoGripper();
+  request.cell = pick_test::BeltCell();
+  PickStageClock clock = pick_test::MinuteClock();
+  return PlanPicks(request, &clock);
+}
+
 TEST(BeltEvalCases, NoGraspIsOfferedWhoseFootprintReachesAnotherPart) {
   const std::vector<cv::Point2d> footprint_T =
       BeltGripperFootprintT(pick_test::DemoGripper().collision_mesh_B(), kBeltFootprintSlabM);
   int grasps = 0;
   for (uint32_t seed : {296u, 827u, 890u, 1127u}) {
     const SyntheticConveyorImage image = EvalImage(seed);
-    PickRequest request;
-    request.scene.gray = &image.gray;
-    request.part.name = "parts/demo-l-joint";
-    request.part.grasp_points = bench::DemoGraspPoints();
-    request.part.detector = &Detector();
-    request.gripper.X_GT = bench::DemoX_GT();
-    request.gripper.model = &pick_test::DemoGripper();
-    request.cell = pick_test::BeltCell();
-    PickStageClock clock = pick_test::MinuteClock();
-    absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
     ASSERT_TRUE(reply.ok()) << reply.status();
     for (const PickGrasp& g : reply->grasps) {
       ++grasps;
@@ -90,6 +97,32 @@ TEST(BeltEvalCases, NoGraspIsOfferedWhoseFootprintReachesAnotherPart) {
     }
   }
   EXPECT_GE(grasps, 8);  // the parts apart and the clear grasps of the pairs are still offered
+}
+
+// Seed 836 (2 lamps, night, a touching pair with debris): part 2's arm_y_end keeps 3.10 mm from its neighbour, but
+// the footprint check drew the parts' margins inside the footprint's box only, so 4 px of the neighbour's rim at the
+// box's edge counted as foreign foreground and every grasp on it was refused (engine/pick/belt_gripper_footprint.cc).
+TEST(BeltEvalCases, ANeighboursRimAtTheEdgeOfTheFootprintsBoxDoesNotRefuseAClearGrasp) {
+  const SyntheticConveyorImage image = EvalImage(836);
+  absl::StatusOr<PickResult> reply = PickEvalImage(image);
+  ASSERT_TRUE(reply.ok()) << reply.status();
+  const std::vector<cv::Point2d> footprint_T =
+      BeltGripperFootprintT(pick_test::DemoGripper().collision_mesh_B(), kBeltFootprintSlabM);
+  int on_part_2 = 0;
+  for (const PickGrasp& g : reply->grasps) {
+    const PickDetection& d = reply->detections[g.detection_id];
+    const SyntheticPartTruth& truth = image.parts[2];
+    if (std::hypot(d.X_WO.translation().x() - truth.pose_W.x_m, d.X_WO.translation().y() - truth.pose_W.y_m) > 1e-3) {
+      continue;
+    }
+    ++on_part_2;
+    for (size_t o = 0; o < image.parts.size(); ++o) {
+      if (o == 2) continue;
+      EXPECT_GE(FootprintGapM(FootprintW(footprint_T, g.X_WT), image.parts[o].outline_W), kNeighbourClearanceM)
+          << g.grasp_point << " against part " << o;
+    }
+  }
+  EXPECT_GE(on_part_2, 1);
 }
 
 TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
