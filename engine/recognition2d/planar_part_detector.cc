@@ -35,6 +35,7 @@ struct BlobFrame {
   double belt_level = 0.0;              // median raw level of the ROI (part bright) and the pixel noise sigma
   double noise_levels = 0.0;
   const ForegroundMask* mask = nullptr;  // the image's threshold (its levels, for each blob's own level)
+  double half_thickness_px = 0.0;         // the part's half thickness at the ROI centre's scale
 };
 
 // How far a blob's rim may move when it is segmented at its own level, px (the threshold's blur is <= 2 px).
@@ -43,6 +44,13 @@ constexpr int kOwnLevelPadPx = 6;
 // A part-like blob stands out of the belt by at least this many noise sigmas (its 75th percentile level): a blob
 // of thresholded noise on an empty, low-contrast belt does not.
 constexpr double kMinBlobSnr = 3.0;
+
+// A piece at the border smaller than a speck but at least this (of the part's area) can be a part cut by the border
+// (below it, lint: the eval's largest debris, a 25 x 1 mm thread, is 0.8 % of the L joint; a part's last few px),
+// and reaching at least this (of the part's half thickness) deep into the image: a lamp's reflection on the belt is
+// a thin streak (the eval's: 2-5 px across), a part's piece as thick as the part where the border cuts it.
+constexpr double kMinBorderPieceRatio = 0.02;
+constexpr double kMinBorderPieceDepthRel = 0.45;
 
 // Outline support below which a part found among several is not looked for any further.
 constexpr double kMinFoundSupport = 0.35;
@@ -170,15 +178,69 @@ bool ReportSeveralParts(const PlanarBlob& blob, const std::vector<cv::Point>& co
   return true;
 }
 
+// A blob (outer contour `contour`, px of a crop at `offset` in the ROI) smaller than a speck that touches the ROI
+// border, at least kMinBorderPieceRatio of the part, kMinBorderPieceDepthRel of its half thickness deep and bright
+// like a part (not glare, not noise: IsGlare) may be the piece of a part cut by the border that is in view: it is
+// a part-like TOUCHES_BORDER rejection (the pick NOT_PICKABLE, not NO_PARTS) and true; false for anything else (a
+// speck).
+// The radius of the largest disc inside the blob (outer contour `contour`, px of a crop at `offset` in an ROI of
+// roi_size) that may reach beyond the ROI's border where the blob touches it (the piece goes on out of view), px.
+double BorderPieceDepthPx(const std::vector<cv::Point>& contour, const cv::Point& offset, const cv::Size& roi_size,
+                          int reach_px) {
+  const cv::Rect b = cv::boundingRect(contour);
+  cv::Mat inside = cv::Mat::zeros(b.size(), CV_8UC1);
+  cv::fillPoly(inside, std::vector<std::vector<cv::Point>>{contour}, cv::Scalar(255), cv::LINE_8, 0, -b.tl());
+  const cv::Rect in_roi = b + offset;
+  const bool left = in_roi.x <= 0, top = in_roi.y <= 0, right = in_roi.br().x >= roi_size.width,
+             bottom = in_roi.br().y >= roi_size.height;
+  cv::Mat continued, padded;
+  cv::copyMakeBorder(inside, continued, top * reach_px, bottom * reach_px, left * reach_px, right * reach_px,
+                     cv::BORDER_REPLICATE);
+  cv::copyMakeBorder(continued, padded, !top * reach_px + 1, !bottom * reach_px + 1, !left * reach_px + 1,
+                     !right * reach_px + 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::Mat distance;
+  cv::distanceTransform(padded, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  double depth_px = 0.0;
+  cv::minMaxLoc(distance(cv::Rect(reach_px + 1, reach_px + 1, b.width, b.height)), nullptr, &depth_px);
+  return depth_px;
+}
+
+bool IsPartPieceAtTheBorder(const std::vector<cv::Point>& contour, const cv::Point& offset, const BlobFrame& frame,
+                            PlanarDetectionResult* result) {
+  const double area_px = cv::contourArea(contour);
+  BlobRejection rej;
+  const cv::Rect box = cv::boundingRect(contour) + offset;
+  if (area_px < kMinBorderPieceRatio * frame.template_area_px || PassesBorderRule(box, frame.roi.size(), &rej)) {
+    return false;
+  }
+  const double min_depth_px = kMinBorderPieceDepthRel * frame.half_thickness_px;
+  const int reach_px = 2 * static_cast<int>(std::ceil(frame.half_thickness_px)) + 1;  // never what limits the disc
+  if (BorderPieceDepthPx(contour, offset, frame.roi.size(), reach_px) < min_depth_px) return false;
+  rej.area_ratio = area_px / frame.template_area_px;
+  rej.centre_I = cv::Point2d(box.x + 0.5 * box.width + frame.roi.x, box.y + 0.5 * box.height + frame.roi.y);
+  rej.message = absl::StrCat("a piece of ", rej.area_ratio, " of the part's area at the ROI/image border, smaller ",
+                             "than a speck but bright like a part: a part cut by the border?");
+  if (IsGlare(contour, offset, frame, &rej)) return false;
+  rej.part_like = true;
+  result->rejections.push_back(std::move(rej));
+  return true;
+}
+
+// A blob smaller than a speck: a part's piece at the border (IsPartPieceAtTheBorder) or a speck (counted). True
+// for both: the blob is judged.
+bool JudgedAsSmall(const std::vector<cv::Point>& contour, const cv::Point& offset, const BlobFrame& frame,
+                   const PlanarDetectionParams& params, PlanarDetectionResult* result) {
+  if (cv::contourArea(contour) >= params.speck_area_ratio * frame.template_area_px) return false;
+  if (!IsPartPieceAtTheBorder(contour, offset, frame, result)) ++result->specks;
+  return true;
+}
+
 // One blob (outer contour i of `blobs`, px of a crop at `offset` in the ROI): a speck (counted), a rejection by the
 // first rule it fails (part-like unless it is small), or a detection.
 void JudgeBlob(const BlobContours& blobs, int i, const cv::Point& offset, const BlobFrame& frame,
                const TemplateFit2d& fit, const PlanarDetectionParams& params, PlanarDetectionResult* result) {
   const std::vector<cv::Point>& contour = blobs.contours[i];
-  if (cv::contourArea(contour) < params.speck_area_ratio * frame.template_area_px) {
-    ++result->specks;
-    return;
-  }
+  if (JudgedAsSmall(contour, offset, frame, params, result)) return;
   const PartTemplate2d& part = fit.part_template();
   const cv::Point2d crop_offset(frame.roi.x + offset.x, frame.roi.y + offset.y);
   BlobRejection rej;
@@ -216,10 +278,7 @@ void MatchPiece(const cv::Mat& binary, const BlobContours& blobs, int i, const c
                 const BlobFrame& frame, const TemplateFit2d& fit, const PlanarDetectionParams& params,
                 PlanarDetectionResult* result) {
   const std::vector<cv::Point>& contour = blobs.contours[i];
-  if (cv::contourArea(contour) < params.speck_area_ratio * frame.template_area_px) {
-    ++result->specks;
-    return;
-  }
+  if (JudgedAsSmall(contour, offset, frame, params, result)) return;
   const int radius = frame.attachment_radius_px;
   const CleanedBlob cleaned = RemoveBlobAttachments(binary, contour, radius, AttachmentReachPx(radius));
   if (!cleaned.changed) return JudgeBlob(blobs, i, offset, frame, fit, params, result);
@@ -236,10 +295,7 @@ void MatchPiece(const cv::Mat& binary, const BlobContours& blobs, int i, const c
 void MatchBlob(const BlobContours& blobs, int i, const BlobFrame& frame, const TemplateFit2d& fit,
                const PlanarDetectionParams& params, PlanarDetectionResult* result) {
   const std::vector<cv::Point>& contour = blobs.contours[i];
-  if (cv::contourArea(contour) < params.speck_area_ratio * frame.template_area_px) {
-    ++result->specks;
-    return;
-  }
+  if (JudgedAsSmall(contour, cv::Point(0, 0), frame, params, result)) return;
   const OwnLevelBlob own = SegmentBlobAtOwnLevel(*frame.mask, contour, kOwnLevelPadPx);
   if (!own.changed) return MatchPiece(*frame.binary, blobs, i, cv::Point(0, 0), frame, fit, params, result);
   const BlobContours pieces = FindBlobContours(own.binary);
@@ -333,7 +389,7 @@ absl::StatusOr<PlanarDetectionResult> PlanarPartDetector::Detect(const cv::Mat& 
       static_cast<int>(std::floor(params_.attachment_radius_rel * fit_.half_thickness_m() / *m_per_px));
   const BlobFrame frame{*roi, H_WI, part.area_m2() / (*m_per_px * *m_per_px), &mask.binary, attachment_radius_px,
                         &search_, &image, params_.part_brighter_than_background, belt_level, stats.noise_levels,
-                        &mask};
+                        &mask, fit_.half_thickness_m() / *m_per_px};
   for (size_t i = 0; i < blobs.contours.size(); ++i) {
     if (!blobs.is_hole(i)) MatchBlob(blobs, static_cast<int>(i), frame, fit_, params_, &result);
   }

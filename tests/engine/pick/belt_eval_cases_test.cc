@@ -36,6 +36,17 @@ SyntheticConveyorImage EvalImage(uint32_t seed) {
   return *std::move(image);
 }
 
+// The eval's images of a condition alone (no part placed apart): seed kBeltEvalAloneSeedBase + 1 + i is image
+// j = i % 20 of cell i / 20, the cells in the same order.
+SyntheticConveyorImage EvalAloneImage(uint32_t seed) {
+  const int i = static_cast<int>(seed - kBeltEvalAloneSeedBase - 1), cell = i / 20;
+  const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
+  absl::StatusOr<SyntheticConveyorImage> image = RenderSyntheticConveyorImage(
+      MakeLPipeJointShape(), BeltEvalAloneImageParams(4 - cell / 3, times[cell % 3], i % 20), seed);
+  EXPECT_TRUE(image.ok()) << image.status();
+  return *std::move(image);
+}
+
 const PlanarPartDetector& Detector() {
   static const PlanarPartDetector detector =
       pick_test::LJointDetector(PlanarDetectionParamsForPick(pick_test::BeltCell().roi_px, false, 0));
@@ -123,6 +134,36 @@ TEST(BeltEvalCases, ANeighboursRimAtTheEdgeOfTheFootprintsBoxDoesNotRefuseAClear
     }
   }
   EXPECT_GE(on_part_2, 1);
+}
+
+bool HasRejection(const PickResult& reply, PickRejectionReason reason) {
+  return std::any_of(reply.rejections.begin(), reply.rejections.end(),
+                     [&](const PickRejection& r) { return r.reason == reason; });
+}
+
+// A part cut by the border whose piece in view is smaller than a speck (15 % of the part) was not seen at all, so
+// the 5 eval images of a cut part alone showing such a sliver said NO_PARTS with a part in view. A piece at the
+// border of >= 2 % of the part, a quarter of its thickness deep and bright like a part is a partial now: NOT_PICKABLE
+// (a belt loop looks again, shakes, and at worst stops with "nothing pickable", never "belt empty"). The debris-alone
+// images whose lamp reflections touch the border (glare, streaks) stay NO_PARTS.
+TEST(BeltEvalCases, ASliverOfAPartCutByTheBorderIsNotPickableNotNoParts) {
+  for (uint32_t seed : {100031u, 100045u, 100125u, 100145u, 100211u}) {
+    const SyntheticConveyorImage image = EvalAloneImage(seed);
+    ASSERT_EQ(image.parts.size(), 1u);
+    ASSERT_TRUE(image.parts[0].cut_by_border) << seed;
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
+    ASSERT_TRUE(reply.ok()) << reply.status();
+    EXPECT_EQ(reply->status, PickStatus::kNotPickable) << "seed " << seed;
+    EXPECT_TRUE(HasRejection(*reply, PickRejectionReason::kTouchesBorder)) << "seed " << seed;
+    EXPECT_TRUE(reply->grasps.empty()) << "seed " << seed;
+  }
+  for (uint32_t seed : {100156u, 100164u, 100170u, 100190u, 100204u, 100216u, 100230u}) {
+    const SyntheticConveyorImage image = EvalAloneImage(seed);
+    ASSERT_TRUE(image.parts.empty()) << seed;
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
+    ASSERT_TRUE(reply.ok()) << reply.status();
+    EXPECT_EQ(reply->status, PickStatus::kNoParts) << "seed " << seed;
+  }
 }
 
 TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
