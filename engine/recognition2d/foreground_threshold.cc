@@ -1,11 +1,41 @@
 #include "engine/recognition2d/foreground_threshold.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
 namespace binpick {
+
+cv::Mat CoarseAreaMean(const cv::Mat& image, int k) {
+  const cv::Size coarse_size(std::max(1, image.cols / k), std::max(1, image.rows / k));
+  cv::Mat coarse;
+  if (image.cols != coarse_size.width * k || image.rows != coarse_size.height * k || k * 255 > 65535) {
+    cv::resize(image, coarse, coarse_size, 0, 0, cv::INTER_AREA);
+    return coarse;
+  }
+  coarse.create(coarse_size, CV_8UC1);
+  const float scale = 1.f / static_cast<float>(k * k);
+  std::vector<uint16_t> column_sums(image.cols);
+  for (int by = 0; by < coarse_size.height; ++by) {
+    std::fill(column_sums.begin(), column_sums.end(), 0);
+    for (int v = by * k; v < (by + 1) * k; ++v) {
+      const uchar* row = image.ptr<uchar>(v);
+      for (int u = 0; u < image.cols; ++u) column_sums[u] = static_cast<uint16_t>(column_sums[u] + row[u]);
+    }
+    uchar* out = coarse.ptr<uchar>(by);
+    for (int bx = 0; bx < coarse_size.width; ++bx) {
+      int sum = 0;
+      for (int u = bx * k; u < (bx + 1) * k; ++u) sum += column_sums[u];
+      out[bx] = cv::saturate_cast<uchar>(static_cast<float>(sum) * scale);
+    }
+  }
+  return coarse;
+}
+
 namespace {
 
 // The coarse background (1/16 scale, opened by a box larger than the part) and its range; `smooth` minus the
@@ -13,9 +43,7 @@ namespace {
 cv::Mat FlattenIfUneven(const cv::Mat& smooth, double part_diameter_px, double uneven_illumination,
                         ForegroundMask* mask) {
   constexpr int kCoarse = 16;
-  cv::Mat coarse, background;
-  cv::resize(smooth, coarse, cv::Size(std::max(1, smooth.cols / kCoarse), std::max(1, smooth.rows / kCoarse)), 0,
-             0, cv::INTER_AREA);
+  cv::Mat coarse = CoarseAreaMean(smooth, kCoarse), background;
   const int kernel = std::clamp(static_cast<int>(std::ceil(part_diameter_px / kCoarse)) + 1, 3, 31) | 1;
   cv::morphologyEx(coarse, background, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {kernel, kernel}),
                    cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
@@ -90,11 +118,20 @@ ForegroundMask ThresholdForeground(const cv::Mat& normalised, const GrayStatisti
   ForegroundMask mask;
   const cv::Mat smooth = SmoothForThreshold(normalised, statistics, params.blur_sigma_px);
   const cv::Mat to_threshold = FlattenIfUneven(smooth, scale.part_diameter_px, params.uneven_illumination, &mask);
-  GrayHistogram hist{};
+  // Every second pixel of every second row, into two histograms in turn (as MeasureGrayStatistics: neighbours of
+  // equal level would otherwise wait on each other's increment), then summed.
+  std::array<GrayHistogram, 2> hist_part{};
   for (int v = 0; v < to_threshold.rows; v += 2) {
     const uchar* row = to_threshold.ptr<uchar>(v);
-    for (int u = 0; u < to_threshold.cols; u += 2) ++hist[row[u]];
+    int u = 0;
+    for (; u + 2 < to_threshold.cols; u += 4) {
+      ++hist_part[0][row[u]];
+      ++hist_part[1][row[u + 2]];
+    }
+    for (; u < to_threshold.cols; u += 2) ++hist_part[0][row[u]];
   }
+  GrayHistogram hist{};
+  for (int i = 0; i < 256; ++i) hist[i] = hist_part[0][i] + hist_part[1][i];
   const double min_part_samples = 0.05 * scale.part_area_m2 / (scale.m_per_px * scale.m_per_px);
   mask.threshold_level = NoiseAwareThreshold(hist, statistics.samples, min_part_samples, &mask.noise_aware_threshold,
                                              &mask.belt_level, &mask.belt_sigma);

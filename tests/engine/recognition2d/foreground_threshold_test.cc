@@ -89,5 +89,34 @@ TEST(ForegroundThreshold, KeepsAnEvenBackgroundUnflattened) {
   EXPECT_EQ(mask.binary.at<uchar>(120, 310), 0);
 }
 
+// The coarse background's block means are cv::resize's INTER_AREA bit for bit: on random levels (every rounding
+// case of a 16 x 16 sum), on a view into a larger image, on sides 16 does not divide (cv::resize itself), at 8 x 8.
+TEST(ForegroundThreshold, CoarseAreaMeanIsCvResizeAreaBitForBit) {
+  cv::RNG rng(17);
+  cv::Mat big(480, 656, CV_8UC1);
+  rng.fill(big, cv::RNG::UNIFORM, 0, 256);
+  const cv::Mat views[] = {big(cv::Rect(0, 40, 640, 400)), big(cv::Rect(8, 3, 640, 400)), big(cv::Rect(5, 7, 650, 401)),
+                           big(cv::Rect(0, 0, 10, 10)), big};
+  for (const cv::Mat& view : views) {
+    for (int k : {16, 8}) {
+      cv::Mat expected;
+      cv::resize(view, expected, cv::Size(std::max(1, view.cols / k), std::max(1, view.rows / k)), 0, 0,
+                 cv::INTER_AREA);
+      const cv::Mat got = CoarseAreaMean(view, k);
+      ASSERT_EQ(got.size(), expected.size()) << view.size() << " k " << k;
+      EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0.0) << view.size() << " k " << k;
+    }
+  }
+  // Every block sum ending in .5 after the division (sum % 256 == 128) rounds like cv::resize (half to even).
+  cv::Mat halves(16, 16 * 256, CV_8UC1, cv::Scalar(0));
+  for (int b = 0; b < 256; ++b) {
+    halves(cv::Rect(16 * b, 0, 16, 16)).setTo(b);
+    halves.at<uchar>(0, 16 * b) = static_cast<uchar>(std::min(255, b + 128));
+  }
+  cv::Mat expected;
+  cv::resize(halves, expected, cv::Size(256, 1), 0, 0, cv::INTER_AREA);
+  EXPECT_EQ(cv::norm(CoarseAreaMean(halves, 16), expected, cv::NORM_INF), 0.0);
+}
+
 }  // namespace
 }  // namespace binpick
