@@ -107,7 +107,9 @@ cv::Mat SmoothForThreshold(const cv::Mat& normalised, const GrayStatistics& stat
   // Noisy (dark, high-gain) images get more smoothing, up to 2 px.
   const double sigma_px = std::clamp(blur_sigma_px * statistics.noise_levels / (0.06 * statistics.contrast_levels),
                                      blur_sigma_px, std::max(blur_sigma_px, 2.0));
-  const int ksize = 2 * static_cast<int>(std::ceil(2.5 * sigma_px)) + 1;
+  // The kernel reaches 2 sigma: 5 taps at 1 px, 0.08 ms on a 640 x 400 ROI on one core, where 2.5 sigma (7 taps)
+  // took 0.14 ms and picked no part more (binpick-eval-2d, docs/figures.md).
+  const int ksize = 2 * static_cast<int>(std::ceil(2.0 * sigma_px)) + 1;
   cv::Mat smooth;
   cv::GaussianBlur(normalised, smooth, cv::Size(ksize, ksize), sigma_px, sigma_px, cv::BORDER_REPLICATE);
   return smooth;
