@@ -124,12 +124,30 @@ struct TruthCheck {
   cv::Rect roi;
   cv::Matx33d H_WI;
   const std::vector<cv::Point2d>* footprint_T;
+  const std::vector<cv::Point2d>* outline_O;  // the detector's template outline, for the engine's own estimate
   // The footprint's distance to the nearest other part's true outline (metres; 1e9 without other parts).
   double GapM(int t, const Eigen::Isometry3d& X_WT) const {
     const std::vector<cv::Point2d> footprint_W = FootprintW(*footprint_T, X_WT);
     double gap_m = 1e9;
     for (size_t o = 0; o < img->parts.size(); ++o) {
       if (static_cast<int>(o) != t) gap_m = std::min(gap_m, FootprintGapM(footprint_W, img->parts[o].outline_W));
+    }
+    return gap_m;
+  }
+  // The engine's estimate of the same: the footprint against the other detections' posed outlines (metres).
+  double EstimatedGapM(const PickResult& reply, int d, const Eigen::Isometry3d& X_WT) const {
+    const std::vector<cv::Point2d> footprint_W = FootprintW(*footprint_T, X_WT);
+    double gap_m = 1e9;
+    for (size_t j = 0; j < reply.detections.size(); ++j) {
+      if (static_cast<int>(j) == d) continue;
+      const PickDetection& o = reply.detections[j];
+      const double c = std::cos(o.yaw_rad), s = std::sin(o.yaw_rad);
+      std::vector<cv::Point2d> outline_W;
+      for (const cv::Point2d& p : *outline_O) {
+        const double y = o.mirrored ? -p.y : p.y;
+        outline_W.emplace_back(o.X_WO.translation().x() + c * p.x - s * y, o.X_WO.translation().y() + s * p.x + c * y);
+      }
+      gap_m = std::min(gap_m, FootprintGapM(footprint_W, outline_W));
     }
     return gap_m;
   }
@@ -161,6 +179,10 @@ struct Tally {
   int tight_grasps = 0;        // offered, not bad, but nearer another part than the engine's clearance
   double min_tight_gap_m = 1e9;
   std::vector<double> pair_pos_err_mm, pair_yaw_err_deg;  // detections of the parts of touching pairs
+  // Grasps offered or refused for their footprint, on detections within 1 mm / 1 deg of a part, 0-5 mm from
+  // another part (true gap, not touching it): the engine's clearance estimate (the footprint against the other
+  // detections' posed outlines) minus the true gap, mm; < 0: the estimate errs on the safe side.
+  std::vector<double> clearance_err_mm;
   std::vector<double> times_s, cpu_s;
 };
 
@@ -216,6 +238,17 @@ void ScoreGrasp(uint32_t image_seed, const PickResult& reply, const PickGrasp& g
               t >= 0 ? YawErrDeg(p, parts[t].pose_W) : -1.0, 1e3 * gap_m);
 }
 
+// The clearance estimate's error (Tally::clearance_err_mm) of the grasp at X_WT on detection d.
+void AddClearanceError(const PickResult& reply, int d, const Eigen::Isometry3d& X_WT, const TruthCheck& check,
+                       Tally* tally) {
+  const PlanePose2d p = PoseOf(reply.detections[d]);
+  const int t = MatchTruth(check.img->parts, p);
+  if (t < 0 || !Within(p, check.img->parts[t].pose_W, 1.0, 1.0)) return;
+  const double true_gap_m = check.GapM(t, X_WT);
+  if (!(true_gap_m > 0.0 && true_gap_m < 5e-3)) return;
+  tally->clearance_err_mm.push_back(1e3 * (check.EstimatedGapM(reply, d, X_WT) - true_gap_m));
+}
+
 // Scores one image's reply and the seed method's poses against the truth.
 void ScoreImage(uint32_t image_seed, const PickResult& reply, const std::vector<PlanePose2d>& seed_poses,
                 const TruthCheck& check, const std::vector<GraspPointModel>& grasp_points, Tally* tally) {
@@ -227,6 +260,12 @@ void ScoreImage(uint32_t image_seed, const PickResult& reply, const std::vector<
     std::printf("NO_PARTS with a part in view: seed %u\n", image_seed);
   }
   for (const PickGrasp& g : reply.grasps) ScoreGrasp(image_seed, reply, g, check, tally);
+  for (const PickGrasp& g : reply.grasps) AddClearanceError(reply, g.detection_id, g.X_WT, check, tally);
+  for (const PickRejection& j : reply.rejections) {
+    if (j.reason == PickRejectionReason::kFootprintCollision && j.detection_id >= 0 && j.X_WT) {
+      AddClearanceError(reply, j.detection_id, *j.X_WT, check, tally);
+    }
+  }
   for (const PlanePose2d& p : seed_poses) {
     const int t = MatchTruth(parts, p);
     tally->seed_on_unpickable += t >= 0 && !parts[t].pickable();
@@ -389,7 +428,8 @@ absl::StatusOr<PickResult> EvalImage(const EvalSetup& setup, const SyntheticConv
   tally.cpu_s.push_back(cpu_s);
   const PickCell& cell = setup.cell;
   const std::vector<PlanePose2d> seed_poses = SeedMethodPoses(img->gray, cell.roi_px, cell.H_WI, setup.tmpl->area_m2());
-  const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &setup.footprint_T};
+  const TruthCheck check{&*img, TruthMask(*img, cell.roi_px, cell.H_WI), cell.roi_px, cell.H_WI, &setup.footprint_T,
+                         &setup.detector->outline_O()};
   ScoreImage(seed, *reply, seed_poses, check, setup.grasp_points, &tally);
   DumpImage(seed, *img, *reply, *setup.detector, cell.H_WI, check.mask);
   return reply;
@@ -455,6 +495,7 @@ void Accumulate(const Tally& t, Tally* sum) {
   sum->cpu_s.insert(sum->cpu_s.end(), t.cpu_s.begin(), t.cpu_s.end());
   sum->pair_pos_err_mm.insert(sum->pair_pos_err_mm.end(), t.pair_pos_err_mm.begin(), t.pair_pos_err_mm.end());
   sum->pair_yaw_err_deg.insert(sum->pair_yaw_err_deg.end(), t.pair_yaw_err_deg.begin(), t.pair_yaw_err_deg.end());
+  sum->clearance_err_mm.insert(sum->clearance_err_mm.end(), t.clearance_err_mm.begin(), t.clearance_err_mm.end());
 }
 
 void PrintConditionTable(const EvalFigures& f) {
@@ -491,6 +532,11 @@ void PrintConditionTable(const EvalFigures& f) {
               Quantile(grid.pair_yaw_err_deg, 0.5), Quantile(grid.pair_pos_err_mm, 0.9),
               Quantile(grid.pair_yaw_err_deg, 0.9), Quantile(grid.pair_pos_err_mm, 1.0),
               Quantile(grid.pair_yaw_err_deg, 1.0));
+  std::printf("clearance estimate minus true gap of the %zu grasps (offered or refused for their footprint) 0-5 mm "
+              "from another part: median %.3f mm, p5 %.3f mm, p95 %.3f mm, min %.3f mm, max %.3f mm\n",
+              grid.clearance_err_mm.size(), Quantile(grid.clearance_err_mm, 0.5), Quantile(grid.clearance_err_mm, 0.05),
+              Quantile(grid.clearance_err_mm, 0.95), Quantile(grid.clearance_err_mm, 0.0),
+              Quantile(grid.clearance_err_mm, 1.0));
   std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
               Quantile(f.pos_err_mm, 0.5), Quantile(f.yaw_err_deg, 0.5), Quantile(f.pos_err_mm, 0.99),
               Quantile(f.yaw_err_deg, 0.99));
