@@ -38,6 +38,13 @@ struct Fixture {
     v1::CreateCellRequest cc;
     cc.set_cell_id("belt");
     cc.mutable_cell()->set_default_part("parts/l-joint");
+    // The belt's ROI, as the demo's belt cell (data/demo/belt_cell.json): the rails beside the belt are not searched.
+    const cv::Rect belt = SyntheticConveyorParams{}.belt_px;
+    v1::ImageRect* rect = cc.mutable_cell()->mutable_roi()->mutable_image_rect();
+    rect->set_x_px(belt.x);
+    rect->set_y_px(belt.y);
+    rect->set_width_px(belt.width);
+    rect->set_height_px(belt.height);
     v1::Cell cell;
     c.cells().CreateCell(c.NewContext().get(), cc, &cell);
     v1::SolveHomographyRequest sh;
@@ -119,11 +126,13 @@ void BM_PlanPicksRoundTripLoopbackGray8(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanPicksRoundTripLoopbackGray8)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
-// The peer: the same detection in-process (no PNG decode, no gRPC, no store).
+// The peer: the same detection in-process (no PNG decode, no gRPC, no store, no grasps).
 void BM_EngineDetectInProcess(benchmark::State& state) {
   Fixture& f = Shared();
   auto part_template = PartTemplate2d::FromMesh(MakeLPipeJointShape().mesh_O, 0.00025);
-  auto detector = PlanarPartDetector::Create(*part_template);
+  PlanarDetectionParams params;
+  params.roi_px = SyntheticConveyorParams{}.belt_px;  // the cell's ROI, as binpickd uses it
+  auto detector = PlanarPartDetector::Create(*part_template, params);
   const cv::Matx33d H_WI = SeedConveyorHomography();
   for (auto _ : state) {
     auto result = detector->Detect(f.gray, H_WI);
