@@ -4,7 +4,8 @@
 //   (engine/recognition2d/blob_own_threshold.h);
 // - a footprint on a neighbour's outline passed the pixel check (the neighbour's pixels in the grasped part's
 //   margin, its rim lost to the threshold): neighbours are checked by their posed outlines
-//   (engine/pick/belt_neighbour_filter.h);
+//   (engine/pick/belt_neighbour_filter.h), and a neighbour's rim at the edge of the footprint's box was counted as
+//   foreign foreground (its margin was drawn inside the box only);
 // - two parts in contact were taken for overlapping (a sliver of pose error shared along the contact line).
 // An eval image is named by its seed: seed s is image k = (s - 1) % 100 of cell (s - 1) / 100, the cells in the
 // eval's order (4 lamps day, noon, night, then 3 lamps, ...).
@@ -17,6 +18,7 @@
 
 #include "engine/geometry/angles.h"
 #include "engine/pick/belt_gripper_footprint.h"
+#include "engine/pick/belt_neighbour_filter.h"
 #include "engine/pick/belt_pick_planner.h"
 #include "engine/pick/plan_picks.h"
 #include "engine/sim/belt_eval_images.h"
@@ -30,6 +32,17 @@ SyntheticConveyorImage EvalImage(uint32_t seed) {
   const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
   absl::StatusOr<SyntheticConveyorImage> image =
       RenderSyntheticConveyorImage(MakeLPipeJointShape(), BeltEvalImageParams(4 - cell / 3, times[cell % 3], k), seed);
+  EXPECT_TRUE(image.ok()) << image.status();
+  return *std::move(image);
+}
+
+// The eval's images of a condition alone (no part placed apart): seed kBeltEvalAloneSeedBase + 1 + i is image
+// j = i % 20 of cell i / 20, the cells in the same order.
+SyntheticConveyorImage EvalAloneImage(uint32_t seed) {
+  const int i = static_cast<int>(seed - kBeltEvalAloneSeedBase - 1), cell = i / 20;
+  const TimeOfDay times[3] = {TimeOfDay::kDay, TimeOfDay::kNoon, TimeOfDay::kNight};
+  absl::StatusOr<SyntheticConveyorImage> image = RenderSyntheticConveyorImage(
+      MakeLPipeJointShape(), BeltEvalAloneImageParams(4 - cell / 3, times[cell % 3], i % 20), seed);
   EXPECT_TRUE(image.ok()) << image.status();
   return *std::move(image);
 }
@@ -61,22 +74,27 @@ TEST(BeltEvalCases, APartDimmerThanThePairBesideItKeepsItsPose) {
   }
 }
 
+// The eval's pick of one image: the demo part's grasp points, the demo gripper, the belt cell.
+absl::StatusOr<PickResult> PickEvalImage(const SyntheticConveyorImage& image) {
+  PickRequest request;
+  request.scene.gray = &image.gray;
+  request.part.name = "parts/demo-l-joint";
+  request.part.grasp_points = bench::DemoGraspPoints();
+  request.part.detector = &Detector();
+  request.gripper.X_GT = bench::DemoX_GT();
+  request.gripper.model = &pick_test::DemoGripper();
+  request.cell = pick_test::BeltCell();
+  PickStageClock clock = pick_test::MinuteClock();
+  return PlanPicks(request, &clock);
+}
+
 TEST(BeltEvalCases, NoGraspIsOfferedWhoseFootprintReachesAnotherPart) {
   const std::vector<cv::Point2d> footprint_T =
       BeltGripperFootprintT(pick_test::DemoGripper().collision_mesh_B(), kBeltFootprintSlabM);
   int grasps = 0;
   for (uint32_t seed : {296u, 827u, 890u, 1127u}) {
     const SyntheticConveyorImage image = EvalImage(seed);
-    PickRequest request;
-    request.scene.gray = &image.gray;
-    request.part.name = "parts/demo-l-joint";
-    request.part.grasp_points = bench::DemoGraspPoints();
-    request.part.detector = &Detector();
-    request.gripper.X_GT = bench::DemoX_GT();
-    request.gripper.model = &pick_test::DemoGripper();
-    request.cell = pick_test::BeltCell();
-    PickStageClock clock = pick_test::MinuteClock();
-    absl::StatusOr<PickResult> reply = PlanPicks(request, &clock);
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
     ASSERT_TRUE(reply.ok()) << reply.status();
     for (const PickGrasp& g : reply->grasps) {
       ++grasps;
@@ -90,6 +108,62 @@ TEST(BeltEvalCases, NoGraspIsOfferedWhoseFootprintReachesAnotherPart) {
     }
   }
   EXPECT_GE(grasps, 8);  // the parts apart and the clear grasps of the pairs are still offered
+}
+
+// Seed 836 (2 lamps, night, a touching pair with debris): part 2's arm_y_end keeps 3.10 mm from its neighbour, but
+// the footprint check drew the parts' margins inside the footprint's box only, so 4 px of the neighbour's rim at the
+// box's edge counted as foreign foreground and every grasp on it was refused (engine/pick/belt_gripper_footprint.cc).
+TEST(BeltEvalCases, ANeighboursRimAtTheEdgeOfTheFootprintsBoxDoesNotRefuseAClearGrasp) {
+  const SyntheticConveyorImage image = EvalImage(836);
+  absl::StatusOr<PickResult> reply = PickEvalImage(image);
+  ASSERT_TRUE(reply.ok()) << reply.status();
+  const std::vector<cv::Point2d> footprint_T =
+      BeltGripperFootprintT(pick_test::DemoGripper().collision_mesh_B(), kBeltFootprintSlabM);
+  int on_part_2 = 0;
+  for (const PickGrasp& g : reply->grasps) {
+    const PickDetection& d = reply->detections[g.detection_id];
+    const SyntheticPartTruth& truth = image.parts[2];
+    if (std::hypot(d.X_WO.translation().x() - truth.pose_W.x_m, d.X_WO.translation().y() - truth.pose_W.y_m) > 1e-3) {
+      continue;
+    }
+    ++on_part_2;
+    for (size_t o = 0; o < image.parts.size(); ++o) {
+      if (o == 2) continue;
+      EXPECT_GE(FootprintGapM(FootprintW(footprint_T, g.X_WT), image.parts[o].outline_W), kNeighbourClearanceM)
+          << g.grasp_point << " against part " << o;
+    }
+  }
+  EXPECT_GE(on_part_2, 1);
+}
+
+bool HasRejection(const PickResult& reply, PickRejectionReason reason) {
+  return std::any_of(reply.rejections.begin(), reply.rejections.end(),
+                     [&](const PickRejection& r) { return r.reason == reason; });
+}
+
+// A part cut by the border whose piece in view is smaller than a speck (15 % of the part) was not seen at all, so
+// the 5 eval images of a cut part alone showing such a sliver said NO_PARTS with a part in view. A piece at the
+// border of >= 2 % of the part, a quarter of its thickness deep and bright like a part is a partial now: NOT_PICKABLE
+// (a belt loop looks again, shakes, and at worst stops with "nothing pickable", never "belt empty"). The debris-alone
+// images whose lamp reflections touch the border (glare, streaks) stay NO_PARTS.
+TEST(BeltEvalCases, ASliverOfAPartCutByTheBorderIsNotPickableNotNoParts) {
+  for (uint32_t seed : {100031u, 100045u, 100125u, 100145u, 100211u}) {
+    const SyntheticConveyorImage image = EvalAloneImage(seed);
+    ASSERT_EQ(image.parts.size(), 1u);
+    ASSERT_TRUE(image.parts[0].cut_by_border) << seed;
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
+    ASSERT_TRUE(reply.ok()) << reply.status();
+    EXPECT_EQ(reply->status, PickStatus::kNotPickable) << "seed " << seed;
+    EXPECT_TRUE(HasRejection(*reply, PickRejectionReason::kTouchesBorder)) << "seed " << seed;
+    EXPECT_TRUE(reply->grasps.empty()) << "seed " << seed;
+  }
+  for (uint32_t seed : {100156u, 100164u, 100170u, 100190u, 100204u, 100216u, 100230u}) {
+    const SyntheticConveyorImage image = EvalAloneImage(seed);
+    ASSERT_TRUE(image.parts.empty()) << seed;
+    absl::StatusOr<PickResult> reply = PickEvalImage(image);
+    ASSERT_TRUE(reply.ok()) << reply.status();
+    EXPECT_EQ(reply->status, PickStatus::kNoParts) << "seed " << seed;
+  }
 }
 
 TEST(BeltEvalCases, PartsInContactAreNotOverlappingAndPartsOnEachOtherAre) {
