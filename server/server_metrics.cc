@@ -7,8 +7,37 @@
 
 #include "absl/strings/str_cat.h"
 
+// Under AddressSanitizer (the asan and fuzz presets) malloc is ASan's allocator and glibc's mallinfo2 reads 0.
+#if defined(__SANITIZE_ADDRESS__)
+#define BINPICK_ASAN_HEAP 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BINPICK_ASAN_HEAP 1
+#endif
+#endif
+#ifdef BINPICK_ASAN_HEAP
+// The sanitizer runtime's allocator statistics (libasan exports them; gcc ships no header declaring them).
+extern "C" size_t __sanitizer_get_current_allocated_bytes();
+extern "C" size_t __sanitizer_get_free_bytes();
+#endif
+
 namespace binpick::server {
 namespace {
+
+struct HeapBytes {
+  double in_use = 0, free = 0, mmapped = 0;
+};
+
+// The allocator's figures: glibc's arenas, or ASan's allocator (in use, free in its heap; it has no mmapped kind).
+HeapBytes ReadHeapBytes() {
+#ifdef BINPICK_ASAN_HEAP
+  return {static_cast<double>(__sanitizer_get_current_allocated_bytes()),
+          static_cast<double>(__sanitizer_get_free_bytes()), 0};
+#else
+  const struct mallinfo2 heap = mallinfo2();
+  return {static_cast<double>(heap.uordblks), static_cast<double>(heap.fordblks), static_cast<double>(heap.hblkhd)};
+#endif
+}
 
 // Latency buckets, seconds: sub-millisecond catalog reads up to the 30 s maximum deadline.
 const std::vector<double> kLatencyBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1,
@@ -48,7 +77,9 @@ ServerMetrics::ServerMetrics() {
   cache_lookups_ = r.AddCounter("binpick_derived_cache_lookups_total",
                                 "Derived-model cache lookups, by cache and result (hit/miss).", {"cache", "result"});
   heap_bytes_ = r.AddGauge("binpick_process_heap_bytes",
-                           "glibc heap (mallinfo2): in_use (allocated), free (held in the arenas), mmapped.", {"kind"});
+                           "glibc heap (mallinfo2; under ASan its allocator's): in_use (allocated), free (held in the "
+                           "arenas), mmapped.",
+                           {"kind"});
   resident_bytes_ = r.AddGauge("binpick_process_resident_bytes", "Resident set size (RSS) of binpickd.", {});
   r.AddCollector([this] { SampleProcessMemory(); });
 }
@@ -85,10 +116,10 @@ void ServerMetrics::SetCacheCounts(const std::string& cache, int64_t hits, int64
 }
 
 void ServerMetrics::SampleProcessMemory() {
-  const struct mallinfo2 heap = mallinfo2();
-  heap_bytes_->Set({"in_use"}, static_cast<double>(heap.uordblks));
-  heap_bytes_->Set({"free"}, static_cast<double>(heap.fordblks));
-  heap_bytes_->Set({"mmapped"}, static_cast<double>(heap.hblkhd));
+  const HeapBytes heap = ReadHeapBytes();
+  heap_bytes_->Set({"in_use"}, heap.in_use);
+  heap_bytes_->Set({"free"}, heap.free);
+  heap_bytes_->Set({"mmapped"}, heap.mmapped);
   std::ifstream statm("/proc/self/statm");
   int64_t size_pages = 0, resident_pages = 0;
   if (statm >> size_pages >> resident_pages) {

@@ -74,14 +74,15 @@ set_tests_properties(DocsLinksResolve ReadmeQuickStartIsWhatCiAndDemoRun DocsChe
                      PROPERTIES LABELS docs TIMEOUT 30)
 
 # Under AddressSanitizer + UBSan (the asan preset; labelled in their directories; docs/testing.md, "Sanitizers"):
-# - asan_tests, ctest -L asan_ci: what CI runs (tools/test.sh): every fuzz corpus replay (the parsers of untrusted
+# - asan_tests, ctest -L asan_ci: what CI runs (tools/test.sh): server_asan_tests and cell_asan_tests (the server
+#   and cell units built without the engine; tests/server, tests/cell), every fuzz corpus replay (the parsers of untrusted
 #   input, the cell drivers' reply parsers, page tokens, JSON specs) and the store's tests on SQLite and PostgreSQL.
 # - asan_all_tests, ctest -L asan: every test of tests/server, tests/cell, tests/e2e and tests/fuzz, by hand
 #   (tools/test.sh --asan-all): the engine, gRPC and the end-to-end runs too long for CI's 45 minutes on 2 cores.
 if(BINPICK_ASAN)
   set(FUZZ_REPLAYS packed_cloud_replay depth_image_replay gray_image_replay cloud_file_replay mesh_import_replay
       json_spec_replay page_token_replay line_frame_replay pose_reply_replay robot_reply_replay)
-  add_custom_target(asan_tests DEPENDS store_asan_tests ${FUZZ_REPLAYS})
+  add_custom_target(asan_tests DEPENDS store_asan_tests server_asan_tests cell_asan_tests ${FUZZ_REPLAYS})
   add_custom_target(asan_all_tests DEPENDS asan_tests server_tests cell_tests e2e_tests)
 endif()
 

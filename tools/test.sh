@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # README's test command and what CI runs (.ci/run): install the Debian packages, build the release preset and run
 # the whole ctest suite, then build the asan preset (AddressSanitizer + UBSan) and run CI's part of the tests under
-# it (asan_tests / label asan_ci: every fuzz corpus replay and the store's tests on SQLite and PostgreSQL).
+# it (asan_tests / label asan_ci: every fuzz corpus replay, the store's tests on SQLite and PostgreSQL, and the
+# server and cell units that need neither the engine nor the gRPC services: server_asan_tests, cell_asan_tests).
 #   tools/test.sh             that (CI)
 #   tools/test.sh --no-asan   the release suite only
 #   tools/test.sh --asan-all  the release suite, then every server, cell, end-to-end and fuzz test under the asan

@@ -15,3 +15,14 @@ gtest_discover_tests(cell_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)
 if(BINPICK_ASAN)
   set_property(DIRECTORY PROPERTY LABELS asan)
 endif()
+
+# The robot drivers against fake robots on loopback (UR script, TCP line, the link's reconnects, bounded name
+# resolution, rotation conventions), built from the drivers' own sources as cell_asan_tests: in CI's ASan step too
+# (ctest -L asan_ci; docs/testing.md, "Sanitizers").
+if(BINPICK_ASAN)
+  add_executable(cell_asan_tests ur_script_driver_test.cc tcp_line_driver_test.cc robot_link_test.cc
+                                 bounded_resolve_test.cc rotation_conventions_test.cc)
+  # The drivers' 8 sources, built once for the driver replays too (tests/fuzz).
+  target_link_libraries(cell_asan_tests PRIVATE binpick_fuzz_drivers GTest::gtest_main)
+  gtest_discover_tests(cell_asan_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX asan_ci. PROPERTIES LABELS asan_ci)
+endif()

@@ -23,6 +23,11 @@ set(DRIVER_SOURCES
   ${PROJECT_SOURCE_DIR}/clients/cell/rotation_conventions.cc ${PROJECT_SOURCE_DIR}/clients/cell/tcp_connection.cc
   ${PROJECT_SOURCE_DIR}/clients/cell/robot_driver.cc ${PROJECT_SOURCE_DIR}/clients/cell/move_check.cc
   ${PROJECT_SOURCE_DIR}/clients/cell/line_pose_reply.cc ${PROJECT_SOURCE_DIR}/clients/cell/bounded_resolve.cc)
+# Built once for the three driver replays below and, under the asan preset, cell_asan_tests (tests/cell).
+add_library(binpick_fuzz_drivers STATIC ${DRIVER_SOURCES})
+target_include_directories(binpick_fuzz_drivers PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(binpick_fuzz_drivers PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
+                                                  absl::str_format)
 # The CLI's JSON files (binpick_client would add its gRPC stubs; binpick_proto still links gRPC, see README).
 set(JSON_SOURCES ${PROJECT_SOURCE_DIR}/clients/cpp/json_format.cc ${PROJECT_SOURCE_DIR}/clients/cpp/resource_files.cc)
 
@@ -70,12 +75,9 @@ binpick_fuzz_target(mesh_import LIBS ${ENGINE_PARSERS})
 binpick_fuzz_target(json_spec SOURCES ${JSON_SOURCES} LIBS binpick_proto nlohmann_json::nlohmann_json absl::status
                     absl::statusor absl::strings)
 binpick_fuzz_target(page_token LIBS binpick_store)
-binpick_fuzz_target(line_frame SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
-                    absl::strings absl::str_format)
-binpick_fuzz_target(pose_reply SOURCES ${DRIVER_SOURCES} LIBS Eigen3::Eigen absl::status absl::statusor
-                    absl::strings absl::str_format)
-binpick_fuzz_target(robot_reply SOURCES ${DRIVER_SOURCES} LIBS Threads::Threads Eigen3::Eigen absl::status absl::statusor
-                    absl::strings absl::str_format)
+binpick_fuzz_target(line_frame LIBS binpick_fuzz_drivers)
+binpick_fuzz_target(pose_reply LIBS binpick_fuzz_drivers)
+binpick_fuzz_target(robot_reply LIBS Threads::Threads binpick_fuzz_drivers)
 
 # Under the asan preset every replay here runs with ASan/UBSan in CI (ctest -L asan_ci; tools/test.sh), linked
 # against the parser sources alone (binpick_fuzz_parsers above) rather than the whole engine.

@@ -26,3 +26,21 @@ if(BINPICK_ASAN)
   add_test(NAME asan_ci.StoreTestsOnPostgres COMMAND store_asan_tests --gtest_filter=*/Postgres)
   set_tests_properties(asan_ci.StoreTestsOnPostgres PROPERTIES TIMEOUT 180 LABELS "asan_ci;postgres")
 endif()
+
+# The server's units that need neither the engine nor the gRPC services (call limits, the call and pick recorders,
+# metrics, health, transport credentials, the exception boundary, the derived cache), built from their own sources
+# as server_asan_tests: in CI's ASan step too (ctest -L asan_ci; docs/testing.md, "Sanitizers").
+if(BINPICK_ASAN)
+  add_executable(server_asan_tests call_limits_test.cc call_recorder_test.cc derived_cache_test.cc
+                                   exception_boundary_test.cc metrics_registry_test.cc pick_recorder_test.cc
+                                   server_metrics_test.cc serving_health_test.cc transport_credentials_test.cc
+                 ${PROJECT_SOURCE_DIR}/server/call_limits.cc ${PROJECT_SOURCE_DIR}/server/call_recorder.cc
+                 ${PROJECT_SOURCE_DIR}/server/exception_boundary.cc ${PROJECT_SOURCE_DIR}/server/status_map.cc
+                 ${PROJECT_SOURCE_DIR}/server/metrics_registry.cc ${PROJECT_SOURCE_DIR}/server/pick_recorder.cc
+                 ${PROJECT_SOURCE_DIR}/server/server_metrics.cc ${PROJECT_SOURCE_DIR}/server/serving_health.cc
+                 ${PROJECT_SOURCE_DIR}/server/transport_credentials.cc ${PROJECT_SOURCE_DIR}/server/auth_gate.cc
+                 ${PROJECT_SOURCE_DIR}/server/auth.cc)
+  target_link_libraries(server_asan_tests PRIVATE binpick_store binpick_proto binpick_health_proto gRPC::grpc++
+                                                  spdlog::spdlog OpenSSL::Crypto Eigen3::Eigen GTest::gtest_main)
+  gtest_discover_tests(server_asan_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX asan_ci. PROPERTIES LABELS asan_ci)
+endif()
