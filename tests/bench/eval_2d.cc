@@ -32,6 +32,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "engine/common/percentile.h"
 #include "engine/grasp/grasp_candidates.h"
 #include "engine/pick/belt_grasp_filter.h"
 #include "engine/pick/belt_gripper_footprint.h"
@@ -308,12 +309,6 @@ void DumpImage(uint32_t seed, const SyntheticConveyorImage& img, const PickResul
   cv::imwrite(base + "_mask_vs_truth.png", colour);
 }
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
-
 // What every image of the run shares: the part, its detector and grasps, the gripper and the cell.
 struct EvalSetup {
   PlanarShape shape;
@@ -437,7 +432,7 @@ void PrintRow(const char* name, const Tally& t) {
   std::printf("%-22s %6d  %8d  %6d (%6.2f%%)  %6d (%6.2f%%)  %8d  %14d  %10d  %12d  %24d  %16.3f  %18.3f\n", name,
               t.images, t.pickable, t.picked, 100.0 * t.picked / std::max(1, t.pickable), t.seed_picked,
               100.0 * t.seed_picked / std::max(1, t.pickable), t.no_parts, t.no_parts_with_part, t.bad_grasps,
-              t.tight_grasps, t.seed_on_unpickable, 1e3 * Quantile(t.times_s, 0.5), 1e3 * Quantile(t.cpu_s, 0.5));
+              t.tight_grasps, t.seed_on_unpickable, 1e3 * Percentile(t.times_s, 0.5), 1e3 * Percentile(t.cpu_s, 0.5));
 }
 
 void Accumulate(const Tally& t, Tally* sum) {
@@ -478,22 +473,23 @@ void PrintConditionTable(const EvalFigures& f) {
   std::printf("tight grasps (offered, not colliding, nearer another part than %.1f mm): %d, the nearest %.3f mm\n",
               1e3 * kNeighbourClearanceM, grid.tight_grasps, grid.tight_grasps > 0 ? 1e3 * grid.min_tight_gap_m : 0.0);
   std::printf("engine time per 640x480 image (detector, one core): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
-              1e3 * Quantile(grid.times_s, 0.5), 1e3 * Quantile(grid.times_s, 0.99), 1e3 * Quantile(grid.times_s, 1.0));
+              1e3 * Percentile(grid.times_s, 0.5), 1e3 * Percentile(grid.times_s, 0.99),
+              1e3 * Percentile(grid.times_s, 1.0));
   std::printf("CPU time of the whole 2D pick per image (this thread): median %.3f ms, p99 %.3f ms, max %.3f ms\n",
-              1e3 * Quantile(grid.cpu_s, 0.5), 1e3 * Quantile(grid.cpu_s, 0.99), 1e3 * Quantile(grid.cpu_s, 1.0));
+              1e3 * Percentile(grid.cpu_s, 0.5), 1e3 * Percentile(grid.cpu_s, 0.99), 1e3 * Percentile(grid.cpu_s, 1.0));
   for (int plain = 0; plain < 2; ++plain) {
     std::printf("stage medians (wall ms), %s:", plain == 0 ? "plain images" : "condition images");
-    for (const auto& [stage, v] : f.stage_s[plain]) std::printf(" %s %.3f", stage.c_str(), 1e3 * Quantile(v, 0.5));
+    for (const auto& [stage, v] : f.stage_s[plain]) std::printf(" %s %.3f", stage.c_str(), 1e3 * Percentile(v, 0.5));
     std::printf("\n");
   }
   std::printf("pose error of the detected parts of touching pairs (%zu): median %.3f mm / %.3f deg, p90 %.3f mm / "
-              "%.3f deg, max %.3f mm / %.3f deg\n", grid.pair_pos_err_mm.size(), Quantile(grid.pair_pos_err_mm, 0.5),
-              Quantile(grid.pair_yaw_err_deg, 0.5), Quantile(grid.pair_pos_err_mm, 0.9),
-              Quantile(grid.pair_yaw_err_deg, 0.9), Quantile(grid.pair_pos_err_mm, 1.0),
-              Quantile(grid.pair_yaw_err_deg, 1.0));
+              "%.3f deg, max %.3f mm / %.3f deg\n", grid.pair_pos_err_mm.size(), Percentile(grid.pair_pos_err_mm, 0.5),
+              Percentile(grid.pair_yaw_err_deg, 0.5), Percentile(grid.pair_pos_err_mm, 0.9),
+              Percentile(grid.pair_yaw_err_deg, 0.9), Percentile(grid.pair_pos_err_mm, 1.0),
+              Percentile(grid.pair_yaw_err_deg, 1.0));
   std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
-              Quantile(f.pos_err_mm, 0.5), Quantile(f.yaw_err_deg, 0.5), Quantile(f.pos_err_mm, 0.99),
-              Quantile(f.yaw_err_deg, 0.99));
+              Percentile(f.pos_err_mm, 0.5), Percentile(f.yaw_err_deg, 0.5), Percentile(f.pos_err_mm, 0.99),
+              Percentile(f.yaw_err_deg, 0.99));
 }
 
 }  // namespace
