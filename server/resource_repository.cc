@@ -119,9 +119,11 @@ absl::StatusOr<Msg> ResourceRepository::Decode(const store::StoredResource& stor
   SetMeta(msg, stored);
   if (full) {
     for (auto& [mesh, field] : Kind<Msg>::Meshes(msg)) {
-      if (mesh->info().sha256().empty()) continue;
+      // A named reference, not the structured binding: a lambda may not capture a binding before C++20.
+      const std::string& sha256 = mesh->info().sha256();
+      if (sha256.empty()) continue;
       absl::StatusOr<std::string> data =
-          TimedDatabaseCall(metrics_, "get_mesh", [&] { return store_->GetMesh(mesh->info().sha256()); });
+          TimedDatabaseCall(metrics_, "get_mesh", [&] { return store_->GetMesh(sha256); });
       if (!data.ok()) return data.status();
       mesh->set_data(std::move(*data));
     }
@@ -289,6 +291,7 @@ absl::StatusOr<Msg> ResourceRepository::Update(const Msg& patch, const FieldMask
 
 #define BINPICK_INSTANTIATE(Msg)                                                                              \
   template absl::StatusOr<Msg> ResourceRepository::Get<Msg>(const std::string&, int64_t, bool) const;        \
+  /* NOLINTNEXTLINE(bugprone-macro-parentheses): it reads "Page<Msg>>" as a shift; Msg is a type, never () */ \
   template absl::StatusOr<Page<Msg>> ResourceRepository::List<Msg>(const std::string&, int, const std::string&, \
                                                                     bool) const;                              \
   template absl::StatusOr<Msg> ResourceRepository::Create<Msg>(Msg, const std::string&, const std::string&,    \
