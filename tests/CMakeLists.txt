@@ -75,8 +75,9 @@ set_tests_properties(DocsLinksResolve ReadmeQuickStartIsWhatCiAndDemoRun DocsChe
 
 # Under AddressSanitizer + UBSan (the asan preset; labelled in their directories; docs/testing.md, "Sanitizers"):
 # - asan_tests, ctest -L asan_ci: what CI runs (tools/test.sh): server_asan_tests and cell_asan_tests (the server
-#   and cell units built without the engine; tests/server, tests/cell), every fuzz corpus replay (the parsers of untrusted
-#   input, the cell drivers' reply parsers, page tokens, JSON specs) and the store's tests on SQLite and PostgreSQL.
+#   and cell units built without the engine; tests/server, tests/cell), every fuzz corpus replay (the parsers of
+#   untrusted input, the cell drivers' reply parsers, page tokens, JSON specs) and the store's tests on SQLite and
+#   PostgreSQL.
 # - asan_all_tests, ctest -L asan: every test of tests/server, tests/cell, tests/e2e and tests/fuzz, by hand
 #   (tools/test.sh --asan-all): the engine, gRPC and the end-to-end runs too long for CI's 45 minutes on 2 cores.
 if(BINPICK_ASAN)
