@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
     EvalPart p;
     p.name = std::move(name);
     p.mesh_O = std::move(mesh);
-    p.declared = declared;
+    p.declared = std::move(declared);
     parts.push_back(std::move(p));
   };
   add("elbow", testing_parts::Elbow(), {});

@@ -281,10 +281,11 @@ int Run(int num_bins, int first_seed) {
                   static_cast<long long>(given_up_by_reason[r]));
     }
   }
+  const int64_t feasible_slots = returned + given_up_slots;
   std::printf("\n(instance, grasp point) pairs with an FCL-feasible variant: %lld; returned %lld: the ray test keeps "
               "%.1f%% of the feasible grasps\n",
-              static_cast<long long>(returned + given_up_slots), static_cast<long long>(returned),
-              100.0 * returned / std::max<int64_t>(1, returned + given_up_slots));
+              static_cast<long long>(feasible_slots), static_cast<long long>(returned),
+              100.0 * returned / std::max<int64_t>(1, feasible_slots));
   std::printf("PlanGrasps per call: mean %.2f ms, p50 %.2f, p95 %.2f, max %.2f ms; rays cast per call %lld\n",
               sum / plan_ms.size(), pct(0.5), pct(0.95), plan_ms.back(),
               static_cast<long long>(rays / std::max<int64_t>(1, bins)));

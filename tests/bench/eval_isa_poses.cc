@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "engine/pick/plan_picks.h"
 #include "engine/sim/synthetic_bin.h"
 #include "tests/bench/grasp_bench_scene.h"
@@ -100,7 +101,7 @@ Lines Read(const char* path) {
     s >> index;
     std::vector<double> v(7);
     for (double& x : v) s >> x;
-    out.poses[kind + " " + seed + " " + index] = v;
+    out.poses[absl::StrCat(kind, " ", seed, " ", index)] = v;
   }
   return out;
 }
