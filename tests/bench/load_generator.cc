@@ -204,13 +204,14 @@ Bomb MakeBomb(const std::string& kind, const std::string& token) {
     pick.mutable_depth_image()->set_fy_px(500);
     pick.mutable_depth_image()->set_depth_scale_m(1e-4);
   } else if (kind == "bomb_oversize" || kind == "bomb_unauthenticated") {
-    pick.mutable_image()->mutable_data()->assign(size_t{kind == "bomb_oversize" ? 300 : 200} << 20, '\0');
+    pick.mutable_image()->mutable_data()->assign(static_cast<size_t>(kind == "bomb_oversize" ? 300 : 200) << 20, '\0');
   } else if (kind == "bomb_catalog") {
     // A catalog read (ListParts, which a cell token may call) carrying 200 MiB in an unknown field: under the
     // message limit, so only a per-method bound could refuse it before it is read and parsed.
     v1::ListPartsRequest catalog;
     catalog.set_page_size(10);
-    catalog.GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(1023, std::string(size_t{200} << 20, '\0'));
+    v1::ListPartsRequest::GetReflection()->MutableUnknownFields(&catalog)->AddLengthDelimited(
+        1023, std::string(size_t{200} << 20, '\0'));
     return {kind, Serialized(catalog), token, "/binpick.v1.PartService/ListParts"};
   } else {
     return {kind, grpc::ByteBuffer(), token, ""};
@@ -413,9 +414,9 @@ void WarmUp(const BinpickdProcess& server, const PlantInputs& in, const std::str
   }
 }
 
-void PrintPhase(const char* title, std::map<std::string, Recorder::Kind> kinds) {
+void PrintPhase(const char* title, const std::map<std::string, Recorder::Kind>& kinds) {
   std::printf("%s\n  %-22s %8s %7s %9s %9s\n", title, "kind", "calls", "errors", "p50 ms", "p99 ms");
-  for (auto& [kind, k] : kinds) {
+  for (const auto& [kind, k] : kinds) {
     std::printf("  %-22s %8zu %7lld %9.1f %9.1f\n", kind.c_str(), k.ms.size(), static_cast<long long>(k.errors),
                 Percentile(k.ms, 0.5), Percentile(k.ms, 0.99));
   }
@@ -428,9 +429,9 @@ int64_t Errors(const std::map<std::string, Recorder::Kind>& kinds) {
 }
 
 // Largest p99(with bomber) / p99(without) over the cells' call kinds.
-double WorstP99Ratio(std::map<std::string, Recorder::Kind> quiet, std::map<std::string, Recorder::Kind> bombed) {
+double WorstP99Ratio(const std::map<std::string, Recorder::Kind>& quiet, std::map<std::string, Recorder::Kind> bombed) {
   double worst = 0;
-  for (auto& [kind, k] : quiet) {
+  for (const auto& [kind, k] : quiet) {
     if (kind.rfind("bomb", 0) == 0 || bombed[kind].ms.empty() || k.ms.empty()) continue;
     const double ratio = Percentile(bombed[kind].ms, 0.99) / std::max(1e-3, Percentile(k.ms, 0.99));
     std::printf("  p99 %-10s without %8.1f ms, with bomber %8.1f ms: x%.2f\n", kind.c_str(), Percentile(k.ms, 0.99),
