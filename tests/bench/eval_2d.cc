@@ -531,8 +531,8 @@ void PrintConditionTable(const EvalFigures& f) {
   std::printf("clearance estimate minus true gap of the %zu grasps (offered or refused for their footprint) 0-5 mm "
               "from another part: median %.3f mm, p5 %.3f mm, p95 %.3f mm, min %.3f mm, max %.3f mm\n",
               grid.clearance_err_mm.size(), Percentile(grid.clearance_err_mm, 0.5),
-              Percentile(grid.clearance_err_mm, 0.05), Percentile(grid.clearance_err_mm, 0.95), Percentile(grid.clearance_err_mm, 0.0),
-              Percentile(grid.clearance_err_mm, 1.0));
+              Percentile(grid.clearance_err_mm, 0.05), Percentile(grid.clearance_err_mm, 0.95),
+              Percentile(grid.clearance_err_mm, 0.0), Percentile(grid.clearance_err_mm, 1.0));
   std::printf("pose error of the seed experiment's part: median %.3f mm / %.3f deg, p99 %.3f mm / %.3f deg\n",
               Percentile(f.pos_err_mm, 0.5), Percentile(f.yaw_err_deg, 0.5), Percentile(f.pos_err_mm, 0.99),
               Percentile(f.yaw_err_deg, 0.99));
