@@ -330,9 +330,9 @@ std::vector<Eigen::Isometry3d> WithoutDeclaredSymmetries(std::vector<Eigen::Isom
 }
 
 // Whether the turn X_OO' maps the part's outer surface onto itself: at most 1 % of the refine points that some view
-// sees, turned, lie farther than a refine step from every such point. The mesh's symmetry test samples every
-// face, inner ones too: two boxes appended (an L) keep their shared faces inside, which a turn that maps the
-// outside onto itself need not map onto each other; the sensor never sees them.
+// sees, turned, lie farther than a refine step from every such point. A looser second test after the mesh's
+// (part_symmetry.h: 0.1 % of its outer-surface samples within 0.5 % of the bounding diagonal), on what the model's
+// views see.
 bool SymmetricOnTheOutside(const PartModel& model, const Eigen::Isometry3d& X_OO) {
   const int views = static_cast<int>(model.params().visibility_views);
   std::vector<Eigen::Vector3f> outside_O;
@@ -510,7 +510,7 @@ absl::StatusOr<std::shared_ptr<const PartModel>> PartModel::Build(const Triangle
     absl::StatusOr<PartSymmetries> found = FindPartSymmetries(mesh_O);
     if (!found.ok()) return found.status();
     for (const Eigen::Isometry3d& e : found->elements) model->symmetry_elements_O_.push_back(e);
-    absl::StatusOr<std::vector<Eigen::Isometry3d>> turns = FindTurnOvers(mesh_O);
+    absl::StatusOr<std::vector<Eigen::Isometry3d>> turns = FindTurnOvers(mesh_O, *found);
     if (!turns.ok()) return turns.status();
     for (const Eigen::Isometry3d& X_OO : WithoutDeclaredSymmetries(*std::move(turns), model->params_.symmetry)) {
       (SymmetricOnTheOutside(*model, X_OO) ? model->symmetry_elements_O_ : model->turn_overs_O_).push_back(X_OO);

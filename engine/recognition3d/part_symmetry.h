@@ -6,8 +6,10 @@
 // symmetry of a part maps its inertia tensor onto itself, so its axis is a principal axis; within a plane of equal
 // principal moments every direction is tried at 1 deg steps): 2- to max_order-fold turns about each axis, and a
 // continuous symmetry when turns of 1 rad and 0.3 rad both map the surface onto itself. A candidate is a symmetry
-// when at most outlier_fraction of the mesh's surface samples, turned, lie farther than the tolerance from the
-// unturned samples (a max-distance criterion in the spirit of BOP's MSSD, robust to the sampling). The group is
+// when at most outlier_fraction of the samples of the part's outer surface (SampleOuterSurface: what a sensor can
+// see; the faces inside the solid, such as the shared faces of two boxes appended into an L, are left out, as they
+// are of the centroid and the principal axes), turned, lie farther than the tolerance from the unturned samples (a
+// max-distance criterion in the spirit of BOP's MSSD, robust to the sampling). The group is
 // closed under composition. Frames: O part; metres, radians. Free functions; thread-safe; deterministic.
 
 #include <optional>
@@ -48,6 +50,13 @@ double RotationAngleBetween(const Eigen::Isometry3d& X_OA, const Eigen::Isometry
 // Area-weighted surface samples of mesh_O (metres, O), `count` of them, from a fixed seed.
 std::vector<Eigen::Vector3d> SampleMeshSurface(const TriangleMesh& mesh_O, int count);
 
+// SampleMeshSurface's samples without those no sensor outside the part could see: a sample is kept when, from it
+// nudged off its face to either side (1e-4 of the bounding diagonal), a ray along the face normal or along one of 256
+// fixed directions on that side leaves the mesh without hitting it (Embree). A face inside the solid has the solid on
+// both sides and is dropped, as are the points of a closed cavity. The kept samples are as dense as all of them
+// (fewer than `count` when faces are dropped). A mesh Embree refuses (non-finite vertices) keeps every sample.
+std::vector<Eigen::Vector3d> SampleOuterSurface(const TriangleMesh& mesh_O, int count);
+
 // Fraction of `samples_O` that the turn X_OO' moves farther than tolerance_m from every sample (0 = a symmetry).
 double SymmetryOutlierFraction(const std::vector<Eigen::Vector3d>& samples_O, const Eigen::Isometry3d& X_OO,
                                double tolerance_m);
@@ -60,9 +69,14 @@ absl::StatusOr<PartSymmetries> FindPartSymmetries(const TriangleMesh& mesh_O, co
 // through the area centroid that are NOT symmetries of its surface (the same test as FindPartSymmetries). A
 // detection turned by one of them (an L elbow turned over, its short arm on the wrong side) puts much of its
 // surface where the true part's is, yet its grasp points elsewhere; the detector tries them against each accepted
-// pose (TurnOverCheck), besides the same turns about the axes of the part's surface that the scene explains. Per
-// axis (ascending principal moments) the half turn first; empty for a part symmetric under all of them.
-// InvalidArgument as FindPartSymmetries.
+// pose (TurnOverCheck), besides the same turns about the axes of the part's surface that the scene explains. A turn
+// within 5 deg of an element of `symmetries` (the part's, FindPartSymmetries) is not one. Per axis (ascending
+// principal moments) the half turn first; empty for a part symmetric under all of them. InvalidArgument as
+// FindPartSymmetries.
+absl::StatusOr<std::vector<Eigen::Isometry3d>> FindTurnOvers(const TriangleMesh& mesh_O,
+                                                             const PartSymmetries& symmetries,
+                                                             const SymmetrySearchParams& params = {});
+// The same with the part's symmetries found first (FindPartSymmetries).
 absl::StatusOr<std::vector<Eigen::Isometry3d>> FindTurnOvers(const TriangleMesh& mesh_O,
                                                              const SymmetrySearchParams& params = {});
 

@@ -37,10 +37,10 @@ std::vector<Eigen::Vector3d> ThinAxes(const std::vector<Eigen::Vector3d>& sample
 }  // namespace
 
 SymmetricPoseMetric::SymmetricPoseMetric(const TriangleMesh& mesh_O, PartSymmetries symmetries, int points)
-    : points_O_(SampleMeshSurface(mesh_O, points)), symmetries_(std::move(symmetries)) {
+    : points_O_(SampleOuterSurface(mesh_O, points)), symmetries_(std::move(symmetries)) {
   for (const auto& p : points_O_) points_centroid_O_ += p;
   if (!points_O_.empty()) points_centroid_O_ /= static_cast<double>(points_O_.size());
-  thin_axes_O_ = ThinAxes(SampleMeshSurface(mesh_O, 20000), symmetries_.centroid_O);
+  thin_axes_O_ = ThinAxes(SampleOuterSurface(mesh_O, 20000), symmetries_.centroid_O);
 }
 
 double SymmetricPoseMetric::Add(const Eigen::Isometry3d& X_WO_est, const Eigen::Isometry3d& X_WO_true,

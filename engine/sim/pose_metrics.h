@@ -25,7 +25,8 @@ struct PoseError {
 
 class SymmetricPoseMetric {
  public:
-  // The part mesh_O (metres) with its symmetries; ADD over `points` area-weighted surface samples.
+  // The part mesh_O (metres) with its symmetries; ADD over `points` area-weighted samples of its outer surface
+  // (SampleOuterSurface: faces inside the solid, which no symmetry need map onto each other, are left out).
   SymmetricPoseMetric(const TriangleMesh& mesh_O, PartSymmetries symmetries, int points = 600);
 
   // ADD minimised over the symmetries (metres). Poses whose centroids lie more than `stop_above_m` apart return a
