@@ -71,6 +71,7 @@ struct Flags {
   int malloc_arena_max = 2;
   int64_t malloc_mmap_threshold_kib = 0;
   double malloc_trim_s = 0;
+  double detection_budget_s = 0;
 };
 
 // Flags for running as one of several replicas behind a balancer (issue #18).
@@ -196,6 +197,9 @@ void AddFlags(CLI::App& app, Flags* f) {
   app.add_option("--record-max-mib", f->record_max_mib, "most MiB of records per cell; the oldest are deleted first")
       ->envname("BINPICK_RECORD_MAX_MIB")->capture_default_str();
   AddMallocFlags(app, f);
+  app.add_option("--detection-budget-s", f->detection_budget_s, "3D: the detector's time budget per PlanPicks, s, "
+                 "by hand for figures on a loaded machine (0 = the default: at most 2 s, within the call's deadline)")
+      ->envname("BINPICK_DETECTION_BUDGET_S")->check(CLI::Range(0.0, 600.0))->capture_default_str();
 }
 
 // Plaintext, TLS or mTLS from the PEM files, with `gate` checking tokens before bodies are read; an unreadable
@@ -225,6 +229,7 @@ struct Services {
         parts(&rpc, &repo), grippers(&rpc, &repo), cells(&rpc, &repo), calibrations(&rpc, &repo),
         picks(&rpc, &repo, &recorder, call_recorder), admin(&rpc, store, f.db_path) {
     repo.set_metrics(&metrics);
+    picks.set_detection_budget_s(f.detection_budget_s);
     metrics.registry().AddCollector([this] {
       for (const auto& c : picks.models().counts()) metrics.SetCacheCounts(c.cache, c.lookups - c.builds, c.builds);
     });

@@ -279,6 +279,7 @@ absl::Status PickServiceImpl::Plan(grpc::ServerContext* context, const Principal
   }
   PickRequest pick;
   pick.options.max_detections = request.max_detections();
+  pick.options.detection_budget_s = detection_budget_s_;
   // A recorded cell's page shows the debug picture of every pick, so the engine draws it for the recorder too.
   pick.options.debug_png = request.debug_png() || (recorder_ != nullptr && recorder_->Records(request.cell()));
   if (absl::Status s = ValidatePickOptions(pick.options); !s.ok()) return s;

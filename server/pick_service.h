@@ -37,6 +37,8 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
                             binpick::v1::PickStats* response) override;
   // The derived-model caches (their counters feed the metrics).
   const PickModelCache& models() const { return models_; }
+  // binpickd --detection-budget-s: the 3D detector's budget per call, s (0 = BinDetectionBudgetS of the time left).
+  void set_detection_budget_s(double seconds) { detection_budget_s_ = seconds; }
 
  private:
   // The resources one PlanPicks names (or the cell's defaults), as stored.
@@ -66,6 +68,7 @@ class PickServiceImpl final : public binpick::v1::PickService::Service {
   PickRecorder* recorder_;
   CallRecorder* call_recorder_;
   PickModelCache models_;
+  double detection_budget_s_ = 0.0;
 };
 
 // The cell's active calibration of `kind`, or FailedPrecondition saying how to make one.

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <string>
 
 #include "engine/common/file_contents.h"
 #include "engine/common/percentile.h"
@@ -202,7 +203,11 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
   request.cell = cell;
   request.options.max_detections = max_detections;
-  request.options.check_turn_overs = std::getenv("EVAL_TURN_OVER_CHECK") != nullptr;
+  // By hand, for figures the machine's load does not cut: EVAL_PICK_BUDGET_S sets the detector's budget (default:
+  // production's, BinDetectionBudgetS).
+  if (const char* budget = std::getenv("EVAL_PICK_BUDGET_S")) request.options.detection_budget_s = std::atof(budget);
+  const char* check = std::getenv("EVAL_TURN_OVER_CHECK");  // on by default; "0" switches it off
+  request.options.check_turn_overs = check == nullptr || std::string(check) != "0";
   PickStageClock clock(std::chrono::system_clock::time_point::max());
   const std::clock_t c0 = std::clock();
   const auto t0 = Clock::now();
