@@ -10,9 +10,9 @@
 // surface) against it. The pose with the most evidence (explained - contradicted) wins and must pass the acceptance
 // test and the overlap check; when the runner-up comes within turn_over_margin of it (a share of the winner's explained
 // + contradicted points), the view cannot tell them apart and the pose is refused: no grasp is offered on a part that
-// may lie turned over. On by default (DetectionParams::check_turn_overs). Ownership: keeps references to the model, the
-// range image, the params and the stages (all must outlive it). Thread-safety: immutable; Run mutates only its
-// arguments.
+// may lie turned over. Off by default (DetectionParams::check_turn_overs: a part showing one face is refused).
+// Ownership: keeps references to the model, the range image, the params and the stages (all must outlive it).
+// Thread-safety: immutable; Run mutates only its arguments.
 
 #include <optional>
 #include <vector>
