@@ -81,11 +81,9 @@ struct DetectionParams {
   // the runner-up comes within turn_over_margin of it (a share of the best's explained + contradicted points), the
   // view cannot tell them apart: the pose is refused (no grasp on a part that may lie turned over). The margin was
   // set on seeds 1000-1004 of binpick-eval-3d's L elbow: the look-alikes came within 0.07 of a turned pose, the
-  // correct detections led theirs by 0.31 or more. Off by default. Since the symmetry finder tests the outer surface
-  // only (part_symmetry.h) the demo's L pipe joint keeps most of its correct detections with it, but a part that
-  // shows one face only is refused whenever the rest of it is hidden (PartDetector.FindsBracketsShowingOnlyTheir-
-  // UprightFace: 0 of 6 found with it), and a flat wrench loses a quarter to a half of its recall (docs/figures.md).
-  // Needs a model built with PartModelParams::find_turn_overs (binpick-eval-3d: EVAL_TURN_OVER_CHECK=1).
+  // correct detections led theirs by 0.31 or more. Off by default: with it a part showing one face only is refused
+  // when the rest is hidden (PartDetector.FindsBracketsShowingOnlyTheirUprightFace), a flat wrench loses a quarter
+  // to a half of its recall (docs/figures.md); binpick-eval-3d runs it with EVAL_TURN_OVER_CHECK=1.
   bool check_turn_overs = false;
   double turn_over_margin = 0.15;
   double turn_over_refine_share = 0.5;

@@ -65,8 +65,7 @@ struct PartModelParams {
   uint32_t seed = 1;                 // surface sampling
   PartSymmetry symmetry;
   // Find the part's symmetries and turn-overs from the mesh (turn_overs_O, IsSymmetryTurn), which the detector's
-  // turn-over check needs (DetectionParams::check_turn_overs, off by default; with the check, a model without them
-  // would weigh a pose against its own symmetric equivalents); costs model build time (0.3-1.5 s, part_symmetry.h).
+  // turn-over check needs (DetectionParams::check_turn_overs, off by default); costs model build time (0.3-1.5 s).
   bool find_turn_overs = false;
 };
 
