@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <string>
 
 #include "engine/common/file_contents.h"
 #include "engine/common/percentile.h"
@@ -231,10 +232,11 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
   request.cell = cell;
   request.options.max_detections = max_detections;
-  request.options.check_turn_overs = std::getenv("EVAL_TURN_OVER_CHECK") != nullptr;
-  // EVAL_BUDGET_S: the detector's budget instead of PlanPicks' 2 s (a loaded machine cuts the search: compare two
-  // models without the cut).
+  // By hand, for figures the machine's load does not cut: EVAL_BUDGET_S sets the detector's budget (default:
+  // production's, BinDetectionBudgetS).
   if (const char* budget = std::getenv("EVAL_BUDGET_S")) request.options.detection_budget_s = std::atof(budget);
+  const char* check = std::getenv("EVAL_TURN_OVER_CHECK");  // off by default, as in production; "1" switches it on
+  request.options.check_turn_overs = check != nullptr && std::string(check) == "1";
   PickStageClock clock(std::chrono::system_clock::time_point::max());
   const std::clock_t c0 = std::clock();
   const auto t0 = Clock::now();
