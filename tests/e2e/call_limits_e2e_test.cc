@@ -16,11 +16,6 @@ namespace {
 
 namespace v1 = binpick::v1;
 
-const PlantInputs& Inputs() {
-  static const auto* inputs = new PlantInputs(RenderPlantInputs());
-  return *inputs;
-}
-
 // A server with the plant catalog and cells "a" and "b"; their tokens.
 struct Plant {
   explicit Plant(std::vector<std::string> flags) : server(dir.file("p.db"), std::move(flags)) {
@@ -28,7 +23,7 @@ struct Plant {
     client::Client admin = server.NewClient();
     if (!CreatePlantCatalog(admin).ok()) return;
     for (const char* id : {"a", "b"}) {
-      absl::StatusOr<std::string> token = CreatePlantCell(admin, Inputs(), id);
+      absl::StatusOr<std::string> token = CreatePlantCell(admin, SharedPlantInputs(), id);
       if (!token.ok()) return;
       tokens.push_back(*token);
     }
@@ -37,7 +32,8 @@ struct Plant {
   grpc::Status Pick3d(const std::string& cell, const std::string& token) const {
     client::Client c = server.NewClient(token);
     v1::PlanPicksResponse reply;
-    return c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(Inputs(), "cells/" + cell, true), &reply);
+    return c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(SharedPlantInputs(), "cells/" + cell, true),
+                               &reply);
   }
   TempDir dir;
   BinpickdProcess server;
@@ -99,7 +95,7 @@ TEST(CallLimitsE2E, TheServersMaximumDeadlineCutsACallThatAsksForLonger) {
     ASSERT_TRUE(setup.ok()) << setup.log();
     client::Client admin = setup.NewClient();
     ASSERT_TRUE(CreatePlantCatalog(admin).ok());
-    absl::StatusOr<std::string> made = CreatePlantCell(admin, Inputs(), "a");
+    absl::StatusOr<std::string> made = CreatePlantCell(admin, SharedPlantInputs(), "a");
     ASSERT_TRUE(made.ok()) << made.status();
     token = *made;
   }
@@ -107,8 +103,9 @@ TEST(CallLimitsE2E, TheServersMaximumDeadlineCutsACallThatAsksForLonger) {
   ASSERT_TRUE(capped.ok()) << capped.log();
   client::Client c = capped.NewClient(token);
   v1::PlanPicksResponse reply;
-  const grpc::Status cut = c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(Inputs(), "cells/a", true),
-                                               &reply);  // the client's deadline is 20 s
+  const grpc::Status cut =
+      c.picks().PlanPicks(c.NewContext().get(), PlantPickRequest(SharedPlantInputs(), "cells/a", true),
+                          &reply);  // the client's deadline is 20 s
   EXPECT_EQ(cut.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << cut.error_message();
 }
 

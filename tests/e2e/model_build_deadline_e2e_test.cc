@@ -28,11 +28,6 @@ namespace {
 
 namespace v1 = binpick::v1;
 
-const PlantInputs& Inputs() {
-  static const auto* inputs = new PlantInputs(RenderPlantInputs());
-  return *inputs;
-}
-
 // The 12 outward triangles of a box whose corner k is at (k & 1 ? x1 : x0, k & 2 ? y1 : y0, k & 4 ? z1 : z0).
 constexpr int kBoxTriangles[12][3] = {{0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}, {0, 1, 5}, {0, 5, 4},
                                       {2, 6, 7}, {2, 7, 3}, {0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}};
@@ -58,7 +53,7 @@ struct CombPlant {
     if (!server.ok()) return;
     client::Client admin = server.NewClient();
     if (!CreatePlantCatalog(admin).ok()) return;
-    absl::StatusOr<std::string> made = CreatePlantCell(admin, Inputs(), "a");
+    absl::StatusOr<std::string> made = CreatePlantCell(admin, SharedPlantInputs(), "a");
     if (!made.ok()) return;
     token = *made;
     v1::CreatePartRequest req;
@@ -73,7 +68,7 @@ struct CombPlant {
   // A 3D PlanPicks of parts/comb for cell a under `context` (from NewClient(token).NewContext()).
   grpc::Status Pick(grpc::ClientContext* context, v1::PlanPicksResponse* reply) const {
     client::Client c = server.NewClient(token);
-    v1::PlanPicksRequest req = PlantPickRequest(Inputs(), "cells/a", true);
+    v1::PlanPicksRequest req = PlantPickRequest(SharedPlantInputs(), "cells/a", true);
     req.set_part("parts/comb");
     return c.picks().PlanPicks(context, req, reply);
   }

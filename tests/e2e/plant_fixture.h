@@ -82,6 +82,12 @@ inline PlantInputs RenderPlantInputs() {
   return in;
 }
 
+// The plant inputs rendered once per test binary (rendering the bin takes a while; the inputs are read-only).
+inline const PlantInputs& SharedPlantInputs() {
+  static const auto* inputs = new PlantInputs(RenderPlantInputs());
+  return *inputs;
+}
+
 // A PlanPicks for `cell` ("cells/x") with the belt image (2D) or the bin depth image (3D); the cell's defaults.
 inline binpick::v1::PlanPicksRequest PlantPickRequest(const PlantInputs& in, const std::string& cell, bool three_d) {
   if (three_d) return DepthPickRequest(cell, in.bin, in.depth_png);

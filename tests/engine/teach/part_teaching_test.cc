@@ -33,6 +33,16 @@ std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_po
   return scans;
 }
 
+// The scans with their true sensor poses given in the frame the part had in the first scan (the world of a user
+// who moves the part between scans and knows each move: X_WS = X_WO0 * X_OkW * X_WSk).
+std::vector<TeachScan> ScansWithPosesInTheFirstPartsFrame(const SyntheticTeachScans& rendered) {
+  std::vector<TeachScan> scans = ScansOf(rendered, false);
+  for (size_t k = 0; k < scans.size(); ++k) {
+    scans[k].X_WS = rendered.X_WO[0] * rendered.X_WO[k].inverse() * rendered.X_WS[k];
+  }
+  return scans;
+}
+
 // The part turned on the table by turn_deg about the vertical between scans (a turntable), seen from 50 deg
 // elevation by a fixed sensor: neighbouring scans share the top and a side.
 std::vector<TeachScanView> TurntableViews(int n, double turn_deg = 90.0) {
@@ -197,10 +207,7 @@ TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
   absl::StatusOr<SyntheticTeachScans> rendered =
       RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
   ASSERT_TRUE(rendered.ok()) << rendered.status();
-  std::vector<TeachScan> scans = ScansOf(*rendered, false);
-  for (size_t k = 0; k < scans.size(); ++k) {
-    scans[k].X_WS = rendered->X_WO[0] * rendered->X_WO[k].inverse() * rendered->X_WS[k];
-  }
+  const std::vector<TeachScan> scans = ScansWithPosesInTheFirstPartsFrame(*rendered);
   absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
   ASSERT_TRUE(taught.ok()) << taught.status();
   for (size_t k = 1; k < 4; ++k) {
@@ -219,10 +226,7 @@ TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveT
   absl::StatusOr<SyntheticTeachScans> rendered =
       RenderTeachScans(shape.mesh_O, TurntableViews(3, 120.0), PinholeCamera{}, {}, 5);
   ASSERT_TRUE(rendered.ok()) << rendered.status();
-  std::vector<TeachScan> scans = ScansOf(*rendered, false);
-  for (size_t k = 0; k < scans.size(); ++k) {
-    scans[k].X_WS = rendered->X_WO[0] * rendered->X_WO[k].inverse() * rendered->X_WS[k];
-  }
+  const std::vector<TeachScan> scans = ScansWithPosesInTheFirstPartsFrame(*rendered);
   absl::StatusOr<TaughtPart> taught = TeachPartFromScans(scans);
   ASSERT_TRUE(taught.ok()) << taught.status();
   ASSERT_TRUE(taught->template_2d.has_value());
