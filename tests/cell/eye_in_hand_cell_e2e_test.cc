@@ -23,6 +23,7 @@
 #include "clients/cell/synthetic_bin_source.h"
 #include "clients/cpp/resource_files.h"
 #include "engine/common/file_contents.h"
+#include "engine/common/percentile.h"
 #include "engine/mesh/mesh_import.h"
 #include "engine/recognition3d/part_symmetry.h"
 #include "tests/cell/bin_cell_fixture.h"
@@ -113,12 +114,6 @@ std::string HandEyeStationsCsv(uint32_t seed) {
 
 double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle() * 180.0 / M_PI;
-}
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
 class EyeInHandCellE2E : public ::testing::Test {

@@ -150,7 +150,7 @@ class FakeUrController {
         pkg += std::string("\0\0\0\2\0\0\0\3", 8);
         pkg += msg;
         // A package cut short by a controller hiccup: a length that claims 2 GiB, then junk.
-        if (garbage) pkg = std::string("\x7f\xff\xff\xff\x10junk\x00\x03", 11) + pkg;
+        if (garbage) pkg.insert(0, std::string("\x7f\xff\xff\xff\x10junk\x00\x03", 11));
         (void)c->SendAll(pkg);
         continue;
       }

@@ -13,7 +13,7 @@ namespace {
 
 namespace v1 = binpick::v1;
 
-void SetPose(v1::Pose* pose, std::vector<double> p, std::vector<double> q) {
+void SetPose(v1::Pose* pose, const std::vector<double>& p, const std::vector<double>& q) {
   pose->Clear();
   for (double v : p) pose->add_position_m(v);
   for (double v : q) pose->add_quaternion_wxyz(v);

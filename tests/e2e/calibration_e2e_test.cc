@@ -38,7 +38,8 @@ class CalibrationE2E : public ::testing::Test {
     req.set_parent("cells/bin");
     req.set_calibration_id("s2w");
     for (int i = 0; i < 12; ++i) {
-      const Eigen::Vector3d p_W(0.35 + 0.1 * (i % 6), -0.15 + 0.3 * (i / 6), 0.02 + 0.05 * (i % 3));
+      const int row = i / 6;  // two rows of six stations
+      const Eigen::Vector3d p_W(0.35 + 0.1 * (i % 6), -0.15 + 0.3 * row, 0.02 + 0.05 * (i % 3));
       const Eigen::Vector3d p_S =
           X_WS.inverse() * p_W + Eigen::Vector3d(sensor(rng), sensor(rng), sensor(rng)) +
           (outlier && i == 7 ? Eigen::Vector3d(0.012, 0, 0) : Eigen::Vector3d::Zero());

@@ -30,7 +30,8 @@ std::string GridStl(int n) {
   stl.reserve(84 + size_t{50} * n);
   const int side = 1 + static_cast<int>(std::sqrt(static_cast<double>(n)));
   for (int i = 0; i < n; ++i) {
-    const float x = 2.0f * static_cast<float>(i % side), y = 2.0f * static_cast<float>(i / side);
+    const int row = i / side;  // facets on a square grid, `side` to a row
+    const float x = 2.0f * static_cast<float>(i % side), y = 2.0f * static_cast<float>(row);
     const float facet[12] = {0, 0, 1, x, y, 0, x + 1, y, 0, x, y + 1, 0};
     stl.append(reinterpret_cast<const char*>(facet), sizeof facet);
     stl.append(2, '\0');  // attribute byte count

@@ -276,7 +276,7 @@ TEST_P(StoreTest, AReportRepeatedUnderItsIdIsOneRowAndAnotherOutcomeUnderItIsAlr
   EXPECT_TRUE(again.ok()) << again;
   EXPECT_EQ(CountRows("SELECT COUNT(*) FROM pick_outcomes"), 1);
   EXPECT_EQ((*store->CountPickOutcomes("cells/c"))[0].attempts, 1);
-  for (auto change : std::vector<std::function<void(PickOutcome&)>>{
+  for (const auto& change : std::vector<std::function<void(PickOutcome&)>>{
            [](PickOutcome& o) { o.success = false; }, [](PickOutcome& o) { o.grasp_point = "g2"; },
            [](PickOutcome& o) { o.z_m = 0.3; }, [](PickOutcome& o) {
              o.attempted = false;

@@ -75,7 +75,7 @@ TEST(SymmetricPoseMetric, AcceptsTrueSymmetriesOfTheShaftAndTheBox) {
   absl::StatusOr<PartSymmetries> box_symmetries = FindPartSymmetries(box);
   ASSERT_TRUE(box_symmetries.ok());
   const SymmetricPoseMetric box_metric(box, *box_symmetries);
-  for (const Eigen::Vector3d& axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}) {
+  for (const Eigen::Vector3d axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}) {
     const Eigen::Isometry3d half(Eigen::AngleAxisd(M_PI, axis));
     EXPECT_LT(box_metric.Add(X_WO * half, X_WO), 5e-5);  // the axes fitted to surface samples: within 0.05 mm
     EXPECT_LT(box_metric.Error(X_WO * half, X_WO).rotation_rad, 0.1 * M_PI / 180.0);

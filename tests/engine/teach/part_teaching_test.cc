@@ -103,8 +103,8 @@ TEST(PartTeaching, TeachesTheElbowFromTwoScansWithoutPosesAndFindsItOnATable) {
   // Strictly right (CAD centre within 3 mm, rotation within 3 deg of an instance; ADD-S would forgive the elbow's
   // near-symmetric flips): at least one, as the best-scored detection.
   int correct = 0;
-  for (size_t k = 0; k < found->detections.size(); ++k) {
-    const Eigen::Isometry3d X_SC = found->detections[k].X_SO * X_OC;
+  for (const Detection& detection : found->detections) {
+    const Eigen::Isometry3d X_SC = detection.X_SO * X_OC;
     for (const Eigen::Isometry3d& X : X_WC) {
       const Eigen::Isometry3d X_SC_true = X_WS.inverse() * X;
       const bool right = (X_SC * cad_O.Bounds().center() - X_SC_true * cad_O.Bounds().center()).norm() < 0.003 &&
