@@ -234,11 +234,7 @@ TEST(BinPickPlanner, FindsPartsLyingFlatOnTheFloorWithoutACell) {
                              5, &scene->depth_m, &scene->instance_id).ok());
   absl::StatusOr<PointCloud> cloud_S = SyntheticSceneCloud_S(*scene);
   ASSERT_TRUE(cloud_S.ok()) << cloud_S.status();
-  PickRequest request;
-  request.scene.cloud = &*cloud_S;
-  request.part.name = "parts/elbow";
-  request.part.model = model->get();
-  request.part.mesh_O = &elbow_O;
+  PickRequest request = pick_test::ElbowRequest(*cloud_S, **model, elbow_O);
   request.options.max_detections = params.num_instances;
   request.options.detection_budget_s = 20.0;  // as the detector's tests: a loaded machine must not cut it
   PickStageClock clock = pick_test::MinuteClock();

@@ -94,6 +94,17 @@ inline PickRequest BinRequest(const PointCloud& cloud_S, std::optional<PickCell>
   return request;
 }
 
+// A 3D request for cloud_S of the elbow with its model and mesh, no grasp points, gripper or cell; pointers into the
+// arguments.
+inline PickRequest ElbowRequest(const PointCloud& cloud_S, const PartModel& model, const TriangleMesh& mesh_O) {
+  PickRequest request;
+  request.scene.cloud = &cloud_S;
+  request.part.name = "parts/elbow";
+  request.part.model = &model;
+  request.part.mesh_O = &mesh_O;
+  return request;
+}
+
 // A clock without a deadline that matters (a minute).
 inline PickStageClock MinuteClock() { return PickStageClock(std::chrono::system_clock::now() + std::chrono::minutes(1)); }
 

@@ -38,11 +38,7 @@ TEST(BinPickPlanner, FirstLookNeverAnswersWithAnElbowTurnedOver) {
   absl::StatusOr<PointCloud> cloud_S = SyntheticSceneCloud_S(*scene);
   ASSERT_TRUE(cloud_S.ok()) << cloud_S.status();
 
-  PickRequest request;
-  request.scene.cloud = &*cloud_S;
-  request.part.name = "parts/elbow";
-  request.part.model = model->get();
-  request.part.mesh_O = &mesh_O;
+  PickRequest request = pick_test::ElbowRequest(*cloud_S, **model, mesh_O);
   PickCell cell;
   cell.bin.emplace(scene->X_WB, bp.bin_inner_size_m, bp.bin_wall_thickness_m);
   cell.sensor_to_world = SensorToWorldMapping(scene->X_WS);
