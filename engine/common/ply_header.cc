@@ -202,6 +202,13 @@ absl::StatusOr<PlyHeader> ReadPlyHeader(absl::string_view bytes) {
     } else if (key == "comment" || key == "obj_info") {
       continue;
     } else if (key == "format") {
+      // assimp (and the PLY format) read the format from the line after "ply" and skip any later format line as
+      // unknown, so a second one would make this check read the body in another format than the importer does
+      // (libFuzzer's leak of session 11: tests/fuzz/corpus/mesh_import/regression_leak_ply_second_format.ply)
+      if (line_number != 1) {
+        return absl::InvalidArgumentError("PLY header has its format line elsewhere than right after \"ply\" (or "
+                                          "twice)");
+      }
       if (absl::Status s = ParseFormat(words, &header); !s.ok()) return s;
       have_format = true;
     } else if (key == "element") {

@@ -117,14 +117,23 @@ absl::StatusOr<DeclaredMeshSize> ObjSize(absl::string_view data) {
   }
   DeclaredMeshSize size;
   int64_t elements = 0, max_index = 0;
+  // assimp's OBJ loader takes a line's statement from its first byte as the line stands (a line that starts with a
+  // blank is skipped): `v` followed by a blank is a vertex, and any line starting with f, l or p is an element
+  // whose corners follow its first word ("fxml 7 8 9" is a face). Read otherwise, the counts differ from assimp's
+  // and an index in range here is out of range there, which makes it throw and leak the mesh it was building
+  // (tests/fuzz/corpus/mesh_import/regression_leak_obj_face_statement.obj, ..._indented_vertex.obj).
   for (absl::string_view line : absl::StrSplit(data, absl::ByAnyChar(kLineEnds))) {
-    line = absl::StripLeadingAsciiWhitespace(line);
-    if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
-    const std::vector<absl::string_view> tokens = absl::StrSplit(line.substr(2), absl::ByAnyChar(" \t"),
-                                                                absl::SkipEmpty());
-    if (line[0] == 'v') {
+    const size_t first_word_end = std::min(line.size(), line.find_first_of(" \t"));
+    const std::vector<absl::string_view> tokens = absl::StrSplit(line.substr(first_word_end),
+                                                                absl::ByAnyChar(" \t"), absl::SkipEmpty());
+    if (line.substr(0, first_word_end) == "cstype") {
+      // assimp skips everything up to the next `end`; a vertex inside would be counted here and not there
+      return absl::InvalidArgumentError("OBJ free-form geometry (cstype) is not supported: export the part as a "
+                                        "polygon mesh");
+    }
+    if (absl::StartsWith(line, "v ") || absl::StartsWith(line, "v\t")) {
       if (absl::Status s = CheckObjVertex(tokens, ++size.vertices); !s.ok()) return s;
-    } else if (line[0] == 'f' || line[0] == 'l' || line[0] == 'p') {
+    } else if (!line.empty() && (line[0] == 'f' || line[0] == 'l' || line[0] == 'p')) {
       if (absl::Status s = CheckObjCorners(tokens, ++elements, size.vertices, &max_index); !s.ok()) return s;
       // a polygon of n corners becomes n - 2 triangles
       if (line[0] == 'f') size.triangles += std::max<int64_t>(1, static_cast<int64_t>(tokens.size()) - 2);

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "absl/strings/match.h"
+
 namespace binpick {
 namespace {
 
@@ -42,6 +44,20 @@ TEST(PlyHeader, RefusesMalformedHeaders) {
                            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float128 x\nend_header\n",
                            "ply\nformat ebcdic 1.0\nend_header\n", "ply\nformat ascii 1.0\nfrobnicate\nend_header\n"}) {
     EXPECT_EQ(ReadPlyHeader(text).status().code(), absl::StatusCode::kInvalidArgument) << text;
+  }
+}
+
+// assimp takes the format from the line after "ply" and skips a later format line, so this check would read the body
+// of "ascii, then binary" as binary and assimp as text (libFuzzer's leak of session 11,
+// tests/fuzz/corpus/mesh_import/regression_leak_ply_second_format.ply).
+TEST(PlyHeader, TakesTheFormatOnlyFromTheLineAfterPly) {
+  for (const char* text : {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nformat binary_little_endian "
+                           "1.0\nend_header\n",
+                           "ply\ncomment made by hand\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                           "end_header\n"}) {
+    const absl::Status status = ReadPlyHeader(text).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << text;
+    EXPECT_TRUE(absl::StrContains(status.message(), "format line")) << status;
   }
 }
 

@@ -25,7 +25,7 @@ TEST(DeclaredMeshSize, ReadsTheCountsEachFormatDeclares) {
            Case{"solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
                 "endfacet\nendsolid s\n",
                 MeshFileFormat::kStl, 3, 1},
-           Case{"# a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\n  v 0 1 0\nvn 0 0 1\nf 1 2 3 4\nf 1 2 3\n",
+           Case{"  # a square and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3 4\nf 1 2 3\n",
                 MeshFileFormat::kObj, 4, 3},
            Case{"OFF\n# comment\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFileFormat::kOff, 3, 1},
            Case{"nOFF 3\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFileFormat::kOff, 3, 1},
@@ -120,6 +120,32 @@ TEST(DeclaredMeshSize, RefusesObjVerticesAssimpWouldDropOrThrowOn) {
     ASSERT_TRUE(size.ok()) << good << ": " << size.status();
     EXPECT_EQ(size->vertices, 5) << good;
   }
+}
+
+// assimp's OBJ loader reads a line's statement from its first byte as the line stands: a line that starts with a blank
+// is skipped and any line starting with f, l or p is an element whose corners follow its first word. Counted
+// otherwise, a face index in range here was out of range for assimp, which threw and leaked the mesh it was building
+// (libFuzzer's leaks of session 11: tests/fuzz/corpus/mesh_import/regression_leak_obj_face_statement.obj,
+// regression_leak_obj_indented_vertex.obj); assimp skips a free-form (cstype) section's lines up to its `end`.
+TEST(DeclaredMeshSize, CountsObjStatementsAsAssimpReadsThem) {
+  const std::string triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  for (const std::string& bad : {triangle + "g a\nfxml 7 8 9\n", triangle + "g a\nl9 1 5\n",
+                                 std::string("v 0 0 0\nv 1 0 0\n v 0 1 0\nf 1 2 3\ng a\nf 3 2 1\n"),
+                                 std::string("v 0 0 0\nv 1 0 0\n\tv 0 1 0\nf 1 2 3\n")}) {
+    const absl::Status status = ReadDeclaredMeshSize(bad, MeshFileFormat::kObj).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_TRUE(absl::StrContains(status.message(), "vertex")) << status;
+  }
+  const absl::Status curve =
+      ReadDeclaredMeshSize(triangle + "cstype bspline\nv 1 1 0\nend\nf 1 2 4\n", MeshFileFormat::kObj).status();
+  EXPECT_EQ(curve.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(absl::StrContains(curve.message(), "cstype")) << curve;
+  // "fo 3 2 1" is a face for assimp as "f 3 2 1" is; an indented face is no face.
+  absl::StatusOr<DeclaredMeshSize> size =
+      ReadDeclaredMeshSize(triangle + "fo 3 2 1\n  f 1 2 3\n", MeshFileFormat::kObj);
+  ASSERT_TRUE(size.ok()) << size.status();
+  EXPECT_EQ(size->vertices, 3);
+  EXPECT_EQ(size->triangles, 2);
 }
 
 }  // namespace
