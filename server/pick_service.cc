@@ -151,12 +151,15 @@ void PickServiceImpl::NoteAnswered(const v1::PlanPicksRequest& request, double l
                                                                            : "cloud";
   pick.latency_s = latency_s;
   if (recorder_->Records(request.cell())) {
+    // The reply is copied without its picture, which the ring keeps once, in pick.debug_png.
+    std::string png = std::move(*response->mutable_debug_png());
+    response->clear_debug_png();
     pick.reply = *response;
     if (request.debug_png()) {
-      pick.debug_png = response->debug_png();  // the client asked for it: it stays in the reply
+      pick.debug_png = png;  // the client asked for it: it stays in the reply
+      response->set_debug_png(std::move(png));
     } else {
-      pick.debug_png = std::move(*response->mutable_debug_png());  // rendered for the console only
-      response->clear_debug_png();
+      pick.debug_png = std::move(png);  // rendered for the console only
     }
   } else {
     pick.reply.set_status(response->status());
