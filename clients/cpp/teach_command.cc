@@ -166,9 +166,10 @@ void PrintTaught(const TaughtPart& t, const v1::Part& stored) {
               static_cast<long long>(stored.revision()), t.mesh_O.triangles.size(), t.mesh_O.BoundsDiagonal() * 1e3);
   std::printf("frame O: %s\n", t.frame_O.c_str());
   for (const TaughtScan& s : t.scans) {
-    std::printf("  %s: %lld points, %lld on %d support plane(s), part %lld points, overlap %.0f %%%s\n", s.name.c_str(),
-                static_cast<long long>(s.input_points), static_cast<long long>(s.support_points), s.support_planes,
-                static_cast<long long>(s.part_points), s.overlap * 100.0, s.by_sensor_pose ? " (sensor pose)" : "");
+    std::printf("  %s: %lld points, %lld on %d support plane(s), part %lld points, overlap %.0f %% (%.0f %% where the "
+                "others could see it)%s\n", s.name.c_str(), static_cast<long long>(s.input_points),
+                static_cast<long long>(s.support_points), s.support_planes, static_cast<long long>(s.part_points),
+                s.overlap * 100.0, s.covisible_overlap * 100.0, s.by_sensor_pose ? " (sensor pose)" : "");
   }
   std::printf("merged: %zu points (%lld outliers removed); surface distance median %.2f mm, p95 %.2f mm\n",
               t.merged_O.size(), static_cast<long long>(t.outliers_removed), t.fidelity.median_m * 1e3,

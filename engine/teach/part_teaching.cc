@@ -105,6 +105,12 @@ PointCloud MergedInO(const std::vector<SegmentedScan>& segmented, const TaughtPa
   return merged;
 }
 
+void SetAlignment(const ScanAlignment& a, TaughtScan* t) {
+  t->X_OS = a.X_OS, t->overlap = a.overlap, t->icp_rms_m = a.rms_m;
+  t->free_space_violation = a.free_space_violation, t->support_contact = a.support_contact;
+  t->covisible_overlap = a.covisible_overlap, t->covisible_share = a.covisible_share;
+}
+
 // Without sensor poses, from 3 scans on: each scan after the first refined against all the others
 // (RefineAgainstAll), so the scans aligned before the part was turned over are held by that scan too.
 absl::Status RefineJointly(const std::vector<SegmentedScan>& segmented, const TeachParams& params, TaughtPart* out) {
@@ -117,11 +123,11 @@ absl::Status RefineJointly(const std::vector<SegmentedScan>& segmented, const Te
     ScanAlignment current;
     current.X_OS = t.X_OS, current.overlap = t.overlap, current.rms_m = t.icp_rms_m;
     current.free_space_violation = t.free_space_violation, current.support_contact = t.support_contact;
+    current.covisible_overlap = t.covisible_overlap, current.covisible_share = t.covisible_share;
     absl::StatusOr<ScanAlignment> a = RefineAgainstAll(MergedInO(segmented, *out, static_cast<int>(k)), segmented[k],
                                                        others, current, params.alignment);
     if (!a.ok()) return a.status();
-    t.X_OS = a->X_OS, t.overlap = a->overlap, t.icp_rms_m = a->rms_m;
-    t.free_space_violation = a->free_space_violation, t.support_contact = a->support_contact;
+    SetAlignment(*a, &t);
   }
   return absl::OkStatus();
 }
@@ -140,15 +146,14 @@ absl::StatusOr<PointCloud> AlignAll(const std::vector<TeachScan>& scans, const s
                 : AlignScanByPpf(reference_O, segmented[k], earlier, params.alignment, ScanName(scans[k], k));
     if (!a.ok()) return a.status();
     TaughtScan& t = out->scans[k];
-    t.X_OS = a->X_OS;
-    t.overlap = a->overlap;
-    t.icp_rms_m = a->rms_m;
-    t.free_space_violation = a->free_space_violation;
+    SetAlignment(*a, &t);
     t.by_sensor_pose = by_pose;
-    t.support_contact = a->support_contact;
-    if (by_pose && a->overlap < params.alignment.min_overlap) {
-      out->warnings.push_back(absl::StrCat(ScanName(scans[k], k), " overlaps the scans before it by only ",
-                                           std::round(a->overlap * 100.0), " %: its sensor pose was kept unchecked"));
+    if (by_pose && (a->covisible_overlap < params.alignment.min_covisible_overlap ||
+                    a->covisible_share < params.alignment.min_covisible_share)) {
+      out->warnings.push_back(absl::StrCat(
+          ScanName(scans[k], k), " agrees with the scans before it only at ", std::round(a->covisible_overlap * 100.0),
+          " % of the ", std::round(a->covisible_share * 100.0), " % of its points they could see too: its sensor pose "
+          "was kept unchecked"));
     }
     AppendCloud(TransformCloud(segmented[k].part_S, a->X_OS), &reference_O);
     earlier.push_back({&segmented[k], a->X_OS});

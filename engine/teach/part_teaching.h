@@ -60,6 +60,7 @@ struct TaughtScan {
   double overlap = 1.0;   // alignment fitness against the scans before it (1 for the first)
   double icp_rms_m = 0.0;
   double free_space_violation = 0.0;  // of the alignment (ScanAlignment::free_space_violation)
+  double covisible_overlap = 1.0, covisible_share = 1.0;  // ScanAlignment's (1 for the first scan)
   bool by_sensor_pose = false;
   bool support_contact = false;  // moved onto its support contact (ScanAlignment::support_contact)
 };
@@ -84,7 +85,7 @@ struct TaughtPart {
 
 // Teaches the part. InvalidArgument for no scans or more than max_scans, sensor poses for some scans only, an empty
 // scan, a scan without a part or with two objects; FailedPrecondition when a scan does not overlap the others
-// (alignment fitness below alignment.min_overlap). Each message names the scan.
+// (no pose agrees with them: ScanAlignmentParams::min_covisible_overlap). Each message names the scan.
 absl::StatusOr<TaughtPart> TeachPartFromScans(const std::vector<TeachScan>& scans, const TeachParams& params = {});
 
 }  // namespace binpick

@@ -97,6 +97,22 @@ double FreeSpaceViolation(const PointCloud& cloud_O, const DirectionDepthMap& de
   return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
 }
 
+// Of scan_O's points that `view` should have seen as well (predicted co-visibility: in front of its sensor, facing
+// it within 60 deg, and not hidden behind what it saw along their ray by more than tolerance_m), how many, and how
+// many of them lie within distance_m of a point of `near` (reference_grid over the reference's points, O).
+// Marks in `covisible` the points of cloud_O that `view` (its sensor at X_OV) should have seen.
+void MarkCovisible(const PointCloud& cloud_O, const DirectionDepthMap& view, const Eigen::Isometry3d& X_OV,
+                   double tolerance_m, std::vector<char>* covisible) {
+  const Eigen::Isometry3f X_VO = X_OV.inverse().cast<float>();
+  for (size_t i = 0; i < cloud_O.size(); ++i) {
+    if ((*covisible)[i]) continue;
+    const Eigen::Vector3f q = X_VO * cloud_O.points[i], n = X_VO.linear() * cloud_O.normals[i];
+    if (!(q.z() > 0.0f) || n.dot(-q.normalized()) < 0.5f) continue;
+    const float seen_z = view.NearestZ(q);
+    if (std::isfinite(seen_z) && q.z() <= seen_z + tolerance_m) (*covisible)[i] = 1;
+  }
+}
+
 // The best-voted hypotheses X_SO (O = the reference's frame) of scan_S against `model`.
 std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCloud& scan_S,
                                            const ScanAlignmentParams& params) {
@@ -117,6 +133,7 @@ std::vector<PoseHypothesis> BestHypotheses(const PartModel& model, const PointCl
 struct AlignmentSetup {
   std::shared_ptr<const PartModel> model;
   PointGrid grid_S;
+  PointGrid reference_grid;  // over the reference's points (O), cells of inlier_distance_m
   std::unique_ptr<DirectionDepthMap> depth;
   std::vector<std::pair<std::unique_ptr<DirectionDepthMap>, Eigen::Isometry3d>> earlier;  // depth and X_OS per view
 };
@@ -133,6 +150,25 @@ double FreeSpaceViolationBothWays(const AlignmentSetup& setup, const PointCloud&
   return worst;
 }
 
+// The scan's overlap where the earlier views could have seen it (ScanAlignment::covisible_overlap, _share).
+void MeasureCovisibleOverlap(const AlignmentSetup& setup, const PointCloud& scan_S, const ScanAlignmentParams& params,
+                             ScanAlignment* a) {
+  const PointCloud scan_O = TransformCloud(scan_S, a->X_OS);
+  std::vector<char> covisible(scan_O.size(), 0);
+  for (const auto& [depth, X_OV] : setup.earlier) {
+    MarkCovisible(scan_O, *depth, X_OV, params.free_space_tolerance_m, &covisible);
+  }
+  int64_t seen = 0, overlapping = 0;
+  const float distance_m = static_cast<float>(params.inlier_distance_m);
+  for (size_t i = 0; i < scan_O.size(); ++i) {
+    if (!covisible[i]) continue;
+    ++seen;
+    overlapping += setup.reference_grid.Nearest(scan_O.points[i], distance_m) >= 0 ? 1 : 0;
+  }
+  a->covisible_share = scan_O.empty() ? 0.0 : static_cast<double>(seen) / static_cast<double>(scan_O.size());
+  a->covisible_overlap = seen == 0 ? 0.0 : static_cast<double>(overlapping) / static_cast<double>(seen);
+}
+
 // ICP of the reference model onto the scan from X_SO_init; the scan's pose in O and its overlap.
 ScanAlignment RefineOne(const AlignmentSetup& setup, const PointCloud& reference_O, const PointCloud& scan_S,
                         const Eigen::Isometry3d& X_SO_init, const ScanAlignmentParams& params) {
@@ -144,6 +180,7 @@ ScanAlignment RefineOne(const AlignmentSetup& setup, const PointCloud& reference
   out.overlap = OverlapShare(reference_O, scan_S, out.X_OS, params.inlier_distance_m);
   out.free_space_violation =
       FreeSpaceViolationBothWays(setup, reference_O, scan_S, out.X_OS, params.free_space_tolerance_m);
+  MeasureCovisibleOverlap(setup, scan_S, params, &out);
   return out;
 }
 
@@ -159,6 +196,7 @@ absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const Segmen
   setup.model = std::move(*model);
   const double max_rel = *std::max_element(params.icp.max_distance_rel.begin(), params.icp.max_distance_rel.end());
   setup.grid_S = PointGrid(&scan_S.points, static_cast<float>(max_rel * setup.model->diameter_m()));
+  setup.reference_grid = PointGrid(&reference_O.points, static_cast<float>(params.inlier_distance_m));
   setup.depth = std::make_unique<DirectionDepthMap>(scan, params.depth_cell_m);
   for (const SeenView& v : earlier) {
     if (v.scan != nullptr) {
@@ -166,6 +204,32 @@ absl::StatusOr<AlignmentSetup> Setup(const PointCloud& reference_O, const Segmen
     }
   }
   return setup;
+}
+
+// Whether a pose passes the free-space check and overlaps the reference where the earlier views could see it.
+bool Agrees(const ScanAlignment& a, const ScanAlignmentParams& params) {
+  return a.free_space_violation <= params.max_free_space_violation &&
+         a.covisible_overlap >= params.min_covisible_overlap && a.covisible_share >= params.min_covisible_share;
+}
+
+// The refusal of a scan no pose of which agrees with the earlier ones (`closest`: the nearest miss of the poses the
+// free-space check allows; null: it allowed none).
+absl::Status DoesNotOverlap(const ScanAlignment* closest, int tried, const ScanAlignmentParams& params,
+                            const std::string& what) {
+  const auto percent = [](double share) { return std::round(share * 1000.0) / 10.0; };
+  const std::string best =
+      closest == nullptr
+          ? absl::StrCat("every pose put more than ", percent(params.max_free_space_violation),
+                         " % of the points of one scan into space the other saw through, or below its table")
+          : absl::StrCat("of the poses that keep each scan out of the space the other saw through, the best puts ",
+                         percent(closest->covisible_share), " % of its points where an earlier scan could see them, ",
+                         percent(closest->covisible_overlap), " % of those within ", params.inlier_distance_m * 1e3,
+                         " mm of what it saw; ", percent(params.min_covisible_share), " % and ",
+                         percent(params.min_covisible_overlap), " % needed");
+  return absl::FailedPreconditionError(absl::StrCat(
+      what, " does not overlap the scans before it (", tried, " poses tried: ", best,
+      "). Scan the part so that each scan shares a good part of its surface with the earlier ones, or give the "
+      "sensor poses."));
 }
 
 // The winner refined again at the finest level only, with more iterations (sliding flat faces converge slowly);
@@ -178,8 +242,7 @@ ScanAlignment PolishWinner(const AlignmentSetup& setup, const PointCloud& refere
   fine.icp.point_to_point_weight = 0.3;
   ScanAlignment polished = RefineOne(setup, reference_O, scan_S, winner.X_OS.inverse(), fine);
   polished.hypotheses_tried = winner.hypotheses_tried;
-  const bool better = polished.overlap >= winner.overlap - 0.01 &&
-                      polished.free_space_violation <= params.max_free_space_violation;
+  const bool better = polished.overlap >= winner.overlap - 0.01 && Agrees(polished, params);
   return better ? polished : winner;
 }
 
@@ -269,8 +332,9 @@ ScanAlignment ContactStep(const AlignmentSetup& setup, const PointCloud& referen
   moved.overlap = OverlapShare(reference_O, scan.part_S, moved.X_OS, params.inlier_distance_m);
   moved.free_space_violation =
       FreeSpaceViolationBothWays(setup, reference_O, scan.part_S, moved.X_OS, params.free_space_tolerance_m);
+  MeasureCovisibleOverlap(setup, scan.part_S, params, &moved);
   moved.support_contact = true;
-  return moved.free_space_violation <= params.max_free_space_violation ? moved : winner;
+  return Agrees(moved, params) ? moved : winner;
 }
 
 }  // namespace
@@ -297,22 +361,20 @@ absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, cons
   const PointCloud& scan_S = scan.part_S;
   if (!setup.ok()) return setup.status();
   const std::vector<PoseHypothesis> hypotheses = BestHypotheses(*setup->model, scan_S, params);
-  ScanAlignment best;
+  ScanAlignment best, closest;  // the best accepted pose; the best co-visible overlap of those free space allows
+  int free = 0;                 // poses that pass the free-space check
   for (const PoseHypothesis& h : hypotheses) {
     const ScanAlignment a = RefineOne(*setup, reference_O, scan_S, h.X_SO, params);
     if (a.free_space_violation > params.max_free_space_violation) continue;
+    ++free;
+    if (a.covisible_overlap * a.covisible_share > closest.covisible_overlap * closest.covisible_share) closest = a;
+    if (!Agrees(a, params)) continue;
     if (a.overlap > best.overlap || (a.overlap == best.overlap && a.rms_m < best.rms_m)) best = a;
   }
   best.hypotheses_tried = static_cast<int>(hypotheses.size());
   if (best.overlap > 0.0) best = PolishWinner(*setup, reference_O, scan_S, best, params);
-  if (best.overlap < params.min_overlap) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        what, " does not overlap the scans before it: at best ", std::round(best.overlap * 1000.0) / 10.0,
-        " % of its points lie within ", params.inlier_distance_m * 1e3, " mm of them after alignment (", 
-        params.min_overlap * 100.0, " % needed, ", best.hypotheses_tried,
-        " poses tried, those putting more than ", params.max_free_space_violation * 100.0,
-        " % of the points of one scan into space another saw through, or below its table, left out). Scan the part so that each scan shares a good part of its surface with the earlier ones, "
-        "or give the sensor poses."));
+  if (!Agrees(best, params)) {
+    return DoesNotOverlap(free > 0 ? &closest : nullptr, static_cast<int>(hypotheses.size()), params, what);
   }
   return params.use_support_contact ? ContactStep(*setup, reference_O, scan, earlier, best, params) : best;
 }
@@ -325,7 +387,7 @@ absl::StatusOr<ScanAlignment> RefineAgainstAll(const PointCloud& others_O, const
   ScanAlignment refined = PolishWinner(*setup, others_O, scan.part_S, current, params);
   if (params.use_support_contact) refined = ContactStep(*setup, others_O, scan, others, refined, params);
   refined.hypotheses_tried = current.hypotheses_tried;
-  return refined.free_space_violation <= params.max_free_space_violation ? refined : current;
+  return Agrees(refined, params) ? refined : current;
 }
 
 absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O, const SegmentedScan& scan,
@@ -339,6 +401,7 @@ absl::StatusOr<ScanAlignment> RefineScanAlignment(const PointCloud& reference_O,
   given.overlap = OverlapShare(reference_O, scan_S, X_OS_init, params.inlier_distance_m);
   given.free_space_violation =
       FreeSpaceViolationBothWays(*setup, reference_O, scan_S, X_OS_init, params.free_space_tolerance_m);
+  MeasureCovisibleOverlap(*setup, scan_S, params, &given);
   const ScanAlignment refined = RefineOne(*setup, reference_O, scan_S, X_OS_init.inverse(), params);
   // A known pose is moved only when ICP finds clearly more overlap without putting more of either scan into space
   // the other saw through: a scan that shares only the part's sides with the others (turned over) slides along them

@@ -6,8 +6,9 @@
 // point-to-plane ICP (RefinePointToPlane); of the poses that keep the reference out of the space the scan saw
 // through (free-space check), the one whose scan points overlap the reference most wins. With a
 // known initial pose (sensor poses given) only the ICP runs. The overlap (share of the scan's points within
-// inlier_distance_m of a reference point) is the alignment's fitness: below min_overlap the scans do not overlap
-// enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
+// inlier_distance_m of a reference point) ranks the poses; a pose is accepted where the scan agrees with the
+// earlier ones in the region both could see (predicted co-visibility, ScanAlignmentParams::min_covisible_overlap),
+// else the scans do not overlap enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
 // deterministic.
 
 #include <optional>
@@ -39,7 +40,13 @@ struct ScanAlignmentParams {
   int peaks_per_reference = 3;       // hypotheses kept per reference
   int hypotheses = 40;               // best-voted hypotheses refined by ICP
   double inlier_distance_m = 0.002;  // a scan point this close to a reference point overlaps it
-  double min_overlap = 0.4;          // share of the scan's points that must overlap the reference
+  // A pose agrees with the earlier scans when, of the scan's points those scans should have seen too (predicted
+  // co-visibility, ScanAlignment::covisible_overlap), at least min_covisible_overlap lie within inlier_distance_m
+  // of them, those points being at least min_covisible_share of the scan, and it passes the free-space check. A
+  // fixed share of all the scan's points (40 % before session 12) refused true poses of a scan of the part turned
+  // over, which shares only its flanks with the upright scans (pipe elbow 22-24 %, L elbow 29-32 %).
+  double min_covisible_overlap = 0.9;
+  double min_covisible_share = 0.02;
   double splat_radius_m = 0.0018;    // circumradius of the reference splats (about the point spacing)
   // Free space: a pose may put at most this share of the reference's sensor-facing points more than
   // free_space_tolerance_m in front of what the scan saw along their ray (cells of depth_cell_m at the scan's
@@ -73,6 +80,11 @@ struct ScanAlignment {
   // The larger of: the share of the reference's points facing this scan's sensor that lie in its free space or
   // below its table's plane, and for each earlier view the same share of this scan's points against that view.
   double free_space_violation = 0.0;
+  // Predicted co-visibility: of the scan's points that an earlier view should have seen too (facing its sensor
+  // within 60 deg, not hidden behind what it saw along their ray), the share within inlier_distance_m of the
+  // reference (covisible_overlap), and their share of all the scan's points (covisible_share).
+  double covisible_overlap = 0.0;
+  double covisible_share = 0.0;
   int hypotheses_tried = 0;
   bool support_contact = false;  // moved onto its support contact (SupportContactCorrection)
 };
@@ -81,7 +93,7 @@ struct ScanAlignment {
 // The free-space check works both ways and uses everything the scans saw, the support included: a pose that puts
 // the reference where this scan saw through to the table (or below it), or this scan's points where an `earlier`
 // scan did, is refused (with the part's points alone that space is unknown, and a turned-over scan was once
-// aligned 180 deg off). FailedPrecondition naming `what` when no pose reaches min_overlap (the scans do not
+// aligned 180 deg off). FailedPrecondition naming `what` when no pose agrees (the scans do not
 // overlap); InvalidArgument when the reference cannot make a model.
 absl::StatusOr<ScanAlignment> AlignScanByPpf(const PointCloud& reference_O, const SegmentedScan& scan,
                                              const std::vector<SeenView>& earlier, const ScanAlignmentParams& params,

@@ -65,9 +65,11 @@ void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Ei
     const double mm = (t.scans[k].X_OS.translation() - X_OS.translation()).norm() * 1e3;
     const double deg = Eigen::AngleAxisd(t.scans[k].X_OS.linear().transpose() * X_OS.linear()).angle() / kDeg;
     const Eigen::Vector3d c_S = X_OS.inverse() * X_OC * c_C;
-    std::printf("  scan %zu: %lld part points, overlap %.0f %%, free-space violation %.1f %%, sensor pose error %.2f mm "
-                "%.2f deg, at the part %.2f mm%s\n", k + 1, static_cast<long long>(t.scans[k].part_points),
-                100.0 * t.scans[k].overlap, 100.0 * t.scans[k].free_space_violation, mm, deg,
+    std::printf("  scan %zu: %lld part points, overlap %.0f %% (co-visible %.0f %% of its points, %.1f %% of those), "
+                "free-space violation %.1f %%, sensor pose error %.2f mm %.2f deg, at the part %.2f mm%s\n", k + 1,
+                static_cast<long long>(t.scans[k].part_points), 100.0 * t.scans[k].overlap,
+                100.0 * t.scans[k].covisible_share, 100.0 * t.scans[k].covisible_overlap,
+                100.0 * t.scans[k].free_space_violation, mm, deg,
                 1e3 * (t.scans[k].X_OS * c_S - X_OS * c_S).norm(), t.scans[k].support_contact ? " (support contact)" : "");
   }
   std::printf("  merged %zu points, %zu triangles; surface distance median %.3f p95 %.3f mm; seen %.1f %%; "
@@ -99,6 +101,8 @@ std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_tr
 // EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support contact,
 // EVAL_TEACH_NO_JOINT=1 without the joint pass; EVAL_TEACH_REFINE_GAIN / _RISE set when a known sensor pose gives
 // way to ICP's (1e-9 / 1: as before session 11, whenever the overlap rises).
+// EVAL_TEACH_MIN_COVISIBLE / _SHARE set the co-visible overlap a pose without sensor poses needs (0 / 0: any pose
+// the free-space check allows).
 TeachParams EvalTeachParams() {
   TeachParams params;
   if (const char* v = std::getenv("EVAL_TEACH_POISSON_DEPTH")) params.surface.depth = std::atoi(v);
@@ -109,6 +113,8 @@ TeachParams EvalTeachParams() {
   params.joint_refinement = std::getenv("EVAL_TEACH_NO_JOINT") == nullptr;
   if (const char* v = std::getenv("EVAL_TEACH_REFINE_GAIN")) params.alignment.min_refine_gain = std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_REFINE_RISE")) params.alignment.max_refine_free_space_rise = std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_MIN_COVISIBLE")) params.alignment.min_covisible_overlap = std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_MIN_COVISIBLE_SHARE")) params.alignment.min_covisible_share = std::atof(v);
   return params;
 }
 

@@ -200,6 +200,42 @@ TEST(PartTeaching, PutsTheTurnedOverScanOntoItsSupportContactWithoutPoses) {
   }
 }
 
+// A round tube turned over shares only its flanks with the upright scans: the pipe elbow's turned-over scan truly
+// overlaps them by 18 % of its points (24 % where ICP puts it), under the 40 % of all points the aligner asked
+// before session 12, which refused it. Measured where the upright scans could have seen it too (predicted
+// co-visibility: 4-6 % of its points), it agrees with them at 100 %, and it is aligned (1.5 mm at the part).
+TEST(PartTeaching, AlignsTheTurnedOverPipeElbowWithoutPosesWhereTheUprightScansCouldSeeIt) {
+  const TriangleMesh cad_O = testing_parts::PipeElbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, false));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_LT(taught->scans[3].overlap, 0.4);
+  EXPECT_GT(taught->scans[3].covisible_overlap, 0.9);
+  for (size_t k = 1; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    const PlacementError e = ScanPlacementError(*rendered, *taught, k, cad_O);
+    EXPECT_LT(e.at_part_m, 0.003);
+    EXPECT_LT(e.rotation_rad, 5.0 * kDeg);
+  }
+}
+
+// Scans of two different parts (the elbow, then the pipe elbow) are not one part: refused, naming the scan.
+TEST(PartTeaching, RefusesAScanOfAnotherPart) {
+  const TriangleMesh elbow = testing_parts::Elbow(), pipe = testing_parts::PipeElbow();
+  absl::StatusOr<SyntheticTeachScans> a = RenderTeachScans(elbow, TurntableViews(1), PinholeCamera{}, {}, 11);
+  absl::StatusOr<SyntheticTeachScans> b = RenderTeachScans(pipe, TurntableViews(2), PinholeCamera{}, {}, 12);
+  ASSERT_TRUE(a.ok() && b.ok());
+  std::vector<TeachScan> scans = ScansOf(*a, false);
+  scans.push_back(ScansOf(*b, false)[1]);
+  scans[1].name = "pipe.ply";
+  absl::StatusOr<TaughtPart> r = TeachPartFromScans(scans);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition)
+      << (r.ok() ? r->scans[1].covisible_overlap : -1.0) << " " << (r.ok() ? r->scans[1].covisible_share : -1.0);
+  EXPECT_NE(r.status().message().find("scan 2 (pipe.ply) does not overlap"), std::string::npos) << r.status();
+}
+
 // With sensor poses the scans stay where the poses put them: ICP moved the true pose of the turned-over scan 14 mm
 // / 2.2 deg (at the sensor) for more overlap before session 11.
 TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
