@@ -255,8 +255,10 @@ TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
 }
 
 // With sensor poses (O = W, Z the table's normal) the taught part gets a 2D template: its silhouette above the
-// table, as the CAD's silhouette within 5 % of the area and 2.5 mm of the outline's rectangle (measured: 4 % and
-// 2.25 mm larger on the 70 mm side: the surface within 1.5 mm of the noisy side points reaches past them).
+// table, as the CAD's silhouette within 3.5 % of the area and 1.5 mm of the outline's rectangle. Before session 12
+// it was 4.0 % and 2.25 mm larger on the 70 mm side: Poisson's surface reached 4 mm past the last points of the short
+// arm's end, which a triangle within 1.5 mm of a point kept; capped by the points (and 3 mm above the table, past
+// Poisson's skirt) +2.9 % and 1.25 mm.
 TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveTheTable) {
   const PlanarShape shape = MakeLPipeJointShape();
   absl::StatusOr<SyntheticTeachScans> rendered =
@@ -268,12 +270,12 @@ TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveT
   ASSERT_TRUE(taught->template_2d.has_value());
   absl::StatusOr<PartTemplate2d> cad = PartTemplate2d::FromMesh(shape.mesh_O, taught->template_2d->m_per_px());
   ASSERT_TRUE(cad.ok());
-  EXPECT_NEAR(taught->template_2d->area_m2(), cad->area_m2(), 0.05 * cad->area_m2());
+  EXPECT_NEAR(taught->template_2d->area_m2(), cad->area_m2(), 0.035 * cad->area_m2());
   const auto sides = [](const cv::RotatedRect& r) {
     return std::make_pair(std::min(r.size.width, r.size.height), std::max(r.size.width, r.size.height));
   };
-  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).first, sides(cad->min_area_rect_O()).first, 0.0025);
-  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).second, sides(cad->min_area_rect_O()).second, 0.0025);
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).first, sides(cad->min_area_rect_O()).first, 0.0015);
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).second, sides(cad->min_area_rect_O()).second, 0.0015);
 }
 
 // opencv-doc's parasaurolophus model file (points with outward normals all around, mm) taught as one scan, then
