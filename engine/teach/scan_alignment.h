@@ -8,8 +8,8 @@
 // known initial pose (sensor poses given) only the ICP runs. The overlap (share of the scan's points within
 // inlier_distance_m of a reference point) ranks the poses; a pose is accepted where the scan agrees with the
 // earlier ones in the region both could see (predicted co-visibility, ScanAlignmentParams::min_covisible_overlap),
-// else the scans do not overlap enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free functions; thread-safe;
-// deterministic.
+// else the scans do not overlap enough to be merged (FailedPrecondition from AlignScanByPpf). Stateless free
+// functions; thread-safe; deterministic.
 
 #include <optional>
 #include <string>

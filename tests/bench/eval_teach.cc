@@ -97,10 +97,10 @@ std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_tr
   return scans;
 }
 
-// The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT, EVAL_TEACH_RESAMPLE_MM and
-// EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support contact,
-// EVAL_TEACH_NO_JOINT=1 without the joint pass; EVAL_TEACH_REFINE_GAIN / _RISE set when a known sensor pose gives
-// way to ICP's (1e-9 / 1: as before session 11, whenever the overlap rises).
+// The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT, EVAL_TEACH_RESAMPLE_MM,
+// EVAL_TEACH_TRIM_MM and EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support
+// contact, EVAL_TEACH_NO_JOINT=1 without the joint pass; EVAL_TEACH_REFINE_GAIN / _RISE set when a known sensor
+// pose gives way to ICP's (1e-9 / 1: as before session 11, whenever the overlap rises).
 // EVAL_TEACH_MIN_COVISIBLE / _SHARE set the co-visible overlap a pose without sensor poses needs (0 / 0: any pose
 // the free-space check allows).
 TeachParams EvalTeachParams() {
@@ -108,6 +108,7 @@ TeachParams EvalTeachParams() {
   if (const char* v = std::getenv("EVAL_TEACH_POISSON_DEPTH")) params.surface.depth = std::atoi(v);
   if (const char* v = std::getenv("EVAL_TEACH_POINT_WEIGHT")) params.surface.point_weight = std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_RESAMPLE_MM")) params.resample_m = 1e-3 * std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_TRIM_MM")) params.surface.trim_distance_m = 1e-3 * std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_ATTACH_GAPS")) params.segmentation.attach_gaps = std::atof(v);
   params.alignment.use_support_contact = std::getenv("EVAL_TEACH_NO_CONTACT") == nullptr;
   params.joint_refinement = std::getenv("EVAL_TEACH_NO_JOINT") == nullptr;
@@ -136,6 +137,29 @@ absl::StatusOr<TeachRun> TeachFromScans(const EvalPart& cad) {
   const Eigen::AlignedBox3d box = cad.mesh_O.Bounds();
   PrintTaught(run.taught, run.rendered, run.X_OC, box.center());
   return run;
+}
+
+// How far the model's refine points (its surface as ICP and the acceptance test see it) lie from the CAD surface,
+// grouped by the CAD axis their normal points along most (in C): a side the scans saw badly shows here.
+void PrintDistanceToCadBySide(const PartModel& model, const Eigen::Isometry3d& X_OC, const TriangleMesh& cad_C) {
+  const char* names[6] = {"+X", "-X", "+Y", "-Y", "+Z", "-Z"};
+  PointCloud sides[6];
+  const Eigen::Isometry3f X_CO = X_OC.inverse().cast<float>();
+  for (size_t i = 0; i < model.refine_points_O().size(); ++i) {
+    const Eigen::Vector3f n = X_CO.linear() * model.refine_normals_O()[i];
+    int axis = 0;
+    n.cwiseAbs().maxCoeff(&axis);
+    const int side = 2 * axis + (n[axis] < 0.0f ? 1 : 0);
+    sides[side].points.push_back(X_CO * model.refine_points_O()[i]);
+    sides[side].normals.push_back(n);
+  }
+  std::printf("  model surface to the CAD by side (refine points, along their normals):");
+  for (int k = 0; k < 6; ++k) {
+    const absl::StatusOr<SurfaceFidelity> f = MeasureSurfaceFidelity(sides[k], cad_C, 0.01);
+    if (f.ok()) std::printf(" %s %lld pts median %.2f p95 %.2f mm;", names[k], static_cast<long long>(f->points),
+                            f->median_m * 1e3, f->p95_m * 1e3);
+  }
+  std::printf("\n");
 }
 
 // A model to evaluate: its mesh in its frame O and X_OC to the CAD frame.
@@ -271,6 +295,8 @@ void EvalPart3d(EvalPart& cad, int num_scenes, int instances) {
     std::printf("%s: model diameter %.1f mm (CAD %.1f), %zu refine points (CAD %zu)\n", v.name.c_str(),
                 1e3 * model->model->diameter_m(), 1e3 * cad.model->diameter_m(), model->model->refine_points_O().size(),
                 cad.model->refine_points_O().size());
+    PrintDistanceToCadBySide(*model->model, v.X_OC, cad.mesh_O);
+    PrintDistanceToCadBySide(*cad.model, Eigen::Isometry3d::Identity(), cad.mesh_O);
     Tally random, settled;
     g_failed |= eval3d::EvalPiles(*model, cad, v.X_OC, num_scenes, instances, &random, &settled) > 0;
     eval3d::PrintTally(cad, ("random drop, " + v.name).c_str(), random);
