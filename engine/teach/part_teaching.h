@@ -42,7 +42,9 @@ struct TeachParams {
   bool joint_refinement = true;
   double resample_m = 0.0015;      // voxel edge of the merged cloud
   int outlier_neighbours = 12;     // statistical outlier removal: mean distance to this many neighbours ...
-  double outlier_stddev = 2.5;     // ... more than this many standard deviations above the mean = an outlier
+  double outlier_stddev = 5.0;     // ... more than this many standard deviations above the mean = an outlier
+                                   // (2.5 before session 12 dropped the sparse points of faces seen at grazing angles:
+                                   // the L elbow's +Y side 69 % seen, 94 % kept; its +Y-up rest pose was then missed)
   SurfaceReconstructionParams surface;
   double seen_distance_m = 0.003;  // coverage and symmetry: a surface point this near a scan point was seen
   double min_coverage = 0.8;       // below this share of the surface seen, the reply warns

@@ -15,6 +15,7 @@
 // compared. Exit code 1 when a teach, a scene or a pick failed.
 #include <cstdio>
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <map>
 #include <string>
@@ -75,6 +76,9 @@ void PrintTaught(const TaughtPart& t, const SyntheticTeachScans& truth, const Ei
   std::printf("  merged %zu points, %zu triangles; surface distance median %.3f p95 %.3f mm; seen %.1f %%; "
               "symmetry %s; teach %.2f s\n", t.merged_O.size(), t.mesh_O.triangles.size(), t.fidelity.median_m * 1e3,
               t.fidelity.p95_m * 1e3, 100.0 * t.coverage.seen_share, t.symmetry.description.c_str(), t.seconds);
+  const std::array<double, 6>& side = t.coverage.side_seen_share;
+  std::printf("  seen by side of O: +X %.0f %%, -X %.0f %%, +Y %.0f %%, -Y %.0f %%, +Z %.0f %%, -Z %.0f %%\n",
+              100.0 * side[0], 100.0 * side[1], 100.0 * side[2], 100.0 * side[3], 100.0 * side[4], 100.0 * side[5]);
   for (const std::string& w : t.warnings) std::printf("  warning: %s\n", w.c_str());
 }
 
@@ -98,7 +102,7 @@ std::vector<TeachScan> ScansOf(const SyntheticTeachScans& rendered, bool with_tr
 }
 
 // The teach parameters, with EVAL_TEACH_POISSON_DEPTH, EVAL_TEACH_POINT_WEIGHT, EVAL_TEACH_RESAMPLE_MM,
-// EVAL_TEACH_TRIM_MM and EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support
+// EVAL_TEACH_TRIM_MM, EVAL_TEACH_OUTLIER_SIGMA and EVAL_TEACH_ATTACH_GAPS to try others; EVAL_TEACH_NO_CONTACT=1 aligns without the support
 // contact, EVAL_TEACH_NO_JOINT=1 without the joint pass; EVAL_TEACH_REFINE_GAIN / _RISE set when a known sensor
 // pose gives way to ICP's (1e-9 / 1: as before session 11, whenever the overlap rises).
 // EVAL_TEACH_MIN_COVISIBLE / _SHARE set the co-visible overlap a pose without sensor poses needs (0 / 0: any pose
@@ -109,6 +113,7 @@ TeachParams EvalTeachParams() {
   if (const char* v = std::getenv("EVAL_TEACH_POINT_WEIGHT")) params.surface.point_weight = std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_RESAMPLE_MM")) params.resample_m = 1e-3 * std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_TRIM_MM")) params.surface.trim_distance_m = 1e-3 * std::atof(v);
+  if (const char* v = std::getenv("EVAL_TEACH_OUTLIER_SIGMA")) params.outlier_stddev = std::atof(v);
   if (const char* v = std::getenv("EVAL_TEACH_ATTACH_GAPS")) params.segmentation.attach_gaps = std::atof(v);
   params.alignment.use_support_contact = std::getenv("EVAL_TEACH_NO_CONTACT") == nullptr;
   params.joint_refinement = std::getenv("EVAL_TEACH_NO_JOINT") == nullptr;

@@ -230,8 +230,9 @@ TEST_F(CliE2E, APartTaughtWithSensorPosesIsPickedIn2dByItsTaughtSilhouette) {
         yaw_err_deg = std::abs(WrapAngle(yaw + yaw_OC - truth.pose_W.yaw_rad)) * 180.0 / M_PI;
       }
     }
-    EXPECT_LT(best_mm, 1.5);
-    EXPECT_LT(yaw_err_deg, 1.5);
+    std::printf("taught 2D pick: %.3f mm, %.3f deg from the CAD pose\n", best_mm, yaw_err_deg);
+    EXPECT_LT(best_mm, 1.0);  // the bar; measured 0.05 mm / 0.08-0.14 deg
+    EXPECT_LT(yaw_err_deg, 1.0);
   }
   // Taught without the poses: no template, and a 2D pick refuses the part instead of matching a tilted view.
   const CliResult unposed = Run("parts teach --id taught-l-np --units mm" + scan_args);

@@ -254,6 +254,20 @@ TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
   }
 }
 
+// The L elbow's +Y faces (the long leg's inner face beside the cube, the cube's end) are seen only at grazing angles
+// and sparsely; the statistical outlier removal at 2.5 sigma took them for outliers (+Y 69 % seen), and the taught
+// model missed elbows lying +Y up in piles (4 of 11 settled). At 5 sigma: 91 %, none missed.
+TEST(PartTeaching, KeepsTheSparsePointsOfTheElbowsFacesSeenAtGrazingAngles) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansWithPosesInTheFirstPartsFrame(*rendered));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_GT(taught->coverage.side_seen_share[2], 0.85);  // +Y of O = +Y of the CAD (RestOnTable without a turn)
+  EXPECT_GT(taught->coverage.seen_share, 0.97);
+}
+
 // With sensor poses (O = W, Z the table's normal) the taught part gets a 2D template: its silhouette above the
 // table, as the CAD's silhouette within 3.5 % of the area and 1.5 mm of the outline's rectangle. Before session 12
 // it was 4.0 % and 2.25 mm larger on the 70 mm side: Poisson's surface reached 4 mm past the last points of the short
