@@ -42,7 +42,9 @@ struct TeachParams {
   bool joint_refinement = true;
   double resample_m = 0.0015;      // voxel edge of the merged cloud
   int outlier_neighbours = 12;     // statistical outlier removal: mean distance to this many neighbours ...
-  double outlier_stddev = 2.5;     // ... more than this many standard deviations above the mean = an outlier
+  double outlier_stddev = 5.0;     // ... more than this many standard deviations above the mean = an outlier
+                                   // (2.5 before session 12 dropped the sparse points of faces seen at grazing angles:
+                                   // the L elbow's +Y side 69 % seen, 94 % kept; its +Y-up rest pose was then missed)
   SurfaceReconstructionParams surface;
   double seen_distance_m = 0.003;  // coverage and symmetry: a surface point this near a scan point was seen
   double min_coverage = 0.8;       // below this share of the surface seen, the reply warns
@@ -60,6 +62,7 @@ struct TaughtScan {
   double overlap = 1.0;   // alignment fitness against the scans before it (1 for the first)
   double icp_rms_m = 0.0;
   double free_space_violation = 0.0;  // of the alignment (ScanAlignment::free_space_violation)
+  double covisible_overlap = 1.0, covisible_share = 1.0;  // ScanAlignment's (1 for the first scan)
   bool by_sensor_pose = false;
   bool support_contact = false;  // moved onto its support contact (ScanAlignment::support_contact)
 };
@@ -84,7 +87,7 @@ struct TaughtPart {
 
 // Teaches the part. InvalidArgument for no scans or more than max_scans, sensor poses for some scans only, an empty
 // scan, a scan without a part or with two objects; FailedPrecondition when a scan does not overlap the others
-// (alignment fitness below alignment.min_overlap). Each message names the scan.
+// (no pose agrees with them: ScanAlignmentParams::min_covisible_overlap). Each message names the scan.
 absl::StatusOr<TaughtPart> TeachPartFromScans(const std::vector<TeachScan>& scans, const TeachParams& params = {});
 
 }  // namespace binpick

@@ -200,6 +200,42 @@ TEST(PartTeaching, PutsTheTurnedOverScanOntoItsSupportContactWithoutPoses) {
   }
 }
 
+// A round tube turned over shares only its flanks with the upright scans: the pipe elbow's turned-over scan truly
+// overlaps them by 18 % of its points (24 % where ICP puts it), under the 40 % of all points the aligner asked
+// before session 12, which refused it. Measured where the upright scans could have seen it too (predicted
+// co-visibility: 4-6 % of its points), it agrees with them at 100 %, and it is aligned (1.5 mm at the part).
+TEST(PartTeaching, AlignsTheTurnedOverPipeElbowWithoutPosesWhereTheUprightScansCouldSeeIt) {
+  const TriangleMesh cad_O = testing_parts::PipeElbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansOf(*rendered, false));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_LT(taught->scans[3].overlap, 0.4);
+  EXPECT_GT(taught->scans[3].covisible_overlap, 0.9);
+  for (size_t k = 1; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    const PlacementError e = ScanPlacementError(*rendered, *taught, k, cad_O);
+    EXPECT_LT(e.at_part_m, 0.003);
+    EXPECT_LT(e.rotation_rad, 5.0 * kDeg);
+  }
+}
+
+// Scans of two different parts (the elbow, then the pipe elbow) are not one part: refused, naming the scan.
+TEST(PartTeaching, RefusesAScanOfAnotherPart) {
+  const TriangleMesh elbow = testing_parts::Elbow(), pipe = testing_parts::PipeElbow();
+  absl::StatusOr<SyntheticTeachScans> a = RenderTeachScans(elbow, TurntableViews(1), PinholeCamera{}, {}, 11);
+  absl::StatusOr<SyntheticTeachScans> b = RenderTeachScans(pipe, TurntableViews(2), PinholeCamera{}, {}, 12);
+  ASSERT_TRUE(a.ok() && b.ok());
+  std::vector<TeachScan> scans = ScansOf(*a, false);
+  scans.push_back(ScansOf(*b, false)[1]);
+  scans[1].name = "pipe.ply";
+  absl::StatusOr<TaughtPart> r = TeachPartFromScans(scans);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition)
+      << (r.ok() ? r->scans[1].covisible_overlap : -1.0) << " " << (r.ok() ? r->scans[1].covisible_share : -1.0);
+  EXPECT_NE(r.status().message().find("scan 2 (pipe.ply) does not overlap"), std::string::npos) << r.status();
+}
+
 // With sensor poses the scans stay where the poses put them: ICP moved the true pose of the turned-over scan 14 mm
 // / 2.2 deg (at the sensor) for more overlap before session 11.
 TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
@@ -218,9 +254,25 @@ TEST(PartTeaching, KeepsTrueSensorPosesOfAScanOfThePartTurnedOver) {
   }
 }
 
+// The L elbow's +Y faces (the long leg's inner face beside the cube, the cube's end) are seen only at grazing angles
+// and sparsely; the statistical outlier removal at 2.5 sigma took them for outliers (+Y 69 % seen), and the taught
+// model missed elbows lying +Y up in piles (4 of 11 settled). At 5 sigma: 91 %, none missed.
+TEST(PartTeaching, KeepsTheSparsePointsOfTheElbowsFacesSeenAtGrazingAngles) {
+  const TriangleMesh cad_O = testing_parts::Elbow();
+  absl::StatusOr<SyntheticTeachScans> rendered =
+      RenderTeachScans(cad_O, TurnedOverLastViews(30.0), PinholeCamera{}, {}, 11);
+  ASSERT_TRUE(rendered.ok()) << rendered.status();
+  absl::StatusOr<TaughtPart> taught = TeachPartFromScans(ScansWithPosesInTheFirstPartsFrame(*rendered));
+  ASSERT_TRUE(taught.ok()) << taught.status();
+  EXPECT_GT(taught->coverage.side_seen_share[2], 0.85);  // +Y of O = +Y of the CAD (RestOnTable without a turn)
+  EXPECT_GT(taught->coverage.seen_share, 0.97);
+}
+
 // With sensor poses (O = W, Z the table's normal) the taught part gets a 2D template: its silhouette above the
-// table, as the CAD's silhouette within 5 % of the area and 2.5 mm of the outline's rectangle (measured: 4 % and
-// 2.25 mm larger on the 70 mm side: the surface within 1.5 mm of the noisy side points reaches past them).
+// table, as the CAD's silhouette within 3.5 % of the area and 1.5 mm of the outline's rectangle. Before session 12
+// it was 4.0 % and 2.25 mm larger on the 70 mm side: Poisson's surface reached 4 mm past the last points of the short
+// arm's end, which a triangle within 1.5 mm of a point kept; capped by the points (and 3 mm above the table, past
+// Poisson's skirt) +2.9 % and 1.25 mm.
 TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveTheTable) {
   const PlanarShape shape = MakeLPipeJointShape();
   absl::StatusOr<SyntheticTeachScans> rendered =
@@ -232,12 +284,12 @@ TEST(PartTeaching, TaughtWithSensorPosesItGetsThe2dTemplateOfItsSilhouetteAboveT
   ASSERT_TRUE(taught->template_2d.has_value());
   absl::StatusOr<PartTemplate2d> cad = PartTemplate2d::FromMesh(shape.mesh_O, taught->template_2d->m_per_px());
   ASSERT_TRUE(cad.ok());
-  EXPECT_NEAR(taught->template_2d->area_m2(), cad->area_m2(), 0.05 * cad->area_m2());
+  EXPECT_NEAR(taught->template_2d->area_m2(), cad->area_m2(), 0.035 * cad->area_m2());
   const auto sides = [](const cv::RotatedRect& r) {
     return std::make_pair(std::min(r.size.width, r.size.height), std::max(r.size.width, r.size.height));
   };
-  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).first, sides(cad->min_area_rect_O()).first, 0.0025);
-  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).second, sides(cad->min_area_rect_O()).second, 0.0025);
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).first, sides(cad->min_area_rect_O()).first, 0.0015);
+  EXPECT_NEAR(sides(taught->template_2d->min_area_rect_O()).second, sides(cad->min_area_rect_O()).second, 0.0015);
 }
 
 // opencv-doc's parasaurolophus model file (points with outward normals all around, mm) taught as one scan, then
