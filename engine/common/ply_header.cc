@@ -138,23 +138,50 @@ bool IsValue(absl::string_view token, const PlyProperty& property) {
   return !token.empty() && token.find_first_not_of("0123456789") == absl::string_view::npos;
 }
 
-// The next line holding a non-blank character, from `*at` on; false at the end of `body`.
-bool NextAsciiRecord(absl::string_view body, size_t* at, absl::string_view* line) {
-  while (*at < body.size()) {
-    const size_t end = std::min(body.find_first_of("\r\n", *at), body.size());
-    *line = body.substr(*at, end - *at);
-    *at = end + 1;
-    if (line->find_first_not_of(" \t\f\v") != absl::string_view::npos) return true;
+// The next record's line from `*at` on, split as assimp's line reader splits it: blank lines before the first record
+// are skipped; after that a line end right after a record's (the blank line of "\n\n", the line feed of "\r\n") is
+// skipped through the next line feed, and any other blank line is a record of its own, without values. False at
+// the end of `body`.
+bool NextAsciiRecord(absl::string_view body, bool first, size_t* at, absl::string_view* line) {
+  if (first) {
+    *at = std::min(body.find_first_not_of(" \t\v\r\n"), body.size());
+  } else if (*at < body.size() && (body[*at] == '\r' || body[*at] == '\n')) {
+    *at = std::min(body.find('\n', *at), body.size()) + 1;
   }
-  return false;
+  if (*at >= body.size()) return false;
+  const size_t end = std::min(body.find_first_of("\r\n", *at), body.size());
+  *line = body.substr(*at, end - *at);
+  *at = end + 1;
+  return true;
+}
+
+// assimp's text reader ends a line at NUL and form feed too and at a lone carriage return, and then skips to the
+// next line feed, so such a byte in ASCII PLY data would split or join records differently from the scan here
+// (libFuzzer's leak of session 12: tests/fuzz/corpus/mesh_import/regression_leak_ply_nul_inside_a_record.ply).
+absl::Status CheckAsciiLineEnds(absl::string_view text, absl::string_view where) {
+  for (size_t at = text.find_first_of(absl::string_view("\r\f\0", 3)); at != absl::string_view::npos;
+       at = text.find_first_of(absl::string_view("\r\f\0", 3), at + 1)) {
+    if (text[at] == '\r' && at + 1 < text.size() && text[at + 1] == '\n') continue;
+    return absl::InvalidArgumentError(absl::StrCat("PLY ", where, " holds a ",
+                                                   text[at] == '\r'   ? "carriage return without a line feed"
+                                                   : text[at] == '\f' ? "form feed"
+                                                                      : "NUL byte",
+                                                   " at byte ", at, " (a line end for the importer)"));
+  }
+  return absl::OkStatus();
 }
 
 absl::Status CheckAsciiBody(const PlyHeader& header, absl::string_view body) {
+  if (absl::Status s = CheckAsciiLineEnds(body, "ASCII data"); !s.ok()) return s;
   size_t at = 0;
   absl::string_view line;
+  bool first = true;
   for (const PlyElement& element : header.elements) {
     for (int64_t i = 0; i < element.count; ++i) {
-      if (!NextAsciiRecord(body, &at, &line)) return BadRecord(element, i, "is missing: the data ends before it");
+      if (!NextAsciiRecord(body, first, &at, &line)) {
+        return BadRecord(element, i, "is missing: the data ends before it");
+      }
+      first = false;
       const std::vector<absl::string_view> tokens = absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipEmpty());
       size_t next = 0;
       for (const PlyProperty& property : element.properties) {
@@ -191,6 +218,7 @@ absl::StatusOr<PlyHeader> ReadPlyHeader(absl::string_view bytes) {
     }
     absl::string_view line = absl::StripSuffix(bytes.substr(at, end - at), "\r");
     at = end + 1;
+    if (absl::Status s = CheckAsciiLineEnds(line, "header"); !s.ok()) return s;
     const std::vector<absl::string_view> words = absl::StrSplit(line, absl::ByAnyChar(" \t"), absl::SkipWhitespace());
     const absl::string_view key = words.empty() ? absl::string_view() : words[0];
     if (line_number == 0) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 
 namespace binpick {
@@ -100,6 +101,29 @@ TEST(PlyHeader, WalksAsciiBodiesOneRecordALine) {
   EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 \x82" "4\n3 0 1 1\n").ok());
   EXPECT_FALSE(CheckPlyBody(*header, "1 2\n3 4\n3 0 1 x\n").ok());
   EXPECT_TRUE(CheckPlyBody(*header, "1e2 -nan\n.5 4,5\n3 0 1 +1\n").ok());
+}
+
+// Records split as assimp's line reader splits them: it ends a line at NUL, form feed and a lone carriage return
+// too, skips one line end after a record's and reads a second blank line as an empty record. Read otherwise, a
+// record here was another record for assimp (libFuzzer's leak of session 12: a NUL inside a vertex record,
+// tests/fuzz/corpus/mesh_import/regression_leak_ply_nul_inside_a_record.ply).
+TEST(PlyHeader, SplitsAsciiRecordsAsTheImporterDoes) {
+  absl::StatusOr<PlyHeader> header = ReadPlyHeader(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n");
+  ASSERT_TRUE(header.ok()) << header.status();
+  EXPECT_TRUE(CheckPlyBody(*header, "\n\n1 2\r\n3 4\r\n3 0 1 1\r\n").ok());
+  for (const std::string& bad : {std::string("1 2 \0 9\n3 4\n3 0 1 1\n", 20), std::string("1 2\f3 4\n3 0 1 1\n"),
+                                 std::string("1 2\r3 4\n3 0 1 1\n"), std::string("1 2\n\n\n3 4\n3 0 1 1\n"),
+                                 std::string("1 2\r\n\r\n3 4\r\n3 0 1 1\r\n")}) {
+    EXPECT_EQ(CheckPlyBody(*header, bad).code(), absl::StatusCode::kInvalidArgument) << absl::CHexEscape(bad);
+  }
+  EXPECT_EQ(ReadPlyHeader("ply\nformat ascii 1.0\ncomment a\relement vertex 9\nend_header\n").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ReadPlyHeader(std::string("ply\nformat ascii 1.0\ncomment a\0element vertex 9\nend_header\n", 59))
+                .status()
+                .code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace
