@@ -19,6 +19,8 @@
 #include "absl/strings/str_cat.h"
 #include "engine/geometry/key_sort.h"
 #include "engine/common/stopwatch.h"
+// The recognition's hash grid (radius queries without allocation); it depends on nothing above engine/geometry.
+#include "engine/recognition3d/point_grid.h"
 
 namespace binpick {
 namespace {
@@ -113,11 +115,8 @@ std::vector<int32_t> CropToRoi(const PointCloud& cloud_S, const ScenePreparation
   return kept;
 }
 
-// Voxel subsampling of a dense unorganized cloud with one PCA normal per voxel from its own points (NaN below
-// min_points). Returns false (and leaves *out alone) when the cloud is too sparse for that: fewer than min_points
-// points in the median voxel.
-bool VoxelSubsampleWithPcaNormals(const PointCloud& cloud, double voxel_m, int min_points, PointCloud* out) {
-  const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(cloud.points, voxel_m);
+// The points per occupied voxel of sorted voxel keys, in key order.
+std::vector<uint32_t> VoxelCounts(const std::vector<std::pair<uint64_t, uint32_t>>& keyed) {
   std::vector<uint32_t> counts;
   for (size_t begin = 0; begin < keyed.size();) {
     size_t end = begin;
@@ -125,10 +124,23 @@ bool VoxelSubsampleWithPcaNormals(const PointCloud& cloud, double voxel_m, int m
     counts.push_back(static_cast<uint32_t>(end - begin));
     begin = end;
   }
-  if (counts.empty()) return false;
-  std::vector<uint32_t> sorted = counts;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  if (sorted[sorted.size() / 2] < static_cast<uint32_t>(min_points)) return false;
+  return counts;
+}
+
+// The median of `counts` (0 when empty).
+uint32_t MedianCount(std::vector<uint32_t> counts) {
+  if (counts.empty()) return 0;
+  std::nth_element(counts.begin(), counts.begin() + counts.size() / 2, counts.end());
+  return counts[counts.size() / 2];
+}
+
+// Voxel subsampling of a dense unorganized cloud with one PCA normal per voxel from its own points (NaN below
+// min_points). Returns false (and leaves *out alone) when the cloud is too sparse for that: fewer than min_points
+// points in the median voxel.
+bool VoxelSubsampleWithPcaNormals(const PointCloud& cloud, double voxel_m, int min_points, PointCloud* out) {
+  const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(cloud.points, voxel_m);
+  const std::vector<uint32_t> counts = VoxelCounts(keyed);
+  if (counts.empty() || MedianCount(counts) < static_cast<uint32_t>(min_points)) return false;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   out->points.clear();
   out->normals.clear();
@@ -180,38 +192,70 @@ double OrganizedFocalPx(const PointCloud& cloud_S) {
   return step > 1e-9f ? 1.0 / step : 0.0;
 }
 
+// The neighbourhood sums of a PCA normal: offsets d of the neighbours from the centre, summed and as outer products.
+struct NeighbourSums {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
+  int count = 0;
+
+  void Add(const Eigen::Vector3f& d) {
+    const Eigen::Vector3d dd = d.cast<double>();
+    sum += dd;
+    sum_sq.noalias() += dd * dd.transpose();
+    ++count;
+  }
+  // The direction of least spread (NaN when fewer than min_neighbours or degenerate). Not oriented.
+  Eigen::Vector3f Normal(int min_neighbours) const {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    if (count < min_neighbours) return Eigen::Vector3f(nan, nan, nan);
+    const Eigen::Vector3d mean = sum / count;
+    const Eigen::Matrix3d cov = sum_sq / count - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
+    const Eigen::Vector3d n = eig.eigenvectors().col(0);  // smallest eigenvalue first
+    if (!n.allFinite() || n.squaredNorm() < 1e-12) return Eigen::Vector3f(nan, nan, nan);
+    return n.normalized().cast<float>();
+  }
+};
+
 // PCA normal at pixel `centre` of an organized cloud from the valid pixels of the window that lie within radius_m
 // of it in 3D (NaN when fewer than min_neighbours). Not oriented.
 Eigen::Vector3f PixelWindowNormal(const PointCloud& cloud_S, int32_t centre, double radius_m, double focal_px,
                                   int min_neighbours) {
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   const Eigen::Vector3f& c = cloud_S.points[centre];
   const int w = cloud_S.width, h = cloud_S.height;
   const int u0 = centre % w, v0 = centre / w;
   const int half = std::clamp(static_cast<int>(std::ceil(radius_m * focal_px / std::max(1e-6f, c.z()))), 1, 15);
   const float r2 = static_cast<float>(radius_m * radius_m);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d sum_sq = Eigen::Matrix3d::Zero();
-  int count = 0;
+  NeighbourSums sums;
   for (int v = std::max(0, v0 - half); v <= std::min(h - 1, v0 + half); ++v) {
     const Eigen::Vector3f* row = cloud_S.points.data() + static_cast<size_t>(v) * w;
     for (int u = std::max(0, u0 - half); u <= std::min(w - 1, u0 + half); ++u) {
       const Eigen::Vector3f d = row[u] - c;  // NaN points fail the radius test
-      if (!(d.squaredNorm() <= r2)) continue;
-      const Eigen::Vector3d dd = d.cast<double>();
-      sum += dd;
-      sum_sq.noalias() += dd * dd.transpose();
-      ++count;
+      if (d.squaredNorm() <= r2) sums.Add(d);
     }
   }
-  if (count < min_neighbours) return Eigen::Vector3f(nan, nan, nan);
-  const Eigen::Vector3d mean = sum / count;
-  const Eigen::Matrix3d cov = sum_sq / count - mean * mean.transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(cov);
-  const Eigen::Vector3d n = eig.eigenvectors().col(0);  // smallest eigenvalue first
-  if (!n.allFinite() || n.squaredNorm() < 1e-12) return Eigen::Vector3f(nan, nan, nan);
-  return n.normalized().cast<float>();
+  return sums.Normal(min_neighbours);
+}
+
+// Per voxel of `keyed` (sorted voxel keys of `points`): the centroid, and the index of the member nearest to it.
+void VoxelCentres(const std::vector<Eigen::Vector3f>& points, const std::vector<std::pair<uint64_t, uint32_t>>& keyed,
+                  std::vector<Eigen::Vector3f>* centroids, std::vector<uint32_t>* central) {
+  for (size_t begin = 0; begin < keyed.size();) {
+    size_t end = begin;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (end < keyed.size() && keyed[end].first == keyed[begin].first) sum += points[keyed[end++].second].cast<double>();
+    const Eigen::Vector3f mean = (sum / static_cast<double>(end - begin)).cast<float>();
+    uint32_t best = keyed[begin].second;
+    float best_d2 = std::numeric_limits<float>::infinity();
+    for (size_t k = begin; k < end; ++k) {
+      const float d2 = (points[keyed[k].second] - mean).squaredNorm();
+      if (d2 < best_d2) best_d2 = d2, best = keyed[k].second;
+    }
+    centroids->push_back(mean);
+    central->push_back(best);
+    begin = end;
+  }
 }
 
 // Organized cloud, pixel-window normals: crop -> voxel groups -> per voxel the centroid, with the normal at the
@@ -230,22 +274,9 @@ void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams&
   std::vector<Eigen::Vector3f> centroids;
   std::vector<int32_t> centre_pixel;
   if (params.voxel_size_m > 0.0) {
-    const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(kept, params.voxel_size_m);
-    for (size_t begin = 0; begin < keyed.size();) {
-      size_t end = begin;
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      while (end < keyed.size() && keyed[end].first == keyed[begin].first) sum += kept[keyed[end++].second].cast<double>();
-      const Eigen::Vector3f mean = (sum / static_cast<double>(end - begin)).cast<float>();
-      uint32_t best = keyed[begin].second;
-      float best_d2 = std::numeric_limits<float>::infinity();
-      for (size_t k = begin; k < end; ++k) {
-        const float d2 = (kept[keyed[k].second] - mean).squaredNorm();
-        if (d2 < best_d2) best_d2 = d2, best = keyed[k].second;
-      }
-      centroids.push_back(mean);
-      centre_pixel.push_back(pixel[best]);
-      begin = end;
-    }
+    std::vector<uint32_t> central;
+    VoxelCentres(kept, SortedVoxelKeys(kept, params.voxel_size_m), &centroids, &central);
+    for (const uint32_t k : central) centre_pixel.push_back(pixel[k]);
   } else {
     centroids = kept;
     centre_pixel = pixel;
@@ -272,6 +303,59 @@ void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams&
     out->cloud_S.normals.push_back(n);
   }
   out->normals_s = SecondsSince(t);
+}
+
+// PCA normal at `c` from the points within radius_m of it (`grid`: a PointGrid over `points` with cells of edge
+// radius_m); NaN when fewer than min_neighbours. Not oriented. Deterministic: the neighbours are summed in the
+// grid's order (by cell, then by index). `near` is scratch.
+Eigen::Vector3f GridWindowNormal(const std::vector<Eigen::Vector3f>& points, const PointGrid& grid,
+                                 const Eigen::Vector3f& c, double radius_m, int min_neighbours,
+                                 std::vector<int32_t>* near) {
+  near->clear();
+  grid.RadiusSearch(c, static_cast<float>(radius_m), near);
+  NeighbourSums sums;
+  for (const int32_t j : *near) sums.Add(points[j] - c);
+  return sums.Normal(min_neighbours);
+}
+
+// Unorganized cloud without normals (kAuto), voxel-window normals: the pixel-window path with a voxel grid where the
+// pixel grid was. Per voxel of the cropped points the centroid, with the PCA normal at its most central member from
+// the cropped points within normal_radius_rel voxels in 3D. Returns false (and leaves *out alone) when the cloud is
+// not for it: fewer than voxel_window_min_points points in the median voxel (sparse: k neighbours), or at least
+// voxel_normal_min_points (dense: each voxel's own points).
+bool PrepareVoxelWindow(const PointCloud& kept, const ScenePreparationParams& params, PreparedScene* out) {
+  Clock::time_point t = Clock::now();
+  const std::vector<std::pair<uint64_t, uint32_t>> keyed = SortedVoxelKeys(kept.points, params.voxel_size_m);
+  const uint32_t median = MedianCount(VoxelCounts(keyed));
+  if (median < static_cast<uint32_t>(params.voxel_window_min_points) ||
+      median >= static_cast<uint32_t>(params.voxel_normal_min_points)) {
+    return false;
+  }
+  std::vector<Eigen::Vector3f> centroids;
+  std::vector<uint32_t> central;
+  VoxelCentres(kept.points, keyed, &centroids, &central);
+  out->after_subsampling = static_cast<int64_t>(centroids.size());
+  out->subsample_s = SecondsSince(t);
+
+  t = Clock::now();
+  const double radius_m = params.normal_radius_rel * params.voxel_size_m;
+  const PointGrid grid(&kept.points, static_cast<float>(radius_m));
+  std::vector<int32_t> near;
+  out->cloud_S.points.reserve(centroids.size());
+  out->cloud_S.normals.reserve(centroids.size());
+  for (size_t i = 0; i < centroids.size(); ++i) {
+    Eigen::Vector3f n = GridWindowNormal(kept.points, grid, kept.points[central[i]], radius_m,
+                                         params.normal_min_neighbours, &near);
+    if (!FiniteNormal(n)) {
+      ++out->dropped_without_normal;
+      continue;
+    }
+    if (OrientTowardSensor(centroids[i], &n)) ++out->normals_flipped;
+    out->cloud_S.points.push_back(centroids[i]);
+    out->cloud_S.normals.push_back(n);
+  }
+  out->normals_s = SecondsSince(t);
+  return true;
 }
 
 // Integral-image normals of an organized cloud (NaN where undefined).
@@ -474,6 +558,12 @@ absl::StatusOr<PreparedScene> PrepareScene(const PointCloud& cloud_S, const Scen
   if (kept.empty()) {
     out.total_s = SecondsSince(start);
     return out;  // nothing in the ROI is a valid (empty) answer: the bin may be empty
+  }
+  // 3.-4. A cloud of scanner density without normals: voxel-window normals, as the organized path.
+  if (!carry_normals && params.normal_method == NormalMethod::kAuto && params.voxel_size_m > 0.0 &&
+      PrepareVoxelWindow(kept, params, &out)) {
+    out.total_s = SecondsSince(start);
+    return out;
   }
   // 3. Voxel subsampling; 4. k-neighbour PCA normals where none travelled along or came from the voxels.
   const bool voxel_normals = SubsampleKept(params, carry_normals, &kept, &out);

@@ -2,9 +2,10 @@
 // Scene preparation for 3D recognition: crop a sensor cloud to a box in world or sensor coordinates (the bin / ROI),
 // voxel-subsample it and give every point a unit normal oriented toward the sensor. Organized clouds (from a depth
 // image) get a PCA normal per kept point from its pixel neighbourhood (radius-gated in 3D), or on request
-// integral-image normals (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds get
-// k-nearest-neighbour PCA normals (PCL NormalEstimationOMP) unless they already carry normals (then these are
-// only re-oriented). Each stage reports counts and wall-clock timings. Stateless free function; thread-safe;
+// integral-image normals (PCL IntegralImageNormalEstimation) on the full image before cropping; unorganized clouds
+// of scanner density get the same PCA normal from a voxel window (the points within the radius in 3D, found on a
+// voxel grid), the densest the PCA of each voxel's own points, sparse ones k-nearest-neighbour PCA normals (PCL
+// NormalEstimationOMP); clouds that already carry normals keep them (only re-oriented). Each stage reports counts and wall-clock timings. Stateless free function; thread-safe;
 // deterministic (same input and params -> same output, bit for bit, for any num_threads).
 
 #include <cstdint>
@@ -18,7 +19,8 @@
 namespace binpick {
 
 enum class NormalMethod {
-  kAuto = 0,           // organized input: pixel-window PCA; unorganized: keep file normals, else k neighbours
+  kAuto = 0,           // organized input: pixel-window PCA; unorganized: keep file normals, else by density a
+                       // voxel window, each voxel's own points or k neighbours
   kIntegralImage = 1,  // organized input only (InvalidArgument otherwise): PCL integral image on every pixel
   kKNeighbours = 2,    // always recompute by PCA over k neighbours
   // Organized input only: after voxel subsampling, one PCA normal per kept voxel from the pixels around the voxel's
@@ -38,6 +40,11 @@ struct ScenePreparationParams {
   // Unorganized clouds without normals, kAuto: when the median voxel holds at least this many points, each voxel's
   // normal is the PCA of its own points (dense scanners); sparser clouds use k neighbours among the voxels.
   int voxel_normal_min_points = 12;
+  // Unorganized clouds without normals, kAuto: when the median voxel holds at least this many points (and fewer than
+  // voxel_normal_min_points), the normals come from a voxel window, as an organized cloud's from its pixel window:
+  // per voxel the PCA of the points within normal_radius_rel voxels of its most central point (a laser scanner's
+  // cloud of a bin: 300k points, 3-5 per voxel; about 10x faster than k neighbours, docs/recognition-3d.md).
+  int voxel_window_min_points = 3;
   // Integral-image normals (organized clouds): smoothing window (px) and the depth jump (relative to depth) above
   // which neighbours are not averaged across (object borders).
   float integral_smoothing_px = 10.0f;

@@ -21,7 +21,10 @@
 // ../shared/data/workshop-tools (BINPICK_WORKSHOP_TOOLS overrides the folder; mm). EVAL_PILE=random|settled runs
 // one kind only; EVAL_VERBOSE=1 prints every miss and false detection; EVAL_TURN_OVER_CHECK=1 runs the detector's
 // turn-over check (off by default, engine/recognition3d/turn_over_check.h); EVAL_BUDGET_S=S sets the
-// detector's budget by hand (a loaded machine cuts the 2 s one). Exit code 1 when a scene or a pick failed.
+// detector's budget by hand (a loaded machine cuts the 2 s one); EVAL_NO_CELL=1 sends every pick without a cell, as
+// `binpick pick --part P --cloud scan.ply` does (the scene's finite points unorganized in S, no intrinsics, no bin
+// ROI: the support planes estimated, engine/cloud/support_planes.h), scored alike after X_WS. Exit code 1 when a
+// scene or a pick failed.
 // The real scans: DetectParts with max_instances 1 (EVAL_BUDGET_S sets its budget, EVAL_POSES=1 prints the poses).
 #include <algorithm>
 #include <chrono>

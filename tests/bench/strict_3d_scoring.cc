@@ -138,6 +138,27 @@ int Report(const SyntheticBinParams& bp, const char* what, const absl::Status& s
   return 1;
 }
 
+// EVAL_NO_CELL=1: no cell, the cloud unorganized; EVAL_NO_CELL=organized: no cell, the cloud keeps its grid (as a
+// sender giving width_px and height_px would), no intrinsics.
+bool NoCell() {
+  const char* e = std::getenv("EVAL_NO_CELL");
+  return e != nullptr && (std::string(e) == "1" || std::string(e) == "organized");
+}
+bool NoCellOrganized() {
+  const char* e = std::getenv("EVAL_NO_CELL");
+  return e != nullptr && std::string(e) == "organized";
+}
+
+// The cloud as `binpick pick --cloud scan.ply` sends it: the finite points only, no grid (width and height unset).
+PointCloud UnorganizedFinite(const PointCloud& cloud_S) {
+  PointCloud out;
+  out.points.reserve(cloud_S.size());
+  for (const Eigen::Vector3f& p : cloud_S.points) {
+    if (p.allFinite()) out.points.push_back(p);
+  }
+  return out;
+}
+
 }  // namespace
 
 void ScoreTop4(const EvalPart& part, const Look& top, const SyntheticBinScene& scene, Tally* t) {
@@ -152,6 +173,7 @@ void ScoreTop4(const EvalPart& part, const Look& top, const SyntheticBinScene& s
   t->top_turned += CountTurnedOver(part, top.X_WO, m, scene, "top-4", thr);
   ++t->top_looks;
   t->top_cut += top.budget_exhausted;
+  ++t->looks_by_planes[std::min(top.estimated_support_planes, 6)];
   t->top_wall_ms.push_back(1e3 * top.wall_s);
   t->top_turn_over_ms.push_back(1e3 * top.turn_over_s);
   t->top_cpu_ms.push_back(1e3 * top.cpu_s);
@@ -166,6 +188,7 @@ void ScoreAll(const EvalPart& part, const Look& all, const SyntheticBinScene& sc
   t->all_turned += CountTurnedOver(part, all.X_WO, m, scene, "all", thr);
   ++t->all_looks;
   t->all_cut += all.budget_exhausted;
+  ++t->looks_by_planes[std::min(all.estimated_support_planes, 6)];
   for (size_t d = 0; d < all.X_WO.size(); ++d) {
     t->all_correct += m.instance_of_detection[d] >= 0;
     t->all_correct_old += old[d] >= 0;
@@ -218,19 +241,25 @@ absl::Status PreparePart(EvalPart* part) {
 }
 
 
-// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections.
+// PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections;
+// EVAL_NO_CELL=1: without a cell, as `binpick pick --part P --cloud scan.ply` (the unorganized finite points in S,
+// no intrinsics, no bin: the support planes estimated), the answer X_SO re-expressed in W for scoring.
 absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene& scene, const PointCloud& cloud_S,
                                    const SyntheticBinParams& bin, int max_detections) {
+  const bool no_cell = NoCell();
+  const PointCloud scan_S = no_cell && !NoCellOrganized() ? UnorganizedFinite(cloud_S) : cloud_S;
   PickRequest request;
-  request.scene.cloud = &cloud_S;
-  request.scene.camera = scene.camera;
+  request.scene.cloud = no_cell ? &scan_S : &cloud_S;
+  if (!no_cell) request.scene.camera = scene.camera;
   request.part.name = "parts/" + part.name;
   request.part.model = part.model.get();
   request.part.mesh_O = &part.mesh_O;
-  PickCell cell;
-  cell.bin = CellBin(scene.X_WB, bin.bin_inner_size_m, bin.bin_wall_thickness_m);
-  cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
-  request.cell = cell;
+  if (!no_cell) {
+    PickCell cell;
+    cell.bin = CellBin(scene.X_WB, bin.bin_inner_size_m, bin.bin_wall_thickness_m);
+    cell.sensor_to_world = SensorToWorldMapping(scene.X_WS);
+    request.cell = cell;
+  }
   request.options.max_detections = max_detections;
   // By hand, for figures the machine's load does not cut: EVAL_BUDGET_S sets the detector's budget (default:
   // production's, BinDetectionBudgetS).
@@ -246,10 +275,11 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   look.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   if (!result.ok()) return result.status();
   look.budget_exhausted = result->budget_exhausted;
+  look.estimated_support_planes = result->estimated_support_planes;
   for (const PickStageTiming& t : clock.timings()) {
     if (t.stage == "detect.turn_over") look.turn_over_s += t.seconds;
   }
-  for (const PickDetection& d : result->detections) look.X_WO.push_back(d.X_WO);
+  for (const PickDetection& d : result->detections) look.X_WO.push_back(no_cell ? scene.X_WS * d.X_WO : d.X_WO);
   return look;
 }
 
@@ -281,8 +311,13 @@ absl::Status SettleScene(const TriangleMesh& mesh_O, const SyntheticBinParams& b
 
 
 void PrintTally(const EvalPart& part, const char* pile, const Tally& t) {
-  std::printf("%s, %s: %d scenes, %d parts placed (%.1f per scene)\n", part.name.c_str(), pile, t.scenes, t.placed,
-              static_cast<double>(t.placed) / std::max(1, t.scenes));
+  std::printf("%s, %s%s: %d scenes, %d parts placed (%.1f per scene)\n", part.name.c_str(), pile,
+              NoCell() ? " (no cell)" : "", t.scenes, t.placed, static_cast<double>(t.placed) / std::max(1, t.scenes));
+  if (NoCell()) {
+    std::printf("  support planes estimated, looks with 0 / 1 / 2 / 3 / 4 / 5 / more: %d / %d / %d / %d / %d / %d / %d\n",
+                t.looks_by_planes[0], t.looks_by_planes[1], t.looks_by_planes[2], t.looks_by_planes[3],
+                t.looks_by_planes[4], t.looks_by_planes[5], t.looks_by_planes[6]);
+  }
   std::printf("  recall (visible >= 60%%):   strict %s   old ADD-S %s\n", Pct(t.found, t.visible).c_str(),
               Pct(t.found_old, t.visible).c_str());
   std::printf("  recall of flat parts:      strict %s\n", Pct(t.flat_found, t.flat_visible).c_str());

@@ -40,11 +40,14 @@ struct Look {
   double wall_s = 0.0, cpu_s = 0.0;
   bool budget_exhausted = false;  // the detector's time budget cut the search
   double turn_over_s = 0.0;       // the detector's turn-over check (stage detect.turn_over)
+  int estimated_support_planes = 0;  // EVAL_NO_CELL=1: the planes the pick estimated (floor first, then walls)
 };
 
 
 // PlanPicks for the bin cell of `scene` (its bin, its sensor pose as the calibration), asking for max_detections
-// (EVAL_BUDGET_S sets the detector's time budget).
+// (EVAL_BUDGET_S sets the detector's time budget). EVAL_NO_CELL=1: without a cell, as `binpick pick --part P
+// --cloud scan.ply` sends it (the finite points unorganized in S, no bin, the support planes estimated); the
+// detections are re-expressed in W through the scene's X_WS, so they are scored alike.
 absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene& scene, const PointCloud& cloud_S,
                                    const SyntheticBinParams& bin, int max_detections);
 
@@ -70,6 +73,7 @@ struct Tally {
   // False answers that are an instance turned over (ADD to it turned by one of the part's turn-overs below the
   // threshold), and the looks the time budget cut.
   int top_turned = 0, all_turned = 0, top_looks = 0, top_cut = 0, all_looks = 0, all_cut = 0;
+  int looks_by_planes[7] = {};  // looks by the number of support planes estimated (EVAL_NO_CELL=1; 6 = more)
   std::vector<double> rot_deg, trans_mm, flat_rot_deg, flat_trans_mm, adds_rot_deg, top_wall_ms, top_cpu_ms,
       all_wall_ms, top_turn_over_ms;
   std::vector<InstanceOutcome> outcomes;  // the visible instances of the looks asking for every instance

@@ -1,7 +1,9 @@
 #include "engine/cloud/scene_preparation.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -194,6 +196,66 @@ TEST(ScenePreparation, IntegralImageNormalsOfATiltedPlaneMatchItsNormal) {
   for (size_t i = 0; i < knn->cloud_S.size(); i += 7) ASSERT_GT(knn->cloud_S.normals[i].dot(plane_normal_S), 0.999f);
   std::printf("[ figures ] 640x480 as unorganized, 3 mm voxels: k=12 normals %.1f ms on %lld points\n",
               1e3 * knn->normals_s, static_cast<long long>(knn->after_subsampling));
+}
+
+// A 640 x 480 depth image (f = 600 px) of a floor 1 m away with a block on it (top 30 mm higher), a ball (60 mm) and a
+// ramp tilted 35 deg: flat faces, steps, a curved surface, as a bin's parts give.
+PointCloud BlocksBallAndRampOrganized_S() {
+  PointCloud cloud_S;
+  cloud_S.width = 640;
+  cloud_S.height = 480;
+  const float f = 600.0f;
+  const Eigen::Vector3f ball(0.12f, -0.08f, 0.96f);
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const Eigen::Vector3f ray((u - 320) / f, (v - 240) / f, 1.0f);
+      float z = 1.0f;
+      if (std::abs(u - 200) < 90 && std::abs(v - 240) < 70) z = 0.97f;
+      if (u > 420 && v > 300) z = std::min(z, 1.0f - std::tan(0.61f) * (u - 420) * z / f);  // the ramp, approx.
+      // The ball: the nearer intersection of the ray with the sphere, when it is nearer than the rest.
+      const float b = ray.dot(ball), c = ball.squaredNorm() - 0.03f * 0.03f, a = ray.squaredNorm();
+      const float disc = b * b - a * c;
+      if (disc > 0.0f) z = std::min(z, (b - std::sqrt(disc)) / a);
+      cloud_S.points.push_back(ray * z);
+    }
+  }
+  return cloud_S;
+}
+
+// A laser scanner's cloud is the same points without the grid. Its normals are the organized cloud's (the pixel
+// window's: the PCA of the points within 1.5 voxels in 3D) found on a voxel grid instead, so the two preparations
+// give the same points and, but for rounding, the same normals; k neighbours among the voxel centroids (before) blur
+// every edge and step over the neighbouring voxels.
+TEST(ScenePreparation, AnUnorganizedScannerCloudGetsTheNormalsOfItsDepthImage) {
+  const PointCloud organized = BlocksBallAndRampOrganized_S();
+  PointCloud unorganized;
+  for (const Eigen::Vector3f& p : organized.points) {
+    if (p.allFinite()) unorganized.points.push_back(p);
+  }
+  ScenePreparationParams params;
+  params.voxel_size_m = 0.004;
+  absl::StatusOr<PreparedScene> pixel = PrepareScene(organized, params);
+  absl::StatusOr<PreparedScene> voxel = PrepareScene(unorganized, params);
+  ASSERT_TRUE(pixel.ok() && voxel.ok());
+  ASSERT_GT(voxel->cloud_S.size(), 10000u);
+  // Matched by position (the same voxels and centroids).
+  std::map<std::array<float, 3>, Eigen::Vector3f> pixel_normal;
+  for (size_t i = 0; i < pixel->cloud_S.size(); ++i) {
+    const Eigen::Vector3f& p = pixel->cloud_S.points[i];
+    pixel_normal[{p.x(), p.y(), p.z()}] = pixel->cloud_S.normals[i];
+  }
+  int matched = 0, agree = 0;
+  for (size_t i = 0; i < voxel->cloud_S.size(); ++i) {
+    const Eigen::Vector3f& p = voxel->cloud_S.points[i];
+    const auto it = pixel_normal.find({p.x(), p.y(), p.z()});
+    if (it == pixel_normal.end()) continue;
+    ++matched;
+    agree += it->second.dot(voxel->cloud_S.normals[i]) > std::cos(1.0f * static_cast<float>(M_PI) / 180.0f);
+  }
+  EXPECT_GE(matched, static_cast<int>(0.99 * static_cast<double>(pixel->cloud_S.size())));
+  EXPECT_GE(agree, static_cast<int>(0.995 * matched)) << agree << " of " << matched << " within 1 deg";
+  std::printf("[ figures ] 640x480 unorganized vs organized, 4 mm voxels: %d of %d normals within 1 deg; normals "
+              "%.1f vs %.1f ms\n", agree, matched, 1e3 * voxel->normals_s, 1e3 * pixel->normals_s);
 }
 
 TEST(ScenePreparation, SameInputGivesBitIdenticalOutput) {
