@@ -74,3 +74,5 @@ target_sources(binpick-eval-teach PRIVATE strict_3d_scoring.cc)
 add_executable(binpick-belt-drain belt_drain.cc)
 target_link_libraries(binpick-belt-drain PRIVATE binpick_cell binpick_sim binpick_engine ${OpenCV_LIBS})
 target_compile_definitions(binpick-belt-drain PRIVATE BINPICK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The scan-speed evaluation (issue 16) settles its piles as the strict 3D yardstick does.
+target_sources(binpick-eval-scan-speed PRIVATE strict_3d_scoring.cc)

@@ -4,8 +4,9 @@
 //   depth: the scene as a 16-bit PNG (0.1 mm steps) with intrinsics, decoded as server/pick_convert.cc does;
 //   cloud: the same scene's finite points as packed float32 xyz without a grid (a laser scanner with a swivel
 //          unit: unorganized), unpacked as the server does.
-// Scenes: 640 x 480, N seeded random drops (seeds 2000 + k; EVAL_SEED_BASE overrides) of 20 demo L pipe joints into
-// the 400 x 300 x 200 mm bin, the sensor 0.58 m above its floor (the bin fills the view, ~300k points).
+// Scenes: 640 x 480, N seeded drops (seeds 2000 + k; EVAL_SEED_BASE overrides) of 20 demo L pipe joints into the
+// 400 x 300 x 200 mm bin, the sensor 0.58 m above its floor (the bin fills the view, ~240k points), each as dropped
+// and settled under gravity (EVAL_PILE=random|settled: one kind only).
 //   binpick-eval-scan-speed [scenes, default 10] [calls per scene and input, default 5]
 // Prints per input the wall median / p99 / max, the process CPU median, every stage's median (the reply's stage
 // clock), calls the detector's budget cut, calls over the 2 s budget and the statuses. Run it pinned to one core
@@ -33,6 +34,7 @@
 #include "engine/pick/plan_picks.h"
 #include "engine/sim/synthetic_bin.h"
 #include "tests/bench/grasp_bench_scene.h"
+#include "tests/bench/strict_3d_scoring.h"
 
 namespace binpick {
 namespace {
@@ -51,6 +53,7 @@ struct Demo {
 // One scene in both wire forms.
 struct WireScene {
   int seed = 0;
+  bool settled = false;  // the drop settled under gravity (SettleInstances) and rendered again
   SyntheticBinScene scene;
   SyntheticBinParams params;
   std::string depth_png;  // 16-bit, kDepthScaleM per unit
@@ -58,15 +61,19 @@ struct WireScene {
   int64_t cloud_points = 0;
 };
 
-absl::StatusOr<WireScene> MakeWireScene(const Demo& demo, int seed) {
+absl::StatusOr<WireScene> MakeWireScene(const Demo& demo, int seed, bool settled) {
   WireScene w;
   w.seed = seed;
+  w.settled = settled;
   w.params.seed = static_cast<uint32_t>(seed);
   w.params.num_instances = 20;
   w.params.X_WS = DefaultBinSensorPose(w.params.X_WB, 0.58);
   absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(demo.part_O, w.params);
   if (!scene.ok()) return scene.status();
   w.scene = std::move(*scene);
+  if (settled) {
+    if (absl::Status s = eval3d::SettleScene(demo.part_O, w.params, &w.scene); !s.ok()) return s;
+  }
   cv::Mat depth_u16(w.scene.depth_m.rows, w.scene.depth_m.cols, CV_16UC1, cv::Scalar(0));
   for (int r = 0; r < depth_u16.rows; ++r) {
     for (int c = 0; c < depth_u16.cols; ++c) {
@@ -159,6 +166,13 @@ void TimedCall(const Demo& demo, const WireScene& w, bool depth, bool print_pose
   f->cut += result->budget_exhausted;
   f->over_budget += wall_s > kBudgetS;
   if (print_poses) PrintPoses(depth ? "depth" : "cloud", w.seed, *result);
+  if (wall_s > 0.5 * kBudgetS) {  // the slow calls, stage by stage
+    std::printf("slow call: seed %d%s %s, %s, %zu detections, %.0f ms:", w.seed, w.settled ? " settled" : "",
+                depth ? "depth" : "cloud",
+                PickStatusName(result->status), result->detections.size(), 1e3 * wall_s);
+    for (const PickStageTiming& t : clock.timings()) std::printf(" %s %.0f", t.stage.c_str(), 1e3 * t.seconds);
+    std::printf("\n");
+  }
 }
 
 void PrintFigures(const char* input, const Figures& f) {
@@ -212,16 +226,22 @@ int main(int argc, char** argv) {
   const Demo demo;
   std::vector<WireScene> scenes;
   bool failed = false;
+  const char* pile = std::getenv("EVAL_PILE");
+  const bool random = !pile || std::string(pile) != "settled", settled = !pile || std::string(pile) != "random";
   for (int k = 0; k < num_scenes; ++k) {
-    absl::StatusOr<WireScene> w = MakeWireScene(demo, seed_base + k);
-    if (!w.ok()) {
-      std::printf("seed %d: %s\n", seed_base + k, std::string(w.status().message()).c_str());
-      failed = true;
-      continue;
+    for (const bool settle : {false, true}) {
+      if (!(settle ? settled : random)) continue;
+      absl::StatusOr<WireScene> w = MakeWireScene(demo, seed_base + k, settle);
+      if (!w.ok()) {
+        std::printf("seed %d: %s\n", seed_base + k, std::string(w.status().message()).c_str());
+        failed = true;
+        continue;
+      }
+      std::printf("seed %d%s: %zu parts, depth PNG %zu bytes, cloud %lld points\n", w->seed,
+                  settle ? " settled" : "", w->scene.instances.size(), w->depth_png.size(),
+                  static_cast<long long>(w->cloud_points));
+      scenes.push_back(*std::move(w));
     }
-    std::printf("seed %d: %zu parts, depth PNG %zu bytes, cloud %lld points\n", w->seed, w->scene.instances.size(),
-                w->depth_png.size(), static_cast<long long>(w->cloud_points));
-    scenes.push_back(*std::move(w));
   }
   if (std::getenv("EVAL_PREPARE")) {
     for (const WireScene& w : scenes) PrintPreparation(demo, w, true), PrintPreparation(demo, w, false);
