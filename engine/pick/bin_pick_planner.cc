@@ -1,6 +1,7 @@
 #include "engine/pick/bin_pick_planner.h"
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,12 +64,27 @@ SearchSupport SupportOf(const PickRequest& request, const PointCloud& cloud_S, P
   return support;
 }
 
+// The detection budget of one pick, shared by its looks: it ends `total_s` after the first look begins, so a
+// widened second look gets what the first left (each look with a budget of its own took up to twice the budget).
+struct DetectionBudget {
+  StageClock::time_point end;
+  double total_s = 0.0;
+
+  DetectionBudget(const PickRequest& request, double seconds_left) {
+    const double by_hand_s = request.options.detection_budget_s;
+    total_s = by_hand_s > 0 ? std::min(by_hand_s, seconds_left) : BinDetectionBudgetS(seconds_left);
+    end = StageClock::now() + std::chrono::duration_cast<StageClock::duration>(std::chrono::duration<double>(total_s));
+  }
+  double LeftS() const { return std::chrono::duration<double>(end - StageClock::now()).count(); }
+  // Whether a widened look is worth starting: at least a quarter of the budget (and 50 ms) is left.
+  bool AllowsAnotherLook() const { return LeftS() >= std::max(0.05, 0.25 * total_s); }
+};
+
 DetectionParams BinDetectionParams(const PickRequest& request, const SearchSupport& support, int max_detections,
-                                   double seconds_left) {
+                                   const DetectionBudget& budget) {
   DetectionParams params;
   params.max_instances = max_detections;
-  const double budget_s = request.options.detection_budget_s;
-  params.time_budget_s = budget_s > 0 ? std::min(budget_s, seconds_left) : BinDetectionBudgetS(seconds_left);
+  params.time_budget_s = std::max(0.0, budget.LeftS());
   if (request.cell && request.cell->bin) {
     params.roi_S = request.cell->bin->Roi_S(request.cell->sensor_to_world.X_WS(), request.part.model->diameter_m());
   }
@@ -213,8 +229,9 @@ void DecideWithoutPlan(const PickRequest& request, const DetectionResult& found,
 
 // Steps 2-4 with at most max_detections instances.
 absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud& cloud_S,
-                                    const SearchSupport& support, int max_detections, PickStageClock* clock) {
-  const DetectionParams params = BinDetectionParams(request, support, max_detections, clock->SecondsLeft());
+                                    const SearchSupport& support, const DetectionBudget& budget, int max_detections,
+                                    PickStageClock* clock) {
+  const DetectionParams params = BinDetectionParams(request, support, max_detections, budget);
   absl::StatusOr<DetectionResult> found = DetectParts(*request.part.model, cloud_S, params);
   if (!found.ok()) return found.status();
   AddDetectorTimings(*found, clock);
@@ -301,10 +318,12 @@ absl::StatusOr<PickResult> PlanBinPicks(const PickRequest& request, PickStageClo
   const PointCloud& cloud_S = from_world ? *from_world : *request.scene.cloud;
   const int first = request.options.max_detections > 0 ? request.options.max_detections : kDefaultBinDetections;
   const SearchSupport support = SupportOf(request, cloud_S, clock);
-  absl::StatusOr<BinLook> look = LookIntoBin(request, cloud_S, support, first, clock);
+  const DetectionBudget budget(request, clock->SecondsLeft());
+  absl::StatusOr<BinLook> look = LookIntoBin(request, cloud_S, support, budget, first, clock);
   if (!look.ok()) return look.status();
-  if (ShouldWidenBinSearch(request.options, look->result) && clock->Done("widen").ok()) {
-    absl::StatusOr<BinLook> wider = LookIntoBin(request, cloud_S, support, kWidenedBinDetections, clock);
+  if (ShouldWidenBinSearch(request.options, look->result) && clock->Done("widen").ok() &&
+      budget.AllowsAnotherLook()) {
+    absl::StatusOr<BinLook> wider = LookIntoBin(request, cloud_S, support, budget, kWidenedBinDetections, clock);
     if (wider.ok()) look = std::move(wider);  // else (the deadline passed during the second look) the first stands
   }
   if (request.options.debug_png) {

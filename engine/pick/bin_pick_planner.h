@@ -15,7 +15,8 @@
 //      the instances too far away to touch its part (engine/pick/independent_detections.h).
 //   5. Widening: when the request leaves the number open and the first look finds kDefaultBinDetections parts
 //      none of which is pickable (all tilted, all buried), kWidenedBinDetections are looked at before the answer
-//      says NOT_PICKABLE; when time runs out before or during the second look, the first answer stands.
+//      says NOT_PICKABLE; when time runs out before or during the second look, the first answer stands. Both looks
+//      share one detection budget: the second gets what the first left, and starts only with a quarter of it left.
 // Without a cell the answer is in S: "down" is the sensor's viewing axis (+Z_S) and the wrist reference is S.
 // Stages marked on the clock: detect (detect.prepare/voting/refine/verify/first_part), grasps (grasps.prepare/
 // collision/removal), widen, debug_png. Free functions; thread-safe (models shared read-only); deterministic.

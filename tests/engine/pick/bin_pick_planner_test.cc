@@ -141,6 +141,49 @@ TEST(BinPickPlanner, WidensToTwelvePartsWhenTheFirstFourAreNotPickable) {
   EXPECT_FALSE(HasStage(clock_named, "widen"));
 }
 
+// The seconds of every "detect" stage on the clock (one per look).
+std::vector<double> DetectSeconds(const PickStageClock& clock) {
+  std::vector<double> seconds;
+  for (const PickStageTiming& t : clock.timings()) {
+    if (t.stage == "detect") seconds.push_back(t.seconds);
+  }
+  return seconds;
+}
+
+// The two looks of a widened pick share one detection budget: the second gets what the first left. With a budget
+// of its own each (before), a pick that widened took the first look's time more than the budget (issue 16: a
+// 300k-point scan answered NOT_PICKABLE after 3.8 s). The scene: a laser scanner's unorganized cloud of 20 parts,
+// no gripper (so the first four are not pickable and the pick widens). A look ends after the stage that overran
+// its budget, hence the slack.
+TEST(BinPickPlanner, AWidenedPickSpendsOneDetectionBudgetNotTwo) {
+  constexpr double kBudgetS = 0.6, kSlackS = 0.15;
+  SyntheticBinParams params;
+  params.num_instances = 20;
+  params.seed = 2001;
+  params.X_WS = DefaultBinSensorPose(params.X_WB, 0.58);
+  absl::StatusOr<SyntheticBinScene> scene = MakeSyntheticBinScene(pick_test::Demo().mesh_O, params);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  absl::StatusOr<PointCloud> organized_S = SyntheticSceneCloud_S(*scene);
+  ASSERT_TRUE(organized_S.ok()) << organized_S.status();
+  PointCloud scan_S;
+  for (const Eigen::Vector3f& p : organized_S->points) {
+    if (p.allFinite()) scan_S.points.push_back(p);
+  }
+  PickRequest request = BinRequest(scan_S, BinCellOf(*scene), false);
+  request.options.detection_budget_s = kBudgetS;
+  PickStageClock clock = pick_test::MinuteClock();
+  absl::StatusOr<PickResult> result = PlanPicks(request, &clock);
+  ASSERT_TRUE(result.ok()) << result.status();
+  const std::vector<double> looks = DetectSeconds(clock);
+  ASSERT_FALSE(looks.empty());
+  double spent = 0.0;
+  for (const double s : looks) spent += s;
+  std::printf("[ figures ] %zu look(s), detect %.3f s of a %.1f s budget (first %.3f s)\n", looks.size(), spent,
+              kBudgetS, looks[0]);
+  EXPECT_LE(spent, kBudgetS + kSlackS) << looks.size() << " looks";
+  if (HasStage(clock, "widen") && looks[0] < 0.5 * kBudgetS) EXPECT_EQ(looks.size(), 2u);
+}
+
 TEST(BinPickPlanner, WidensOnlyWhenTheNumberIsOpenAndFourPartsSeenNonePickable) {
   PickResult four_unpickable;
   four_unpickable.status = PickStatus::kNotPickable;
