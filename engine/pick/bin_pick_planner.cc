@@ -187,6 +187,9 @@ absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S
   look->overlay.gripper_mesh_T = &request.gripper.model->collision_mesh_B();
   look->overlay.approach_distance_m = params.removal.approach_distance_m;
   clock->Add("grasps.prepare", plan->stats.prepare_s);
+  clock->Add("grasps.prepare.rays", plan->stats.prepare_rays_s);
+  clock->Add("grasps.prepare.labels", plan->stats.prepare_labels_s);
+  clock->Add("grasps.prepare.scenes", plan->stats.prepare_scenes_s);
   clock->Add("grasps.collision", plan->stats.grasp_test_s);
   clock->Add("grasps.removal", plan->stats.removal_s);
   look->result.status =
