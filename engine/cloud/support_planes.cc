@@ -108,8 +108,11 @@ std::vector<Plane> EstimateSupportPlanes_S(const PointCloud& cloud_S, const Supp
   ransac.setDistanceThreshold(params.distance_m);
   ransac.setOptimizeCoefficients(true);
   pcl::PointCloud<pcl::PointXYZ>::Ptr rest = all;
-  // One more try than planes wanted: the largest plane may be a layer's tops, refused, with the floor next.
-  for (int attempt = 0; attempt <= params.max_planes && static_cast<int>(planes.size()) < params.max_planes;
+  // Up to max_planes refused planes besides the ones wanted: the largest plane may be a layer's tops, refused, with
+  // the floor next; a bin seen without its cell has its walls' rims as one plane parallel to the floor (refused:
+  // the floor lies behind it) and stray planes through parts before its smallest wall (with one try to spare, a
+  // bin of 24 c-clamps lost its fourth wall, and the clamps matched it).
+  for (int attempt = 0; attempt < 2 * params.max_planes && static_cast<int>(planes.size()) < params.max_planes;
        ++attempt) {
     if (static_cast<double>(rest->size()) < min_wall_inliers) break;
     pcl::PointIndices inliers;

@@ -3,7 +3,8 @@
 // cell without a bin), so the search can leave it out as it leaves a known bin's floor out (a floor is larger than
 // any face of a part and matches all of them; with it left out, the coplanar pairs of a part lying flat may vote).
 // RANSAC plane segmentation (PCL SACSegmentation, bounded iterations, PCL's fixed seed) on an evenly strided sample
-// of the cloud, repeated on the points left over. The first support (the floor) must be larger than the part in
+// of the cloud, repeated on the points left over (at most 2 max_planes times: refused planes, such as a bin's rims,
+// come before walls). The first support (the floor) must be larger than the part in
 // both directions (a big flat face of one part is not a floor); later ones are walls, upright on the floor and
 // longer than the part (a bin seen without its cell: its walls match flat faces as its floor does). Every support
 // has almost nothing in view behind it (the common top plane of a layer of flat parts has the floor behind it).

@@ -93,6 +93,45 @@ TEST(SupportPlanes, FindsTheWallsOfABinAfterItsFloor) {
   }
 }
 
+// A bin of 600 x 450 x 250 mm seen without its cell, 1 m below the sensor: its floor, three walls seen whole, the
+// rims on top of the walls (one plane parallel to the floor, with the floor behind it), the common top of a layer of
+// parts (the same) and a fourth wall mostly hidden by parts leaning on it. Both refused planes have more points than
+// that wall: with one try to spare (before) the search stopped at the fourth plane it found and the wall was left in
+// the search, where 24 c-clamps matched it.
+TEST(SupportPlanes, FindsTheFourthWallAfterTheRimsAndALayersTopAreRefused) {
+  std::mt19937 rng(6);
+  std::normal_distribution<float> noise(0.0f, 0.0003f);
+  PointCloud cloud_S;
+  const auto all = [](double, double) { return true; };
+  AddRectangle(-0.3, 0.3, -0.225, 0.225, 1.0, all, &rng, &cloud_S);  // the floor
+  // The rims: 20 mm wide on the walls seen whole, 250 mm above the floor (the fourth one hidden by the parts).
+  AddRectangle(-0.32, 0.32, -0.245, 0.225, 0.75,
+               [](double x, double y) { return std::abs(x) > 0.3 || y < -0.225; }, &rng, &cloud_S);
+  AddRectangle(-0.15, 0.1, -0.15, 0.1, 0.9, all, &rng, &cloud_S);  // the tops of a layer, 100 mm up
+  const auto wall = [&](bool along_x, float at, double from, double to, double z_top) {
+    for (double s = from; s <= to; s += 0.003) {
+      for (double z = z_top; z <= 1.0; z += 0.006) {
+        cloud_S.points.push_back(along_x ? Eigen::Vector3f(s, at + noise(rng), z) : Eigen::Vector3f(at + noise(rng), s, z));
+      }
+    }
+  };
+  wall(false, 0.3f, -0.225, 0.225, 0.75);
+  wall(false, -0.3f, -0.225, 0.225, 0.75);
+  wall(true, -0.225f, -0.3, 0.3, 0.75);
+  wall(true, 0.225f, -0.3, 0.0, 0.85);  // half of it, its lower part, seen between the parts
+  const std::vector<Eigen::Hyperplane<double, 3>> planes = EstimateSupportPlanes_S(cloud_S);
+  ASSERT_EQ(planes.size(), 5u);
+  EXPECT_NEAR(planes[0].normal().z(), -1.0, 1e-3);
+  int walls_y = 0;
+  for (size_t i = 1; i < planes.size(); ++i) {
+    EXPECT_LT(std::abs(planes[i].normal().z()), 0.01) << i;
+    if (std::abs(planes[i].normal().y()) < 0.99) continue;
+    ++walls_y;
+    EXPECT_NEAR(planes[i].offset(), 0.225, 0.002) << i;
+  }
+  EXPECT_EQ(walls_y, 2);
+}
+
 // One flat face of a part, seen alone (no floor in view), is smaller than a support must be.
 TEST(SupportPlanes, RefusesAFlatFaceSmallerThanASupport) {
   std::mt19937 rng(3);
