@@ -78,7 +78,8 @@ absl::StatusOr<WireScene> MakeWireScene(const Demo& demo, int seed, bool settled
   for (int r = 0; r < depth_u16.rows; ++r) {
     for (int c = 0; c < depth_u16.cols; ++c) {
       const float z = w.scene.depth_m.at<float>(r, c);
-      if (std::isfinite(z) && z > 0) depth_u16.at<uint16_t>(r, c) = static_cast<uint16_t>(std::lround(z / kDepthScaleM));
+      if (std::isfinite(z) && z > 0)
+        depth_u16.at<uint16_t>(r, c) = static_cast<uint16_t>(std::lround(z / kDepthScaleM));
     }
   }
   std::vector<uchar> png;
@@ -149,9 +150,9 @@ void TimedCall(const Demo& demo, const WireScene& w, bool depth, bool print_pose
   } else {
     cloud_S = UnpackXyzCloud(w.cloud_xyz, "", 1.0);
   }
-  absl::StatusOr<PickResult> result =
-      cloud_S.ok() && clock.Done("decode").ok() ? PlanPicks(CellRequest(demo, w, *cloud_S, camera), &clock)
-                                                : absl::StatusOr<PickResult>(cloud_S.status());
+  absl::StatusOr<PickResult> result = cloud_S.ok() && clock.Done("decode").ok()
+                                          ? PlanPicks(CellRequest(demo, w, *cloud_S, camera), &clock)
+                                          : absl::StatusOr<PickResult>(cloud_S.status());
   const double wall_s = SecondsSince(t0);
   ++f->calls;
   if (!result.ok()) {
@@ -168,19 +169,19 @@ void TimedCall(const Demo& demo, const WireScene& w, bool depth, bool print_pose
   if (print_poses) PrintPoses(depth ? "depth" : "cloud", w.seed, *result);
   if (wall_s > 0.5 * kBudgetS) {  // the slow calls, stage by stage
     std::printf("slow call: seed %d%s %s, %s, %zu detections, %.0f ms:", w.seed, w.settled ? " settled" : "",
-                depth ? "depth" : "cloud",
-                PickStatusName(result->status), result->detections.size(), 1e3 * wall_s);
+                depth ? "depth" : "cloud", PickStatusName(result->status), result->detections.size(), 1e3 * wall_s);
     for (const PickStageTiming& t : clock.timings()) std::printf(" %s %.0f", t.stage.c_str(), 1e3 * t.seconds);
     std::printf("\n");
   }
 }
 
 void PrintFigures(const char* input, const Figures& f) {
-  std::printf("%s: %d calls (%d failed), wall median %.1f p99 %.1f max %.1f ms, CPU median %.1f ms; budget cut %d, "
-              "over the %.0f s budget %d\n",
-              input, f.calls, f.failed, Percentile(f.wall_ms, 0.5), Percentile(f.wall_ms, 0.99),
-              f.wall_ms.empty() ? 0.0 : *std::max_element(f.wall_ms.begin(), f.wall_ms.end()),
-              Percentile(f.cpu_ms, 0.5), f.cut, kBudgetS, f.over_budget);
+  std::printf(
+      "%s: %d calls (%d failed), wall median %.1f p99 %.1f max %.1f ms, CPU median %.1f ms; budget cut %d, "
+      "over the %.0f s budget %d\n",
+      input, f.calls, f.failed, Percentile(f.wall_ms, 0.5), Percentile(f.wall_ms, 0.99),
+      f.wall_ms.empty() ? 0.0 : *std::max_element(f.wall_ms.begin(), f.wall_ms.end()), Percentile(f.cpu_ms, 0.5), f.cut,
+      kBudgetS, f.over_budget);
   std::printf("  stage medians (p99) ms:");
   for (const auto& [stage, ms] : f.stage_ms) {
     std::printf(" %s %.1f (%.1f)", stage.c_str(), Percentile(ms, 0.5), Percentile(ms, 0.99));
@@ -206,11 +207,12 @@ void PrintPreparation(const Demo& demo, const WireScene& w, bool depth) {
   prep.voxel_size_m = demo.model->sampling_step_m();
   absl::StatusOr<PreparedScene> p = PrepareScene(*cloud_S, prep);
   if (!p.ok()) return;
-  std::printf("prepare %s seed %d: %lld -> crop %lld -> voxels %lld -> %zu with normals; crop %.1f subsample %.1f "
-              "normals %.1f total %.1f ms\n",
-              depth ? "depth" : "cloud", w.seed, static_cast<long long>(p->finite_points),
-              static_cast<long long>(p->after_crop), static_cast<long long>(p->after_subsampling), p->cloud_S.size(),
-              1e3 * p->crop_s, 1e3 * p->subsample_s, 1e3 * p->normals_s, 1e3 * p->total_s);
+  std::printf(
+      "prepare %s seed %d: %lld -> crop %lld -> voxels %lld -> %zu with normals; crop %.1f subsample %.1f "
+      "normals %.1f total %.1f ms\n",
+      depth ? "depth" : "cloud", w.seed, static_cast<long long>(p->finite_points),
+      static_cast<long long>(p->after_crop), static_cast<long long>(p->after_subsampling), p->cloud_S.size(),
+      1e3 * p->crop_s, 1e3 * p->subsample_s, 1e3 * p->normals_s, 1e3 * p->total_s);
 }
 
 }  // namespace
@@ -237,9 +239,8 @@ int main(int argc, char** argv) {
         failed = true;
         continue;
       }
-      std::printf("seed %d%s: %zu parts, depth PNG %zu bytes, cloud %lld points\n", w->seed,
-                  settle ? " settled" : "", w->scene.instances.size(), w->depth_png.size(),
-                  static_cast<long long>(w->cloud_points));
+      std::printf("seed %d%s: %zu parts, depth PNG %zu bytes, cloud %lld points\n", w->seed, settle ? " settled" : "",
+                  w->scene.instances.size(), w->depth_png.size(), static_cast<long long>(w->cloud_points));
       scenes.push_back(*std::move(w));
     }
   }
