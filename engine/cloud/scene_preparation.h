@@ -43,7 +43,7 @@ struct ScenePreparationParams {
   // Unorganized clouds without normals, kAuto: when the median voxel holds at least this many points (and fewer than
   // voxel_normal_min_points), the normals come from a voxel window, as an organized cloud's from its pixel window:
   // per voxel the PCA of the points within normal_radius_rel voxels of its most central point (a laser scanner's
-  // cloud of a bin: 2-5 points per voxel; 5-7x faster than k neighbours and as a depth image gets them,
+  // cloud of a bin: 2-5 points per voxel; about 5x faster than k neighbours and as a depth image gets them,
   // docs/recognition-3d.md).
   int voxel_window_min_points = 2;
   // Integral-image normals (organized clouds): smoothing window (px) and the depth jump (relative to depth) above
