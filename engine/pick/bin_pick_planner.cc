@@ -84,7 +84,8 @@ DetectionParams BinDetectionParams(const PickRequest& request, const SearchSuppo
                                    const DetectionBudget& budget) {
   DetectionParams params;
   params.max_instances = max_detections;
-  params.time_budget_s = std::max(0.0, budget.LeftS());
+  // A budget spent before the look begins still goes to the detector (positive), which then stops at once and says so.
+  params.time_budget_s = std::max(1e-9, budget.LeftS());
   if (request.cell && request.cell->bin) {
     params.roi_S = request.cell->bin->Roi_S(request.cell->sensor_to_world.X_WS(), request.part.model->diameter_m());
   }
