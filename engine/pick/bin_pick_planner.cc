@@ -12,6 +12,7 @@
 #include "engine/grasp/grasp_planner.h"
 #include "engine/pick/bin_emptiness.h"
 #include "engine/pick/independent_detections.h"
+#include "engine/pick/turn_ambiguous_grasps.h"
 #include "engine/recognition3d/part_detector.h"
 #include "engine/render/debug_overlay_3d.h"
 
@@ -94,6 +95,9 @@ PickDetection BinDetection(const Detection& d, const SensorToWorldMapping& s2w) 
   out.visible_fraction = d.visible_fraction;
   out.p_value = d.p_value;
   out.fit_rms_m = d.icp_rms_m;
+  for (const Eigen::Isometry3d& X_SO : d.turn_alternatives_X_SO) {
+    out.turn_alternatives_X_WO.push_back(s2w.MapPose(X_SO));
+  }
   return out;
 }
 
@@ -157,9 +161,12 @@ void AddPlan(const PickRequest& request, const std::vector<InstancePose>& instan
   }
 }
 
-// Step 4 with a gripper and grasp points: plans the grasps of `instances` (W) in cloud_S.
+// Step 4 with a gripper and grasp points: plans the grasps of `instances` (W) in cloud_S; on an instance with turn
+// alternatives (W, per instance) only the grasps that are the same at each of them.
 absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S,
-                           const std::vector<InstancePose>& instances, PickStageClock* clock, BinLook* look) {
+                           const std::vector<InstancePose>& instances,
+                           const std::vector<std::vector<Eigen::Isometry3d>>& turn_alternatives_X_WO,
+                           PickStageClock* clock, BinLook* look) {
   const PointCloud cloud_W = MappingOf(request).MapCloud(cloud_S);
   std::optional<TriangleMesh> bin_mesh_W;
   if (request.cell && request.cell->bin) bin_mesh_W = request.cell->bin->Mesh_W();
@@ -167,6 +174,7 @@ absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S
   const GraspPlannerParams params = BinGraspParams(request, *clock);
   absl::StatusOr<GraspPlan> plan = PlanGrasps(input, params);
   if (!plan.ok()) return plan.status();
+  KeepGraspsTheSameUnderTurns(turn_alternatives_X_WO, request.part.grasp_points, request.gripper.X_GT, &*plan);
   AddPlan(request, instances, *plan, look);
   look->overlay.gripper_mesh_T = &request.gripper.model->collision_mesh_B();
   look->overlay.approach_distance_m = params.removal.approach_distance_m;
@@ -223,9 +231,11 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
   BinLook look;
   look.result.frame = request.cell ? PickFrame::kWorld : PickFrame::kSensor;
   std::vector<InstancePose> instances;
+  std::vector<std::vector<Eigen::Isometry3d>> turn_alternatives_X_WO;
   for (size_t i = 0; i < found->detections.size(); ++i) {
     const Detection& d = found->detections[i];
     look.result.detections.push_back(BinDetection(d, MappingOf(request)));
+    turn_alternatives_X_WO.push_back(look.result.detections.back().turn_alternatives_X_WO);
     instances.push_back({look.result.detections.back().X_WO, d.inlier_fraction});
     look.overlay.instances.push_back({static_cast<int>(i), d.X_SO, d.score});
   }
@@ -235,7 +245,7 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
   if (support.estimated) look.result.estimated_support_planes = static_cast<int>(support.planes_S.size());
   if (instances.empty() || request.gripper.model == nullptr || request.part.grasp_points.empty()) {
     DecideWithoutPlan(request, *found, !instances.empty(), &look);
-  } else if (absl::Status s = PlanBinGrasps(request, cloud_S, instances, clock, &look); !s.ok()) {
+  } else if (absl::Status s = PlanBinGrasps(request, cloud_S, instances, turn_alternatives_X_WO, clock, &look); !s.ok()) {
     return s;
   }
   if (absl::Status s = clock->Done("grasps"); !s.ok()) return s;

@@ -67,6 +67,9 @@ struct PickDetection {
   double inlier_fraction = 0.0;
   double visible_fraction = 0.0;
   double p_value = 0.0;
+  // 3D only: turned poses of the part (result frame) the view cannot tell from X_WO because it shows the same
+  // surface at them (Detection::turn_alternatives_X_SO); grasps on it are the ones that are the same at each.
+  std::vector<Eigen::Isometry3d> turn_alternatives_X_WO;
 };
 
 // A grasp the robot can execute: where the TCP goes.

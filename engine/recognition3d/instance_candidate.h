@@ -20,6 +20,8 @@ struct InstanceCandidate {
   VerificationResult verification;                                 // of the refined pose
   double score = 0.0;  // inlier_fraction * explained / model refine points (PoseAcceptance::Score)
   double turn_over_lead = 1.0;  // evidence lead over its best turn-over (TurnOverCheck), 1 when none
+  // Turned poses the view cannot tell from icp.X_SO because they show the same surface (TurnOverCheck).
+  std::vector<Eigen::Isometry3d> turn_alternatives_X_SO;
   std::vector<int32_t> replaces;  // accepted instances (InstanceClaims indices) it displaces when accepted
 };
 

@@ -94,6 +94,7 @@ std::vector<Detection> InstanceClaims::Detections() const {
     det.icp_rms_m = a.c.icp.rms_m;
     det.found_after_s = a.found_after_s;
     det.turn_over_lead = a.c.turn_over_lead;
+    det.turn_alternatives_X_SO = a.c.turn_alternatives_X_SO;
     out.push_back(det);
   }
   std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });

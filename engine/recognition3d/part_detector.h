@@ -77,16 +77,18 @@ struct DetectionParams {
   // (PartModel::turn_overs_O: half and quarter turns about its principal axes that are not symmetries, an L elbow
   // turned over) whose unrefined evidence reaches turn_over_refine_share of the pose's,
   // and of the pose and its turned poses the one with the most evidence at its own pixels (explained minus
-  // contradicted predicted-visible points, at the test's inlier tolerance) is kept, when it passes the test. When
-  // the runner-up comes within turn_over_margin of it (a share of the best's explained + contradicted points), the
-  // view cannot tell them apart: the pose is refused (no grasp on a part that may lie turned over). The margin was
-  // set on seeds 1000-1004 of binpick-eval-3d's L elbow: the look-alikes came within 0.07 of a turned pose, the
-  // correct detections led theirs by 0.31 or more. Off by default: with it a part showing one face only is refused
-  // when the rest is hidden (PartDetector.FindsBracketsShowingOnlyTheirUprightFace), a flat wrench loses a quarter
-  // to a half of its recall (docs/figures.md); binpick-eval-3d runs it with EVAL_TURN_OVER_CHECK=1.
-  bool check_turn_overs = false;
+  // contradicted predicted-visible points, at the test's inlier tolerance) is kept, when it passes the test. A pose
+  // that comes within turn_over_margin of it (a share of the best's explained + contradicted points) cannot be told
+  // from it by evidence: when the two show the same surface (at most turn_invisible_share of either's predicted-
+  // visible points off the other's: the turn is invisible from this view, a part showing one face), the best is kept
+  // with the other as a turn alternative (Detection::turn_alternatives_X_SO); otherwise the pose is refused (no
+  // grasp on a part that may lie turned over). The margin was set on seeds 1000-1004 of binpick-eval-3d's L elbow:
+  // the look-alikes came within 0.07 of a turned pose, the correct detections led theirs by 0.31 or more. On by
+  // default; needs a model built with PartModelParams::find_turn_overs (the default) for the part's own turn-overs.
+  bool check_turn_overs = true;
   double turn_over_margin = 0.15;
   double turn_over_refine_share = 0.5;
+  double turn_invisible_share = 0.12;
   // Of the peaks kept per reference, each must be distinct from the ones ranked above it (clustering distance).
   bool distinct_hypotheses = true;
   double max_overlap = 0.3;            // share of an instance's explained pixels already claimed -> duplicate
@@ -116,6 +118,10 @@ struct Detection {
   // Evidence lead over the best refined turn-over of it (TurnOverCheck), as a share of its own evidence points;
   // 1 when the part has no turn-over or none could be refined.
   double turn_over_lead = 1.0;
+  // Turned poses (O in S) the view cannot tell from X_SO because at each the part shows the same surface as at X_SO
+  // (TurnOverCheck: a part seen on one face, the turn mapping it onto itself); empty when none. A grasp is only as
+  // sure as the pose when it is the same at every one of them.
+  std::vector<Eigen::Isometry3d> turn_alternatives_X_SO;
 };
 
 struct DetectionResult {
@@ -134,6 +140,7 @@ struct DetectionResult {
   // scene better, accepted poses refused (a turned pose within turn_over_margin, or a better one that fails the
   // test), and its time.
   int turn_overs_tested = 0, turned_over = 0, rejected_as_turned_over = 0;
+  int turn_ambiguous = 0;  // accepted poses kept with turn alternatives (the turn is invisible from this view)
   double turn_over_s = 0.0;
   bool budget_exhausted = false;      // stopped by time_budget_s
   // With budget_exhausted: the stage the budget cut ("detect.range_image", "detect.ranking" when the budget ran out

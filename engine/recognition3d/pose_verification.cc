@@ -170,7 +170,8 @@ void MeasureBoundary(const std::vector<Footprint>& footprint, const SceneRangeIm
 }  // namespace
 
 PixelFit FitAtOwnPixels(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
-                        float tolerance_m, int stride, double max_incidence_deg, std::vector<int>* explained_points) {
+                        float tolerance_m, int stride, double max_incidence_deg, std::vector<int>* explained_points,
+                        std::vector<Eigen::Vector3f>* in_view_S) {
   const Eigen::Isometry3f X = X_SO.cast<float>();
   const Eigen::Vector3f toward_sensor_O = (X.inverse() * Eigen::Vector3f::Zero() - model.centre_O()).normalized();
   const int view = model.NearestView(toward_sensor_O);
@@ -185,6 +186,7 @@ PixelFit FitAtOwnPixels(const PartModel& model, const Eigen::Isometry3d& X_SO, c
     float z_model;
     const int32_t px = scene.PixelOf(p_S, &z_model);
     if (px < 0) continue;
+    if (in_view_S != nullptr) in_view_S->push_back(p_S);
     const float z = scene.depth(px);
     if (!std::isfinite(z)) continue;
     if (std::abs(z - z_model) <= tolerance_m) {

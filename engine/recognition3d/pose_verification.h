@@ -112,10 +112,12 @@ struct PixelFit {
   int explained = 0;
   int contradicted = 0;
 };
-// explained_points (optional): the refine point indices explained, appended.
+// explained_points (optional): the refine point indices explained, appended. in_view_S (optional): every predicted-
+// visible point that falls into the image (S), whatever the scene has there, appended.
 PixelFit FitAtOwnPixels(const PartModel& model, const Eigen::Isometry3d& X_SO, const SceneRangeImage& scene,
                         float tolerance_m, int stride, double max_incidence_deg = 75.0,
-                        std::vector<int>* explained_points = nullptr);
+                        std::vector<int>* explained_points = nullptr,
+                        std::vector<Eigen::Vector3f>* in_view_S = nullptr);
 
 // Upper tail P(X >= k) of Binomial(n, p), computed in log space (exact sum).
 double BinomialUpperTail(int k, int n, double p);

@@ -1,12 +1,14 @@
 #include "engine/recognition3d/turn_over_check.h"
 
 #include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
 
 #include "engine/common/stopwatch.h"
 #include "engine/recognition3d/part_symmetry.h"
+#include "engine/recognition3d/point_grid.h"
 
 namespace binpick {
 
@@ -29,29 +31,60 @@ std::optional<InstanceCandidate> TurnOverCheck::Run(InstanceCandidate best,
   if (!params_.check_turn_overs) return best;
   const StageClock::time_point t = StageClock::now();
   std::vector<int> explained;
-  const PixelFit fit = FitAtOwnPixels(model_, best.icp.X_SO, range_, tolerance_m_, 1,
-                                      params_.verification.max_incidence_deg, &explained);
-  const int own = fit.explained - fit.contradicted;
-  std::vector<Scored> turned = TurnedPoses(best.icp.X_SO, own, Turns(explained), refined_X_SO, result);
-  const auto strongest = std::max_element(turned.begin(), turned.end(),
-                                          [](const Scored& a, const Scored& b) { return a.evidence() < b.evidence(); });
+  Scored own;
+  own.icp = best.icp;
+  own.fit = FitAtOwnPixels(model_, best.icp.X_SO, range_, tolerance_m_, 1, params_.verification.max_incidence_deg,
+                           &explained, &own.in_view_S);
+  std::vector<Scored> poses = TurnedPoses(best.icp.X_SO, own.evidence(), Turns(explained), refined_X_SO, result);
+  const bool none_turned = poses.empty();
+  poses.insert(poses.begin(), std::move(own));  // [0]: the accepted pose itself
+  const auto winner = std::max_element(poses.begin(), poses.end(),
+                                       [](const Scored& a, const Scored& b) { return a.evidence() < b.evidence(); });
+  const int winner_points = std::max(1, winner->fit.explained + winner->fit.contradicted);
   std::optional<InstanceCandidate> out = std::move(best);
-  if (strongest != turned.end()) {
-    const int lead = own - strongest->evidence();
-    const int winner_points =
-        lead >= 0 ? fit.explained + fit.contradicted : strongest->fit.explained + strongest->fit.contradicted;
-    const double share = static_cast<double>(std::abs(lead)) / std::max(1, winner_points);
-    if (share < params_.turn_over_margin) {
-      ++result->rejected_as_turned_over;
-      out.reset();
-    } else if (lead < 0) {
-      out = Candidate(*out, strongest->icp);
-      ++(out ? result->turned_over : result->rejected_as_turned_over);
-    }
-    if (out) out->turn_over_lead = share;
+  double lead = 1.0;  // over the strongest other pose, a share of the winner's evidence points
+  std::vector<Eigen::Isometry3d> alternatives_X_SO;
+  bool told_apart = true;
+  for (const Scored& other : poses) {
+    if (&other == &*winner) continue;
+    const double share = static_cast<double>(winner->evidence() - other.evidence()) / winner_points;
+    lead = std::min(lead, share);
+    if (share >= params_.turn_over_margin) continue;
+    // Within the margin: no evidence tells the two apart. Fine when the turn is invisible from here (the view
+    // shows the same surface at both poses), else the part may lie turned over.
+    if (!SameSurfaceSeen(winner->in_view_S, other.in_view_S)) told_apart = false;
+    alternatives_X_SO.push_back(other.icp.X_SO);
+  }
+  if (!told_apart) {
+    ++result->rejected_as_turned_over;
+    out.reset();
+  } else if (winner != poses.begin()) {
+    out = Candidate(*out, winner->icp);
+    ++(out ? result->turned_over : result->rejected_as_turned_over);
+  }
+  if (out && !none_turned) {
+    out->turn_over_lead = lead;
+    if (!alternatives_X_SO.empty()) ++result->turn_ambiguous;
+    out->turn_alternatives_X_SO = std::move(alternatives_X_SO);
   }
   result->turn_over_s += SecondsSince(t);
   return out;
+}
+
+bool TurnOverCheck::SameSurfaceSeen(const std::vector<Eigen::Vector3f>& a_S,
+                                    const std::vector<Eigen::Vector3f>& b_S) const {
+  if (a_S.empty() || b_S.empty()) return false;
+  const float radius_m =
+      std::max(tolerance_m_, static_cast<float>(model_.params().refine_step_rel * model_.diameter_m()));
+  // Of `from`, the share without a point of `onto` within the radius.
+  const auto off_share = [radius_m](const std::vector<Eigen::Vector3f>& from,
+                                    const std::vector<Eigen::Vector3f>& onto) {
+    const PointGrid grid(&onto, radius_m);
+    size_t off = 0;
+    for (const Eigen::Vector3f& p_S : from) off += grid.Nearest(p_S, radius_m) < 0;
+    return static_cast<double>(off) / static_cast<double>(from.size());
+  };
+  return off_share(a_S, b_S) <= params_.turn_invisible_share && off_share(b_S, a_S) <= params_.turn_invisible_share;
 }
 
 std::vector<Eigen::Isometry3d> TurnOverCheck::Turns(const std::vector<int>& explained) const {
@@ -98,9 +131,11 @@ std::vector<TurnOverCheck::Scored> TurnOverCheck::TurnedPoses(const Eigen::Isome
         std::any_of(turned.begin(), turned.end(), [&](const Scored& s) { return same_as(s.icp.X_SO); })) {
       continue;
     }
-    const PixelFit fit =
-        FitAtOwnPixels(model_, icp->X_SO, range_, tolerance_m_, 1, params_.verification.max_incidence_deg);
-    turned.push_back({std::move(*icp), fit});
+    Scored scored;
+    scored.fit = FitAtOwnPixels(model_, icp->X_SO, range_, tolerance_m_, 1, params_.verification.max_incidence_deg,
+                                nullptr, &scored.in_view_S);
+    scored.icp = std::move(*icp);
+    turned.push_back(std::move(scored));
   }
   return turned;
 }

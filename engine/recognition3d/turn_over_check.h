@@ -8,9 +8,14 @@
 // is scored on the same evidence as the pose: its predicted-visible points at their own pixel (FitAtOwnPixels at the
 // acceptance test's inlier tolerance), explained ones for it, contradicted ones (the sensor saw through where it puts
 // surface) against it. The pose with the most evidence (explained - contradicted) wins and must pass the acceptance
-// test and the overlap check; when the runner-up comes within turn_over_margin of it (a share of the winner's explained
-// + contradicted points), the view cannot tell them apart and the pose is refused: no grasp is offered on a part that
-// may lie turned over. Off by default (DetectionParams::check_turn_overs: a part showing one face is refused).
+// test and the overlap check. Every other pose that comes within turn_over_margin of it (a share of the winner's
+// explained + contradicted points) is one the view cannot tell from it by evidence. Such a pose is harmless when the
+// turn is invisible from here, ambiguous by nature: the view shows the same surface at both poses (SameSurfaceSeen: a
+// bracket seen only on its upright face, the turn mapping that face onto itself and swinging hidden surface
+// elsewhere); the winner is kept and the look-alikes are handed on (turn_alternatives_X_SO), so that grasp selection
+// can keep only grasps that are the same at every one of them. When a turn would show other surface (an L joint's
+// short arm on the other side, hidden here or not), the pose is refused: no grasp is offered on a part that may lie
+// turned over.
 // Ownership: keeps references to the model, the range image, the params and the stages (all must outlive it).
 // Thread-safety: immutable; Run mutates only its arguments.
 
@@ -46,6 +51,7 @@ class TurnOverCheck {
   struct Scored {
     IcpResult icp;  // the refined turned pose icp.X_SO
     PixelFit fit;
+    std::vector<Eigen::Vector3f> in_view_S;  // its predicted-visible points in the image (S)
     int evidence() const { return fit.explained - fit.contradicted; }
   };
   // The turns X_OO' to try: the part's turn-overs, and the half and quarter turns about the principal axes of the
@@ -58,6 +64,11 @@ class TurnOverCheck {
   std::vector<Scored> TurnedPoses(const Eigen::Isometry3d& X_SO, int evidence,
                                   const std::vector<Eigen::Isometry3d>& turns,
                                   std::vector<Eigen::Isometry3d>* refined_X_SO, DetectionResult* result) const;
+  // Whether the view shows the same surface at two poses (the turn between them is invisible from here), given the
+  // points each predicts visible in the image (FitAtOwnPixels' in_view_S: what the part would show alone, occlusion
+  // by other parts not counted): at most turn_invisible_share of either's lie farther than the refine step (or the
+  // tolerance) from every point of the other's.
+  bool SameSurfaceSeen(const std::vector<Eigen::Vector3f>& a_S, const std::vector<Eigen::Vector3f>& b_S) const;
   // The refined turned pose put to the acceptance test and the overlap check, as a candidate in place of `best`.
   std::optional<InstanceCandidate> Candidate(const InstanceCandidate& best, IcpResult turned) const;
 

@@ -142,7 +142,9 @@ TEST(PartDetector, FindsElbowsLyingFlatOnTheFloor) {
 // has no points where a wrong pose puts surface, and votes never count those). The true pose is one peak among
 // hundreds; ranking many peaks of a reference by the free-space check (QuickInlierFraction) finds it, taking the
 // five strongest by votes (peaks_per_reference = hypotheses_per_reference) loses most of them. Turned over about
-// the face, the bracket shows the same outline with the hole 10 mm away: local competition keeps the true one.
+// the face, the bracket shows the same outline with the hole 10 mm away: local competition keeps the true one. With
+// the turn-over check on: a half turn about the face's normal shows the same face with the base (hidden) elsewhere,
+// so the check must keep the pose as turn-ambiguous (the turn is invisible from here), not refuse it.
 TEST(PartDetector, FindsBracketsShowingOnlyTheirUprightFace) {
   const TriangleMesh mesh = testing_parts::BracketWithHoles();
   const auto model = BuildModel(mesh);
@@ -177,6 +179,7 @@ TEST(PartDetector, FindsBracketsShowingOnlyTheirUprightFace) {
     params.roi_S = testing_parts::BinInteriorRoi_S(X_WS, scene.X_WB, inner, 0.005, -0.005);
     params.bin_planes_S = BinPlanes_S(X_WS.inverse(), inner);
     params.voting.peaks_per_reference = peaks_per_reference;
+    params.check_turn_overs = true;
     auto result = DetectParts(*model, *cloud, params);
     EXPECT_TRUE(result.ok()) << result.status();
     int found = 0;

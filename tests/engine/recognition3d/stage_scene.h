@@ -28,16 +28,17 @@ struct StageScene {
   int64_t bin_points = 0;
 };
 
-// `instances` elbows dropped into the default bin with `seed`.
-inline StageScene MakeStageScene(int instances, uint32_t seed) {
+// `instances` of mesh_O (its model built with model_params) dropped into the default bin with `seed`.
+inline StageScene MakeStageSceneOf(const TriangleMesh& mesh_O, const PartModelParams& model_params, int instances,
+                                   uint32_t seed) {
   StageScene s;
-  auto model = PartModel::Build(Elbow());
+  auto model = PartModel::Build(mesh_O, model_params);
   EXPECT_TRUE(model.ok()) << model.status();
   s.model = *model;
   SyntheticBinParams bp;
   bp.seed = seed;
   bp.num_instances = instances;
-  auto bin = MakeSyntheticBinScene(Elbow(), bp);
+  auto bin = MakeSyntheticBinScene(mesh_O, bp);
   EXPECT_TRUE(bin.ok()) << bin.status();
   s.bin = std::move(*bin);
   auto cloud = SyntheticSceneCloud_S(s.bin);
@@ -53,6 +54,9 @@ inline StageScene MakeStageScene(int instances, uint32_t seed) {
   s.scene_S = std::move(*scene);
   return s;
 }
+
+// `instances` elbows dropped into the default bin with `seed`.
+inline StageScene MakeStageScene(int instances, uint32_t seed) { return MakeStageSceneOf(Elbow(), {}, instances, seed); }
 
 // The elbow's part model, for the stage tests that need no scene.
 class ElbowModelTest : public ::testing::Test {

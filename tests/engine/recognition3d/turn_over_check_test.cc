@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/sim/planar_part_shapes.h"
+#include "engine/sim/pose_metrics.h"
 #include "tests/engine/recognition3d/stage_scene.h"
 
 namespace binpick {
@@ -16,17 +18,16 @@ double Add(const PartModel& model, const Eigen::Isometry3d& X_SO_a, const Eigen:
   return sum / static_cast<double>(model.refine_points_O().size());
 }
 
-// One elbow in a bin, fully in view, and the check wired as BestFirstSearch wires it.
-class TurnOverCheckTest : public testing_parts::OneElbowTest {
+// One part in a bin (its model with its turn-overs) and the check wired as BestFirstSearch wires it.
+class TurnOverCheckScene : public ::testing::Test {
  protected:
-  void SetUp() override {
-    OneElbowTest::SetUp();
-    scene.params.check_turn_overs = true;
+  void Wire(const TriangleMesh& mesh_O, uint32_t seed) {
     PartModelParams model_params;
     model_params.find_turn_overs = true;
-    absl::StatusOr<std::shared_ptr<const PartModel>> model = PartModel::Build(testing_parts::Elbow(), model_params);
-    ASSERT_TRUE(model.ok()) << model.status();
-    scene.model = *model;  // the same model, with its turn-overs
+    scene = testing_parts::MakeStageSceneOf(mesh_O, model_params, 1, seed);
+    ASSERT_EQ(scene.bin.instances.size(), 1u);
+    X_SO = scene.bin.instances[0].X_SO;
+    scene.params.check_turn_overs = true;
     stages.emplace(scene);
     same.emplace(*scene.model, scene.params.clustering);
   }
@@ -46,9 +47,18 @@ class TurnOverCheckTest : public testing_parts::OneElbowTest {
     refined.clear();
     return check.Run(c, &refined, &result);
   }
+  testing_parts::StageScene scene;
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();  // the true pose
+  DetectionResult result;
   std::optional<testing_parts::EvaluationStages> stages;
   std::optional<SameInstancePose> same;
   std::vector<Eigen::Isometry3d> refined;
+};
+
+// One elbow in a bin (seed 61), fully in view.
+class TurnOverCheckTest : public TurnOverCheckScene {
+ protected:
+  void SetUp() override { Wire(testing_parts::Elbow(), 61); }
 };
 
 TEST_F(TurnOverCheckTest, TheElbowHasTurnOversFromItsMesh) {
@@ -99,6 +109,42 @@ TEST_F(TurnOverCheckTest, PoseWhoseTurnOverComesWithinTheMarginIsRefused) {
   result = DetectionResult{};
   EXPECT_FALSE(Check(c).has_value());
   EXPECT_EQ(result.rejected_as_turned_over, 1);
+}
+
+// The demo's L pipe joint (two boxes; its one symmetry the half turn about the diagonal) dropped alone, accepted
+// turned over by each of its turn-overs that the strict yardstick tells from the truth (ADD over the symmetries
+// >= 10 % of the diameter): the turned pose shows other surface than the true one (its short arm elsewhere), so
+// the check must turn it back onto the truth or refuse it; never answer it (the eye-in-hand pick 2.05 mm off).
+class LPipeJointTurnOverTest : public TurnOverCheckScene {
+ protected:
+  void SetUp() override { Wire(MakeLPipeJointShape().mesh_O, 7); }
+};
+
+TEST_F(LPipeJointTurnOverTest, AJointAcceptedTurnedOverIsTurnedBackOrRefused) {
+  const TriangleMesh mesh_O = MakeLPipeJointShape().mesh_O;
+  absl::StatusOr<PartSymmetries> symmetries = FindPartSymmetries(mesh_O);
+  ASSERT_TRUE(symmetries.ok()) << symmetries.status();
+  const SymmetricPoseMetric metric(mesh_O, *symmetries);
+  const double diameter_m = scene.model->diameter_m();
+  ASSERT_GT(scene.bin.instances[0].visible_fraction, 0.8);
+  int wrong = 0, turned_back = 0;
+  for (const Eigen::Isometry3d& X_OO : scene.model->turn_overs_O()) {
+    const Eigen::Isometry3d X_SO_turned = X_SO * X_OO;
+    if (metric.Add(X_SO_turned, X_SO) < 0.1 * diameter_m) continue;  // correct by the yardstick
+    ++wrong;
+    result = DetectionResult{};
+    const std::optional<InstanceCandidate> kept = Check(CandidateAt(X_SO_turned));
+    if (!kept.has_value()) {
+      EXPECT_EQ(result.rejected_as_turned_over, 1);
+      continue;
+    }
+    ++turned_back;
+    EXPECT_LT(metric.Add(kept->icp.X_SO, X_SO), 0.02 * diameter_m)
+        << "turn " << Eigen::AngleAxisd(X_OO.linear()).angle() * 180 / M_PI << " deg answered "
+        << metric.Add(kept->icp.X_SO, X_SO) * 1e3 << " mm off";
+  }
+  EXPECT_GE(wrong, 4);
+  EXPECT_GE(turned_back, 1);
 }
 
 }  // namespace
