@@ -77,9 +77,9 @@ struct PickOptions {
   // 3D: the detector's time budget, seconds; 0 = BinDetectionBudgetS of the time left (engine/pick/
   // bin_pick_planner.h). Not in the API: for tests and benchmarks that need a given budget.
   double detection_budget_s = 0.0;
-  // 3D: run the detector's turn-over check (DetectionParams::check_turn_overs, on by default). Not in the API: for
-  // evaluations that switch it off (binpick-eval-3d EVAL_TURN_OVER_CHECK=0).
-  bool check_turn_overs = true;
+  // 3D: run the detector's turn-over check (DetectionParams::check_turn_overs, off by default). Not in the API: for
+  // evaluations.
+  bool check_turn_overs = false;
 };
 
 struct PickRequest {

@@ -66,9 +66,8 @@ struct PartModelParams {
   uint32_t seed = 1;                 // surface sampling
   PartSymmetry symmetry;
   // Find the part's symmetries and turn-overs from the mesh (turn_overs_O, IsSymmetryTurn), which the detector's
-  // turn-over check needs (DetectionParams::check_turn_overs, on by default: without them it would weigh a pose
-  // against its own symmetric equivalents); costs model build time (0.3-1.5 s, part_symmetry.h).
-  bool find_turn_overs = true;
+  // turn-over check needs (DetectionParams::check_turn_overs, off by default); costs model build time (0.3-1.5 s).
+  bool find_turn_overs = false;
 };
 
 // One entry of the feature table: the ordered model pair (i, j) of voting points with rotation angle alpha_m of

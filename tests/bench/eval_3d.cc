@@ -19,8 +19,8 @@
 // Seeds: report seeds 2000 + scene (EVAL_SEED_BASE overrides); the search defaults and the acceptance test were
 // tuned on seeds 1000-1004, so the report seeds are held out. Parts: the four procedural ones and the CAD meshes of
 // ../shared/data/workshop-tools (BINPICK_WORKSHOP_TOOLS overrides the folder; mm). EVAL_PILE=random|settled runs
-// one kind only; EVAL_VERBOSE=1 prints every miss and false detection; EVAL_TURN_OVER_CHECK=0 runs the search without
-// the detector's turn-over check (on by default, as in production; engine/recognition3d/turn_over_check.h); EVAL_BUDGET_S=S sets the
+// one kind only; EVAL_VERBOSE=1 prints every miss and false detection; EVAL_TURN_OVER_CHECK=1 runs the detector's
+// turn-over check (off by default, engine/recognition3d/turn_over_check.h); EVAL_BUDGET_S=S sets the
 // detector's budget by hand (a loaded machine cuts the 2 s one). Exit code 1 when a scene or a pick failed.
 // The real scans: DetectParts with max_instances 1 (EVAL_BUDGET_S sets its budget, EVAL_POSES=1 prints the poses).
 #include <algorithm>

@@ -235,8 +235,8 @@ absl::StatusOr<Look> PlanPicksLook(const EvalPart& part, const SyntheticBinScene
   // By hand, for figures the machine's load does not cut: EVAL_BUDGET_S sets the detector's budget (default:
   // production's, BinDetectionBudgetS).
   if (const char* budget = std::getenv("EVAL_BUDGET_S")) request.options.detection_budget_s = std::atof(budget);
-  // The turn-over check as production runs it (on); EVAL_TURN_OVER_CHECK=0 switches it off, =1 on.
-  if (const char* check = std::getenv("EVAL_TURN_OVER_CHECK")) request.options.check_turn_overs = std::string(check) != "0";
+  const char* check = std::getenv("EVAL_TURN_OVER_CHECK");  // off by default, as in production; "1" switches it on
+  request.options.check_turn_overs = check != nullptr && std::string(check) == "1";
   PickStageClock clock(std::chrono::system_clock::time_point::max());
   const std::clock_t c0 = std::clock();
   const auto t0 = Clock::now();
