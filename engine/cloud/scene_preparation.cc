@@ -258,6 +258,18 @@ void VoxelCentres(const std::vector<Eigen::Vector3f>& points, const std::vector<
   }
 }
 
+// Keeps voxel centroid `centroid` with its normal `n`, oriented toward the sensor, when `n` is finite; counts the
+// centroids dropped without a normal and the normals flipped.
+void KeepWithNormal(const Eigen::Vector3f& centroid, Eigen::Vector3f n, PreparedScene* out) {
+  if (!FiniteNormal(n)) {
+    ++out->dropped_without_normal;
+    return;
+  }
+  if (OrientTowardSensor(centroid, &n)) ++out->normals_flipped;
+  out->cloud_S.points.push_back(centroid);
+  out->cloud_S.normals.push_back(n);
+}
+
 // Organized cloud, pixel-window normals: crop -> voxel groups -> per voxel the centroid, with the normal at the
 // member nearest to it.
 void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams& params, PreparedScene* out) {
@@ -291,16 +303,11 @@ void PreparePixelWindow(const PointCloud& cloud_S, const ScenePreparationParams&
   out->cloud_S.points.reserve(centroids.size());
   out->cloud_S.normals.reserve(centroids.size());
   for (size_t i = 0; i < centroids.size(); ++i) {
-    Eigen::Vector3f n = focal_px > 0.0 ? PixelWindowNormal(cloud_S, centre_pixel[i], radius_m, focal_px,
-                                                           params.normal_min_neighbours)
-                                       : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-    if (!FiniteNormal(n)) {
-      ++out->dropped_without_normal;
-      continue;
-    }
-    if (OrientTowardSensor(centroids[i], &n)) ++out->normals_flipped;
-    out->cloud_S.points.push_back(centroids[i]);
-    out->cloud_S.normals.push_back(n);
+    KeepWithNormal(centroids[i],
+                   focal_px > 0.0 ? PixelWindowNormal(cloud_S, centre_pixel[i], radius_m, focal_px,
+                                                      params.normal_min_neighbours)
+                                  : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()),
+                   out);
   }
   out->normals_s = SecondsSince(t);
 }
@@ -344,15 +351,10 @@ bool PrepareVoxelWindow(const PointCloud& kept, const ScenePreparationParams& pa
   out->cloud_S.points.reserve(centroids.size());
   out->cloud_S.normals.reserve(centroids.size());
   for (size_t i = 0; i < centroids.size(); ++i) {
-    Eigen::Vector3f n = GridWindowNormal(kept.points, grid, kept.points[central[i]], radius_m,
-                                         params.normal_min_neighbours, &near);
-    if (!FiniteNormal(n)) {
-      ++out->dropped_without_normal;
-      continue;
-    }
-    if (OrientTowardSensor(centroids[i], &n)) ++out->normals_flipped;
-    out->cloud_S.points.push_back(centroids[i]);
-    out->cloud_S.normals.push_back(n);
+    KeepWithNormal(centroids[i],
+                   GridWindowNormal(kept.points, grid, kept.points[central[i]], radius_m, params.normal_min_neighbours,
+                                    &near),
+                   out);
   }
   out->normals_s = SecondsSince(t);
   return true;
