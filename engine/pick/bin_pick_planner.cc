@@ -178,12 +178,10 @@ void AddPlan(const PickRequest& request, const std::vector<InstancePose>& instan
   }
 }
 
-// Step 4 with a gripper and grasp points: plans the grasps of `instances` (W) in cloud_S; on an instance with turn
-// alternatives (W, per instance) only the grasps that are the same at each of them.
+// Step 4 with a gripper and grasp points: plans the grasps of `instances` (W) in cloud_S; on a detection of
+// look->result with turn alternatives only the grasps that are the same at each of them.
 absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S,
-                           const std::vector<InstancePose>& instances,
-                           const std::vector<std::vector<Eigen::Isometry3d>>& turn_alternatives_X_WO,
-                           PickStageClock* clock, BinLook* look) {
+                           const std::vector<InstancePose>& instances, PickStageClock* clock, BinLook* look) {
   const PointCloud cloud_W = MappingOf(request).MapCloud(cloud_S);
   std::optional<TriangleMesh> bin_mesh_W;
   if (request.cell && request.cell->bin) bin_mesh_W = request.cell->bin->Mesh_W();
@@ -191,6 +189,8 @@ absl::Status PlanBinGrasps(const PickRequest& request, const PointCloud& cloud_S
   const GraspPlannerParams params = BinGraspParams(request, *clock);
   absl::StatusOr<GraspPlan> plan = PlanGrasps(input, params);
   if (!plan.ok()) return plan.status();
+  std::vector<std::vector<Eigen::Isometry3d>> turn_alternatives_X_WO;
+  for (const PickDetection& d : look->result.detections) turn_alternatives_X_WO.push_back(d.turn_alternatives_X_WO);
   KeepGraspsTheSameUnderTurns(turn_alternatives_X_WO, request.part.grasp_points, request.gripper.X_GT, &*plan);
   AddPlan(request, instances, *plan, look);
   look->overlay.gripper_mesh_T = &request.gripper.model->collision_mesh_B();
@@ -252,11 +252,9 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
   BinLook look;
   look.result.frame = request.cell ? PickFrame::kWorld : PickFrame::kSensor;
   std::vector<InstancePose> instances;
-  std::vector<std::vector<Eigen::Isometry3d>> turn_alternatives_X_WO;
   for (size_t i = 0; i < found->detections.size(); ++i) {
     const Detection& d = found->detections[i];
     look.result.detections.push_back(BinDetection(d, MappingOf(request)));
-    turn_alternatives_X_WO.push_back(look.result.detections.back().turn_alternatives_X_WO);
     instances.push_back({look.result.detections.back().X_WO, d.inlier_fraction});
     look.overlay.instances.push_back({static_cast<int>(i), d.X_SO, d.score});
   }
@@ -266,7 +264,7 @@ absl::StatusOr<BinLook> LookIntoBin(const PickRequest& request, const PointCloud
   if (support.estimated) look.result.estimated_support_planes = static_cast<int>(support.planes_S.size());
   if (instances.empty() || request.gripper.model == nullptr || request.part.grasp_points.empty()) {
     DecideWithoutPlan(request, *found, !instances.empty(), &look);
-  } else if (absl::Status s = PlanBinGrasps(request, cloud_S, instances, turn_alternatives_X_WO, clock, &look); !s.ok()) {
+  } else if (absl::Status s = PlanBinGrasps(request, cloud_S, instances, clock, &look); !s.ok()) {
     return s;
   }
   if (absl::Status s = clock->Done("grasps"); !s.ok()) return s;
