@@ -97,10 +97,9 @@ double FreeSpaceViolation(const PointCloud& cloud_O, const DirectionDepthMap& de
   return considered == 0 ? 0.0 : static_cast<double>(violations) / static_cast<double>(considered);
 }
 
-// Of scan_O's points that `view` should have seen as well (predicted co-visibility: in front of its sensor, facing
-// it within 60 deg, and not hidden behind what it saw along their ray by more than tolerance_m), how many, and how
-// many of them lie within distance_m of a point of `near` (reference_grid over the reference's points, O).
-// Marks in `covisible` the points of cloud_O that `view` (its sensor at X_OV) should have seen.
+// Marks in `covisible` the points of cloud_O that `view` (its sensor at X_OV) should have seen as well (predicted
+// co-visibility: in front of its sensor, facing it within 60 deg, not hidden behind what it saw along their ray by
+// more than tolerance_m).
 void MarkCovisible(const PointCloud& cloud_O, const DirectionDepthMap& view, const Eigen::Isometry3d& X_OV,
                    double tolerance_m, std::vector<char>* covisible) {
   const Eigen::Isometry3f X_VO = X_OV.inverse().cast<float>();
